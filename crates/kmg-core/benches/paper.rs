@@ -1,0 +1,6 @@
+//! Criterion benchmarks over the paper's cases.
+#![allow(missing_docs)]
+use criterion::{Criterion, criterion_group, criterion_main};
+fn bench(_c: &mut Criterion) {}
+criterion_group!(benches, bench);
+criterion_main!(benches);

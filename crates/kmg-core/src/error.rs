@@ -1,0 +1,119 @@
+//! Typed errors: each names what is wrong and where.
+
+use thiserror::Error;
+
+/// A geometry tree node with a bad parameter.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum GeometryError {
+    /// A parameter of the node at `path` is invalid.
+    #[error("invalid geometry at {path}: {what}")]
+    Invalid {
+        /// Where in the tree, e.g. `geometry/0/hole1`.
+        path: String,
+        /// What is wrong.
+        what: String,
+    },
+}
+
+/// Why a mesh could not be started or finished.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum MeshError {
+    /// h0 must be a positive finite number.
+    #[error("h0 must be a positive finite number, got {0}")]
+    BadH0(f64),
+    /// The bounding box is inverted, empty or not finite.
+    #[error("bounding box must have min < max with finite corners, got min {min:?} max {max:?}")]
+    BadBBox {
+        /// Lower-left corner as given.
+        min: [f64; 2],
+        /// Upper-right corner as given.
+        max: [f64; 2],
+    },
+    /// h0 is so small against the bbox that the initial grid would be unreasonably large.
+    #[error(
+        "h0 = {h0} gives {points} initial grid points (limit {limit}); use a larger h0 and refine"
+    )]
+    TooManyPoints {
+        /// The h0 asked for.
+        h0: f64,
+        /// Grid points it would need.
+        points: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// No grid point lies inside the domain.
+    #[error(
+        "the domain is empty: no point of the initial grid (h0 = {h0}) lies inside d < 0 in the bounding box"
+    )]
+    EmptyDomain {
+        /// The h0 used.
+        h0: f64,
+    },
+    /// The size function returned a non-positive or non-finite value.
+    #[error("the size function returned {value} at ({x}, {y}); it must be positive and finite")]
+    BadSize {
+        /// The value returned.
+        value: f64,
+        /// Where.
+        x: f64,
+        /// Where.
+        y: f64,
+    },
+    /// The distance function returned NaN or infinity.
+    #[error("the distance function returned {value} at ({x}, {y})")]
+    BadDistance {
+        /// The value returned.
+        value: f64,
+        /// Where.
+        x: f64,
+        /// Where.
+        y: f64,
+    },
+    /// A fixed point lies outside the domain (d > tolerance) or is not finite.
+    #[error("fixed point {index} at ({x}, {y}) lies outside the domain (d = {d})")]
+    FixedPointOutside {
+        /// Index in the list of fixed points.
+        index: usize,
+        /// Its coordinates.
+        x: f64,
+        /// Its coordinates.
+        y: f64,
+        /// The distance function there.
+        d: f64,
+    },
+    /// A fixed point index that does not exist.
+    #[error("there is no fixed point {index} (there are {count})")]
+    NoSuchFixedPoint {
+        /// The index asked for.
+        index: usize,
+        /// How many fixed points there are.
+        count: usize,
+    },
+    /// A parameter is out of its range.
+    #[error("parameter {name} = {value} is out of range: {why}")]
+    BadParameter {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The allowed range.
+        why: &'static str,
+    },
+    /// The geometry tree is invalid.
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// The triangulation failed (e.g. all points collinear).
+    #[error("triangulation failed: {0}")]
+    Triangulation(String),
+    /// The mesh left no triangle inside the domain.
+    #[error("no triangle lies inside the domain (h0 = {h0} may be too large for it)")]
+    NoTriangles {
+        /// The h0 used.
+        h0: f64,
+    },
+}
+
+/// An invariant of a mesh that does not hold (from [`crate::Mesh::validate`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("mesh invariant violated: {0}")]
+pub struct InvalidMesh(pub String);

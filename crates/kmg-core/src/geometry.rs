@@ -1,0 +1,744 @@
+//! Geometry as signed distance functions: `d(p) < 0` inside, `> 0` outside, `0` on the boundary.
+//!
+//! [`Distance`] is the trait every geometry implements; [`Shape`] is a tree of the paper's
+//! primitives (circle, distmesh's rectangle, polygon, half-plane, ellipse) combined with union,
+//! difference, intersection and transforms; [`FnDistance`] wraps any Rust closure.
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::GeometryError;
+
+/// A signed distance function describing a domain `{ p : d(p) < 0 }`.
+///
+/// Implementors need only [`Distance::distance`]; the batch, gradient and tag methods have
+/// defaults. Implementations must be pure: the same point gives the same value.
+pub trait Distance: Send + Sync {
+    /// The signed distance at `p`.
+    fn distance(&self, p: DVec2) -> f64;
+
+    /// The signed distance at every point of `ps`, written to `out` (resized to `ps.len()`).
+    fn distance_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(ps.iter().map(|&p| self.distance(p)));
+    }
+
+    /// The gradient of `d` at `p` by forward differences with step `h`, as the original code
+    /// computes it. Implementations with a cheap exact gradient may override it.
+    fn gradient(&self, p: DVec2, h: f64) -> DVec2 {
+        let d = self.distance(p);
+        DVec2::new(
+            (self.distance(p + DVec2::new(h, 0.0)) - d) / h,
+            (self.distance(p + DVec2::new(0.0, h)) - d) / h,
+        )
+    }
+
+    /// The boundary piece active at `p`: an index into [`Distance::tag_names`].
+    /// A geometry with a single piece returns 0.
+    fn boundary_tag(&self, _p: DVec2) -> u32 {
+        0
+    }
+
+    /// The names of the boundary pieces, indexed by [`Distance::boundary_tag`].
+    fn tag_names(&self) -> Vec<String> {
+        vec!["boundary".to_owned()]
+    }
+}
+
+/// A closure `Fn(DVec2) -> f64` used as a signed distance function.
+pub struct FnDistance<F>(pub F);
+
+impl<F: Fn(DVec2) -> f64 + Send + Sync> Distance for FnDistance<F> {
+    fn distance(&self, p: DVec2) -> f64 {
+        (self.0)(p)
+    }
+}
+
+/// A closure as a [`Distance`].
+pub fn from_fn<F: Fn(DVec2) -> f64 + Send + Sync>(f: F) -> FnDistance<F> {
+    FnDistance(f)
+}
+
+/// Distance from `p` to the circle of centre `c` and radius `r` (distmesh's `dcircle`).
+#[inline]
+pub fn dcircle(p: DVec2, c: DVec2, r: f64) -> f64 {
+    (p - c).length() - r
+}
+
+/// distmesh's `drectangle`: `-min(-y1+y, y2-y, -x1+x, x2-x)`. Exact inside and along the
+/// sides, the max of the side distances beyond the corners.
+#[inline]
+pub fn drectangle(p: DVec2, x1: f64, x2: f64, y1: f64, y2: f64) -> f64 {
+    -((p.y - y1).min(y2 - p.y).min(p.x - x1).min(x2 - p.x))
+}
+
+/// Union of two domains (distmesh's `dunion`).
+#[inline]
+pub fn dunion(d1: f64, d2: f64) -> f64 {
+    d1.min(d2)
+}
+
+/// Difference `A \ B` (distmesh's `ddiff`).
+#[inline]
+pub fn ddiff(d1: f64, d2: f64) -> f64 {
+    d1.max(-d2)
+}
+
+/// Intersection of two domains (distmesh's `dintersect`).
+#[inline]
+pub fn dintersect(d1: f64, d2: f64) -> f64 {
+    d1.max(d2)
+}
+
+/// Exact signed distance to a closed polygon: distance to the nearest segment, negative inside
+/// (even–odd rule, which equals the winding rule for simple polygons).
+pub fn dpolygon(p: DVec2, vertices: &[DVec2]) -> f64 {
+    let n = vertices.len();
+    let mut best = f64::INFINITY;
+    let mut inside = false;
+    for i in 0..n {
+        let a = vertices[i];
+        let b = vertices[(i + 1) % n];
+        best = best.min(segment_distance_sq(p, a, b));
+        if (a.y > p.y) != (b.y > p.y) {
+            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if p.x < x {
+                inside = !inside;
+            }
+        }
+    }
+    let d = best.sqrt();
+    if inside { -d } else { d }
+}
+
+/// Squared distance from `p` to the segment `[a, b]`.
+#[inline]
+pub fn segment_distance_sq(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).length_squared()
+}
+
+/// Signed distance to an axis-aligned ellipse centred at the origin with semi-axes `a`, `b`.
+/// Exact (Newton iteration on the closest-point parameter, 24 iterations, robust for any point).
+pub fn dellipse(p: DVec2, a: f64, b: f64) -> f64 {
+    // Work in the first quadrant.
+    let q = p.abs();
+    if (a - b).abs() <= 1e-15 * a.max(b) {
+        return q.length() - a;
+    }
+    // Closest point parameter t on (a cos t, b sin t), t in [0, pi/2].
+    let mut t = if q.length_squared() == 0.0 {
+        if a < b {
+            0.0
+        } else {
+            std::f64::consts::FRAC_PI_2
+        }
+    } else {
+        (q.y * a).atan2(q.x * b)
+    };
+    for _ in 0..24 {
+        let (s, c) = t.sin_cos();
+        let ex = a * c;
+        let ey = b * s;
+        // f(t) = (E(t) - q) . E'(t), E'(t) = (-a s, b c)
+        let f = (ex - q.x) * (-a * s) + (ey - q.y) * (b * c);
+        let df =
+            (a * s) * (a * s) + (b * c) * (b * c) + (ex - q.x) * (-a * c) + (ey - q.y) * (-b * s);
+        if df.abs() < 1e-300 {
+            break;
+        }
+        t = (t - f / df).clamp(0.0, std::f64::consts::FRAC_PI_2);
+    }
+    let (s, c) = t.sin_cos();
+    let e = DVec2::new(a * c, b * s);
+    let dist = (q - e).length();
+    let inside = (q.x / a).powi(2) + (q.y / b).powi(2) < 1.0;
+    if inside { -dist } else { dist }
+}
+
+/// A geometry tree: the paper's primitives, boolean operations and transforms.
+///
+/// Every node of the tree may carry a name through [`Shape::Named`]; the primitives are the
+/// leaves, numbered depth-first, and a boundary edge's tag is the leaf active at its midpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Shape {
+    /// Disc of the given centre and radius.
+    Circle {
+        /// Centre.
+        center: [f64; 2],
+        /// Radius, > 0.
+        radius: f64,
+    },
+    /// Axis-aligned rectangle `[x1, x2] × [y1, y2]` with distmesh's `drectangle` distance.
+    Rectangle {
+        /// Lower-left corner.
+        min: [f64; 2],
+        /// Upper-right corner.
+        max: [f64; 2],
+    },
+    /// Axis-aligned ellipse.
+    Ellipse {
+        /// Centre.
+        center: [f64; 2],
+        /// Semi-axes along x and y, both > 0.
+        radii: [f64; 2],
+    },
+    /// Simple closed polygon (at least three vertices, not crossing itself).
+    Polygon {
+        /// The vertices in order (either orientation); the last connects to the first.
+        vertices: Vec<[f64; 2]>,
+    },
+    /// Half-plane `{ p : (p - point) · normal < 0 }`: `normal` points out of the domain.
+    HalfPlane {
+        /// A point on the boundary line.
+        point: [f64; 2],
+        /// Outward normal (need not be unit length, must be non-zero).
+        normal: [f64; 2],
+    },
+    /// Union of the children (min of their distances).
+    Union(Vec<Shape>),
+    /// Intersection of the children (max of their distances).
+    Intersection(Vec<Shape>),
+    /// The first shape minus the second (`max(d1, -d2)`).
+    Difference(Box<Shape>, Box<Shape>),
+    /// The shape moved by `offset`.
+    Translate {
+        /// Translation.
+        offset: [f64; 2],
+        /// The shape moved.
+        shape: Box<Shape>,
+    },
+    /// The shape rotated by `angle` radians counter-clockwise about `center`.
+    Rotate {
+        /// Angle in radians.
+        angle: f64,
+        /// Centre of rotation.
+        #[serde(default)]
+        center: [f64; 2],
+        /// The shape rotated.
+        shape: Box<Shape>,
+    },
+    /// The shape scaled by `factor` about the origin (distances scale too).
+    Scale {
+        /// Scale factor, > 0.
+        factor: f64,
+        /// The shape scaled.
+        shape: Box<Shape>,
+    },
+    /// A name for a subtree; boundary tags of the leaves below take this name.
+    Named {
+        /// The name, as it will appear in boundary tags and exported physical groups.
+        name: String,
+        /// The shape named.
+        shape: Box<Shape>,
+    },
+}
+
+#[inline]
+fn v(a: [f64; 2]) -> DVec2 {
+    DVec2::new(a[0], a[1])
+}
+
+impl Shape {
+    /// A disc.
+    pub fn circle(center: [f64; 2], radius: f64) -> Self {
+        Shape::Circle { center, radius }
+    }
+    /// A rectangle `[x1, x2] × [y1, y2]`.
+    pub fn rectangle(x1: f64, x2: f64, y1: f64, y2: f64) -> Self {
+        Shape::Rectangle {
+            min: [x1, y1],
+            max: [x2, y2],
+        }
+    }
+    /// A polygon through the given vertices.
+    pub fn polygon(vertices: &[[f64; 2]]) -> Self {
+        Shape::Polygon {
+            vertices: vertices.to_vec(),
+        }
+    }
+    /// `self \ other`.
+    pub fn minus(self, other: Shape) -> Self {
+        Shape::Difference(Box::new(self), Box::new(other))
+    }
+    /// Gives this subtree a name.
+    pub fn named(self, name: &str) -> Self {
+        Shape::Named {
+            name: name.to_owned(),
+            shape: Box::new(self),
+        }
+    }
+    /// Moves the shape by `offset`.
+    pub fn translated(self, offset: [f64; 2]) -> Self {
+        Shape::Translate {
+            offset,
+            shape: Box::new(self),
+        }
+    }
+
+    /// Checks the parameters of every node: finite numbers, positive radii and scale factors,
+    /// non-empty rectangles, polygons with at least three distinct vertices that do not cross.
+    pub fn check(&self) -> Result<(), GeometryError> {
+        self.check_at("geometry")
+    }
+
+    fn check_at(&self, path: &str) -> Result<(), GeometryError> {
+        let bad = |what: String| {
+            Err(GeometryError::Invalid {
+                path: path.to_owned(),
+                what,
+            })
+        };
+        let finite = |a: &[f64]| a.iter().all(|x| x.is_finite());
+        match self {
+            Shape::Circle { center, radius } => {
+                if !finite(center) || !radius.is_finite() || *radius <= 0.0 {
+                    return bad(format!(
+                        "circle radius must be a positive finite number, got {radius}"
+                    ));
+                }
+            }
+            Shape::Rectangle { min, max } => {
+                if !finite(min) || !finite(max) || min[0] >= max[0] || min[1] >= max[1] {
+                    return bad(format!(
+                        "rectangle needs min < max, got min {min:?} max {max:?}"
+                    ));
+                }
+            }
+            Shape::Ellipse { center, radii } => {
+                if !finite(center) || !finite(radii) || radii[0] <= 0.0 || radii[1] <= 0.0 {
+                    return bad(format!("ellipse radii must be positive, got {radii:?}"));
+                }
+            }
+            Shape::Polygon { vertices } => {
+                if vertices.len() < 3 {
+                    return bad(format!(
+                        "polygon needs at least 3 vertices, got {}",
+                        vertices.len()
+                    ));
+                }
+                if !vertices.iter().all(|p| finite(p)) {
+                    return bad("polygon vertex is not a finite number".to_owned());
+                }
+                let pts: Vec<DVec2> = vertices.iter().map(|&a| v(a)).collect();
+                if let Some((i, j)) = polygon_self_intersection(&pts) {
+                    return bad(format!("polygon edges {i} and {j} cross or touch"));
+                }
+                let area = polygon_area(&pts);
+                if area.abs() <= 0.0 {
+                    return bad("polygon has zero area".to_owned());
+                }
+            }
+            Shape::HalfPlane { point, normal } => {
+                if !finite(point) || !finite(normal) || v(*normal).length_squared() == 0.0 {
+                    return bad("half-plane needs a finite non-zero normal".to_owned());
+                }
+            }
+            Shape::Union(children) | Shape::Intersection(children) => {
+                if children.is_empty() {
+                    return bad("union or intersection with no shapes".to_owned());
+                }
+                for (i, c) in children.iter().enumerate() {
+                    c.check_at(&format!("{path}/{i}"))?;
+                }
+            }
+            Shape::Difference(a, b) => {
+                a.check_at(&format!("{path}/0"))?;
+                b.check_at(&format!("{path}/1"))?;
+            }
+            Shape::Translate { offset, shape } => {
+                if !finite(offset) {
+                    return bad("translation is not finite".to_owned());
+                }
+                shape.check_at(&format!("{path}/translate"))?;
+            }
+            Shape::Rotate {
+                angle,
+                center,
+                shape,
+            } => {
+                if !angle.is_finite() || !finite(center) {
+                    return bad("rotation is not finite".to_owned());
+                }
+                shape.check_at(&format!("{path}/rotate"))?;
+            }
+            Shape::Scale { factor, shape } => {
+                if !factor.is_finite() || *factor <= 0.0 {
+                    return bad(format!("scale factor must be positive, got {factor}"));
+                }
+                shape.check_at(&format!("{path}/scale"))?;
+            }
+            Shape::Named { name, shape } => shape.check_at(&format!("{path}/{name}"))?,
+        }
+        Ok(())
+    }
+
+    /// Signed distance and the index of the leaf (primitive) that determines it.
+    ///
+    /// Rectangles and polygons count one leaf per side, so the sides can be told apart.
+    pub fn distance_tagged(&self, p: DVec2) -> (f64, u32) {
+        let mut next = 0u32;
+        self.eval(p, &mut next)
+    }
+
+    fn leaf_count(&self) -> u32 {
+        match self {
+            Shape::Circle { .. } | Shape::Ellipse { .. } | Shape::HalfPlane { .. } => 1,
+            Shape::Rectangle { .. } => 4,
+            Shape::Polygon { vertices } => vertices.len() as u32,
+            Shape::Union(c) | Shape::Intersection(c) => c.iter().map(Shape::leaf_count).sum(),
+            Shape::Difference(a, b) => a.leaf_count() + b.leaf_count(),
+            Shape::Translate { shape, .. }
+            | Shape::Rotate { shape, .. }
+            | Shape::Scale { shape, .. }
+            | Shape::Named { shape, .. } => shape.leaf_count(),
+        }
+    }
+
+    fn eval(&self, p: DVec2, next: &mut u32) -> (f64, u32) {
+        match self {
+            Shape::Circle { center, radius } => {
+                let id = *next;
+                *next += 1;
+                (dcircle(p, v(*center), *radius), id)
+            }
+            Shape::Rectangle { min, max } => {
+                let id = *next;
+                *next += 4;
+                // sides: 0 bottom, 1 right, 2 top, 3 left
+                let s = [p.y - min[1], max[0] - p.x, max[1] - p.y, p.x - min[0]];
+                let mut k = 0;
+                for i in 1..4 {
+                    if s[i] < s[k] {
+                        k = i;
+                    }
+                }
+                (-s[k], id + k as u32)
+            }
+            Shape::Ellipse { center, radii } => {
+                let id = *next;
+                *next += 1;
+                (dellipse(p - v(*center), radii[0], radii[1]), id)
+            }
+            Shape::Polygon { vertices } => {
+                let id = *next;
+                let n = vertices.len();
+                *next += n as u32;
+                let mut best = f64::INFINITY;
+                let mut side = 0;
+                let mut inside = false;
+                for i in 0..n {
+                    let a = v(vertices[i]);
+                    let b = v(vertices[(i + 1) % n]);
+                    let d2 = segment_distance_sq(p, a, b);
+                    if d2 < best {
+                        best = d2;
+                        side = i;
+                    }
+                    if (a.y > p.y) != (b.y > p.y) {
+                        let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+                        if p.x < x {
+                            inside = !inside;
+                        }
+                    }
+                }
+                let d = best.sqrt();
+                (if inside { -d } else { d }, id + side as u32)
+            }
+            Shape::HalfPlane { point, normal } => {
+                let id = *next;
+                *next += 1;
+                let n = v(*normal);
+                ((p - v(*point)).dot(n) / n.length(), id)
+            }
+            Shape::Union(children) => {
+                let mut best = (f64::INFINITY, 0);
+                for c in children {
+                    let r = c.eval(p, next);
+                    if r.0 < best.0 || r.0.is_nan() {
+                        best = r;
+                    }
+                }
+                best
+            }
+            Shape::Intersection(children) => {
+                let mut best = (f64::NEG_INFINITY, 0);
+                for c in children {
+                    let r = c.eval(p, next);
+                    if r.0 > best.0 || r.0.is_nan() {
+                        best = r;
+                    }
+                }
+                best
+            }
+            Shape::Difference(a, b) => {
+                let ra = a.eval(p, next);
+                let rb = b.eval(p, next);
+                if -rb.0 > ra.0 { (-rb.0, rb.1) } else { ra }
+            }
+            Shape::Translate { offset, shape } => shape.eval(p - v(*offset), next),
+            Shape::Rotate {
+                angle,
+                center,
+                shape,
+            } => {
+                let c = v(*center);
+                let (s, co) = (-angle).sin_cos();
+                let q = p - c;
+                shape.eval(c + DVec2::new(co * q.x - s * q.y, s * q.x + co * q.y), next)
+            }
+            Shape::Scale { factor, shape } => {
+                let (d, id) = shape.eval(p / *factor, next);
+                (d * factor, id)
+            }
+            Shape::Named { shape, .. } => shape.eval(p, next),
+        }
+    }
+
+    /// The name of every leaf, depth-first: the innermost enclosing [`Shape::Named`] name
+    /// (with a side suffix for rectangles and polygons when a name covers several leaves),
+    /// or a generated name such as `circle0` or `rectangle1.bottom`.
+    pub fn leaf_names(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        self.collect_names(None, &mut out);
+        out
+    }
+
+    fn collect_names(&self, name: Option<&str>, out: &mut Vec<String>) {
+        let k = out.len();
+        let base = |kind: &str| name.map_or_else(|| format!("{kind}{k}"), str::to_owned);
+        match self {
+            Shape::Circle { .. } => out.push(base("circle")),
+            Shape::Ellipse { .. } => out.push(base("ellipse")),
+            Shape::HalfPlane { .. } => out.push(base("halfplane")),
+            Shape::Rectangle { .. } => {
+                let b = base("rectangle");
+                for s in ["bottom", "right", "top", "left"] {
+                    out.push(format!("{b}.{s}"));
+                }
+            }
+            Shape::Polygon { vertices } => {
+                let b = base("polygon");
+                for i in 0..vertices.len() {
+                    out.push(format!("{b}.{i}"));
+                }
+            }
+            Shape::Union(c) | Shape::Intersection(c) => {
+                for s in c {
+                    s.collect_names(name, out);
+                }
+            }
+            Shape::Difference(a, b) => {
+                a.collect_names(name, out);
+                b.collect_names(name, out);
+            }
+            Shape::Translate { shape, .. }
+            | Shape::Rotate { shape, .. }
+            | Shape::Scale { shape, .. } => {
+                shape.collect_names(name, out);
+            }
+            Shape::Named { name: n, shape } => {
+                // A name on a single circle/ellipse/half-plane is used as is; on a many-sided
+                // leaf it gets the side suffix.
+                shape.collect_names(Some(n), out);
+            }
+        }
+    }
+}
+
+impl Distance for Shape {
+    fn distance(&self, p: DVec2) -> f64 {
+        self.distance_tagged(p).0
+    }
+    fn boundary_tag(&self, p: DVec2) -> u32 {
+        self.distance_tagged(p).1
+    }
+    fn tag_names(&self) -> Vec<String> {
+        let names = self.leaf_names();
+        debug_assert_eq!(names.len() as u32, self.leaf_count());
+        names
+    }
+}
+
+/// Signed area of a polygon (positive when counter-clockwise).
+pub fn polygon_area(pts: &[DVec2]) -> f64 {
+    let n = pts.len();
+    (0..n)
+        .map(|i| pts[i].perp_dot(pts[(i + 1) % n]))
+        .sum::<f64>()
+        / 2.0
+}
+
+/// The first pair of non-adjacent polygon edges that intersect, if any (O(n²)).
+pub fn polygon_self_intersection(pts: &[DVec2]) -> Option<(usize, usize)> {
+    let n = pts.len();
+    for i in 0..n {
+        let (a, b) = (pts[i], pts[(i + 1) % n]);
+        if a == b {
+            return Some((i, i));
+        }
+        for j in i + 1..n {
+            if j == i + 1 || (i == 0 && j == n - 1) {
+                continue;
+            }
+            let (c, d) = (pts[j], pts[(j + 1) % n]);
+            if segments_intersect(a, b, c, d) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let o = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
+    let on = |p: DVec2, q: DVec2, r: DVec2| {
+        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+    };
+    let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    (d1 == 0.0 && on(c, d, a))
+        || (d2 == 0.0 && on(c, d, b))
+        || (d3 == 0.0 && on(a, b, c))
+        || (d4 == 0.0 && on(a, b, d))
+}
+
+/// An axis-aligned bounding box.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BBox {
+    /// Lower-left corner.
+    pub min: [f64; 2],
+    /// Upper-right corner.
+    pub max: [f64; 2],
+}
+
+impl BBox {
+    /// A box from its corners.
+    pub fn new(min: [f64; 2], max: [f64; 2]) -> Self {
+        Self { min, max }
+    }
+    /// Width and height.
+    pub fn size(&self) -> DVec2 {
+        DVec2::new(self.max[0] - self.min[0], self.max[1] - self.min[1])
+    }
+    /// The length of the diagonal.
+    pub fn diameter(&self) -> f64 {
+        self.size().length()
+    }
+    /// Whether `p` lies inside or on the box.
+    pub fn contains(&self, p: DVec2) -> bool {
+        p.x >= self.min[0] && p.x <= self.max[0] && p.y >= self.min[1] && p.y <= self.max[1]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polygon_distance_matches_segments_and_sign() {
+        let sq = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        assert!((dpolygon(DVec2::new(0.5, 0.5), &sq) + 0.5).abs() < 1e-15);
+        assert!((dpolygon(DVec2::new(2.0, 0.5), &sq) - 1.0).abs() < 1e-15);
+        assert!((dpolygon(DVec2::new(2.0, 2.0), &sq) - 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn ellipse_distance_is_exact_on_axes_and_reduces_to_circle() {
+        assert!((dellipse(DVec2::new(3.0, 0.0), 2.0, 1.0) - 1.0).abs() < 1e-12);
+        assert!((dellipse(DVec2::new(0.0, 3.0), 2.0, 1.0) - 2.0).abs() < 1e-12);
+        assert!((dellipse(DVec2::new(0.0, 0.0), 2.0, 1.0) + 1.0).abs() < 1e-12);
+        assert!((dellipse(DVec2::new(0.3, 0.4), 1.0, 1.0) + 0.5).abs() < 1e-12);
+        // A point on the ellipse has zero distance.
+        let t: f64 = 0.7;
+        let on = DVec2::new(2.0 * t.cos(), t.sin());
+        assert!(dellipse(on, 2.0, 1.0).abs() < 1e-10);
+        // Distance is 1-Lipschitz: compare with brute-force sampling of the curve.
+        let q = DVec2::new(1.3, 1.7);
+        let brute = (0..200_000)
+            .map(|i| {
+                let s = i as f64 / 200_000.0 * std::f64::consts::TAU;
+                (q - DVec2::new(2.0 * s.cos(), s.sin())).length()
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!((dellipse(q, 2.0, 1.0) - brute).abs() < 1e-6);
+    }
+
+    #[test]
+    fn rectangle_tags_tell_sides_apart() {
+        let r = Shape::rectangle(-1.0, 1.0, -1.0, 1.0).named("box");
+        let names = r.tag_names();
+        assert_eq!(names, ["box.bottom", "box.right", "box.top", "box.left"]);
+        assert_eq!(r.boundary_tag(DVec2::new(0.0, -0.99)), 0);
+        assert_eq!(r.boundary_tag(DVec2::new(0.99, 0.0)), 1);
+        assert_eq!(r.boundary_tag(DVec2::new(0.0, 0.99)), 2);
+        assert_eq!(r.boundary_tag(DVec2::new(-0.99, 0.0)), 3);
+    }
+
+    #[test]
+    fn boolean_tags_follow_the_winning_argument() {
+        let s = Shape::rectangle(-1.0, 1.0, -1.0, 1.0)
+            .named("outer")
+            .minus(Shape::Union(vec![
+                Shape::circle([-0.5, -0.5], 0.25).named("hole1"),
+                Shape::circle([0.5, 0.5], 0.25).named("hole2"),
+            ]));
+        let names = s.tag_names();
+        let tag = |x, y| names[s.boundary_tag(DVec2::new(x, y)) as usize].clone();
+        assert_eq!(tag(-0.5, -0.25), "hole1");
+        assert_eq!(tag(0.5, 0.75), "hole2");
+        assert_eq!(tag(0.0, 0.999), "outer.top");
+    }
+
+    #[test]
+    fn check_rejects_bad_parameters() {
+        assert!(Shape::circle([0.0, 0.0], -1.0).check().is_err());
+        assert!(Shape::polygon(&[[0.0, 0.0], [1.0, 0.0]]).check().is_err());
+        // A bow tie crosses itself.
+        assert!(
+            Shape::polygon(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]])
+                .check()
+                .is_err()
+        );
+        assert!(
+            Shape::polygon(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+                .check()
+                .is_ok()
+        );
+    }
+
+    #[test]
+    fn transforms_move_the_domain() {
+        let c = Shape::circle([0.0, 0.0], 1.0);
+        let t = c.clone().translated([2.0, 0.0]);
+        assert!((t.distance(DVec2::new(2.0, 0.0)) + 1.0).abs() < 1e-15);
+        let r = Shape::Rotate {
+            angle: std::f64::consts::FRAC_PI_2,
+            center: [0.0, 0.0],
+            shape: Box::new(Shape::rectangle(0.0, 2.0, -0.5, 0.5)),
+        };
+        // Rotated by 90°, the rectangle now covers x in [-0.5, 0.5], y in [0, 2].
+        assert!(r.distance(DVec2::new(0.0, 1.0)) < 0.0);
+        assert!(r.distance(DVec2::new(1.0, 0.0)) > 0.0);
+        let s = Shape::Scale {
+            factor: 2.0,
+            shape: Box::new(c),
+        };
+        assert!((s.distance(DVec2::new(3.0, 0.0)) - 1.0).abs() < 1e-15);
+    }
+}

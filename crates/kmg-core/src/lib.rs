@@ -1,0 +1,36 @@
+//! # kmg-core
+//!
+//! The headless heart of KMG: Koko's KMG2D mesh generator (Persson–Strang's distmesh with the
+//! Bossen–Heckbert force, boundary projection, a guaranteed minimum quality and boundary data)
+//! as a steppable Rust state machine.
+//!
+//! ```
+//! use kmg_core::{examples, Mesher};
+//! let scene = examples::scene("disc").unwrap();
+//! let result = Mesher::new(scene).unwrap().run().unwrap();
+//! assert!(result.converged);
+//! result.mesh.validate().unwrap();
+//! assert!(result.mesh.quality_stats().q_min >= 0.5);
+//! ```
+
+pub mod delaunay;
+pub mod error;
+pub mod examples;
+pub mod geometry;
+pub mod kdtree;
+pub mod mesh;
+pub mod mesher;
+pub mod quality;
+pub mod size;
+
+pub use error::{GeometryError, InvalidMesh, MeshError};
+pub use geometry::{BBox, Distance, Shape};
+pub use mesh::{Mesh, NO_NEIGHBOUR};
+pub use mesher::{
+    ForceLaw, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, StepEvent, generate,
+};
+pub use quality::{Histogram, QualityStats};
+pub use size::{SizeEval, SizeField, SizeFunction};
+
+/// Re-exported vector type used throughout the API.
+pub use glam::DVec2;

@@ -1,0 +1,1213 @@
+//! Algorithm 1 of the paper as a state machine the caller drives: [`Mesher::step`] performs
+//! exactly one iteration and says what happened; [`Mesher::run`] steps to the end.
+//!
+//! The mesher never draws, prints, sleeps or writes files. Between steps a caller may move,
+//! add or remove fixed points and change α, q_min and the force law; the next step takes the
+//! change into account without restarting from scratch.
+
+use std::sync::Arc;
+
+use glam::DVec2;
+use rand_core::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::delaunay::delaunay;
+use crate::error::MeshError;
+use crate::geometry::{BBox, Distance};
+use crate::mesh::Mesh;
+use crate::quality::{signed_area, triangle_quality};
+use crate::size::{GeometricSize, SizeEval, SizeField, SizeFunction};
+
+/// The bar force law of the smoothing step, as a function of the normalised length `L`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum ForceLaw {
+    /// `F = (1 - L⁴) exp(-L⁴) / L` along the edge vector (the paper's default).
+    #[default]
+    BossenHeckbert,
+    /// `F = max(1 - L, 0) / L` along the edge vector (distmesh).
+    PerssonStrang,
+}
+
+/// What the quality check (Step 5) does with triangles below `q_min`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum QualityFix {
+    /// Collapse every bad triangle that shares no node with a worse one, at once.
+    #[default]
+    All,
+    /// Collapse only the worst triangle, as the original code does.
+    Worst,
+}
+
+/// The parameters of Algorithm 1, with the original `kmg2d.m` defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Params {
+    /// `Fscale`: desired lengths are this much longer than the mean (1.2).
+    pub fscale: f64,
+    /// `dt`, the time step (0.1).
+    pub dt: f64,
+    /// `epsp`: stop when the largest interior move is below `epsp·h0` (0.005).
+    pub epsp: f64,
+    /// `epsr`: retriangulate when a node moved more than `epsr·h0` since the last one (0.5).
+    pub epsr: f64,
+    /// The iteration limit (5000); reaching it is not an error.
+    pub iter_max: usize,
+    /// `m`: nodes slower than `dt·epsp` are frozen after `m·N` iterations (5).
+    pub freeze_after: f64,
+    /// The prescribed minimum quality (0.5).
+    pub q_min: f64,
+    /// Edges longer than this normalised length are split (1.5).
+    pub split_threshold: f64,
+    /// The force law.
+    pub force: ForceLaw,
+    /// What the quality check does.
+    pub quality_fix: QualityFix,
+    /// Seed of the rejection step's random numbers (PCG-64 MCG).
+    pub seed: u64,
+    /// Medial-axis threshold on `|∇d|` for the geometry-based size (0.99; the paper says 0.9).
+    pub ma_threshold: f64,
+    /// How the geometry-based size is evaluated.
+    pub size_eval: SizeEval,
+    /// Project boundary midpoints of 6-node meshes onto the curved boundary (false).
+    pub curved_midpoints: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            fscale: 1.2,
+            dt: 0.1,
+            epsp: 0.005,
+            epsr: 0.5,
+            iter_max: 5000,
+            freeze_after: 5.0,
+            q_min: 0.5,
+            split_threshold: 1.5,
+            force: ForceLaw::BossenHeckbert,
+            quality_fix: QualityFix::All,
+            seed: 0,
+            ma_threshold: 0.99,
+            size_eval: SizeEval::Grid,
+            curved_midpoints: false,
+        }
+    }
+}
+
+impl Params {
+    /// Sets `q_min`.
+    pub fn with_q_min(mut self, q_min: f64) -> Self {
+        self.q_min = q_min;
+        self
+    }
+    /// Sets the seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// Sets the force law.
+    pub fn with_force(mut self, force: ForceLaw) -> Self {
+        self.force = force;
+        self
+    }
+    /// Sets the iteration limit.
+    pub fn with_iter_max(mut self, iter_max: usize) -> Self {
+        self.iter_max = iter_max;
+        self
+    }
+    /// Sets the quality-fix strategy.
+    pub fn with_quality_fix(mut self, fix: QualityFix) -> Self {
+        self.quality_fix = fix;
+        self
+    }
+    /// Sets how the geometry-based size is evaluated.
+    pub fn with_size_eval(mut self, eval: SizeEval) -> Self {
+        self.size_eval = eval;
+        self
+    }
+
+    fn check(&self) -> Result<(), MeshError> {
+        let range = |name: &'static str, value: f64, ok: bool, why: &'static str| {
+            if ok && value.is_finite() {
+                Ok(())
+            } else {
+                Err(MeshError::BadParameter { name, value, why })
+            }
+        };
+        range("fscale", self.fscale, self.fscale > 0.0, "must be > 0")?;
+        range("dt", self.dt, self.dt > 0.0, "must be > 0")?;
+        range("epsp", self.epsp, self.epsp > 0.0, "must be > 0")?;
+        range("epsr", self.epsr, self.epsr > 0.0, "must be > 0")?;
+        range(
+            "q_min",
+            self.q_min,
+            (0.0..1.0).contains(&self.q_min),
+            "must be in [0, 1)",
+        )?;
+        range(
+            "split_threshold",
+            self.split_threshold,
+            self.split_threshold > 1.0,
+            "must be > 1",
+        )?;
+        range(
+            "freeze_after",
+            self.freeze_after,
+            self.freeze_after >= 0.0,
+            "must be >= 0",
+        )?;
+        range(
+            "ma_threshold",
+            self.ma_threshold,
+            self.ma_threshold > 0.0,
+            "must be > 0",
+        )?;
+        Ok(())
+    }
+}
+
+/// Everything a mesh needs: geometry, size function, h0, bbox, fixed points and parameters.
+#[derive(Clone)]
+pub struct Scene {
+    /// The domain `d < 0`.
+    pub geometry: Arc<dyn Distance>,
+    /// The relative size function.
+    pub size: SizeFunction,
+    /// The reference edge length.
+    pub h0: f64,
+    /// A box containing the domain.
+    pub bbox: BBox,
+    /// Points that are nodes of the mesh and never move.
+    pub fixed: Vec<DVec2>,
+    /// Algorithm parameters.
+    pub params: Params,
+}
+
+impl Scene {
+    /// A scene with uniform size, no fixed points and default parameters.
+    pub fn new(geometry: impl Distance + 'static, h0: f64, bbox: BBox) -> Self {
+        Self {
+            geometry: Arc::new(geometry),
+            size: SizeFunction::Uniform,
+            h0,
+            bbox,
+            fixed: Vec::new(),
+            params: Params::default(),
+        }
+    }
+    /// Sets the size function.
+    pub fn with_size(mut self, size: SizeFunction) -> Self {
+        self.size = size;
+        self
+    }
+    /// Sets the fixed points.
+    pub fn with_fixed(mut self, fixed: &[[f64; 2]]) -> Self {
+        self.fixed = fixed.iter().map(|a| DVec2::new(a[0], a[1])).collect();
+        self
+    }
+    /// Sets the parameters.
+    pub fn with_params(mut self, params: Params) -> Self {
+        self.params = params;
+        self
+    }
+    /// Sets h0.
+    pub fn with_h0(mut self, h0: f64) -> Self {
+        self.h0 = h0;
+        self
+    }
+}
+
+/// What one call of [`Mesher::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepEvent {
+    /// Nodes moved (Step 2–4); `tolp` is the largest interior move over h0.
+    Moved {
+        /// Largest interior move / h0.
+        tolp: f64,
+        /// Whether this iteration started with a Delaunay retriangulation.
+        retriangulated: bool,
+    },
+    /// Edges longer than the split threshold got a midpoint each; the next step retriangulates.
+    EdgesSplit {
+        /// How many edges were split.
+        count: usize,
+    },
+    /// The smoothing converged but some triangle had non-positive area: retriangulate, go on.
+    NegativeArea {
+        /// How many triangles.
+        count: usize,
+    },
+    /// The smoothing converged but triangles were below q_min: they were collapsed to their
+    /// centres of mass and the smoothing restarts.
+    QualityFix {
+        /// How many triangles were collapsed.
+        triangles: usize,
+        /// The worst quality found.
+        worst_q: f64,
+    },
+    /// Converged with every triangle at `q >= q_min`: the mesh is final.
+    Converged,
+    /// The iteration limit was reached: the mesh is returned as it is, `converged: false`.
+    IterationLimit,
+}
+
+impl StepEvent {
+    /// Whether the run is over.
+    pub fn is_final(&self) -> bool {
+        matches!(self, StepEvent::Converged | StepEvent::IterationLimit)
+    }
+}
+
+/// The outcome of a whole run.
+#[derive(Clone, Debug)]
+pub struct MeshResult {
+    /// The mesh.
+    pub mesh: Mesh,
+    /// Whether the smoothing converged with every `q >= q_min`.
+    pub converged: bool,
+    /// Counters of the run.
+    pub stats: RunStats,
+}
+
+/// Counters of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunStats {
+    /// Iterations performed.
+    pub iterations: usize,
+    /// Delaunay retriangulations.
+    pub retriangulations: usize,
+    /// Edge-splitting passes.
+    pub splits: usize,
+    /// Quality-fix passes.
+    pub quality_fixes: usize,
+    /// Triangles collapsed by the quality fixes.
+    pub collapsed: usize,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum State {
+    Running,
+    Converged,
+    Limit,
+}
+
+/// The compiled size function.
+enum Size {
+    Uniform,
+    Geometric(GeometricSize),
+    Custom(Arc<dyn SizeField>),
+}
+
+impl Size {
+    #[inline]
+    fn at(&self, p: DVec2) -> f64 {
+        match self {
+            Size::Uniform => 1.0,
+            Size::Geometric(g) => g.size(p),
+            Size::Custom(f) => f.size(p),
+        }
+    }
+}
+
+/// Upper bound on the number of points of the initial grid.
+const MAX_GRID_POINTS: u64 = 60_000_000;
+
+/// The steppable mesh generator.
+pub struct Mesher {
+    scene: Scene,
+    size: Size,
+    geps: f64,
+    deps: f64,
+    /// Node positions; the first `n_fixed` are the fixed points.
+    p: Vec<DVec2>,
+    n_fixed: usize,
+    /// Positions at the last triangulation.
+    p_tri: Vec<DVec2>,
+    t: Vec<[u32; 3]>,
+    bars: Vec<[u32; 2]>,
+    boundary: Vec<u32>,
+    /// Per node: 0 unused, 1 interior, 2 boundary.
+    role: Vec<u8>,
+    frozen: Vec<bool>,
+    force: Vec<DVec2>,
+    need_retri: bool,
+    state: State,
+    stats: RunStats,
+    /// Iteration of the start or of the last split.
+    split_base: usize,
+    last_tolp: f64,
+    last_event: Option<StepEvent>,
+}
+
+impl Mesher {
+    /// Checks the scene and performs Step 0: the hexagonal grid, the rejection method and the
+    /// fixed points. No triangulation yet: the first [`Mesher::step`] does it.
+    pub fn new(scene: Scene) -> Result<Self, MeshError> {
+        let h0 = scene.h0;
+        if !(h0.is_finite() && h0 > 0.0) {
+            return Err(MeshError::BadH0(h0));
+        }
+        let bb = scene.bbox;
+        let corners_ok = bb.min.iter().chain(&bb.max).all(|x| x.is_finite());
+        if !corners_ok || bb.min[0] >= bb.max[0] || bb.min[1] >= bb.max[1] {
+            return Err(MeshError::BadBBox {
+                min: bb.min,
+                max: bb.max,
+            });
+        }
+        scene.params.check()?;
+        let size = bb.size();
+        let nx = (size.x / h0 + 1e-9).floor() as u64 + 1;
+        let ny = (size.y / (h0 * 3f64.sqrt() / 2.0) + 1e-9).floor() as u64 + 1;
+        if nx.saturating_mul(ny) > MAX_GRID_POINTS {
+            return Err(MeshError::TooManyPoints {
+                h0,
+                points: nx.saturating_mul(ny),
+                limit: MAX_GRID_POINTS,
+            });
+        }
+        let geps = 0.001 * h0;
+        let deps = f64::EPSILON.sqrt() * h0;
+        let geometry = scene.geometry.clone();
+        for (index, &f) in scene.fixed.iter().enumerate() {
+            let d = geometry.distance(f);
+            if !f.is_finite() || !(d <= geps) {
+                return Err(MeshError::FixedPointOutside {
+                    index,
+                    x: f.x,
+                    y: f.y,
+                    d,
+                });
+            }
+        }
+        let compiled = match &scene.size {
+            SizeFunction::Uniform => Size::Uniform,
+            SizeFunction::Geometric { alpha } => {
+                if !(alpha.is_finite() && *alpha > 0.0) {
+                    return Err(MeshError::BadParameter {
+                        name: "alpha",
+                        value: *alpha,
+                        why: "must be > 0",
+                    });
+                }
+                Size::Geometric(GeometricSize::new(
+                    geometry.clone(),
+                    bb,
+                    h0,
+                    *alpha,
+                    scene.params.ma_threshold,
+                    &scene.fixed,
+                    scene.params.size_eval,
+                )?)
+            }
+            SizeFunction::Custom(f) => Size::Custom(f.clone()),
+        };
+        // Step 0: the hexagonal grid.
+        let dy = h0 * 3f64.sqrt() / 2.0;
+        let mut grid = Vec::new();
+        for j in 0..ny {
+            let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
+            for i in 0..nx {
+                grid.push(DVec2::new(
+                    bb.min[0] + i as f64 * h0 + shift,
+                    bb.min[1] + j as f64 * dy,
+                ));
+            }
+        }
+        let mut d = Vec::new();
+        geometry.distance_many(&grid, &mut d);
+        if let Some(k) = d.iter().position(|x| x.is_nan()) {
+            return Err(MeshError::BadDistance {
+                value: d[k],
+                x: grid[k].x,
+                y: grid[k].y,
+            });
+        }
+        let inside: Vec<DVec2> = grid
+            .iter()
+            .zip(&d)
+            .filter(|(_, d)| **d < geps)
+            .map(|(p, _)| *p)
+            .collect();
+        if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
+            return Err(MeshError::EmptyDomain { h0 });
+        }
+        let mut r0 = Vec::with_capacity(inside.len());
+        for &p in &inside {
+            let h = compiled.at(p);
+            if !(h.is_finite() && h > 0.0) {
+                return Err(MeshError::BadSize {
+                    value: h,
+                    x: p.x,
+                    y: p.y,
+                });
+            }
+            r0.push(1.0 / (h * h));
+        }
+        let r_max = r0.iter().copied().fold(0.0, f64::max);
+        let mut rng = Pcg64Mcg::seed_from_u64(scene.params.seed);
+        let mut p: Vec<DVec2> = scene.fixed.clone();
+        // De-duplicate the fixed points themselves (within geps), keeping the first.
+        let mut n_fixed = 0;
+        let mut fixed_unique: Vec<DVec2> = Vec::new();
+        for &f in &p {
+            if fixed_unique.iter().all(|&g| (g - f).length() > geps) {
+                fixed_unique.push(f);
+            }
+            n_fixed += 1;
+        }
+        if fixed_unique.len() != n_fixed {
+            return Err(MeshError::BadParameter {
+                name: "fixed points",
+                value: (n_fixed - fixed_unique.len()) as f64,
+                why: "two fixed points coincide (closer than 0.001·h0)",
+            });
+        }
+        p.truncate(n_fixed);
+        for (q, r) in inside.iter().zip(&r0) {
+            let u = uniform(&mut rng);
+            if u < r / r_max && scene.fixed.iter().all(|&f| (f - *q).length() > geps) {
+                p.push(*q);
+            }
+        }
+        let n = p.len();
+        Ok(Self {
+            size: compiled,
+            geps,
+            deps,
+            p_tri: vec![DVec2::splat(f64::INFINITY); n],
+            role: vec![0; n],
+            frozen: vec![false; n],
+            force: vec![DVec2::ZERO; n],
+            p,
+            n_fixed,
+            t: Vec::new(),
+            bars: Vec::new(),
+            boundary: Vec::new(),
+            need_retri: true,
+            state: State::Running,
+            stats: RunStats::default(),
+            split_base: 0,
+            last_tolp: f64::INFINITY,
+            last_event: None,
+            scene,
+        })
+    }
+
+    /// The scene being meshed (with the fixed points and parameters as currently set).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    /// Current node positions (fixed points first). Before the first step: the Step 0 nodes.
+    pub fn points(&self) -> &[DVec2] {
+        &self.p
+    }
+    /// The triangles of the current triangulation (empty before the first step).
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.t
+    }
+    /// The unique edges of the current triangulation.
+    pub fn edges(&self) -> &[[u32; 2]] {
+        &self.bars
+    }
+    /// The boundary nodes of the current triangulation.
+    pub fn boundary_nodes(&self) -> &[u32] {
+        &self.boundary
+    }
+    /// Number of fixed points (the first nodes).
+    pub fn n_fixed(&self) -> usize {
+        self.n_fixed
+    }
+    /// Iterations performed so far.
+    pub fn iteration(&self) -> usize {
+        self.stats.iterations
+    }
+    /// Counters of the run so far.
+    pub fn stats(&self) -> &RunStats {
+        &self.stats
+    }
+    /// Whether the run converged.
+    pub fn converged(&self) -> bool {
+        self.state == State::Converged
+    }
+    /// Whether the run is over (converged or at the iteration limit).
+    pub fn finished(&self) -> bool {
+        self.state != State::Running
+    }
+    /// The tolp of the last move.
+    pub fn last_tolp(&self) -> f64 {
+        self.last_tolp
+    }
+    /// The event of the last step.
+    pub fn last_event(&self) -> Option<StepEvent> {
+        self.last_event
+    }
+    /// The approximate medial axis (empty unless the size function is geometry-based).
+    pub fn medial_axis(&self) -> &[DVec2] {
+        match &self.size {
+            Size::Geometric(g) => g.medial_axis(),
+            _ => &[],
+        }
+    }
+    /// The size function at `p`.
+    pub fn size_at(&self, p: DVec2) -> f64 {
+        self.size.at(p)
+    }
+    /// The quality of every current triangle.
+    pub fn qualities(&self) -> Vec<f64> {
+        self.t
+            .iter()
+            .map(|t| {
+                triangle_quality(
+                    self.p[t[0] as usize],
+                    self.p[t[1] as usize],
+                    self.p[t[2] as usize],
+                )
+            })
+            .collect()
+    }
+
+    /// Changes α of the geometry-based size function; a no-op error for other size functions.
+    pub fn set_alpha(&mut self, alpha: f64) -> Result<(), MeshError> {
+        if !(alpha.is_finite() && alpha > 0.0) {
+            return Err(MeshError::BadParameter {
+                name: "alpha",
+                value: alpha,
+                why: "must be > 0",
+            });
+        }
+        match &mut self.size {
+            Size::Geometric(g) => {
+                g.set_alpha(alpha);
+                self.scene.size = SizeFunction::Geometric { alpha };
+                self.reopen();
+                Ok(())
+            }
+            _ => Err(MeshError::BadParameter {
+                name: "alpha",
+                value: alpha,
+                why: "the size function is not geometry-based",
+            }),
+        }
+    }
+
+    /// Changes q_min; a converged run re-checks its quality at the next step.
+    pub fn set_q_min(&mut self, q_min: f64) -> Result<(), MeshError> {
+        let mut params = self.scene.params.clone();
+        params.q_min = q_min;
+        params.check()?;
+        self.scene.params = params;
+        self.reopen();
+        Ok(())
+    }
+
+    /// Changes the force law.
+    pub fn set_force(&mut self, force: ForceLaw) {
+        self.scene.params.force = force;
+        self.reopen();
+    }
+
+    /// Changes the iteration limit.
+    pub fn set_iter_max(&mut self, iter_max: usize) {
+        self.scene.params.iter_max = iter_max;
+        if self.state == State::Limit && self.stats.iterations < iter_max {
+            self.state = State::Running;
+        }
+    }
+
+    fn check_inside(&self, index: usize, p: DVec2) -> Result<(), MeshError> {
+        let d = self.scene.geometry.distance(p);
+        if !p.is_finite() || !(d <= self.geps) {
+            return Err(MeshError::FixedPointOutside {
+                index,
+                x: p.x,
+                y: p.y,
+                d,
+            });
+        }
+        if let Some(j) = self.p[..self.n_fixed]
+            .iter()
+            .enumerate()
+            .position(|(j, &q)| j != index && (q - p).length() <= self.geps)
+        {
+            return Err(MeshError::BadParameter {
+                name: "fixed point",
+                value: j as f64,
+                why: "coincides with another fixed point",
+            });
+        }
+        Ok(())
+    }
+
+    /// Moves fixed point `index` to `p`; refused if `p` lies outside the domain.
+    pub fn move_fixed_point(&mut self, index: usize, p: DVec2) -> Result<(), MeshError> {
+        if index >= self.n_fixed {
+            return Err(MeshError::NoSuchFixedPoint {
+                index,
+                count: self.n_fixed,
+            });
+        }
+        self.check_inside(index, p)?;
+        self.p[index] = p;
+        self.scene.fixed[index] = p;
+        // Free nodes that the point ran over are removed so that no two nodes coincide.
+        let geps = self.geps;
+        let victims: Vec<usize> = (self.n_fixed..self.p.len())
+            .filter(|&i| (self.p[i] - p).length() <= geps)
+            .collect();
+        if !victims.is_empty() {
+            self.remove_nodes(&victims);
+        }
+        self.need_retri = true;
+        self.reopen();
+        Ok(())
+    }
+
+    /// Adds a fixed point at `p` (it becomes fixed point number `n_fixed`); returns its index.
+    pub fn add_fixed_point(&mut self, p: DVec2) -> Result<usize, MeshError> {
+        self.check_inside(usize::MAX, p)?;
+        let idx = self.n_fixed;
+        // Remove free nodes too close to it, then insert at `idx` and shift the others.
+        let geps = self.geps;
+        let victims: Vec<usize> = (self.n_fixed..self.p.len())
+            .filter(|&i| (self.p[i] - p).length() <= geps)
+            .collect();
+        if !victims.is_empty() {
+            self.remove_nodes(&victims);
+        }
+        let n = self.p.len();
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        order.insert(idx, u32::MAX);
+        self.apply_order(&order, Some(p));
+        self.n_fixed += 1;
+        self.scene.fixed.push(p);
+        self.need_retri = true;
+        self.reopen();
+        Ok(idx)
+    }
+
+    /// Removes fixed point `index`: its node stays as a free node.
+    pub fn remove_fixed_point(&mut self, index: usize) -> Result<(), MeshError> {
+        if index >= self.n_fixed {
+            return Err(MeshError::NoSuchFixedPoint {
+                index,
+                count: self.n_fixed,
+            });
+        }
+        let n = self.p.len();
+        let mut order: Vec<u32> = (0..n as u32).filter(|&i| i as usize != index).collect();
+        order.insert(self.n_fixed - 1, index as u32);
+        self.apply_order(&order, None);
+        self.n_fixed -= 1;
+        self.scene.fixed.remove(index);
+        self.need_retri = true;
+        self.reopen();
+        Ok(())
+    }
+
+    /// The index of the fixed point nearest to `p` within `radius`, if any.
+    pub fn fixed_point_near(&self, p: DVec2, radius: f64) -> Option<usize> {
+        (0..self.n_fixed)
+            .map(|i| (i, (self.p[i] - p).length()))
+            .filter(|&(_, d)| d <= radius)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    }
+
+    fn reopen(&mut self) {
+        if self.state == State::Converged
+            || (self.state == State::Limit && self.stats.iterations < self.scene.params.iter_max)
+        {
+            self.state = State::Running;
+        }
+        self.frozen.iter_mut().for_each(|f| *f = false);
+        self.split_base = self.stats.iterations;
+    }
+
+    /// Reorders nodes: new node `k` is old node `order[k]`, or `new_point` where `u32::MAX`.
+    /// Triangles and bars are remapped (those touching a dropped node are dropped).
+    fn apply_order(&mut self, order: &[u32], new_point: Option<DVec2>) {
+        let old_n = self.p.len();
+        let mut map = vec![u32::MAX; old_n];
+        for (k, &o) in order.iter().enumerate() {
+            if o != u32::MAX {
+                map[o as usize] = k as u32;
+            }
+        }
+        let pick = |v: &Vec<DVec2>, fill: DVec2| {
+            order
+                .iter()
+                .map(|&o| if o == u32::MAX { fill } else { v[o as usize] })
+                .collect()
+        };
+        let np = new_point.unwrap_or(DVec2::ZERO);
+        self.p = pick(&self.p, np);
+        self.p_tri = pick(&self.p_tri, DVec2::splat(f64::INFINITY));
+        self.force = vec![DVec2::ZERO; order.len()];
+        self.frozen = vec![false; order.len()];
+        self.role = order
+            .iter()
+            .map(|&o| {
+                if o == u32::MAX {
+                    0
+                } else {
+                    self.role[o as usize]
+                }
+            })
+            .collect();
+        self.t = self
+            .t
+            .iter()
+            .filter_map(|t| {
+                let m = [map[t[0] as usize], map[t[1] as usize], map[t[2] as usize]];
+                (!m.contains(&u32::MAX)).then_some(m)
+            })
+            .collect();
+        self.bars = self
+            .bars
+            .iter()
+            .filter_map(|b| {
+                let m = [map[b[0] as usize], map[b[1] as usize]];
+                (!m.contains(&u32::MAX)).then_some(m)
+            })
+            .collect();
+        self.boundary = self
+            .boundary
+            .iter()
+            .filter_map(|&b| (map[b as usize] != u32::MAX).then_some(map[b as usize]))
+            .collect();
+    }
+
+    fn remove_nodes(&mut self, victims: &[usize]) {
+        let mut dead = vec![false; self.p.len()];
+        for &v in victims {
+            dead[v] = true;
+        }
+        let order: Vec<u32> = (0..self.p.len() as u32)
+            .filter(|&i| !dead[i as usize])
+            .collect();
+        self.apply_order(&order, None);
+    }
+
+    /// Performs one iteration of Algorithm 1 and says what happened. After the run is over it
+    /// returns the final event again without doing anything.
+    pub fn step(&mut self) -> Result<StepEvent, MeshError> {
+        let event = self.step_inner()?;
+        self.last_event = Some(event);
+        Ok(event)
+    }
+
+    fn step_inner(&mut self) -> Result<StepEvent, MeshError> {
+        match self.state {
+            State::Converged => return Ok(StepEvent::Converged),
+            State::Limit => return Ok(StepEvent::IterationLimit),
+            State::Running => {}
+        }
+        if self.stats.iterations >= self.scene.params.iter_max {
+            self.state = State::Limit;
+            if self.t.is_empty() {
+                self.retriangulate()?;
+            }
+            return Ok(StepEvent::IterationLimit);
+        }
+        self.stats.iterations += 1;
+        let h0 = self.scene.h0;
+        let retriangulated = self.need_retri;
+        if self.need_retri {
+            self.retriangulate()?;
+        }
+        let params = self.scene.params.clone();
+        let n = self.p.len();
+
+        // Step 2: bar lengths and forces.
+        let mut sum_l2 = 0.0;
+        let mut sum_h2 = 0.0;
+        let mut lengths = Vec::with_capacity(self.bars.len());
+        for b in &self.bars {
+            let (pa, pb) = (self.p[b[0] as usize], self.p[b[1] as usize]);
+            let l = (pa - pb).length();
+            let h = self.size.at((pa + pb) * 0.5);
+            sum_l2 += l * l;
+            sum_h2 += h * h;
+            lengths.push((l, h));
+        }
+        let scale = params.fscale * (sum_l2 / sum_h2).sqrt();
+        // Edge splitting after N iterations since the start (or the last split).
+        if self.stats.iterations > self.split_base + n {
+            let long: Vec<usize> = (0..self.bars.len())
+                .filter(|&i| lengths[i].0 / (lengths[i].1 * scale) > params.split_threshold)
+                .collect();
+            if !long.is_empty() {
+                for &i in &long {
+                    let b = self.bars[i];
+                    let m = (self.p[b[0] as usize] + self.p[b[1] as usize]) * 0.5;
+                    self.p.push(m);
+                    self.p_tri.push(DVec2::splat(f64::INFINITY));
+                    self.role.push(0);
+                    self.frozen.push(false);
+                    self.force.push(DVec2::ZERO);
+                }
+                self.split_base = self.stats.iterations;
+                self.stats.splits += 1;
+                self.need_retri = true;
+                return Ok(StepEvent::EdgesSplit { count: long.len() });
+            }
+        }
+        self.force.iter_mut().for_each(|f| *f = DVec2::ZERO);
+        for (b, &(l, h)) in self.bars.iter().zip(&lengths) {
+            let ln = l / (h * scale);
+            let f = match params.force {
+                ForceLaw::BossenHeckbert => {
+                    let l4 = ln * ln * ln * ln;
+                    (1.0 - l4) * (-l4).exp() / ln
+                }
+                ForceLaw::PerssonStrang => (1.0 - ln).max(0.0) / ln,
+            };
+            let v = (self.p[b[0] as usize] - self.p[b[1] as usize]) * f;
+            self.force[b[0] as usize] += v;
+            self.force[b[1] as usize] -= v;
+        }
+        for f in &mut self.force[..self.n_fixed] {
+            *f = DVec2::ZERO;
+        }
+        let freeze = self.stats.iterations as f64 > params.freeze_after * n as f64;
+        let vmin = params.dt * params.epsp * h0;
+        for i in self.n_fixed..n {
+            if self.frozen[i] {
+                self.force[i] = DVec2::ZERO;
+                continue;
+            }
+            let dp = self.force[i] * params.dt;
+            if freeze && self.role[i] != 0 && dp.length() < vmin {
+                self.frozen[i] = true;
+            }
+            self.p[i] += dp;
+        }
+
+        // Step 3: project boundary nodes onto the boundary.
+        let tol = 1000.0 * self.deps;
+        for k in 0..self.boundary.len() {
+            let i = self.boundary[k] as usize;
+            if i >= self.n_fixed {
+                self.p[i] = self.project(self.p[i], tol, 10);
+            }
+        }
+
+        // Step 4: termination and retriangulation criteria.
+        let mut tolp: f64 = 0.0;
+        for i in self.n_fixed..n {
+            if self.role[i] == 1 {
+                tolp = tolp.max((self.force[i] * params.dt).length() / h0);
+            }
+        }
+        self.last_tolp = tolp;
+        let mut tolr: f64 = 0.0;
+        for (a, b) in self.p.iter().zip(&self.p_tri) {
+            tolr = tolr.max((*a - *b).length_squared());
+        }
+        if tolr.sqrt() / h0 > params.epsr {
+            self.need_retri = true;
+        }
+        if tolp >= params.epsp {
+            return Ok(StepEvent::Moved {
+                tolp,
+                retriangulated,
+            });
+        }
+
+        // Step 5: quality check.
+        let mut negative = 0;
+        let mut bad: Vec<(f64, usize)> = Vec::new();
+        for (k, t) in self.t.iter().enumerate() {
+            let (a, b, c) = (
+                self.p[t[0] as usize],
+                self.p[t[1] as usize],
+                self.p[t[2] as usize],
+            );
+            if signed_area(a, b, c) <= 0.0 {
+                negative += 1;
+            } else {
+                let q = triangle_quality(a, b, c);
+                if q < params.q_min {
+                    bad.push((q, k));
+                }
+            }
+        }
+        if negative > 0 {
+            self.need_retri = true;
+            return Ok(StepEvent::NegativeArea { count: negative });
+        }
+        if bad.is_empty() {
+            if retriangulated || self.t.is_empty() {
+                // Converged on a fresh triangulation: final.
+            }
+            self.state = State::Converged;
+            return Ok(StepEvent::Converged);
+        }
+        bad.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let worst_q = bad[0].0;
+        let mut taken = vec![false; n];
+        let mut dead = Vec::new();
+        let mut added = Vec::new();
+        let mut collapsed = 0;
+        for &(_, k) in &bad {
+            let t = self.t[k];
+            if t.iter().any(|&v| taken[v as usize]) {
+                continue;
+            }
+            let free: Vec<u32> = t
+                .iter()
+                .copied()
+                .filter(|&v| v as usize >= self.n_fixed)
+                .collect();
+            if free.is_empty() {
+                continue;
+            }
+            for &v in &t {
+                taken[v as usize] = true;
+            }
+            let c = (self.p[t[0] as usize] + self.p[t[1] as usize] + self.p[t[2] as usize]) / 3.0;
+            dead.extend(free.iter().map(|&v| v as usize));
+            added.push(c);
+            collapsed += 1;
+            if params.quality_fix == QualityFix::Worst {
+                break;
+            }
+        }
+        if collapsed == 0 {
+            // Every bad triangle has only fixed corners: nothing can be done; accept.
+            self.state = State::Converged;
+            return Ok(StepEvent::Converged);
+        }
+        self.remove_nodes(&dead);
+        for c in added {
+            self.p.push(c);
+            self.p_tri.push(DVec2::splat(f64::INFINITY));
+            self.role.push(0);
+            self.frozen.push(false);
+            self.force.push(DVec2::ZERO);
+        }
+        self.stats.quality_fixes += 1;
+        self.stats.collapsed += collapsed;
+        self.need_retri = true;
+        Ok(StepEvent::QualityFix {
+            triangles: collapsed,
+            worst_q,
+        })
+    }
+
+    /// Newton-like projection `p <- p - d ∇d` (forward differences with step deps) until
+    /// `|d| < tol` or `max_iter` iterations.
+    fn project(&self, mut p: DVec2, tol: f64, max_iter: usize) -> DVec2 {
+        let g = &*self.scene.geometry;
+        let h = self.deps;
+        let mut d = g.distance(p);
+        let mut it = 0;
+        while d.abs() > tol && it < max_iter {
+            let gx = (g.distance(p + DVec2::new(h, 0.0)) - d) / h;
+            let gy = (g.distance(p + DVec2::new(0.0, h)) - d) / h;
+            let q = p - DVec2::new(gx, gy) * d;
+            if !q.is_finite() {
+                break;
+            }
+            p = q;
+            d = g.distance(p);
+            it += 1;
+        }
+        p
+    }
+
+    /// Step 1: Delaunay, drop triangles whose centroid is outside, orient, edges, boundary.
+    fn retriangulate(&mut self) -> Result<(), MeshError> {
+        let g = self.scene.geometry.clone();
+        let tol = 1000.0 * self.deps;
+        // Nodes that drifted outside without being boundary nodes are brought back first.
+        for i in self.n_fixed..self.p.len() {
+            if g.distance(self.p[i]) > self.geps {
+                self.p[i] = self.project(self.p[i], tol, 10);
+            }
+        }
+        self.dedup_free_nodes();
+        let tris = match delaunay(&self.p) {
+            Ok(t) => t,
+            Err(_) => {
+                self.dedup_free_nodes_exact();
+                delaunay(&self.p)?
+            }
+        };
+        let geps = self.geps;
+        let p = &self.p;
+        self.t = tris
+            .into_iter()
+            .filter_map(|t| {
+                let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
+                if g.distance((a + b + c) / 3.0) >= -geps {
+                    return None;
+                }
+                Some(if signed_area(a, b, c) < 0.0 {
+                    [t[0], t[2], t[1]]
+                } else {
+                    t
+                })
+            })
+            .collect();
+        if self.t.is_empty() {
+            return Err(MeshError::NoTriangles { h0: self.scene.h0 });
+        }
+        self.build_bars();
+        self.p_tri.clone_from(&self.p);
+        self.need_retri = false;
+        self.stats.retriangulations += 1;
+        Ok(())
+    }
+
+    /// Removes free nodes that coincide exactly with an earlier node.
+    fn dedup_free_nodes_exact(&mut self) {
+        let mut idx: Vec<u32> = (0..self.p.len() as u32).collect();
+        let p = &self.p;
+        idx.sort_by(|&a, &b| {
+            p[a as usize]
+                .x
+                .total_cmp(&p[b as usize].x)
+                .then(p[a as usize].y.total_cmp(&p[b as usize].y))
+                .then(a.cmp(&b))
+        });
+        let mut dead = Vec::new();
+        for w in idx.windows(2) {
+            if p[w[0] as usize] == p[w[1] as usize] {
+                let v = w[0].max(w[1]) as usize;
+                if v >= self.n_fixed {
+                    dead.push(v);
+                }
+            }
+        }
+        if !dead.is_empty() {
+            self.remove_nodes(&dead);
+        }
+    }
+
+    /// Removes free nodes within geps of a fixed point (they can only make slivers).
+    fn dedup_free_nodes(&mut self) {
+        if self.n_fixed == 0 {
+            return;
+        }
+        let geps = self.geps;
+        let dead: Vec<usize> = (self.n_fixed..self.p.len())
+            .filter(|&i| {
+                self.p[..self.n_fixed]
+                    .iter()
+                    .any(|&f| (f - self.p[i]).length() <= geps)
+            })
+            .collect();
+        if !dead.is_empty() {
+            self.remove_nodes(&dead);
+        }
+    }
+
+    fn build_bars(&mut self) {
+        let mut keys: Vec<u64> = Vec::with_capacity(3 * self.t.len());
+        for t in &self.t {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                keys.push((u64::from(a.min(b)) << 32) | u64::from(a.max(b)));
+            }
+        }
+        keys.sort_unstable();
+        self.bars.clear();
+        let n = self.p.len();
+        self.role.clear();
+        self.role.resize(n, 0);
+        let mut boundary = Vec::new();
+        let mut i = 0;
+        while i < keys.len() {
+            let mut j = i + 1;
+            while j < keys.len() && keys[j] == keys[i] {
+                j += 1;
+            }
+            let (a, b) = ((keys[i] >> 32) as u32, keys[i] as u32);
+            self.bars.push([a, b]);
+            if j - i == 1 {
+                boundary.push(a);
+                boundary.push(b);
+            }
+            i = j;
+        }
+        for t in &self.t {
+            for &v in t {
+                self.role[v as usize] = 1;
+            }
+        }
+        boundary.sort_unstable();
+        boundary.dedup();
+        for &b in &boundary {
+            self.role[b as usize] = 2;
+        }
+        self.boundary = boundary;
+    }
+
+    /// Steps until the run is over and returns the mesh.
+    pub fn run(&mut self) -> Result<MeshResult, MeshError> {
+        while !self.step()?.is_final() {}
+        self.result()
+    }
+
+    /// Builds the mesh from the current state: boundary nodes projected to a tight tolerance,
+    /// unused nodes dropped, topology and boundary tags computed.
+    pub fn mesh(&self) -> Result<Mesh, MeshError> {
+        if self.t.is_empty() {
+            return Err(MeshError::NoTriangles { h0: self.scene.h0 });
+        }
+        let n = self.p.len();
+        let mut used = vec![false; n];
+        for t in &self.t {
+            for &v in t {
+                used[v as usize] = true;
+            }
+        }
+        // Keep the fixed points first and in order.
+        let mut map = vec![u32::MAX; n];
+        let mut points = Vec::with_capacity(n);
+        for i in 0..n {
+            if used[i] || i < self.n_fixed {
+                map[i] = points.len() as u32;
+                points.push(self.p[i]);
+            }
+        }
+        let triangles: Vec<[u32; 3]> = self
+            .t
+            .iter()
+            .map(|t| [map[t[0] as usize], map[t[1] as usize], map[t[2] as usize]])
+            .collect();
+        let mut mesh = Mesh::from_triangles(points, triangles, self.n_fixed);
+        // Final tight projection of the boundary nodes (fixed points never move).
+        let scale = self.scene.bbox.diameter();
+        let tol = 1e-13 * scale;
+        for k in 0..mesh.boundary_nodes.len() {
+            let v = mesh.boundary_nodes[k] as usize;
+            if v >= self.n_fixed {
+                mesh.points[v] = self.project(mesh.points[v], tol, 60);
+            }
+        }
+        mesh.assign_tags(&*self.scene.geometry);
+        Ok(mesh)
+    }
+
+    /// The mesh and the counters of the run so far.
+    pub fn result(&self) -> Result<MeshResult, MeshError> {
+        Ok(MeshResult {
+            mesh: self.mesh()?,
+            converged: self.converged(),
+            stats: self.stats.clone(),
+        })
+    }
+}
+
+/// A uniform number in `[0, 1)` from the top 53 bits of a 64-bit draw (portable).
+fn uniform(rng: &mut Pcg64Mcg) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Meshes a scene: [`Mesher::new`] then [`Mesher::run`].
+pub fn generate(scene: Scene) -> Result<MeshResult, MeshError> {
+    Mesher::new(scene)?.run()
+}

@@ -1,0 +1,299 @@
+//! Element size functions `h(p)`: uniform, any closure, and the geometry-based function of
+//! Section 7 built on an approximate medial axis.
+//!
+//! The geometry-based function is computed once, when the mesher starts, as a fixed field:
+//! `h(x) = α + |d(x)| / max|d| + d_MA(x) / max d_MA`, both maxima taken over the grid points
+//! inside the domain (the original normalises over whatever points it is evaluated at, so its
+//! field drifts from one iteration to the next).
+
+use std::sync::Arc;
+
+use glam::DVec2;
+
+use crate::error::MeshError;
+use crate::geometry::{BBox, Distance};
+use crate::kdtree::KdTree;
+
+/// A size function: relative desired edge length at a point (positive, finite).
+pub trait SizeField: Send + Sync {
+    /// The relative size at `p`.
+    fn size(&self, p: DVec2) -> f64;
+}
+
+/// A closure `Fn(DVec2) -> f64` as a size function.
+pub struct FnSize<F>(pub F);
+
+impl<F: Fn(DVec2) -> f64 + Send + Sync> SizeField for FnSize<F> {
+    fn size(&self, p: DVec2) -> f64 {
+        (self.0)(p)
+    }
+}
+
+/// How the geometry-based size function is evaluated at the mesh's edge midpoints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum SizeEval {
+    /// Bilinear interpolation of the field sampled on the `h0/2` grid (nanoseconds a point).
+    #[default]
+    Grid,
+    /// Exact evaluation: `d(x)` and a k-d tree nearest medial-axis point search at every query.
+    KdTree,
+}
+
+/// Which size function a scene uses.
+#[derive(Clone)]
+pub enum SizeFunction {
+    /// `h = 1` everywhere.
+    Uniform,
+    /// The geometry-based function (7.1).
+    Geometric {
+        /// α > 0: the ratio of edge lengths between thick and thin regions grows as α shrinks.
+        alpha: f64,
+    },
+    /// Any size field.
+    Custom(Arc<dyn SizeField>),
+}
+
+impl std::fmt::Debug for SizeFunction {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SizeFunction::Uniform => write!(f, "Uniform"),
+            SizeFunction::Geometric { alpha } => write!(f, "Geometric {{ alpha: {alpha} }}"),
+            SizeFunction::Custom(_) => write!(f, "Custom(..)"),
+        }
+    }
+}
+
+impl SizeFunction {
+    /// A closure as a custom size function.
+    pub fn from_fn<F: Fn(DVec2) -> f64 + Send + Sync + 'static>(f: F) -> Self {
+        SizeFunction::Custom(Arc::new(FnSize(f)))
+    }
+}
+
+/// The geometry-based size function of Section 7, compiled for one geometry, bbox and h0.
+pub struct GeometricSize {
+    /// α of (7.1).
+    alpha: f64,
+    /// Grid origin, spacing and dimensions.
+    origin: DVec2,
+    spacing: f64,
+    nx: usize,
+    ny: usize,
+    /// `|d|/max|d| + d_MA/max d_MA` at each grid point (row-major, x fastest).
+    base: Vec<f64>,
+    /// The approximate medial axis points.
+    medial_axis: Vec<DVec2>,
+    tree: KdTree,
+    geometry: Arc<dyn Distance>,
+    d_max: f64,
+    dma_max: f64,
+    eval: SizeEval,
+}
+
+impl GeometricSize {
+    /// Builds the field: grid of spacing `h0/2` over `bbox`, `∇d` by central differences
+    /// (one-sided at the border, like MATLAB's `gradient`), medial axis points where
+    /// `|∇d| < threshold` and `d <= 0`, plus the fixed points.
+    pub fn new(
+        geometry: Arc<dyn Distance>,
+        bbox: BBox,
+        h0: f64,
+        alpha: f64,
+        threshold: f64,
+        fixed: &[DVec2],
+        eval: SizeEval,
+    ) -> Result<Self, MeshError> {
+        let spacing = h0 / 2.0;
+        let size = bbox.size();
+        let nx = (size.x / spacing + 1e-9).floor() as usize + 1;
+        let ny = (size.y / spacing + 1e-9).floor() as usize + 1;
+        let origin = DVec2::new(bbox.min[0], bbox.min[1]);
+        let mut pts = Vec::with_capacity(nx * ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                pts.push(origin + DVec2::new(i as f64, j as f64) * spacing);
+            }
+        }
+        let mut d = Vec::new();
+        geometry.distance_many(&pts, &mut d);
+        if let Some(k) = d.iter().position(|x| !x.is_finite()) {
+            return Err(MeshError::BadDistance {
+                value: d[k],
+                x: pts[k].x,
+                y: pts[k].y,
+            });
+        }
+        let idx = |i: usize, j: usize| j * nx + i;
+        let mut medial_axis = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                let k = idx(i, j);
+                if d[k] > 0.0 {
+                    continue;
+                }
+                let gx = if nx < 2 {
+                    0.0
+                } else if i == 0 {
+                    (d[idx(1, j)] - d[k]) / spacing
+                } else if i == nx - 1 {
+                    (d[k] - d[idx(i - 1, j)]) / spacing
+                } else {
+                    (d[idx(i + 1, j)] - d[idx(i - 1, j)]) / (2.0 * spacing)
+                };
+                let gy = if ny < 2 {
+                    0.0
+                } else if j == 0 {
+                    (d[idx(i, 1)] - d[k]) / spacing
+                } else if j == ny - 1 {
+                    (d[k] - d[idx(i, j - 1)]) / spacing
+                } else {
+                    (d[idx(i, j + 1)] - d[idx(i, j - 1)]) / (2.0 * spacing)
+                };
+                if gx.hypot(gy) < threshold {
+                    medial_axis.push(pts[k]);
+                }
+            }
+        }
+        medial_axis.extend_from_slice(fixed);
+        let tree = KdTree::new(&medial_axis);
+        let mut d_max = 0.0f64;
+        let mut dma_max = 0.0f64;
+        let mut dma = vec![0.0; pts.len()];
+        for (k, &p) in pts.iter().enumerate() {
+            dma[k] = tree.nearest(p).map_or(0.0, |(_, dist2)| dist2.sqrt());
+            if d[k] <= 0.0 {
+                d_max = d_max.max(d[k].abs());
+                dma_max = dma_max.max(dma[k]);
+            }
+        }
+        let d_max = if d_max > 0.0 { d_max } else { 1.0 };
+        let dma_max = if dma_max > 0.0 { dma_max } else { 1.0 };
+        let base = d
+            .iter()
+            .zip(&dma)
+            .map(|(&dk, &m)| dk.abs() / d_max + m / dma_max)
+            .collect();
+        Ok(Self {
+            alpha,
+            origin,
+            spacing,
+            nx,
+            ny,
+            base,
+            medial_axis,
+            tree,
+            geometry,
+            d_max,
+            dma_max,
+            eval,
+        })
+    }
+
+    /// The approximate medial axis points (grid points, then the fixed points).
+    pub fn medial_axis(&self) -> &[DVec2] {
+        &self.medial_axis
+    }
+
+    /// α of (7.1).
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    /// Changes α; the field changes at once (no recomputation needed).
+    pub fn set_alpha(&mut self, alpha: f64) {
+        self.alpha = alpha;
+    }
+
+    fn grid_base(&self, p: DVec2) -> f64 {
+        let q = (p - self.origin) / self.spacing;
+        let fx = q.x.clamp(0.0, (self.nx - 1) as f64);
+        let fy = q.y.clamp(0.0, (self.ny - 1) as f64);
+        let i = (fx as usize).min(self.nx.saturating_sub(2));
+        let j = (fy as usize).min(self.ny.saturating_sub(2));
+        let (tx, ty) = (fx - i as f64, fy - j as f64);
+        let at =
+            |i: usize, j: usize| self.base[(j.min(self.ny - 1)) * self.nx + i.min(self.nx - 1)];
+        let b0 = at(i, j) * (1.0 - tx) + at(i + 1, j) * tx;
+        let b1 = at(i, j + 1) * (1.0 - tx) + at(i + 1, j + 1) * tx;
+        b0 * (1.0 - ty) + b1 * ty
+    }
+
+    fn exact_base(&self, p: DVec2) -> f64 {
+        let d = self.geometry.distance(p).abs();
+        let m = self.tree.nearest(p).map_or(0.0, |(_, d2)| d2.sqrt());
+        d / self.d_max + m / self.dma_max
+    }
+}
+
+impl SizeField for GeometricSize {
+    fn size(&self, p: DVec2) -> f64 {
+        self.alpha
+            + match self.eval {
+                SizeEval::Grid => self.grid_base(p),
+                SizeEval::KdTree => self.exact_base(p),
+            }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Shape;
+
+    #[test]
+    fn medial_axis_of_a_disc_is_near_its_centre() {
+        let g: Arc<dyn Distance> = Arc::new(Shape::circle([0.0, 0.0], 1.0));
+        let s = GeometricSize::new(
+            g,
+            BBox::new([-1.0, -1.0], [1.0, 1.0]),
+            0.1,
+            0.4,
+            0.99,
+            &[],
+            SizeEval::Grid,
+        )
+        .unwrap();
+        assert!(!s.medial_axis().is_empty());
+        // Central differences blur the cone's apex over a few grid spacings (0.05 here).
+        assert!(
+            s.medial_axis().iter().all(|p| p.length() < 0.25),
+            "{:?}",
+            s.medial_axis()
+        );
+        let g: Arc<dyn Distance> = Arc::new(Shape::circle([0.0, 0.0], 1.0));
+        let strict = GeometricSize::new(
+            g,
+            BBox::new([-1.0, -1.0], [1.0, 1.0]),
+            0.1,
+            0.4,
+            0.9,
+            &[],
+            SizeEval::Grid,
+        )
+        .unwrap();
+        assert!(strict.medial_axis().len() < s.medial_axis().len());
+        assert!(strict.medial_axis().iter().all(|p| p.length() < 0.15));
+        // At the centre |d| = max|d| and d_MA = 0; at the boundary d = 0 and d_MA ~ max d_MA:
+        // both give h ~ alpha + 1; in between h is smaller.
+        assert!((s.size(DVec2::ZERO) - 1.4).abs() < 0.05);
+        assert!((s.size(DVec2::new(0.999, 0.0)) - 1.4).abs() < 0.05);
+        assert!(s.size(DVec2::new(0.5, 0.0)) < 1.35);
+    }
+
+    #[test]
+    fn grid_and_kd_tree_agree() {
+        let g: Arc<dyn Distance> = Arc::new(Shape::rectangle(-1.0, 1.0, -0.5, 0.5));
+        let bb = BBox::new([-1.0, -0.5], [1.0, 0.5]);
+        let a = GeometricSize::new(g.clone(), bb, 0.05, 0.3, 0.99, &[], SizeEval::Grid).unwrap();
+        let b = GeometricSize::new(g, bb, 0.05, 0.3, 0.99, &[], SizeEval::KdTree).unwrap();
+        for i in 0..50 {
+            let p = DVec2::new(-0.95 + 0.038 * i as f64, 0.3 * (i as f64 * 0.7).sin());
+            assert!(
+                (a.size(p) - b.size(p)).abs() < 0.06,
+                "{p:?}: {} vs {}",
+                a.size(p),
+                b.size(p)
+            );
+        }
+    }
+}
