@@ -22,7 +22,7 @@ fn main() {
             r.stats.iterations,
             r.stats.retriangulations,
             r.stats.quality_fixes,
-            r.stats.collapsed,
+            r.stats.repaired,
             r.converged,
             q.q_min,
             q.q_mean,

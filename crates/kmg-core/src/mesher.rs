@@ -32,11 +32,14 @@ pub enum ForceLaw {
 /// What the quality check (Step 5) does with triangles below `q_min`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum QualityFix {
-    /// Collapse every bad triangle that shares no node with a worse one, at once.
+    /// Repair every bad triangle that shares no node with a worse one, at once: a flat
+    /// triangle whose wide-angled free corner faces a boundary edge has that corner moved onto
+    /// the boundary (it splits the boundary edge); any other bad triangle is collapsed to its
+    /// centre of mass.
     #[default]
-    All,
-    /// Collapse only the worst triangle, as the original code does.
-    Worst,
+    Repair,
+    /// The original code: collapse only the worst triangle to its centre of mass.
+    Original,
 }
 
 /// The parameters of Algorithm 1, with the original `kmg2d.m` defaults.
@@ -71,6 +74,22 @@ pub struct Params {
     pub size_eval: SizeEval,
     /// Project boundary midpoints of 6-node meshes onto the curved boundary (false).
     pub curved_midpoints: bool,
+    /// Retriangulations between full Delaunay rebuilds: the others restore the Delaunay
+    /// property by edge flips on the current triangulation (much cheaper; 1 = always rebuild,
+    /// as the original code does). A rebuild also happens whenever a triangle is inverted or
+    /// the node set changed.
+    pub rebuild_every: usize,
+    /// Flip passes happen when a node moved more than `flip_fraction · epsr · h0` since the
+    /// last retriangulation (1: the original schedule; smaller values flip more often, which
+    /// keeps triangles from inverting but was measured slower on the paper's cases).
+    pub flip_fraction: f64,
+    /// A multilevel start instead of Step 0's random nodes: mesh at `2·h0` (recursively,
+    /// this many levels), then start from its nodes plus its edge midpoints. 0 (the default)
+    /// is the paper's Step 0.
+    pub coarse_levels: usize,
+    /// Spread the per-edge and per-node work over threads with rayon. The result is identical
+    /// to the sequential one, bit for bit.
+    pub parallel: bool,
 }
 
 impl Default for Params {
@@ -85,11 +104,15 @@ impl Default for Params {
             q_min: 0.5,
             split_threshold: 1.5,
             force: ForceLaw::BossenHeckbert,
-            quality_fix: QualityFix::All,
+            quality_fix: QualityFix::Repair,
             seed: 0,
             ma_threshold: 0.99,
             size_eval: SizeEval::Grid,
             curved_midpoints: false,
+            rebuild_every: 16,
+            flip_fraction: 1.0,
+            coarse_levels: 0,
+            parallel: false,
         }
     }
 }
@@ -237,10 +260,10 @@ pub enum StepEvent {
         /// How many triangles.
         count: usize,
     },
-    /// The smoothing converged but triangles were below q_min: they were collapsed to their
-    /// centres of mass and the smoothing restarts.
+    /// The smoothing converged but triangles were below q_min: they were repaired (see
+    /// [`QualityFix`]) and the smoothing restarts.
     QualityFix {
-        /// How many triangles were collapsed.
+        /// How many triangles were repaired.
         triangles: usize,
         /// The worst quality found.
         worst_q: f64,
@@ -274,14 +297,31 @@ pub struct MeshResult {
 pub struct RunStats {
     /// Iterations performed.
     pub iterations: usize,
-    /// Delaunay retriangulations.
+    /// Retriangulations (full Delaunay rebuilds and edge-flip passes).
     pub retriangulations: usize,
+    /// Full Delaunay rebuilds with spade.
+    pub rebuilds: usize,
+    /// Edge flips done by the flip passes.
+    pub flips: usize,
+    /// Iterations spent on the coarser levels of a multilevel start (`Params::coarse_levels`).
+    pub coarse_iterations: usize,
     /// Edge-splitting passes.
     pub splits: usize,
     /// Quality-fix passes.
     pub quality_fixes: usize,
-    /// Triangles collapsed by the quality fixes.
-    pub collapsed: usize,
+    /// Triangles repaired by the quality fixes.
+    pub repaired: usize,
+}
+
+/// What the next retriangulation must do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Retri {
+    No,
+    /// Nodes moved far: restore the Delaunay property by edge flips if the triangulation is
+    /// still valid (no inverted triangle), else rebuild.
+    Flip,
+    /// The node set changed: rebuild with spade.
+    Full,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -294,7 +334,7 @@ enum State {
 /// The compiled size function.
 enum Size {
     Uniform,
-    Geometric(GeometricSize),
+    Geometric(Box<GeometricSize>),
     Custom(Arc<dyn SizeField>),
 }
 
@@ -330,7 +370,21 @@ pub struct Mesher {
     role: Vec<u8>,
     frozen: Vec<bool>,
     force: Vec<DVec2>,
-    need_retri: bool,
+    /// Per bar: its vector `p[a] - p[b]`, length, and size at its midpoint (scratch).
+    bar_vec: Vec<DVec2>,
+    bar_len: Vec<f64>,
+    bar_h: Vec<f64>,
+    /// Per bar: the bar force vector on its first node (scratch).
+    bar_force: Vec<DVec2>,
+    /// Node-to-bar incidence in CSR form: bars of node i are `inc[inc_start[i]..inc_start[i+1]]`,
+    /// each with its sign (+1 for the bar's first node).
+    inc_start: Vec<u32>,
+    inc: Vec<(u32, f64)>,
+    need_retri: Retri,
+    /// Neighbour triangle across each local edge of `t` (u32::MAX on the boundary).
+    nbr: Vec<[u32; 3]>,
+    /// Flip-based retriangulations since the last full rebuild.
+    flips_since_full: usize,
     state: State,
     stats: RunStats,
     /// Iteration of the start or of the last split.
@@ -390,7 +444,7 @@ impl Mesher {
                         why: "must be > 0",
                     });
                 }
-                Size::Geometric(GeometricSize::new(
+                Size::Geometric(Box::new(GeometricSize::new(
                     geometry.clone(),
                     bb,
                     h0,
@@ -398,7 +452,7 @@ impl Mesher {
                     scene.params.ma_threshold,
                     &scene.fixed,
                     scene.params.size_eval,
-                )?)
+                )?))
             }
             SizeFunction::Custom(f) => Size::Custom(f.clone()),
         };
@@ -447,6 +501,7 @@ impl Mesher {
         let r_max = r0.iter().copied().fold(0.0, f64::max);
         let mut rng = Pcg64Mcg::seed_from_u64(scene.params.seed);
         let mut p: Vec<DVec2> = scene.fixed.clone();
+        let mut coarse_stats = None;
         // De-duplicate the fixed points themselves (within geps), keeping the first.
         let mut n_fixed = 0;
         let mut fixed_unique: Vec<DVec2> = Vec::new();
@@ -464,10 +519,52 @@ impl Mesher {
             });
         }
         p.truncate(n_fixed);
-        for (q, r) in inside.iter().zip(&r0) {
-            let u = uniform(&mut rng);
-            if u < r / r_max && scene.fixed.iter().all(|&f| (f - *q).length() > geps) {
-                p.push(*q);
+        if scene.params.coarse_levels > 0 {
+            // A better start: mesh at 2·h0, then put a node at every edge midpoint (boundary
+            // midpoints projected onto the boundary), as one regular refinement would.
+            let mut coarse = scene.clone();
+            coarse.h0 = 2.0 * h0;
+            coarse.params.coarse_levels -= 1;
+            let mut m = Mesher::new(coarse)?;
+            while !m.step()?.is_final() {}
+            let mut st = m.stats.clone();
+            st.iterations += st.coarse_iterations;
+            coarse_stats = Some(st);
+            p.extend_from_slice(&m.p[m.n_fixed..]);
+            let tol = 1000.0 * deps;
+            for (ti, (t, nb)) in m.t.iter().zip(&m.nbr).enumerate() {
+                for k in 0..3 {
+                    if nb[k] == u32::MAX || (nb[k] as usize) > ti {
+                        let mid = (m.p[t[k] as usize] + m.p[t[(k + 1) % 3] as usize]) * 0.5;
+                        p.push(if nb[k] == u32::MAX {
+                            m.project(mid, tol, 20)
+                        } else {
+                            mid
+                        });
+                    }
+                }
+            }
+            // Coarse nodes that are in no triangle are not kept.
+            let mut used = vec![false; m.p.len()];
+            for t in &m.t {
+                for &v in t {
+                    used[v as usize] = true;
+                }
+            }
+            let mut k = n_fixed;
+            let keep: Vec<bool> = (0..p.len())
+                .map(|i| i < n_fixed || i >= m.p.len() || used[i])
+                .collect();
+            p.retain(|_| {
+                k += 1;
+                keep[k - n_fixed - 1]
+            });
+        } else {
+            for (q, r) in inside.iter().zip(&r0) {
+                let u = uniform(&mut rng);
+                if u < r / r_max && scene.fixed.iter().all(|&f| (f - *q).length() > geps) {
+                    p.push(*q);
+                }
             }
         }
         let n = p.len();
@@ -479,14 +576,25 @@ impl Mesher {
             role: vec![0; n],
             frozen: vec![false; n],
             force: vec![DVec2::ZERO; n],
+            bar_vec: Vec::new(),
+            bar_len: Vec::new(),
+            bar_h: Vec::new(),
+            bar_force: Vec::new(),
+            inc_start: Vec::new(),
+            inc: Vec::new(),
             p,
             n_fixed,
             t: Vec::new(),
             bars: Vec::new(),
             boundary: Vec::new(),
-            need_retri: true,
+            need_retri: Retri::Full,
+            nbr: Vec::new(),
+            flips_since_full: 0,
             state: State::Running,
-            stats: RunStats::default(),
+            stats: RunStats {
+                coarse_iterations: coarse_stats.map_or(0, |s| s.iterations),
+                ..RunStats::default()
+            },
             split_base: 0,
             last_tolp: f64::INFINITY,
             last_event: None,
@@ -658,7 +766,7 @@ impl Mesher {
         if !victims.is_empty() {
             self.remove_nodes(&victims);
         }
-        self.need_retri = true;
+        self.need_retri = Retri::Full;
         self.reopen();
         Ok(())
     }
@@ -681,7 +789,7 @@ impl Mesher {
         self.apply_order(&order, Some(p));
         self.n_fixed += 1;
         self.scene.fixed.push(p);
-        self.need_retri = true;
+        self.need_retri = Retri::Full;
         self.reopen();
         Ok(idx)
     }
@@ -700,7 +808,7 @@ impl Mesher {
         self.apply_order(&order, None);
         self.n_fixed -= 1;
         self.scene.fixed.remove(index);
-        self.need_retri = true;
+        self.need_retri = Retri::Full;
         self.reopen();
         Ok(())
     }
@@ -771,6 +879,10 @@ impl Mesher {
                 (!m.contains(&u32::MAX)).then_some(m)
             })
             .collect();
+        // Triangle indices changed: the adjacency is rebuilt at the next (full) retriangulation.
+        self.nbr.clear();
+        self.inc.clear();
+        self.inc_start.clear();
         self.boundary = self
             .boundary
             .iter()
@@ -812,30 +924,20 @@ impl Mesher {
         }
         self.stats.iterations += 1;
         let h0 = self.scene.h0;
-        let retriangulated = self.need_retri;
-        if self.need_retri {
+        let retriangulated = self.need_retri != Retri::No;
+        if retriangulated {
             self.retriangulate()?;
         }
         let params = self.scene.params.clone();
         let n = self.p.len();
 
         // Step 2: bar lengths and forces.
-        let mut sum_l2 = 0.0;
-        let mut sum_h2 = 0.0;
-        let mut lengths = Vec::with_capacity(self.bars.len());
-        for b in &self.bars {
-            let (pa, pb) = (self.p[b[0] as usize], self.p[b[1] as usize]);
-            let l = (pa - pb).length();
-            let h = self.size.at((pa + pb) * 0.5);
-            sum_l2 += l * l;
-            sum_h2 += h * h;
-            lengths.push((l, h));
-        }
+        let (sum_l2, sum_h2) = self.measure_bars();
         let scale = params.fscale * (sum_l2 / sum_h2).sqrt();
         // Edge splitting after N iterations since the start (or the last split).
         if self.stats.iterations > self.split_base + n {
             let long: Vec<usize> = (0..self.bars.len())
-                .filter(|&i| lengths[i].0 / (lengths[i].1 * scale) > params.split_threshold)
+                .filter(|&i| self.bar_len[i] / (self.bar_h[i] * scale) > params.split_threshold)
                 .collect();
             if !long.is_empty() {
                 for &i in &long {
@@ -849,24 +951,11 @@ impl Mesher {
                 }
                 self.split_base = self.stats.iterations;
                 self.stats.splits += 1;
-                self.need_retri = true;
+                self.need_retri = Retri::Full;
                 return Ok(StepEvent::EdgesSplit { count: long.len() });
             }
         }
-        self.force.iter_mut().for_each(|f| *f = DVec2::ZERO);
-        for (b, &(l, h)) in self.bars.iter().zip(&lengths) {
-            let ln = l / (h * scale);
-            let f = match params.force {
-                ForceLaw::BossenHeckbert => {
-                    let l4 = ln * ln * ln * ln;
-                    (1.0 - l4) * (-l4).exp() / ln
-                }
-                ForceLaw::PerssonStrang => (1.0 - ln).max(0.0) / ln,
-            };
-            let v = (self.p[b[0] as usize] - self.p[b[1] as usize]) * f;
-            self.force[b[0] as usize] += v;
-            self.force[b[1] as usize] -= v;
-        }
+        self.assemble_forces(scale, params.force);
         for f in &mut self.force[..self.n_fixed] {
             *f = DVec2::ZERO;
         }
@@ -905,8 +994,8 @@ impl Mesher {
         for (a, b) in self.p.iter().zip(&self.p_tri) {
             tolr = tolr.max((*a - *b).length_squared());
         }
-        if tolr.sqrt() / h0 > params.epsr {
-            self.need_retri = true;
+        if tolr.sqrt() / h0 > params.epsr * params.flip_fraction {
+            self.need_retri = self.need_retri.max(Retri::Flip);
         }
         if tolp >= params.epsp {
             return Ok(StepEvent::Moved {
@@ -934,7 +1023,7 @@ impl Mesher {
             }
         }
         if negative > 0 {
-            self.need_retri = true;
+            self.need_retri = Retri::Full;
             return Ok(StepEvent::NegativeArea { count: negative });
         }
         if bad.is_empty() {
@@ -949,7 +1038,8 @@ impl Mesher {
         let mut taken = vec![false; n];
         let mut dead = Vec::new();
         let mut added = Vec::new();
-        let mut collapsed = 0;
+        let mut snapped = Vec::new();
+        let mut repaired = 0;
         for &(_, k) in &bad {
             let t = self.t[k];
             if t.iter().any(|&v| taken[v as usize]) {
@@ -966,18 +1056,27 @@ impl Mesher {
             for &v in &t {
                 taken[v as usize] = true;
             }
+            repaired += 1;
+            if params.quality_fix == QualityFix::Repair
+                && let Some((apex, target)) = self.cap_against_boundary(t)
+            {
+                snapped.push((apex, target));
+                continue;
+            }
             let c = (self.p[t[0] as usize] + self.p[t[1] as usize] + self.p[t[2] as usize]) / 3.0;
             dead.extend(free.iter().map(|&v| v as usize));
             added.push(c);
-            collapsed += 1;
-            if params.quality_fix == QualityFix::Worst {
+            if params.quality_fix == QualityFix::Original {
                 break;
             }
         }
-        if collapsed == 0 {
+        if repaired == 0 {
             // Every bad triangle has only fixed corners: nothing can be done; accept.
             self.state = State::Converged;
             return Ok(StepEvent::Converged);
+        }
+        for (apex, target) in snapped {
+            self.p[apex] = target;
         }
         self.remove_nodes(&dead);
         for c in added {
@@ -988,12 +1087,159 @@ impl Mesher {
             self.force.push(DVec2::ZERO);
         }
         self.stats.quality_fixes += 1;
-        self.stats.collapsed += collapsed;
-        self.need_retri = true;
+        self.stats.repaired += repaired;
+        self.need_retri = Retri::Full;
         Ok(StepEvent::QualityFix {
-            triangles: collapsed,
+            triangles: repaired,
             worst_q,
         })
+    }
+
+    /// Fills the bar scratch buffers and returns `(Σ L², Σ h²)`, summed per fixed-size chunk
+    /// and then over chunks in order, so the parallel and sequential paths agree bit for bit.
+    fn measure_bars(&mut self) -> (f64, f64) {
+        const CHUNK: usize = 2048;
+        let nb = self.bars.len();
+        self.bar_vec.resize(nb, DVec2::ZERO);
+        self.bar_len.resize(nb, 0.0);
+        self.bar_h.resize(nb, 0.0);
+        let p = &self.p;
+        let size = &self.size;
+        let bars = &self.bars;
+        type Chunk<'a> = (
+            ((&'a [[u32; 2]], &'a mut [DVec2]), &'a mut [f64]),
+            &'a mut [f64],
+        );
+        let work = |(((bars, vec), len), hh): Chunk<'_>| {
+            let (mut l2, mut h2) = (0.0, 0.0);
+            for i in 0..bars.len() {
+                let (pa, pb) = (p[bars[i][0] as usize], p[bars[i][1] as usize]);
+                let v = pa - pb;
+                let l = v.length();
+                let h = size.at((pa + pb) * 0.5);
+                vec[i] = v;
+                len[i] = l;
+                hh[i] = h;
+                l2 += l * l;
+                h2 += h * h;
+            }
+            (l2, h2)
+        };
+        let partials: Vec<(f64, f64)> = if self.scene.params.parallel {
+            use rayon::prelude::*;
+            bars.par_chunks(CHUNK)
+                .zip(self.bar_vec.par_chunks_mut(CHUNK))
+                .zip(self.bar_len.par_chunks_mut(CHUNK))
+                .zip(self.bar_h.par_chunks_mut(CHUNK))
+                .map(work)
+                .collect()
+        } else {
+            bars.chunks(CHUNK)
+                .zip(self.bar_vec.chunks_mut(CHUNK))
+                .zip(self.bar_len.chunks_mut(CHUNK))
+                .zip(self.bar_h.chunks_mut(CHUNK))
+                .map(work)
+                .collect()
+        };
+        partials
+            .iter()
+            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+    }
+
+    /// Bar forces, then each node's total gathered over its incident bars in a fixed order.
+    fn assemble_forces(&mut self, scale: f64, law: ForceLaw) {
+        let nb = self.bars.len();
+        self.bar_force.resize(nb, DVec2::ZERO);
+        let bar_fn = |(v, l, h): (&DVec2, &f64, &f64)| {
+            let ln = l / (h * scale);
+            let f = match law {
+                ForceLaw::BossenHeckbert => {
+                    let l4 = (ln * ln) * (ln * ln);
+                    (1.0 - l4) * (-l4).exp() / ln
+                }
+                ForceLaw::PerssonStrang => (1.0 - ln).max(0.0) / ln,
+            };
+            *v * f
+        };
+        let inc_start = &self.inc_start;
+        let inc = &self.inc;
+        if self.scene.params.parallel {
+            use rayon::prelude::*;
+            self.bar_vec
+                .par_iter()
+                .zip(self.bar_len.par_iter())
+                .zip(self.bar_h.par_iter())
+                .map(|((v, l), h)| bar_fn((v, l, h)))
+                .collect_into_vec(&mut self.bar_force);
+            let bf = &self.bar_force;
+            self.force.par_iter_mut().enumerate().for_each(|(i, f)| {
+                *f = gather(bf, inc, inc_start, i);
+            });
+        } else {
+            for (i, ((v, l), h)) in self
+                .bar_vec
+                .iter()
+                .zip(&self.bar_len)
+                .zip(&self.bar_h)
+                .enumerate()
+            {
+                self.bar_force[i] = bar_fn((v, l, h));
+            }
+            let bf = &self.bar_force;
+            for (i, f) in self.force.iter_mut().enumerate() {
+                *f = gather(bf, inc, inc_start, i);
+            }
+        }
+    }
+
+    /// Rebuilds the node-to-bar incidence after the bars changed.
+    fn build_incidence(&mut self) {
+        let n = self.p.len();
+        let mut count = vec![0u32; n + 1];
+        for b in &self.bars {
+            count[b[0] as usize + 1] += 1;
+            count[b[1] as usize + 1] += 1;
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        self.inc.clear();
+        self.inc.resize(2 * self.bars.len(), (0, 0.0));
+        for (k, b) in self.bars.iter().enumerate() {
+            for (v, sign) in [(b[0], 1.0), (b[1], -1.0)] {
+                let at = &mut fill[v as usize];
+                self.inc[*at as usize] = (k as u32, sign);
+                *at += 1;
+            }
+        }
+        self.inc_start = count;
+    }
+
+    /// For a flat triangle whose widest corner is a free interior node facing two boundary
+    /// nodes, the corner and its projection onto the boundary, if that projection falls
+    /// between the two boundary nodes (so it splits the boundary edge they share).
+    fn cap_against_boundary(&self, t: [u32; 3]) -> Option<(usize, DVec2)> {
+        let pts = t.map(|v| self.p[v as usize]);
+        let angle = |k: usize| {
+            let (a, b, c) = (pts[k], pts[(k + 1) % 3], pts[(k + 2) % 3]);
+            (b - a).angle_to(c - a).abs()
+        };
+        let k = (0..3).max_by(|&a, &b| angle(a).total_cmp(&angle(b)))?;
+        let apex = t[k] as usize;
+        let (b0, b1) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+        if apex < self.n_fixed || self.role[apex] != 1 || self.role[b0] != 2 || self.role[b1] != 2 {
+            return None;
+        }
+        if angle(k) < 100f64.to_radians() {
+            return None;
+        }
+        let target = self.project(self.p[apex], 1000.0 * self.deps, 20);
+        let (a, b) = (self.p[b0], self.p[b1]);
+        let ab = b - a;
+        let s = (target - a).dot(ab) / ab.length_squared();
+        let moved = (target - self.p[apex]).length();
+        (s > 0.15 && s < 0.85 && moved < 0.5 * ab.length()).then_some((apex, target))
     }
 
     /// Newton-like projection `p <- p - d ∇d` (forward differences with step deps) until
@@ -1018,7 +1264,24 @@ impl Mesher {
     }
 
     /// Step 1: Delaunay, drop triangles whose centroid is outside, orient, edges, boundary.
+    /// Between full rebuilds the Delaunay property is restored by Lawson edge flips instead.
     fn retriangulate(&mut self) -> Result<(), MeshError> {
+        let every = self.scene.params.rebuild_every.max(1);
+        if self.need_retri == Retri::Flip
+            && self.flips_since_full + 1 < every
+            && !self.t.is_empty()
+            && self.no_inverted()
+        {
+            self.legalize();
+            self.bars_from_adjacency();
+            self.p_tri.clone_from(&self.p);
+            self.need_retri = Retri::No;
+            self.flips_since_full += 1;
+            self.stats.retriangulations += 1;
+            return Ok(());
+        }
+        self.flips_since_full = 0;
+        self.stats.rebuilds += 1;
         let g = self.scene.geometry.clone();
         let tol = 1000.0 * self.deps;
         // Nodes that drifted outside without being boundary nodes are brought back first.
@@ -1056,7 +1319,7 @@ impl Mesher {
         }
         self.build_bars();
         self.p_tri.clone_from(&self.p);
-        self.need_retri = false;
+        self.need_retri = Retri::No;
         self.stats.retriangulations += 1;
         Ok(())
     }
@@ -1104,37 +1367,50 @@ impl Mesher {
         }
     }
 
+    /// Builds neighbours, bars, roles and boundary nodes from `t` (sorting half-edges).
     fn build_bars(&mut self) {
-        let mut keys: Vec<u64> = Vec::with_capacity(3 * self.t.len());
-        for t in &self.t {
+        let nt = self.t.len();
+        let mut half: Vec<(u64, u32)> = Vec::with_capacity(3 * nt);
+        for (ti, t) in self.t.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
-                keys.push((u64::from(a.min(b)) << 32) | u64::from(a.max(b)));
+                half.push((
+                    (u64::from(a.min(b)) << 32) | u64::from(a.max(b)),
+                    (3 * ti + k) as u32,
+                ));
             }
         }
-        keys.sort_unstable();
-        self.bars.clear();
-        let n = self.p.len();
-        self.role.clear();
-        self.role.resize(n, 0);
-        let mut boundary = Vec::new();
+        half.sort_unstable();
+        self.nbr.clear();
+        self.nbr.resize(nt, [u32::MAX; 3]);
         let mut i = 0;
-        while i < keys.len() {
+        while i < half.len() {
             let mut j = i + 1;
-            while j < keys.len() && keys[j] == keys[i] {
+            while j < half.len() && half[j].0 == half[i].0 {
                 j += 1;
             }
-            let (a, b) = ((keys[i] >> 32) as u32, keys[i] as u32);
-            self.bars.push([a, b]);
-            if j - i == 1 {
-                boundary.push(a);
-                boundary.push(b);
+            if j - i == 2 {
+                let (h0, h1) = (half[i].1 as usize, half[i + 1].1 as usize);
+                self.nbr[h0 / 3][h0 % 3] = (h1 / 3) as u32;
+                self.nbr[h1 / 3][h1 % 3] = (h0 / 3) as u32;
             }
             i = j;
         }
+        let n = self.p.len();
+        self.role.clear();
+        self.role.resize(n, 0);
         for t in &self.t {
             for &v in t {
                 self.role[v as usize] = 1;
+            }
+        }
+        let mut boundary = Vec::new();
+        for (t, nb) in self.t.iter().zip(&self.nbr) {
+            for k in 0..3 {
+                if nb[k] == u32::MAX {
+                    boundary.push(t[k]);
+                    boundary.push(t[(k + 1) % 3]);
+                }
             }
         }
         boundary.sort_unstable();
@@ -1143,6 +1419,105 @@ impl Mesher {
             self.role[b as usize] = 2;
         }
         self.boundary = boundary;
+        self.bars_from_adjacency();
+    }
+
+    /// The unique edges from `t` and `nbr`, in triangle order (no sorting).
+    fn bars_from_adjacency(&mut self) {
+        self.bars.clear();
+        for (ti, (t, nb)) in self.t.iter().zip(&self.nbr).enumerate() {
+            for k in 0..3 {
+                if nb[k] == u32::MAX || (nb[k] as usize) > ti {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    self.bars.push([a.min(b), a.max(b)]);
+                }
+            }
+        }
+        self.build_incidence();
+    }
+
+    fn no_inverted(&self) -> bool {
+        let p = &self.p;
+        self.t
+            .iter()
+            .all(|t| signed_area(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]) > 0.0)
+    }
+
+    /// Lawson's algorithm: flip every interior edge whose opposite node lies inside the
+    /// circumcircle, until none does. Requires a valid triangulation (no inverted triangle).
+    fn legalize(&mut self) {
+        let nt = self.t.len();
+        let mut stack: Vec<(u32, u8)> = Vec::with_capacity(3 * nt / 2);
+        for ti in 0..nt {
+            for k in 0..3u8 {
+                let u = self.nbr[ti][k as usize];
+                if u != u32::MAX && (u as usize) > ti {
+                    stack.push((ti as u32, k));
+                }
+            }
+        }
+        let limit = 50 * nt + 1000;
+        let mut flips = 0;
+        while let Some((ti, k)) = stack.pop() {
+            if flips > limit {
+                break;
+            }
+            let (ti, k) = (ti as usize, k as usize);
+            let u = self.nbr[ti][k];
+            if u == u32::MAX {
+                continue;
+            }
+            let u = u as usize;
+            let t = self.t[ti];
+            let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            let tu = self.t[u];
+            let Some(j) = (0..3).find(|&j| tu[j] == b && tu[(j + 1) % 3] == a) else {
+                continue;
+            };
+            let d = tu[(j + 2) % 3];
+            let (pa, pb, pc, pd) = (
+                self.p[a as usize],
+                self.p[b as usize],
+                self.p[c as usize],
+                self.p[d as usize],
+            );
+            if !in_circle(pa, pb, pc, pd) {
+                continue;
+            }
+            // The new diagonal c-d must leave both triangles positive.
+            if signed_area(pc, pa, pd) <= 0.0 || signed_area(pd, pb, pc) <= 0.0 {
+                continue;
+            }
+            let n_bc = self.nbr[ti][(k + 1) % 3];
+            let n_ca = self.nbr[ti][(k + 2) % 3];
+            let n_ad = self.nbr[u][(j + 1) % 3];
+            let n_db = self.nbr[u][(j + 2) % 3];
+            self.t[ti] = [c, a, d];
+            self.nbr[ti] = [n_ca, n_ad, u as u32];
+            self.t[u] = [d, b, c];
+            self.nbr[u] = [n_db, n_bc, ti as u32];
+            // Back-pointers: n_ad pointed to u, now to ti; n_bc pointed to ti, now to u.
+            if n_ad != u32::MAX {
+                for x in &mut self.nbr[n_ad as usize] {
+                    if *x == u as u32 {
+                        *x = ti as u32;
+                    }
+                }
+            }
+            if n_bc != u32::MAX {
+                for x in &mut self.nbr[n_bc as usize] {
+                    if *x == ti as u32 {
+                        *x = u as u32;
+                    }
+                }
+            }
+            flips += 1;
+            stack.push((ti as u32, 0));
+            stack.push((ti as u32, 1));
+            stack.push((u as u32, 0));
+            stack.push((u as u32, 1));
+        }
+        self.stats.flips += flips;
     }
 
     /// Steps until the run is over and returns the mesh.
@@ -1200,6 +1575,31 @@ impl Mesher {
             stats: self.stats.clone(),
         })
     }
+}
+
+/// The total force on node `i`: its incident bar forces, signed, in incidence order.
+#[inline]
+fn gather(bar_force: &[DVec2], inc: &[(u32, f64)], inc_start: &[u32], i: usize) -> DVec2 {
+    let mut f = DVec2::ZERO;
+    for &(k, sign) in &inc[inc_start[i] as usize..inc_start[i + 1] as usize] {
+        f += bar_force[k as usize] * sign;
+    }
+    f
+}
+
+/// Whether `d` lies strictly inside the circumcircle of the counter-clockwise triangle
+/// `a, b, c` (with a small relative margin so that cocircular points never flip back and forth).
+#[inline]
+fn in_circle(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let (ad, bd, cd) = (a - d, b - d, c - d);
+    let (la, lb, lc) = (
+        ad.length_squared(),
+        bd.length_squared(),
+        cd.length_squared(),
+    );
+    let det = la * bd.perp_dot(cd) - lb * ad.perp_dot(cd) + lc * ad.perp_dot(bd);
+    let scale = la.max(lb).max(lc);
+    det > 1e-10 * scale * scale
 }
 
 /// A uniform number in `[0, 1)` from the top 53 bits of a 64-bit draw (portable).

@@ -76,13 +76,18 @@ pub struct GeometricSize {
     alpha: f64,
     /// Grid origin, spacing and dimensions.
     origin: DVec2,
-    spacing: f64,
+    inv_spacing: f64,
     nx: usize,
     ny: usize,
+    max_x: f64,
+    max_y: f64,
+    last_cell_x: usize,
+    last_cell_y: usize,
     /// `|d|/max|d| + d_MA/max d_MA` at each grid point (row-major, x fastest).
     base: Vec<f64>,
     /// The approximate medial axis points.
     medial_axis: Vec<DVec2>,
+    /// Nearest medial-axis point search (built for `SizeEval::KdTree` only).
     tree: KdTree,
     geometry: Arc<dyn Distance>,
     d_max: f64,
@@ -125,6 +130,7 @@ impl GeometricSize {
         }
         let idx = |i: usize, j: usize| j * nx + i;
         let mut medial_axis = Vec::new();
+        let mut medial_axis_flags = vec![false; pts.len()];
         for j in 0..ny {
             for i in 0..nx {
                 let k = idx(i, j);
@@ -151,16 +157,39 @@ impl GeometricSize {
                 };
                 if gx.hypot(gy) < threshold {
                     medial_axis.push(pts[k]);
+                    medial_axis_flags[k] = true;
                 }
             }
         }
+        let mut is_ma = vec![false; pts.len()];
+        for j in 0..ny {
+            for i in 0..nx {
+                let k = idx(i, j);
+                is_ma[k] = medial_axis_flags[k];
+            }
+        }
         medial_axis.extend_from_slice(fixed);
-        let tree = KdTree::new(&medial_axis);
+        let tree = if eval == SizeEval::KdTree {
+            KdTree::new(&medial_axis)
+        } else {
+            KdTree::new(&[])
+        };
+        // d_MA on the grid: an exact Euclidean distance transform to the medial-axis grid
+        // points (O(n)), then the fixed points (off the grid) by direct comparison.
+        let mut dma2 = squared_edt(&is_ma, nx, ny);
+        for (k, v) in dma2.iter_mut().enumerate() {
+            *v *= spacing * spacing;
+            for &f in fixed {
+                *v = v.min((pts[k] - f).length_squared());
+            }
+        }
+        let dma: Vec<f64> = dma2
+            .iter()
+            .map(|&v| if v.is_finite() { v.sqrt() } else { 0.0 })
+            .collect();
         let mut d_max = 0.0f64;
         let mut dma_max = 0.0f64;
-        let mut dma = vec![0.0; pts.len()];
-        for (k, &p) in pts.iter().enumerate() {
-            dma[k] = tree.nearest(p).map_or(0.0, |(_, dist2)| dist2.sqrt());
+        for k in 0..pts.len() {
             if d[k] <= 0.0 {
                 d_max = d_max.max(d[k].abs());
                 dma_max = dma_max.max(dma[k]);
@@ -176,9 +205,13 @@ impl GeometricSize {
         Ok(Self {
             alpha,
             origin,
-            spacing,
+            inv_spacing: 1.0 / spacing,
             nx,
             ny,
+            max_x: (nx - 1) as f64,
+            max_y: (ny - 1) as f64,
+            last_cell_x: nx.saturating_sub(2),
+            last_cell_y: ny.saturating_sub(2),
             base,
             medial_axis,
             tree,
@@ -204,28 +237,117 @@ impl GeometricSize {
         self.alpha = alpha;
     }
 
+    #[inline]
     fn grid_base(&self, p: DVec2) -> f64 {
-        let q = (p - self.origin) / self.spacing;
-        let fx = q.x.clamp(0.0, (self.nx - 1) as f64);
-        let fy = q.y.clamp(0.0, (self.ny - 1) as f64);
-        let i = (fx as usize).min(self.nx.saturating_sub(2));
-        let j = (fy as usize).min(self.ny.saturating_sub(2));
+        let q = (p - self.origin) * self.inv_spacing;
+        let fx = q.x.clamp(0.0, self.max_x);
+        let fy = q.y.clamp(0.0, self.max_y);
+        let i = (fx as usize).min(self.last_cell_x);
+        let j = (fy as usize).min(self.last_cell_y);
         let (tx, ty) = (fx - i as f64, fy - j as f64);
-        let at =
-            |i: usize, j: usize| self.base[(j.min(self.ny - 1)) * self.nx + i.min(self.nx - 1)];
-        let b0 = at(i, j) * (1.0 - tx) + at(i + 1, j) * tx;
-        let b1 = at(i, j + 1) * (1.0 - tx) + at(i + 1, j + 1) * tx;
+        let k = j * self.nx + i;
+        let (dx, dy) = (
+            usize::from(self.nx > 1),
+            if self.ny > 1 { self.nx } else { 0 },
+        );
+        let b = &self.base;
+        let b0 = b[k] * (1.0 - tx) + b[k + dx] * tx;
+        let b1 = b[k + dy] * (1.0 - tx) + b[k + dy + dx] * tx;
         b0 * (1.0 - ty) + b1 * ty
     }
 
     fn exact_base(&self, p: DVec2) -> f64 {
         let d = self.geometry.distance(p).abs();
-        let m = self.tree.nearest(p).map_or(0.0, |(_, d2)| d2.sqrt());
+        let mut m2 = self.tree.nearest(p).map_or(f64::INFINITY, |(_, d2)| d2);
+        if self.tree.is_empty() {
+            m2 = 0.0;
+        }
+        let m = m2.sqrt();
         d / self.d_max + m / self.dma_max
     }
 }
 
+/// Exact squared Euclidean distance transform (Felzenszwalb–Huttenlocher), in grid units², of
+/// the `nx × ny` row-major mask: 0 at set cells, the squared distance to the nearest set cell
+/// elsewhere (infinity when no cell is set).
+pub fn squared_edt(mask: &[bool], nx: usize, ny: usize) -> Vec<f64> {
+    let mut g: Vec<f64> = mask
+        .iter()
+        .map(|&m| if m { 0.0 } else { f64::INFINITY })
+        .collect();
+    let mut f = Vec::new();
+    let mut out = Vec::new();
+    for j in 0..ny {
+        f.clear();
+        f.extend_from_slice(&g[j * nx..(j + 1) * nx]);
+        edt_1d(&f, &mut out);
+        g[j * nx..(j + 1) * nx].copy_from_slice(&out);
+    }
+    for i in 0..nx {
+        f.clear();
+        f.extend((0..ny).map(|j| g[j * nx + i]));
+        edt_1d(&f, &mut out);
+        for j in 0..ny {
+            g[j * nx + i] = out[j];
+        }
+    }
+    g
+}
+
+/// One-dimensional squared distance transform of the sampled function `f` (lower envelope
+/// of parabolas).
+fn edt_1d(f: &[f64], out: &mut Vec<f64>) {
+    let n = f.len();
+    out.clear();
+    out.resize(n, f64::INFINITY);
+    let mut v = vec![0usize; n];
+    let mut z = vec![0.0f64; n + 1];
+    let mut k: usize = 0;
+    let Some(first) = f.iter().position(|x| x.is_finite()) else {
+        return;
+    };
+    v[0] = first;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    for q in first + 1..n {
+        if !f[q].is_finite() {
+            continue;
+        }
+        loop {
+            let p = v[k];
+            let s =
+                ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+            if s <= z[k] && k > 0 {
+                k -= 1;
+                continue;
+            }
+            if s <= z[k] {
+                // k == 0 and the new parabola wins everywhere.
+                v[0] = q;
+                z[0] = f64::NEG_INFINITY;
+                z[1] = f64::INFINITY;
+                break;
+            }
+            k += 1;
+            v[k] = q;
+            z[k] = s;
+            z[k + 1] = f64::INFINITY;
+            break;
+        }
+    }
+    let mut k = 0;
+    for (q, o) in out.iter_mut().enumerate() {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let p = v[k];
+        let dq = q as f64 - p as f64;
+        *o = dq * dq + f[p];
+    }
+}
+
 impl SizeField for GeometricSize {
+    #[inline]
     fn size(&self, p: DVec2) -> f64 {
         self.alpha
             + match self.eval {
@@ -278,6 +400,47 @@ mod tests {
         assert!((s.size(DVec2::ZERO) - 1.4).abs() < 0.05);
         assert!((s.size(DVec2::new(0.999, 0.0)) - 1.4).abs() < 0.05);
         assert!(s.size(DVec2::new(0.5, 0.0)) < 1.35);
+    }
+
+    #[test]
+    fn distance_transform_matches_brute_force() {
+        let (nx, ny) = (37, 23);
+        let mask: Vec<bool> = (0..nx * ny)
+            .map(|k| (k * 7919) % 97 == 3 || k == 5)
+            .collect();
+        let edt = squared_edt(&mask, nx, ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                let brute = (0..nx * ny)
+                    .filter(|&k| mask[k])
+                    .map(|k| {
+                        let (a, b) = ((k % nx) as f64 - i as f64, (k / nx) as f64 - j as f64);
+                        a * a + b * b
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                assert_eq!(edt[j * nx + i], brute, "at ({i}, {j})");
+            }
+        }
+        assert!(
+            squared_edt(&[false; 6], 3, 2)
+                .iter()
+                .all(|v| v.is_infinite())
+        );
+    }
+
+    #[test]
+    fn grid_distance_to_medial_axis_equals_the_kd_tree_at_grid_points() {
+        let g: Arc<dyn Distance> = Arc::new(crate::examples::shape("hook").unwrap());
+        let bb = BBox::new([-1.0, 0.0], [1.0, 1.0]);
+        let fixed = [DVec2::new(-1.0, 0.0), DVec2::new(0.15, 0.0)];
+        let a = GeometricSize::new(g.clone(), bb, 0.05, 0.4, 0.99, &fixed, SizeEval::Grid).unwrap();
+        let b = GeometricSize::new(g, bb, 0.05, 0.4, 0.99, &fixed, SizeEval::KdTree).unwrap();
+        for j in 0..a.ny {
+            for i in 0..a.nx {
+                let p = a.origin + DVec2::new(i as f64, j as f64) / a.inv_spacing;
+                assert!((a.size(p) - b.size(p)).abs() < 1e-9, "{p:?}");
+            }
+        }
     }
 
     #[test]
