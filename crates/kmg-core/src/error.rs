@@ -105,6 +105,49 @@ pub enum MeshError {
     /// The triangulation failed (e.g. all points collinear).
     #[error("triangulation failed: {0}")]
     Triangulation(String),
+    /// A fixed point ended up in no triangle: the domain is thinner than h0 around it.
+    #[error(
+        "fixed point {index} at ({x}, {y}) is in no triangle: the domain is too thin there for h0 = {h0}; use a smaller h0"
+    )]
+    FixedPointUnused {
+        /// Index of the fixed point.
+        index: usize,
+        /// Its coordinates.
+        x: f64,
+        /// Its coordinates.
+        y: f64,
+        /// The h0 used.
+        h0: f64,
+    },
+    /// Two parts of the mesh touch at a single node: the domain is thinner than h0 there.
+    #[error(
+        "the mesh pinches at ({x}, {y}) (two boundary loops touch): the domain is too thin there for h0 = {h0}; use a smaller h0"
+    )]
+    Pinched {
+        /// Where.
+        x: f64,
+        /// Where.
+        y: f64,
+        /// The h0 used.
+        h0: f64,
+    },
+    /// A node of the mesh lies outside the domain and could not be brought back: a hole or a
+    /// notch of the domain is smaller than h0.
+    #[error(
+        "mesh node {index} at ({x}, {y}) lies outside the domain (d = {d:e}): a hole or notch is smaller than h0 = {h0}; use a smaller h0"
+    )]
+    NodeOutside {
+        /// The node.
+        index: usize,
+        /// Where.
+        x: f64,
+        /// Where.
+        y: f64,
+        /// The distance function there.
+        d: f64,
+        /// The h0 used.
+        h0: f64,
+    },
     /// The mesh left no triangle inside the domain.
     #[error("no triangle lies inside the domain (h0 = {h0} may be too large for it)")]
     NoTriangles {

@@ -20,6 +20,7 @@ pub mod geometry;
 pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
+pub mod projection;
 pub mod quality;
 pub mod size;
 

@@ -16,6 +16,7 @@ use crate::delaunay::delaunay;
 use crate::error::MeshError;
 use crate::geometry::{BBox, Distance};
 use crate::mesh::Mesh;
+use crate::projection;
 use crate::quality::{signed_area, triangle_quality};
 use crate::size::{GeometricSize, SizeEval, SizeField, SizeFunction};
 
@@ -258,6 +259,12 @@ pub enum StepEvent {
     /// The smoothing converged but some triangle had non-positive area: retriangulate, go on.
     NegativeArea {
         /// How many triangles.
+        count: usize,
+    },
+    /// The smoothing converged but some node lies outside the domain: they are brought back
+    /// and the nodes retriangulated.
+    NodesOutside {
+        /// How many nodes.
         count: usize,
     },
     /// The smoothing converged but triangles were below q_min: they were repaired (see
@@ -917,7 +924,8 @@ impl Mesher {
         }
         if self.stats.iterations >= self.scene.params.iter_max {
             self.state = State::Limit;
-            if self.t.is_empty() {
+            if !self.triangulation_current() {
+                self.need_retri = Retri::Full;
                 self.retriangulate()?;
             }
             return Ok(StepEvent::IterationLimit);
@@ -1004,6 +1012,14 @@ impl Mesher {
             });
         }
 
+        // Nodes that drifted outside between rebuilds: bring them back and go to Step 1.
+        let outside = (self.n_fixed..n)
+            .filter(|&i| self.scene.geometry.distance(self.p[i]) > self.geps)
+            .count();
+        if outside > 0 {
+            self.need_retri = Retri::Full;
+            return Ok(StepEvent::NodesOutside { count: outside });
+        }
         // Step 5: quality check.
         let mut negative = 0;
         let mut bad: Vec<(f64, usize)> = Vec::new();
@@ -1244,23 +1260,8 @@ impl Mesher {
 
     /// Newton-like projection `p <- p - d ∇d` (forward differences with step deps) until
     /// `|d| < tol` or `max_iter` iterations.
-    fn project(&self, mut p: DVec2, tol: f64, max_iter: usize) -> DVec2 {
-        let g = &*self.scene.geometry;
-        let h = self.deps;
-        let mut d = g.distance(p);
-        let mut it = 0;
-        while d.abs() > tol && it < max_iter {
-            let gx = (g.distance(p + DVec2::new(h, 0.0)) - d) / h;
-            let gy = (g.distance(p + DVec2::new(0.0, h)) - d) / h;
-            let q = p - DVec2::new(gx, gy) * d;
-            if !q.is_finite() {
-                break;
-            }
-            p = q;
-            d = g.distance(p);
-            it += 1;
-        }
-        p
+    fn project(&self, p: DVec2, tol: f64, max_iter: usize) -> DVec2 {
+        projection::newton(&*self.scene.geometry, p, self.deps, tol, max_iter)
     }
 
     /// Step 1: Delaunay, drop triangles whose centroid is outside, orient, edges, boundary.
@@ -1282,25 +1283,49 @@ impl Mesher {
         }
         self.flips_since_full = 0;
         self.stats.rebuilds += 1;
-        let g = self.scene.geometry.clone();
-        let tol = 1000.0 * self.deps;
         // Nodes that drifted outside without being boundary nodes are brought back first.
         for i in self.n_fixed..self.p.len() {
-            if g.distance(self.p[i]) > self.geps {
-                self.p[i] = self.project(self.p[i], tol, 10);
-            }
+            self.p[i] = self.bring_inside(self.p[i]);
         }
-        self.dedup_free_nodes();
-        let tris = match delaunay(&self.p) {
-            Ok(t) => t,
-            Err(_) => {
-                self.dedup_free_nodes_exact();
-                delaunay(&self.p)?
+        let mut dead = dead_nodes(&self.p, self.n_fixed, self.geps, false);
+        // Free nodes the projection could not bring back (e.g. at a very sharp corner) go.
+        let g = &*self.scene.geometry;
+        dead.extend((self.n_fixed..self.p.len()).filter(|&i| g.distance(self.p[i]) > self.geps));
+        dead.sort_unstable();
+        dead.dedup();
+        if !dead.is_empty() {
+            self.remove_nodes(&dead);
+        }
+        self.t = match self.delaunay_inside(&self.p) {
+            Err(MeshError::Triangulation(_)) => {
+                // spade dropped exact duplicates: remove them and try again.
+                let dead = dead_nodes(&self.p, self.n_fixed, self.geps, true);
+                self.remove_nodes(&dead);
+                self.delaunay_inside(&self.p)?
             }
+            other => other?,
         };
+        self.build_bars();
+        self.p_tri.clone_from(&self.p);
+        self.need_retri = Retri::No;
+        self.stats.retriangulations += 1;
+        Ok(())
+    }
+
+    /// A node outside the domain (beyond geps) projected back onto the boundary.
+    fn bring_inside(&self, p: DVec2) -> DVec2 {
+        if self.scene.geometry.distance(p) > self.geps {
+            self.project(p, 1000.0 * self.deps, 10)
+        } else {
+            p
+        }
+    }
+
+    /// Delaunay triangles of `p` whose centroid lies inside (`d < -geps`), counter-clockwise.
+    fn delaunay_inside(&self, p: &[DVec2]) -> Result<Vec<[u32; 3]>, MeshError> {
+        let g = &*self.scene.geometry;
         let geps = self.geps;
-        let p = &self.p;
-        self.t = tris
+        let t: Vec<[u32; 3]> = delaunay(p)?
             .into_iter()
             .filter_map(|t| {
                 let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
@@ -1314,57 +1339,16 @@ impl Mesher {
                 })
             })
             .collect();
-        if self.t.is_empty() {
+        if t.is_empty() {
             return Err(MeshError::NoTriangles { h0: self.scene.h0 });
         }
-        self.build_bars();
-        self.p_tri.clone_from(&self.p);
-        self.need_retri = Retri::No;
-        self.stats.retriangulations += 1;
-        Ok(())
+        Ok(t)
     }
 
-    /// Removes free nodes that coincide exactly with an earlier node.
-    fn dedup_free_nodes_exact(&mut self) {
-        let mut idx: Vec<u32> = (0..self.p.len() as u32).collect();
-        let p = &self.p;
-        idx.sort_by(|&a, &b| {
-            p[a as usize]
-                .x
-                .total_cmp(&p[b as usize].x)
-                .then(p[a as usize].y.total_cmp(&p[b as usize].y))
-                .then(a.cmp(&b))
-        });
-        let mut dead = Vec::new();
-        for w in idx.windows(2) {
-            if p[w[0] as usize] == p[w[1] as usize] {
-                let v = w[0].max(w[1]) as usize;
-                if v >= self.n_fixed {
-                    dead.push(v);
-                }
-            }
-        }
-        if !dead.is_empty() {
-            self.remove_nodes(&dead);
-        }
-    }
-
-    /// Removes free nodes within geps of a fixed point (they can only make slivers).
-    fn dedup_free_nodes(&mut self) {
-        if self.n_fixed == 0 {
-            return;
-        }
-        let geps = self.geps;
-        let dead: Vec<usize> = (self.n_fixed..self.p.len())
-            .filter(|&i| {
-                self.p[..self.n_fixed]
-                    .iter()
-                    .any(|&f| (f - self.p[i]).length() <= geps)
-            })
-            .collect();
-        if !dead.is_empty() {
-            self.remove_nodes(&dead);
-        }
+    /// Whether `t` is a valid triangulation of the current nodes (no pending rebuild, no
+    /// inverted triangle).
+    fn triangulation_current(&self) -> bool {
+        self.need_retri != Retri::Full && !self.t.is_empty() && self.no_inverted()
     }
 
     /// Builds neighbours, bars, roles and boundary nodes from `t` (sorting half-edges).
@@ -1529,12 +1513,42 @@ impl Mesher {
     /// Builds the mesh from the current state: boundary nodes projected to a tight tolerance,
     /// unused nodes dropped, topology and boundary tags computed.
     pub fn mesh(&self) -> Result<Mesh, MeshError> {
-        if self.t.is_empty() {
-            return Err(MeshError::NoTriangles { h0: self.scene.h0 });
-        }
-        let n = self.p.len();
+        let fresh;
+        let geometry = &*self.scene.geometry;
+        let all_inside = (self.n_fixed..self.p.len())
+            .all(|i| self.role.get(i) == Some(&0) || geometry.distance(self.p[i]) <= self.geps);
+        let (pts, tris) = if self.triangulation_current() && all_inside {
+            (&self.p, &self.t)
+        } else {
+            // Nodes were added or removed, or a triangle is inverted: triangulate anew.
+            let mut p: Vec<DVec2> = self
+                .p
+                .iter()
+                .enumerate()
+                .map(|(i, &q)| {
+                    if i < self.n_fixed {
+                        q
+                    } else {
+                        self.bring_inside(q)
+                    }
+                })
+                .collect();
+            let mut dead = dead_nodes(&p, self.n_fixed, self.geps, true);
+            dead.extend((self.n_fixed..p.len()).filter(|&i| geometry.distance(p[i]) > self.geps));
+            dead.sort_unstable();
+            dead.dedup();
+            let mut k = 0;
+            p.retain(|_| {
+                k += 1;
+                dead.binary_search(&(k - 1)).is_err()
+            });
+            let t = self.delaunay_inside(&p)?;
+            fresh = (p, t);
+            (&fresh.0, &fresh.1)
+        };
+        let n = pts.len();
         let mut used = vec![false; n];
-        for t in &self.t {
+        for t in tris {
             for &v in t {
                 used[v as usize] = true;
             }
@@ -1545,22 +1559,58 @@ impl Mesher {
         for i in 0..n {
             if used[i] || i < self.n_fixed {
                 map[i] = points.len() as u32;
-                points.push(self.p[i]);
+                points.push(pts[i]);
             }
         }
-        let triangles: Vec<[u32; 3]> = self
-            .t
+        let triangles: Vec<[u32; 3]> = tris
             .iter()
             .map(|t| [map[t[0] as usize], map[t[1] as usize], map[t[2] as usize]])
             .collect();
+        let h0 = self.scene.h0;
+        if let Some(index) = (0..self.n_fixed).find(|&i| !used[i]) {
+            let f = pts[index];
+            return Err(MeshError::FixedPointUnused {
+                index,
+                x: f.x,
+                y: f.y,
+                h0,
+            });
+        }
         let mut mesh = Mesh::from_triangles(points, triangles, self.n_fixed);
+        let mut out_degree = vec![0u8; mesh.points.len()];
+        for e in &mesh.boundary_edges {
+            let d = &mut out_degree[e[0] as usize];
+            *d = d.saturating_add(1);
+            if *d > 1 {
+                let q = mesh.points[e[0] as usize];
+                return Err(MeshError::Pinched { x: q.x, y: q.y, h0 });
+            }
+        }
         // Final tight projection of the boundary nodes (fixed points never move).
         let scale = self.scene.bbox.diameter();
         let tol = 1e-13 * scale;
         for k in 0..mesh.boundary_nodes.len() {
             let v = mesh.boundary_nodes[k] as usize;
             if v >= self.n_fixed {
-                mesh.points[v] = self.project(mesh.points[v], tol, 60);
+                mesh.points[v] = projection::onto_boundary(
+                    &*self.scene.geometry,
+                    mesh.points[v],
+                    self.deps,
+                    tol,
+                );
+            }
+        }
+        let tol = 1e-10 * mesh.extent();
+        for (i, &q) in mesh.points.iter().enumerate() {
+            let d = geometry.distance(q);
+            if !(d < tol) {
+                return Err(MeshError::NodeOutside {
+                    index: i,
+                    x: q.x,
+                    y: q.y,
+                    d,
+                    h0,
+                });
             }
         }
         mesh.assign_tags(&*self.scene.geometry);
@@ -1575,6 +1625,35 @@ impl Mesher {
             stats: self.stats.clone(),
         })
     }
+}
+
+/// Free nodes (index >= `n_fixed`) that must go before a triangulation, sorted: those within
+/// `geps` of a fixed point and (if asked) exact duplicates of an earlier node.
+fn dead_nodes(p: &[DVec2], n_fixed: usize, geps: f64, exact_duplicates: bool) -> Vec<usize> {
+    let mut dead: Vec<usize> = (n_fixed..p.len())
+        .filter(|&i| p[..n_fixed].iter().any(|&f| (f - p[i]).length() <= geps))
+        .collect();
+    if !exact_duplicates {
+        return dead;
+    }
+    let mut idx: Vec<u32> = (0..p.len() as u32).collect();
+    idx.sort_by(|&a, &b| {
+        let (pa, pb) = (p[a as usize], p[b as usize]);
+        pa.x.total_cmp(&pb.x)
+            .then(pa.y.total_cmp(&pb.y))
+            .then(a.cmp(&b))
+    });
+    for w in idx.windows(2) {
+        if p[w[0] as usize] == p[w[1] as usize] {
+            let v = w[0].max(w[1]) as usize;
+            if v >= n_fixed {
+                dead.push(v);
+            }
+        }
+    }
+    dead.sort_unstable();
+    dead.dedup();
+    dead
 }
 
 /// The total force on node `i`: its incident bar forces, signed, in incidence order.
