@@ -1171,7 +1171,7 @@ impl Mesher {
             let f = match law {
                 ForceLaw::BossenHeckbert => {
                     let l4 = (ln * ln) * (ln * ln);
-                    (1.0 - l4) * (-l4).exp() / ln
+                    (1.0 - l4) * exp_neg(l4) / ln
                 }
                 ForceLaw::PerssonStrang => (1.0 - ln).max(0.0) / ln,
             };
@@ -1237,17 +1237,18 @@ impl Mesher {
     /// between the two boundary nodes (so it splits the boundary edge they share).
     fn cap_against_boundary(&self, t: [u32; 3]) -> Option<(usize, DVec2)> {
         let pts = t.map(|v| self.p[v as usize]);
-        let angle = |k: usize| {
-            let (a, b, c) = (pts[k], pts[(k + 1) % 3], pts[(k + 2) % 3]);
-            (b - a).angle_to(c - a).abs()
-        };
-        let k = (0..3).max_by(|&a, &b| angle(a).total_cmp(&angle(b)))?;
+        // The widest corner is opposite the longest side (no trigonometry: portable bits).
+        let side2 = |k: usize| (pts[(k + 1) % 3] - pts[(k + 2) % 3]).length_squared();
+        let k = (0..3).max_by(|&a, &b| side2(a).total_cmp(&side2(b)))?;
         let apex = t[k] as usize;
         let (b0, b1) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
         if apex < self.n_fixed || self.role[apex] != 1 || self.role[b0] != 2 || self.role[b1] != 2 {
             return None;
         }
-        if angle(k) < 100f64.to_radians() {
+        // Law of cosines: the corner is wider than 100° when cos < cos 100°.
+        let (u, w) = (pts[(k + 1) % 3] - pts[k], pts[(k + 2) % 3] - pts[k]);
+        const COS_100_DEG: f64 = -0.173_648_177_666_930_3;
+        if u.dot(w) >= COS_100_DEG * (u.length() * w.length()) {
             return None;
         }
         let target = self.project(self.p[apex], 1000.0 * self.deps, 20);
@@ -1627,6 +1628,44 @@ impl Mesher {
     }
 }
 
+/// `e^(-x)` for `x >= 0` in plain IEEE arithmetic (range reduction by ln 2, a degree-13
+/// Taylor polynomial, exact scaling by a power of two): the same bits on every machine, unlike
+/// the platform's `exp`, and about twice as fast. Relative error below 1e-15.
+#[inline]
+pub fn exp_neg(x: f64) -> f64 {
+    if !(x < 708.0) {
+        return if x.is_nan() { f64::NAN } else { 0.0 };
+    }
+    // ln 2 split as fdlibm does: the high part has trailing zero bits, so k·LN2_HI is exact.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    let y = -x;
+    let k = (y * std::f64::consts::LOG2_E).round();
+    let r = (y - k * LN2_HI) - k * LN2_LO;
+    // Taylor series of e^r for |r| <= ln2 / 2, Horner form.
+    let mut e = 1.0 / 6_227_020_800.0;
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        e = e * r + c;
+    }
+    // 2^k is a normal number here (k >= -1022).
+    let scale = f64::from_bits(((k as i64 + 1023) as u64) << 52);
+    e * scale
+}
+
 /// Free nodes (index >= `n_fixed`) that must go before a triangulation, sorted: those within
 /// `geps` of a fixed point and (if asked) exact duplicates of an earlier node.
 fn dead_nodes(p: &[DVec2], n_fixed: usize, geps: f64, exact_duplicates: bool) -> Vec<usize> {
@@ -1689,4 +1728,24 @@ fn uniform(rng: &mut Pcg64Mcg) -> f64 {
 /// Meshes a scene: [`Mesher::new`] then [`Mesher::run`].
 pub fn generate(scene: Scene) -> Result<MeshResult, MeshError> {
     Mesher::new(scene)?.run()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_neg_matches_the_platform_exp() {
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let x = i as f64 * 0.003_5;
+            let (a, b) = (exp_neg(x), (-x).exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(worst < 1e-15, "relative error {worst:e}");
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert_eq!(exp_neg(800.0), 0.0);
+        assert_eq!(exp_neg(f64::INFINITY), 0.0);
+        assert!(exp_neg(f64::NAN).is_nan());
+    }
 }

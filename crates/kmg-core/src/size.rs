@@ -155,7 +155,7 @@ impl GeometricSize {
                 } else {
                     (d[idx(i, j + 1)] - d[idx(i, j - 1)]) / (2.0 * spacing)
                 };
-                if gx.hypot(gy) < threshold {
+                if (gx * gx + gy * gy).sqrt() < threshold {
                     medial_axis.push(pts[k]);
                     medial_axis_flags[k] = true;
                 }
