@@ -1639,9 +1639,10 @@ pub fn exp_neg(x: f64) -> f64 {
     // ln 2 split as fdlibm does: the high part has trailing zero bits, so k·LN2_HI is exact.
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-    let y = -x;
-    let k = (y * std::f64::consts::LOG2_E).round();
-    let r = (y - k * LN2_HI) - k * LN2_LO;
+    // k = round(x / ln 2) by truncation of a non-negative number (one instruction; `round`
+    // is a library call on baseline x86-64).
+    let k = -(((x * std::f64::consts::LOG2_E + 0.5) as i64) as f64);
+    let r = (-x - k * LN2_HI) - k * LN2_LO;
     // Taylor series of e^r for |r| <= ln2 / 2, Horner form.
     let mut e = 1.0 / 6_227_020_800.0;
     for c in [
