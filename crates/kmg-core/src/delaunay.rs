@@ -5,11 +5,21 @@ use spade::{DelaunayTriangulation, Point2, Triangulation};
 
 use crate::error::MeshError;
 
+/// Triangles and, for each, its neighbour across each local edge (`u32::MAX`: none).
+pub type TrianglesWithNeighbours = (Vec<[u32; 3]>, Vec<[u32; 3]>);
+
 /// Counter-clockwise Delaunay triangles of `points`, indexed as the input.
 ///
 /// Uses spade's `bulk_load_stable`, which keeps the input order; it silently drops exact
 /// duplicates, so the vertex count is checked and an error returned if any was dropped.
 pub fn delaunay(points: &[DVec2]) -> Result<Vec<[u32; 3]>, MeshError> {
+    Ok(delaunay_with_neighbours(points)?.0)
+}
+
+/// The Delaunay triangles and, for each, the triangle across its local edge `k` (from corner
+/// `k` to corner `k + 1`), or `u32::MAX` on the convex hull — read off spade's half-edges,
+/// so no sorting is needed.
+pub fn delaunay_with_neighbours(points: &[DVec2]) -> Result<TrianglesWithNeighbours, MeshError> {
     let verts: Vec<Point2<f64>> = points.iter().map(|p| Point2::new(p.x, p.y)).collect();
     let tri: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::bulk_load_stable(verts)
         .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
@@ -20,17 +30,18 @@ pub fn delaunay(points: &[DVec2]) -> Result<Vec<[u32; 3]>, MeshError> {
             points.len()
         )));
     }
-    Ok(tri
-        .inner_faces()
-        .map(|f| {
-            let [a, b, c] = f.vertices();
-            [
-                a.fix().index() as u32,
-                b.fix().index() as u32,
-                c.fix().index() as u32,
-            ]
-        })
-        .collect())
+    let mut position = vec![u32::MAX; tri.num_all_faces()];
+    for (k, f) in tri.inner_faces().enumerate() {
+        position[f.fix().index()] = k as u32;
+    }
+    let mut triangles = Vec::with_capacity(tri.num_inner_faces());
+    let mut neighbours = Vec::with_capacity(tri.num_inner_faces());
+    for f in tri.inner_faces() {
+        let edges = f.adjacent_edges();
+        triangles.push(edges.map(|e| e.from().fix().index() as u32));
+        neighbours.push(edges.map(|e| position[e.rev().face().fix().index()]));
+    }
+    Ok((triangles, neighbours))
 }
 
 #[cfg(test)]
@@ -51,6 +62,23 @@ mod tests {
         assert_eq!(t.len(), 4);
         for tri in &t {
             assert!(signed_area(p[tri[0] as usize], p[tri[1] as usize], p[tri[2] as usize]) > 0.0);
+        }
+        let (t2, n2) = delaunay_with_neighbours(&p).unwrap();
+        assert_eq!(t2, t);
+        // Neighbours are symmetric and share the edge, reversed.
+        for (i, tri) in t2.iter().enumerate() {
+            for k in 0..3 {
+                let u = n2[i][k];
+                if u == u32::MAX {
+                    continue;
+                }
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                let o = t2[u as usize];
+                let j = (0..3)
+                    .find(|&j| o[j] == b && o[(j + 1) % 3] == a)
+                    .expect("shared edge");
+                assert_eq!(n2[u as usize][j], i as u32);
+            }
         }
         let dup = [DVec2::ZERO, DVec2::X, DVec2::Y, DVec2::X];
         assert!(delaunay(&dup).is_err());

@@ -12,7 +12,7 @@ use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
-use crate::delaunay::delaunay;
+use crate::delaunay::TrianglesWithNeighbours;
 use crate::error::MeshError;
 use crate::geometry::{BBox, Distance};
 use crate::mesh::Mesh;
@@ -1297,15 +1297,17 @@ impl Mesher {
         if !dead.is_empty() {
             self.remove_nodes(&dead);
         }
-        self.t = match self.delaunay_inside(&self.p) {
+        let (t, nbr) = match self.delaunay_inside_with_neighbours(&self.p) {
             Err(MeshError::Triangulation(_)) => {
                 // spade dropped exact duplicates: remove them and try again.
                 let dead = dead_nodes(&self.p, self.n_fixed, self.geps, true);
                 self.remove_nodes(&dead);
-                self.delaunay_inside(&self.p)?
+                self.delaunay_inside_with_neighbours(&self.p)?
             }
             other => other?,
         };
+        self.t = t;
+        self.nbr = nbr;
         self.build_bars();
         self.p_tri.clone_from(&self.p);
         self.need_retri = Retri::No;
@@ -1324,26 +1326,45 @@ impl Mesher {
 
     /// Delaunay triangles of `p` whose centroid lies inside (`d < -geps`), counter-clockwise.
     fn delaunay_inside(&self, p: &[DVec2]) -> Result<Vec<[u32; 3]>, MeshError> {
+        Ok(self.delaunay_inside_with_neighbours(p)?.0)
+    }
+
+    /// [`Mesher::delaunay_inside`] with the neighbours across each local edge among the kept
+    /// triangles (`u32::MAX` where the neighbour was dropped or on the hull).
+    fn delaunay_inside_with_neighbours(
+        &self,
+        p: &[DVec2],
+    ) -> Result<TrianglesWithNeighbours, MeshError> {
         let g = &*self.scene.geometry;
         let geps = self.geps;
-        let t: Vec<[u32; 3]> = delaunay(p)?
-            .into_iter()
-            .filter_map(|t| {
-                let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
-                if g.distance((a + b + c) / 3.0) >= -geps {
-                    return None;
-                }
-                Some(if signed_area(a, b, c) < 0.0 {
-                    [t[0], t[2], t[1]]
-                } else {
-                    t
-                })
-            })
-            .collect();
+        let (all, nbr_all) = crate::delaunay::delaunay_with_neighbours(p)?;
+        let mut new_index = vec![u32::MAX; all.len()];
+        let mut t = Vec::with_capacity(all.len());
+        for (k, tri) in all.iter().enumerate() {
+            let (a, b, c) = (p[tri[0] as usize], p[tri[1] as usize], p[tri[2] as usize]);
+            // spade's faces are counter-clockwise by its exact predicates; a sliver whose
+            // area rounds to zero or below is dropped like one outside.
+            if g.distance((a + b + c) / 3.0) < -geps && signed_area(a, b, c) > 0.0 {
+                new_index[k] = t.len() as u32;
+                t.push(*tri);
+            }
+        }
         if t.is_empty() {
             return Err(MeshError::NoTriangles { h0: self.scene.h0 });
         }
-        Ok(t)
+        let nbr = (0..all.len())
+            .filter(|&k| new_index[k] != u32::MAX)
+            .map(|k| {
+                nbr_all[k].map(|u| {
+                    if u == u32::MAX {
+                        u32::MAX
+                    } else {
+                        new_index[u as usize]
+                    }
+                })
+            })
+            .collect();
+        Ok((t, nbr))
     }
 
     /// Whether `t` is a valid triangulation of the current nodes (no pending rebuild, no
@@ -1352,35 +1373,8 @@ impl Mesher {
         self.need_retri != Retri::Full && !self.t.is_empty() && self.no_inverted()
     }
 
-    /// Builds neighbours, bars, roles and boundary nodes from `t` (sorting half-edges).
+    /// Builds bars, roles and boundary nodes from `t` and its neighbours `nbr`.
     fn build_bars(&mut self) {
-        let nt = self.t.len();
-        let mut half: Vec<(u64, u32)> = Vec::with_capacity(3 * nt);
-        for (ti, t) in self.t.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                half.push((
-                    (u64::from(a.min(b)) << 32) | u64::from(a.max(b)),
-                    (3 * ti + k) as u32,
-                ));
-            }
-        }
-        half.sort_unstable();
-        self.nbr.clear();
-        self.nbr.resize(nt, [u32::MAX; 3]);
-        let mut i = 0;
-        while i < half.len() {
-            let mut j = i + 1;
-            while j < half.len() && half[j].0 == half[i].0 {
-                j += 1;
-            }
-            if j - i == 2 {
-                let (h0, h1) = (half[i].1 as usize, half[i + 1].1 as usize);
-                self.nbr[h0 / 3][h0 % 3] = (h1 / 3) as u32;
-                self.nbr[h1 / 3][h1 % 3] = (h0 / 3) as u32;
-            }
-            i = j;
-        }
         let n = self.p.len();
         self.role.clear();
         self.role.resize(n, 0);
