@@ -33,6 +33,18 @@ pub trait Distance: Send + Sync {
         )
     }
 
+    /// The distance at `p` and its gradient. The default takes forward differences with step
+    /// `h` (three evaluations, as the original code); [`Shape`] overrides it with the exact
+    /// gradient of the winning primitive (one evaluation).
+    fn distance_gradient(&self, p: DVec2, h: f64) -> (f64, DVec2) {
+        let d = self.distance(p);
+        let g = DVec2::new(
+            (self.distance(p + DVec2::new(h, 0.0)) - d) / h,
+            (self.distance(p + DVec2::new(0.0, h)) - d) / h,
+        );
+        (d, g)
+    }
+
     /// The boundary piece active at `p`: an index into [`Distance::tag_names`].
     /// A geometry with a single piece returns 0.
     fn boundary_tag(&self, _p: DVec2) -> u32 {
@@ -558,6 +570,9 @@ impl Distance for Shape {
     }
     fn boundary_tag(&self, p: DVec2) -> u32 {
         self.distance_tagged(p).1
+    }
+    fn distance_gradient(&self, p: DVec2, h: f64) -> (f64, DVec2) {
+        self.eval_gradient(p, h)
     }
     fn tag_names(&self) -> Vec<String> {
         let names = self.leaf_names();

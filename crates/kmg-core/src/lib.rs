@@ -22,6 +22,7 @@ pub mod mesh;
 pub mod mesher;
 pub mod projection;
 pub mod quality;
+pub mod shape_gradient;
 pub mod size;
 
 pub use error::{GeometryError, InvalidMesh, MeshError};

@@ -4,20 +4,19 @@ use glam::DVec2;
 
 use crate::geometry::Distance;
 
-/// The paper's Newton-like projection (4.2): `p <- p - d(p) ∇d(p)`, with `∇d` by forward
-/// differences of step `fd_step`, until `|d| < tol` or `max_iter` iterations.
+/// The paper's Newton-like projection (4.2): `p <- p - d(p) ∇d(p)` until `|d| < tol` or
+/// `max_iter` iterations, with `∇d` from [`Distance::distance_gradient`] (forward differences
+/// of step `fd_step` unless the geometry knows its exact gradient).
 pub fn newton(g: &dyn Distance, mut p: DVec2, fd_step: f64, tol: f64, max_iter: usize) -> DVec2 {
-    let mut d = g.distance(p);
+    let (mut d, mut grad) = g.distance_gradient(p, fd_step);
     let mut it = 0;
     while d.abs() > tol && it < max_iter {
-        let gx = (g.distance(p + DVec2::new(fd_step, 0.0)) - d) / fd_step;
-        let gy = (g.distance(p + DVec2::new(0.0, fd_step)) - d) / fd_step;
-        let q = p - DVec2::new(gx, gy) * d;
+        let q = p - grad * d;
         if !q.is_finite() {
             break;
         }
         p = q;
-        d = g.distance(p);
+        (d, grad) = g.distance_gradient(p, fd_step);
         it += 1;
     }
     p
