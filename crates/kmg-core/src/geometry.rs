@@ -2,12 +2,14 @@
 //!
 //! [`Distance`] is the trait every geometry implements; [`Shape`] is a tree of the paper's
 //! primitives (circle, distmesh's rectangle, polygon, half-plane, ellipse) combined with union,
-//! difference, intersection and transforms; [`FnDistance`] wraps any Rust closure.
+//! difference, intersection and transforms, and leaves that are typed expressions
+//! ([`crate::expr::Expression`]); [`FnDistance`] wraps any Rust closure.
 
-use glam::DVec2;
-use serde::{Deserialize, Serialize};
+use glam::{DAffine2, DVec2};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::error::GeometryError;
+use crate::expr::{ExprKind, Expression};
 
 /// A signed distance function describing a domain `{ p : d(p) < 0 }`.
 ///
@@ -166,7 +168,10 @@ pub fn dellipse(p: DVec2, a: f64, b: f64) -> f64 {
 ///
 /// Every node of the tree may carry a name through [`Shape::Named`]; the primitives are the
 /// leaves, numbered depth-first, and a boundary edge's tag is the leaf active at its midpoint.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Deserialising checks each node's own parameters (as [`Shape::check`] does), so a reader
+/// with positions (RON) reports a bad node where it is written.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub enum Shape {
     /// Disc of the given centre and radius.
     Circle {
@@ -238,6 +243,65 @@ pub enum Shape {
         /// The shape named.
         shape: Box<Shape>,
     },
+    /// A typed distance function `d(x, y)` (one boundary tag), e.g.
+    /// `Expr("max(sqrt(x^2+y^2)-1, -y)")`.
+    Expr(Expression),
+}
+
+/// The serde mirror of [`Shape`]: `Shape`'s `Deserialize` reads this, then checks the node.
+/// Keep it variant for variant equal to `Shape`.
+#[derive(Deserialize)]
+#[serde(remote = "Shape", rename = "Shape")]
+enum ShapeDef {
+    Circle {
+        center: [f64; 2],
+        radius: f64,
+    },
+    Rectangle {
+        min: [f64; 2],
+        max: [f64; 2],
+    },
+    Ellipse {
+        center: [f64; 2],
+        radii: [f64; 2],
+    },
+    Polygon {
+        vertices: Vec<[f64; 2]>,
+    },
+    HalfPlane {
+        point: [f64; 2],
+        normal: [f64; 2],
+    },
+    Union(Vec<Shape>),
+    Intersection(Vec<Shape>),
+    Difference(Box<Shape>, Box<Shape>),
+    Translate {
+        offset: [f64; 2],
+        shape: Box<Shape>,
+    },
+    Rotate {
+        angle: f64,
+        #[serde(default)]
+        center: [f64; 2],
+        shape: Box<Shape>,
+    },
+    Scale {
+        factor: f64,
+        shape: Box<Shape>,
+    },
+    Named {
+        name: String,
+        shape: Box<Shape>,
+    },
+    Expr(Expression),
+}
+
+impl<'de> Deserialize<'de> for Shape {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let shape = ShapeDef::deserialize(d)?;
+        shape.check_node().map_err(serde::de::Error::custom)?;
+        Ok(shape)
+    }
 }
 
 #[inline]
@@ -289,12 +353,32 @@ impl Shape {
     }
 
     fn check_at(&self, path: &str) -> Result<(), GeometryError> {
-        let bad = |what: String| {
-            Err(GeometryError::Invalid {
-                path: path.to_owned(),
-                what,
-            })
-        };
+        self.check_node().map_err(|what| GeometryError::Invalid {
+            path: path.to_owned(),
+            what,
+        })?;
+        match self {
+            Shape::Union(children) | Shape::Intersection(children) => {
+                for (i, c) in children.iter().enumerate() {
+                    c.check_at(&format!("{path}/{i}"))?;
+                }
+            }
+            Shape::Difference(a, b) => {
+                a.check_at(&format!("{path}/0"))?;
+                b.check_at(&format!("{path}/1"))?;
+            }
+            Shape::Translate { shape, .. } => shape.check_at(&format!("{path}/translate"))?,
+            Shape::Rotate { shape, .. } => shape.check_at(&format!("{path}/rotate"))?,
+            Shape::Scale { shape, .. } => shape.check_at(&format!("{path}/scale"))?,
+            Shape::Named { name, shape } => shape.check_at(&format!("{path}/{name}"))?,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Checks this node's own parameters (not its children's).
+    fn check_node(&self) -> Result<(), String> {
+        let bad = |what: String| Err(what);
         let finite = |a: &[f64]| a.iter().all(|x| x.is_finite());
         match self {
             Shape::Circle { center, radius } => {
@@ -344,37 +428,36 @@ impl Shape {
                 if children.is_empty() {
                     return bad("union or intersection with no shapes".to_owned());
                 }
-                for (i, c) in children.iter().enumerate() {
-                    c.check_at(&format!("{path}/{i}"))?;
-                }
             }
-            Shape::Difference(a, b) => {
-                a.check_at(&format!("{path}/0"))?;
-                b.check_at(&format!("{path}/1"))?;
-            }
-            Shape::Translate { offset, shape } => {
+            Shape::Difference(..) => {}
+            Shape::Translate { offset, .. } => {
                 if !finite(offset) {
                     return bad("translation is not finite".to_owned());
                 }
-                shape.check_at(&format!("{path}/translate"))?;
             }
-            Shape::Rotate {
-                angle,
-                center,
-                shape,
-            } => {
+            Shape::Rotate { angle, center, .. } => {
                 if !angle.is_finite() || !finite(center) {
                     return bad("rotation is not finite".to_owned());
                 }
-                shape.check_at(&format!("{path}/rotate"))?;
             }
-            Shape::Scale { factor, shape } => {
+            Shape::Scale { factor, .. } => {
                 if !factor.is_finite() || *factor <= 0.0 {
                     return bad(format!("scale factor must be positive, got {factor}"));
                 }
-                shape.check_at(&format!("{path}/scale"))?;
             }
-            Shape::Named { name, shape } => shape.check_at(&format!("{path}/{name}"))?,
+            Shape::Named { name, .. } => {
+                if name.is_empty() {
+                    return bad("a name must not be empty".to_owned());
+                }
+            }
+            Shape::Expr(e) => {
+                if e.kind() != ExprKind::Distance {
+                    return bad(format!(
+                        "expression {:?} is a size function, not a distance function",
+                        e.text()
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -389,7 +472,10 @@ impl Shape {
 
     fn leaf_count(&self) -> u32 {
         match self {
-            Shape::Circle { .. } | Shape::Ellipse { .. } | Shape::HalfPlane { .. } => 1,
+            Shape::Circle { .. }
+            | Shape::Ellipse { .. }
+            | Shape::HalfPlane { .. }
+            | Shape::Expr(_) => 1,
             Shape::Rectangle { .. } => 4,
             Shape::Polygon { vertices } => vertices.len() as u32,
             Shape::Union(c) | Shape::Intersection(c) => c.iter().map(Shape::leaf_count).sum(),
@@ -480,7 +566,11 @@ impl Shape {
             Shape::Difference(a, b) => {
                 let ra = a.eval(p, next);
                 let rb = b.eval(p, next);
-                if -rb.0 > ra.0 { (-rb.0, rb.1) } else { ra }
+                if -rb.0 > ra.0 || rb.0.is_nan() {
+                    (-rb.0, rb.1)
+                } else {
+                    ra
+                }
             }
             Shape::Translate { offset, shape } => shape.eval(p - v(*offset), next),
             Shape::Rotate {
@@ -498,6 +588,142 @@ impl Shape {
                 (d * factor, id)
             }
             Shape::Named { shape, .. } => shape.eval(p, next),
+            Shape::Expr(e) => {
+                let id = *next;
+                *next += 1;
+                (e.eval(p, None), id)
+            }
+        }
+    }
+
+    /// The signed distance at every point of `ps`, into `out` (same length): the batch form
+    /// of [`Shape::distance_tagged`]`.0`, equal to it bit for bit. Expression leaves are
+    /// evaluated a batch at a time.
+    fn eval_many(&self, ps: &[DVec2], out: &mut [f64]) {
+        match self {
+            Shape::Circle { .. }
+            | Shape::Rectangle { .. }
+            | Shape::Ellipse { .. }
+            | Shape::Polygon { .. }
+            | Shape::HalfPlane { .. } => {
+                for (o, &p) in out.iter_mut().zip(ps) {
+                    *o = self.eval(p, &mut 0).0;
+                }
+            }
+            Shape::Expr(e) => {
+                let mut v = Vec::new();
+                e.eval_many(ps, &mut v, None);
+                out.copy_from_slice(&v);
+            }
+            Shape::Union(children) | Shape::Intersection(children) => {
+                let union = matches!(self, Shape::Union(_));
+                out.fill(if union {
+                    f64::INFINITY
+                } else {
+                    f64::NEG_INFINITY
+                });
+                let mut tmp = vec![0.0; ps.len()];
+                for c in children {
+                    c.eval_many(ps, &mut tmp);
+                    for (best, &r) in out.iter_mut().zip(&tmp) {
+                        let better = if union { r < *best } else { r > *best };
+                        if better || r.is_nan() {
+                            *best = r;
+                        }
+                    }
+                }
+            }
+            Shape::Difference(a, b) => {
+                a.eval_many(ps, out);
+                let mut tmp = vec![0.0; ps.len()];
+                b.eval_many(ps, &mut tmp);
+                for (ra, &rb) in out.iter_mut().zip(&tmp) {
+                    if -rb > *ra || rb.is_nan() {
+                        *ra = -rb;
+                    }
+                }
+            }
+            Shape::Translate { offset, shape } => {
+                let o = v(*offset);
+                let q: Vec<DVec2> = ps.iter().map(|&p| p - o).collect();
+                shape.eval_many(&q, out);
+            }
+            Shape::Rotate {
+                angle,
+                center,
+                shape,
+            } => {
+                let c = v(*center);
+                let (s, co) = (-angle).sin_cos();
+                let q: Vec<DVec2> = ps
+                    .iter()
+                    .map(|&p| {
+                        let q = p - c;
+                        c + DVec2::new(co * q.x - s * q.y, s * q.x + co * q.y)
+                    })
+                    .collect();
+                shape.eval_many(&q, out);
+            }
+            Shape::Scale { factor, shape } => {
+                let q: Vec<DVec2> = ps.iter().map(|&p| p / *factor).collect();
+                shape.eval_many(&q, out);
+                for o in out.iter_mut() {
+                    *o *= factor;
+                }
+            }
+            Shape::Named { shape, .. } => shape.eval_many(ps, out),
+        }
+    }
+
+    /// Every expression leaf with its path in the tree (as in [`Shape::check`]'s errors) and
+    /// the map from world coordinates to the leaf's own (the inverse of the transforms above it).
+    pub fn expressions(&self) -> Vec<(String, DAffine2, &Expression)> {
+        let mut out = Vec::new();
+        self.collect_expressions("geometry", DAffine2::IDENTITY, &mut out);
+        out
+    }
+
+    fn collect_expressions<'a>(
+        &'a self,
+        path: &str,
+        local: DAffine2,
+        out: &mut Vec<(String, DAffine2, &'a Expression)>,
+    ) {
+        match self {
+            Shape::Expr(e) => out.push((path.to_owned(), local, e)),
+            Shape::Union(c) | Shape::Intersection(c) => {
+                for (i, s) in c.iter().enumerate() {
+                    s.collect_expressions(&format!("{path}/{i}"), local, out);
+                }
+            }
+            Shape::Difference(a, b) => {
+                a.collect_expressions(&format!("{path}/0"), local, out);
+                b.collect_expressions(&format!("{path}/1"), local, out);
+            }
+            Shape::Translate { offset, shape } => {
+                let m = DAffine2::from_translation(-v(*offset)) * local;
+                shape.collect_expressions(&format!("{path}/translate"), m, out);
+            }
+            Shape::Rotate {
+                angle,
+                center,
+                shape,
+            } => {
+                let c = v(*center);
+                let m = DAffine2::from_translation(c)
+                    * DAffine2::from_angle(-angle)
+                    * DAffine2::from_translation(-c)
+                    * local;
+                shape.collect_expressions(&format!("{path}/rotate"), m, out);
+            }
+            Shape::Scale { factor, shape } => {
+                let m = DAffine2::from_scale(DVec2::splat(1.0 / factor)) * local;
+                shape.collect_expressions(&format!("{path}/scale"), m, out);
+            }
+            Shape::Named { name, shape } => {
+                shape.collect_expressions(&format!("{path}/{name}"), local, out);
+            }
+            _ => {}
         }
     }
 
@@ -517,6 +743,7 @@ impl Shape {
             Shape::Circle { .. } => out.push(base("circle")),
             Shape::Ellipse { .. } => out.push(base("ellipse")),
             Shape::HalfPlane { .. } => out.push(base("halfplane")),
+            Shape::Expr(_) => out.push(base("expr")),
             Shape::Rectangle { .. } => {
                 let b = base("rectangle");
                 for s in ["bottom", "right", "top", "left"] {
@@ -555,6 +782,11 @@ impl Shape {
 impl Distance for Shape {
     fn distance(&self, p: DVec2) -> f64 {
         self.distance_tagged(p).0
+    }
+    fn distance_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        out.clear();
+        out.resize(ps.len(), 0.0);
+        self.eval_many(ps, out);
     }
     fn boundary_tag(&self, p: DVec2) -> u32 {
         self.distance_tagged(p).1

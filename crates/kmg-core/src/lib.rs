@@ -16,20 +16,24 @@
 pub mod delaunay;
 pub mod error;
 pub mod examples;
+pub mod expr;
 pub mod geometry;
 pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
 pub mod quality;
+pub mod scene_file;
 pub mod size;
 
 pub use error::{GeometryError, InvalidMesh, MeshError};
+pub use expr::{ExprError, ExprKind, Expression};
 pub use geometry::{BBox, Distance, Shape};
 pub use mesh::{Mesh, NO_NEIGHBOUR};
 pub use mesher::{
     ForceLaw, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, StepEvent, generate,
 };
 pub use quality::{Histogram, QualityStats};
+pub use scene_file::{SceneError, SceneFile, SizeSpec};
 pub use size::{SizeEval, SizeField, SizeFunction};
 
 /// Re-exported vector type used throughout the API.

@@ -126,7 +126,8 @@ impl Params {
         self
     }
 
-    fn check(&self) -> Result<(), MeshError> {
+    /// Checks every parameter's range (what [`Mesher::new`] checks).
+    pub fn check(&self) -> Result<(), MeshError> {
         let range = |name: &'static str, value: f64, ok: bool, why: &'static str| {
             if ok && value.is_finite() {
                 Ok(())

@@ -1,0 +1,594 @@
+//! Scene files: everything a mesh needs (geometry tree, size function, h0, bbox, fixed points,
+//! the mesher's parameters, refinement levels and element order) as one serde struct,
+//! written in RON.
+//!
+//! ```
+//! use kmg_core::scene_file;
+//! let file = scene_file::parse(r#"(
+//!     geometry: Named(name: "outer", shape: Circle(center: (0, 0), radius: 1)),
+//!     size: Radial(a: 1, b: 1),
+//!     h0: 0.2,
+//!     bbox: (min: (-1, -1), max: (1, 1)),
+//!     params: (seed: 7),
+//! )"#).unwrap();
+//! let scene = file.to_scene().unwrap();
+//! let mesh = kmg_core::generate(scene).unwrap().mesh;
+//! mesh.validate().unwrap();
+//! assert!(mesh.tag_names.iter().any(|t| t == "outer"));
+//! ```
+//!
+//! Fields left out take their defaults (uniform size, no fixed points, the paper's parameters,
+//! no refinement, 3-node triangles); `geometry`, `h0` and `bbox` are required. Reading checks
+//! the file as [`SceneFile::to_scene`] does and reports a mistake with its line and column:
+//! syntax errors where the RON reader stopped, a bad node of the tree just after the node,
+//! an expression's mistake at its character, other values at their field.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::examples;
+use crate::expr::{self, ExprSize, Expression};
+use crate::geometry::{BBox, Distance, Shape};
+use crate::mesher::{Params, Scene};
+use crate::size::{SizeField, SizeFunction};
+
+/// The size function of a scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum SizeSpec {
+    /// `h = 1`.
+    #[default]
+    Uniform,
+    /// The geometry-based size function of Section 7 with its α.
+    Geometric {
+        /// α > 0.
+        alpha: f64,
+    },
+    /// `h = a + b·|p - center|` (the paper's `1 + r` and `1 + 5r`).
+    Radial {
+        /// Value at the centre, > 0.
+        a: f64,
+        /// Growth per unit distance, >= 0.
+        b: f64,
+        /// The centre (the origin if left out).
+        #[serde(default)]
+        center: [f64; 2],
+    },
+    /// A typed size function `h(x, y)`, which may use `d`, the domain's distance.
+    #[serde(deserialize_with = "expr::deserialize_size")]
+    Expr(Expression),
+}
+
+/// Everything a mesh needs, as written in a scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// One line about the scene.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// The domain.
+    pub geometry: Shape,
+    /// The relative size function.
+    #[serde(default)]
+    pub size: SizeSpec,
+    /// The reference edge length.
+    pub h0: f64,
+    /// A box containing the domain.
+    pub bbox: BBox,
+    /// Points that are nodes of the mesh and never move.
+    #[serde(default)]
+    pub fixed: Vec<[f64; 2]>,
+    /// The mesher's parameters (each left out takes the paper's default).
+    #[serde(default)]
+    pub params: Params,
+    /// Regular refinement levels to apply after meshing.
+    #[serde(default)]
+    pub refine: u32,
+    /// Element order: 1 (3-node triangles) or 2 (6-node triangles).
+    #[serde(default = "default_order")]
+    pub order: u8,
+}
+
+fn default_order() -> u8 {
+    1
+}
+
+/// Why a scene file could not be read, written or turned into a scene.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum SceneError {
+    /// The file could not be read or written.
+    #[error("{}: {message}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        message: String,
+    },
+    /// The text is not a valid scene (RON syntax, unknown primitive or field, a bad node).
+    #[error("line {line}, column {column}: {message}")]
+    Syntax {
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value is invalid; `path` says where in the scene (e.g. `geometry/0/hole1`).
+    #[error("{}{path}: {message}", position.map_or_else(String::new, |(l, c)| format!("line {l}, column {c}: ")))]
+    Invalid {
+        /// Where in the scene.
+        path: String,
+        /// What is wrong.
+        message: String,
+        /// Line and column in the file, when the scene was read from text.
+        position: Option<(usize, usize)>,
+    },
+}
+
+impl SceneError {
+    /// Line and column in the file, when known.
+    pub fn position(&self) -> Option<(usize, usize)> {
+        match self {
+            SceneError::Syntax { line, column, .. } => Some((*line, *column)),
+            SceneError::Invalid { position, .. } => *position,
+            SceneError::Io { .. } => None,
+        }
+    }
+}
+
+/// A semantic problem before it is placed in the text: path, message and what to look for.
+struct Problem {
+    path: String,
+    message: String,
+    /// Text to find in the file to place the error (a field name or an expression's text),
+    /// and the column inside it.
+    needle: Option<(String, usize)>,
+}
+
+impl Problem {
+    fn new(path: &str, message: String, needle: Option<(String, usize)>) -> Self {
+        Self {
+            path: path.to_owned(),
+            message,
+            needle,
+        }
+    }
+
+    fn field(path: &str, message: String) -> Self {
+        let field = path.split('/').next().unwrap_or(path);
+        Self::new(path, message, Some((format!("{field}:"), 1)))
+    }
+
+    fn into_error(self, text: Option<&str>) -> SceneError {
+        let position = match (text, &self.needle) {
+            (Some(t), Some((needle, col))) => {
+                locate(t, needle, None).map(|(l, c)| (l, c + col - 1))
+            }
+            _ => None,
+        };
+        SceneError::Invalid {
+            path: self.path,
+            message: self.message,
+            position,
+        }
+    }
+}
+
+/// Line and column (1-based, in characters) of the first occurrence of `needle` in `text`
+/// that starts before byte `before` (the last such one), or the first one anywhere.
+fn locate(text: &str, needle: &str, before: Option<usize>) -> Option<(usize, usize)> {
+    let starts: Vec<usize> = text.match_indices(needle).map(|(i, _)| i).collect();
+    let at = match before {
+        Some(b) => starts.iter().rev().find(|&&i| i < b).or(starts.first()),
+        None => starts.first(),
+    }?;
+    Some(line_col(text, *at))
+}
+
+fn line_col(text: &str, byte: usize) -> (usize, usize) {
+    let head = &text[..byte];
+    let line = head.matches('\n').count() + 1;
+    let col = head.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+fn byte_of(text: &str, line: usize, col: usize) -> usize {
+    let mut offset = 0;
+    for (i, l) in text.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            return offset
+                + l.char_indices()
+                    .nth(col.saturating_sub(1))
+                    .map_or(l.len(), |(b, _)| b);
+        }
+        offset += l.len();
+    }
+    text.len()
+}
+
+/// Grid points per side of the check of typed expressions over the bbox.
+const CHECK_GRID: usize = 129;
+
+impl SceneFile {
+    /// A scene file with uniform size and default everything else.
+    pub fn new(geometry: Shape, h0: f64, bbox: BBox) -> Self {
+        Self {
+            description: String::new(),
+            geometry,
+            size: SizeSpec::Uniform,
+            h0,
+            bbox,
+            fixed: Vec::new(),
+            params: Params::default(),
+            refine: 0,
+            order: 1,
+        }
+    }
+
+    /// The file form of a built-in example ([`crate::examples`]); `None` for an unknown name.
+    pub fn from_example(name: &str) -> Option<Self> {
+        let scene = examples::scene(name)?;
+        let geometry = examples::shape(name)?;
+        let size = match name {
+            "disc-graded" => SizeSpec::Radial {
+                a: 1.0,
+                b: 1.0,
+                center: [0.0, 0.0],
+            },
+            "lshape" => SizeSpec::Radial {
+                a: 1.0,
+                b: 5.0,
+                center: [0.0, 0.0],
+            },
+            "polygon" => {
+                SizeSpec::Expr(Expression::size("1 + 0.5*min(y, 0)^2").expect("a valid expression"))
+            }
+            _ => match scene.size {
+                SizeFunction::Geometric { alpha } => SizeSpec::Geometric { alpha },
+                _ => SizeSpec::Uniform,
+            },
+        };
+        let description = examples::EXAMPLES
+            .iter()
+            .find(|e| e.name == name)
+            .map(|e| e.description.to_owned())
+            .unwrap_or_default();
+        Some(Self {
+            description,
+            geometry,
+            size,
+            h0: scene.h0,
+            bbox: scene.bbox,
+            fixed: scene.fixed.iter().map(|p| [p.x, p.y]).collect(),
+            params: scene.params,
+            refine: 0,
+            order: 1,
+        })
+    }
+
+    /// The scene as RON text (pretty-printed; every field written).
+    pub fn to_ron(&self) -> String {
+        let config = ron::ser::PrettyConfig::new()
+            .depth_limit(64)
+            .indentor("    ")
+            .compact_arrays(false);
+        // Serialising plain data with finite numbers cannot fail.
+        ron::ser::to_string_pretty(self, config).unwrap_or_else(|e| format!("// {e}"))
+    }
+
+    /// Checks every value: the geometry tree ([`Shape::check`]), h0, bbox, fixed points,
+    /// size function, parameters, refinement and order, and that typed expressions give
+    /// finite values on a grid over the bbox (a size expression: positive and finite at the
+    /// grid points inside the domain).
+    pub fn check(&self) -> Result<(), SceneError> {
+        self.problems().map_err(|p| p.into_error(None))
+    }
+
+    fn problems(&self) -> Result<(), Problem> {
+        self.geometry.check().map_err(|e| match e {
+            crate::GeometryError::Invalid { path, what } => {
+                Problem::new(&path, what, Some(("geometry:".to_owned(), 1)))
+            }
+        })?;
+        if !(self.h0.is_finite() && self.h0 > 0.0) {
+            return Err(Problem::field(
+                "h0",
+                format!("h0 must be a positive finite number, got {}", self.h0),
+            ));
+        }
+        let bb = self.bbox;
+        if !bb.min.iter().chain(&bb.max).all(|x| x.is_finite())
+            || bb.min[0] >= bb.max[0]
+            || bb.min[1] >= bb.max[1]
+        {
+            return Err(Problem::field(
+                "bbox",
+                format!(
+                    "the bounding box needs min < max with finite corners, got min {:?} max {:?}",
+                    bb.min, bb.max
+                ),
+            ));
+        }
+        if let Some(i) = self
+            .fixed
+            .iter()
+            .position(|p| !p.iter().all(|x| x.is_finite()))
+        {
+            return Err(Problem::field(
+                &format!("fixed/{i}"),
+                format!("fixed point {i} is not finite: {:?}", self.fixed[i]),
+            ));
+        }
+        match &self.size {
+            SizeSpec::Uniform | SizeSpec::Expr(_) => {}
+            SizeSpec::Geometric { alpha } => {
+                if !(alpha.is_finite() && *alpha > 0.0) {
+                    return Err(Problem::field(
+                        "size",
+                        format!("alpha must be a positive finite number, got {alpha}"),
+                    ));
+                }
+            }
+            SizeSpec::Radial { a, b, center } => {
+                if !(a.is_finite() && *a > 0.0 && b.is_finite() && *b >= 0.0)
+                    || !center.iter().all(|x| x.is_finite())
+                {
+                    return Err(Problem::field(
+                        "size",
+                        format!("a radial size needs a > 0 and b >= 0, got a = {a}, b = {b}"),
+                    ));
+                }
+            }
+        }
+        if let SizeSpec::Expr(e) = &self.size
+            && e.kind() != expr::ExprKind::Size
+        {
+            return Err(Problem::field(
+                "size",
+                "the size expression was compiled as a distance function".to_owned(),
+            ));
+        }
+        self.params.check().map_err(|e| {
+            let name = match &e {
+                crate::MeshError::BadParameter { name, .. } => *name,
+                _ => "params",
+            };
+            Problem::new(
+                &format!("params/{name}"),
+                e.to_string(),
+                Some((format!("{name}:"), 1)),
+            )
+        })?;
+        if self.refine > 12 {
+            return Err(Problem::field(
+                "refine",
+                format!(
+                    "{} refinement levels multiply the triangles by 4^{}; at most 12",
+                    self.refine, self.refine
+                ),
+            ));
+        }
+        if self.order != 1 && self.order != 2 {
+            return Err(Problem::field(
+                "order",
+                format!(
+                    "element order must be 1 (3-node) or 2 (6-node), got {}",
+                    self.order
+                ),
+            ));
+        }
+        self.check_expressions()
+    }
+
+    fn check_grid(&self) -> Vec<DVec2> {
+        let bb = self.bbox;
+        let s = bb.size();
+        let n = CHECK_GRID;
+        let mut pts = Vec::with_capacity(n * n);
+        for j in 0..n {
+            for i in 0..n {
+                let t = DVec2::new(i as f64, j as f64) / (n - 1) as f64;
+                pts.push(DVec2::new(bb.min[0], bb.min[1]) + t * s);
+            }
+        }
+        pts
+    }
+
+    fn check_expressions(&self) -> Result<(), Problem> {
+        let leaves = self.geometry.expressions();
+        let size_expr = match &self.size {
+            SizeSpec::Expr(e) => Some(e),
+            _ => None,
+        };
+        if leaves.is_empty() && size_expr.is_none() {
+            return Ok(());
+        }
+        let grid = self.check_grid();
+        let mut out = Vec::new();
+        for (path, local, e) in leaves {
+            let q: Vec<DVec2> = grid.iter().map(|&p| local.transform_point2(p)).collect();
+            e.eval_many(&q, &mut out, None);
+            if let Some(k) = out.iter().position(|v| !v.is_finite()) {
+                return Err(Problem::new(
+                    &path,
+                    format!(
+                        "the expression {:?} gives {} at ({}, {}) inside the bounding box",
+                        e.text(),
+                        out[k],
+                        grid[k].x,
+                        grid[k].y
+                    ),
+                    Some((format!("{:?}", e.text()), 1)),
+                ));
+            }
+        }
+        if let Some(e) = size_expr {
+            let mut d = Vec::new();
+            self.geometry.distance_many(&grid, &mut d);
+            let inside: Vec<DVec2> = grid
+                .iter()
+                .zip(&d)
+                .filter(|(_, d)| **d <= 0.0)
+                .map(|(p, _)| *p)
+                .collect();
+            e.eval_many(&inside, &mut out, Some(&self.geometry));
+            if let Some(k) = out.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(Problem::new(
+                    "size",
+                    format!(
+                        "the size expression {:?} gives {} at ({}, {}); it must be positive and finite in the domain",
+                        e.text(),
+                        out[k],
+                        inside[k].x,
+                        inside[k].y
+                    ),
+                    Some((format!("{:?}", e.text()), 1)),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the file ([`SceneFile::check`]) and builds the mesher's scene. Refinement and
+    /// order are not part of [`Scene`]: the caller applies [`SceneFile::refine`] and
+    /// [`SceneFile::order`] to the mesh.
+    pub fn to_scene(&self) -> Result<Scene, SceneError> {
+        self.check()?;
+        let shape = Arc::new(self.geometry.clone());
+        let geometry: Arc<dyn Distance> = shape.clone();
+        let size = match &self.size {
+            SizeSpec::Uniform => SizeFunction::Uniform,
+            SizeSpec::Geometric { alpha } => SizeFunction::Geometric { alpha: *alpha },
+            SizeSpec::Radial { a, b, center } => SizeFunction::Custom(Arc::new(RadialSize {
+                a: *a,
+                b: *b,
+                center: DVec2::new(center[0], center[1]),
+            })),
+            SizeSpec::Expr(e) => {
+                SizeFunction::Custom(Arc::new(ExprSize::new(e.clone(), geometry.clone())))
+            }
+        };
+        Ok(Scene {
+            geometry,
+            size,
+            h0: self.h0,
+            bbox: self.bbox,
+            fixed: self.fixed.iter().map(|p| DVec2::new(p[0], p[1])).collect(),
+            params: self.params.clone(),
+        })
+    }
+}
+
+/// `h = a + b·|p - center|`.
+#[derive(Clone, Copy, Debug)]
+pub struct RadialSize {
+    /// Value at the centre.
+    pub a: f64,
+    /// Growth per unit distance.
+    pub b: f64,
+    /// The centre.
+    pub center: DVec2,
+}
+
+impl SizeField for RadialSize {
+    fn size(&self, p: DVec2) -> f64 {
+        self.a + self.b * (p - self.center).length()
+    }
+}
+
+/// Reads a scene from RON text and checks it ([`SceneFile::check`]); every error carries the
+/// line and column where it was found when it can be placed.
+pub fn parse(text: &str) -> Result<SceneFile, SceneError> {
+    let _ = expr::take_last_error();
+    let file: SceneFile = match ron::from_str(text) {
+        Ok(f) => f,
+        Err(e) => return Err(syntax_error(text, &e)),
+    };
+    file.problems().map_err(|p| p.into_error(Some(text)))?;
+    Ok(file)
+}
+
+fn syntax_error(text: &str, e: &ron::error::SpannedError) -> SceneError {
+    let (mut line, mut column) = (e.span.start.line.max(1), e.span.start.col.max(1));
+    if let Some(ee) = expr::take_last_error() {
+        // Place the expression's own column: find the string literal ending where the reader
+        // stopped and count from its opening quote.
+        let end = byte_of(text, e.span.end.line, e.span.end.col);
+        let head = &text[..end.min(text.len())];
+        if let Some(close) = head.rfind('"')
+            && let Some(open) = head[..close].rfind('"')
+        {
+            let (l, c) = line_col(text, open);
+            line = l;
+            column = c + ee.column;
+        }
+    }
+    SceneError::Syntax {
+        line,
+        column,
+        message: e.code.to_string(),
+    }
+}
+
+/// Reads and checks a scene file.
+pub fn load(path: impl AsRef<Path>) -> Result<SceneFile, SceneError> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    parse(&text)
+}
+
+/// Writes a scene file atomically: to a temporary file in the same folder, then renamed.
+pub fn save(path: impl AsRef<Path>, file: &SceneFile) -> Result<(), SceneError> {
+    let path = path.as_ref();
+    let io = |e: std::io::Error| SceneError::Io {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .map_or_else(|| "scene".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let mut text = file.to_ron();
+    text.push('\n');
+    std::fs::write(&tmp, text).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io(e)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_fill_what_is_left_out() {
+        let f = parse("(geometry: Circle(center: (0, 0), radius: 1), h0: 0.1, bbox: (min: (-1, -1), max: (1, 1)))")
+            .unwrap();
+        assert_eq!(f.size, SizeSpec::Uniform);
+        assert_eq!(f.params, Params::default());
+        assert_eq!(f.order, 1);
+        assert_eq!(f.refine, 0);
+        assert!(f.fixed.is_empty());
+    }
+
+    #[test]
+    fn every_example_has_a_file_form() {
+        for ex in examples::EXAMPLES {
+            let f = SceneFile::from_example(ex.name).unwrap();
+            f.check().unwrap();
+            assert_eq!(parse(&f.to_ron()).unwrap(), f, "{}", ex.name);
+        }
+    }
+}
