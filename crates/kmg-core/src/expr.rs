@@ -255,10 +255,21 @@ struct Checked {
     numbers: Vec<f64>,
 }
 
+/// Longest expression accepted, in symbols (numbers, names, operators, parentheses).
+const MAX_TOKENS: usize = 4096;
+/// Deepest nesting of parentheses accepted.
+const MAX_DEPTH: usize = 64;
+
 fn check_and_rewrite(text: &str, kind: ExprKind) -> Result<Checked, ExprError> {
     let toks = lex(text)?;
     if toks.is_empty() {
         return err(1, "empty expression".to_owned());
+    }
+    if toks.len() > MAX_TOKENS {
+        return err(
+            toks[MAX_TOKENS].1,
+            format!("the expression is too long (more than {MAX_TOKENS} symbols)"),
+        );
     }
     let mut stack = vec![Frame::new(None, 0)];
     let mut out = String::new();
@@ -292,6 +303,12 @@ fn check_and_rewrite(text: &str, kind: ExprKind) -> Result<Checked, ExprError> {
                     return err(col, format!("unknown function `{name}`{hint}"));
                 };
                 operand(frame, t, col)?;
+                if stack.len() > MAX_DEPTH {
+                    return err(
+                        col,
+                        format!("parentheses nested more than {MAX_DEPTH} deep"),
+                    );
+                }
                 let entry = FUNCS.iter().find(|e| e.1 == f).expect("listed");
                 out.push_str(&format!(" f_{}(", entry.0));
                 stack.push(Frame::new(Some((f, entry.0, lo, hi)), toks[k + 1].1));
@@ -329,6 +346,12 @@ fn check_and_rewrite(text: &str, kind: ExprKind) -> Result<Checked, ExprError> {
             }
             Tok::Open => {
                 operand(frame, t, col)?;
+                if stack.len() > MAX_DEPTH {
+                    return err(
+                        col,
+                        format!("parentheses nested more than {MAX_DEPTH} deep"),
+                    );
+                }
                 // `operand` marked the frame as having its operand; the group supplies it.
                 out.push('(');
                 stack.push(Frame::new(None, col));
@@ -1408,6 +1431,24 @@ mod tests {
         let e = Expression::distance("sqrt(x^2 + y^2) + sqrt(x^2 + y^2) + 2*3").unwrap();
         // x, y, x², y², +, sqrt, + (shared), 6, +
         assert_eq!(e.instruction_count(), 9);
+    }
+
+    #[test]
+    fn long_and_deep_expressions_are_bounded() {
+        // Long but within the limits: compiles and evaluates (x + x + ... = 2000 x).
+        let long = vec!["x"; 2000].join(" + ");
+        assert_eq!(ev(&long, 1.0, 0.0), 2000.0);
+        let deep = format!("{}x{}", "(".repeat(60), ")".repeat(60));
+        assert_eq!(ev(&deep, 2.0, 0.0), 2.0);
+        // Beyond them: an error, not a stack overflow.
+        let too_long = vec!["x"; 3000].join(" + ");
+        assert!(
+            error(&too_long, ExprKind::Distance)
+                .message
+                .contains("too long")
+        );
+        let too_deep = format!("{}x{}", "sqrt(".repeat(100), ")".repeat(100));
+        assert_eq!(error(&too_deep, ExprKind::Distance).column, 1 + 5 * 64);
     }
 
     #[test]

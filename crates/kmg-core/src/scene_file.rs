@@ -334,9 +334,12 @@ impl SceneFile {
                 }
             }
             SizeSpec::Radial { a, b, center } => {
-                if !(a.is_finite() && *a > 0.0 && b.is_finite() && *b >= 0.0)
-                    || !center.iter().all(|x| x.is_finite())
-                {
+                let ok = a.is_finite()
+                    && *a > 0.0
+                    && b.is_finite()
+                    && *b >= 0.0
+                    && center.iter().all(|x| x.is_finite());
+                if !ok {
                     return Err(Problem::field(
                         "size",
                         format!("a radial size needs a > 0 and b >= 0, got a = {a}, b = {b}"),

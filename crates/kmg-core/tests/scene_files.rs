@@ -167,6 +167,9 @@ fn check_tags(m: &Mesh, pieces: &[(&str, &dyn Fn(DVec2) -> f64)]) {
     assert_eq!(seen, want);
 }
 
+/// A curve as the distance to it.
+type Piece = Box<dyn Fn(DVec2) -> f64>;
+
 fn circle(c: [f64; 2], r: f64) -> impl Fn(DVec2) -> f64 {
     move |p: DVec2| (p - DVec2::new(c[0], c[1])).length() - r
 }
@@ -216,7 +219,7 @@ fn holes_edges_carry_their_hole_and_side() {
 fn cavity_edges_carry_their_side() {
     let f = scene_file::load(assets().join("cavity.ron")).unwrap();
     let m = mesh(&SceneFile { h0: 0.03, ..f });
-    let pieces: Vec<(&str, Box<dyn Fn(DVec2) -> f64>)> = vec![
+    let pieces: Vec<(&str, Piece)> = vec![
         ("cavity.bottom", Box::new(segment([0.0, -1.0], [1.0, -1.0]))),
         ("cavity.right", Box::new(segment([1.0, -1.0], [1.0, 0.0]))),
         ("cavity.left", Box::new(segment([0.0, 0.0], [0.0, -1.0]))),
