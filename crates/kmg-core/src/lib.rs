@@ -21,6 +21,7 @@ pub mod geometry;
 pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
+pub mod projection;
 pub mod quality;
 pub mod scene_file;
 pub mod size;
