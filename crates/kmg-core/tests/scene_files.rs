@@ -384,3 +384,31 @@ fn to_scene_names_the_path_of_a_bad_node() {
     }
     assert!(scene_file::load("/nonexistent/scene.ron").is_err());
 }
+
+#[test]
+fn the_typed_hook_is_the_native_hook() {
+    let typed = scene_file::load(assets().join("hook-typed.ron")).unwrap();
+    let native = scene_file::load(assets().join("hook.ron")).unwrap();
+    let ps: Vec<DVec2> = (0..20_000)
+        .map(|i| {
+            let t = i as f64;
+            DVec2::new(
+                (t * 0.618_034).fract() * 2.2 - 1.1,
+                (t * 0.414_214).fract() * 1.2 - 0.1,
+            )
+        })
+        .collect();
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    typed.geometry.distance_many(&ps, &mut a);
+    native.geometry.distance_many(&ps, &mut b);
+    // max is exact, so the two formulas agree to the last bit (up to the sign of zero).
+    assert!(a.iter().zip(&b).all(|(x, y)| x == y));
+    // And so do their meshes, node for node; only the tags differ (one piece against three).
+    let h0 = 0.04;
+    let ma = mesh(&SceneFile { h0, ..typed });
+    let mb = mesh(&SceneFile { h0, ..native });
+    assert_eq!(ma.points, mb.points);
+    assert_eq!(ma.triangles, mb.triangles);
+    assert_eq!(ma.tag_names, ["hook"]);
+    assert_eq!(mb.tag_names, ["outer", "bottom", "inner"]);
+}
