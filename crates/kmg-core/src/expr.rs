@@ -1032,14 +1032,18 @@ fn drop_dead(code: &[Op], result: u32) -> (Vec<Op>, u32) {
 
 impl Program {
     fn eval_one(&self, p: DVec2, domain: Option<&dyn Distance>) -> f64 {
-        let mut stack = [0.0f64; 96];
-        let mut heap;
-        let regs: &mut [f64] = if self.code.len() <= stack.len() {
-            &mut stack[..self.code.len()]
+        // Registers on the stack for the usual sizes (zeroing them is part of the cost).
+        let n = self.code.len();
+        if n <= 24 {
+            self.eval_in(&mut [0.0; 24][..n], p, domain)
+        } else if n <= 128 {
+            self.eval_in(&mut [0.0; 128][..n], p, domain)
         } else {
-            heap = vec![0.0; self.code.len()];
-            &mut heap
-        };
+            self.eval_in(&mut vec![0.0; n], p, domain)
+        }
+    }
+
+    fn eval_in(&self, regs: &mut [f64], p: DVec2, domain: Option<&dyn Distance>) -> f64 {
         let dist = |q: DVec2| domain.map_or(f64::NAN, |g| g.distance(q));
         for (i, op) in self.code.iter().enumerate() {
             let r = |k: u32| regs[k as usize];
@@ -1431,6 +1435,80 @@ mod tests {
         let e = Expression::distance("sqrt(x^2 + y^2) + sqrt(x^2 + y^2) + 2*3").unwrap();
         // x, y, x², y², +, sqrt, + (shared), 6, +
         assert_eq!(e.instruction_count(), 9);
+    }
+
+    /// Random expression trees rendered with the fewest parentheses the usual rules need,
+    /// with their values computed from the tree: the parser must read back the same tree.
+    struct Gen(u64);
+
+    impl Gen {
+        fn u(&mut self, n: u64) -> u64 {
+            // SplitMix64.
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            (z ^ (z >> 31)) % n
+        }
+
+        /// (text, precedence: 1 additive, 2 multiplicative, 3 unary minus, 4 power, 5 atom,
+        /// value at (x, y)).
+        fn tree(&mut self, depth: u32, x: f64, y: f64) -> (String, u8, f64) {
+            let paren = |(t, p, v): (String, u8, f64), min: u8| {
+                if p >= min { (t, v) } else { (format!("({t})"), v) }
+            };
+            let k = if depth == 0 { self.u(3) } else { self.u(9) };
+            match k {
+                0 => {
+                    let v = self.u(40) as f64 / 8.0;
+                    (format!("{v}"), 5, v)
+                }
+                1 => ("x".to_owned(), 5, x),
+                2 => ("y".to_owned(), 5, y),
+                3 | 4 => {
+                    let (a, av) = paren(self.tree(depth - 1, x, y), 1);
+                    let (b, bv) = paren(self.tree(depth - 1, x, y), 2);
+                    if k == 3 {
+                        (format!("{a} + {b}"), 1, av + bv)
+                    } else {
+                        (format!("{a} - {b}"), 1, av - bv)
+                    }
+                }
+                5 | 6 => {
+                    let (a, av) = paren(self.tree(depth - 1, x, y), 2);
+                    let (b, bv) = paren(self.tree(depth - 1, x, y), 3);
+                    if k == 5 {
+                        (format!("{a}*{b}"), 2, av * bv)
+                    } else {
+                        (format!("{a}/{b}"), 2, av / bv)
+                    }
+                }
+                7 => {
+                    let (a, av) = paren(self.tree(depth - 1, x, y), 5);
+                    (format!("-{a}"), 3, -av)
+                }
+                _ => {
+                    let (a, av) = paren(self.tree(depth - 1, x, y), 5);
+                    let n = self.u(3) as i32 + 1;
+                    (format!("{a}^{n}"), 4, av.powi(n))
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn precedence_and_associativity_read_back_the_tree() {
+        let mut g = Gen(42);
+        let (x, y) = (0.7, -1.3);
+        for _ in 0..3000 {
+            let seed = g.0;
+            let (text, _, want) = g.tree(5, x, y);
+            let got = ev(&text, x, y);
+            let close = (got - want).abs() <= 1e-9 * want.abs().max(1.0)
+                || (got.is_nan() && want.is_nan())
+                || (got.is_infinite() && got == want);
+            assert!(close, "{text}: {got} vs {want} (seed {seed})");
+        }
     }
 
     #[test]

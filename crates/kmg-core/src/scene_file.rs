@@ -587,6 +587,43 @@ mod tests {
     }
 
     #[test]
+    fn expression_checks_follow_the_transforms() {
+        // 1/x is infinite at local x = 0, that is at world x = 0.25 after the translation.
+        let text = "(geometry: Named(name: \"wall\", shape: Translate(offset: (0.25, 0), \
+            shape: Expr(\"x - 2 + 0*(1/x)\"))), h0: 0.1, bbox: (min: (-1, -1), max: (1, 1)))";
+        let e = parse(text).unwrap_err();
+        match &e {
+            SceneError::Invalid { path, message, .. } => {
+                assert_eq!(path, "geometry/wall/translate");
+                assert!(message.contains("NaN at (0.25, -1)"), "{message}");
+            }
+            other => panic!("{other}"),
+        }
+        // The leaf maps of `Shape::expressions` agree with the tree's own evaluation.
+        let leaf = Expression::distance("x + 2*y").unwrap();
+        let tree = Shape::Translate {
+            offset: [0.3, -0.2],
+            shape: Box::new(Shape::Rotate {
+                angle: 0.7,
+                center: [0.1, 0.4],
+                shape: Box::new(Shape::Scale {
+                    factor: 1.5,
+                    shape: Box::new(Shape::Expr(leaf.clone())),
+                }),
+            }),
+        };
+        let leaves = tree.expressions();
+        assert_eq!(leaves.len(), 1);
+        let (_, local, e) = &leaves[0];
+        for i in 0..50 {
+            let p = DVec2::new((i as f64 * 0.3).sin(), (i as f64 * 0.7).cos());
+            // Scale multiplies the leaf's distance by its factor.
+            let via_map = 1.5 * e.eval(local.transform_point2(p), None);
+            assert!((via_map - tree.distance(p)).abs() < 1e-12, "{p:?}");
+        }
+    }
+
+    #[test]
     fn every_example_has_a_file_form() {
         for ex in examples::EXAMPLES {
             let f = SceneFile::from_example(ex.name).unwrap();
