@@ -1455,7 +1455,11 @@ mod tests {
         /// value at (x, y)).
         fn tree(&mut self, depth: u32, x: f64, y: f64) -> (String, u8, f64) {
             let paren = |(t, p, v): (String, u8, f64), min: u8| {
-                if p >= min { (t, v) } else { (format!("({t})"), v) }
+                if p >= min {
+                    (t, v)
+                } else {
+                    (format!("({t})"), v)
+                }
             };
             let k = if depth == 0 { self.u(3) } else { self.u(9) };
             match k {
