@@ -150,7 +150,8 @@ impl Params {
         self
     }
 
-    fn check(&self) -> Result<(), MeshError> {
+    /// Checks every parameter's range (what [`Mesher::new`] checks).
+    pub fn check(&self) -> Result<(), MeshError> {
         let range = |name: &'static str, value: f64, ok: bool, why: &'static str| {
             if ok && value.is_finite() {
                 Ok(())
@@ -1506,41 +1507,56 @@ impl Mesher {
     }
 
     /// Builds the mesh from the current state: boundary nodes projected to a tight tolerance,
-    /// unused nodes dropped, topology and boundary tags computed.
+    /// unused nodes dropped, topology and boundary tags computed. The result satisfies every
+    /// invariant of [`Mesh::validate_on`] or is an error naming why it cannot (a domain
+    /// thinner than h0 somewhere, or nodes still so far from settled that projecting the
+    /// boundary nodes inverts a triangle even after retriangulating).
     pub fn mesh(&self) -> Result<Mesh, MeshError> {
-        let fresh;
         let geometry = &*self.scene.geometry;
         let all_inside = (self.n_fixed..self.p.len())
             .all(|i| self.role.get(i) == Some(&0) || geometry.distance(self.p[i]) <= self.geps);
-        let (pts, tris) = if self.triangulation_current() && all_inside {
-            (&self.p, &self.t)
-        } else {
-            // Nodes were added or removed, or a triangle is inverted: triangulate anew.
-            let mut p: Vec<DVec2> = self
-                .p
-                .iter()
-                .enumerate()
-                .map(|(i, &q)| {
-                    if i < self.n_fixed {
-                        q
-                    } else {
-                        self.bring_inside(q)
+        let mut pts = self.p.clone();
+        let mut tris = (self.triangulation_current() && all_inside).then(|| self.t.clone());
+        for _attempt in 0..6 {
+            let t = match tris.take() {
+                Some(t) => t,
+                None => {
+                    // Nodes were added or removed, or a triangle is inverted: triangulate anew.
+                    for q in &mut pts[self.n_fixed..] {
+                        *q = self.bring_inside(*q);
                     }
-                })
-                .collect();
-            let mut dead = dead_nodes(&p, self.n_fixed, self.geps, true);
-            dead.extend((self.n_fixed..p.len()).filter(|&i| geometry.distance(p[i]) > self.geps));
-            dead.sort_unstable();
-            dead.dedup();
-            let mut k = 0;
-            p.retain(|_| {
-                k += 1;
-                dead.binary_search(&(k - 1)).is_err()
-            });
-            let t = self.delaunay_inside(&p)?;
-            fresh = (p, t);
-            (&fresh.0, &fresh.1)
-        };
+                    let mut dead = dead_nodes(&pts, self.n_fixed, self.geps, true);
+                    dead.extend(
+                        (self.n_fixed..pts.len())
+                            .filter(|&i| geometry.distance(pts[i]) > self.geps),
+                    );
+                    dead.sort_unstable();
+                    dead.dedup();
+                    let mut k = 0;
+                    pts.retain(|_| {
+                        k += 1;
+                        dead.binary_search(&(k - 1)).is_err()
+                    });
+                    self.delaunay_inside(&pts)?
+                }
+            };
+            let mesh = self.finish_mesh(&pts, &t)?;
+            if mesh.areas().iter().all(|&a| a > 0.0) {
+                return Ok(mesh);
+            }
+            // Projecting the boundary nodes inverted a triangle: start again from the
+            // projected nodes (fixed points are still first and in order).
+            pts = mesh.points;
+        }
+        Err(MeshError::Unsettled {
+            iteration: self.stats.iterations,
+        })
+    }
+
+    /// Compacts `pts`/`tris` into a [`Mesh`], checks thin-domain failures, projects the
+    /// boundary nodes tightly, checks every node is inside and assigns the boundary tags.
+    fn finish_mesh(&self, pts: &[DVec2], tris: &[[u32; 3]]) -> Result<Mesh, MeshError> {
+        let geometry = &*self.scene.geometry;
         let n = pts.len();
         let mut used = vec![false; n];
         for t in tris {
@@ -1582,17 +1598,12 @@ impl Mesher {
             }
         }
         // Final tight projection of the boundary nodes (fixed points never move).
-        let scale = self.scene.bbox.diameter();
-        let tol = 1e-13 * scale;
+        let tol = 1e-13 * self.scene.bbox.diameter();
         for k in 0..mesh.boundary_nodes.len() {
             let v = mesh.boundary_nodes[k] as usize;
             if v >= self.n_fixed {
-                mesh.points[v] = projection::onto_boundary(
-                    &*self.scene.geometry,
-                    mesh.points[v],
-                    self.deps,
-                    tol,
-                );
+                mesh.points[v] =
+                    projection::onto_boundary(geometry, mesh.points[v], self.deps, tol);
             }
         }
         let tol = 1e-10 * mesh.extent();
@@ -1608,7 +1619,7 @@ impl Mesher {
                 });
             }
         }
-        mesh.assign_tags(&*self.scene.geometry);
+        mesh.assign_tags(geometry);
         Ok(mesh)
     }
 
