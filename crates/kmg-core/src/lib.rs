@@ -17,6 +17,7 @@ pub mod delaunay;
 pub mod error;
 pub mod examples;
 pub mod geometry;
+pub mod io;
 pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
@@ -25,6 +26,7 @@ pub mod size;
 
 pub use error::{GeometryError, InvalidMesh, MeshError};
 pub use geometry::{BBox, Distance, Shape};
+pub use io::{Format, IoError, read_mesh, write_mesh};
 pub use mesh::{Mesh, NO_NEIGHBOUR};
 pub use mesher::{
     ForceLaw, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, StepEvent, generate,

@@ -1,0 +1,602 @@
+//! Mesh files that finite-element tools read: Gmsh MSH 4.1 and 2.2, VTK XML `.vtu` and legacy
+//! `.vtk`, Triangle `.node`/`.ele`/`.edge`/`.neigh`/`.poly`, MATLAB/Octave `.m`, JSON, and an SVG
+//! picture coloured by quality.
+//!
+//! [`write_mesh`] writes every file to a temporary file in the same folder and renames it, so an
+//! error leaves an earlier file at that path intact; [`read_mesh`] reads every format but SVG
+//! back into a [`Mesh`] (node and triangle order kept, boundary tags and their names restored
+//! where the format carries them).
+//!
+//! Tag numbers in files: boundary tag `i` (an index into [`Mesh::tag_names`]) is written as
+//! `i + 1`, so every tag is at least 1; the domain (the triangles) is group `tag_names.len() + 1`
+//! in Gmsh files and tag 0 in the VTK `boundary_tag` cell data.
+
+mod json;
+mod matlab;
+mod msh;
+mod svg;
+mod text;
+mod triangle;
+mod vtk;
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use glam::DVec2;
+use thiserror::Error;
+
+use crate::mesh::Mesh;
+use crate::quality;
+
+pub use svg::svg_string;
+
+/// A mesh file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// Gmsh MSH 4.1 ASCII, with `$Entities` and physical groups (the default for `.msh`).
+    Msh41,
+    /// Gmsh MSH 2.2 ASCII with `$PhysicalNames` (what MFEM, sfepy and flow123d read).
+    Msh22,
+    /// VTK XML unstructured grid (`.vtu`, ParaView), ASCII.
+    Vtu,
+    /// Legacy VTK in the 4.2 layout (`CELLS n size`), ASCII.
+    Vtk,
+    /// Triangle's `.node`, `.ele`, `.edge`, `.neigh` and `.poly` files with boundary markers.
+    Triangle,
+    /// A MATLAB/Octave script defining `p`, `t`, `be`, `bn`, the tags, and PDE-Toolbox `p, e, t`.
+    Matlab,
+    /// JSON: points, triangles, edges, boundary edges with tags, boundary nodes, neighbours, q.
+    Json,
+    /// SVG picture with triangles coloured by quality and a legend (write only).
+    Svg,
+}
+
+impl Format {
+    /// Every format, in the order of the enum.
+    pub const ALL: [Format; 8] = [
+        Format::Msh41,
+        Format::Msh22,
+        Format::Vtu,
+        Format::Vtk,
+        Format::Triangle,
+        Format::Matlab,
+        Format::Json,
+        Format::Svg,
+    ];
+
+    /// The format of a file by its extension: `.msh` → MSH 4.1, `.vtu`, `.vtk`, `.node` or
+    /// `.ele` → Triangle, `.m` → MATLAB, `.json`, `.svg` (case-insensitive).
+    pub fn from_path(path: &Path) -> Option<Format> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        Some(match ext.as_str() {
+            "msh" => Format::Msh41,
+            "vtu" => Format::Vtu,
+            "vtk" => Format::Vtk,
+            "node" | "ele" => Format::Triangle,
+            "m" => Format::Matlab,
+            "json" => Format::Json,
+            "svg" => Format::Svg,
+            _ => return None,
+        })
+    }
+
+    /// The format for a `--format` value: `msh`, `msh41`, `msh4`, `msh2`, `msh22`, `vtu`, `vtk`,
+    /// `triangle`, `matlab` (or `m`, `octave`), `json`, `svg` (case-insensitive).
+    pub fn from_name(name: &str) -> Option<Format> {
+        Some(match name.to_ascii_lowercase().as_str() {
+            "msh" | "msh41" | "msh4" | "gmsh" => Format::Msh41,
+            "msh2" | "msh22" | "gmsh22" => Format::Msh22,
+            "vtu" => Format::Vtu,
+            "vtk" => Format::Vtk,
+            "triangle" | "node" | "ele" => Format::Triangle,
+            "matlab" | "octave" | "m" => Format::Matlab,
+            "json" => Format::Json,
+            "svg" => Format::Svg,
+            _ => return None,
+        })
+    }
+
+    /// The canonical `--format` name of the format.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Msh41 => "msh41",
+            Format::Msh22 => "msh22",
+            Format::Vtu => "vtu",
+            Format::Vtk => "vtk",
+            Format::Triangle => "triangle",
+            Format::Matlab => "matlab",
+            Format::Json => "json",
+            Format::Svg => "svg",
+        }
+    }
+
+    /// The usual file extension (without the dot); Triangle's is `node`.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Msh41 | Format::Msh22 => "msh",
+            Format::Vtu => "vtu",
+            Format::Vtk => "vtk",
+            Format::Triangle => "node",
+            Format::Matlab => "m",
+            Format::Json => "json",
+            Format::Svg => "svg",
+        }
+    }
+
+    /// Whether [`read_mesh`] reads the format (all but SVG).
+    pub fn can_read(self) -> bool {
+        self != Format::Svg
+    }
+}
+
+impl std::fmt::Display for Format {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why a mesh file could not be written or read; every variant names the file.
+#[derive(Debug, Error)]
+pub enum IoError {
+    /// The operating system refused (no such folder, no permission, disk full, …).
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error from the system.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file's contents do not follow the format.
+    #[error("{}:{line}: {what}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line where the problem was found.
+        line: usize,
+        /// What is wrong.
+        what: String,
+    },
+    /// The file parses but does not describe a usable mesh (bad index, wrong sizes, …).
+    #[error("{}: {what}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+    /// The format cannot do what was asked (e.g. reading an SVG picture back).
+    #[error("{}: {what}", path.display())]
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// What is not supported.
+        what: String,
+    },
+}
+
+impl IoError {
+    /// The file the error is about.
+    pub fn path(&self) -> &Path {
+        match self {
+            IoError::Io { path, .. }
+            | IoError::Parse { path, .. }
+            | IoError::Invalid { path, .. }
+            | IoError::Unsupported { path, .. } => path,
+        }
+    }
+
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        IoError::Io {
+            path: path.to_owned(),
+            source,
+        }
+    }
+
+    pub(crate) fn invalid(path: &Path, what: impl Into<String>) -> Self {
+        IoError::Invalid {
+            path: path.to_owned(),
+            what: what.into(),
+        }
+    }
+
+    pub(crate) fn parse(path: &Path, line: usize, what: impl Into<String>) -> Self {
+        IoError::Parse {
+            path: path.to_owned(),
+            line,
+            what: what.into(),
+        }
+    }
+}
+
+/// Writes `mesh` to `path` in `format` and returns the files written (one, or five for
+/// Triangle: the base name of `path` gets `.node`, `.ele`, `.edge`, `.neigh` and `.poly`).
+///
+/// Each file is first written to a temporary file in the same folder and then renamed over the
+/// target, so on any error an earlier file at that path stays intact; the error names the path.
+/// The mesh should satisfy [`Mesh::validate`]; a mesh with out-of-range indices is refused.
+pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBuf>, IoError> {
+    check_indices(path, mesh)?;
+    match format {
+        Format::Triangle => {
+            let base = triangle::base_path(path);
+            let files: Vec<(PathBuf, triangle::Part)> = triangle::Part::ALL
+                .iter()
+                .map(|&part| (base.with_extension(part.extension()), part))
+                .collect();
+            let mut temps = Vec::new();
+            for (file, part) in &files {
+                match write_temp(file, |w| triangle::write(w, mesh, *part)) {
+                    Ok(t) => temps.push(t),
+                    Err(e) => {
+                        for t in &temps {
+                            let _ = std::fs::remove_file(t);
+                        }
+                        return Err(e);
+                    }
+                }
+            }
+            let mut written = Vec::new();
+            for (i, ((file, _), temp)) in files.iter().zip(&temps).enumerate() {
+                if let Err(e) = std::fs::rename(temp, file) {
+                    for t in &temps[i..] {
+                        let _ = std::fs::remove_file(t);
+                    }
+                    return Err(IoError::io(file, e));
+                }
+                written.push(file.clone());
+            }
+            Ok(written)
+        }
+        _ => {
+            let temp = write_temp(path, |w| match format {
+                Format::Msh41 => msh::write41(w, mesh),
+                Format::Msh22 => msh::write22(w, mesh),
+                Format::Vtu => vtk::write_vtu(w, mesh),
+                Format::Vtk => vtk::write_legacy(w, mesh),
+                Format::Matlab => matlab::write(w, mesh),
+                Format::Json => json::write(w, mesh),
+                Format::Svg => svg::write(w, mesh),
+                Format::Triangle => unreachable!("handled above"),
+            })?;
+            if let Err(e) = std::fs::rename(&temp, path) {
+                let _ = std::fs::remove_file(&temp);
+                return Err(IoError::io(path, e));
+            }
+            Ok(vec![path.to_owned()])
+        }
+    }
+}
+
+/// Reads a mesh written in `format` (every format but [`Format::Svg`]). For Triangle, `path`
+/// may name the `.node` or the `.ele` file or the base name; `.ele` and `.node` are needed, the
+/// boundary markers come from `.edge` (or `.poly`), and tag names from their comments.
+///
+/// Node and triangle order are kept; clockwise triangles are turned counter-clockwise; for
+/// 6-node meshes the corner nodes are numbered before the midpoints (as [`Mesh`] wants), and
+/// nodes in no triangle are dropped. The JSON reader keeps the file's edge, neighbour and
+/// boundary lists as they are (checking only that indices are in range), so
+/// [`Mesh::validate`] tells whether the file is consistent.
+pub fn read_mesh(path: &Path, format: Format) -> Result<Mesh, IoError> {
+    match format {
+        Format::Msh41 | Format::Msh22 => msh::read(path, &read_text(path)?),
+        Format::Vtu => vtk::read_vtu(path, &read_text(path)?),
+        Format::Vtk => vtk::read_legacy(path, &read_text(path)?),
+        Format::Triangle => triangle::read(path),
+        Format::Matlab => matlab::read(path, &read_text(path)?),
+        Format::Json => json::read(path, &read_text(path)?),
+        Format::Svg => Err(IoError::Unsupported {
+            path: path.to_owned(),
+            what: "an SVG picture cannot be read back as a mesh".into(),
+        }),
+    }
+}
+
+pub(crate) fn read_text(path: &Path) -> Result<String, IoError> {
+    std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))
+}
+
+/// Writes through `body` into a fresh temporary file beside `target`; returns its path.
+fn write_temp(
+    target: &Path,
+    body: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<PathBuf, IoError> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let Some(name) = target.file_name() else {
+        return Err(IoError::invalid(target, "the path names no file"));
+    };
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let mut temp_name = std::ffi::OsString::from(".");
+    temp_name.push(name);
+    temp_name.push(format!(".{}-{n}.tmp", std::process::id()));
+    let temp = target.with_file_name(temp_name);
+    let file = File::create(&temp).map_err(|e| IoError::io(target, e))?;
+    let mut w = BufWriter::new(file);
+    let result = body(&mut w)
+        .and_then(|()| w.flush())
+        .and_then(|()| w.get_ref().sync_all());
+    drop(w);
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&temp);
+        return Err(IoError::io(target, e));
+    }
+    Ok(temp)
+}
+
+/// Refuses meshes whose indices would make a writer index out of bounds.
+fn check_indices(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
+    let np = mesh.points.len() as u32;
+    let nt = mesh.triangles.len();
+    let bad = |what: &str| {
+        Err(IoError::invalid(
+            path,
+            format!("cannot write the mesh: {what}"),
+        ))
+    };
+    if mesh.triangles.iter().flatten().any(|&v| v >= np) {
+        return bad("a triangle refers to a node that does not exist");
+    }
+    if let Some(m) = &mesh.mid_nodes
+        && (m.len() != nt || m.iter().flatten().any(|&v| v >= np))
+    {
+        return bad("the midpoint nodes do not match the triangles");
+    }
+    if let Some(m) = &mesh.edge_midpoints
+        && (m.len() != mesh.edges.len() || m.iter().any(|&v| v >= np))
+    {
+        return bad("the edge midpoints do not match the edges");
+    }
+    if mesh.mid_nodes.is_some() != mesh.edge_midpoints.is_some() {
+        return bad("a 6-node mesh needs both mid_nodes and edge_midpoints");
+    }
+    if mesh.edges.iter().flatten().any(|&v| v >= np)
+        || mesh.boundary_edges.iter().flatten().any(|&v| v >= np)
+        || mesh.boundary_nodes.iter().any(|&v| v >= np)
+    {
+        return bad("an edge or boundary node refers to a node that does not exist");
+    }
+    if mesh.triangle_edges.len() != nt
+        || mesh.neighbours.len() != nt
+        || mesh
+            .triangle_edges
+            .iter()
+            .flatten()
+            .any(|&e| e as usize >= mesh.edges.len())
+        || mesh
+            .neighbours
+            .iter()
+            .flatten()
+            .any(|&n| n != crate::NO_NEIGHBOUR && n as usize >= nt)
+    {
+        return bad("triangle edges or neighbours do not match the triangles");
+    }
+    if mesh.boundary_tags.len() != mesh.boundary_edges.len()
+        || mesh.boundary_edge_ids.len() != mesh.boundary_edges.len()
+        || mesh
+            .boundary_edge_ids
+            .iter()
+            .any(|&e| e as usize >= mesh.edges.len())
+        || mesh
+            .boundary_tags
+            .iter()
+            .any(|&t| t as usize >= mesh.tag_names.len())
+    {
+        return bad("boundary edge ids or tags do not match the boundary edges");
+    }
+    Ok(())
+}
+
+/// The midpoint node of each boundary edge of a 6-node mesh.
+pub(crate) fn boundary_midpoints(mesh: &Mesh) -> Option<Vec<u32>> {
+    let em = mesh.edge_midpoints.as_ref()?;
+    Some(
+        mesh.boundary_edge_ids
+            .iter()
+            .map(|&e| em[e as usize])
+            .collect(),
+    )
+}
+
+/// A mesh as most files describe it: nodes, elements and tagged boundary lines.
+pub(crate) struct RawMesh {
+    pub points: Vec<DVec2>,
+    pub triangles: Vec<[u32; 3]>,
+    pub mid_nodes: Option<Vec<[u32; 3]>>,
+    /// Boundary lines `[a, b]` with their tag (an index into `tag_names`).
+    pub lines: Vec<([u32; 2], u32)>,
+    pub tag_names: Vec<String>,
+    pub n_fixed: usize,
+}
+
+impl RawMesh {
+    /// Builds the full [`Mesh`]: orientation, corner-first numbering, topology, 6-node lists and
+    /// the boundary tags of the lines.
+    pub fn build(mut self, path: &Path) -> Result<Mesh, IoError> {
+        let np = self.points.len();
+        if self.triangles.is_empty() {
+            return Err(IoError::invalid(path, "the file has no triangle"));
+        }
+        let check = |v: u32, what: &str| {
+            if v as usize >= np {
+                Err(IoError::invalid(
+                    path,
+                    format!("{what} refers to node {v} but there are {np} nodes"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        for t in &self.triangles {
+            for &v in t {
+                check(v, "a triangle")?;
+            }
+        }
+        if let Some(m) = &self.mid_nodes {
+            if m.len() != self.triangles.len() {
+                return Err(IoError::invalid(
+                    path,
+                    "one midpoint triple per triangle expected",
+                ));
+            }
+            for t in m {
+                for &v in t {
+                    check(v, "a triangle's midpoint")?;
+                }
+            }
+        }
+        for (l, tag) in &self.lines {
+            check(l[0], "a boundary line")?;
+            check(l[1], "a boundary line")?;
+            if *tag as usize >= self.tag_names.len() {
+                return Err(IoError::invalid(
+                    path,
+                    format!("boundary tag {tag} has no name"),
+                ));
+            }
+        }
+        // Counter-clockwise triangles.
+        for (t, tri) in self.triangles.iter_mut().enumerate() {
+            let [a, b, c] = tri.map(|v| self.points[v as usize]);
+            if quality::signed_area(a, b, c) < 0.0 {
+                tri.swap(1, 2);
+                if let Some(m) = &mut self.mid_nodes {
+                    let [m12, m23, m31] = m[t];
+                    m[t] = [m31, m23, m12];
+                }
+            }
+        }
+        // Corners first, then midpoints; unused nodes dropped; order otherwise kept.
+        let mut role = vec![0u8; np]; // 1 corner, 2 midpoint
+        for &v in self.triangles.iter().flatten() {
+            role[v as usize] = 1;
+        }
+        if let Some(m) = &self.mid_nodes {
+            for &v in m.iter().flatten() {
+                if role[v as usize] == 1 {
+                    return Err(IoError::invalid(
+                        path,
+                        format!("node {v} is both a corner and a midpoint"),
+                    ));
+                }
+                role[v as usize] = 2;
+            }
+        }
+        let order: Vec<usize> = (0..np)
+            .filter(|&v| role[v] == 1)
+            .chain((0..np).filter(|&v| role[v] == 2))
+            .collect();
+        if order.len() != np || order.iter().enumerate().any(|(i, &v)| i != v) {
+            let mut new_index = vec![u32::MAX; np];
+            for (i, &v) in order.iter().enumerate() {
+                new_index[v] = i as u32;
+            }
+            let kept_fixed = (0..self.n_fixed.min(np))
+                .take_while(|&v| new_index[v] == v as u32)
+                .count();
+            self.n_fixed = kept_fixed;
+            self.points = order.iter().map(|&v| self.points[v]).collect();
+            for t in &mut self.triangles {
+                *t = t.map(|v| new_index[v as usize]);
+            }
+            if let Some(m) = &mut self.mid_nodes {
+                for t in m.iter_mut() {
+                    *t = t.map(|v| new_index[v as usize]);
+                }
+            }
+            let mut lines = Vec::with_capacity(self.lines.len());
+            for (l, tag) in &self.lines {
+                let l = l.map(|v| new_index[v as usize]);
+                if l.contains(&u32::MAX) {
+                    return Err(IoError::invalid(
+                        path,
+                        "a boundary line uses a node that is in no triangle",
+                    ));
+                }
+                lines.push((l, *tag));
+            }
+            self.lines = lines;
+        }
+        let nc = role.iter().filter(|&&r| r == 1).count();
+        if self.n_fixed > nc {
+            self.n_fixed = nc;
+        }
+        let mut mesh = Mesh::from_triangles(self.points, self.triangles, self.n_fixed);
+        if let Some(mid) = self.mid_nodes {
+            let mut em = vec![u32::MAX; mesh.edges.len()];
+            for (t, m) in mid.iter().enumerate() {
+                for (k, &mk) in m.iter().enumerate() {
+                    let e = mesh.triangle_edges[t][k] as usize;
+                    if em[e] != u32::MAX && em[e] != mk {
+                        let [a, b] = mesh.edges[e];
+                        return Err(IoError::invalid(
+                            path,
+                            format!(
+                                "edge {a}–{b} has two different midpoint nodes, {} and {}",
+                                em[e], mk
+                            ),
+                        ));
+                    }
+                    em[e] = mk;
+                }
+            }
+            mesh.mid_nodes = Some(mid);
+            mesh.edge_midpoints = Some(em);
+            mesh.rebuild_topology();
+        }
+        // Boundary tags from the lines.
+        if !self.tag_names.is_empty() {
+            let mut by_key: Vec<(u64, usize)> = mesh
+                .boundary_edges
+                .iter()
+                .enumerate()
+                .map(|(i, e)| (edge_key(e[0], e[1]), i))
+                .collect();
+            by_key.sort_unstable();
+            let mut tags = vec![u32::MAX; mesh.boundary_edges.len()];
+            for (l, tag) in &self.lines {
+                let key = edge_key(l[0], l[1]);
+                if let Ok(j) = by_key.binary_search_by(|probe| probe.0.cmp(&key)) {
+                    tags[by_key[j].1] = *tag;
+                }
+            }
+            let mut names = self.tag_names;
+            if tags.contains(&u32::MAX) {
+                let untagged = names.len() as u32;
+                names.push("untagged".to_owned());
+                for t in &mut tags {
+                    if *t == u32::MAX {
+                        *t = untagged;
+                    }
+                }
+            }
+            mesh.boundary_tags = tags;
+            mesh.tag_names = names;
+        }
+        Ok(mesh)
+    }
+}
+
+fn edge_key(a: u32, b: u32) -> u64 {
+    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
+}
+
+/// A boundary tag name made safe for formats that split on white space.
+#[allow(dead_code)] // used by the VTK writer (next commit)
+pub(crate) fn safe_name(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_whitespace() || c == '"' || c == '\'' {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect();
+    if s.is_empty() { "_".to_owned() } else { s }
+}
+
+#[cfg(test)]
+pub(crate) mod tests;

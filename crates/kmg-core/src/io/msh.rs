@@ -1,0 +1,456 @@
+//! Gmsh MSH 4.1 and 2.2, ASCII.
+//!
+//! Boundary tag `i` is the physical curve group `i + 1` named after the tag (one curve entity
+//! per tag); the triangles are the physical surface group `tag_names.len() + 1`, `"domain"`.
+//! Triangles are element type 2 (or 9 for 6 nodes), boundary edges type 1 (or 8 with their
+//! midpoint). Node `i` of the mesh is node tag `i + 1`. MSH 4.1 always has `$Entities`.
+
+use std::collections::HashMap;
+use std::io::{self, Write};
+use std::path::Path;
+
+use glam::DVec2;
+
+use super::text::Tokens;
+use super::{IoError, RawMesh};
+use crate::mesh::Mesh;
+
+/// Name of the physical surface group of the triangles.
+pub(crate) const DOMAIN: &str = "domain";
+
+fn quoted(name: &str) -> String {
+    name.replace('"', "'")
+}
+
+fn write_physical_names<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    let k = mesh.tag_names.len();
+    writeln!(w, "$PhysicalNames")?;
+    writeln!(w, "{}", k + 1)?;
+    for (i, name) in mesh.tag_names.iter().enumerate() {
+        writeln!(w, "1 {} \"{}\"", i + 1, quoted(name))?;
+    }
+    writeln!(w, "2 {} \"{DOMAIN}\"", k + 1)?;
+    writeln!(w, "$EndPhysicalNames")
+}
+
+/// Boundary edges of each tag, with their midpoints for 6-node meshes.
+fn lines_by_tag(mesh: &Mesh) -> Vec<Vec<Vec<u32>>> {
+    let bmid = super::boundary_midpoints(mesh);
+    let mut by_tag = vec![Vec::new(); mesh.tag_names.len()];
+    for (i, (e, &tag)) in mesh
+        .boundary_edges
+        .iter()
+        .zip(&mesh.boundary_tags)
+        .enumerate()
+    {
+        let mut v = e.to_vec();
+        if let Some(m) = &bmid {
+            v.push(m[i]);
+        }
+        by_tag[tag as usize].push(v);
+    }
+    by_tag
+}
+
+fn bbox(mesh: &Mesh, nodes: impl Iterator<Item = u32>) -> [f64; 4] {
+    let mut lo = DVec2::splat(f64::INFINITY);
+    let mut hi = DVec2::splat(f64::NEG_INFINITY);
+    for v in nodes {
+        lo = lo.min(mesh.points[v as usize]);
+        hi = hi.max(mesh.points[v as usize]);
+    }
+    if lo.x > hi.x {
+        [0.0; 4]
+    } else {
+        [lo.x, lo.y, hi.x, hi.y]
+    }
+}
+
+pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    let k = mesh.tag_names.len();
+    let np = mesh.points.len();
+    let nt = mesh.triangles.len();
+    let by_tag = lines_by_tag(mesh);
+    let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
+    writeln!(w, "$MeshFormat\n4.1 0 8\n$EndMeshFormat")?;
+    write_physical_names(w, mesh)?;
+    writeln!(w, "$Entities")?;
+    writeln!(w, "0 {k} 1 0")?;
+    for (i, lines) in by_tag.iter().enumerate() {
+        let [x0, y0, x1, y1] = bbox(mesh, lines.iter().flatten().copied());
+        writeln!(w, "{} {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} 0", i + 1, i + 1)?;
+    }
+    let [x0, y0, x1, y1] = bbox(mesh, 0..np as u32);
+    let used: Vec<usize> = (0..k).filter(|&i| !by_tag[i].is_empty()).collect();
+    write!(
+        w,
+        "1 {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} {}",
+        k + 1,
+        used.len()
+    )?;
+    for i in &used {
+        write!(w, " {}", i + 1)?;
+    }
+    writeln!(w, "\n$EndEntities")?;
+    // All nodes on the surface entity.
+    writeln!(w, "$Nodes")?;
+    writeln!(w, "1 {np} 1 {np}")?;
+    writeln!(w, "2 1 0 {np}")?;
+    for i in 1..=np {
+        writeln!(w, "{i}")?;
+    }
+    for p in &mesh.points {
+        writeln!(w, "{:?} {:?} 0", p.x, p.y)?;
+    }
+    writeln!(w, "$EndNodes")?;
+    let nb = mesh.boundary_edges.len();
+    writeln!(w, "$Elements")?;
+    writeln!(w, "{} {} 1 {}", used.len() + 1, nb + nt, nb + nt)?;
+    let mut id = 0usize;
+    for &i in &used {
+        writeln!(w, "1 {} {line_type} {}", i + 1, by_tag[i].len())?;
+        for l in &by_tag[i] {
+            id += 1;
+            write!(w, "{id}")?;
+            for v in l {
+                write!(w, " {}", v + 1)?;
+            }
+            writeln!(w)?;
+        }
+    }
+    writeln!(w, "2 1 {tri_type} {nt}")?;
+    for t in 0..nt {
+        id += 1;
+        write!(w, "{id}")?;
+        for v in mesh.element_nodes(t) {
+            write!(w, " {}", v + 1)?;
+        }
+        writeln!(w)?;
+    }
+    writeln!(w, "$EndElements")
+}
+
+pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    let k = mesh.tag_names.len();
+    let np = mesh.points.len();
+    let nt = mesh.triangles.len();
+    let by_tag = lines_by_tag(mesh);
+    let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
+    writeln!(w, "$MeshFormat\n2.2 0 8\n$EndMeshFormat")?;
+    write_physical_names(w, mesh)?;
+    writeln!(w, "$Nodes\n{np}")?;
+    for (i, p) in mesh.points.iter().enumerate() {
+        writeln!(w, "{} {:?} {:?} 0", i + 1, p.x, p.y)?;
+    }
+    writeln!(w, "$EndNodes")?;
+    writeln!(w, "$Elements\n{}", mesh.boundary_edges.len() + nt)?;
+    let mut id = 0usize;
+    for (i, lines) in by_tag.iter().enumerate() {
+        for l in lines {
+            id += 1;
+            write!(w, "{id} {line_type} 2 {} {}", i + 1, i + 1)?;
+            for v in l {
+                write!(w, " {}", v + 1)?;
+            }
+            writeln!(w)?;
+        }
+    }
+    for t in 0..nt {
+        id += 1;
+        write!(w, "{id} {tri_type} 2 {} 1", k + 1)?;
+        for v in mesh.element_nodes(t) {
+            write!(w, " {}", v + 1)?;
+        }
+        writeln!(w)?;
+    }
+    writeln!(w, "$EndElements")
+}
+
+/// Nodes per element of the Gmsh types this reader can skip or use.
+fn nodes_of_type(t: u32) -> Option<usize> {
+    Some(match t {
+        1 => 2,
+        2 => 3,
+        3 => 4,
+        4 => 4,
+        5 => 8,
+        6 => 6,
+        7 => 5,
+        8 => 3,
+        9 => 6,
+        10 => 9,
+        11 => 10,
+        15 => 1,
+        16 => 8,
+        _ => return None,
+    })
+}
+
+#[derive(Default)]
+struct Parsed {
+    names: Vec<(u32, i64, String)>,
+    /// Physical tag of each entity `(dim, tag)`.
+    entity_physical: HashMap<(u32, i64), i64>,
+    nodes: Vec<(i64, DVec2)>,
+    /// Triangles as node tags, with `None` or the midpoints.
+    triangles: Vec<Vec<i64>>,
+    /// Lines as node tags, with their physical group.
+    lines: Vec<([i64; 2], i64)>,
+}
+
+pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
+    let mut tk = Tokens::new(path, text, None);
+    let mut p = Parsed::default();
+    let mut version: Option<bool> = None; // Some(true): 4.1
+    while let Some(section) = tk.try_next() {
+        match section {
+            "$MeshFormat" => {
+                let v: f64 = tk.parse("the format version")?;
+                let file_type: u32 = tk.parse("the file type")?;
+                let _size: u32 = tk.parse("the data size")?;
+                if file_type != 0 {
+                    return Err(tk.error("binary MSH files are not supported; write ASCII"));
+                }
+                if !(v == 2.2 || v == 2.0 || v == 2.1 || v == 4.1) {
+                    return Err(tk.error(format!(
+                        "MSH version {v} is not supported (2.2 and 4.1 are)"
+                    )));
+                }
+                version = Some(v == 4.1);
+                tk.expect("$EndMeshFormat")?;
+            }
+            "$PhysicalNames" => {
+                let n: usize = tk.parse("the number of physical names")?;
+                for _ in 0..n {
+                    let dim: u32 = tk.parse("a physical dimension")?;
+                    let tag: i64 = tk.parse("a physical tag")?;
+                    let name = tk.rest_of_line().trim_matches('"').to_owned();
+                    p.names.push((dim, tag, name));
+                }
+                tk.expect("$EndPhysicalNames")?;
+            }
+            "$Entities" => read_entities(&mut tk, &mut p)?,
+            "$Nodes" => match version {
+                Some(true) => read_nodes41(&mut tk, &mut p)?,
+                Some(_) => read_nodes22(&mut tk, &mut p)?,
+                None => return Err(tk.error("$Nodes before $MeshFormat")),
+            },
+            "$Elements" => match version {
+                Some(true) => read_elements41(&mut tk, &mut p)?,
+                Some(_) => read_elements22(&mut tk, &mut p)?,
+                None => return Err(tk.error("$Elements before $MeshFormat")),
+            },
+            s if s.starts_with('$') && !s.starts_with("$End") => {
+                let end = format!("$End{}", &s[1..]);
+                tk.skip_to(&end, s)?;
+            }
+            s => return Err(tk.error(format!("expected a section such as $Nodes, found {s:?}"))),
+        }
+    }
+    if version.is_none() {
+        return Err(IoError::parse(
+            path,
+            1,
+            "no $MeshFormat section: not a Gmsh MSH file",
+        ));
+    }
+    build(path, p)
+}
+
+fn read_entities(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
+    let counts: [usize; 4] = [
+        tk.parse("the number of points")?,
+        tk.parse("the number of curves")?,
+        tk.parse("the number of surfaces")?,
+        tk.parse("the number of volumes")?,
+    ];
+    for (dim, &n) in counts.iter().enumerate() {
+        for _ in 0..n {
+            let tag: i64 = tk.parse("an entity tag")?;
+            let coords = if dim == 0 { 3 } else { 6 };
+            for _ in 0..coords {
+                tk.float("an entity bounding box")?;
+            }
+            let nphys: usize = tk.parse("the number of physical tags")?;
+            for j in 0..nphys {
+                let ph: i64 = tk.parse("a physical tag")?;
+                if j == 0 {
+                    p.entity_physical.insert((dim as u32, tag), ph);
+                }
+            }
+            if dim > 0 {
+                let nb: usize = tk.parse("the number of bounding entities")?;
+                for _ in 0..nb {
+                    let _: i64 = tk.parse("a bounding entity tag")?;
+                }
+            }
+        }
+    }
+    tk.expect("$EndEntities")
+}
+
+fn read_nodes41(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
+    let blocks: usize = tk.parse("the number of node blocks")?;
+    let _total: usize = tk.parse("the number of nodes")?;
+    let _min: i64 = tk.parse("the minimum node tag")?;
+    let _max: i64 = tk.parse("the maximum node tag")?;
+    for _ in 0..blocks {
+        let dim: usize = tk.parse("an entity dimension")?;
+        let _tag: i64 = tk.parse("an entity tag")?;
+        let parametric: u32 = tk.parse("the parametric flag")?;
+        let n: usize = tk.parse("the number of nodes in the block")?;
+        let mut tags = Vec::with_capacity(n);
+        for _ in 0..n {
+            tags.push(tk.parse::<i64>("a node tag")?);
+        }
+        for tag in tags {
+            let x = tk.float("x")?;
+            let y = tk.float("y")?;
+            tk.float("z")?;
+            if parametric == 1 {
+                for _ in 0..dim.min(3) {
+                    tk.float("a parametric coordinate")?;
+                }
+            }
+            p.nodes.push((tag, DVec2::new(x, y)));
+        }
+    }
+    tk.expect("$EndNodes")
+}
+
+fn read_nodes22(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
+    let n: usize = tk.parse("the number of nodes")?;
+    for _ in 0..n {
+        let tag: i64 = tk.parse("a node tag")?;
+        let x = tk.float("x")?;
+        let y = tk.float("y")?;
+        tk.float("z")?;
+        p.nodes.push((tag, DVec2::new(x, y)));
+    }
+    tk.expect("$EndNodes")
+}
+
+fn element(tk: &mut Tokens<'_>, p: &mut Parsed, etype: u32, group: i64) -> Result<(), IoError> {
+    let Some(n) = nodes_of_type(etype) else {
+        return Err(tk.error(format!("element type {etype} is not supported")));
+    };
+    let mut nodes = Vec::with_capacity(n);
+    for _ in 0..n {
+        nodes.push(tk.parse::<i64>("a node tag")?);
+    }
+    match etype {
+        1 | 8 => p.lines.push(([nodes[0], nodes[1]], group)),
+        2 | 9 => p.triangles.push(nodes),
+        _ => {}
+    }
+    Ok(())
+}
+
+fn read_elements41(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
+    let blocks: usize = tk.parse("the number of element blocks")?;
+    let _total: usize = tk.parse("the number of elements")?;
+    let _min: i64 = tk.parse("the minimum element tag")?;
+    let _max: i64 = tk.parse("the maximum element tag")?;
+    for _ in 0..blocks {
+        let dim: u32 = tk.parse("an entity dimension")?;
+        let tag: i64 = tk.parse("an entity tag")?;
+        let etype: u32 = tk.parse("an element type")?;
+        let n: usize = tk.parse("the number of elements in the block")?;
+        let group = p.entity_physical.get(&(dim, tag)).copied().unwrap_or(tag);
+        for _ in 0..n {
+            let _id: i64 = tk.parse("an element tag")?;
+            element(tk, p, etype, group)?;
+        }
+    }
+    tk.expect("$EndElements")
+}
+
+fn read_elements22(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
+    let n: usize = tk.parse("the number of elements")?;
+    for _ in 0..n {
+        let _id: i64 = tk.parse("an element number")?;
+        let etype: u32 = tk.parse("an element type")?;
+        let ntags: usize = tk.parse("the number of tags")?;
+        let mut group = 0;
+        for j in 0..ntags {
+            let t: i64 = tk.parse("an element tag")?;
+            if j == 0 {
+                group = t;
+            }
+        }
+        element(tk, p, etype, group)?;
+    }
+    tk.expect("$EndElements")
+}
+
+fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
+    p.nodes.sort_by_key(|n| n.0);
+    if let Some(w) = p.nodes.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(IoError::invalid(
+            path,
+            format!("node tag {} appears twice", w[0].0),
+        ));
+    }
+    let index: HashMap<i64, u32> = p
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.0, i as u32))
+        .collect();
+    let look = |tag: i64| {
+        index.get(&tag).copied().ok_or_else(|| {
+            IoError::invalid(
+                path,
+                format!("an element refers to node tag {tag}, which is not in $Nodes"),
+            )
+        })
+    };
+    let width = p.triangles.first().map_or(3, Vec::len);
+    if p.triangles.iter().any(|t| t.len() != width) {
+        return Err(IoError::invalid(
+            path,
+            "the file mixes 3-node and 6-node triangles",
+        ));
+    }
+    let mut triangles = Vec::with_capacity(p.triangles.len());
+    let mut mids = Vec::new();
+    for t in &p.triangles {
+        triangles.push([look(t[0])?, look(t[1])?, look(t[2])?]);
+        if width == 6 {
+            mids.push([look(t[3])?, look(t[4])?, look(t[5])?]);
+        }
+    }
+    // Groups of the lines, in increasing order; names from $PhysicalNames.
+    let mut groups: Vec<i64> = p
+        .names
+        .iter()
+        .filter(|n| n.0 == 1)
+        .map(|n| n.1)
+        .chain(p.lines.iter().map(|l| l.1))
+        .collect();
+    groups.sort_unstable();
+    groups.dedup();
+    let tag_names: Vec<String> = groups
+        .iter()
+        .map(|&g| {
+            p.names
+                .iter()
+                .find(|n| n.0 == 1 && n.1 == g)
+                .map_or_else(|| format!("tag{g}"), |n| n.2.clone())
+        })
+        .collect();
+    let mut lines = Vec::with_capacity(p.lines.len());
+    for (l, g) in &p.lines {
+        let tag = groups.binary_search(g).unwrap_or(0) as u32;
+        lines.push(([look(l[0])?, look(l[1])?], tag));
+    }
+    RawMesh {
+        points: p.nodes.iter().map(|n| n.1).collect(),
+        triangles,
+        mid_nodes: (width == 6).then_some(mids),
+        lines,
+        tag_names,
+        n_fixed: 0,
+    }
+    .build(path)
+}
