@@ -1,16 +1,325 @@
-//! MATLAB/Octave `.m`.
+//! A MATLAB/Octave script, 1-based as in the paper: `p` (N×2), `t` (NT×3 or NT×6), `be`
+//! (NB×2, or NB×3 with the midpoint), `bt` (tag of each boundary edge, 1-based index into
+//! `tag_names`), `bn` (boundary nodes), `tag_names` (cell array), `nfix` (the first `nfix`
+//! nodes are the fixed points), `q` (quality per triangle), and the PDE Toolbox's
+//! `pde_p` (2×N), `pde_e` (7×NB) and `pde_t` (4×NT), computed from them.
+
 use std::io::{self, Write};
 use std::path::Path;
 
-use super::IoError;
+use glam::DVec2;
+
+use super::{IoError, RawMesh};
 use crate::mesh::Mesh;
 
-pub(crate) fn write<W: Write>(_w: &mut W, _mesh: &Mesh) -> io::Result<()> {
-    Err(io::Error::other("the MATLAB writer is not written yet"))
+fn matrix<W: Write, R: AsRef<[String]>>(
+    w: &mut W,
+    name: &str,
+    cols: usize,
+    rows: &[R],
+) -> io::Result<()> {
+    if rows.is_empty() {
+        return writeln!(w, "{name} = zeros(0, {cols});");
+    }
+    writeln!(w, "{name} = [")?;
+    for r in rows {
+        writeln!(w, "{}", r.as_ref().join(" "))?;
+    }
+    writeln!(w, "];")
 }
-pub(crate) fn read(path: &Path, _text: &str) -> Result<Mesh, IoError> {
-    Err(IoError::Unsupported {
-        path: path.to_owned(),
-        what: "the MATLAB reader is not written yet".into(),
-    })
+
+fn one_based(v: &[u32]) -> Vec<String> {
+    v.iter().map(|&x| (x + 1).to_string()).collect()
+}
+
+pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    let np = mesh.points.len();
+    let nt = mesh.triangles.len();
+    let nb = mesh.boundary_edges.len();
+    let order = mesh.order();
+    writeln!(
+        w,
+        "% KMG mesh: {np} nodes, {nt} triangles of order {order}, {nb} boundary edges."
+    )?;
+    writeln!(
+        w,
+        "% Run in MATLAB or GNU Octave (run('mesh.m') or source). Indices are 1-based."
+    )?;
+    writeln!(
+        w,
+        "% p: nodes (N x 2); the first nfix are the fixed points."
+    )?;
+    writeln!(
+        w,
+        "% t: triangles, counter-clockwise (NT x 3; for 6 nodes NT x 6: corners, then the midpoints of edges 1-2, 2-3, 3-1)."
+    )?;
+    writeln!(
+        w,
+        "% be: boundary edges with the domain on the left (NB x 2, or NB x 3 with the midpoint);"
+    )?;
+    writeln!(
+        w,
+        "% bt: tag of each boundary edge (index into tag_names); bn: boundary nodes; q: quality."
+    )?;
+    writeln!(
+        w,
+        "% pde_p, pde_e, pde_t: the same mesh in the PDE Toolbox layout (p', 7 x NB edges, 4 x NT)."
+    )?;
+    let p: Vec<Vec<String>> = mesh
+        .points
+        .iter()
+        .map(|p| vec![format!("{:?}", p.x), format!("{:?}", p.y)])
+        .collect();
+    matrix(w, "p", 2, &p)?;
+    let t: Vec<Vec<String>> = (0..nt).map(|t| one_based(&mesh.element_nodes(t))).collect();
+    matrix(w, "t", 3 * usize::from(order), &t)?;
+    let bmid = super::boundary_midpoints(mesh);
+    let be: Vec<Vec<String>> = mesh
+        .boundary_edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let mut v = e.to_vec();
+            if let Some(m) = &bmid {
+                v.push(m[i]);
+            }
+            one_based(&v)
+        })
+        .collect();
+    matrix(w, "be", 2 + usize::from(order == 2), &be)?;
+    let bt: Vec<Vec<String>> = mesh
+        .boundary_tags
+        .iter()
+        .map(|&k| one_based(&[k]))
+        .collect();
+    matrix(w, "bt", 1, &bt)?;
+    let bn: Vec<Vec<String>> = mesh
+        .boundary_nodes
+        .iter()
+        .map(|&v| one_based(&[v]))
+        .collect();
+    matrix(w, "bn", 1, &bn)?;
+    let names: Vec<String> = mesh
+        .tag_names
+        .iter()
+        .map(|n| format!("'{}'", n.replace('\'', "''").replace('\n', " ")))
+        .collect();
+    writeln!(w, "tag_names = {{{}}};", names.join(", "))?;
+    writeln!(w, "nfix = {};", mesh.n_fixed)?;
+    let q: Vec<Vec<String>> = mesh
+        .qualities()
+        .iter()
+        .map(|q| vec![format!("{q:?}")])
+        .collect();
+    matrix(w, "q", 1, &q)?;
+    writeln!(
+        w,
+        "% PDE Toolbox layout: subdomain 1 on the left of every boundary edge."
+    )?;
+    writeln!(w, "pde_p = p';")?;
+    writeln!(
+        w,
+        "pde_e = [be(:, 1:2)'; zeros(1, {nb}); ones(1, {nb}); bt'; ones(1, {nb}); zeros(1, {nb})];"
+    )?;
+    writeln!(w, "pde_t = [t(:, 1:3)'; ones(1, {nt})];")
+}
+
+/// The numbers of a `name = [ … ];` block, with the line of the block.
+struct Block {
+    line: usize,
+    rows: Vec<Vec<f64>>,
+}
+
+pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
+    use std::collections::HashMap;
+    let mut blocks: HashMap<String, Block> = HashMap::new();
+    let mut tag_names: Option<Vec<String>> = None;
+    let mut n_fixed = 0usize;
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+    while let Some((ln, raw)) = lines.next() {
+        // Tag names may hold a '%'; other lines lose their comments.
+        let line = if raw.trim_start().starts_with("tag_names") {
+            raw.trim()
+        } else {
+            raw.split('%').next().unwrap_or("").trim()
+        };
+        if line.is_empty() {
+            continue;
+        }
+        let Some((name, value)) = line.split_once('=') else {
+            return Err(IoError::parse(
+                path,
+                ln,
+                format!("expected name = value, found {line:?}"),
+            ));
+        };
+        let name = name.trim().to_owned();
+        let value = value.trim();
+        if value == "[" {
+            let mut rows = Vec::new();
+            loop {
+                let Some((rl, row)) = lines.next() else {
+                    return Err(IoError::parse(
+                        path,
+                        ln,
+                        format!("{name} = [ has no closing ];"),
+                    ));
+                };
+                let row = row.split('%').next().unwrap_or("").trim();
+                if row == "];" || row == "]" {
+                    break;
+                }
+                let nums: Result<Vec<f64>, _> = row
+                    .split(|c: char| c.is_whitespace() || c == ',' || c == ';')
+                    .filter(|s| !s.is_empty())
+                    .map(str::parse::<f64>)
+                    .collect();
+                match nums {
+                    Ok(v) if v.iter().all(|x| x.is_finite()) => rows.push(v),
+                    _ => {
+                        return Err(IoError::parse(
+                            path,
+                            rl,
+                            format!("expected a row of finite numbers in {name}, found {row:?}"),
+                        ));
+                    }
+                }
+            }
+            blocks.insert(name, Block { line: ln, rows });
+        } else if let Some(cols) = value
+            .strip_prefix("zeros(0,")
+            .and_then(|s| s.strip_suffix(");"))
+        {
+            if cols.trim().parse::<usize>().is_err() {
+                return Err(IoError::parse(
+                    path,
+                    ln,
+                    format!("bad empty matrix {value:?}"),
+                ));
+            }
+            blocks.insert(
+                name,
+                Block {
+                    line: ln,
+                    rows: Vec::new(),
+                },
+            );
+        } else if name == "tag_names" {
+            let inner = value
+                .strip_prefix('{')
+                .and_then(|s| s.strip_suffix("};"))
+                .ok_or_else(|| IoError::parse(path, ln, "tag_names must be {'…', …};"))?;
+            tag_names = Some(parse_names(inner).ok_or_else(|| {
+                IoError::parse(path, ln, "tag_names must be a list of quoted names")
+            })?);
+        } else if name == "nfix" {
+            n_fixed = value.trim_end_matches(';').trim().parse().map_err(|_| {
+                IoError::parse(path, ln, format!("nfix must be a count, found {value:?}"))
+            })?;
+        }
+        // Other statements (the PDE Toolbox arrays) are computed from these; skipped.
+    }
+    let get = |name: &str| {
+        blocks
+            .get(name)
+            .ok_or_else(|| IoError::invalid(path, format!("the script defines no {name}")))
+    };
+    let index = |b: &Block, x: f64, count: usize, what: &str| -> Result<u32, IoError> {
+        if x.fract() != 0.0 || x < 1.0 || x > count as f64 {
+            Err(IoError::parse(
+                path,
+                b.line,
+                format!("{what} {x} is not an index in 1..={count}"),
+            ))
+        } else {
+            Ok(x as u32 - 1)
+        }
+    };
+    let pb = get("p")?;
+    let mut points = Vec::with_capacity(pb.rows.len());
+    for r in &pb.rows {
+        if r.len() != 2 {
+            return Err(IoError::parse(path, pb.line, "p must have 2 columns"));
+        }
+        points.push(DVec2::new(r[0], r[1]));
+    }
+    let np = points.len();
+    let tb = get("t")?;
+    let width = tb.rows.first().map_or(3, Vec::len);
+    if (width != 3 && width != 6) || tb.rows.iter().any(|r| r.len() != width) {
+        return Err(IoError::parse(path, tb.line, "t must have 3 or 6 columns"));
+    }
+    let mut triangles = Vec::new();
+    let mut mids = Vec::new();
+    for r in &tb.rows {
+        let mut v = [0u32; 6];
+        for (k, x) in r.iter().enumerate() {
+            v[k] = index(tb, *x, np, "node")?;
+        }
+        triangles.push([v[0], v[1], v[2]]);
+        if width == 6 {
+            mids.push([v[3], v[4], v[5]]);
+        }
+    }
+    let names = tag_names.unwrap_or_else(|| vec!["boundary".to_owned()]);
+    let mut lines = Vec::new();
+    if let (Some(be), Some(bt)) = (blocks.get("be"), blocks.get("bt")) {
+        if be.rows.len() != bt.rows.len() {
+            return Err(IoError::invalid(
+                path,
+                format!("be has {} rows but bt has {}", be.rows.len(), bt.rows.len()),
+            ));
+        }
+        for (e, t) in be.rows.iter().zip(&bt.rows) {
+            if e.len() < 2 || t.len() != 1 {
+                return Err(IoError::parse(
+                    path,
+                    be.line,
+                    "be needs 2 or 3 columns, bt 1",
+                ));
+            }
+            let a = index(be, e[0], np, "node")?;
+            let b = index(be, e[1], np, "node")?;
+            let tag = index(bt, t[0], names.len(), "tag")?;
+            lines.push(([a, b], tag));
+        }
+    }
+    RawMesh {
+        points,
+        triangles,
+        mid_nodes: (width == 6).then_some(mids),
+        lines,
+        tag_names: names,
+        n_fixed,
+    }
+    .build(path)
+}
+
+/// `'a', 'b''c'` → `["a", "b'c"]`.
+fn parse_names(s: &str) -> Option<Vec<String>> {
+    let mut out = Vec::new();
+    let mut chars = s.chars().peekable();
+    loop {
+        while chars.peek().is_some_and(|c| c.is_whitespace() || *c == ',') {
+            chars.next();
+        }
+        match chars.next() {
+            None => return Some(out),
+            Some('\'') => {}
+            Some(_) => return None,
+        }
+        let mut name = String::new();
+        loop {
+            match chars.next() {
+                None => return None,
+                Some('\'') if chars.peek() == Some(&'\'') => {
+                    chars.next();
+                    name.push('\'');
+                }
+                Some('\'') => break,
+                Some(c) => name.push(c),
+            }
+        }
+        out.push(name);
+    }
 }

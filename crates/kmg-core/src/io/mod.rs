@@ -578,12 +578,41 @@ impl RawMesh {
     }
 }
 
+/// Boundary tags from the group numbers of the lines (physical tags, VTK `boundary_tag`s):
+/// the groups named in the file and those used by lines, in increasing order, become tags
+/// 0, 1, …; a group without a name is called `tag<group>`.
+pub(crate) fn tags_from_groups(
+    names: &[(i64, String)],
+    lines: Vec<([u32; 2], i64)>,
+) -> (Vec<String>, Vec<([u32; 2], u32)>) {
+    let mut groups: Vec<i64> = names
+        .iter()
+        .map(|n| n.0)
+        .chain(lines.iter().map(|l| l.1))
+        .collect();
+    groups.sort_unstable();
+    groups.dedup();
+    let tag_names = groups
+        .iter()
+        .map(|&g| {
+            names
+                .iter()
+                .find(|n| n.0 == g)
+                .map_or_else(|| format!("tag{g}"), |n| n.1.clone())
+        })
+        .collect();
+    let lines = lines
+        .into_iter()
+        .map(|(l, g)| (l, groups.binary_search(&g).unwrap_or(0) as u32))
+        .collect();
+    (tag_names, lines)
+}
+
 fn edge_key(a: u32, b: u32) -> u64 {
     (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
 }
 
 /// A boundary tag name made safe for formats that split on white space.
-#[allow(dead_code)] // used by the VTK writer (next commit)
 pub(crate) fn safe_name(name: &str) -> String {
     let s: String = name
         .chars()

@@ -420,30 +420,17 @@ fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
             mids.push([look(t[3])?, look(t[4])?, look(t[5])?]);
         }
     }
-    // Groups of the lines, in increasing order; names from $PhysicalNames.
-    let mut groups: Vec<i64> = p
+    let mut lines = Vec::with_capacity(p.lines.len());
+    for (l, g) in &p.lines {
+        lines.push(([look(l[0])?, look(l[1])?], *g));
+    }
+    let names: Vec<(i64, String)> = p
         .names
         .iter()
         .filter(|n| n.0 == 1)
-        .map(|n| n.1)
-        .chain(p.lines.iter().map(|l| l.1))
+        .map(|n| (n.1, n.2.clone()))
         .collect();
-    groups.sort_unstable();
-    groups.dedup();
-    let tag_names: Vec<String> = groups
-        .iter()
-        .map(|&g| {
-            p.names
-                .iter()
-                .find(|n| n.0 == 1 && n.1 == g)
-                .map_or_else(|| format!("tag{g}"), |n| n.2.clone())
-        })
-        .collect();
-    let mut lines = Vec::with_capacity(p.lines.len());
-    for (l, g) in &p.lines {
-        let tag = groups.binary_search(g).unwrap_or(0) as u32;
-        lines.push(([look(l[0])?, look(l[1])?], tag));
-    }
+    let (tag_names, lines) = super::tags_from_groups(&names, lines);
     RawMesh {
         points: p.nodes.iter().map(|n| n.1).collect(),
         triangles,

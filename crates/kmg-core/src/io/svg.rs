@@ -1,12 +1,192 @@
-//! SVG picture.
+//! An SVG picture of the mesh: triangles filled by their quality q through the viridis colour
+//! map (dark purple for the lowest q, yellow for q = 1), thin dark edges, the boundary in
+//! black, and a legend with the colour bar and the mesh's counts.
+
+use std::fmt::Write as _;
 use std::io::{self, Write};
+
+use glam::DVec2;
 
 use crate::mesh::Mesh;
 
-/// The SVG picture of `mesh` as a string.
-pub fn svg_string(_mesh: &Mesh) -> String {
-    String::new()
+/// Viridis (matplotlib's perceptually uniform map) sampled at ten evenly spaced points.
+const VIRIDIS: [[u8; 3]; 10] = [
+    [0x44, 0x01, 0x54],
+    [0x48, 0x28, 0x78],
+    [0x3e, 0x4a, 0x89],
+    [0x31, 0x68, 0x8e],
+    [0x26, 0x82, 0x8e],
+    [0x1f, 0x9e, 0x89],
+    [0x35, 0xb7, 0x79],
+    [0x6d, 0xcd, 0x59],
+    [0xb4, 0xde, 0x2c],
+    [0xfd, 0xe7, 0x25],
+];
+
+/// The viridis colour at `s` in `[0, 1]` (clamped), as `#rrggbb`.
+pub(crate) fn viridis(s: f64) -> String {
+    let s = if s.is_finite() {
+        s.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = s * (VIRIDIS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
+    let f = x - i as f64;
+    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
+    let c = |k: usize| (f64::from(a[k]) + (f64::from(b[k]) - f64::from(a[k])) * f).round() as u8;
+    format!("#{:02x}{:02x}{:02x}", c(0), c(1), c(2))
 }
-pub(crate) fn write<W: Write>(_w: &mut W, _mesh: &Mesh) -> io::Result<()> {
-    Err(io::Error::other("the SVG writer is not written yet"))
+
+/// The low end of the colour scale: q_min rounded down to a tenth, at most 0.9.
+fn scale_low(q_min: f64) -> f64 {
+    if q_min.is_finite() {
+        ((q_min * 10.0).floor() / 10.0).clamp(0.0, 0.9)
+    } else {
+        0.0
+    }
+}
+
+/// The SVG picture of `mesh` (see the module documentation), as a string.
+pub fn svg_string(mesh: &Mesh) -> String {
+    let mut s = String::new();
+    let q = mesh.qualities();
+    let stats = mesh.quality_stats();
+    let lo = scale_low(stats.q_min);
+    let mut min = DVec2::splat(f64::INFINITY);
+    let mut max = DVec2::splat(f64::NEG_INFINITY);
+    for &p in &mesh.points {
+        min = min.min(p);
+        max = max.max(p);
+    }
+    let size = (max - min).max(DVec2::splat(1e-300));
+    // The mesh fits a 800 × 800 box keeping its aspect ratio.
+    let scale = 800.0 / size.x.max(size.y);
+    let (w, h) = (size.x * scale, size.y * scale);
+    let margin = 20.0;
+    let legend_w = 170.0;
+    let total_w = w + 2.0 * margin + legend_w;
+    let total_h = h.max(360.0) + 2.0 * margin;
+    let screen_from_world = |p: DVec2| {
+        DVec2::new(
+            margin + (p.x - min.x) * scale,
+            margin + (max.y - p.y) * scale,
+        )
+    };
+    let _ = writeln!(
+        s,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{total_w:.0}\" height=\"{total_h:.0}\" viewBox=\"0 0 {total_w:.0} {total_h:.0}\">"
+    );
+    let _ = writeln!(
+        s,
+        "<title>KMG mesh: {} nodes, {} triangles, q_min {:.3}</title>",
+        mesh.points.len(),
+        mesh.triangles.len(),
+        stats.q_min
+    );
+    let _ = writeln!(s, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
+    // Edge width: thinner for finer meshes.
+    let mean_edge = (w * h / mesh.triangles.len().max(1) as f64).sqrt();
+    let stroke = (mean_edge / 25.0).clamp(0.05, 0.8);
+    let _ = writeln!(
+        s,
+        "<g id=\"triangles\" stroke=\"#303030\" stroke-width=\"{stroke:.3}\" stroke-linejoin=\"round\">"
+    );
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let colour = viridis((q[t] - lo) / (1.0 - lo));
+        let _ = write!(s, "<polygon points=\"");
+        for (k, &v) in tri.iter().enumerate() {
+            let p = screen_from_world(mesh.points[v as usize]);
+            let sep = if k == 0 { "" } else { " " };
+            let _ = write!(s, "{sep}{:.2},{:.2}", p.x, p.y);
+        }
+        let _ = writeln!(s, "\" fill=\"{colour}\"/>");
+    }
+    let _ = writeln!(s, "</g>");
+    // The boundary: through its midpoints for 6-node meshes (a quadratic curve).
+    let bmid = super::boundary_midpoints(mesh);
+    let _ = write!(
+        s,
+        "<path id=\"boundary\" fill=\"none\" stroke=\"black\" stroke-width=\"{:.2}\" stroke-linecap=\"round\" d=\"",
+        (3.0 * stroke).clamp(0.8, 2.0)
+    );
+    for (i, e) in mesh.boundary_edges.iter().enumerate() {
+        let a = screen_from_world(mesh.points[e[0] as usize]);
+        let b = screen_from_world(mesh.points[e[1] as usize]);
+        let _ = write!(s, "M{:.2} {:.2}", a.x, a.y);
+        match &bmid {
+            Some(m) => {
+                let mid = screen_from_world(mesh.points[m[i] as usize]);
+                let c = mid * 2.0 - (a + b) * 0.5;
+                let _ = write!(s, "Q{:.2} {:.2} {:.2} {:.2}", c.x, c.y, b.x, b.y);
+            }
+            None => {
+                let _ = write!(s, "L{:.2} {:.2}", b.x, b.y);
+            }
+        }
+    }
+    let _ = writeln!(s, "\"/>");
+    // Legend: colour bar from lo (bottom) to 1 (top), ticks every 0.1, the counts below.
+    let lx = w + 2.0 * margin + 10.0;
+    let (bar_top, bar_h, bar_w) = (margin + 24.0, 240.0, 22.0);
+    let _ = writeln!(
+        s,
+        "<defs><linearGradient id=\"viridis\" x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">"
+    );
+    for i in 0..=20 {
+        let f = f64::from(i) / 20.0;
+        let _ = writeln!(s, "<stop offset=\"{f:.2}\" stop-color=\"{}\"/>", viridis(f));
+    }
+    let _ = writeln!(s, "</linearGradient></defs>");
+    let _ = writeln!(
+        s,
+        "<g id=\"legend\" font-family=\"sans-serif\" font-size=\"13\" fill=\"black\">"
+    );
+    let _ = writeln!(
+        s,
+        "<text x=\"{lx:.1}\" y=\"{:.1}\" font-weight=\"bold\">quality q</text>",
+        margin + 12.0
+    );
+    let _ = writeln!(
+        s,
+        "<rect x=\"{lx:.1}\" y=\"{bar_top:.1}\" width=\"{bar_w}\" height=\"{bar_h}\" fill=\"url(#viridis)\" stroke=\"black\" stroke-width=\"0.5\"/>"
+    );
+    let ticks = ((1.0 - lo) * 10.0).round() as u32;
+    for i in 0..=ticks {
+        let v = lo + f64::from(i) / 10.0;
+        let y = bar_top + bar_h * (1.0 - (v - lo) / (1.0 - lo));
+        let _ = writeln!(
+            s,
+            "<line x1=\"{:.1}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"black\"/><text x=\"{:.1}\" y=\"{:.1}\">{v:.1}</text>",
+            lx + bar_w,
+            lx + bar_w + 5.0,
+            lx + bar_w + 8.0,
+            y + 4.5
+        );
+    }
+    let info = [
+        format!("{} nodes", mesh.points.len()),
+        format!(
+            "{} triangles ({}-node)",
+            mesh.triangles.len(),
+            3 * u32::from(mesh.order())
+        ),
+        format!("{} boundary edges", mesh.boundary_edges.len()),
+        format!("q min {:.3}", stats.q_min),
+        format!("q mean {:.3}", stats.q_mean),
+    ];
+    for (i, line) in info.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "<text x=\"{lx:.1}\" y=\"{:.1}\">{line}</text>",
+            bar_top + bar_h + 28.0 + 18.0 * i as f64
+        );
+    }
+    let _ = writeln!(s, "</g>");
+    let _ = writeln!(s, "</svg>");
+    s
+}
+
+pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    w.write_all(svg_string(mesh).as_bytes())
 }

@@ -7,6 +7,7 @@ use glam::DVec2;
 
 use super::*;
 use crate::mesh::Mesh;
+use crate::quality;
 
 /// The holes domain of the paper (tags outer.bottom/right/top/left, hole1..hole4).
 pub(crate) fn holes() -> &'static Mesh {
@@ -155,6 +156,207 @@ fn msh41_round_trip() {
 #[test]
 fn msh22_round_trip() {
     round_trip(Format::Msh22, false);
+}
+
+#[test]
+fn vtu_round_trip() {
+    round_trip(Format::Vtu, false);
+}
+
+#[test]
+fn vtk_round_trip() {
+    round_trip(Format::Vtk, false);
+}
+
+#[test]
+fn triangle_round_trip() {
+    round_trip(Format::Triangle, true);
+}
+
+/// Rows of a Triangle file as numbers, comments and the header line skipped.
+fn triangle_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+        .skip(1)
+        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn triangle_files_follow_triangles_conventions() {
+    let dir = temp_dir("triangle-conv");
+    let mesh = holes6();
+    let written = write_mesh(&dir.join("m.ele"), mesh, Format::Triangle).unwrap();
+    let names: Vec<String> = written
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["m.node", "m.ele", "m.edge", "m.neigh", "m.poly"]);
+    let node = triangle_rows(&dir.join("m.node"));
+    let xy = |i: f64| DVec2::new(node[i as usize - 1][1], node[i as usize - 1][2]);
+    let ele = triangle_rows(&dir.join("m.ele"));
+    assert_eq!(ele.len(), mesh.triangles.len());
+    for row in &ele {
+        // Node 4 is the midpoint of the edge opposite corner 1 (corners 2–3), and so on.
+        let (c1, c2, c3) = (xy(row[1]), xy(row[2]), xy(row[3]));
+        assert!((xy(row[4]) - (c2 + c3) * 0.5).length() < 1e-12);
+        assert!((xy(row[5]) - (c3 + c1) * 0.5).length() < 1e-12);
+        assert!((xy(row[6]) - (c1 + c2) * 0.5).length() < 1e-12);
+        assert!(quality::signed_area(c1, c2, c3) > 0.0);
+    }
+    // Neighbour j is across the edge opposite corner j: it shares the two other corners.
+    let neigh = triangle_rows(&dir.join("m.neigh"));
+    let mut boundary_sides = 0;
+    for (t, row) in neigh.iter().enumerate() {
+        for j in 0..3 {
+            let n = row[1 + j];
+            if n < 0.0 {
+                boundary_sides += 1;
+                continue;
+            }
+            let other = &ele[n as usize - 1][1..4];
+            for k in 0..3 {
+                let corner = ele[t][1 + k];
+                assert_eq!(other.contains(&corner), k != j, "triangle {t} side {j}");
+            }
+        }
+    }
+    assert_eq!(boundary_sides, mesh.boundary_edges.len());
+    // Boundary markers: every boundary node is marked, interior corners are not.
+    let marked = node.iter().filter(|r| r[3] > 0.0).count();
+    assert_eq!(marked, mesh.boundary_nodes.len());
+    let edge = triangle_rows(&dir.join("m.edge"));
+    assert_eq!(edge.len(), mesh.edges.len());
+    assert_eq!(
+        edge.iter().filter(|r| r[3] > 0.0).count(),
+        mesh.boundary_edges.len()
+    );
+    // The .poly file has one point inside each of the four holes (circles of radius 0.25).
+    let poly = std::fs::read_to_string(dir.join("m.poly")).unwrap();
+    let rows: Vec<&str> = poly.lines().filter(|l| !l.starts_with('#')).collect();
+    let nseg: usize = rows[1].split_whitespace().next().unwrap().parse().unwrap();
+    let holes: Vec<DVec2> = rows[3 + nseg..]
+        .iter()
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
+            DVec2::new(v[1], v[2])
+        })
+        .collect();
+    assert_eq!(rows[2 + nseg].trim(), "4");
+    for c in [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]] {
+        let c = DVec2::from(c);
+        assert_eq!(
+            holes.iter().filter(|h| (**h - c).length() < 0.25).count(),
+            1,
+            "hole at {c:?}: {holes:?}"
+        );
+    }
+    // Reading from the base name or the .node file gives the same mesh.
+    let a = read_mesh(&dir.join("m"), Format::Triangle).unwrap();
+    let b = read_mesh(&dir.join("m.node"), Format::Triangle).unwrap();
+    assert_eq!(a, b);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn matlab_round_trip() {
+    round_trip(Format::Matlab, true);
+}
+
+#[test]
+fn matlab_script_defines_the_arrays() {
+    let dir = temp_dir("matlab");
+    let path = dir.join("m.m");
+    let mesh = holes6();
+    write_mesh(&path, mesh, Format::Matlab).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    // Each array's rows, counted independently of the reader.
+    let rows = |name: &str| -> Vec<Vec<f64>> {
+        let start = text.find(&format!("\n{name} = [\n")).unwrap() + name.len() + 6;
+        let end = start + text[start..].find("];").unwrap();
+        text[start..end]
+            .lines()
+            .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+            .collect()
+    };
+    let t = rows("t");
+    assert_eq!(t.len(), mesh.triangles.len());
+    assert!(t.iter().all(|r| r.len() == 6));
+    // 1-based: the smallest index is 1 and the largest is N.
+    let all: Vec<f64> = t.iter().flatten().copied().collect();
+    assert_eq!(all.iter().copied().fold(f64::INFINITY, f64::min), 1.0);
+    assert_eq!(
+        all.iter().copied().fold(0.0, f64::max),
+        mesh.points.len() as f64
+    );
+    assert_eq!(rows("p").len(), mesh.points.len());
+    assert_eq!(rows("be").len(), mesh.boundary_edges.len());
+    assert!(rows("be").iter().all(|r| r.len() == 3));
+    assert_eq!(rows("bn").len(), mesh.boundary_nodes.len());
+    let bt = rows("bt");
+    assert_eq!(bt.iter().map(|r| r[0]).fold(0.0, f64::max), 8.0);
+    assert!(text.contains("tag_names = {'outer.bottom', 'outer.right', 'outer.top', 'outer.left', 'hole1', 'hole2', 'hole3', 'hole4'};"));
+    assert!(text.contains("nfix = 4;"));
+    assert!(text.contains("pde_e = [be(:, 1:2)'"));
+    // A bad number is reported with its line.
+    let broken = text.replacen("\n1 ", "\n1x ", 1);
+    let line = broken[..broken.find("1x ").unwrap()].lines().count() + 1;
+    std::fs::write(&path, broken).unwrap();
+    match read_mesh(&path, Format::Matlab).unwrap_err() {
+        IoError::Parse { line: l, .. } => assert_eq!(l, line),
+        e => panic!("{e:?}"),
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn viridis_ends_and_middle() {
+    // matplotlib's viridis: #440154 at 0, #21918c at 0.5 (within rounding), #fde725 at 1.
+    assert_eq!(svg::viridis(0.0), "#440154");
+    assert_eq!(svg::viridis(1.0), "#fde725");
+    assert_eq!(svg::viridis(-3.0), "#440154");
+    assert_eq!(svg::viridis(f64::NAN), "#440154");
+    let mid = svg::viridis(0.5);
+    let c = |k: usize| i64::from_str_radix(&mid[1 + 2 * k..3 + 2 * k], 16).unwrap();
+    assert!(
+        (c(0) - 0x21).abs() <= 4 && (c(1) - 0x91).abs() <= 4 && (c(2) - 0x8c).abs() <= 4,
+        "{mid}"
+    );
+}
+
+#[test]
+fn svg_picture_has_a_polygon_per_triangle_and_a_legend() {
+    let mesh = holes();
+    let s = svg_string(mesh);
+    assert!(s.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
+    assert!(s.trim_end().ends_with("</svg>"));
+    assert_eq!(s.matches("<polygon ").count(), mesh.triangles.len());
+    assert_eq!(s.matches("<g").count(), s.matches("</g>").count());
+    assert!(s.contains("id=\"legend\"") && s.contains("quality q"));
+    // The worst triangle gets the darkest colours (scale from q_min rounded down to 0.1).
+    let q = mesh.qualities();
+    let stats = mesh.quality_stats();
+    let lo = (stats.q_min * 10.0).floor() / 10.0;
+    let worst = stats.worst.unwrap();
+    let polys: Vec<&str> = s.lines().filter(|l| l.starts_with("<polygon ")).collect();
+    let fill = |l: &str| l[l.find("fill=\"").unwrap() + 6..][..7].to_owned();
+    assert_eq!(
+        fill(polys[worst]),
+        svg::viridis((q[worst] - lo) / (1.0 - lo))
+    );
+    assert!(s.contains(&format!("{} nodes", mesh.points.len())));
+    // A 6-node mesh draws its boundary through the midpoints.
+    assert!(svg_string(holes6()).contains("Q"));
+    let dir = temp_dir("svg");
+    let path = dir.join("m.svg");
+    assert_eq!(
+        write_mesh(&path, mesh, Format::Svg).unwrap(),
+        [path.clone()]
+    );
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), s);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -19,20 +19,34 @@ pub(crate) struct Tokens<'a> {
 impl<'a> Tokens<'a> {
     /// Tokens of `text`; `comment` starts a comment that runs to the end of the line.
     pub fn new(path: &'a Path, text: &'a str, comment: Option<char>) -> Self {
+        Self::at_line(path, text, comment, 1)
+    }
+
+    /// Tokens of `text`, a part of a file that starts at line `first_line`.
+    pub fn at_line(
+        path: &'a Path,
+        text: &'a str,
+        comment: Option<char>,
+        first_line: usize,
+    ) -> Self {
         Tokens {
             path,
             text,
             pos: 0,
-            line: 1,
-            token_line: 1,
+            line: first_line,
+            token_line: first_line,
             comment,
         }
     }
 
-    /// The line of the last token read (1-based).
-    #[allow(dead_code)] // used by the Triangle reader (next commit)
-    pub fn current_line(&self) -> usize {
-        self.token_line
+    /// The reading position, to go back to with [`Tokens::restore`].
+    pub fn save(&self) -> (usize, usize, usize) {
+        (self.pos, self.line, self.token_line)
+    }
+
+    /// Goes back to a position from [`Tokens::save`].
+    pub fn restore(&mut self, state: (usize, usize, usize)) {
+        (self.pos, self.line, self.token_line) = state;
     }
 
     /// A parse error at the last token's line.
@@ -118,6 +132,21 @@ impl<'a> Tokens<'a> {
         self.text[start..self.pos].trim()
     }
 
+    /// The whole next line (after the current one), trimmed; `None` at the end of the file.
+    pub fn next_line(&mut self) -> Option<&'a str> {
+        let bytes = self.text.as_bytes();
+        while self.pos < bytes.len() && bytes[self.pos] != b'\n' {
+            self.pos += 1;
+        }
+        if self.pos >= bytes.len() {
+            return None;
+        }
+        self.pos += 1;
+        self.line += 1;
+        self.token_line = self.line;
+        Some(self.rest_of_line())
+    }
+
     /// Skips tokens until `word` (inclusive); an error naming `section` if the file ends.
     pub fn skip_to(&mut self, word: &str, section: &str) -> Result<(), IoError> {
         loop {
@@ -131,20 +160,5 @@ impl<'a> Tokens<'a> {
                 }
             }
         }
-    }
-}
-
-/// A 1-based index from a file made 0-based, checked against `count`.
-#[allow(dead_code)] // used by the Triangle reader (next commit)
-pub(crate) fn one_based(
-    tokens: &Tokens<'_>,
-    v: i64,
-    count: usize,
-    what: &str,
-) -> Result<u32, IoError> {
-    if v < 1 || v as u64 > count as u64 {
-        Err(tokens.error(format!("{what} {v} is out of range 1..={count}")))
-    } else {
-        Ok((v - 1) as u32)
     }
 }

@@ -1,11 +1,25 @@
-//! Triangle files.
+//! Jonathan Shewchuk's Triangle files, 1-based: `.node` (nodes with boundary markers),
+//! `.ele` (triangles; 6-node triangles in Triangle's own order: corners, then the midpoints
+//! opposite corners 1, 2, 3), `.edge` (every edge with its marker), `.neigh` (neighbour
+//! opposite each corner, -1 for none) and `.poly` (the boundary segments with markers and a
+//! point in each hole).
+//!
+//! Marker of a boundary edge: its tag + 1; of a boundary node: the marker of the boundary edge
+//! that leaves it (for a midpoint, its edge's); interior edges and nodes: 0. The tag names and
+//! the number of fixed points are kept in comments (`# tag 1 outer.bottom`, `# n_fixed 4`).
+
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use super::IoError;
-use crate::mesh::Mesh;
+use glam::DVec2;
 
-#[derive(Clone, Copy, Debug)]
+use super::text::Tokens;
+use super::{IoError, RawMesh};
+use crate::mesh::{Mesh, NO_NEIGHBOUR};
+use crate::quality;
+
+/// One of the files of a Triangle mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Part {
     Node,
     Ele,
@@ -13,8 +27,12 @@ pub(crate) enum Part {
     Neigh,
     Poly,
 }
+
 impl Part {
+    /// The files, in the order they are written.
     pub const ALL: [Part; 5] = [Part::Node, Part::Ele, Part::Edge, Part::Neigh, Part::Poly];
+
+    /// The file's extension.
     pub fn extension(self) -> &'static str {
         match self {
             Part::Node => "node",
@@ -25,18 +43,362 @@ impl Part {
         }
     }
 }
+
+/// The path without a Triangle extension: `mesh.node` → `mesh`.
 pub(crate) fn base_path(path: &Path) -> PathBuf {
     match path.extension().and_then(|e| e.to_str()) {
         Some("node" | "ele" | "edge" | "neigh" | "poly") => path.with_extension(""),
         _ => path.to_owned(),
     }
 }
-pub(crate) fn write<W: Write>(_w: &mut W, _mesh: &Mesh, _part: Part) -> io::Result<()> {
-    Err(io::Error::other("the Triangle writer is not written yet"))
+
+fn tag_comments<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    for (i, name) in mesh.tag_names.iter().enumerate() {
+        writeln!(w, "# tag {} {}", i + 1, name.replace('\n', " "))?;
+    }
+    Ok(())
 }
+
+pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<()> {
+    let np = mesh.points.len();
+    let nt = mesh.triangles.len();
+    match part {
+        Part::Node => {
+            let mut marker = vec![0u32; np];
+            let bmid = super::boundary_midpoints(mesh);
+            for (i, (e, &tag)) in mesh
+                .boundary_edges
+                .iter()
+                .zip(&mesh.boundary_tags)
+                .enumerate()
+            {
+                marker[e[0] as usize] = tag + 1;
+                if let Some(m) = &bmid {
+                    marker[m[i] as usize] = tag + 1;
+                }
+            }
+            writeln!(
+                w,
+                "# KMG mesh: {np} nodes (x, y, boundary marker = tag + 1)"
+            )?;
+            writeln!(w, "# n_fixed {}", mesh.n_fixed)?;
+            writeln!(w, "{np} 2 0 1")?;
+            for (i, p) in mesh.points.iter().enumerate() {
+                writeln!(w, "{} {:?} {:?} {}", i + 1, p.x, p.y, marker[i])?;
+            }
+        }
+        Part::Ele => {
+            writeln!(
+                w,
+                "# KMG mesh: {nt} triangles, counter-clockwise{}",
+                if mesh.order() == 2 {
+                    "; corners, then the midpoints opposite corners 1, 2, 3"
+                } else {
+                    ""
+                }
+            )?;
+            writeln!(w, "{nt} {} 0", 3 * usize::from(mesh.order()))?;
+            for (t, c) in mesh.triangles.iter().enumerate() {
+                write!(w, "{} {} {} {}", t + 1, c[0] + 1, c[1] + 1, c[2] + 1)?;
+                if let Some(m) = &mesh.mid_nodes {
+                    let [m12, m23, m31] = m[t];
+                    write!(w, " {} {} {}", m23 + 1, m31 + 1, m12 + 1)?;
+                }
+                writeln!(w)?;
+            }
+        }
+        Part::Edge => {
+            let mut marker = vec![0u32; mesh.edges.len()];
+            for (&e, &tag) in mesh.boundary_edge_ids.iter().zip(&mesh.boundary_tags) {
+                marker[e as usize] = tag + 1;
+            }
+            writeln!(w, "# KMG mesh: every edge, boundary marker = tag + 1")?;
+            tag_comments(w, mesh)?;
+            writeln!(w, "{} 1", mesh.edges.len())?;
+            for (i, e) in mesh.edges.iter().enumerate() {
+                writeln!(w, "{} {} {} {}", i + 1, e[0] + 1, e[1] + 1, marker[i])?;
+            }
+        }
+        Part::Neigh => {
+            writeln!(
+                w,
+                "# KMG mesh: the triangle opposite each corner, -1 for none"
+            )?;
+            writeln!(w, "{nt} 3")?;
+            let one = |n: u32| {
+                if n == NO_NEIGHBOUR {
+                    -1
+                } else {
+                    i64::from(n) + 1
+                }
+            };
+            for (t, n) in mesh.neighbours.iter().enumerate() {
+                // Our neighbour k is across edge k (corners k, k+1): opposite corner k+2.
+                writeln!(w, "{} {} {} {}", t + 1, one(n[1]), one(n[2]), one(n[0]))?;
+            }
+        }
+        Part::Poly => {
+            writeln!(
+                w,
+                "# KMG mesh: boundary segments (domain on the left), marker = tag + 1"
+            )?;
+            tag_comments(w, mesh)?;
+            writeln!(w, "0 2 0 1")?;
+            writeln!(w, "{} 1", mesh.boundary_edges.len())?;
+            for (i, (e, &tag)) in mesh
+                .boundary_edges
+                .iter()
+                .zip(&mesh.boundary_tags)
+                .enumerate()
+            {
+                writeln!(w, "{} {} {} {}", i + 1, e[0] + 1, e[1] + 1, tag + 1)?;
+            }
+            let holes = hole_points(mesh);
+            writeln!(w, "{}", holes.len())?;
+            for (i, h) in holes.iter().enumerate() {
+                writeln!(w, "{} {:?} {:?}", i + 1, h.x, h.y)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The boundary loops, each as its node sequence.
+fn loops(mesh: &Mesh) -> Vec<Vec<u32>> {
+    let np = mesh.points.len();
+    let mut next = vec![u32::MAX; np];
+    for e in &mesh.boundary_edges {
+        next[e[0] as usize] = e[1];
+    }
+    let mut seen = vec![false; np];
+    let mut out = Vec::new();
+    for e in &mesh.boundary_edges {
+        let start = e[0];
+        if seen[start as usize] {
+            continue;
+        }
+        let mut lp = Vec::new();
+        let mut v = start;
+        while !seen[v as usize] && next[v as usize] != u32::MAX {
+            seen[v as usize] = true;
+            lp.push(v);
+            v = next[v as usize];
+        }
+        out.push(lp);
+    }
+    out
+}
+
+fn winding(poly: &[DVec2], p: DVec2) -> i32 {
+    let mut w = 0;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        if a.y <= p.y {
+            if b.y > p.y && quality::signed_area(a, b, p) > 0.0 {
+                w += 1;
+            }
+        } else if b.y <= p.y && quality::signed_area(a, b, p) < 0.0 {
+            w -= 1;
+        }
+    }
+    w
+}
+
+/// A point inside each hole: each clockwise boundary loop gets a point just to the right
+/// (outside the domain) of its longest edge, inside the loop.
+pub(crate) fn hole_points(mesh: &Mesh) -> Vec<DVec2> {
+    let mut out = Vec::new();
+    for lp in loops(mesh) {
+        let poly: Vec<DVec2> = lp.iter().map(|&v| mesh.points[v as usize]).collect();
+        if poly.len() < 3 || super::super::geometry::polygon_area(&poly) >= 0.0 {
+            continue;
+        }
+        let n = poly.len();
+        let i = (0..n)
+            .max_by(|&i, &j| {
+                let li = (poly[(i + 1) % n] - poly[i]).length();
+                let lj = (poly[(j + 1) % n] - poly[j]).length();
+                li.total_cmp(&lj)
+            })
+            .unwrap_or(0);
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let d = b - a;
+        let right = DVec2::new(d.y, -d.x);
+        let mut s = 0.25;
+        for _ in 0..40 {
+            let p = (a + b) * 0.5 + right * s;
+            if winding(&poly, p) != 0 {
+                out.push(p);
+                break;
+            }
+            s *= 0.5;
+        }
+    }
+    out
+}
+
+/// Tag names and `n_fixed` from the comments of a Triangle file.
+fn comments(text: &str, names: &mut Vec<(i64, String)>, n_fixed: &mut usize) {
+    for line in text.lines() {
+        let Some(rest) = line.trim_start().strip_prefix('#') else {
+            continue;
+        };
+        let mut it = rest.trim_start().splitn(3, ' ');
+        match (it.next(), it.next(), it.next()) {
+            (Some("tag"), Some(k), Some(name)) => {
+                if let Ok(k) = k.parse::<i64>()
+                    && !names.iter().any(|n| n.0 == k)
+                {
+                    names.push((k, name.trim().to_owned()));
+                }
+            }
+            (Some("n_fixed"), Some(k), None) => {
+                if let Ok(k) = k.trim().parse() {
+                    *n_fixed = k;
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+fn index(tk: &Tokens<'_>, v: i64, base: i64, count: usize, what: &str) -> Result<u32, IoError> {
+    let i = v - base;
+    if i < 0 || i as u64 >= count as u64 {
+        Err(tk.error(format!(
+            "{what} {v} is out of range {base}..={}",
+            count as i64 - 1 + base
+        )))
+    } else {
+        Ok(i as u32)
+    }
+}
+
 pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
-    Err(IoError::Unsupported {
-        path: path.to_owned(),
-        what: "the Triangle reader is not written yet".into(),
-    })
+    let base = base_path(path);
+    let node_path = base.with_extension("node");
+    let ele_path = base.with_extension("ele");
+    let mut names = Vec::new();
+    let mut n_fixed = 0;
+    // Nodes.
+    let text = super::read_text(&node_path)?;
+    comments(&text, &mut Vec::new(), &mut n_fixed);
+    let mut tk = Tokens::new(&node_path, &text, Some('#'));
+    let n: usize = tk.parse("the number of nodes")?;
+    let dim: usize = tk.parse("the dimension")?;
+    if dim != 2 {
+        return Err(tk.error(format!("dimension {dim}; Triangle files are 2-d")));
+    }
+    let attrs: usize = tk.parse("the number of attributes")?;
+    let markers: usize = tk.parse("the number of boundary markers (0 or 1)")?;
+    let mut points = Vec::with_capacity(n);
+    let mut node_base = 1;
+    for i in 0..n {
+        let id: i64 = tk.parse("a node number")?;
+        if i == 0 {
+            node_base = id;
+            if id != 0 && id != 1 {
+                return Err(tk.error(format!("the first node is {id}; 0 or 1 expected")));
+            }
+        }
+        if id != i as i64 + node_base {
+            return Err(tk.error(format!(
+                "node {id} out of sequence: {} expected",
+                i as i64 + node_base
+            )));
+        }
+        let x = tk.float("x")?;
+        let y = tk.float("y")?;
+        for _ in 0..attrs + markers.min(1) {
+            tk.parse::<f64>("a node attribute or marker")?;
+        }
+        points.push(DVec2::new(x, y));
+    }
+    // Triangles.
+    let text = super::read_text(&ele_path)?;
+    let mut tk = Tokens::new(&ele_path, &text, Some('#'));
+    let nt: usize = tk.parse("the number of triangles")?;
+    let per: usize = tk.parse("the nodes per triangle")?;
+    if per != 3 && per != 6 {
+        return Err(tk.error(format!("{per} nodes per triangle; 3 or 6 expected")));
+    }
+    let attrs: usize = tk.parse("the number of attributes")?;
+    let mut triangles = Vec::with_capacity(nt);
+    let mut mids = Vec::new();
+    for _ in 0..nt {
+        tk.parse::<i64>("a triangle number")?;
+        let mut v = [0u32; 6];
+        for x in v.iter_mut().take(per) {
+            let id: i64 = tk.parse("a node number")?;
+            *x = index(&tk, id, node_base, n, "node")?;
+        }
+        for _ in 0..attrs {
+            tk.parse::<f64>("a triangle attribute")?;
+        }
+        triangles.push([v[0], v[1], v[2]]);
+        if per == 6 {
+            // Triangle: midpoints opposite corners 1, 2, 3 = edges 2–3, 3–1, 1–2.
+            mids.push([v[5], v[3], v[4]]);
+        }
+    }
+    // Boundary markers: the .edge file, or else the .poly file's segments.
+    let mut lines = Vec::new();
+    let edge_path = base.with_extension("edge");
+    let poly_path = base.with_extension("poly");
+    if edge_path.is_file() {
+        let text = super::read_text(&edge_path)?;
+        comments(&text, &mut names, &mut n_fixed);
+        let mut tk = Tokens::new(&edge_path, &text, Some('#'));
+        let ne: usize = tk.parse("the number of edges")?;
+        let markers: usize = tk.parse("the number of boundary markers")?;
+        for _ in 0..ne {
+            tk.parse::<i64>("an edge number")?;
+            let a: i64 = tk.parse("a node number")?;
+            let b: i64 = tk.parse("a node number")?;
+            let a = index(&tk, a, node_base, n, "node")?;
+            let b = index(&tk, b, node_base, n, "node")?;
+            if markers > 0 {
+                let m: i64 = tk.parse("an edge marker")?;
+                if m != 0 {
+                    lines.push(([a, b], m));
+                }
+            }
+        }
+    } else if poly_path.is_file() {
+        let text = super::read_text(&poly_path)?;
+        comments(&text, &mut names, &mut n_fixed);
+        let mut tk = Tokens::new(&poly_path, &text, Some('#'));
+        let pn: usize = tk.parse("the number of nodes")?;
+        if pn != 0 {
+            return Err(tk.error("a .poly file with its own nodes is not read; use the .node file"));
+        }
+        for _ in 0..3 {
+            tk.parse::<usize>("the node header")?;
+        }
+        let ns: usize = tk.parse("the number of segments")?;
+        let markers: usize = tk.parse("the number of boundary markers")?;
+        for _ in 0..ns {
+            tk.parse::<i64>("a segment number")?;
+            let a: i64 = tk.parse("a node number")?;
+            let b: i64 = tk.parse("a node number")?;
+            let a = index(&tk, a, node_base, n, "node")?;
+            let b = index(&tk, b, node_base, n, "node")?;
+            let m: i64 = if markers > 0 {
+                tk.parse("a segment marker")?
+            } else {
+                1
+            };
+            lines.push(([a, b], m));
+        }
+    }
+    let (tag_names, lines) = super::tags_from_groups(&names, lines);
+    RawMesh {
+        points,
+        triangles,
+        mid_nodes: (per == 6).then_some(mids),
+        lines,
+        tag_names,
+        n_fixed,
+    }
+    .build(&ele_path)
 }

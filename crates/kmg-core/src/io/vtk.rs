@@ -1,25 +1,647 @@
-//! VTK XML `.vtu` and legacy `.vtk` (4.2 layout).
+//! VTK: the XML unstructured grid `.vtu` (ParaView) and the legacy `.vtk` in the 4.2 layout
+//! (`CELLS n size`, which Gmsh reads; the reader also takes the 5.1 `OFFSETS`/`CONNECTIVITY`
+//! layout), both ASCII.
+//!
+//! Cells: the triangles (type 5, or 22 for 6 nodes), then the boundary edges (type 3, or 21 with
+//! their midpoint). Cell data: `quality` (q of the triangle; for a boundary line, q of the
+//! triangle it bounds) and `boundary_tag` (0 for triangles, tag + 1 for boundary lines). Field
+//! data: one integer array per boundary tag, named after it, holding its `boundary_tag` value.
+
 use std::io::{self, Write};
 use std::path::Path;
 
-use super::IoError;
+use glam::DVec2;
+
+use super::text::Tokens;
+use super::{IoError, RawMesh, safe_name};
 use crate::mesh::Mesh;
 
-pub(crate) fn write_vtu<W: Write>(_w: &mut W, _mesh: &Mesh) -> io::Result<()> {
-    Err(io::Error::other("the VTU writer is not written yet"))
+struct Cells {
+    /// Node lists, triangles first then boundary lines.
+    nodes: Vec<Vec<u32>>,
+    types: Vec<u8>,
+    quality: Vec<f64>,
+    tag: Vec<u32>,
 }
-pub(crate) fn write_legacy<W: Write>(_w: &mut W, _mesh: &Mesh) -> io::Result<()> {
-    Err(io::Error::other("the VTK writer is not written yet"))
+
+fn cells(mesh: &Mesh) -> Cells {
+    let q = mesh.qualities();
+    let quad = mesh.order() == 2;
+    let bmid = super::boundary_midpoints(mesh);
+    let mut c = Cells {
+        nodes: Vec::new(),
+        types: Vec::new(),
+        quality: Vec::new(),
+        tag: Vec::new(),
+    };
+    for (t, &qt) in q.iter().enumerate() {
+        c.nodes.push(mesh.element_nodes(t));
+        c.types.push(if quad { 22 } else { 5 });
+        c.quality.push(qt);
+        c.tag.push(0);
+    }
+    // The triangle of each edge, to give a boundary line its triangle's q.
+    let mut tri_of_edge = vec![0u32; mesh.edges.len()];
+    for (t, te) in mesh.triangle_edges.iter().enumerate() {
+        for &e in te {
+            tri_of_edge[e as usize] = t as u32;
+        }
+    }
+    for (i, e) in mesh.boundary_edges.iter().enumerate() {
+        let mut v = e.to_vec();
+        if let Some(m) = &bmid {
+            v.push(m[i]);
+        }
+        c.nodes.push(v);
+        c.types.push(if quad { 21 } else { 3 });
+        c.quality
+            .push(q[tri_of_edge[mesh.boundary_edge_ids[i] as usize] as usize]);
+        c.tag.push(mesh.boundary_tags[i] + 1);
+    }
+    c
 }
-pub(crate) fn read_vtu(path: &Path, _text: &str) -> Result<Mesh, IoError> {
-    Err(IoError::Unsupported {
-        path: path.to_owned(),
-        what: "the VTU reader is not written yet".into(),
-    })
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
-pub(crate) fn read_legacy(path: &Path, _text: &str) -> Result<Mesh, IoError> {
-    Err(IoError::Unsupported {
-        path: path.to_owned(),
-        what: "the VTK reader is not written yet".into(),
-    })
+
+fn xml_unescape(s: &str) -> String {
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
+}
+
+pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    let c = cells(mesh);
+    writeln!(w, "<?xml version=\"1.0\"?>")?;
+    writeln!(
+        w,
+        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
+    )?;
+    writeln!(w, "  <UnstructuredGrid>")?;
+    writeln!(w, "    <FieldData>")?;
+    for (i, name) in mesh.tag_names.iter().enumerate() {
+        writeln!(
+            w,
+            "      <DataArray type=\"Int32\" Name=\"{}\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray>",
+            xml_escape(name),
+            i + 1
+        )?;
+    }
+    writeln!(w, "    </FieldData>")?;
+    writeln!(
+        w,
+        "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+        mesh.points.len(),
+        c.nodes.len()
+    )?;
+    writeln!(w, "      <Points>")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"ascii\">"
+    )?;
+    for p in &mesh.points {
+        writeln!(w, "{:?} {:?} 0", p.x, p.y)?;
+    }
+    writeln!(w, "        </DataArray>")?;
+    writeln!(w, "      </Points>")?;
+    writeln!(w, "      <Cells>")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
+    )?;
+    for n in &c.nodes {
+        let s: Vec<String> = n.iter().map(u32::to_string).collect();
+        writeln!(w, "{}", s.join(" "))?;
+    }
+    writeln!(w, "        </DataArray>")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
+    )?;
+    let mut off = 0;
+    for n in &c.nodes {
+        off += n.len();
+        writeln!(w, "{off}")?;
+    }
+    writeln!(w, "        </DataArray>")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">"
+    )?;
+    for t in &c.types {
+        writeln!(w, "{t}")?;
+    }
+    writeln!(w, "        </DataArray>")?;
+    writeln!(w, "      </Cells>")?;
+    writeln!(w, "      <CellData Scalars=\"quality\">")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Float64\" Name=\"quality\" format=\"ascii\">"
+    )?;
+    for q in &c.quality {
+        writeln!(w, "{q:?}")?;
+    }
+    writeln!(w, "        </DataArray>")?;
+    writeln!(
+        w,
+        "        <DataArray type=\"Int32\" Name=\"boundary_tag\" format=\"ascii\">"
+    )?;
+    for t in &c.tag {
+        writeln!(w, "{t}")?;
+    }
+    writeln!(w, "        </DataArray>")?;
+    writeln!(w, "      </CellData>")?;
+    writeln!(w, "    </Piece>")?;
+    writeln!(w, "  </UnstructuredGrid>")?;
+    writeln!(w, "</VTKFile>")
+}
+
+pub(crate) fn write_legacy<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    let c = cells(mesh);
+    let n = c.nodes.len();
+    writeln!(w, "# vtk DataFile Version 4.2")?;
+    writeln!(
+        w,
+        "KMG mesh: {} nodes, {} triangles of order {}, {} boundary edges",
+        mesh.points.len(),
+        mesh.triangles.len(),
+        mesh.order(),
+        mesh.boundary_edges.len()
+    )?;
+    writeln!(w, "ASCII")?;
+    writeln!(w, "DATASET UNSTRUCTURED_GRID")?;
+    writeln!(w, "FIELD FieldData {}", mesh.tag_names.len())?;
+    for (i, name) in mesh.tag_names.iter().enumerate() {
+        writeln!(w, "{} 1 1 int\n{}", safe_name(name), i + 1)?;
+    }
+    writeln!(w, "POINTS {} double", mesh.points.len())?;
+    for p in &mesh.points {
+        writeln!(w, "{:?} {:?} 0", p.x, p.y)?;
+    }
+    let size: usize = c.nodes.iter().map(|v| v.len() + 1).sum();
+    writeln!(w, "CELLS {n} {size}")?;
+    for v in &c.nodes {
+        write!(w, "{}", v.len())?;
+        for x in v {
+            write!(w, " {x}")?;
+        }
+        writeln!(w)?;
+    }
+    writeln!(w, "CELL_TYPES {n}")?;
+    for t in &c.types {
+        writeln!(w, "{t}")?;
+    }
+    writeln!(w, "CELL_DATA {n}")?;
+    writeln!(w, "SCALARS quality double 1\nLOOKUP_TABLE default")?;
+    for q in &c.quality {
+        writeln!(w, "{q:?}")?;
+    }
+    writeln!(w, "SCALARS boundary_tag int 1\nLOOKUP_TABLE default")?;
+    for t in &c.tag {
+        writeln!(w, "{t}")?;
+    }
+    Ok(())
+}
+
+/// What both readers collect before building the mesh.
+#[derive(Default)]
+struct Grid {
+    points: Vec<DVec2>,
+    /// Cell node lists and VTK types.
+    cells: Vec<(u8, Vec<u32>)>,
+    /// `boundary_tag` per cell, if the file has it.
+    boundary_tag: Option<Vec<i64>>,
+    /// Field data: name and value of single-integer arrays.
+    names: Vec<(i64, String)>,
+}
+
+impl Grid {
+    fn build(self, path: &Path) -> Result<Mesh, IoError> {
+        let np = self.points.len();
+        if let Some(bt) = &self.boundary_tag
+            && bt.len() != self.cells.len()
+        {
+            return Err(IoError::invalid(
+                path,
+                format!(
+                    "boundary_tag has {} values for {} cells",
+                    bt.len(),
+                    self.cells.len()
+                ),
+            ));
+        }
+        let mut triangles = Vec::new();
+        let mut mids = Vec::new();
+        let mut lines = Vec::new();
+        let mut kinds = (false, false);
+        for (i, (ty, v)) in self.cells.iter().enumerate() {
+            if let Some(&bad) = v.iter().find(|&&x| x as usize >= np) {
+                return Err(IoError::invalid(
+                    path,
+                    format!("cell {i} refers to point {bad} but there are {np} points"),
+                ));
+            }
+            let want = match ty {
+                5 => 3,
+                22 | 21 => 6 - 3 * usize::from(*ty == 21),
+                3 => 2,
+                _ => continue,
+            };
+            if v.len() != want {
+                return Err(IoError::invalid(
+                    path,
+                    format!("cell {i} of type {ty} has {} points, not {want}", v.len()),
+                ));
+            }
+            match ty {
+                5 => {
+                    kinds.0 = true;
+                    triangles.push([v[0], v[1], v[2]]);
+                }
+                22 => {
+                    kinds.1 = true;
+                    triangles.push([v[0], v[1], v[2]]);
+                    mids.push([v[3], v[4], v[5]]);
+                }
+                _ => {
+                    let g = self.boundary_tag.as_ref().map_or(1, |b| b[i]);
+                    lines.push(([v[0], v[1]], g));
+                }
+            }
+        }
+        if kinds.0 && kinds.1 {
+            return Err(IoError::invalid(
+                path,
+                "the file mixes 3-node and 6-node triangles",
+            ));
+        }
+        let (tag_names, lines) = super::tags_from_groups(&self.names, lines);
+        RawMesh {
+            points: self.points,
+            triangles,
+            mid_nodes: kinds.1.then_some(mids),
+            lines,
+            tag_names,
+            n_fixed: 0,
+        }
+        .build(path)
+    }
+}
+
+fn read_points(tk: &mut Tokens<'_>, n: usize, grid: &mut Grid) -> Result<(), IoError> {
+    grid.points.reserve(n);
+    for _ in 0..n {
+        let x = tk.float("x")?;
+        let y = tk.float("y")?;
+        tk.float("z")?;
+        grid.points.push(DVec2::new(x, y));
+    }
+    Ok(())
+}
+
+fn ints(tk: &mut Tokens<'_>, n: usize, what: &str) -> Result<Vec<i64>, IoError> {
+    (0..n).map(|_| tk.parse::<i64>(what)).collect()
+}
+
+fn node_index(tk: &Tokens<'_>, v: i64) -> Result<u32, IoError> {
+    u32::try_from(v).map_err(|_| tk.error(format!("point index {v} is out of range")))
+}
+
+pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
+    let mut tk = Tokens::new(path, text, None);
+    let head = tk.rest_of_line();
+    if !head.starts_with("# vtk DataFile Version") {
+        return Err(IoError::parse(
+            path,
+            1,
+            "not a legacy VTK file: the first line must be \"# vtk DataFile Version x.y\"",
+        ));
+    }
+    tk.next_line(); // the title
+    let Some(kind) = tk.next_line() else {
+        return Err(tk.error("unexpected end of file after the title"));
+    };
+    if !kind.eq_ignore_ascii_case("ASCII") {
+        return Err(tk.error(format!("only ASCII legacy VTK is read, not {kind:?}")));
+    }
+    let mut g = Grid::default();
+    let mut cell_count = 0usize;
+    let mut in_cell_data = false;
+    let mut data_n = 0usize;
+    let mut types: Vec<u8> = Vec::new();
+    let mut cells: Vec<Vec<u32>> = Vec::new();
+    while let Some(word) = tk.try_next() {
+        match word {
+            "DATASET" => {
+                let ty = tk.next("a dataset type")?;
+                if ty != "UNSTRUCTURED_GRID" {
+                    return Err(tk.error(format!("dataset {ty} is not an unstructured grid")));
+                }
+            }
+            "FIELD" => {
+                tk.next("the field name")?;
+                let arrays: usize = tk.parse("the number of field arrays")?;
+                for _ in 0..arrays {
+                    let name = tk.next("an array name")?.to_owned();
+                    let comps: usize = tk.parse("the number of components")?;
+                    let tuples: usize = tk.parse("the number of tuples")?;
+                    let ty = tk.next("a data type")?.to_ascii_lowercase();
+                    let mut values = Vec::with_capacity(comps * tuples);
+                    for _ in 0..comps * tuples {
+                        values.push(tk.parse::<f64>("a field value")?);
+                    }
+                    if in_cell_data && name == "boundary_tag" && values.len() == data_n {
+                        g.boundary_tag = Some(values.iter().map(|&v| v as i64).collect());
+                    } else if !in_cell_data && comps * tuples == 1 && ty.contains("int") {
+                        g.names.push((values[0] as i64, name));
+                    }
+                }
+            }
+            "POINTS" => {
+                let n: usize = tk.parse("the number of points")?;
+                tk.next("the point data type")?;
+                read_points(&mut tk, n, &mut g)?;
+            }
+            "CELLS" => {
+                let n: usize = tk.parse("the number of cells")?;
+                let size: usize = tk.parse("the size of the cell list")?;
+                cell_count = n;
+                // 5.1 layout: OFFSETS and CONNECTIVITY arrays.
+                let save = tk.save();
+                let next = tk.next("the cells")?;
+                if next == "OFFSETS" {
+                    tk.next("the offsets' type")?;
+                    let off = ints(&mut tk, n, "an offset")?;
+                    tk.expect("CONNECTIVITY")?;
+                    tk.next("the connectivity's type")?;
+                    let conn = ints(&mut tk, size, "a point index")?;
+                    for w in off.windows(2) {
+                        let (a, b) = (w[0], w[1]);
+                        if a < 0 || b < a || b as usize > conn.len() {
+                            return Err(tk.error("OFFSETS are not increasing within CONNECTIVITY"));
+                        }
+                        let mut c = Vec::new();
+                        for &v in &conn[a as usize..b as usize] {
+                            c.push(node_index(&tk, v)?);
+                        }
+                        cells.push(c);
+                    }
+                    cell_count = cells.len();
+                } else {
+                    tk.restore(save);
+                    for _ in 0..n {
+                        let k: usize = tk.parse("the number of points of a cell")?;
+                        let mut c = Vec::with_capacity(k);
+                        for _ in 0..k {
+                            let v: i64 = tk.parse("a point index")?;
+                            c.push(node_index(&tk, v)?);
+                        }
+                        cells.push(c);
+                    }
+                }
+            }
+            "CELL_TYPES" => {
+                let n: usize = tk.parse("the number of cell types")?;
+                for _ in 0..n {
+                    types.push(tk.parse::<u8>("a cell type")?);
+                }
+            }
+            "CELL_DATA" | "POINT_DATA" => {
+                in_cell_data = word == "CELL_DATA";
+                data_n = tk.parse("the number of values")?;
+            }
+            "SCALARS" => {
+                let name = tk.next("the scalars' name")?.to_owned();
+                tk.next("the scalars' type")?;
+                let mut tok = tk.next("LOOKUP_TABLE")?;
+                let mut comps = 1usize;
+                if tok != "LOOKUP_TABLE" {
+                    comps = tok
+                        .parse()
+                        .map_err(|_| tk.error(format!("expected LOOKUP_TABLE, found {tok:?}")))?;
+                    tok = tk.next("LOOKUP_TABLE")?;
+                }
+                if tok != "LOOKUP_TABLE" {
+                    return Err(tk.error(format!("expected LOOKUP_TABLE, found {tok:?}")));
+                }
+                tk.next("the lookup table's name")?;
+                let mut values = Vec::with_capacity(data_n * comps);
+                for _ in 0..data_n * comps {
+                    values.push(tk.parse::<f64>("a scalar value")?);
+                }
+                if in_cell_data && name == "boundary_tag" && comps == 1 {
+                    g.boundary_tag = Some(values.iter().map(|&v| v as i64).collect());
+                }
+            }
+            "METADATA" => {
+                // Skip to the blank line that ends it: not written by us; refuse plainly.
+                return Err(tk.error("METADATA sections are not supported"));
+            }
+            other => {
+                return Err(tk.error(format!("unexpected {other:?} in a legacy VTK file")));
+            }
+        }
+    }
+    if types.len() != cells.len() || cells.len() != cell_count {
+        return Err(IoError::invalid(
+            path,
+            format!("{} cells but {} cell types", cells.len(), types.len()),
+        ));
+    }
+    g.cells = types.into_iter().zip(cells).collect();
+    g.build(path)
+}
+
+/// The attribute `key` of an XML start tag's text.
+fn attribute(tag: &str, key: &str) -> Option<String> {
+    let pat = format!("{key}=\"");
+    let mut from = 0;
+    while let Some(i) = tag[from..].find(&pat) {
+        let at = from + i;
+        // Must start an attribute: preceded by white space.
+        if at > 0 && tag.as_bytes()[at - 1].is_ascii_whitespace() {
+            let start = at + pat.len();
+            let end = tag[start..].find('"')? + start;
+            return Some(xml_unescape(&tag[start..end]));
+        }
+        from = at + pat.len();
+    }
+    None
+}
+
+pub(crate) fn read_vtu(path: &Path, text: &str) -> Result<Mesh, IoError> {
+    let line_at = |pos: usize| text[..pos].bytes().filter(|&b| b == b'\n').count() + 1;
+    if !text.contains("<VTKFile") || !text.contains("UnstructuredGrid") {
+        return Err(IoError::parse(
+            path,
+            1,
+            "not a VTK XML unstructured grid (no <VTKFile type=\"UnstructuredGrid\">)",
+        ));
+    }
+    let mut g = Grid::default();
+    let mut section = String::new();
+    let mut connectivity: Option<Vec<i64>> = None;
+    let mut offsets: Option<Vec<i64>> = None;
+    let mut types: Option<Vec<i64>> = None;
+    let mut n_points: Option<usize> = None;
+    let mut pos = 0;
+    while let Some(i) = text[pos..].find('<') {
+        let start = pos + i;
+        let Some(j) = text[start..].find('>') else {
+            return Err(IoError::parse(path, line_at(start), "unterminated XML tag"));
+        };
+        let tag = &text[start + 1..start + j];
+        pos = start + j + 1;
+        let name = tag
+            .split(|c: char| c.is_whitespace() || c == '/')
+            .next()
+            .unwrap_or("");
+        match name {
+            "Points" | "Cells" | "CellData" | "PointData" | "FieldData" => {
+                section = name.to_owned();
+            }
+            "Piece" => {
+                n_points = attribute(tag, "NumberOfPoints").and_then(|s| s.parse().ok());
+            }
+            "AppendedData" => {
+                return Err(IoError::Unsupported {
+                    path: path.to_owned(),
+                    what: "appended (raw or base64) VTU data is not read; write ASCII".into(),
+                });
+            }
+            "DataArray" => {
+                let line = line_at(start);
+                let format = attribute(tag, "format").unwrap_or_else(|| "ascii".into());
+                if format != "ascii" {
+                    return Err(IoError::Unsupported {
+                        path: path.to_owned(),
+                        what: format!(
+                            "line {line}: DataArray format {format:?} is not read; write ASCII"
+                        ),
+                    });
+                }
+                let Some(end) = text[pos..].find("</DataArray>") else {
+                    return Err(IoError::parse(path, line, "DataArray without </DataArray>"));
+                };
+                let body = &text[pos..pos + end];
+                let body_line = line_at(pos);
+                pos += end + "</DataArray>".len();
+                let array_name = attribute(tag, "Name").unwrap_or_default();
+                let mut tk = Tokens::at_line(path, body, None, body_line);
+                match section.as_str() {
+                    "Points" => {
+                        let comps: usize = attribute(tag, "NumberOfComponents")
+                            .and_then(|s| s.parse().ok())
+                            .unwrap_or(3);
+                        if comps != 3 {
+                            return Err(IoError::parse(
+                                path,
+                                line,
+                                format!("points have {comps} components, 3 expected"),
+                            ));
+                        }
+                        let mut k = 0;
+                        while tk.try_next().is_some() {
+                            k += 1;
+                        }
+                        if k % 3 != 0 {
+                            return Err(IoError::parse(
+                                path,
+                                line,
+                                format!("{k} point coordinates is not a multiple of 3"),
+                            ));
+                        }
+                        let mut tk = Tokens::at_line(path, body, None, body_line);
+                        read_points(&mut tk, k / 3, &mut g)?;
+                    }
+                    "Cells" => {
+                        let mut v = Vec::new();
+                        while let Some(t) = tk.try_next() {
+                            v.push(t.parse::<i64>().map_err(|_| {
+                                tk.error(format!(
+                                    "expected an integer in {array_name}, found {t:?}"
+                                ))
+                            })?);
+                        }
+                        match array_name.as_str() {
+                            "connectivity" => connectivity = Some(v),
+                            "offsets" => offsets = Some(v),
+                            "types" => types = Some(v),
+                            _ => {}
+                        }
+                    }
+                    "CellData" if array_name == "boundary_tag" => {
+                        let mut v = Vec::new();
+                        while let Some(t) = tk.try_next() {
+                            v.push(t.parse::<i64>().map_err(|_| {
+                                tk.error(format!("expected an integer boundary tag, found {t:?}"))
+                            })?);
+                        }
+                        g.boundary_tag = Some(v);
+                    }
+                    "FieldData" => {
+                        let ty = attribute(tag, "type").unwrap_or_default();
+                        let vals: Vec<&str> = std::iter::from_fn(|| tk.try_next()).collect();
+                        if ty.contains("Int")
+                            && vals.len() == 1
+                            && let Ok(v) = vals[0].parse::<i64>()
+                        {
+                            g.names.push((v, array_name));
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            _ => {}
+        }
+    }
+    let (Some(conn), Some(off), Some(types)) = (connectivity, offsets, types) else {
+        return Err(IoError::invalid(
+            path,
+            "the <Cells> need connectivity, offsets and types arrays",
+        ));
+    };
+    if off.len() != types.len() {
+        return Err(IoError::invalid(
+            path,
+            format!("{} offsets but {} cell types", off.len(), types.len()),
+        ));
+    }
+    if let Some(n) = n_points
+        && n != g.points.len()
+    {
+        return Err(IoError::invalid(
+            path,
+            format!(
+                "NumberOfPoints is {n} but {} points are listed",
+                g.points.len()
+            ),
+        ));
+    }
+    let mut prev = 0i64;
+    for (&o, &ty) in off.iter().zip(&types) {
+        if o < prev || o as usize > conn.len() {
+            return Err(IoError::invalid(
+                path,
+                "offsets are not increasing within the connectivity",
+            ));
+        }
+        let mut c = Vec::with_capacity((o - prev) as usize);
+        for &v in &conn[prev as usize..o as usize] {
+            c.push(
+                u32::try_from(v).map_err(|_| {
+                    IoError::invalid(path, format!("point index {v} is out of range"))
+                })?,
+            );
+        }
+        g.cells.push((u8::try_from(ty).unwrap_or(0), c));
+        prev = o;
+    }
+    g.build(path)
 }
