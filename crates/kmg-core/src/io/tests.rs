@@ -353,7 +353,7 @@ fn svg_picture_has_a_polygon_per_triangle_and_a_legend() {
     let path = dir.join("m.svg");
     assert_eq!(
         write_mesh(&path, mesh, Format::Svg).unwrap(),
-        [path.clone()]
+        std::slice::from_ref(&path)
     );
     assert_eq!(std::fs::read_to_string(&path).unwrap(), s);
     std::fs::remove_dir_all(&dir).unwrap();
