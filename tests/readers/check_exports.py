@@ -1,0 +1,263 @@
+#!/usr/bin/env python3
+"""Checks KMG's mesh files with real readers.
+
+Usage: check_exports.py DIR
+
+DIR holds what `cargo run -p kmg-core --example export_samples -- DIR` writes: the holes mesh,
+3-node and 6-node, in every format, and manifest.json saying what each mesh holds. Checked:
+
+- meshio reads every .msh (MSH 4.1 and 2.2, file_format="gmsh"), .vtu and .vtk and finds the
+  node, triangle and boundary-line counts, the physical groups named after the boundary tags
+  plus "domain", the edges per tag, and the quality cell data;
+- the gmsh Python package opens each .msh file and lists the same physical groups, with the
+  same numbers of elements and nodes;
+- the triangle package (Shewchuk's Triangle) loads the .node/.ele/.edge/.neigh/.poly files,
+  and Triangle itself meshes the .poly boundary: its holes stay empty;
+- GNU Octave, when installed, runs each .m file and finds the sizes of p, t, be, bn, bt,
+  tag_names and the PDE Toolbox arrays, 1-based indices and positive areas.
+
+Exits with status 1 and a list of failures if anything differs.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+FAILURES = []
+
+
+def check(cond, what):
+    if not cond:
+        FAILURES.append(what)
+        print("FAIL:", what)
+    return cond
+
+
+def expected_groups(m):
+    """Physical groups as (dim, tag, name): boundary tags 1..K, the domain K+1."""
+    k = len(m["tag_names"])
+    groups = [(1, i + 1, name) for i, name in enumerate(m["tag_names"])]
+    groups.append((2, k + 1, "domain"))
+    return groups
+
+
+def cell_kinds(m):
+    return ("triangle6", "line3") if m["order"] == 2 else ("triangle", "line")
+
+
+def check_meshio_msh(path, m):
+    import meshio
+
+    mesh = meshio.read(path, file_format="gmsh")
+    tri, line = cell_kinds(m)
+    name = os.path.basename(path)
+    check(len(mesh.points) == m["nodes"], f"{name}: meshio finds {len(mesh.points)} nodes, expected {m['nodes']}")
+    cells = {}
+    phys = {}
+    for block, tags in zip(mesh.cells, mesh.cell_data["gmsh:physical"]):
+        cells[block.type] = cells.get(block.type, 0) + len(block.data)
+        phys.setdefault(block.type, []).extend(tags.tolist())
+    check(cells.get(tri, 0) == m["triangles"], f"{name}: {cells.get(tri, 0)} {tri}, expected {m['triangles']}")
+    check(cells.get(line, 0) == m["boundary_edges"], f"{name}: {cells.get(line, 0)} {line}, expected {m['boundary_edges']}")
+    check(set(cells) == {tri, line}, f"{name}: unexpected cell types {sorted(cells)}")
+    groups = {n: (int(v[0]), int(v[1])) for n, v in mesh.field_data.items()}
+    want = {n: (t, d) for d, t, n in expected_groups(m)}
+    check(groups == want, f"{name}: meshio physical groups {groups}, expected {want}")
+    per_tag = [phys.get(line, []).count(i + 1) for i in range(len(m["tag_names"]))]
+    check(per_tag == m["edges_per_tag"], f"{name}: lines per tag {per_tag}, expected {m['edges_per_tag']}")
+    k = len(m["tag_names"])
+    check(set(phys.get(tri, [])) == {k + 1}, f"{name}: triangles not all in the domain group {k + 1}")
+
+
+def check_gmsh_msh(path, m):
+    import gmsh
+
+    name = os.path.basename(path)
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(path)
+        got = []
+        for dim, tag in gmsh.model.getPhysicalGroups():
+            got.append((dim, tag, gmsh.model.getPhysicalName(dim, tag)))
+        want = [g for g in expected_groups(m) if g[0] == 2 or m["edges_per_tag"][g[1] - 1] > 0]
+        check(sorted(got) == sorted(want), f"{name}: gmsh physical groups {got}, expected {want}")
+        tri_type = 9 if m["order"] == 2 else 2
+        line_type = 8 if m["order"] == 2 else 1
+        types, tags, _ = gmsh.model.mesh.getElements(dim=2)
+        counts = {int(t): len(x) for t, x in zip(types, tags)}
+        check(counts == {tri_type: m["triangles"]}, f"{name}: gmsh 2-d elements {counts}")
+        types, tags, _ = gmsh.model.mesh.getElements(dim=1)
+        counts = {int(t): len(x) for t, x in zip(types, tags)}
+        check(counts == {line_type: m["boundary_edges"]}, f"{name}: gmsh 1-d elements {counts}")
+        node_tags, _, _ = gmsh.model.mesh.getNodes()
+        check(len(node_tags) == m["nodes"], f"{name}: gmsh finds {len(node_tags)} nodes")
+        # Boundary lines of each named group.
+        for dim, tag, gname in want:
+            if dim != 1:
+                continue
+            n = 0
+            for ent in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
+                _, et, _ = gmsh.model.mesh.getElements(dim, ent)
+                n += sum(len(x) for x in et)
+            check(n == m["edges_per_tag"][tag - 1], f"{name}: gmsh group {gname} has {n} lines")
+    finally:
+        gmsh.finalize()
+
+
+def check_meshio_vtk(path, m, fmt):
+    import meshio
+
+    name = os.path.basename(path)
+    mesh = meshio.read(path, file_format=fmt)
+    tri, line = cell_kinds(m)
+    check(len(mesh.points) == m["nodes"], f"{name}: meshio finds {len(mesh.points)} nodes")
+    cells = {}
+    for block in mesh.cells:
+        cells[block.type] = cells.get(block.type, 0) + len(block.data)
+    check(cells == {tri: m["triangles"], line: m["boundary_edges"]}, f"{name}: cells {cells}")
+    check("quality" in mesh.cell_data and "boundary_tag" in mesh.cell_data, f"{name}: cell data {list(mesh.cell_data)}")
+    q_tri = np.concatenate([q for b, q in zip(mesh.cells, mesh.cell_data["quality"]) if b.type == tri])
+    check(abs(q_tri.min() - m["q_min"]) < 1e-12 and q_tri.max() <= 1 + 1e-12, f"{name}: quality range {q_tri.min()}..{q_tri.max()}")
+    tags = np.concatenate([t for b, t in zip(mesh.cells, mesh.cell_data["boundary_tag"]) if b.type == line])
+    per_tag = [int((tags == i + 1).sum()) for i in range(len(m["tag_names"]))]
+    check(per_tag == m["edges_per_tag"], f"{name}: lines per tag {per_tag}")
+    if fmt == "vtu":
+        names = {n: int(np.asarray(v).ravel()[0]) for n, v in mesh.field_data.items()}
+        want = {n: i + 1 for i, n in enumerate(m["tag_names"])}
+        check(names == want, f"{name}: field data {names}, expected {want}")
+
+
+def check_triangle(base, m):
+    import triangle
+
+    name = os.path.basename(base)
+    parts = {}
+    for ext in ("node", "ele", "edge", "neigh", "poly"):
+        with open(f"{base}.{ext}") as f:
+            parts[ext] = f.read()
+    edge = parts.pop("edge")
+    data = triangle.loads(**parts)
+    # triangle.loads cannot read an .edge file without Voronoi rays; count its rows here.
+    rows = [r.split() for r in edge.splitlines() if r.strip() and not r.lstrip().startswith("#")]
+    edge_markers = [int(r[3]) for r in rows[1:]]
+    check(int(rows[0][0]) == len(rows) - 1, f"{name}.edge: header says {rows[0][0]} edges, has {len(rows) - 1}")
+    per_tag = [edge_markers.count(i + 1) for i in range(len(m["tag_names"]))]
+    check(per_tag == m["edges_per_tag"], f"{name}.edge: edges per marker {per_tag}")
+    v, t = data["vertices"], data["triangles"]
+    check(len(v) == m["nodes"], f"{name}: triangle loads {len(v)} vertices")
+    check(t.shape == (m["triangles"], 3 * m["order"]), f"{name}: triangles shape {t.shape}")
+    check(len(data["segments"]) == m["boundary_edges"], f"{name}: {len(data['segments'])} segments")
+    markers = data["segment_markers"].ravel()
+    per_tag = [int((markers == i + 1).sum()) for i in range(len(m["tag_names"]))]
+    check(per_tag == m["edges_per_tag"], f"{name}: segments per marker {per_tag}")
+    a = v[t[:, 0]]
+    b = v[t[:, 1]]
+    c = v[t[:, 2]]
+    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    check((area > 0).all(), f"{name}: triangles not all counter-clockwise")
+    if m["order"] == 2:
+        # Triangle's order: the midpoints opposite corners 1, 2, 3.
+        err = max(
+            np.abs(v[t[:, 3]] - (b + c) / 2).max(),
+            np.abs(v[t[:, 4]] - (c + a) / 2).max(),
+            np.abs(v[t[:, 5]] - (a + b) / 2).max(),
+        )
+        check(err < 1e-12, f"{name}: 6-node midpoints off Triangle's order by {err}")
+    # Neighbour j lies across the side opposite corner j.
+    nb = data["triangle_neighbors"]
+    bad = 0
+    for i in range(len(t)):
+        for j in range(3):
+            n = nb[i, j]
+            if n >= 0:
+                shared = set(t[i, :3]) & set(t[n, :3])
+                if shared != set(t[i, :3]) - {t[i, j]}:
+                    bad += 1
+    check(bad == 0 and (nb < 0).sum() == m["boundary_edges"], f"{name}: {bad} neighbours on the wrong side")
+    # Triangle itself meshes the boundary of the .poly: the hole points keep the holes empty.
+    pslg = {
+        "vertices": v,
+        "segments": data["segments"],
+        "segment_markers": data["segment_markers"],
+        "holes": data["holes"],
+    }
+    check(len(data["holes"]) == 4, f"{name}: {len(data['holes'])} hole points, expected 4")
+    out = triangle.triangulate(pslg, "pQ")
+    cen = out["vertices"][out["triangles"]].mean(axis=1)
+    in_holes = 0
+    for cx, cy in ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)):
+        in_holes += int((np.hypot(cen[:, 0] - cx, cen[:, 1] - cy) < 0.2).sum())
+    check(in_holes == 0 and len(out["triangles"]) > 0, f"{name}: Triangle put {in_holes} triangles in the holes")
+    # Triangle's own 6-node output follows the order we convert to.
+    o2 = triangle.triangulate({"vertices": [[0, 0], [1, 0], [0, 1]]}, "o2Q")
+    w, tt = o2["vertices"], o2["triangles"][0]
+    check(
+        np.allclose(w[tt[3]], (w[tt[1]] + w[tt[2]]) / 2) and np.allclose(w[tt[5]], (w[tt[0]] + w[tt[1]]) / 2),
+        "Triangle's -o2 order is not 'midpoints opposite corners 1, 2, 3'",
+    )
+
+
+def check_octave(path, m):
+    octave = shutil.which("octave-cli") or shutil.which("octave")
+    if not octave:
+        print("octave not installed: .m files checked by the Rust tests only")
+        return
+    name = os.path.basename(path)
+    script = f"""
+run('{os.path.abspath(path)}');
+a = (p(t(:,2),1)-p(t(:,1),1)).*(p(t(:,3),2)-p(t(:,1),2)) - (p(t(:,2),2)-p(t(:,1),2)).*(p(t(:,3),1)-p(t(:,1),1));
+printf('%d ', size(p), size(t), size(be), size(bn), size(bt), numel(tag_names), nfix, size(pde_p), size(pde_e), size(pde_t), min(t(:)), max(t(:)), all(a > 0), max(bt), numel(q));
+printf('\\n%s\\n', strjoin(tag_names, ','));
+"""
+    with tempfile.NamedTemporaryFile("w", suffix=".m", delete=False) as f:
+        f.write(script)
+        runner = f.name
+    try:
+        res = subprocess.run([octave, "--no-gui", "--quiet", "--norc", runner], capture_output=True, text=True, timeout=300)
+    finally:
+        os.unlink(runner)
+    if not check(res.returncode == 0, f"{name}: octave failed: {res.stderr.strip()}"):
+        return
+    lines = res.stdout.strip().splitlines()
+    got = [int(x) for x in lines[0].split()]
+    n, nt, nb, k = m["nodes"], m["triangles"], m["boundary_edges"], len(m["tag_names"])
+    width = 3 * m["order"]
+    want = [n, 2, nt, width, nb, 2 + (m["order"] == 2), m["boundary_nodes"], 1, nb, 1, k, m["n_fixed"],
+            2, n, 7, nb, 4, nt, 1, n, 1, k, nt]
+    check(got == want, f"{name}: octave sizes {got}, expected {want}")
+    check(lines[1].split(",") == m["tag_names"], f"{name}: octave tag_names {lines[1]}")
+
+
+def main():
+    if len(sys.argv) != 2:
+        print(__doc__)
+        return 2
+    d = sys.argv[1]
+    with open(os.path.join(d, "manifest.json")) as f:
+        manifest = json.load(f)
+    for m in manifest:
+        files = {k: [os.path.join(d, x) for x in v] for k, v in m["files"].items()}
+        label = m["label"]
+        print(f"== {label}: {m['nodes']} nodes, {m['triangles']} triangles, {m['boundary_edges']} boundary edges")
+        for fmt in ("msh41", "msh22"):
+            check_meshio_msh(files[fmt][0], m)
+            check_gmsh_msh(files[fmt][0], m)
+        check_meshio_vtk(files["vtu"][0], m, "vtu")
+        check_meshio_vtk(files["vtk"][0], m, "vtk")
+        check_triangle(os.path.splitext(files["triangle"][0])[0], m)
+        check_octave(files["matlab"][0], m)
+    if FAILURES:
+        print(f"{len(FAILURES)} check(s) failed")
+        return 1
+    print("all reader checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
