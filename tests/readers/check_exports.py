@@ -6,11 +6,11 @@ Usage: check_exports.py DIR
 DIR holds what `cargo run -p kmg-core --example export_samples -- DIR` writes: the holes mesh,
 3-node and 6-node, in every format, and manifest.json saying what each mesh holds. Checked:
 
-- meshio reads every .msh (MSH 4.1 and 2.2, file_format="gmsh"), .vtu and .vtk and finds the
-  node, triangle and boundary-line counts, the physical groups named after the boundary tags
-  plus "domain", the edges per tag, and the quality cell data;
+- meshio reads every .msh (MSH 4.1 and 2.2, ASCII and binary, file_format="gmsh"), .vtu and
+  .vtk and finds the node, triangle and boundary-line counts, the physical groups named after
+  the boundary tags plus "domain", the edges per tag, and the quality cell data;
 - the gmsh Python package opens each .msh file and lists the same physical groups, with the
-  same numbers of elements and nodes;
+  same numbers of elements and nodes, and opens the legacy .vtk with the same elements;
 - the triangle package (Shewchuk's Triangle) loads the .node/.ele/.edge/.neigh/.poly files,
   and Triangle itself meshes the .poly boundary: its holes stay empty;
 - GNU Octave, when installed, runs each .m file and finds the sizes of p, t, be, bn, bt,
@@ -106,6 +106,29 @@ def check_gmsh_msh(path, m):
                 _, et, _ = gmsh.model.mesh.getElements(dim, ent)
                 n += sum(len(x) for x in et)
             check(n == m["edges_per_tag"][tag - 1], f"{name}: gmsh group {gname} has {n} lines")
+    finally:
+        gmsh.finalize()
+
+
+def check_gmsh_vtk(path, m):
+    """Gmsh reads the legacy .vtk (4.2 layout): the same elements and nodes."""
+    import gmsh
+
+    name = os.path.basename(path)
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(path)
+        tri_type = 9 if m["order"] == 2 else 2
+        line_type = 8 if m["order"] == 2 else 1
+        counts = {}
+        for dim in (1, 2):
+            types, tags, _ = gmsh.model.mesh.getElements(dim=dim)
+            counts.update({int(t): len(x) for t, x in zip(types, tags)})
+        want = {tri_type: m["triangles"], line_type: m["boundary_edges"]}
+        check(counts == want, f"{name}: gmsh elements {counts}, expected {want}")
+        node_tags, _, _ = gmsh.model.mesh.getNodes()
+        check(len(node_tags) == m["nodes"], f"{name}: gmsh finds {len(node_tags)} nodes")
     finally:
         gmsh.finalize()
 
@@ -245,11 +268,12 @@ def main():
         files = {k: [os.path.join(d, x) for x in v] for k, v in m["files"].items()}
         label = m["label"]
         print(f"== {label}: {m['nodes']} nodes, {m['triangles']} triangles, {m['boundary_edges']} boundary edges")
-        for fmt in ("msh41", "msh22"):
+        for fmt in ("msh41", "msh22", "msh41-binary", "msh22-binary"):
             check_meshio_msh(files[fmt][0], m)
             check_gmsh_msh(files[fmt][0], m)
         check_meshio_vtk(files["vtu"][0], m, "vtu")
         check_meshio_vtk(files["vtk"][0], m, "vtk")
+        check_gmsh_vtk(files["vtk"][0], m)
         check_triangle(os.path.splitext(files["triangle"][0])[0], m)
         check_octave(files["matlab"][0], m)
     if FAILURES:

@@ -50,6 +50,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for format in Format::ALL {
             let name = match format {
                 Format::Msh22 => format!("{label}-v22.msh"),
+                Format::Msh41Binary => format!("{label}-v41-binary.msh"),
+                Format::Msh22Binary => format!("{label}-v22-binary.msh"),
                 Format::Triangle => label.to_owned(),
                 _ => format!("{label}.{}", format.extension()),
             };

@@ -14,6 +14,7 @@
 mod json;
 mod matlab;
 mod msh;
+mod msh_binary;
 mod svg;
 mod text;
 mod triangle;
@@ -38,6 +39,10 @@ pub enum Format {
     Msh41,
     /// Gmsh MSH 2.2 ASCII with `$PhysicalNames` (what MFEM, sfepy and flow123d read).
     Msh22,
+    /// Gmsh MSH 4.1 binary (little-endian), otherwise as [`Format::Msh41`].
+    Msh41Binary,
+    /// Gmsh MSH 2.2 binary (little-endian), otherwise as [`Format::Msh22`].
+    Msh22Binary,
     /// VTK XML unstructured grid (`.vtu`, ParaView), ASCII.
     Vtu,
     /// Legacy VTK in the 4.2 layout (`CELLS n size`), ASCII.
@@ -54,9 +59,11 @@ pub enum Format {
 
 impl Format {
     /// Every format, in the order of the enum.
-    pub const ALL: [Format; 8] = [
+    pub const ALL: [Format; 10] = [
         Format::Msh41,
         Format::Msh22,
+        Format::Msh41Binary,
+        Format::Msh22Binary,
         Format::Vtu,
         Format::Vtk,
         Format::Triangle,
@@ -81,12 +88,15 @@ impl Format {
         })
     }
 
-    /// The format for a `--format` value: `msh`, `msh41`, `msh4`, `msh2`, `msh22`, `vtu`, `vtk`,
-    /// `triangle`, `matlab` (or `m`, `octave`), `json`, `svg` (case-insensitive).
+    /// The format for a `--format` value: `msh`, `msh41`, `msh4`, `msh2`, `msh22`,
+    /// `msh41-binary` (or `msh-binary`, `msh4-binary`), `msh22-binary` (or `msh2-binary`), `vtu`,
+    /// `vtk`, `triangle`, `matlab` (or `m`, `octave`), `json`, `svg` (case-insensitive).
     pub fn from_name(name: &str) -> Option<Format> {
         Some(match name.to_ascii_lowercase().as_str() {
             "msh" | "msh41" | "msh4" | "gmsh" => Format::Msh41,
             "msh2" | "msh22" | "gmsh22" => Format::Msh22,
+            "msh41-binary" | "msh4-binary" | "msh-binary" => Format::Msh41Binary,
+            "msh22-binary" | "msh2-binary" => Format::Msh22Binary,
             "vtu" => Format::Vtu,
             "vtk" => Format::Vtk,
             "triangle" | "node" | "ele" => Format::Triangle,
@@ -102,6 +112,8 @@ impl Format {
         match self {
             Format::Msh41 => "msh41",
             Format::Msh22 => "msh22",
+            Format::Msh41Binary => "msh41-binary",
+            Format::Msh22Binary => "msh22-binary",
             Format::Vtu => "vtu",
             Format::Vtk => "vtk",
             Format::Triangle => "triangle",
@@ -114,7 +126,7 @@ impl Format {
     /// The usual file extension (without the dot); Triangle's is `node`.
     pub fn extension(self) -> &'static str {
         match self {
-            Format::Msh41 | Format::Msh22 => "msh",
+            Format::Msh41 | Format::Msh22 | Format::Msh41Binary | Format::Msh22Binary => "msh",
             Format::Vtu => "vtu",
             Format::Vtk => "vtk",
             Format::Triangle => "node",
@@ -253,6 +265,8 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBu
             let temp = write_temp(path, |w| match format {
                 Format::Msh41 => msh::write41(w, mesh),
                 Format::Msh22 => msh::write22(w, mesh),
+                Format::Msh41Binary => msh_binary::write41(w, mesh),
+                Format::Msh22Binary => msh_binary::write22(w, mesh),
                 Format::Vtu => vtk::write_vtu(w, mesh),
                 Format::Vtk => vtk::write_legacy(w, mesh),
                 Format::Matlab => matlab::write(w, mesh),
@@ -269,7 +283,8 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBu
     }
 }
 
-/// Reads a mesh written in `format` (every format but [`Format::Svg`]). For Triangle, `path`
+/// Reads a mesh written in `format` (every format but [`Format::Svg`]); the four Gmsh formats
+/// each read ASCII and binary MSH 4.1 and 2.2 alike. For Triangle, `path`
 /// may name the `.node` or the `.ele` file or the base name; `.ele` and `.node` are needed, the
 /// boundary markers come from `.edge` (or `.poly`), and tag names from their comments.
 ///
@@ -280,7 +295,10 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBu
 /// [`Mesh::validate`] tells whether the file is consistent.
 pub fn read_mesh(path: &Path, format: Format) -> Result<Mesh, IoError> {
     match format {
-        Format::Msh41 | Format::Msh22 => msh::read(path, &read_text(path)?),
+        Format::Msh41 | Format::Msh22 | Format::Msh41Binary | Format::Msh22Binary => {
+            let data = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+            msh::read_bytes(path, &data)
+        }
         Format::Vtu => vtk::read_vtu(path, &read_text(path)?),
         Format::Vtk => vtk::read_legacy(path, &read_text(path)?),
         Format::Triangle => triangle::read(path),

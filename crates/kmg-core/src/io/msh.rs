@@ -22,7 +22,7 @@ fn quoted(name: &str) -> String {
     name.replace('"', "'")
 }
 
-fn write_physical_names<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+pub(crate) fn write_physical_names<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let k = mesh.tag_names.len();
     writeln!(w, "$PhysicalNames")?;
     writeln!(w, "{}", k + 1)?;
@@ -34,7 +34,7 @@ fn write_physical_names<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
 }
 
 /// Boundary edges of each tag, with their midpoints for 6-node meshes.
-fn lines_by_tag(mesh: &Mesh) -> Vec<Vec<Vec<u32>>> {
+pub(crate) fn lines_by_tag(mesh: &Mesh) -> Vec<Vec<Vec<u32>>> {
     let bmid = super::boundary_midpoints(mesh);
     let mut by_tag = vec![Vec::new(); mesh.tag_names.len()];
     for (i, (e, &tag)) in mesh
@@ -52,7 +52,7 @@ fn lines_by_tag(mesh: &Mesh) -> Vec<Vec<Vec<u32>>> {
     by_tag
 }
 
-fn bbox(mesh: &Mesh, nodes: impl Iterator<Item = u32>) -> [f64; 4] {
+pub(crate) fn bbox(mesh: &Mesh, nodes: impl Iterator<Item = u32>) -> [f64; 4] {
     let mut lo = DVec2::splat(f64::INFINITY);
     let mut hi = DVec2::splat(f64::NEG_INFINITY);
     for v in nodes {
@@ -167,7 +167,7 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
 }
 
 /// Nodes per element of the Gmsh types this reader can skip or use.
-fn nodes_of_type(t: u32) -> Option<usize> {
+pub(crate) fn nodes_of_type(t: u32) -> Option<usize> {
     Some(match t {
         1 => 2,
         2 => 3,
@@ -186,19 +186,54 @@ fn nodes_of_type(t: u32) -> Option<usize> {
     })
 }
 
+/// What an MSH file holds, before numbering: the ASCII and binary readers both fill it.
 #[derive(Default)]
-struct Parsed {
-    names: Vec<(u32, i64, String)>,
+pub(crate) struct Parsed {
+    /// `$PhysicalNames`: dimension, tag, name.
+    pub names: Vec<(u32, i64, String)>,
     /// Physical tag of each entity `(dim, tag)`.
-    entity_physical: HashMap<(u32, i64), i64>,
-    nodes: Vec<(i64, DVec2)>,
-    /// Triangles as node tags, with `None` or the midpoints.
-    triangles: Vec<Vec<i64>>,
+    pub entity_physical: HashMap<(u32, i64), i64>,
+    /// Node tags and coordinates.
+    pub nodes: Vec<(i64, DVec2)>,
+    /// Triangles as node tags: 3 corners, then for 6 nodes the midpoints.
+    pub triangles: Vec<Vec<i64>>,
     /// Lines as node tags, with their physical group.
-    lines: Vec<([i64; 2], i64)>,
+    pub lines: Vec<([i64; 2], i64)>,
 }
 
-pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
+/// Reads an ASCII or binary MSH 4.1 or 2.2 file.
+pub(crate) fn read_bytes(path: &Path, data: &[u8]) -> Result<Mesh, IoError> {
+    let head = &data[..data.len().min(256)];
+    let head = String::from_utf8_lossy(head);
+    let mut lines = head.lines().map(str::trim).filter(|l| !l.is_empty());
+    if lines.next() != Some("$MeshFormat") {
+        return Err(IoError::parse(
+            path,
+            1,
+            "no $MeshFormat section: not a Gmsh MSH file",
+        ));
+    }
+    let fmt: Vec<&str> = lines.next().unwrap_or("").split_whitespace().collect();
+    if fmt.get(1) == Some(&"1") {
+        let v41 = match fmt.first() {
+            Some(&"4.1") => true,
+            Some(&("2.2" | "2.1" | "2.0")) => false,
+            v => {
+                return Err(IoError::parse(
+                    path,
+                    2,
+                    format!("MSH version {v:?} is not supported (2.2 and 4.1 are)"),
+                ));
+            }
+        };
+        return super::msh_binary::read(path, data, v41);
+    }
+    let text = std::str::from_utf8(data)
+        .map_err(|_| IoError::invalid(path, "an ASCII MSH file that is not valid UTF-8 text"))?;
+    read(path, text)
+}
+
+fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
     let mut tk = Tokens::new(path, text, None);
     let mut p = Parsed::default();
     let mut version: Option<bool> = None; // Some(true): 4.1
@@ -209,7 +244,7 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
                 let file_type: u32 = tk.parse("the file type")?;
                 let _size: u32 = tk.parse("the data size")?;
                 if file_type != 0 {
-                    return Err(tk.error("binary MSH files are not supported; write ASCII"));
+                    return Err(tk.error("a binary $MeshFormat after the first"));
                 }
                 if !(v == 2.2 || v == 2.0 || v == 2.1 || v == 4.1) {
                     return Err(tk.error(format!(
@@ -383,7 +418,7 @@ fn read_elements22(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
     tk.expect("$EndElements")
 }
 
-fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
+pub(crate) fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
     p.nodes.sort_by_key(|n| n.0);
     if let Some(w) = p.nodes.windows(2).find(|w| w[0].0 == w[1].0) {
         return Err(IoError::invalid(

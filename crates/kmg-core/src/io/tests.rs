@@ -159,6 +159,38 @@ fn msh22_round_trip() {
 }
 
 #[test]
+fn msh41_binary_round_trip() {
+    round_trip(Format::Msh41Binary, false);
+}
+
+#[test]
+fn msh22_binary_round_trip() {
+    round_trip(Format::Msh22Binary, false);
+}
+
+#[test]
+fn binary_msh_starts_like_gmsh_and_truncation_is_an_error() {
+    let dir = temp_dir("binary");
+    let path = dir.join("b.msh");
+    write_mesh(&path, &two_triangles(), Format::Msh41Binary).unwrap();
+    let data = std::fs::read(&path).unwrap();
+    // Header: version, file type 1, size_t 8, then the integer 1 in binary.
+    assert!(data.starts_with(b"$MeshFormat\n4.1 1 8\n\x01\x00\x00\x00\n$EndMeshFormat\n"));
+    // Nodes: 1 block, 4 nodes, tags 1..4 as 8-byte size_t, then node 2's x = 1.0.
+    let at = data.windows(7).position(|w| w == b"$Nodes\n").unwrap() + 7;
+    let size_t =
+        |i: usize| u64::from_le_bytes(data[at + 8 * i..at + 8 * i + 8].try_into().unwrap());
+    assert_eq!([size_t(0), size_t(1), size_t(2), size_t(3)], [1, 4, 1, 4]);
+    let coords = at + 32 + 12 + 8 + 4 * 8;
+    let x2 = f64::from_le_bytes(data[coords + 24..coords + 32].try_into().unwrap());
+    assert_eq!(x2, 1.0);
+    std::fs::write(&path, &data[..data.len() - 40]).unwrap();
+    let err = read_mesh(&path, Format::Msh41Binary).unwrap_err();
+    assert!(err.to_string().contains("end of file"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn vtu_round_trip() {
     round_trip(Format::Vtu, false);
 }
@@ -383,6 +415,8 @@ fn formats_by_extension_and_name() {
         ("msh41", Format::Msh41),
         ("msh2", Format::Msh22),
         ("msh22", Format::Msh22),
+        ("msh41-binary", Format::Msh41Binary),
+        ("msh2-binary", Format::Msh22Binary),
         ("vtu", Format::Vtu),
         ("vtk", Format::Vtk),
         ("triangle", Format::Triangle),

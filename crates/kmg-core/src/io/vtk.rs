@@ -4,8 +4,9 @@
 //!
 //! Cells: the triangles (type 5, or 22 for 6 nodes), then the boundary edges (type 3, or 21 with
 //! their midpoint). Cell data: `quality` (q of the triangle; for a boundary line, q of the
-//! triangle it bounds) and `boundary_tag` (0 for triangles, tag + 1 for boundary lines). Field
-//! data: one integer array per boundary tag, named after it, holding its `boundary_tag` value.
+//! triangle it bounds) and `boundary_tag` (0 for triangles, tag + 1 for boundary lines). The
+//! tag names: in `.vtu`, field data with one integer array per tag, named after it, holding its
+//! `boundary_tag` value; in `.vtk`, the title line (`… boundary tags: 1 outer.bottom, …`).
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -166,20 +167,9 @@ pub(crate) fn write_legacy<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let c = cells(mesh);
     let n = c.nodes.len();
     writeln!(w, "# vtk DataFile Version 4.2")?;
-    writeln!(
-        w,
-        "KMG mesh: {} nodes, {} triangles of order {}, {} boundary edges",
-        mesh.points.len(),
-        mesh.triangles.len(),
-        mesh.order(),
-        mesh.boundary_edges.len()
-    )?;
+    writeln!(w, "{}", legacy_title(mesh))?;
     writeln!(w, "ASCII")?;
     writeln!(w, "DATASET UNSTRUCTURED_GRID")?;
-    writeln!(w, "FIELD FieldData {}", mesh.tag_names.len())?;
-    for (i, name) in mesh.tag_names.iter().enumerate() {
-        writeln!(w, "{} 1 1 int\n{}", safe_name(name), i + 1)?;
-    }
     writeln!(w, "POINTS {} double", mesh.points.len())?;
     for p in &mesh.points {
         writeln!(w, "{:?} {:?} 0", p.x, p.y)?;
@@ -207,6 +197,42 @@ pub(crate) fn write_legacy<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         writeln!(w, "{t}")?;
     }
     Ok(())
+}
+
+/// The title line: counts, then the tag names as `boundary tags: 1 name, 2 name, …`, as many
+/// as fit VTK's 256-byte header line (Gmsh stops reading at any section before `POINTS`, so
+/// the names cannot go in a `FIELD`).
+fn legacy_title(mesh: &Mesh) -> String {
+    let mut title = format!(
+        "KMG mesh: {} nodes, {} triangles of order {}; boundary tags:",
+        mesh.points.len(),
+        mesh.triangles.len(),
+        mesh.order()
+    );
+    for (i, name) in mesh.tag_names.iter().enumerate() {
+        let entry = format!(" {} {}", i + 1, safe_name(name).replace(',', "_"));
+        if title.len() + entry.len() + 1 > 255 {
+            break;
+        }
+        if i > 0 {
+            title.push(',');
+        }
+        title.push_str(&entry);
+    }
+    title
+}
+
+/// Tag names from a title written by [`legacy_title`].
+fn names_from_title(title: &str) -> Vec<(i64, String)> {
+    let Some((_, list)) = title.split_once("boundary tags:") else {
+        return Vec::new();
+    };
+    list.split(',')
+        .filter_map(|e| {
+            let (k, name) = e.trim().split_once(' ')?;
+            Some((k.parse().ok()?, name.trim().to_owned()))
+        })
+        .collect()
 }
 
 /// What both readers collect before building the mesh.
@@ -323,14 +349,17 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
             "not a legacy VTK file: the first line must be \"# vtk DataFile Version x.y\"",
         ));
     }
-    tk.next_line(); // the title
+    let title = tk.next_line().unwrap_or("");
     let Some(kind) = tk.next_line() else {
         return Err(tk.error("unexpected end of file after the title"));
     };
     if !kind.eq_ignore_ascii_case("ASCII") {
         return Err(tk.error(format!("only ASCII legacy VTK is read, not {kind:?}")));
     }
-    let mut g = Grid::default();
+    let mut g = Grid {
+        names: names_from_title(title),
+        ..Grid::default()
+    };
     let mut cell_count = 0usize;
     let mut in_cell_data = false;
     let mut data_n = 0usize;
