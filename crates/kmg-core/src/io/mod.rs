@@ -235,7 +235,7 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBu
             let base = triangle::base_path(path);
             let files: Vec<(PathBuf, triangle::Part)> = triangle::Part::ALL
                 .iter()
-                .map(|&part| (base.with_extension(part.extension()), part))
+                .map(|&part| (triangle::part_path(&base, part.extension()), part))
                 .collect();
             let mut temps = Vec::new();
             for (file, part) in &files {

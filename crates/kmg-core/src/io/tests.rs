@@ -289,6 +289,13 @@ fn triangle_files_follow_triangles_conventions() {
     let a = read_mesh(&dir.join("m"), Format::Triangle).unwrap();
     let b = read_mesh(&dir.join("m.node"), Format::Triangle).unwrap();
     assert_eq!(a, b);
+    // A base name with a dot keeps it: "run.v2" gives run.v2.node, …
+    let written = write_mesh(&dir.join("run.v2"), mesh, Format::Triangle).unwrap();
+    assert_eq!(written[0], dir.join("run.v2.node"));
+    assert_eq!(
+        read_mesh(&dir.join("run.v2.ele"), Format::Triangle).unwrap(),
+        a
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

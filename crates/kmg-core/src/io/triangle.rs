@@ -44,12 +44,21 @@ impl Part {
     }
 }
 
-/// The path without a Triangle extension: `mesh.node` → `mesh`.
+/// The path without a Triangle extension: `mesh.node` → `mesh`; other names are kept whole
+/// (`mesh.v2` → `mesh.v2`).
 pub(crate) fn base_path(path: &Path) -> PathBuf {
     match path.extension().and_then(|e| e.to_str()) {
         Some("node" | "ele" | "edge" | "neigh" | "poly") => path.with_extension(""),
         _ => path.to_owned(),
     }
+}
+
+/// `base` with `.ext` appended (not replacing an extension of the base name).
+pub(crate) fn part_path(base: &Path, ext: &str) -> PathBuf {
+    let mut s = base.as_os_str().to_owned();
+    s.push(".");
+    s.push(ext);
+    PathBuf::from(s)
 }
 
 fn tag_comments<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
@@ -276,8 +285,8 @@ fn index(tk: &Tokens<'_>, v: i64, base: i64, count: usize, what: &str) -> Result
 
 pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
     let base = base_path(path);
-    let node_path = base.with_extension("node");
-    let ele_path = base.with_extension("ele");
+    let node_path = part_path(&base, "node");
+    let ele_path = part_path(&base, "ele");
     let mut names = Vec::new();
     let mut n_fixed = 0;
     // Nodes.
@@ -343,8 +352,8 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
     }
     // Boundary markers: the .edge file, or else the .poly file's segments.
     let mut lines = Vec::new();
-    let edge_path = base.with_extension("edge");
-    let poly_path = base.with_extension("poly");
+    let edge_path = part_path(&base, "edge");
+    let poly_path = part_path(&base, "poly");
     if edge_path.is_file() {
         let text = super::read_text(&edge_path)?;
         comments(&text, &mut names, &mut n_fixed);
