@@ -20,7 +20,9 @@ pub mod geometry;
 pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
+pub mod par;
 pub mod quality;
+pub mod refine;
 pub mod size;
 
 pub use error::{GeometryError, InvalidMesh, MeshError};
@@ -29,7 +31,9 @@ pub use mesh::{Mesh, NO_NEIGHBOUR};
 pub use mesher::{
     ForceLaw, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, StepEvent, generate,
 };
+pub use par::Parallelism;
 pub use quality::{Histogram, QualityStats};
+pub use refine::{refine, to_quadratic};
 pub use size::{SizeEval, SizeField, SizeFunction};
 
 /// Re-exported vector type used throughout the API.

@@ -1,0 +1,424 @@
+//! Regular refinement and 6-node triangles (Section 6 of the paper).
+//!
+//! [`refine`] splits every triangle into four through its edge midpoints, projects the
+//! midpoints of boundary edges onto the boundary and builds the children's topology directly
+//! from the parent's (each edge splits into two, each triangle adds three interior edges), so
+//! no sort over the whole mesh is needed. [`to_quadratic`] adds one node per edge midpoint.
+//!
+//! Node numbering of a refined mesh: the parent's `N` nodes keep their indices (so the fixed
+//! points stay the first `n_fixed` nodes), and the midpoint of parent edge `e` is node `N + e`;
+//! hence `N' = N + E` exactly. The children of parent triangle `t = [v1, v2, v3]` are
+//! `4t .. 4t + 4`: `[v1 m12 m31]`, `[m12 v2 m23]`, `[m31 m23 v3]`, `[m12 m23 m31]`, with `m12`
+//! the midpoint of local edge 1–2 and so on (the published `kmg2dref.m` pairs the corners with
+//! the wrong midpoints and builds an overlapping mesh; this is the order that reproduces
+//! Table 9).
+
+use std::borrow::Cow;
+
+use glam::DVec2;
+
+use crate::geometry::Distance;
+use crate::mesh::{Mesh, NO_NEIGHBOUR};
+use crate::par::Parallelism;
+
+/// Most Newton iterations of a boundary projection.
+const PROJECT_MAX_ITER: usize = 50;
+/// Projection tolerance relative to the mesh extent (the mesh invariant is 1e-10).
+const PROJECT_REL_TOL: f64 = 1e-12;
+
+/// Projects `p` onto the boundary `d = 0` with the Newton-like iteration `p <- p - d ∇d`, ∇d by
+/// forward differences with step `sqrt(eps)·h` (`h` is a length scale of the neighbourhood,
+/// e.g. an edge length), until `|d| < tol` or `max_iter` iterations. A step that would leave
+/// the finite numbers is not taken.
+pub fn project_to_boundary(
+    geometry: &dyn Distance,
+    mut p: DVec2,
+    h: f64,
+    tol: f64,
+    max_iter: usize,
+) -> DVec2 {
+    let step = f64::EPSILON.sqrt() * h.abs().max(f64::MIN_POSITIVE.sqrt());
+    let mut d = geometry.distance(p);
+    let mut it = 0;
+    while d.abs() >= tol && it < max_iter {
+        let q = p - geometry.gradient(p, step) * d;
+        if !q.is_finite() {
+            break;
+        }
+        p = q;
+        d = geometry.distance(p);
+        it += 1;
+    }
+    p
+}
+
+/// The 3-node mesh of the corners, with consistent topology (rebuilt and retagged against
+/// `geometry` only if the given lists do not even have the right lengths).
+fn linear<'a>(mesh: &'a Mesh, geometry: &dyn Distance) -> Cow<'a, Mesh> {
+    let nt = mesh.triangles.len();
+    let consistent = mesh.triangle_edges.len() == nt
+        && mesh.neighbours.len() == nt
+        && mesh.boundary_edge_ids.len() == mesh.boundary_edges.len()
+        && mesh.boundary_tags.len() == mesh.boundary_edges.len();
+    if mesh.mid_nodes.is_none() && mesh.edge_midpoints.is_none() && consistent {
+        return Cow::Borrowed(mesh);
+    }
+    let nc = mesh.corner_count();
+    let mut m = mesh.clone();
+    m.points.truncate(nc);
+    m.mid_nodes = None;
+    m.edge_midpoints = None;
+    m.boundary_nodes.retain(|&v| (v as usize) < nc);
+    if !consistent {
+        m.rebuild_topology();
+        m.assign_tags(geometry);
+    }
+    Cow::Owned(m)
+}
+
+/// Refines `mesh` `levels` times by regular 1 → 4 splitting (0 levels: a copy).
+///
+/// Every level adds one node per edge (`N' = N + E`), projects the midpoints of boundary edges
+/// onto the boundary of `geometry` (to `1e-12` of the mesh extent), and rebuilds edges, triangle
+/// edges, neighbours, boundary edges, boundary nodes and tags (a boundary edge's two halves
+/// inherit its tag). The fixed points stay the first `n_fixed` nodes. A 6-node mesh is refined
+/// through its corner triangles and comes back as a 3-node mesh (apply [`to_quadratic`] after).
+/// The result is the same bit for bit whatever `par` is.
+pub fn refine(mesh: &Mesh, geometry: &dyn Distance, levels: usize, par: Parallelism) -> Mesh {
+    if levels == 0 {
+        return mesh.clone();
+    }
+    let base = linear(mesh, geometry);
+    let tol = PROJECT_REL_TOL * base.extent().max(f64::MIN_POSITIVE);
+    let mut current = refine_once(&base, geometry, tol, par);
+    drop(base);
+    for _ in 1..levels {
+        current = refine_once(&current, geometry, tol, par);
+    }
+    current
+}
+
+/// Projects the midpoint nodes `base + e` of the boundary edges `ids` (edges `edges[e]`).
+fn project_midpoints(
+    points: &mut [DVec2],
+    edges: &[[u32; 2]],
+    ids: &[u32],
+    base: usize,
+    geometry: &dyn Distance,
+    tol: f64,
+) {
+    for &e in ids {
+        let [a, b] = edges[e as usize];
+        let h = (points[a as usize] - points[b as usize]).length();
+        let v = base + e as usize;
+        points[v] = project_to_boundary(geometry, points[v], h, tol, PROJECT_MAX_ITER);
+    }
+}
+
+/// One level of refinement of a 3-node mesh with consistent topology.
+fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) -> Mesh {
+    let n = m.points.len();
+    let ne = m.edges.len();
+    let nt = m.triangles.len();
+    // Nodes: the parent's, then one per edge.
+    let mut points = Vec::with_capacity(n + ne);
+    points.extend_from_slice(&m.points);
+    {
+        let (p, edges) = (&m.points, &m.edges);
+        par.extend_range(&mut points, ne, |e| {
+            let [a, b] = edges[e];
+            (p[a as usize] + p[b as usize]) * 0.5
+        });
+    }
+    project_midpoints(
+        &mut points,
+        &m.edges,
+        &m.boundary_edge_ids,
+        n,
+        geometry,
+        tol,
+    );
+
+    // Edges, sorted by (min, max) as `Mesh::rebuild_topology` orders them. First the halves
+    // [v, n + e] of the parent edges (v < n), grouped by v and, within a group, by e.
+    let n_half = 2 * ne;
+    let mut edges: Vec<[u32; 2]> = vec![[0; 2]; n_half + 3 * nt];
+    let mut cursor = vec![0u32; n + 1];
+    for &[a, b] in &m.edges {
+        cursor[a as usize + 1] += 1;
+        cursor[b as usize + 1] += 1;
+    }
+    for v in 0..n {
+        cursor[v + 1] += cursor[v];
+    }
+    // halves[e] = [index of [a, n+e], index of [b, n+e]] for parent edge e = [a, b].
+    let mut halves = vec![[0u32; 2]; ne];
+    for (e, &[a, b]) in m.edges.iter().enumerate() {
+        let mid = (n + e) as u32;
+        let ia = cursor[a as usize];
+        cursor[a as usize] += 1;
+        let ib = cursor[b as usize];
+        cursor[b as usize] += 1;
+        edges[ia as usize] = [a, mid];
+        edges[ib as usize] = [b, mid];
+        halves[e] = [ia, ib];
+    }
+    drop(cursor);
+    // Then the interior edges [n + lo, n + hi] (three per parent triangle: interior edge k of
+    // triangle t joins the midpoints of its local edges k and k + 1), grouped by lo and sorted
+    // by hi within a group. The group of lo holds the interior edges of the (at most two)
+    // triangles on either side of parent edge lo, so each position is found locally.
+    let mut start = vec![0u32; ne + 1];
+    for te in &m.triangle_edges {
+        let [e0, e1, e2] = *te;
+        start[e0.min(e1) as usize + 1] += 1;
+        start[e1.min(e2) as usize + 1] += 1;
+        start[e2.min(e0) as usize + 1] += 1;
+    }
+    for e in 0..ne {
+        start[e + 1] += start[e];
+    }
+
+    // Children, their edges and neighbours, four per parent triangle.
+    // The index of the half [v, n + e] of parent edge e = [a, b] (a < b) at its end v.
+    let half_at =
+        |e: u32, v: u32, other: u32| -> u32 { halves[e as usize][usize::from(v > other)] };
+    let mut triangles = vec![[0u32; 3]; 4 * nt];
+    let mut triangle_edges = vec![[0u32; 3]; 4 * nt];
+    let mut neighbours = vec![[0u32; 3]; 4 * nt];
+    par.for_each_chunk3_mut(
+        &mut triangles,
+        &mut triangle_edges,
+        &mut neighbours,
+        4,
+        |t, ct, ce, cn| {
+            let tri = m.triangles[t];
+            let te = m.triangle_edges[t];
+            let nb = m.neighbours[t];
+            // Across local edge k = (v_k, v_k+1): the corner children of the neighbour at
+            // v_k and at v_k+1 (its edge runs v_k+1 -> v_k), and how many of its edges lie
+            // strictly between (lo, hi) for the interior edges of t that start at edge k.
+            let mut at = [[NO_NEIGHBOUR; 2]; 3];
+            let mut nbe = [[u32::MAX; 3]; 3];
+            for k in 0..3 {
+                let u = nb[k];
+                if u != NO_NEIGHBOUR {
+                    let tu = m.triangles[u as usize];
+                    let v = tri[k];
+                    let j = if tu[0] == v {
+                        0
+                    } else if tu[1] == v {
+                        1
+                    } else {
+                        2
+                    };
+                    at[k] = [4 * u + j, 4 * u + (j + 2) % 3];
+                    nbe[k] = m.triangle_edges[u as usize];
+                }
+            }
+            // Interior edge k joins the midpoints of local edges k and k + 1; its index is
+            // its group's start plus the group members before it (the third edge of t, and the
+            // edges of the triangle across lo, that lie strictly between lo and hi).
+            let i: [u32; 3] = std::array::from_fn(|k| {
+                let (x, y) = (te[k], te[(k + 1) % 3]);
+                let (lo, hi, kl) = if x < y {
+                    (x, y, k)
+                } else {
+                    (y, x, (k + 1) % 3)
+                };
+                let between = |z: u32| u32::from(lo < z && z < hi);
+                let [z0, z1, z2] = nbe[kl];
+                let pos = start[lo as usize]
+                    + between(te[(k + 2) % 3])
+                    + between(z0)
+                    + between(z1)
+                    + between(z2);
+                n_half as u32 + pos
+            });
+            let [v0, v1, v2] = tri;
+            let [e0, e1, e2] = te;
+            let [m0, m1, m2] = te.map(|e| (n as u32) + e);
+            ct[0] = [v0, m0, m2];
+            ct[1] = [m0, v1, m1];
+            ct[2] = [m2, m1, v2];
+            ct[3] = [m0, m1, m2];
+            ce[0] = [half_at(e0, v0, v1), i[2], half_at(e2, v0, v2)];
+            ce[1] = [half_at(e0, v1, v0), half_at(e1, v1, v2), i[0]];
+            ce[2] = [i[1], half_at(e1, v2, v1), half_at(e2, v2, v0)];
+            ce[3] = i;
+            let t4 = 4 * t as u32;
+            cn[0] = [at[0][0], t4 + 3, at[2][1]];
+            cn[1] = [at[0][1], at[1][0], t4 + 3];
+            cn[2] = [t4 + 3, at[1][1], at[2][0]];
+            cn[3] = [t4 + 1, t4 + 2, t4];
+        },
+    );
+    drop(start);
+    // The interior edges themselves; the centre child's edges are the interior edges.
+    for (t, te) in m.triangle_edges.iter().enumerate() {
+        let i = triangle_edges[4 * t + 3];
+        for k in 0..3 {
+            let (x, y) = (te[k], te[(k + 1) % 3]);
+            edges[i[k] as usize] = [n as u32 + x.min(y), n as u32 + x.max(y)];
+        }
+    }
+
+    // Boundary edges in edge order, each half with its parent's tag.
+    let mut boundary: Vec<(u32, [u32; 2], u32)> = Vec::with_capacity(2 * m.boundary_edges.len());
+    for (i, &[a, b]) in m.boundary_edges.iter().enumerate() {
+        let e = m.boundary_edge_ids[i];
+        let mid = (n as u32) + e;
+        let tag = m.boundary_tags[i];
+        boundary.push((half_at(e, a, b), [a, mid], tag));
+        boundary.push((half_at(e, b, a), [mid, b], tag));
+    }
+    boundary.sort_unstable_by_key(|x| x.0);
+    let mut boundary_nodes = m.boundary_nodes.clone();
+    let mut mids: Vec<u32> = m.boundary_edge_ids.iter().map(|&e| n as u32 + e).collect();
+    mids.sort_unstable();
+    boundary_nodes.extend(mids);
+
+    Mesh {
+        points,
+        triangles,
+        mid_nodes: None,
+        edges,
+        edge_midpoints: None,
+        triangle_edges,
+        neighbours,
+        boundary_edge_ids: boundary.iter().map(|x| x.0).collect(),
+        boundary_edges: boundary.iter().map(|x| x.1).collect(),
+        boundary_tags: boundary.iter().map(|x| x.2).collect(),
+        tag_names: m.tag_names.clone(),
+        boundary_nodes,
+        n_fixed: m.n_fixed,
+    }
+}
+
+/// The 6-node mesh of `mesh`'s corner triangles: one node per edge at its midpoint, numbered
+/// `N + e` after the `N` corners; `mid_nodes[t]` lists the midpoints of local edges 1–2, 2–3,
+/// 3–1; `edge_midpoints[e]` is edge `e`'s node; the boundary nodes include the midpoints of
+/// boundary edges. Boundary midpoints stay on the straight edge unless `curved`, which projects
+/// them onto the boundary of `geometry`. A 6-node input is rebuilt from its corners.
+pub fn to_quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Mesh {
+    let base = linear(mesh, geometry);
+    let n = base.points.len();
+    let ne = base.edges.len();
+    let mut m = base.into_owned();
+    m.points.reserve_exact(ne);
+    for &[a, b] in &m.edges {
+        let p = (m.points[a as usize] + m.points[b as usize]) * 0.5;
+        m.points.push(p);
+    }
+    if curved {
+        let tol = PROJECT_REL_TOL * m.extent().max(f64::MIN_POSITIVE);
+        project_midpoints(
+            &mut m.points,
+            &m.edges,
+            &m.boundary_edge_ids,
+            n,
+            geometry,
+            tol,
+        );
+    }
+    let nu = n as u32;
+    m.mid_nodes = Some(
+        m.triangle_edges
+            .iter()
+            .map(|te| te.map(|e| nu + e))
+            .collect(),
+    );
+    m.edge_midpoints = Some((0..ne as u32).map(|e| nu + e).collect());
+    let mut mids: Vec<u32> = m.boundary_edge_ids.iter().map(|&e| nu + e).collect();
+    mids.sort_unstable();
+    m.boundary_nodes.extend(mids);
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::from_fn;
+
+    fn square() -> Mesh {
+        let p = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+            DVec2::new(0.5, 0.5),
+        ];
+        let t = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
+        Mesh::from_triangles(p, t, 4)
+    }
+
+    fn square_d() -> impl Distance {
+        from_fn(|p: DVec2| crate::geometry::drectangle(p, 0.0, 1.0, 0.0, 1.0))
+    }
+
+    #[test]
+    fn one_level_of_a_square() {
+        let m = square();
+        let r = refine(&m, &square_d(), 1, Parallelism::Sequential);
+        r.validate().unwrap();
+        assert_eq!(r.points.len(), m.points.len() + m.edges.len());
+        assert_eq!(r.triangles.len(), 16);
+        assert_eq!(r.edges.len(), 2 * m.edges.len() + 3 * m.triangles.len());
+        assert_eq!(r.boundary_edges.len(), 8);
+        // Child 0 of triangle [0, 1, 4] is [v1, m12, m31]: corner 0, midpoint of 0–1 at
+        // (0.5, 0), midpoint of 4–0 at (0.25, 0.25).
+        let c = r.triangles[0];
+        assert_eq!(c[0], 0);
+        assert_eq!(r.points[c[1] as usize], DVec2::new(0.5, 0.0));
+        assert_eq!(r.points[c[2] as usize], DVec2::new(0.25, 0.25));
+        // The centre child has the three midpoints.
+        let c = r.triangles[3];
+        assert_eq!(r.points[c[0] as usize], DVec2::new(0.5, 0.0));
+        assert_eq!(r.points[c[1] as usize], DVec2::new(0.75, 0.25));
+        assert_eq!(r.points[c[2] as usize], DVec2::new(0.25, 0.25));
+        // Against a from-scratch rebuild of the same triangles.
+        let fresh = Mesh::from_triangles(r.points.clone(), r.triangles.clone(), 4);
+        assert_eq!(fresh.edges, r.edges);
+        assert_eq!(fresh.neighbours, r.neighbours);
+        assert_eq!(fresh.boundary_edges, r.boundary_edges);
+        assert_eq!(fresh.boundary_nodes, r.boundary_nodes);
+        assert_eq!(r.n_fixed, 4);
+        assert_eq!(&r.points[..5], &m.points[..]);
+    }
+
+    #[test]
+    fn zero_levels_is_a_copy() {
+        let m = square();
+        assert_eq!(refine(&m, &square_d(), 0, Parallelism::Rayon), m);
+    }
+
+    #[test]
+    fn quadratic_square() {
+        let m = square();
+        let q = to_quadratic(&m, &square_d(), false);
+        q.validate().unwrap();
+        assert_eq!(q.order(), 2);
+        assert_eq!(q.points.len(), 5 + 8);
+        assert_eq!(q.boundary_nodes.len(), 8);
+        let mid = q.mid_nodes.as_ref().unwrap();
+        for (t, tri) in q.triangles.iter().enumerate() {
+            for k in 0..3 {
+                let a = q.points[tri[k] as usize];
+                let b = q.points[tri[(k + 1) % 3] as usize];
+                assert_eq!(q.points[mid[t][k] as usize], (a + b) * 0.5);
+            }
+        }
+        // Back to linear and refined: a 3-node mesh again.
+        let r = refine(&q, &square_d(), 1, Parallelism::Rayon);
+        assert_eq!(r.order(), 1);
+        r.validate().unwrap();
+        assert_eq!(r, refine(&m, &square_d(), 1, Parallelism::Rayon));
+    }
+
+    #[test]
+    fn projection_reaches_the_circle() {
+        let g = from_fn(|p: DVec2| p.length() - 1.0);
+        let p = project_to_boundary(&g, DVec2::new(0.3, 0.2), 0.1, 1e-14, 50);
+        assert!((p.length() - 1.0).abs() < 1e-14);
+    }
+}
