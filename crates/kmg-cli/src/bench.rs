@@ -1,0 +1,211 @@
+//! `kmg bench`: the paper's Tables 5, 6, 8 and 9 and its three geometry-based cases, rerun
+//! and printed beside the paper's figures (MATLAB 7.6 on a 2.67 GHz Xeon).
+
+use std::time::Instant;
+
+use anyhow::bail;
+use kmg_core::{Parallelism, Scene};
+
+use crate::mesh_cmd::{Run, generate};
+use crate::progress::Progress;
+use crate::{BenchArgs, Outcome, example_scene};
+
+/// One row of the paper: N, iterations, seconds, q_min (None where the paper gives none).
+struct Paper {
+    n: usize,
+    iter: Option<usize>,
+    seconds: Option<f64>,
+    q_min: f64,
+}
+
+const fn paper(n: usize, iter: usize, seconds: f64, q_min: f64) -> Paper {
+    Paper {
+        n,
+        iter: Some(iter),
+        seconds: Some(seconds),
+        q_min,
+    }
+}
+
+/// Table 5: ten runs, all alike (uniform size: the rejection step keeps every point).
+const TABLE5: Paper = paper(364, 203, 0.25, 0.51);
+
+/// Table 6, runs 1 to 10.
+const TABLE6: [Paper; 10] = [
+    paper(613, 451, 0.94, 0.56),
+    paper(613, 272, 0.59, 0.78),
+    paper(602, 327, 0.66, 0.72),
+    paper(586, 259, 0.60, 0.64),
+    paper(580, 230, 0.51, 0.71),
+    paper(599, 492, 0.92, 0.69),
+    paper(599, 305, 0.66, 0.74),
+    paper(581, 352, 0.71, 0.73),
+    paper(613, 506, 1.08, 0.64),
+    paper(591, 352, 0.65, 0.72),
+];
+
+/// Table 8, h0 = 0.05 / 2^k for k = 0..=5.
+const TABLE8: [Paper; 6] = [
+    paper(129, 270, 0.94, 0.71),
+    paper(479, 404, 1.99, 0.57),
+    paper(1911, 1062, 14.64, 0.65),
+    paper(7453, 991, 52.94, 0.59),
+    paper(29195, 1813, 418.16, 0.56),
+    paper(116241, 4954, 3952.44, 0.54),
+];
+
+/// Table 9: N and seconds for 0 to 5 refinements (q_min 0.68 throughout).
+const TABLE9: [(usize, f64); 6] = [
+    (2262, 2.35),
+    (8938, 0.02),
+    (35475, 0.15),
+    (141429, 0.48),
+    (564777, 1.88),
+    (2257233, 7.94),
+];
+
+/// The geometry-based cases of Section 8.3: name, paper's N, iterations, q_min.
+const GEOMETRY: [(&str, usize, usize, f64); 3] = [
+    ("hook", 1520, 563, 0.71),
+    ("holes", 1184, 665, 0.60),
+    ("cavity", 2629, 349, 0.64),
+];
+
+fn header(first: &str) {
+    println!(
+        "  {first:<10} {:>18} {:>14} {:>18} {:>14}  conv",
+        "N (paper)", "iter (paper)", "seconds (paper)", "q_min (paper)"
+    );
+}
+
+fn row(first: &str, run: &Run, p: &Paper) {
+    let opt_usize = |x: Option<usize>| x.map_or_else(|| "-".to_owned(), |v| v.to_string());
+    let opt_f64 = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |v| format!("{v:.2}"));
+    let q = run.mesh.quality_stats().q_min;
+    println!(
+        "  {first:<10} {:>18} {:>14} {:>18} {:>14}  {}",
+        format!("{} ({})", run.mesh.points.len(), p.n),
+        format!("{} ({})", run.stats.iterations, opt_usize(p.iter)),
+        format!("{:.3} ({})", run.mesh_seconds, opt_f64(p.seconds)),
+        format!("{q:.2} ({:.2})", p.q_min),
+        if run.converged { "yes" } else { "NO" }
+    );
+}
+
+fn mesh(scene: Scene, label: &str, progress: &mut Progress) -> anyhow::Result<Run> {
+    generate(scene, 0, 1, false, Parallelism::Rayon, progress, label)
+}
+
+/// `kmg bench`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
+    const KNOWN: [&str; 5] = ["5", "6", "8", "9", "geometry"];
+    if let Some(t) = args.tables.iter().find(|t| !KNOWN.contains(&t.as_str())) {
+        bail!("unknown table {t:?} in --tables; known: 5, 6, 8, 9, geometry");
+    }
+    let want = |t: &str| args.tables.is_empty() || args.tables.iter().any(|x| x == t);
+    let mut progress = Progress::new(false);
+    let started = Instant::now();
+    println!("kmg bench: ours (paper: MATLAB 7.6, 2.67 GHz Xeon); seconds are meshing time only");
+
+    if want("5") {
+        println!(
+            "\nTable 5: unit disc, h = 1, h0 = 0.1 (the caption says 0.05; N = 364 is h0 = 0.1)"
+        );
+        header("run");
+        for seed in 1..=10u64 {
+            let mut scene = example_scene("disc")?;
+            scene.params.seed = seed;
+            let r = mesh(scene, "table 5", &mut progress)?;
+            row(&seed.to_string(), &r, &TABLE5);
+        }
+    }
+    if want("6") {
+        println!("\nTable 6: unit disc, h = 1 + r, h0 = 0.05, ten seeds");
+        header("run");
+        for (i, p) in TABLE6.iter().enumerate() {
+            let mut scene = example_scene("disc-graded")?;
+            scene.params.seed = i as u64 + 1;
+            let r = mesh(scene, "table 6", &mut progress)?;
+            row(&(i + 1).to_string(), &r, p);
+        }
+    }
+    if want("8") {
+        let last = if args.full { 5 } else { 3 };
+        println!(
+            "\nTable 8: L-shape, h = 1 + 5r, h0 = 0.05 / 2^k, k = 0..{last}{}",
+            if args.full {
+                ""
+            } else {
+                " (--full for 0.05/16 and 0.05/32)"
+            }
+        );
+        header("h0");
+        for (k, p) in TABLE8.iter().enumerate().take(last + 1) {
+            let scene = example_scene("lshape")?;
+            let h0 = scene.h0 / f64::from(1u32 << k);
+            let r = mesh(scene.with_h0(h0), "table 8", &mut progress)?;
+            let label = if k == 0 {
+                "0.05".to_owned()
+            } else {
+                format!("0.05/{}", 1 << k)
+            };
+            row(&label, &r, p);
+        }
+    }
+    if want("9") {
+        println!("\nTable 9: unit disc, h = 1 + r, h0 = 0.025, refined five times (rayon)");
+        println!(
+            "  {:<10} {:>22} {:>18} {:>14}",
+            "levels", "N (paper)", "seconds (paper)", "q_min (paper)"
+        );
+        let scene = example_scene("disc-graded")?.with_h0(0.025);
+        let geometry = scene.geometry.clone();
+        let base = mesh(scene, "table 9", &mut progress)?;
+        let mut m = base.mesh;
+        let mut total = 0.0;
+        for (level, &(n, paper_seconds)) in TABLE9.iter().enumerate() {
+            let seconds = if level == 0 {
+                base.mesh_seconds
+            } else {
+                progress.stage(&format!("table 9: refinement {level}"));
+                let t = Instant::now();
+                m = kmg_core::refine(&m, &*geometry, 1, Parallelism::Rayon);
+                let s = t.elapsed().as_secs_f64();
+                total += s;
+                s
+            };
+            progress.finish();
+            println!(
+                "  {level:<10} {:>22} {:>18} {:>14}",
+                format!("{} ({n})", m.points.len()),
+                format!("{seconds:.4} ({paper_seconds:.2})"),
+                format!("{:.2} (0.68)", m.quality_stats().q_min)
+            );
+        }
+        println!("  five refinements: {total:.3} s (paper: 11.47 s)");
+    }
+    if want("geometry") {
+        println!(
+            "\nGeometry-based size function, alpha = 0.4 (Section 8.3; the paper gives no \
+             times, the original code takes 90 s, 112 s and 139 s under Octave)"
+        );
+        header("case");
+        for (name, n, iter, q) in GEOMETRY {
+            let scene = example_scene(name)?;
+            let r = mesh(scene, name, &mut progress)?;
+            row(
+                name,
+                &r,
+                &Paper {
+                    n,
+                    iter: Some(iter),
+                    seconds: None,
+                    q_min: q,
+                },
+            );
+        }
+    }
+    progress.finish();
+    println!("\ntotal {:.1} s", started.elapsed().as_secs_f64());
+    Ok(Outcome::Done)
+}

@@ -1,0 +1,101 @@
+//! `kmg check FILE`: load a mesh, check its invariants, report its quality.
+
+use anyhow::{Context, bail};
+use kmg_core::io::read_mesh;
+use kmg_core::{Histogram, QualityStats};
+
+use crate::{CheckArgs, Outcome, example_scene, pick_format};
+
+/// `kmg check`.
+pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
+    let format = pick_format(&args.file, args.format.as_deref())?;
+    if !format.can_read() {
+        bail!(
+            "{}: {format} files cannot be read back as meshes",
+            args.file.display()
+        );
+    }
+    let scene = args.example.as_deref().map(example_scene).transpose()?;
+    if args.curved && scene.is_none() {
+        bail!("--curved needs --example NAME (the geometry to check against)");
+    }
+    let mut mesh = read_mesh(&args.file, format).context("cannot read the mesh")?;
+    // Most formats do not store which nodes are fixed; `kmg mesh` writes them first, in order.
+    let mut restored = false;
+    if let Some(s) = &scene {
+        let k = s.fixed.len();
+        if mesh.n_fixed == 0 && k > 0 && mesh.points.len() >= k && mesh.points[..k] == s.fixed[..] {
+            mesh.n_fixed = k;
+            restored = true;
+        }
+    }
+    let q = mesh.qualities();
+    let stats = QualityStats::of(&q);
+    let nc = mesh.corner_count();
+    println!("file            {} ({format})", args.file.display());
+    println!(
+        "nodes           {} ({} corners, {} midpoints)",
+        mesh.points.len(),
+        nc,
+        mesh.points.len() - nc
+    );
+    println!(
+        "triangles       {} ({}-node)",
+        mesh.triangles.len(),
+        if mesh.order() == 2 { 6 } else { 3 }
+    );
+    println!("edges           {}", mesh.edges.len());
+    println!(
+        "boundary        {} edges, {} nodes, tags: {}",
+        mesh.boundary_edges.len(),
+        mesh.boundary_nodes.len(),
+        mesh.tag_names.join(", ")
+    );
+    println!(
+        "fixed points    {}{}",
+        mesh.n_fixed,
+        if restored {
+            " (the example's, found as the first nodes)"
+        } else {
+            ""
+        }
+    );
+    let areas = mesh.areas();
+    let area: f64 = areas.iter().sum();
+    println!("area            {area:.9}");
+    println!(
+        "quality         q_min {:.4}  q_mean {:.4}  below 0.5: {}",
+        stats.q_min,
+        stats.q_mean,
+        QualityStats::count_below(&q, 0.5)
+    );
+    let hist = Histogram::new(&q, 10);
+    let line: Vec<String> = hist
+        .counts
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("{:.1}:{c}", hist.bin_start(i)))
+        .collect();
+    println!("histogram       {}", line.join(" "));
+    let verdict = match &scene {
+        Some(s) => mesh.validate_on(&*s.geometry, &s.fixed, args.curved),
+        None => mesh.validate(),
+    };
+    match verdict {
+        Ok(()) => {
+            println!(
+                "invariants      ok (V - E + F = {}, {} boundary loops, {} component{}{})",
+                nc as i64 - mesh.edges.len() as i64 + mesh.triangles.len() as i64,
+                mesh.boundary_loops(),
+                mesh.components(),
+                if mesh.components() == 1 { "" } else { "s" },
+                match &args.example {
+                    Some(name) => format!("; on the geometry of {name}"),
+                    None => String::new(),
+                }
+            );
+            Ok(Outcome::Done)
+        }
+        Err(e) => bail!("{}: {e}", args.file.display()),
+    }
+}
