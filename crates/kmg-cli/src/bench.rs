@@ -72,9 +72,12 @@ const GEOMETRY: [(&str, usize, usize, f64); 3] = [
 ];
 
 fn header(first: &str) {
-    println!(
+    out!(
         "  {first:<10} {:>18} {:>14} {:>18} {:>14}  conv",
-        "N (paper)", "iter (paper)", "seconds (paper)", "q_min (paper)"
+        "N (paper)",
+        "iter (paper)",
+        "seconds (paper)",
+        "q_min (paper)"
     );
 }
 
@@ -82,7 +85,7 @@ fn row(first: &str, run: &Run, p: &Paper) {
     let opt_usize = |x: Option<usize>| x.map_or_else(|| "-".to_owned(), |v| v.to_string());
     let opt_f64 = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |v| format!("{v:.2}"));
     let q = run.mesh.quality_stats().q_min;
-    println!(
+    out!(
         "  {first:<10} {:>18} {:>14} {:>18} {:>14}  {}",
         format!("{} ({})", run.mesh.points.len(), p.n),
         format!("{} ({})", run.stats.iterations, opt_usize(p.iter)),
@@ -105,12 +108,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
     let want = |t: &str| args.tables.is_empty() || args.tables.iter().any(|x| x == t);
     let mut progress = Progress::new(false);
     let started = Instant::now();
-    println!("kmg bench: ours (paper: MATLAB 7.6, 2.67 GHz Xeon); seconds are meshing time only");
+    out!("kmg bench: ours (paper: MATLAB 7.6, 2.67 GHz Xeon); seconds are meshing time only");
 
     if want("5") {
-        println!(
-            "\nTable 5: unit disc, h = 1, h0 = 0.1 (the caption says 0.05; N = 364 is h0 = 0.1)"
-        );
+        out!("\nTable 5: unit disc, h = 1, h0 = 0.1 (the caption says 0.05; N = 364 is h0 = 0.1)");
         header("run");
         for seed in 1..=10u64 {
             let mut scene = example_scene("disc")?;
@@ -120,7 +121,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
         }
     }
     if want("6") {
-        println!("\nTable 6: unit disc, h = 1 + r, h0 = 0.05, ten seeds");
+        out!("\nTable 6: unit disc, h = 1 + r, h0 = 0.05, ten seeds");
         header("run");
         for (i, p) in TABLE6.iter().enumerate() {
             let mut scene = example_scene("disc-graded")?;
@@ -131,7 +132,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
     }
     if want("8") {
         let last = if args.full { 5 } else { 3 };
-        println!(
+        out!(
             "\nTable 8: L-shape, h = 1 + 5r, h0 = 0.05 / 2^k, k = 0..{last}{}",
             if args.full {
                 ""
@@ -153,10 +154,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
         }
     }
     if want("9") {
-        println!("\nTable 9: unit disc, h = 1 + r, h0 = 0.025, refined five times (rayon)");
-        println!(
+        out!("\nTable 9: unit disc, h = 1 + r, h0 = 0.025, refined five times (rayon)");
+        out!(
             "  {:<10} {:>22} {:>18} {:>14}",
-            "levels", "N (paper)", "seconds (paper)", "q_min (paper)"
+            "levels",
+            "N (paper)",
+            "seconds (paper)",
+            "q_min (paper)"
         );
         let scene = example_scene("disc-graded")?.with_h0(0.025);
         let geometry = scene.geometry.clone();
@@ -175,17 +179,17 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
                 s
             };
             progress.finish();
-            println!(
+            out!(
                 "  {level:<10} {:>22} {:>18} {:>14}",
                 format!("{} ({n})", m.points.len()),
                 format!("{seconds:.4} ({paper_seconds:.2})"),
                 format!("{:.2} (0.68)", m.quality_stats().q_min)
             );
         }
-        println!("  five refinements: {total:.3} s (paper: 11.47 s)");
+        out!("  five refinements: {total:.3} s (paper: 11.47 s)");
     }
     if want("geometry") {
-        println!(
+        out!(
             "\nGeometry-based size function, alpha = 0.4 (Section 8.3; the paper gives no \
              times, the original code takes 90 s, 112 s and 139 s under Octave)"
         );
@@ -206,6 +210,6 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
         }
     }
     progress.finish();
-    println!("\ntotal {:.1} s", started.elapsed().as_secs_f64());
+    out!("\ntotal {:.1} s", started.elapsed().as_secs_f64());
     Ok(Outcome::Done)
 }

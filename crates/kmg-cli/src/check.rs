@@ -32,26 +32,26 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
     let q = mesh.qualities();
     let stats = QualityStats::of(&q);
     let nc = mesh.corner_count();
-    println!("file            {} ({format})", args.file.display());
-    println!(
+    out!("file            {} ({format})", args.file.display());
+    out!(
         "nodes           {} ({} corners, {} midpoints)",
         mesh.points.len(),
         nc,
         mesh.points.len() - nc
     );
-    println!(
+    out!(
         "triangles       {} ({}-node)",
         mesh.triangles.len(),
         if mesh.order() == 2 { 6 } else { 3 }
     );
-    println!("edges           {}", mesh.edges.len());
-    println!(
+    out!("edges           {}", mesh.edges.len());
+    out!(
         "boundary        {} edges, {} nodes, tags: {}",
         mesh.boundary_edges.len(),
         mesh.boundary_nodes.len(),
         mesh.tag_names.join(", ")
     );
-    println!(
+    out!(
         "fixed points    {}{}",
         mesh.n_fixed,
         if restored {
@@ -62,8 +62,8 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
     );
     let areas = mesh.areas();
     let area: f64 = areas.iter().sum();
-    println!("area            {area:.9}");
-    println!(
+    out!("area            {area:.9}");
+    out!(
         "quality         q_min {:.4}  q_mean {:.4}  below 0.5: {}",
         stats.q_min,
         stats.q_mean,
@@ -76,14 +76,14 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
         .enumerate()
         .map(|(i, c)| format!("{:.1}:{c}", hist.bin_start(i)))
         .collect();
-    println!("histogram       {}", line.join(" "));
+    out!("histogram       {}", line.join(" "));
     let verdict = match &scene {
         Some(s) => mesh.validate_on(&*s.geometry, &s.fixed, args.curved),
         None => mesh.validate(),
     };
     match verdict {
         Ok(()) => {
-            println!(
+            out!(
                 "invariants      ok (V - E + F = {}, {} boundary loops, {} component{}{})",
                 nc as i64 - mesh.edges.len() as i64 + mesh.triangles.len() as i64,
                 mesh.boundary_loops(),

@@ -3,6 +3,27 @@
 //! Exit codes: 0 success, 1 bad input (the message names what is wrong), 2 the mesh did not
 //! converge (it is still written, with a warning).
 
+/// `println!` that ends the program quietly when stdout is closed (`kmg bench | head`)
+/// instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+        }
+    }};
+}
+
+/// `eprintln!` that ignores a closed stderr.
+macro_rules! err {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 mod bench;
 mod check;
 mod mesh_cmd;
@@ -165,7 +186,7 @@ fn main() -> ExitCode {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
         Ok(Outcome::NotConverged) => ExitCode::from(EXIT_NOT_CONVERGED),
         Err(e) => {
-            eprintln!("error: {}", message(&e));
+            err!("error: {}", message(&e));
             ExitCode::from(1)
         }
     }
@@ -204,9 +225,11 @@ fn print_examples() {
         .max()
         .unwrap_or(0);
     for ex in kmg_core::examples::EXAMPLES {
-        println!(
+        out!(
             "{:width$}  {}  [paper: {}]",
-            ex.name, ex.description, ex.paper
+            ex.name,
+            ex.description,
+            ex.paper
         );
     }
 }

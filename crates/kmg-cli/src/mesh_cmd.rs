@@ -273,7 +273,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
                     .join(", ")
             )
         };
-        println!(
+        out!(
             "{label}: {} nodes, {} triangles ({}-node), {} boundary edges, q_min {:.3}, q_mean {:.3}, \
              {} iterations, {}{}, {:.3} s{wrote}",
             mesh.points.len(),
@@ -299,7 +299,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
     if run.converged {
         Ok(Outcome::Done)
     } else {
-        eprintln!(
+        err!(
             "warning: the mesh did not converge within {} iterations (q_min {:.3}); {}",
             run.stats.iterations,
             q.q_min,
