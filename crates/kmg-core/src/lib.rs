@@ -22,6 +22,7 @@ pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
 pub mod par;
+pub mod projection;
 pub mod quality;
 pub mod refine;
 pub mod size;

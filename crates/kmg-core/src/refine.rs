@@ -20,37 +20,10 @@ use glam::DVec2;
 use crate::geometry::Distance;
 use crate::mesh::{Mesh, NO_NEIGHBOUR};
 use crate::par::Parallelism;
+use crate::projection;
 
-/// Most Newton iterations of a boundary projection.
-const PROJECT_MAX_ITER: usize = 50;
 /// Projection tolerance relative to the mesh extent (the mesh invariant is 1e-10).
 const PROJECT_REL_TOL: f64 = 1e-12;
-
-/// Projects `p` onto the boundary `d = 0` with the Newton-like iteration `p <- p - d ∇d`, ∇d by
-/// forward differences with step `sqrt(eps)·h` (`h` is a length scale of the neighbourhood,
-/// e.g. an edge length), until `|d| < tol` or `max_iter` iterations. A step that would leave
-/// the finite numbers is not taken.
-pub fn project_to_boundary(
-    geometry: &dyn Distance,
-    mut p: DVec2,
-    h: f64,
-    tol: f64,
-    max_iter: usize,
-) -> DVec2 {
-    let step = f64::EPSILON.sqrt() * h.abs().max(f64::MIN_POSITIVE.sqrt());
-    let mut d = geometry.distance(p);
-    let mut it = 0;
-    while d.abs() >= tol && it < max_iter {
-        let q = p - geometry.gradient(p, step) * d;
-        if !q.is_finite() {
-            break;
-        }
-        p = q;
-        d = geometry.distance(p);
-        it += 1;
-    }
-    p
-}
 
 /// The 3-node mesh of the corners, with consistent topology (rebuilt and retagged against
 /// `geometry` only if the given lists do not even have the right lengths).
@@ -79,9 +52,9 @@ fn linear<'a>(mesh: &'a Mesh, geometry: &dyn Distance) -> Cow<'a, Mesh> {
 /// Refines `mesh` `levels` times by regular 1 → 4 splitting (0 levels: a copy).
 ///
 /// Every level adds one node per edge (`N' = N + E`), projects the midpoints of boundary edges
-/// onto the boundary of `geometry` (to `1e-12` of the mesh extent), and rebuilds edges, triangle
-/// edges, neighbours, boundary edges, boundary nodes and tags (a boundary edge's two halves
-/// inherit its tag). The fixed points stay the first `n_fixed` nodes. A 6-node mesh is refined
+/// onto the boundary of `geometry` ([`projection::onto_boundary`], to `1e-12` of the mesh
+/// extent), and rebuilds edges, triangle edges, neighbours, boundary edges, boundary nodes and
+/// tags (a boundary edge's two halves inherit its tag). The fixed points stay the first `n_fixed` nodes. A 6-node mesh is refined
 /// through its corner triangles and comes back as a 3-node mesh (apply [`to_quadratic`] after).
 /// The result is the same bit for bit whatever `par` is.
 pub fn refine(mesh: &Mesh, geometry: &dyn Distance, levels: usize, par: Parallelism) -> Mesh {
@@ -111,7 +84,8 @@ fn project_midpoints(
         let [a, b] = edges[e as usize];
         let h = (points[a as usize] - points[b as usize]).length();
         let v = base + e as usize;
-        points[v] = project_to_boundary(geometry, points[v], h, tol, PROJECT_MAX_ITER);
+        let step = f64::EPSILON.sqrt() * h.max(tol);
+        points[v] = projection::onto_boundary(geometry, points[v], step, tol);
     }
 }
 
@@ -413,12 +387,5 @@ mod tests {
         assert_eq!(r.order(), 1);
         r.validate().unwrap();
         assert_eq!(r, refine(&m, &square_d(), 1, Parallelism::Rayon));
-    }
-
-    #[test]
-    fn projection_reaches_the_circle() {
-        let g = from_fn(|p: DVec2| p.length() - 1.0);
-        let p = project_to_boundary(&g, DVec2::new(0.3, 0.2), 0.1, 1e-14, 50);
-        assert!((p.length() - 1.0).abs() < 1e-14);
     }
 }
