@@ -225,7 +225,9 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
     let q = mesh.quality_stats();
     let mut files: Vec<PathBuf> = Vec::new();
     if let (Some(out), Some(format)) = (&args.output, format) {
+        progress.stage(&format!("{label}: writing {}", out.display()));
         files = write_mesh(out, mesh, format).context("cannot write the mesh")?;
+        progress.finish();
     }
     if let Some(path) = &args.stats_json {
         let stats = serde_json::json!({
