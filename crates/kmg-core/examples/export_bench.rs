@@ -8,7 +8,7 @@
 use std::time::Instant;
 
 use kmg_core::io::{Format, read_mesh, write_mesh};
-use kmg_core::{DVec2, Mesh};
+use kmg_core::{DVec2, Mesh, Shape, to_quadratic};
 
 fn grid(n: u32) -> Mesh {
     let mut points = Vec::new();
@@ -31,32 +31,13 @@ fn grid(n: u32) -> Mesh {
     Mesh::from_triangles(points, triangles, 0)
 }
 
-fn quadratic(mesh: &Mesh) -> Mesh {
-    let mut m = mesh.clone();
-    let nc = m.points.len() as u32;
-    for e in &mesh.edges {
-        m.points
-            .push((mesh.points[e[0] as usize] + mesh.points[e[1] as usize]) * 0.5);
-    }
-    let em: Vec<u32> = (0..mesh.edges.len() as u32).map(|e| nc + e).collect();
-    m.mid_nodes = Some(
-        mesh.triangle_edges
-            .iter()
-            .map(|te| te.map(|e| em[e as usize]))
-            .collect(),
-    );
-    m.edge_midpoints = Some(em);
-    m.rebuild_topology();
-    m
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let n: u32 = args.first().and_then(|s| s.parse().ok()).unwrap_or(500);
     let order2 = args.windows(2).any(|w| w[0] == "--order" && w[1] == "2");
     let mut mesh = grid(n);
     if order2 {
-        mesh = quadratic(&mesh);
+        mesh = to_quadratic(&mesh, &Shape::rectangle(0.0, 1.0, 0.0, 1.0), false);
     }
     mesh.validate()?;
     let dir = std::env::temp_dir().join(format!("kmg-export-bench-{}", std::process::id()));

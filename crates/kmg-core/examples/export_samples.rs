@@ -9,31 +9,7 @@
 use std::path::PathBuf;
 
 use kmg_core::io::{Format, write_mesh};
-use kmg_core::{Mesh, examples, generate};
-
-/// One node at the middle of every edge, numbered after the corners in edge order (straight
-/// sides). Stands in for the library's `to_quadratic` in this sample program.
-fn quadratic(mesh: &Mesh) -> Mesh {
-    let mut m = mesh.clone();
-    let nc = m.points.len() as u32;
-    for e in &mesh.edges {
-        m.points
-            .push((mesh.points[e[0] as usize] + mesh.points[e[1] as usize]) * 0.5);
-    }
-    let em: Vec<u32> = (0..mesh.edges.len() as u32).map(|e| nc + e).collect();
-    m.mid_nodes = Some(
-        mesh.triangle_edges
-            .iter()
-            .map(|te| te.map(|e| em[e as usize]))
-            .collect(),
-    );
-    m.edge_midpoints = Some(em);
-    let (tags, names) = (m.boundary_tags.clone(), m.tag_names.clone());
-    m.rebuild_topology();
-    m.boundary_tags = tags;
-    m.tag_names = names;
-    m
-}
+use kmg_core::{examples, generate, to_quadratic};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let Some(out) = std::env::args_os().nth(1).map(PathBuf::from) else {
@@ -41,8 +17,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     std::fs::create_dir_all(&out)?;
     let scene = examples::scene("holes").ok_or("no holes example")?;
+    let geometry = scene.geometry.clone();
     let p1 = generate(scene)?.mesh;
-    let p2 = quadratic(&p1);
+    let p2 = to_quadratic(&p1, &*geometry, false);
     let mut manifest = Vec::new();
     for (label, mesh) in [("holes-p1", &p1), ("holes-p2", &p2)] {
         mesh.validate()?;

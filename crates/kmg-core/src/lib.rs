@@ -21,7 +21,10 @@ pub mod io;
 pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
+pub mod par;
+pub mod projection;
 pub mod quality;
+pub mod refine;
 pub mod size;
 
 pub use error::{GeometryError, InvalidMesh, MeshError};
@@ -31,7 +34,9 @@ pub use mesh::{Mesh, NO_NEIGHBOUR};
 pub use mesher::{
     ForceLaw, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, StepEvent, generate,
 };
+pub use par::Parallelism;
 pub use quality::{Histogram, QualityStats};
+pub use refine::{refine, to_quadratic};
 pub use size::{SizeEval, SizeField, SizeFunction};
 
 /// Re-exported vector type used throughout the API.

@@ -1,53 +1,64 @@
 //! Round trips and error cases of the mesh files.
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use glam::DVec2;
 
 use super::*;
+use crate::geometry::Distance;
 use crate::mesh::Mesh;
 use crate::quality;
 
-/// The holes domain of the paper (tags outer.bottom/right/top/left, hole1..hole4).
-pub(crate) fn holes() -> &'static Mesh {
-    static MESH: OnceLock<Mesh> = OnceLock::new();
-    MESH.get_or_init(|| {
+/// The holes domain of the paper (tags outer.bottom/right/top/left, hole1..hole4), meshed once,
+/// with its geometry.
+fn holes_case() -> &'static (Arc<dyn Distance>, Mesh) {
+    static CASE: OnceLock<(Arc<dyn Distance>, Mesh)> = OnceLock::new();
+    CASE.get_or_init(|| {
         let scene = crate::examples::scene("holes").unwrap();
+        let geometry = scene.geometry.clone();
+        let fixed = scene.fixed.clone();
         let mesh = crate::generate(scene).unwrap().mesh;
-        mesh.validate().unwrap();
-        mesh
+        mesh.validate_on(&*geometry, &fixed, false).unwrap();
+        (geometry, mesh)
     })
 }
 
-/// The 6-node version of a 3-node mesh: one new node at the middle of every edge, numbered
-/// after the corners in edge order (test-only; the library's own is `to_quadratic`).
-pub(crate) fn quadratic(mesh: &Mesh) -> Mesh {
-    let mut m = mesh.clone();
-    let nc = m.points.len() as u32;
-    for e in &mesh.edges {
-        m.points
-            .push((mesh.points[e[0] as usize] + mesh.points[e[1] as usize]) * 0.5);
-    }
-    let em: Vec<u32> = (0..mesh.edges.len() as u32).map(|e| nc + e).collect();
-    m.mid_nodes = Some(
-        mesh.triangle_edges
-            .iter()
-            .map(|te| te.map(|e| em[e as usize]))
-            .collect(),
-    );
-    m.edge_midpoints = Some(em);
-    let (tags, names) = (m.boundary_tags.clone(), m.tag_names.clone());
-    m.rebuild_topology();
-    m.boundary_tags = tags;
-    m.tag_names = names;
-    m.validate().unwrap();
-    m
+pub(crate) fn holes() -> &'static Mesh {
+    &holes_case().1
 }
 
+/// The 6-node holes mesh, straight-sided.
 pub(crate) fn holes6() -> &'static Mesh {
     static MESH: OnceLock<Mesh> = OnceLock::new();
-    MESH.get_or_init(|| quadratic(holes()))
+    MESH.get_or_init(|| {
+        let (g, m) = holes_case();
+        let q = crate::to_quadratic(m, &**g, false);
+        q.validate().unwrap();
+        q
+    })
+}
+
+/// The 6-node holes mesh with its boundary midpoints on the circles.
+fn holes6_curved() -> &'static Mesh {
+    static MESH: OnceLock<Mesh> = OnceLock::new();
+    MESH.get_or_init(|| {
+        let (g, m) = holes_case();
+        let q = crate::to_quadratic(m, &**g, true);
+        q.validate().unwrap();
+        q
+    })
+}
+
+/// The holes mesh refined once (1 → 4).
+fn holes_refined() -> &'static Mesh {
+    static MESH: OnceLock<Mesh> = OnceLock::new();
+    MESH.get_or_init(|| {
+        let (g, m) = holes_case();
+        let r = crate::refine(m, &**g, 1, crate::Parallelism::Sequential);
+        r.validate().unwrap();
+        r
+    })
 }
 
 /// A fresh empty folder under the system's temporary folder.
@@ -94,7 +105,12 @@ fn assert_same(a: &Mesh, b: &Mesh, format: Format, carries_fixed: bool) {
 
 fn round_trip(format: Format, carries_fixed: bool) {
     let dir = temp_dir(&format!("rt-{}", format.name()));
-    for (label, mesh) in [("p1", holes()), ("p2", holes6())] {
+    for (label, mesh) in [
+        ("p1", holes()),
+        ("p2", holes6()),
+        ("p2-curved", holes6_curved()),
+        ("refined", holes_refined()),
+    ] {
         let path = dir.join(format!("{label}.{}", format.extension()));
         let written = write_mesh(&path, mesh, format).unwrap();
         assert!(written.iter().all(|f| f.is_file()), "{written:?}");
