@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Checks KMG's mesh files with real readers.
 
-Usage: check_exports.py DIR
+Usage: check_exports.py DIR [--kmg PATH_TO_KMG]
 
 DIR holds what `cargo run -p kmg-core --example export_samples -- DIR` writes: the holes mesh,
 3-node and 6-node, in every format, and manifest.json saying what each mesh holds. Checked:
@@ -14,7 +14,10 @@ DIR holds what `cargo run -p kmg-core --example export_samples -- DIR` writes: t
 - the triangle package (Shewchuk's Triangle) loads the .node/.ele/.edge/.neigh/.poly files,
   and Triangle itself meshes the .poly boundary: its holes stay empty;
 - GNU Octave, when installed, runs each .m file and finds the sizes of p, t, be, bn, bt,
-  tag_names and the PDE Toolbox arrays, 1-based indices and positive areas.
+  tag_names and the PDE Toolbox arrays, 1-based indices and positive areas;
+- with --kmg, the other way round: Gmsh re-writes the .msh as MSH 4.1 and 2.2, ASCII and
+  binary, and meshio as MSH 2.2, .vtu and .vtk (5.1 layout); `kmg check FILE --example holes`
+  reads each, finds every invariant holding and the same node and triangle counts.
 
 Exits with status 1 and a list of failures if anything differs.
 """
@@ -257,11 +260,59 @@ printf('\\n%s\\n', strjoin(tag_names, ','));
     check(lines[1].split(",") == m["tag_names"], f"{name}: octave tag_names {lines[1]}")
 
 
+def check_kmg_reads_others(kmg, d, m, files):
+    """Files written by Gmsh and meshio from ours: `kmg check` reads them and finds them valid."""
+    import gmsh
+    import meshio
+    import re
+
+    label = m["label"]
+    made = []
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        for version, binary in ((4.1, 0), (4.1, 1), (2.2, 0), (2.2, 1)):
+            gmsh.clear()
+            gmsh.open(files["msh41"][0])
+            gmsh.option.setNumber("Mesh.MshFileVersion", version)
+            gmsh.option.setNumber("Mesh.Binary", binary)
+            out = os.path.join(d, f"{label}-by-gmsh-{version}{'-binary' if binary else ''}.msh")
+            gmsh.write(out)
+            made.append(out)
+    finally:
+        gmsh.finalize()
+    mesh = meshio.read(files["msh41"][0], file_format="gmsh")
+    out = os.path.join(d, f"{label}-by-meshio-22.msh")
+    meshio.write(out, mesh, file_format="gmsh22", binary=False)
+    made.append(out)
+    mesh = meshio.read(files["vtu"][0], file_format="vtu")
+    out = os.path.join(d, f"{label}-by-meshio.vtu")
+    meshio.write(out, mesh, file_format="vtu", binary=False)
+    made.append(out)
+    out = os.path.join(d, f"{label}-by-meshio-51.vtk")
+    meshio.write(out, mesh, file_format="vtk", binary=False)
+    made.append(out)
+    for path in made:
+        name = os.path.basename(path)
+        res = subprocess.run([kmg, "check", path, "--example", "holes"], capture_output=True, text=True, timeout=120)
+        if not check(res.returncode == 0, f"{name}: kmg check failed ({res.returncode}): {res.stderr.strip()} {res.stdout[-300:]}"):
+            continue
+        nodes = re.search(r"^nodes\s+(\d+)", res.stdout, re.M)
+        tris = re.search(r"^triangles\s+(\d+)", res.stdout, re.M)
+        check(nodes and int(nodes.group(1)) == m["nodes"], f"{name}: kmg check reports nodes {nodes and nodes.group(1)}")
+        check(tris and int(tris.group(1)) == m["triangles"], f"{name}: kmg check reports triangles {tris and tris.group(1)}")
+
+
 def main():
-    if len(sys.argv) != 2:
+    args = sys.argv[1:]
+    kmg = None
+    if len(args) == 3 and args[1] == "--kmg":
+        kmg = args[2]
+        args = args[:1]
+    if len(args) != 1:
         print(__doc__)
         return 2
-    d = sys.argv[1]
+    d = args[0]
     with open(os.path.join(d, "manifest.json")) as f:
         manifest = json.load(f)
     for m in manifest:
@@ -276,6 +327,8 @@ def main():
         check_gmsh_vtk(files["vtk"][0], m)
         check_triangle(os.path.splitext(files["triangle"][0])[0], m)
         check_octave(files["matlab"][0], m)
+        if kmg:
+            check_kmg_reads_others(kmg, d, m, files)
     if FAILURES:
         print(f"{len(FAILURES)} check(s) failed")
         return 1
