@@ -213,6 +213,38 @@ fn holes_edges_carry_their_hole_and_side() {
     );
     // The boundary has five loops: the square and the four holes.
     assert_eq!(m.boundary_loops(), 5);
+    // Tags survive refinement and the 6-node conversion (straight and curved midpoints).
+    let scene = f_scene();
+    let refined = kmg_core::refine(&m, &*scene.geometry, 2, kmg_core::Parallelism::Sequential);
+    refined
+        .validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+    let quadratic = kmg_core::to_quadratic(&refined, &*scene.geometry, true);
+    quadratic
+        .validate_on(&*scene.geometry, &scene.fixed, true)
+        .unwrap();
+    for mm in [&refined, &quadratic] {
+        check_tags(
+            mm,
+            &[
+                ("hole1", &h1),
+                ("hole2", &h2),
+                ("hole3", &h3),
+                ("hole4", &h4),
+                ("outer.bottom", &b),
+                ("outer.right", &r),
+                ("outer.top", &t),
+                ("outer.left", &l),
+            ],
+        );
+    }
+    assert_eq!(refined.boundary_edges.len(), 4 * m.boundary_edges.len());
+    assert_eq!(quadratic.boundary_tags, refined.boundary_tags);
+}
+
+fn f_scene() -> kmg_core::Scene {
+    let f = scene_file::load(assets().join("holes.ron")).unwrap();
+    SceneFile { h0: 0.05, ..f }.to_scene().unwrap()
 }
 
 #[test]
