@@ -112,6 +112,15 @@ impl GeometricSize {
         let size = bbox.size();
         let nx = (size.x / spacing + 1e-9).floor() as usize + 1;
         let ny = (size.y / spacing + 1e-9).floor() as usize + 1;
+        const LIMIT: u64 = 40_000_000;
+        let count = (nx as u64).saturating_mul(ny as u64);
+        if count > LIMIT {
+            return Err(MeshError::TooManyPoints {
+                h0,
+                points: count,
+                limit: LIMIT,
+            });
+        }
         let origin = DVec2::new(bbox.min[0], bbox.min[1]);
         let mut pts = Vec::with_capacity(nx * ny);
         for j in 0..ny {
@@ -242,10 +251,11 @@ impl GeometricSize {
         let q = (p - self.origin) * self.inv_spacing;
         let fx = q.x.clamp(0.0, self.max_x);
         let fy = q.y.clamp(0.0, self.max_y);
-        let i = (fx as usize).min(self.last_cell_x);
-        let j = (fy as usize).min(self.last_cell_y);
-        let (tx, ty) = (fx - i as f64, fy - j as f64);
-        let k = j * self.nx + i;
+        // i32 conversions are single instructions on x86-64 (usize ones are not).
+        let i = (fx as i32).min(self.last_cell_x as i32);
+        let j = (fy as i32).min(self.last_cell_y as i32);
+        let (tx, ty) = (fx - f64::from(i), fy - f64::from(j));
+        let k = j as usize * self.nx + i as usize;
         let (dx, dy) = (
             usize::from(self.nx > 1),
             if self.ny > 1 { self.nx } else { 0 },
