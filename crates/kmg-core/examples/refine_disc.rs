@@ -25,18 +25,36 @@ fn main() {
         t0.elapsed().as_secs_f64()
     );
     let mut total = 0.0;
+    let mut total_cpu = 0.0;
     for level in 1..=5 {
         let t = Instant::now();
+        let c = cpu_seconds();
         mesh = refine(&mesh, &*g, 1, par);
         let s = t.elapsed().as_secs_f64();
+        let cpu = cpu_seconds() - c;
         total += s;
+        total_cpu += cpu;
         println!(
-            "level {level}: N = {:8}  T = {:8}  q_min = {:.4}  refine {:.4} s",
+            "level {level}: N = {:8}  T = {:8}  q_min = {:.4}  cpu {cpu:.2} s  refine {:.4} s",
             mesh.points.len(),
             mesh.triangles.len(),
             mesh.quality_stats().q_min,
             s
         );
     }
-    println!("five levels: {total:.4} s");
+    println!("five levels: cpu {total_cpu:.2} s  wall {total:.4} s");
+}
+
+/// User + system CPU seconds of this process so far (Linux `/proc/self/stat`, 100 ticks a
+/// second; 0 elsewhere).
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    let Some(rest) = stat.rsplit(')').next() else {
+        return 0.0;
+    };
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(11) + tick(12)) / 100.0
 }
