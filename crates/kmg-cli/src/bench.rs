@@ -154,39 +154,56 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
         }
     }
     if want("9") {
-        out!("\nTable 9: unit disc, h = 1 + r, h0 = 0.025, refined five times (rayon)");
         out!(
-            "  {:<10} {:>22} {:>18} {:>14}",
+            "\nTable 9: unit disc, h = 1 + r, h0 = 0.025, refined five times \
+             (rayon, and on one thread)"
+        );
+        out!(
+            "  {:<10} {:>22} {:>18} {:>10} {:>14}",
             "levels",
             "N (paper)",
             "seconds (paper)",
+            "1 thread",
             "q_min (paper)"
         );
         let scene = example_scene("disc-graded")?.with_h0(0.025);
         let geometry = scene.geometry.clone();
         let base = mesh(scene, "table 9", &mut progress)?;
         let mut m = base.mesh;
-        let mut total = 0.0;
+        let (mut total, mut total_seq) = (0.0, 0.0);
         for (level, &(n, paper_seconds)) in TABLE9.iter().enumerate() {
-            let seconds = if level == 0 {
-                base.mesh_seconds
+            let (seconds, seq) = if level == 0 {
+                (base.mesh_seconds, "-".to_owned())
             } else {
                 progress.stage(&format!("table 9: refinement {level}"));
                 let t = Instant::now();
-                m = kmg_core::refine(&m, &*geometry, 1, Parallelism::Rayon);
+                let one = kmg_core::refine(&m, &*geometry, 1, Parallelism::Sequential);
+                let s_seq = t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let child = kmg_core::refine(&m, &*geometry, 1, Parallelism::Rayon);
                 let s = t.elapsed().as_secs_f64();
+                if child != one {
+                    bail!("refinement level {level}: sequential and rayon results differ");
+                }
+                drop(one);
+                m = child;
                 total += s;
-                s
+                total_seq += s_seq;
+                (s, format!("{s_seq:.4}"))
             };
             progress.finish();
             out!(
-                "  {level:<10} {:>22} {:>18} {:>14}",
+                "  {level:<10} {:>22} {:>18} {:>10} {:>14}",
                 format!("{} ({n})", m.points.len()),
                 format!("{seconds:.4} ({paper_seconds:.2})"),
+                seq,
                 format!("{:.2} (0.68)", m.quality_stats().q_min)
             );
         }
-        out!("  five refinements: {total:.3} s (paper: 11.47 s)");
+        out!(
+            "  five refinements: {total:.3} s, on one thread {total_seq:.3} s (paper: 11.47 s); \
+             both results identical"
+        );
     }
     if want("geometry") {
         out!(
