@@ -43,6 +43,14 @@ fn main() {
         );
     }
     println!("five levels: cpu {total_cpu:.2} s  wall {total:.4} s");
+    // For comparison: the level-5 topology by sorting half-edges (Mesh::from_triangles).
+    let t = Instant::now();
+    let rebuilt = kmg_core::Mesh::from_triangles(mesh.points.clone(), mesh.triangles.clone(), 5);
+    println!(
+        "sort-based topology of the same level-5 triangles: {:.4} s (same edges: {})",
+        t.elapsed().as_secs_f64(),
+        rebuilt.edges == mesh.edges && rebuilt.neighbours == mesh.neighbours
+    );
 }
 
 /// User + system CPU seconds of this process so far (Linux `/proc/self/stat`, 100 ticks a
