@@ -102,6 +102,17 @@ impl Parallelism {
         }
     }
 
+    /// Whether `f(i)` holds for every `i` in `0..n`.
+    pub fn all<F>(self, n: usize, f: F) -> bool
+    where
+        F: Fn(usize) -> bool + Sync + Send,
+    {
+        match self {
+            Parallelism::Sequential => (0..n).all(f),
+            Parallelism::Rayon => (0..n).into_par_iter().with_min_len(4096).all(f),
+        }
+    }
+
     /// `(0..n).map(f).collect()`, in index order.
     pub fn map_range<U, F>(self, n: usize, f: F) -> Vec<U>
     where
@@ -124,6 +135,8 @@ mod tests {
         for par in [Parallelism::Sequential, Parallelism::Rayon] {
             let v = par.map_range(10_000, |i| (i as f64).sqrt());
             assert_eq!(v[9], 3.0);
+            assert!(par.all(10_000, |i| v[i] >= 0.0));
+            assert!(!par.all(10_000, |i| i != 9_999));
             let mut w = vec![7.0];
             par.extend_range(&mut w, 10_000, |i| (i as f64).sqrt());
             assert_eq!(&w[1..], &v[..]);

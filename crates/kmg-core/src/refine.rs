@@ -14,6 +14,7 @@
 //! Table 9).
 
 use std::borrow::Cow;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec2;
 
@@ -25,28 +26,93 @@ use crate::projection;
 /// Projection tolerance relative to the mesh extent (the mesh invariant is 1e-10).
 const PROJECT_REL_TOL: f64 = 1e-12;
 
-/// The 3-node mesh of the corners, with consistent topology (rebuilt and retagged against
-/// `geometry` only if the given lists do not even have the right lengths).
-fn linear<'a>(mesh: &'a Mesh, geometry: &dyn Distance) -> Cow<'a, Mesh> {
-    let nt = mesh.triangles.len();
-    let consistent = mesh.triangle_edges.len() == nt
-        && mesh.neighbours.len() == nt
-        && mesh.boundary_edge_ids.len() == mesh.boundary_edges.len()
-        && mesh.boundary_tags.len() == mesh.boundary_edges.len();
-    if mesh.mid_nodes.is_none() && mesh.edge_midpoints.is_none() && consistent {
+/// Whether the lists of `m` (restricted to its first `nc` nodes) have the right lengths and
+/// indices in range: what [`refine_once`] needs to run; it checks the rest (every triangle edge
+/// the edge of its corners, every neighbour across it sharing it) as it goes.
+fn in_range(m: &Mesh, nc: usize, par: Parallelism) -> bool {
+    let (nt, ne, nb) = (m.triangles.len(), m.edges.len(), m.boundary_edges.len());
+    if m.triangle_edges.len() != nt
+        || m.neighbours.len() != nt
+        || m.boundary_edge_ids.len() != nb
+        || m.boundary_tags.len() != nb
+        || nc + ne > u32::MAX as usize
+        || 4 * nt > u32::MAX as usize
+    {
+        return false;
+    }
+    let (n, ne32, nt32) = (nc as u32, ne as u32, nt as u32);
+    par.all(ne, |e| {
+        let [a, b] = m.edges[e];
+        a < b && b < n
+    }) && par.all(nt, |t| {
+        m.triangles[t].iter().all(|&v| v < n)
+            && m.triangle_edges[t].iter().all(|&e| e < ne32)
+            && m.neighbours[t]
+                .iter()
+                .all(|&u| u == NO_NEIGHBOUR || (u < nt32 && u as usize != t))
+    }) && (0..nb).all(|i| {
+        let [a, b] = m.boundary_edges[i];
+        let e = m.boundary_edge_ids[i] as usize;
+        e < ne && m.edges[e] == [a.min(b), a.max(b)]
+    }) && m.boundary_nodes.iter().all(|&v| v < n)
+}
+
+/// The corners of `mesh` with topology rebuilt from its triangles (dropping any that name a
+/// node that does not exist) and tagged against `geometry`.
+fn rebuilt(mesh: &Mesh, geometry: &dyn Distance) -> Mesh {
+    let nc = mesh.corner_count().min(mesh.points.len());
+    let mut m = mesh.clone();
+    m.points.truncate(nc);
+    m.mid_nodes = None;
+    m.edge_midpoints = None;
+    m.triangles.retain(|t| t.iter().all(|&v| (v as usize) < nc));
+    m.n_fixed = m.n_fixed.min(nc);
+    m.rebuild_topology();
+    m.assign_tags(geometry);
+    m
+}
+
+/// Whether the triangle edges and neighbours of `m` (whose lists are [`in_range`]) match its
+/// triangles.
+fn matches_triangles(m: &Mesh) -> bool {
+    Parallelism::Rayon.all(m.triangles.len(), |t| {
+        let tri = m.triangles[t];
+        (0..3).all(|k| {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let e = m.triangle_edges[t][k];
+            let u = m.neighbours[t][k];
+            m.edges[e as usize] == [a.min(b), a.max(b)]
+                && (u == NO_NEIGHBOUR || m.triangle_edges[u as usize].contains(&e))
+        })
+    })
+}
+
+/// The 3-node mesh of the corners: as given if its lists are [`in_range`], else [`rebuilt`].
+fn linear<'a>(mesh: &'a Mesh, geometry: &dyn Distance, par: Parallelism) -> Cow<'a, Mesh> {
+    let nc = mesh.corner_count().min(mesh.points.len());
+    if !in_range(mesh, nc, par) {
+        return Cow::Owned(rebuilt(mesh, geometry));
+    }
+    if mesh.mid_nodes.is_none() && mesh.edge_midpoints.is_none() {
         return Cow::Borrowed(mesh);
     }
-    let nc = mesh.corner_count();
     let mut m = mesh.clone();
     m.points.truncate(nc);
     m.mid_nodes = None;
     m.edge_midpoints = None;
     m.boundary_nodes.retain(|&v| (v as usize) < nc);
-    if !consistent {
-        m.rebuild_topology();
-        m.assign_tags(geometry);
-    }
     Cow::Owned(m)
+}
+
+/// One level, rebuilding the topology first if the given one turns out inconsistent.
+fn refine_checked(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) -> Mesh {
+    if let Some(child) = refine_once(m, geometry, tol, par) {
+        return child;
+    }
+    let fresh = rebuilt(m, geometry);
+    // A rebuilt topology is consistent by construction; should it not be, return it unrefined
+    // rather than fail.
+    refine_once(&fresh, geometry, tol, par).unwrap_or(fresh)
 }
 
 /// Refines `mesh` `levels` times by regular 1 → 4 splitting (0 levels: a copy).
@@ -56,17 +122,19 @@ fn linear<'a>(mesh: &'a Mesh, geometry: &dyn Distance) -> Cow<'a, Mesh> {
 /// extent), and rebuilds edges, triangle edges, neighbours, boundary edges, boundary nodes and
 /// tags (a boundary edge's two halves inherit its tag). The fixed points stay the first `n_fixed` nodes. A 6-node mesh is refined
 /// through its corner triangles and comes back as a 3-node mesh (apply [`to_quadratic`] after).
-/// The result is the same bit for bit whatever `par` is.
+/// The input's edges, triangle edges and neighbours are used as they are when they agree with
+/// its triangles (a check of one pass); otherwise they are rebuilt first. The result is the
+/// same bit for bit whatever `par` is.
 pub fn refine(mesh: &Mesh, geometry: &dyn Distance, levels: usize, par: Parallelism) -> Mesh {
     if levels == 0 {
         return mesh.clone();
     }
-    let base = linear(mesh, geometry);
+    let base = linear(mesh, geometry, par);
     let tol = PROJECT_REL_TOL * base.extent().max(f64::MIN_POSITIVE);
-    let mut current = refine_once(&base, geometry, tol, par);
+    let mut current = refine_checked(&base, geometry, tol, par);
     drop(base);
     for _ in 1..levels {
-        current = refine_once(&current, geometry, tol, par);
+        current = refine_checked(&current, geometry, tol, par);
     }
     current
 }
@@ -89,8 +157,9 @@ fn project_midpoints(
     }
 }
 
-/// One level of refinement of a 3-node mesh with consistent topology.
-fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) -> Mesh {
+/// One level of refinement of a 3-node mesh whose lists are [`in_range`]; `None` if its
+/// triangle edges or neighbours do not match its triangles.
+fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) -> Option<Mesh> {
     let n = m.points.len();
     let ne = m.edges.len();
     let nt = m.triangles.len();
@@ -157,6 +226,7 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
     // The index of the half [v, n + e] of parent edge e = [a, b] (a < b) at its end v.
     let half_at =
         |e: u32, v: u32, other: u32| -> u32 { halves[e as usize][usize::from(v > other)] };
+    let inconsistent = AtomicBool::new(false);
     let mut triangles = vec![[0u32; 3]; 4 * nt];
     let mut triangle_edges = vec![[0u32; 3]; 4 * nt];
     let mut neighbours = vec![[0u32; 3]; 4 * nt];
@@ -169,6 +239,11 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
             let tri = m.triangles[t];
             let te = m.triangle_edges[t];
             let nb = m.neighbours[t];
+            // Each local edge must be the parent edge of its corners.
+            let mut ok = (0..3).all(|k| {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                m.edges[te[k] as usize] == [a.min(b), a.max(b)]
+            });
             // Across local edge k = (v_k, v_k+1): the corner children of the neighbour at
             // v_k and at v_k+1 (its edge runs v_k+1 -> v_k), and how many of its edges lie
             // strictly between (lo, hi) for the interior edges of t that start at edge k.
@@ -188,6 +263,10 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
                     };
                     at[k] = [4 * u + j, 4 * u + (j + 2) % 3];
                     nbe[k] = m.triangle_edges[u as usize];
+                    // The neighbour runs the shared edge the other way round.
+                    ok &= tu[j as usize] == v
+                        && tu[(j as usize + 2) % 3] == tri[(k + 1) % 3]
+                        && nbe[k][(j as usize + 2) % 3] == te[k];
                 }
             }
             // Interior edge k joins the midpoints of local edges k and k + 1; its index is
@@ -225,9 +304,15 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
             cn[1] = [at[0][1], at[1][0], t4 + 3];
             cn[2] = [t4 + 3, at[1][1], at[2][0]];
             cn[3] = [t4 + 1, t4 + 2, t4];
+            if !ok {
+                inconsistent.store(true, Ordering::Relaxed);
+            }
         },
     );
     drop(start);
+    if inconsistent.into_inner() {
+        return None;
+    }
     // The interior edges themselves; the centre child's edges are the interior edges.
     for (t, te) in m.triangle_edges.iter().enumerate() {
         let i = triangle_edges[4 * t + 3];
@@ -252,7 +337,7 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
     mids.sort_unstable();
     boundary_nodes.extend(mids);
 
-    Mesh {
+    Some(Mesh {
         points,
         triangles,
         mid_nodes: None,
@@ -266,7 +351,7 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
         tag_names: m.tag_names.clone(),
         boundary_nodes,
         n_fixed: m.n_fixed,
-    }
+    })
 }
 
 /// The 6-node mesh of `mesh`'s corner triangles: one node per edge at its midpoint, numbered
@@ -275,7 +360,10 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
 /// boundary edges. Boundary midpoints stay on the straight edge unless `curved`, which projects
 /// them onto the boundary of `geometry`. A 6-node input is rebuilt from its corners.
 pub fn to_quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Mesh {
-    let base = linear(mesh, geometry);
+    let mut base = linear(mesh, geometry, Parallelism::Rayon);
+    if !matches_triangles(&base) {
+        base = Cow::Owned(rebuilt(&base, geometry));
+    }
     let n = base.points.len();
     let ne = base.edges.len();
     let mut m = base.into_owned();
@@ -358,6 +446,38 @@ mod tests {
         assert_eq!(fresh.boundary_nodes, r.boundary_nodes);
         assert_eq!(r.n_fixed, 4);
         assert_eq!(&r.points[..5], &m.points[..]);
+    }
+
+    #[test]
+    fn inconsistent_topology_is_rebuilt() {
+        let good = refine(&square(), &square_d(), 1, Parallelism::Sequential);
+        let mut wrong_neighbours = square();
+        wrong_neighbours.neighbours[0] = [2, 2, 2];
+        let mut swapped_edges = square();
+        swapped_edges.edges.swap(0, 1);
+        let mut out_of_range = square();
+        out_of_range.triangle_edges[1][0] = 99;
+        for m in [wrong_neighbours, swapped_edges, out_of_range] {
+            for par in [Parallelism::Sequential, Parallelism::Rayon] {
+                let r = refine(&m, &square_d(), 1, par);
+                r.validate().unwrap();
+                assert_eq!(r, good);
+                let q = to_quadratic(&m, &square_d(), false);
+                q.validate().unwrap();
+                assert_eq!(q, to_quadratic(&square(), &square_d(), false));
+            }
+        }
+        let mut m = square();
+        m.triangle_edges.pop();
+        refine(&m, &square_d(), 2, Parallelism::Rayon)
+            .validate()
+            .unwrap();
+        // A triangle naming a node that does not exist is dropped.
+        let mut m = square();
+        m.triangles.push([0, 1, 77]);
+        let r = refine(&m, &square_d(), 1, Parallelism::Rayon);
+        r.validate().unwrap();
+        assert_eq!(r.triangles.len(), 16);
     }
 
     #[test]
