@@ -148,6 +148,15 @@ pub enum MeshError {
         /// The h0 used.
         h0: f64,
     },
+    /// The run stopped (iteration limit) so early that no valid mesh can be built from its
+    /// nodes: projecting the boundary nodes inverts triangles even after retriangulating.
+    #[error(
+        "after {iteration} iterations the nodes are too far from settled to give a valid mesh; allow more iterations"
+    )]
+    Unsettled {
+        /// Iterations performed.
+        iteration: usize,
+    },
     /// The mesh left no triangle inside the domain.
     #[error("no triangle lies inside the domain (h0 = {h0} may be too large for it)")]
     NoTriangles {

@@ -12,7 +12,7 @@ use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
-use crate::delaunay::delaunay;
+use crate::delaunay::TrianglesWithNeighbours;
 use crate::error::MeshError;
 use crate::geometry::{BBox, Distance};
 use crate::mesh::Mesh;
@@ -150,7 +150,8 @@ impl Params {
         self
     }
 
-    fn check(&self) -> Result<(), MeshError> {
+    /// Checks every parameter's range (what [`Mesher::new`] checks).
+    pub fn check(&self) -> Result<(), MeshError> {
         let range = |name: &'static str, value: f64, ok: bool, why: &'static str| {
             if ok && value.is_finite() {
                 Ok(())
@@ -1171,7 +1172,7 @@ impl Mesher {
             let f = match law {
                 ForceLaw::BossenHeckbert => {
                     let l4 = (ln * ln) * (ln * ln);
-                    (1.0 - l4) * (-l4).exp() / ln
+                    (1.0 - l4) * exp_neg(l4) / ln
                 }
                 ForceLaw::PerssonStrang => (1.0 - ln).max(0.0) / ln,
             };
@@ -1237,17 +1238,18 @@ impl Mesher {
     /// between the two boundary nodes (so it splits the boundary edge they share).
     fn cap_against_boundary(&self, t: [u32; 3]) -> Option<(usize, DVec2)> {
         let pts = t.map(|v| self.p[v as usize]);
-        let angle = |k: usize| {
-            let (a, b, c) = (pts[k], pts[(k + 1) % 3], pts[(k + 2) % 3]);
-            (b - a).angle_to(c - a).abs()
-        };
-        let k = (0..3).max_by(|&a, &b| angle(a).total_cmp(&angle(b)))?;
+        // The widest corner is opposite the longest side (no trigonometry: portable bits).
+        let side2 = |k: usize| (pts[(k + 1) % 3] - pts[(k + 2) % 3]).length_squared();
+        let k = (0..3).max_by(|&a, &b| side2(a).total_cmp(&side2(b)))?;
         let apex = t[k] as usize;
         let (b0, b1) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
         if apex < self.n_fixed || self.role[apex] != 1 || self.role[b0] != 2 || self.role[b1] != 2 {
             return None;
         }
-        if angle(k) < 100f64.to_radians() {
+        // Law of cosines: the corner is wider than 100° when cos < cos 100°.
+        let (u, w) = (pts[(k + 1) % 3] - pts[k], pts[(k + 2) % 3] - pts[k]);
+        const COS_100_DEG: f64 = -0.173_648_177_666_930_3;
+        if u.dot(w) >= COS_100_DEG * (u.length() * w.length()) {
             return None;
         }
         let target = self.project(self.p[apex], 1000.0 * self.deps, 20);
@@ -1296,15 +1298,17 @@ impl Mesher {
         if !dead.is_empty() {
             self.remove_nodes(&dead);
         }
-        self.t = match self.delaunay_inside(&self.p) {
+        let (t, nbr) = match self.delaunay_inside_with_neighbours(&self.p) {
             Err(MeshError::Triangulation(_)) => {
                 // spade dropped exact duplicates: remove them and try again.
                 let dead = dead_nodes(&self.p, self.n_fixed, self.geps, true);
                 self.remove_nodes(&dead);
-                self.delaunay_inside(&self.p)?
+                self.delaunay_inside_with_neighbours(&self.p)?
             }
             other => other?,
         };
+        self.t = t;
+        self.nbr = nbr;
         self.build_bars();
         self.p_tri.clone_from(&self.p);
         self.need_retri = Retri::No;
@@ -1323,26 +1327,45 @@ impl Mesher {
 
     /// Delaunay triangles of `p` whose centroid lies inside (`d < -geps`), counter-clockwise.
     fn delaunay_inside(&self, p: &[DVec2]) -> Result<Vec<[u32; 3]>, MeshError> {
+        Ok(self.delaunay_inside_with_neighbours(p)?.0)
+    }
+
+    /// [`Mesher::delaunay_inside`] with the neighbours across each local edge among the kept
+    /// triangles (`u32::MAX` where the neighbour was dropped or on the hull).
+    fn delaunay_inside_with_neighbours(
+        &self,
+        p: &[DVec2],
+    ) -> Result<TrianglesWithNeighbours, MeshError> {
         let g = &*self.scene.geometry;
         let geps = self.geps;
-        let t: Vec<[u32; 3]> = delaunay(p)?
-            .into_iter()
-            .filter_map(|t| {
-                let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
-                if g.distance((a + b + c) / 3.0) >= -geps {
-                    return None;
-                }
-                Some(if signed_area(a, b, c) < 0.0 {
-                    [t[0], t[2], t[1]]
-                } else {
-                    t
-                })
-            })
-            .collect();
+        let (all, nbr_all) = crate::delaunay::delaunay_with_neighbours(p)?;
+        let mut new_index = vec![u32::MAX; all.len()];
+        let mut t = Vec::with_capacity(all.len());
+        for (k, tri) in all.iter().enumerate() {
+            let (a, b, c) = (p[tri[0] as usize], p[tri[1] as usize], p[tri[2] as usize]);
+            // spade's faces are counter-clockwise by its exact predicates; a sliver whose
+            // area rounds to zero or below is dropped like one outside.
+            if g.distance((a + b + c) / 3.0) < -geps && signed_area(a, b, c) > 0.0 {
+                new_index[k] = t.len() as u32;
+                t.push(*tri);
+            }
+        }
         if t.is_empty() {
             return Err(MeshError::NoTriangles { h0: self.scene.h0 });
         }
-        Ok(t)
+        let nbr = (0..all.len())
+            .filter(|&k| new_index[k] != u32::MAX)
+            .map(|k| {
+                nbr_all[k].map(|u| {
+                    if u == u32::MAX {
+                        u32::MAX
+                    } else {
+                        new_index[u as usize]
+                    }
+                })
+            })
+            .collect();
+        Ok((t, nbr))
     }
 
     /// Whether `t` is a valid triangulation of the current nodes (no pending rebuild, no
@@ -1351,35 +1374,8 @@ impl Mesher {
         self.need_retri != Retri::Full && !self.t.is_empty() && self.no_inverted()
     }
 
-    /// Builds neighbours, bars, roles and boundary nodes from `t` (sorting half-edges).
+    /// Builds bars, roles and boundary nodes from `t` and its neighbours `nbr`.
     fn build_bars(&mut self) {
-        let nt = self.t.len();
-        let mut half: Vec<(u64, u32)> = Vec::with_capacity(3 * nt);
-        for (ti, t) in self.t.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                half.push((
-                    (u64::from(a.min(b)) << 32) | u64::from(a.max(b)),
-                    (3 * ti + k) as u32,
-                ));
-            }
-        }
-        half.sort_unstable();
-        self.nbr.clear();
-        self.nbr.resize(nt, [u32::MAX; 3]);
-        let mut i = 0;
-        while i < half.len() {
-            let mut j = i + 1;
-            while j < half.len() && half[j].0 == half[i].0 {
-                j += 1;
-            }
-            if j - i == 2 {
-                let (h0, h1) = (half[i].1 as usize, half[i + 1].1 as usize);
-                self.nbr[h0 / 3][h0 % 3] = (h1 / 3) as u32;
-                self.nbr[h1 / 3][h1 % 3] = (h0 / 3) as u32;
-            }
-            i = j;
-        }
         let n = self.p.len();
         self.role.clear();
         self.role.resize(n, 0);
@@ -1511,41 +1507,56 @@ impl Mesher {
     }
 
     /// Builds the mesh from the current state: boundary nodes projected to a tight tolerance,
-    /// unused nodes dropped, topology and boundary tags computed.
+    /// unused nodes dropped, topology and boundary tags computed. The result satisfies every
+    /// invariant of [`Mesh::validate_on`] or is an error naming why it cannot (a domain
+    /// thinner than h0 somewhere, or nodes still so far from settled that projecting the
+    /// boundary nodes inverts a triangle even after retriangulating).
     pub fn mesh(&self) -> Result<Mesh, MeshError> {
-        let fresh;
         let geometry = &*self.scene.geometry;
         let all_inside = (self.n_fixed..self.p.len())
             .all(|i| self.role.get(i) == Some(&0) || geometry.distance(self.p[i]) <= self.geps);
-        let (pts, tris) = if self.triangulation_current() && all_inside {
-            (&self.p, &self.t)
-        } else {
-            // Nodes were added or removed, or a triangle is inverted: triangulate anew.
-            let mut p: Vec<DVec2> = self
-                .p
-                .iter()
-                .enumerate()
-                .map(|(i, &q)| {
-                    if i < self.n_fixed {
-                        q
-                    } else {
-                        self.bring_inside(q)
+        let mut pts = self.p.clone();
+        let mut tris = (self.triangulation_current() && all_inside).then(|| self.t.clone());
+        for _attempt in 0..6 {
+            let t = match tris.take() {
+                Some(t) => t,
+                None => {
+                    // Nodes were added or removed, or a triangle is inverted: triangulate anew.
+                    for q in &mut pts[self.n_fixed..] {
+                        *q = self.bring_inside(*q);
                     }
-                })
-                .collect();
-            let mut dead = dead_nodes(&p, self.n_fixed, self.geps, true);
-            dead.extend((self.n_fixed..p.len()).filter(|&i| geometry.distance(p[i]) > self.geps));
-            dead.sort_unstable();
-            dead.dedup();
-            let mut k = 0;
-            p.retain(|_| {
-                k += 1;
-                dead.binary_search(&(k - 1)).is_err()
-            });
-            let t = self.delaunay_inside(&p)?;
-            fresh = (p, t);
-            (&fresh.0, &fresh.1)
-        };
+                    let mut dead = dead_nodes(&pts, self.n_fixed, self.geps, true);
+                    dead.extend(
+                        (self.n_fixed..pts.len())
+                            .filter(|&i| geometry.distance(pts[i]) > self.geps),
+                    );
+                    dead.sort_unstable();
+                    dead.dedup();
+                    let mut k = 0;
+                    pts.retain(|_| {
+                        k += 1;
+                        dead.binary_search(&(k - 1)).is_err()
+                    });
+                    self.delaunay_inside(&pts)?
+                }
+            };
+            let mesh = self.finish_mesh(&pts, &t)?;
+            if mesh.areas().iter().all(|&a| a > 0.0) {
+                return Ok(mesh);
+            }
+            // Projecting the boundary nodes inverted a triangle: start again from the
+            // projected nodes (fixed points are still first and in order).
+            pts = mesh.points;
+        }
+        Err(MeshError::Unsettled {
+            iteration: self.stats.iterations,
+        })
+    }
+
+    /// Compacts `pts`/`tris` into a [`Mesh`], checks thin-domain failures, projects the
+    /// boundary nodes tightly, checks every node is inside and assigns the boundary tags.
+    fn finish_mesh(&self, pts: &[DVec2], tris: &[[u32; 3]]) -> Result<Mesh, MeshError> {
+        let geometry = &*self.scene.geometry;
         let n = pts.len();
         let mut used = vec![false; n];
         for t in tris {
@@ -1587,17 +1598,12 @@ impl Mesher {
             }
         }
         // Final tight projection of the boundary nodes (fixed points never move).
-        let scale = self.scene.bbox.diameter();
-        let tol = 1e-13 * scale;
+        let tol = 1e-13 * self.scene.bbox.diameter();
         for k in 0..mesh.boundary_nodes.len() {
             let v = mesh.boundary_nodes[k] as usize;
             if v >= self.n_fixed {
-                mesh.points[v] = projection::onto_boundary(
-                    &*self.scene.geometry,
-                    mesh.points[v],
-                    self.deps,
-                    tol,
-                );
+                mesh.points[v] =
+                    projection::onto_boundary(geometry, mesh.points[v], self.deps, tol);
             }
         }
         let tol = 1e-10 * mesh.extent();
@@ -1613,7 +1619,7 @@ impl Mesher {
                 });
             }
         }
-        mesh.assign_tags(&*self.scene.geometry);
+        mesh.assign_tags(geometry);
         Ok(mesh)
     }
 
@@ -1625,6 +1631,45 @@ impl Mesher {
             stats: self.stats.clone(),
         })
     }
+}
+
+/// `e^(-x)` for `x >= 0` in plain IEEE arithmetic (range reduction by ln 2, a degree-13
+/// Taylor polynomial, exact scaling by a power of two): the same bits on every machine, unlike
+/// the platform's `exp`, and about twice as fast. Relative error below 1e-15.
+#[inline]
+pub fn exp_neg(x: f64) -> f64 {
+    if !(x < 708.0) {
+        return if x.is_nan() { f64::NAN } else { 0.0 };
+    }
+    // ln 2 split as fdlibm does: the high part has trailing zero bits, so k·LN2_HI is exact.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    // k = round(x / ln 2) by truncation of a non-negative number (one instruction; `round`
+    // is a library call on baseline x86-64).
+    let k = -(((x * std::f64::consts::LOG2_E + 0.5) as i64) as f64);
+    let r = (-x - k * LN2_HI) - k * LN2_LO;
+    // Taylor series of e^r for |r| <= ln2 / 2, Horner form.
+    let mut e = 1.0 / 6_227_020_800.0;
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        e = e * r + c;
+    }
+    // 2^k is a normal number here (k >= -1022).
+    let scale = f64::from_bits(((k as i64 + 1023) as u64) << 52);
+    e * scale
 }
 
 /// Free nodes (index >= `n_fixed`) that must go before a triangulation, sorted: those within
@@ -1689,4 +1734,24 @@ fn uniform(rng: &mut Pcg64Mcg) -> f64 {
 /// Meshes a scene: [`Mesher::new`] then [`Mesher::run`].
 pub fn generate(scene: Scene) -> Result<MeshResult, MeshError> {
     Mesher::new(scene)?.run()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_neg_matches_the_platform_exp() {
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let x = i as f64 * 0.003_5;
+            let (a, b) = (exp_neg(x), (-x).exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(worst < 1e-15, "relative error {worst:e}");
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert_eq!(exp_neg(800.0), 0.0);
+        assert_eq!(exp_neg(f64::INFINITY), 0.0);
+        assert!(exp_neg(f64::NAN).is_nan());
+    }
 }

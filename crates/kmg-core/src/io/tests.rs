@@ -1,53 +1,64 @@
 //! Round trips and error cases of the mesh files.
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use glam::DVec2;
 
 use super::*;
+use crate::geometry::Distance;
 use crate::mesh::Mesh;
 use crate::quality;
 
-/// The holes domain of the paper (tags outer.bottom/right/top/left, hole1..hole4).
-pub(crate) fn holes() -> &'static Mesh {
-    static MESH: OnceLock<Mesh> = OnceLock::new();
-    MESH.get_or_init(|| {
+/// The holes domain of the paper (tags outer.bottom/right/top/left, hole1..hole4), meshed once,
+/// with its geometry.
+fn holes_case() -> &'static (Arc<dyn Distance>, Mesh) {
+    static CASE: OnceLock<(Arc<dyn Distance>, Mesh)> = OnceLock::new();
+    CASE.get_or_init(|| {
         let scene = crate::examples::scene("holes").unwrap();
+        let geometry = scene.geometry.clone();
+        let fixed = scene.fixed.clone();
         let mesh = crate::generate(scene).unwrap().mesh;
-        mesh.validate().unwrap();
-        mesh
+        mesh.validate_on(&*geometry, &fixed, false).unwrap();
+        (geometry, mesh)
     })
 }
 
-/// The 6-node version of a 3-node mesh: one new node at the middle of every edge, numbered
-/// after the corners in edge order (test-only; the library's own is `to_quadratic`).
-pub(crate) fn quadratic(mesh: &Mesh) -> Mesh {
-    let mut m = mesh.clone();
-    let nc = m.points.len() as u32;
-    for e in &mesh.edges {
-        m.points
-            .push((mesh.points[e[0] as usize] + mesh.points[e[1] as usize]) * 0.5);
-    }
-    let em: Vec<u32> = (0..mesh.edges.len() as u32).map(|e| nc + e).collect();
-    m.mid_nodes = Some(
-        mesh.triangle_edges
-            .iter()
-            .map(|te| te.map(|e| em[e as usize]))
-            .collect(),
-    );
-    m.edge_midpoints = Some(em);
-    let (tags, names) = (m.boundary_tags.clone(), m.tag_names.clone());
-    m.rebuild_topology();
-    m.boundary_tags = tags;
-    m.tag_names = names;
-    m.validate().unwrap();
-    m
+pub(crate) fn holes() -> &'static Mesh {
+    &holes_case().1
 }
 
+/// The 6-node holes mesh, straight-sided.
 pub(crate) fn holes6() -> &'static Mesh {
     static MESH: OnceLock<Mesh> = OnceLock::new();
-    MESH.get_or_init(|| quadratic(holes()))
+    MESH.get_or_init(|| {
+        let (g, m) = holes_case();
+        let q = crate::to_quadratic(m, &**g, false);
+        q.validate().unwrap();
+        q
+    })
+}
+
+/// The 6-node holes mesh with its boundary midpoints on the circles.
+fn holes6_curved() -> &'static Mesh {
+    static MESH: OnceLock<Mesh> = OnceLock::new();
+    MESH.get_or_init(|| {
+        let (g, m) = holes_case();
+        let q = crate::to_quadratic(m, &**g, true);
+        q.validate().unwrap();
+        q
+    })
+}
+
+/// The holes mesh refined once (1 → 4).
+fn holes_refined() -> &'static Mesh {
+    static MESH: OnceLock<Mesh> = OnceLock::new();
+    MESH.get_or_init(|| {
+        let (g, m) = holes_case();
+        let r = crate::refine(m, &**g, 1, crate::Parallelism::Sequential);
+        r.validate().unwrap();
+        r
+    })
 }
 
 /// A fresh empty folder under the system's temporary folder.
@@ -94,7 +105,12 @@ fn assert_same(a: &Mesh, b: &Mesh, format: Format, carries_fixed: bool) {
 
 fn round_trip(format: Format, carries_fixed: bool) {
     let dir = temp_dir(&format!("rt-{}", format.name()));
-    for (label, mesh) in [("p1", holes()), ("p2", holes6())] {
+    for (label, mesh) in [
+        ("p1", holes()),
+        ("p2", holes6()),
+        ("p2-curved", holes6_curved()),
+        ("refined", holes_refined()),
+    ] {
         let path = dir.join(format!("{label}.{}", format.extension()));
         let written = write_mesh(&path, mesh, format).unwrap();
         assert!(written.iter().all(|f| f.is_file()), "{written:?}");
@@ -156,6 +172,38 @@ fn msh41_round_trip() {
 #[test]
 fn msh22_round_trip() {
     round_trip(Format::Msh22, false);
+}
+
+#[test]
+fn msh41_binary_round_trip() {
+    round_trip(Format::Msh41Binary, false);
+}
+
+#[test]
+fn msh22_binary_round_trip() {
+    round_trip(Format::Msh22Binary, false);
+}
+
+#[test]
+fn binary_msh_starts_like_gmsh_and_truncation_is_an_error() {
+    let dir = temp_dir("binary");
+    let path = dir.join("b.msh");
+    write_mesh(&path, &two_triangles(), Format::Msh41Binary).unwrap();
+    let data = std::fs::read(&path).unwrap();
+    // Header: version, file type 1, size_t 8, then the integer 1 in binary.
+    assert!(data.starts_with(b"$MeshFormat\n4.1 1 8\n\x01\x00\x00\x00\n$EndMeshFormat\n"));
+    // Nodes: 1 block, 4 nodes, tags 1..4 as 8-byte size_t, then node 2's x = 1.0.
+    let at = data.windows(7).position(|w| w == b"$Nodes\n").unwrap() + 7;
+    let size_t =
+        |i: usize| u64::from_le_bytes(data[at + 8 * i..at + 8 * i + 8].try_into().unwrap());
+    assert_eq!([size_t(0), size_t(1), size_t(2), size_t(3)], [1, 4, 1, 4]);
+    let coords = at + 32 + 12 + 8 + 4 * 8;
+    let x2 = f64::from_le_bytes(data[coords + 24..coords + 32].try_into().unwrap());
+    assert_eq!(x2, 1.0);
+    std::fs::write(&path, &data[..data.len() - 40]).unwrap();
+    let err = read_mesh(&path, Format::Msh41Binary).unwrap_err();
+    assert!(err.to_string().contains("end of file"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -257,6 +305,13 @@ fn triangle_files_follow_triangles_conventions() {
     let a = read_mesh(&dir.join("m"), Format::Triangle).unwrap();
     let b = read_mesh(&dir.join("m.node"), Format::Triangle).unwrap();
     assert_eq!(a, b);
+    // A base name with a dot keeps it: "run.v2" gives run.v2.node, …
+    let written = write_mesh(&dir.join("run.v2"), mesh, Format::Triangle).unwrap();
+    assert_eq!(written[0], dir.join("run.v2.node"));
+    assert_eq!(
+        read_mesh(&dir.join("run.v2.ele"), Format::Triangle).unwrap(),
+        a
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -383,6 +438,8 @@ fn formats_by_extension_and_name() {
         ("msh41", Format::Msh41),
         ("msh2", Format::Msh22),
         ("msh22", Format::Msh22),
+        ("msh41-binary", Format::Msh41Binary),
+        ("msh2-binary", Format::Msh22Binary),
         ("vtu", Format::Vtu),
         ("vtk", Format::Vtk),
         ("triangle", Format::Triangle),
