@@ -80,7 +80,7 @@ enum Force {
                         kmg mesh --example hook --order 2 --curved -o hook.vtu"
 )]
 struct MeshArgs {
-    /// A scene file (RON).
+    /// A scene file (RON, see assets/scenes/); its refine and order apply unless overridden.
     #[arg(value_name = "SCENE_FILE", required_unless_present = "example")]
     scene: Option<PathBuf>,
     /// A built-in example instead of a scene file (see `kmg examples`).
@@ -98,13 +98,12 @@ struct MeshArgs {
     /// Seed of the rejection step's random numbers.
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
-    /// Regular refinements (1 -> 4 splits) after meshing.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    refine: u32,
-    /// Element order: 1 (3-node) or 2 (6-node triangles).
-    #[arg(long, value_name = "1|2", default_value_t = 1,
-          value_parser = clap::value_parser!(u8).range(1..=2))]
-    order: u8,
+    /// Regular refinements (1 -> 4 splits) after meshing [default: the scene file's, or 0].
+    #[arg(long, value_name = "N")]
+    refine: Option<u32>,
+    /// Element order: 1 (3-node) or 2 (6-node triangles) [default: the scene file's, or 1].
+    #[arg(long, value_name = "1|2", value_parser = clap::value_parser!(u8).range(1..=2))]
+    order: Option<u8>,
     /// With --order 2: put boundary midpoints on the curved boundary (straight by default).
     #[arg(long)]
     curved: bool,

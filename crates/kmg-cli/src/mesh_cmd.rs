@@ -108,17 +108,30 @@ pub fn generate(
     })
 }
 
-/// The scene named by the arguments, with the overrides applied.
-fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String)> {
-    let (mut scene, label) = match (&args.scene, &args.example) {
+/// The scene named by the arguments with the overrides applied, its label, and the
+/// refinement levels and element order to use.
+fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8)> {
+    let (mut scene, label, refine, order) = match (&args.scene, &args.example) {
         (Some(_), Some(_)) => bail!("give either SCENE_FILE or --example NAME, not both"),
         (None, None) => bail!("give a SCENE_FILE or --example NAME (see `kmg examples`)"),
-        (None, Some(name)) => (example_scene(name)?, name.clone()),
-        (Some(path), None) => bail!(
-            "{}: scene files are not supported yet; use --example NAME (see `kmg examples`)",
-            path.display()
-        ),
+        (None, Some(name)) => (example_scene(name)?, name.clone(), 0, 1),
+        (Some(path), None) => {
+            let file = kmg_core::scene_file::load(path)
+                .with_context(|| format!("cannot read the scene file {}", path.display()))?;
+            let scene = file
+                .to_scene()
+                .with_context(|| format!("invalid scene file {}", path.display()))?;
+            let label = path
+                .file_stem()
+                .map_or_else(|| "scene".to_owned(), |s| s.to_string_lossy().into_owned());
+            (scene, label, file.refine, file.order)
+        }
     };
+    let refine = args.refine.unwrap_or(refine);
+    let order = args.order.unwrap_or(order);
+    if order != 1 && order != 2 {
+        bail!("the element order must be 1 or 2, got {order}");
+    }
     if let Some(h0) = args.h0 {
         if !(h0.is_finite() && h0 > 0.0) {
             bail!("--h0 must be a positive finite number, got {h0}");
@@ -158,7 +171,7 @@ fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String)> {
     if args.curved {
         scene.params.curved_midpoints = true;
     }
-    Ok((scene, label))
+    Ok((scene, label, refine, order))
 }
 
 /// Checks that the folder of `path` exists, so a long run does not fail at the end.
@@ -182,8 +195,8 @@ fn check_folder(path: &Path, what: &str) -> anyhow::Result<()> {
 
 /// `kmg mesh`.
 pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
-    let (scene, label) = scene_of(args)?;
-    if args.curved && args.order != 2 {
+    let (scene, label, levels, order) = scene_of(args)?;
+    if args.curved && order != 2 {
         bail!("--curved applies to 6-node meshes only: add --order 2");
     }
     let format = match &args.output {
@@ -212,15 +225,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
     let seed = scene.params.seed;
     let curved = scene.params.curved_midpoints;
     let mut progress = Progress::new(args.quiet);
-    let run = generate(
-        scene,
-        args.refine,
-        args.order,
-        curved,
-        par,
-        &mut progress,
-        &label,
-    )?;
+    let run = generate(scene, levels, order, curved, par, &mut progress, &label)?;
     let mesh = &run.mesh;
     let q = mesh.quality_stats();
     let mut files: Vec<PathBuf> = Vec::new();
@@ -252,7 +257,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             "mesh_seconds": run.mesh_seconds,
             "refine_seconds": run.refine_seconds,
             "quadratic_seconds": run.quadratic_seconds,
-            "refinements": args.refine,
+            "refinements": levels,
             "order": mesh.order(),
             "curved": curved && mesh.order() == 2,
             "format": format.map(|f| f.name()),
@@ -290,8 +295,8 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             } else {
                 "not converged"
             },
-            if args.refine > 0 {
-                format!(", {} refinements", args.refine)
+            if levels > 0 {
+                format!(", {levels} refinements")
             } else {
                 String::new()
             },

@@ -216,6 +216,100 @@ fn refinement_and_six_node_counts() {
 }
 
 #[test]
+fn scene_files_mesh_with_their_refinement_and_order() {
+    let dir = temp_dir("scenes");
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&assets).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "ron") {
+            continue;
+        }
+        count += 1;
+        let stats = dir.join("s.json");
+        let out_file = dir.join("m.msh");
+        let out = kmg(&[
+            "mesh",
+            path.to_str().unwrap(),
+            "--h0",
+            "0.06",
+            "-q",
+            "-o",
+            out_file.to_str().unwrap(),
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ]);
+        no_panic(&out);
+        let s = read_json(&stats);
+        let code = if s["converged"].as_bool().unwrap() {
+            0
+        } else {
+            2
+        };
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "{}: {}",
+            path.display(),
+            text(&out.stderr)
+        );
+        let out = kmg(&["check", out_file.to_str().unwrap()]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}: {}",
+            path.display(),
+            text(&out.stderr)
+        );
+    }
+    assert!(
+        count >= 5,
+        "only {count} scene files in {}",
+        assets.display()
+    );
+    // refine and order come from the file unless given on the command line.
+    let scene = dir.join("disc.ron");
+    std::fs::write(
+        &scene,
+        "(geometry: Circle(center: (0, 0), radius: 1), h0: 0.2, \
+         bbox: (min: (-1, -1), max: (1, 1)), refine: 1, order: 2)",
+    )
+    .unwrap();
+    let stats = dir.join("d.json");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "mesh",
+            scene.to_str().unwrap(),
+            "-q",
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = kmg(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        read_json(&stats)
+    };
+    let s = run(&[]);
+    assert_eq!(
+        (s["refinements"].as_u64(), s["order"].as_u64()),
+        (Some(1), Some(2))
+    );
+    let s = run(&["--refine", "0", "--order", "1"]);
+    assert_eq!(
+        (s["refinements"].as_u64(), s["order"].as_u64()),
+        (Some(0), Some(1))
+    );
+    // A mistake in the file is reported with its line and column.
+    std::fs::write(&scene, "(geometry: Circle(center: (0, 0), radius: -1), h0: 0.2,\n bbox: (min: (-1, -1), max: (1, 1)))").unwrap();
+    let out = kmg(&["mesh", scene.to_str().unwrap()]);
+    no_panic(&out);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains("disc.ron") && err.contains("line 1"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn not_converged_exits_2_and_still_writes() {
     let dir = temp_dir("limit");
     let file = dir.join("l.msh");
@@ -308,7 +402,8 @@ fn bad_arguments_exit_1_with_a_message() {
             vec!["mesh", "--example", "disc", "--stats-json", f],
             "does not exist",
         ),
-        (vec!["mesh", "scene.ron"], "scene files"),
+        (vec!["mesh", "no-such-scene.ron"], "no-such-scene.ron"),
+        (vec!["mesh", g], "cannot read the scene file"),
         (
             vec!["mesh", "scene.ron", "--example", "disc"],
             "cannot be used",
