@@ -1,5 +1,7 @@
 //! Table 9: the unit disc with h = 1 + r, h0 = 0.025, refined five times; prints each level's
-//! node count, q_min and time. `cargo run --release -p kmg-core --example refine_disc [seq]`.
+//! node count, q_min and time.
+//! `cargo run --release -p kmg-core --example refine_disc [seq] [compare]`: `seq` refines on one
+//! thread, `compare` also times the sort-based topology (`Mesh::from_triangles`) of level 5.
 use std::time::Instant;
 
 use kmg_core::{Parallelism, examples, refine};
@@ -43,6 +45,9 @@ fn main() {
         );
     }
     println!("five levels: cpu {total_cpu:.2} s  wall {total:.4} s");
+    if !std::env::args().any(|a| a == "compare") {
+        return;
+    }
     // For comparison: the level-5 topology by sorting half-edges (Mesh::from_triangles).
     let t = Instant::now();
     let rebuilt = kmg_core::Mesh::from_triangles(mesh.points.clone(), mesh.triangles.clone(), 5);
