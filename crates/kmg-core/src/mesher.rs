@@ -559,13 +559,13 @@ impl Mesher {
                     used[v as usize] = true;
                 }
             }
-            let mut k = n_fixed;
             let keep: Vec<bool> = (0..p.len())
                 .map(|i| i < n_fixed || i >= m.p.len() || used[i])
                 .collect();
+            let mut i = 0;
             p.retain(|_| {
-                k += 1;
-                keep[k - n_fixed - 1]
+                i += 1;
+                keep[i - 1]
             });
         } else {
             for (q, r) in inside.iter().zip(&r0) {

@@ -481,3 +481,19 @@ fn a_hole_smaller_than_h0_gives_a_valid_mesh_or_a_typed_error() {
         ),
     }
 }
+
+#[test]
+fn multilevel_start_gives_a_valid_mesh_of_the_same_size() {
+    let direct = generate(examples::scene("lshape").unwrap().with_h0(0.025)).unwrap();
+    let mut scene = examples::scene("lshape").unwrap().with_h0(0.025);
+    scene.params.coarse_levels = 1;
+    let r = generate(scene.clone()).unwrap();
+    r.mesh
+        .validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+    assert!(r.converged);
+    assert!(r.stats.coarse_iterations > 0);
+    let ratio = r.mesh.points.len() as f64 / direct.mesh.points.len() as f64;
+    assert!((0.85..1.15).contains(&ratio), "{ratio}");
+    assert!(r.mesh.quality_stats().q_min >= 0.5);
+}
