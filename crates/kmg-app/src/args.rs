@@ -1,0 +1,229 @@
+//! The command line of `kmg-studio`: `[--example NAME] [--h0 X] [--medial-axis]
+//! [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report]`.
+
+use std::fmt;
+use std::path::PathBuf;
+
+use kmg_core::examples;
+
+/// How many steps a scripted start performs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScriptSteps {
+    /// No steps: the Step-0 nodes.
+    None,
+    /// Exactly this many iterations (fewer if the run ends first).
+    Count(usize),
+    /// Until the run converges or reaches the iteration limit.
+    ToEnd,
+}
+
+/// What a scripted start does after opening the window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Script {
+    /// The steps to perform.
+    pub steps: ScriptSteps,
+    /// Where to save a PNG of the window, if anywhere.
+    pub screenshot: Option<PathBuf>,
+    /// Frames of scripted pan and zoom after the steps (for measuring the frame rate).
+    pub pan_zoom_frames: usize,
+    /// Print frame-rate and upload figures to stdout at the end.
+    pub report: bool,
+}
+
+/// Everything the command line chose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AppConfig {
+    /// The example to open.
+    pub example: String,
+    /// An h0 other than the paper's.
+    pub h0: Option<f64>,
+    /// Start with the medial-axis overlay on.
+    pub medial_axis: bool,
+    /// A scripted start: do the steps, take the screenshot and close.
+    pub script: Option<Script>,
+}
+
+impl Default for AppConfig {
+    fn default() -> Self {
+        Self {
+            example: "hook".to_owned(),
+            h0: None,
+            medial_axis: false,
+            script: None,
+        }
+    }
+}
+
+/// A mistake on the command line.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArgsError {
+    /// `--help` was given: print the usage.
+    Help,
+    /// An option that does not exist.
+    Unknown(String),
+    /// An option without its value.
+    MissingValue(&'static str),
+    /// A value that does not parse or is out of range.
+    BadValue {
+        /// The option.
+        option: &'static str,
+        /// What was given.
+        value: String,
+        /// What is expected.
+        expected: &'static str,
+    },
+    /// An example name that is not one of the paper's.
+    UnknownExample(String),
+    /// `--steps` and `--run` together.
+    StepsAndRun,
+}
+
+/// The usage text.
+pub const USAGE: &str = "usage: kmg-studio [--example NAME] [--h0 X] [--medial-axis] \
+[--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report]";
+
+impl fmt::Display for ArgsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ArgsError::Help => write!(f, "{USAGE}"),
+            ArgsError::Unknown(a) => write!(f, "unknown option {a:?}\n{USAGE}"),
+            ArgsError::MissingValue(o) => write!(f, "{o} needs a value\n{USAGE}"),
+            ArgsError::BadValue {
+                option,
+                value,
+                expected,
+            } => write!(f, "{option} {value:?}: expected {expected}"),
+            ArgsError::UnknownExample(n) => {
+                let names: Vec<&str> = examples::EXAMPLES.iter().map(|e| e.name).collect();
+                write!(f, "unknown example {n:?}; the examples are: {}", names.join(", "))
+            }
+            ArgsError::StepsAndRun => write!(f, "--steps and --run exclude each other"),
+        }
+    }
+}
+
+impl std::error::Error for ArgsError {}
+
+/// Parses the arguments (without the program name).
+pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsError> {
+    let mut config = AppConfig::default();
+    let mut steps = ScriptSteps::None;
+    let mut screenshot = None;
+    let mut pan_zoom_frames = 0;
+    let mut report = false;
+    let mut scripted = false;
+    let mut it = args.into_iter();
+    while let Some(arg) = it.next() {
+        let mut value = |option: &'static str| it.next().ok_or(ArgsError::MissingValue(option));
+        match arg.as_str() {
+            "-h" | "--help" => return Err(ArgsError::Help),
+            "--example" => {
+                let name = value("--example")?;
+                if examples::scene(&name).is_none() {
+                    return Err(ArgsError::UnknownExample(name));
+                }
+                config.example = name;
+            }
+            "--h0" => {
+                let v = value("--h0")?;
+                match v.parse::<f64>() {
+                    Ok(h) if h.is_finite() && h > 0.0 => config.h0 = Some(h),
+                    _ => {
+                        return Err(ArgsError::BadValue {
+                            option: "--h0",
+                            value: v,
+                            expected: "a positive number",
+                        });
+                    }
+                }
+            }
+            "--medial-axis" => config.medial_axis = true,
+            "--steps" => {
+                let v = value("--steps")?;
+                if steps == ScriptSteps::ToEnd {
+                    return Err(ArgsError::StepsAndRun);
+                }
+                let Ok(n) = v.parse::<usize>() else {
+                    return Err(ArgsError::BadValue {
+                        option: "--steps",
+                        value: v,
+                        expected: "a whole number",
+                    });
+                };
+                steps = ScriptSteps::Count(n);
+                scripted = true;
+            }
+            "--run" => {
+                if matches!(steps, ScriptSteps::Count(_)) {
+                    return Err(ArgsError::StepsAndRun);
+                }
+                steps = ScriptSteps::ToEnd;
+                scripted = true;
+            }
+            "--screenshot" => {
+                screenshot = Some(PathBuf::from(value("--screenshot")?));
+                scripted = true;
+            }
+            "--pan-zoom" => {
+                let v = value("--pan-zoom")?;
+                let Ok(n) = v.parse::<usize>() else {
+                    return Err(ArgsError::BadValue {
+                        option: "--pan-zoom",
+                        value: v,
+                        expected: "a whole number of frames",
+                    });
+                };
+                pan_zoom_frames = n;
+                scripted = true;
+            }
+            "--report" => {
+                report = true;
+                scripted = true;
+            }
+            other => return Err(ArgsError::Unknown(other.to_owned())),
+        }
+    }
+    if scripted {
+        config.script = Some(Script {
+            steps,
+            screenshot,
+            pan_zoom_frames,
+            report,
+        });
+    }
+    Ok(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(a: &[&str]) -> Result<AppConfig, ArgsError> {
+        parse(a.iter().map(|s| (*s).to_owned()))
+    }
+
+    #[test]
+    fn scripted_start() {
+        let c = p(&["--example", "lshape", "--steps", "40", "--screenshot", "a.png"]).unwrap();
+        assert_eq!(c.example, "lshape");
+        let s = c.script.unwrap();
+        assert_eq!(s.steps, ScriptSteps::Count(40));
+        assert_eq!(s.screenshot, Some(PathBuf::from("a.png")));
+        let c = p(&["--run", "--h0", "0.02"]).unwrap();
+        assert_eq!(c.h0, Some(0.02));
+        assert_eq!(c.script.unwrap().steps, ScriptSteps::ToEnd);
+        assert_eq!(p(&[]).unwrap(), AppConfig::default());
+    }
+
+    #[test]
+    fn mistakes_are_errors_not_panics() {
+        assert_eq!(p(&["--steps"]), Err(ArgsError::MissingValue("--steps")));
+        assert!(matches!(p(&["--steps", "x"]), Err(ArgsError::BadValue { .. })));
+        assert!(matches!(p(&["--h0", "-1"]), Err(ArgsError::BadValue { .. })));
+        assert!(matches!(p(&["--h0", "nan"]), Err(ArgsError::BadValue { .. })));
+        assert_eq!(p(&["--run", "--steps", "3"]), Err(ArgsError::StepsAndRun));
+        assert!(matches!(p(&["--example", "moon"]), Err(ArgsError::UnknownExample(_))));
+        assert!(matches!(p(&["--frobnicate"]), Err(ArgsError::Unknown(_))));
+        assert!(p(&["--example", "moon"]).unwrap_err().to_string().contains("hook"));
+    }
+}

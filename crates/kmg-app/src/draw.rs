@@ -1,0 +1,329 @@
+//! What the viewport draws, built on the CPU from the mesher's state: flat vertex and instance
+//! buffers (mirrored field for field in the WGSL of `shaders/`), rebuilt only when the session's
+//! version changes, plus the per-frame [`FrameDraw`] counts that tests read.
+
+use bytemuck::{Pod, Zeroable};
+use egui::Color32;
+use kmg_core::{DVec2, Mesher};
+
+/// One corner of a filled triangle (`shaders/triangles.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct TriVertex {
+    /// World position relative to [`MeshLayer::origin`].
+    pub pos: [f32; 2],
+    /// The triangle's quality (the same at its three corners).
+    pub q: f32,
+}
+
+/// A round marker (`shaders/points.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct PointInstance {
+    /// World position relative to the origin.
+    pub pos: [f32; 2],
+    /// Radius in physical pixels.
+    pub radius_px: f32,
+    /// Packed RGBA8 (red in the lowest byte).
+    pub color: u32,
+}
+
+/// A thick segment (`shaders/segments.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct SegmentInstance {
+    /// First end, relative to the origin.
+    pub a: [f32; 2],
+    /// Second end, relative to the origin.
+    pub b: [f32; 2],
+    /// Width in physical pixels.
+    pub width_px: f32,
+    /// Packed RGBA8.
+    pub color: u32,
+}
+
+/// Packs a colour for the shaders' `unpack4x8unorm`.
+pub fn pack(c: Color32) -> u32 {
+    let [r, g, b, a] = c.to_srgba_unmultiplied();
+    u32::from_le_bytes([r, g, b, a])
+}
+
+/// Colour of free nodes.
+pub const NODE_COLOR: Color32 = Color32::from_rgb(245, 245, 245);
+/// Colour of fixed-point handles.
+pub const FIXED_COLOR: Color32 = Color32::from_rgb(255, 140, 0);
+/// Colour of medial-axis points.
+pub const MEDIAL_COLOR: Color32 = Color32::from_rgb(255, 40, 200);
+/// Colour of the boundary.
+pub const BOUNDARY_COLOR: Color32 = Color32::from_rgb(20, 20, 20);
+
+/// Radius of a free node, in points.
+pub const NODE_RADIUS: f32 = 2.5;
+/// Radius of a fixed-point handle, in points.
+pub const FIXED_RADIUS: f32 = 6.0;
+/// Radius of a medial-axis point, in points.
+pub const MEDIAL_RADIUS: f32 = 2.0;
+/// Width of the boundary, in points.
+pub const BOUNDARY_WIDTH: f32 = 2.5;
+
+/// The geometry of the mesh as GPU-ready buffers; changes with every step.
+#[derive(Clone, Debug, Default)]
+pub struct MeshLayer {
+    /// The session version it was built from.
+    pub version: u64,
+    /// World origin subtracted from every position (keeps f32 precise).
+    pub origin: DVec2,
+    /// Three vertices per triangle.
+    pub triangles: Vec<TriVertex>,
+    /// Two vertices per edge.
+    pub edges: Vec<[f32; 2]>,
+    /// One instance per boundary edge.
+    pub boundary: Vec<SegmentInstance>,
+    /// One instance per free node (the Step-0 nodes before the first triangulation).
+    pub nodes: Vec<PointInstance>,
+    /// One instance per fixed point (the handles).
+    pub fixed: Vec<PointInstance>,
+    /// One instance per medial-axis point.
+    pub medial_axis: Vec<PointInstance>,
+    /// Mean edge length in world units (h0 before the first triangulation).
+    pub mean_edge: f64,
+}
+
+impl MeshLayer {
+    /// Builds the buffers from the mesher's current state; sizes are in physical pixels.
+    pub fn build(mesher: &Mesher, version: u64, pixels_per_point: f32) -> Self {
+        let scene = mesher.scene();
+        let bb = scene.bbox;
+        let origin = DVec2::new(0.5 * (bb.min[0] + bb.max[0]), 0.5 * (bb.min[1] + bb.max[1]));
+        let rel = |p: DVec2| [(p.x - origin.x) as f32, (p.y - origin.y) as f32];
+        let p = mesher.points();
+        let t = mesher.triangles();
+        let n_fixed = mesher.n_fixed().min(p.len());
+        let ppp = pixels_per_point.max(0.1);
+
+        let q = mesher.qualities();
+        let mut triangles = Vec::with_capacity(3 * t.len());
+        for (tri, &qk) in t.iter().zip(&q) {
+            for &v in tri {
+                triangles.push(TriVertex {
+                    pos: rel(p[v as usize]),
+                    q: qk as f32,
+                });
+            }
+        }
+        let mut edges = Vec::with_capacity(2 * mesher.edges().len());
+        let mut sum = 0.0;
+        for e in mesher.edges() {
+            let (a, b) = (p[e[0] as usize], p[e[1] as usize]);
+            sum += (a - b).length();
+            edges.push(rel(a));
+            edges.push(rel(b));
+        }
+        let mean_edge = if mesher.edges().is_empty() {
+            scene.h0
+        } else {
+            sum / mesher.edges().len() as f64
+        };
+        let boundary = boundary_edges(t)
+            .into_iter()
+            .map(|[a, b]| SegmentInstance {
+                a: rel(p[a as usize]),
+                b: rel(p[b as usize]),
+                width_px: BOUNDARY_WIDTH * ppp,
+                color: pack(BOUNDARY_COLOR),
+            })
+            .collect();
+        let marker = |q: DVec2, r: f32, c: Color32| PointInstance {
+            pos: rel(q),
+            radius_px: r * ppp,
+            color: pack(c),
+        };
+        let nodes = p[n_fixed..]
+            .iter()
+            .map(|&q| marker(q, NODE_RADIUS, NODE_COLOR))
+            .collect();
+        let fixed = p[..n_fixed]
+            .iter()
+            .map(|&q| marker(q, FIXED_RADIUS, FIXED_COLOR))
+            .collect();
+        let medial_axis = mesher
+            .medial_axis()
+            .iter()
+            .map(|&q| marker(q, MEDIAL_RADIUS, MEDIAL_COLOR))
+            .collect();
+        Self {
+            version,
+            origin,
+            triangles,
+            edges,
+            boundary,
+            nodes,
+            fixed,
+            medial_axis,
+            mean_edge,
+        }
+    }
+}
+
+/// The edges used by exactly one triangle, each as `[a, b]` in the triangle's (counter-clockwise)
+/// order, sorted by their smaller node.
+pub fn boundary_edges(triangles: &[[u32; 3]]) -> Vec<[u32; 2]> {
+    let mut keys: Vec<(u64, [u32; 2])> = Vec::with_capacity(3 * triangles.len());
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            keys.push(((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), [a, b]));
+        }
+    }
+    keys.sort_unstable_by_key(|k| k.0);
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j].0 == keys[i].0 {
+            j += 1;
+        }
+        if j - i == 1 {
+            out.push(keys[i].1);
+        }
+        i = j;
+    }
+    out
+}
+
+/// Which layers are shown.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layers {
+    /// Mesh edges.
+    pub edges: bool,
+    /// Free nodes.
+    pub nodes: bool,
+    /// Fixed-point handles.
+    pub fixed: bool,
+    /// The boundary.
+    pub boundary: bool,
+    /// The medial-axis points.
+    pub medial_axis: bool,
+}
+
+impl Default for Layers {
+    fn default() -> Self {
+        Self {
+            edges: true,
+            nodes: true,
+            fixed: true,
+            boundary: true,
+            medial_axis: false,
+        }
+    }
+}
+
+/// What one frame of the viewport drew: primitive counts per layer (0 for a hidden layer).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameDraw {
+    /// Filled triangles.
+    pub triangles: usize,
+    /// Edge lines.
+    pub edges: usize,
+    /// Boundary segments.
+    pub boundary_segments: usize,
+    /// Free-node markers.
+    pub nodes: usize,
+    /// Fixed-point handles.
+    pub fixed_points: usize,
+    /// Medial-axis markers.
+    pub medial_axis_points: usize,
+    /// Opacity of the edge lines (they fade out when shorter than a few pixels).
+    pub edge_alpha: f32,
+}
+
+impl FrameDraw {
+    /// The counts for `layer` with `layers` shown and edges `edge_px` points long on average.
+    pub fn of(layer: &MeshLayer, layers: Layers, edge_px: f64) -> Self {
+        // Edges fade in between 3 and 10 points; nodes show when edges are over 8 points long
+        // (always before the first triangulation: the Step-0 nodes are all there is).
+        let edge_alpha = (((edge_px - 3.0) / 7.0).clamp(0.0, 1.0) * 0.55) as f32;
+        let pre_triangulation = layer.triangles.is_empty();
+        let show_nodes = layers.nodes && (pre_triangulation || edge_px > 8.0);
+        Self {
+            triangles: layer.triangles.len() / 3,
+            edges: if layers.edges && edge_alpha > 0.0 {
+                layer.edges.len() / 2
+            } else {
+                0
+            },
+            boundary_segments: if layers.boundary { layer.boundary.len() } else { 0 },
+            nodes: if show_nodes { layer.nodes.len() } else { 0 },
+            fixed_points: if layers.fixed { layer.fixed.len() } else { 0 },
+            medial_axis_points: if layers.medial_axis {
+                layer.medial_axis.len()
+            } else {
+                0
+            },
+            edge_alpha,
+        }
+    }
+}
+
+/// The node nearest to `p` within `radius`, if any.
+pub fn pick_node(points: &[DVec2], p: DVec2, radius: f64) -> Option<usize> {
+    let r2 = radius * radius;
+    let mut best: Option<(usize, f64)> = None;
+    for (i, q) in points.iter().enumerate() {
+        let d2 = (*q - p).length_squared();
+        if d2 <= r2 && best.is_none_or(|(_, b)| d2 < b) {
+            best = Some((i, d2));
+        }
+    }
+    best.map(|(i, _)| i)
+}
+
+/// The triangle containing `p`, if any.
+pub fn pick_triangle(points: &[DVec2], triangles: &[[u32; 3]], p: DVec2) -> Option<usize> {
+    triangles.iter().position(|t| {
+        let (Some(&a), Some(&b), Some(&c)) = (
+            points.get(t[0] as usize),
+            points.get(t[1] as usize),
+            points.get(t[2] as usize),
+        ) else {
+            return false;
+        };
+        let s1 = (b - a).perp_dot(p - a);
+        let s2 = (c - b).perp_dot(p - b);
+        let s3 = (a - c).perp_dot(p - c);
+        (s1 >= 0.0 && s2 >= 0.0 && s3 >= 0.0) || (s1 <= 0.0 && s2 <= 0.0 && s3 <= 0.0)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boundary_of_two_triangles_is_the_square() {
+        let t = [[0, 1, 2], [0, 2, 3]];
+        let b = boundary_edges(&t);
+        assert_eq!(b, vec![[0, 1], [3, 0], [1, 2], [2, 3]]);
+    }
+
+    #[test]
+    fn picking() {
+        let p = [
+            DVec2::ZERO,
+            DVec2::X,
+            DVec2::new(1.0, 1.0),
+            DVec2::Y,
+        ];
+        let t = [[0, 1, 2], [0, 2, 3]];
+        assert_eq!(pick_triangle(&p, &t, DVec2::new(0.7, 0.2)), Some(0));
+        assert_eq!(pick_triangle(&p, &t, DVec2::new(0.2, 0.7)), Some(1));
+        assert_eq!(pick_triangle(&p, &t, DVec2::new(1.5, 0.5)), None);
+        assert_eq!(pick_node(&p, DVec2::new(0.95, 0.02), 0.1), Some(1));
+        assert_eq!(pick_node(&p, DVec2::new(0.5, 0.5), 0.1), None);
+    }
+
+    #[test]
+    fn colours_pack_red_first() {
+        assert_eq!(pack(Color32::from_rgb(1, 2, 3)), 0xff03_0201);
+    }
+}

@@ -1,0 +1,29 @@
+//! # kmg-app — KMG Studio
+//!
+//! A desktop studio in which a person watches Algorithm 1 of KMG2D work, iteration by iteration:
+//! triangles coloured by quality, the histogram of q, the convergence of tolp, the medial axis.
+//!
+//! The state and the panels live here so that tests drive the whole app with
+//! `egui_kittest`; `main.rs` only parses the command line and opens the window.
+//!
+//! - [`session`] — the one place where the studio talks to the mesher ([`session::Command`]).
+//! - [`app`] — [`StudioApp`]: the frame loop (`logic()` steps within a time budget, `ui()` draws).
+//! - `panels` — run controls, settings, plots and statistics.
+//! - [`view`] — the camera with its `screen_from_world` transform.
+//! - [`draw`] — CPU-side vertex and instance buffers, per-frame draw counts, picking.
+//! - [`render`] — wgpu pipelines and the egui paint callback; WGSL in `shaders/`.
+//! - [`colormap`] — the viridis-like colour map.
+//! - [`args`] — the command line of `kmg-studio`.
+
+pub mod app;
+pub mod args;
+pub mod colormap;
+pub mod draw;
+mod panels;
+pub mod render;
+pub mod session;
+pub mod view;
+
+pub use app::{Action, Hover, RunMode, StudioApp};
+pub use args::AppConfig;
+pub use panels::HISTOGRAM_BINS;

@@ -1,0 +1,306 @@
+//! The panels around the viewport: run controls, settings, plots and statistics. They only read
+//! the session and push [`Action`]s; [`StudioApp::act`] carries them out.
+
+use egui::{Color32, RichText};
+use egui_plot::{Bar, BarChart, HLine, Line, Plot, PlotPoints, Points, VLine};
+use kmg_core::{ForceLaw, Histogram, QualityStats, examples};
+
+use crate::app::{Action, RunMode, StudioApp};
+use crate::colormap::{BAD_RED, viridis_color};
+use crate::session::{Command, SizeChoice};
+
+/// Bins of the quality histogram.
+pub const HISTOGRAM_BINS: usize = 20;
+
+impl StudioApp {
+    pub(crate) fn controls_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let playing = self.run_mode() == RunMode::Playing;
+            if ui
+                .button(if playing { "Pause" } else { "Play" })
+                .on_hover_text("Space")
+                .clicked()
+            {
+                self.push(Action::TogglePlay);
+            }
+            if ui.button("Step").on_hover_text("S or →").clicked() {
+                self.push(Action::Step(1));
+            }
+            if ui.button("Step ×10").clicked() {
+                self.push(Action::Step(10));
+            }
+            if ui.button("Run to convergence").clicked() {
+                self.push(Action::RunToConvergence);
+            }
+            if ui.button("Reset").on_hover_text("R").clicked() {
+                self.push(Action::Session(Command::Reset));
+            }
+            if ui.button("Fit").on_hover_text("F").clicked() {
+                self.push(Action::Fit);
+            }
+            ui.separator();
+            ui.add_enabled(
+                !self.max_speed,
+                egui::Slider::new(&mut self.speed, 1.0..=1000.0)
+                    .logarithmic(true)
+                    .suffix(" steps/s")
+                    .text("speed"),
+            );
+            ui.checkbox(&mut self.max_speed, "max");
+        });
+    }
+
+    pub(crate) fn status_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.label(format!(
+                "Iteration {}: {}",
+                self.session().iteration(),
+                self.session().last_event_text()
+            ));
+            if let Some(e) = self.session().error() {
+                ui.separator();
+                ui.label(RichText::new(e).color(BAD_RED));
+            }
+        });
+    }
+
+    pub(crate) fn settings_ui(&mut self, ui: &mut egui::Ui) {
+        let settings = self.session().settings().clone();
+        ui.heading("Domain");
+        for ex in examples::EXAMPLES {
+            let selected = settings.example == ex.name;
+            if ui
+                .selectable_label(selected, ex.name)
+                .on_hover_text(format!("{}\npaper: {}", ex.description, ex.paper))
+                .clicked()
+                && !selected
+            {
+                self.push(Action::Session(Command::SetExample(ex.name.to_owned())));
+            }
+        }
+        ui.separator();
+        ui.heading("Parameters");
+        egui::Grid::new("params").num_columns(2).show(ui, |ui| {
+            let label = ui.label("h0");
+            let r = ui
+                .add(
+                    egui::DragValue::new(&mut self.draft_h0)
+                        .range(1e-4..=1.0)
+                        .speed(0.0005)
+                        .max_decimals(5),
+                )
+                .labelled_by(label.id);
+            if (r.changed() && !r.dragged()) || r.drag_stopped() {
+                let h0 = self.draft_h0;
+                if h0 != settings.h0 {
+                    self.push(Action::Session(Command::SetH0(h0)));
+                }
+            }
+            ui.end_row();
+
+            let label = ui.label("seed");
+            let r = ui
+                .add(egui::DragValue::new(&mut self.draft_seed).range(0..=u64::MAX))
+                .labelled_by(label.id);
+            if ((r.changed() && !r.dragged()) || r.drag_stopped())
+                && self.draft_seed != settings.seed
+            {
+                self.push(Action::Session(Command::SetSeed(self.draft_seed)));
+            }
+            ui.end_row();
+        });
+        let mut q = settings.q_min;
+        if ui
+            .add(
+                egui::Slider::new(&mut q, 0.0..=0.95)
+                    .step_by(0.01)
+                    .text("q_min"),
+            )
+            .changed()
+        {
+            self.push(Action::Session(Command::SetQMin(q)));
+        }
+        ui.label("Size function");
+        for choice in [SizeChoice::Example, SizeChoice::Uniform, SizeChoice::Geometric] {
+            if ui
+                .radio(settings.size == choice, choice.label())
+                .clicked()
+                && settings.size != choice
+            {
+                self.push(Action::Session(Command::SetSize(choice)));
+            }
+        }
+        ui.add_enabled_ui(settings.is_geometric(), |ui| {
+            let mut alpha = settings.alpha;
+            if ui
+                .add(egui::Slider::new(&mut alpha, 0.05..=2.0).text("α"))
+                .changed()
+            {
+                self.push(Action::Session(Command::SetAlpha(alpha)));
+            }
+        });
+        ui.label("Force law");
+        for (force, label) in [
+            (ForceLaw::BossenHeckbert, "Bossen–Heckbert"),
+            (ForceLaw::PerssonStrang, "Persson–Strang"),
+        ] {
+            if ui.radio(settings.force == force, label).clicked() && settings.force != force {
+                self.push(Action::Session(Command::SetForce(force)));
+            }
+        }
+        ui.separator();
+        ui.heading("Show");
+        ui.checkbox(&mut self.layers.edges, "Edges");
+        ui.checkbox(&mut self.layers.nodes, "Nodes");
+        ui.checkbox(&mut self.layers.fixed, "Fixed points");
+        ui.checkbox(&mut self.layers.boundary, "Boundary");
+        let has_ma = self
+            .session()
+            .mesher()
+            .is_some_and(|m| !m.medial_axis().is_empty());
+        ui.checkbox(&mut self.layers.medial_axis, "Medial axis")
+            .on_hover_text(if has_ma {
+                "the approximate medial axis of the geometry-based size function"
+            } else {
+                "only the geometry-based size function has a medial axis"
+            });
+        if let Some(e) = self.session().error() {
+            ui.separator();
+            ui.label(RichText::new(e).color(BAD_RED));
+        }
+    }
+
+    pub(crate) fn plots_ui(&mut self, ui: &mut egui::Ui) {
+        self.histogram_ui(ui);
+        ui.separator();
+        self.convergence_ui(ui);
+        ui.separator();
+        self.stats_ui(ui);
+    }
+
+    fn histogram_ui(&mut self, ui: &mut egui::Ui) {
+        let q = self.session().qualities();
+        let q_min = self.session().settings().q_min;
+        let below = QualityStats::count_below(q, q_min);
+        ui.heading("Quality histogram");
+        let text = format!("{below} of {} triangles below q_min = {q_min:.2}", q.len());
+        ui.label(if below > 0 {
+            RichText::new(text).color(BAD_RED)
+        } else {
+            RichText::new(text)
+        });
+        let hist = Histogram::new(q, HISTOGRAM_BINS);
+        let w = hist.bin_width();
+        let bars: Vec<Bar> = hist
+            .counts
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                let x = hist.bin_start(i) + 0.5 * w;
+                let fill = if x < q_min {
+                    BAD_RED
+                } else {
+                    viridis_color(x)
+                };
+                Bar::new(x, c as f64).width(w * 0.95).fill(fill)
+            })
+            .collect();
+        Plot::new("q histogram")
+            .height(170.0)
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .allow_boxed_zoom(false)
+            .include_x(0.0)
+            .include_x(1.0)
+            .include_y(0.0)
+            .x_axis_label("q")
+            .show(ui, |p| {
+                p.bar_chart(BarChart::new("triangles", bars));
+                p.vline(VLine::new("q_min", q_min).color(BAD_RED).width(2.0));
+            });
+    }
+
+    fn convergence_ui(&mut self, ui: &mut egui::Ui) {
+        let history = self.session().history();
+        let epsp = self
+            .session()
+            .mesher()
+            .map_or(0.005, |m| m.scene().params.epsp);
+        ui.heading("Convergence");
+        ui.label("tolp per iteration (log scale); orange dots: retriangulations");
+        let mut moved = Vec::new();
+        let mut retri = Vec::new();
+        for h in history {
+            if let Some(t) = h.tolp.filter(|t| *t > 0.0 && t.is_finite()) {
+                let p = [h.iteration as f64, t.log10()];
+                moved.push(p);
+                if h.retriangulated {
+                    retri.push(p);
+                }
+            }
+        }
+        let n_retri = retri.len();
+        Plot::new("convergence")
+            .height(170.0)
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .allow_boxed_zoom(false)
+            .include_y(epsp.log10() - 0.5)
+            .include_x(0.0)
+            .x_axis_label("iteration")
+            .y_axis_formatter(|mark, _range| format!("1e{:.0}", mark.value))
+            .show(ui, |p| {
+                p.line(Line::new("tolp", PlotPoints::from(moved)).color(Color32::from_rgb(40, 90, 200)));
+                p.points(
+                    Points::new("retriangulation", PlotPoints::from(retri))
+                        .radius(2.5)
+                        .color(Color32::from_rgb(255, 140, 0)),
+                );
+                p.hline(HLine::new("epsp", epsp.log10()).color(BAD_RED).width(1.5));
+            });
+        ui.label(format!("{n_retri} retriangulations shown; red line: epsp = {epsp}"));
+    }
+
+    fn stats_ui(&mut self, ui: &mut egui::Ui) {
+        let s = self.session();
+        let nodes = s.mesher().map_or(0, |m| m.points().len());
+        let triangles = s.qualities().len();
+        let stats = s.quality_stats();
+        let retri = s.mesher().map_or(0, |m| m.stats().retriangulations);
+        ui.heading("Statistics");
+        let rows = [
+            ("nodes", nodes.to_string()),
+            ("triangles", triangles.to_string()),
+            ("iteration", s.iteration().to_string()),
+            ("retriangulations", retri.to_string()),
+            (
+                "q_min",
+                if triangles > 0 {
+                    format!("{:.4}", stats.q_min)
+                } else {
+                    "–".to_owned()
+                },
+            ),
+            (
+                "q_mean",
+                if triangles > 0 {
+                    format!("{:.4}", stats.q_mean)
+                } else {
+                    "–".to_owned()
+                },
+            ),
+            ("converged", if s.converged() { "yes" } else { "no" }.to_owned()),
+            ("ms per step", format!("{:.2}", s.step_ms())),
+            ("frames per second", format!("{:.0}", self.fps())),
+        ];
+        egui::Grid::new("stats").num_columns(2).striped(true).show(ui, |ui| {
+            for (k, v) in rows {
+                ui.label(k);
+                ui.label(v);
+                ui.end_row();
+            }
+        });
+    }
+}

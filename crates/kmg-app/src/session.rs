@@ -1,0 +1,407 @@
+//! The one place where the studio talks to the mesher: settings, restarts, live edits, stepping
+//! within a time budget, and the history the plots show.
+//!
+//! Every change goes through [`Session::apply`] with a [`Command`], so a later undo stack, a File
+//! menu or a fixed-point drag only adds commands; the panels never touch the [`Mesher`] directly.
+
+use std::time::{Duration, Instant};
+
+use kmg_core::{ForceLaw, Mesher, QualityStats, Scene, SizeFunction, StepEvent, examples};
+
+/// Which size function the mesher uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SizeChoice {
+    /// The example's own size function, as in the paper.
+    Example,
+    /// Uniform size, `h = 1`.
+    Uniform,
+    /// The geometry-based size function of Section 7 with the settings' α.
+    Geometric,
+}
+
+impl SizeChoice {
+    /// A short label for the UI.
+    pub fn label(self) -> &'static str {
+        match self {
+            SizeChoice::Example => "as in the paper",
+            SizeChoice::Uniform => "uniform",
+            SizeChoice::Geometric => "geometry-based (α)",
+        }
+    }
+}
+
+/// What the person chose in the left panel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Name of one of [`examples::EXAMPLES`].
+    pub example: String,
+    /// The reference edge length.
+    pub h0: f64,
+    /// The size function.
+    pub size: SizeChoice,
+    /// α of the geometry-based size function.
+    pub alpha: f64,
+    /// The prescribed minimum quality.
+    pub q_min: f64,
+    /// The force law.
+    pub force: ForceLaw,
+    /// Seed of the rejection step.
+    pub seed: u64,
+}
+
+impl Settings {
+    /// The paper's settings for the named example; `None` for an unknown name.
+    pub fn for_example(name: &str) -> Option<Self> {
+        let scene = examples::scene(name)?;
+        let alpha = match scene.size {
+            SizeFunction::Geometric { alpha } => alpha,
+            _ => 0.4,
+        };
+        Some(Self {
+            example: name.to_owned(),
+            h0: scene.h0,
+            size: SizeChoice::Example,
+            alpha,
+            q_min: scene.params.q_min,
+            force: scene.params.force,
+            seed: scene.params.seed,
+        })
+    }
+
+    /// The scene these settings describe.
+    pub fn scene(&self) -> Result<Scene, String> {
+        let Some(mut scene) = examples::scene(&self.example) else {
+            return Err(format!("unknown example {:?}", self.example));
+        };
+        let h0 = self.h0;
+        if !(h0.is_finite() && h0 > 0.0) {
+            return Err(format!("h0 = {h0} must be a positive number"));
+        }
+        let size = scene.bbox.size();
+        let estimate = (size.x / h0 + 1.0) * (size.y / (h0 * 0.75f64.sqrt()) + 1.0);
+        if estimate > MAX_STUDIO_GRID as f64 {
+            return Err(format!(
+                "h0 = {h0} is too small for the studio: about {estimate:.0} grid points in the \
+                 bounding box, the limit is {MAX_STUDIO_GRID}"
+            ));
+        }
+        scene.h0 = h0;
+        match self.size {
+            SizeChoice::Example => {
+                if let SizeFunction::Geometric { .. } = scene.size {
+                    scene.size = SizeFunction::Geometric { alpha: self.alpha };
+                }
+            }
+            SizeChoice::Uniform => scene.size = SizeFunction::Uniform,
+            SizeChoice::Geometric => scene.size = SizeFunction::Geometric { alpha: self.alpha },
+        }
+        scene.params.q_min = self.q_min;
+        scene.params.force = self.force;
+        scene.params.seed = self.seed;
+        Ok(scene)
+    }
+
+    /// Whether the size function in use is geometry-based (so α applies).
+    pub fn is_geometric(&self) -> bool {
+        match self.size {
+            SizeChoice::Geometric => true,
+            SizeChoice::Uniform => false,
+            SizeChoice::Example => examples::scene(&self.example)
+                .is_some_and(|s| matches!(s.size, SizeFunction::Geometric { .. })),
+        }
+    }
+}
+
+/// The most Step-0 grid points the studio accepts (larger h0 keep the window responsive).
+pub const MAX_STUDIO_GRID: u64 = 4_000_000;
+
+/// An edit of the session. Changing the domain, h0, the size function or the seed restarts;
+/// α, q_min and the force law are changed live.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Start again from Step 0 with the current settings.
+    Reset,
+    /// Pick another example (its paper settings are loaded) and restart.
+    SetExample(String),
+    /// Change h0 and restart.
+    SetH0(f64),
+    /// Change the size function and restart.
+    SetSize(SizeChoice),
+    /// Change α (live when the size function is geometry-based).
+    SetAlpha(f64),
+    /// Change q_min (live).
+    SetQMin(f64),
+    /// Change the force law (live).
+    SetForce(ForceLaw),
+    /// Change the seed and restart.
+    SetSeed(u64),
+}
+
+/// One iteration as the convergence plot sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HistoryPoint {
+    /// The iteration number after the step (1 for the first step).
+    pub iteration: usize,
+    /// The event of the step.
+    pub event: StepEvent,
+    /// tolp of the step (the largest interior move over h0), for steps that moved nodes;
+    /// the converging step has it too (it is below epsp there).
+    pub tolp: Option<f64>,
+    /// Whether the step began with a Delaunay retriangulation.
+    pub retriangulated: bool,
+}
+
+/// The mesher and everything the panels show about it.
+pub struct Session {
+    settings: Settings,
+    mesher: Option<Mesher>,
+    error: Option<String>,
+    history: Vec<HistoryPoint>,
+    qualities: Vec<f64>,
+    stats: QualityStats,
+    version: u64,
+    step_ms: f64,
+    restarts: u64,
+}
+
+impl Session {
+    /// A session on the given settings (a failure is kept as [`Session::error`], not returned).
+    pub fn new(settings: Settings) -> Self {
+        let mut s = Self {
+            settings,
+            mesher: None,
+            error: None,
+            history: Vec::new(),
+            qualities: Vec::new(),
+            stats: QualityStats::of(&[]),
+            version: 0,
+            step_ms: 0.0,
+            restarts: 0,
+        };
+        s.restart();
+        s
+    }
+
+    /// A session on a named example with the paper's settings.
+    pub fn for_example(name: &str) -> Option<Self> {
+        Settings::for_example(name).map(Self::new)
+    }
+
+    fn restart(&mut self) {
+        self.history.clear();
+        self.step_ms = 0.0;
+        self.restarts += 1;
+        self.version += 1;
+        match self.settings.scene().and_then(|s| Mesher::new(s).map_err(|e| e.to_string())) {
+            Ok(m) => {
+                self.mesher = Some(m);
+                self.error = None;
+            }
+            Err(e) => {
+                self.mesher = None;
+                self.error = Some(e);
+            }
+        }
+        self.refresh();
+    }
+
+    fn refresh(&mut self) {
+        self.qualities = self.mesher.as_ref().map(Mesher::qualities).unwrap_or_default();
+        self.stats = QualityStats::of(&self.qualities);
+    }
+
+    /// Applies an edit; errors are kept in [`Session::error`] and also returned.
+    pub fn apply(&mut self, command: Command) -> Result<(), String> {
+        let result = self.apply_inner(command);
+        if let Err(e) = &result {
+            self.error = Some(e.clone());
+        }
+        result
+    }
+
+    fn apply_inner(&mut self, command: Command) -> Result<(), String> {
+        match command {
+            Command::Reset => self.restart(),
+            Command::SetExample(name) => {
+                let Some(settings) = Settings::for_example(&name) else {
+                    return Err(format!("unknown example {name:?}"));
+                };
+                self.settings = settings;
+                self.restart();
+            }
+            Command::SetH0(h0) => {
+                if !(h0.is_finite() && h0 > 0.0) {
+                    return Err(format!("h0 = {h0} must be a positive number"));
+                }
+                self.settings.h0 = h0;
+                self.restart();
+            }
+            Command::SetSize(size) => {
+                self.settings.size = size;
+                self.restart();
+            }
+            Command::SetSeed(seed) => {
+                self.settings.seed = seed;
+                self.restart();
+            }
+            Command::SetAlpha(alpha) => {
+                if !(alpha.is_finite() && alpha > 0.0) {
+                    return Err(format!("α = {alpha} must be > 0"));
+                }
+                self.settings.alpha = alpha;
+                if self.settings.is_geometric() {
+                    if let Some(m) = &mut self.mesher {
+                        m.set_alpha(alpha).map_err(|e| e.to_string())?;
+                    } else {
+                        self.restart();
+                    }
+                }
+            }
+            Command::SetQMin(q_min) => {
+                if !(0.0..1.0).contains(&q_min) {
+                    return Err(format!("q_min = {q_min} must be in [0, 1)"));
+                }
+                self.settings.q_min = q_min;
+                match &mut self.mesher {
+                    Some(m) => m.set_q_min(q_min).map_err(|e| e.to_string())?,
+                    None => self.restart(),
+                }
+            }
+            Command::SetForce(force) => {
+                self.settings.force = force;
+                match &mut self.mesher {
+                    Some(m) => m.set_force(force),
+                    None => self.restart(),
+                }
+            }
+        }
+        self.version += 1;
+        Ok(())
+    }
+
+    /// Performs up to `max` iterations, stopping early when the run is over, on an error, or
+    /// once `budget` has passed (at least one step is done when `max > 0`). Returns how many.
+    pub fn step(&mut self, max: usize, budget: Duration) -> usize {
+        let Some(m) = &mut self.mesher else {
+            return 0;
+        };
+        let start = Instant::now();
+        let mut done = 0;
+        while done < max && !m.finished() {
+            let t = Instant::now();
+            let retri_before = m.stats().retriangulations;
+            match m.step() {
+                Ok(event) => {
+                    let ms = t.elapsed().as_secs_f64() * 1e3;
+                    self.step_ms = if done == 0 && self.history.is_empty() {
+                        ms
+                    } else {
+                        0.8 * self.step_ms + 0.2 * ms
+                    };
+                    let tolp = match event {
+                        StepEvent::EdgesSplit { .. } | StepEvent::IterationLimit => None,
+                        _ => Some(m.last_tolp()).filter(|t| t.is_finite()),
+                    };
+                    self.history.push(HistoryPoint {
+                        iteration: m.iteration(),
+                        event,
+                        tolp,
+                        retriangulated: m.stats().retriangulations > retri_before,
+                    });
+                    done += 1;
+                }
+                Err(e) => {
+                    self.error = Some(e.to_string());
+                    break;
+                }
+            }
+            if start.elapsed() >= budget {
+                break;
+            }
+        }
+        if done > 0 {
+            self.version += 1;
+            self.refresh();
+        }
+        done
+    }
+
+    /// The current settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+    /// The mesher, if the settings produced one.
+    pub fn mesher(&self) -> Option<&Mesher> {
+        self.mesher.as_ref()
+    }
+    /// The last error (a bad setting or a failed step), if any.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+    /// Every step since the last restart.
+    pub fn history(&self) -> &[HistoryPoint] {
+        &self.history
+    }
+    /// The quality of every current triangle: the data of the histogram.
+    pub fn qualities(&self) -> &[f64] {
+        &self.qualities
+    }
+    /// Statistics of [`Session::qualities`].
+    pub fn quality_stats(&self) -> &QualityStats {
+        &self.stats
+    }
+    /// Grows whenever what is drawn could have changed (steps, edits, restarts).
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+    /// How many times the session (re)started from Step 0.
+    pub fn restarts(&self) -> u64 {
+        self.restarts
+    }
+    /// A running average of the milliseconds per step.
+    pub fn step_ms(&self) -> f64 {
+        self.step_ms
+    }
+    /// Iterations so far (0 before the first step or without a mesher).
+    pub fn iteration(&self) -> usize {
+        self.mesher.as_ref().map_or(0, Mesher::iteration)
+    }
+    /// Whether the run converged.
+    pub fn converged(&self) -> bool {
+        self.mesher.as_ref().is_some_and(Mesher::converged)
+    }
+    /// Whether the run is over (or cannot run).
+    pub fn finished(&self) -> bool {
+        self.mesher.as_ref().is_none_or(Mesher::finished) || self.error.is_some()
+    }
+    /// The event of the last step, in words.
+    pub fn last_event_text(&self) -> String {
+        match self.mesher.as_ref().and_then(Mesher::last_event) {
+            None => "Step 0: initial nodes, not yet triangulated".to_owned(),
+            Some(e) => describe(e),
+        }
+    }
+}
+
+/// A [`StepEvent`] in words.
+pub fn describe(event: StepEvent) -> String {
+    match event {
+        StepEvent::Moved {
+            tolp,
+            retriangulated: true,
+        } => format!("retriangulated (Delaunay), then moved the nodes: tolp = {tolp:.2e}"),
+        StepEvent::Moved { tolp, .. } => format!("moved the nodes: tolp = {tolp:.2e}"),
+        StepEvent::EdgesSplit { count } => {
+            format!("split {count} long edges at their midpoints; retriangulating next")
+        }
+        StepEvent::NegativeArea { count } => {
+            format!("converged, but {count} triangles were inverted: retriangulating")
+        }
+        StepEvent::QualityFix { triangles, worst_q } => format!(
+            "quality fix: {triangles} triangles below q_min (worst q = {worst_q:.3}) collapsed to \
+             their centres; smoothing again"
+        ),
+        StepEvent::Converged => "converged: every triangle has q ≥ q_min".to_owned(),
+        StepEvent::IterationLimit => "stopped at the iteration limit (not converged)".to_owned(),
+    }
+}

@@ -1,0 +1,280 @@
+//! The studio driven through its UI with egui_kittest (no display, no GPU).
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use kmg_app::args::AppConfig;
+use kmg_app::session::Command;
+use kmg_app::{Action, HISTOGRAM_BINS, RunMode, StudioApp};
+use kmg_core::Histogram;
+
+fn harness(example: &str) -> Harness<'static, StudioApp> {
+    let config = AppConfig {
+        example: example.to_owned(),
+        ..AppConfig::default()
+    };
+    Harness::builder()
+        .with_size([1400.0, 900.0])
+        .build_eframe(move |cc| StudioApp::new(cc, config))
+}
+
+/// Runs frames until the app has nothing left to step (or `limit` frames).
+fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
+    h.step();
+    for _ in 0..limit {
+        if !h.state().busy() {
+            break;
+        }
+        h.step();
+    }
+    h.step();
+    assert!(!h.state().busy(), "still stepping after {limit} frames");
+}
+
+#[test]
+fn step_advances_the_iteration_and_moves_nodes() {
+    let mut h = harness("disc");
+    settle(&mut h, 5);
+    assert_eq!(h.state().session().iteration(), 0);
+    h.get_by_label("Step").click();
+    settle(&mut h, 10);
+    assert_eq!(h.state().session().iteration(), 1);
+    let before = h.state().session().mesher().unwrap().points().to_vec();
+    h.get_by_label("Step").click();
+    settle(&mut h, 10);
+    assert_eq!(h.state().session().iteration(), 2);
+    let after = h.state().session().mesher().unwrap().points();
+    assert_eq!(before.len(), after.len());
+    let n_fixed = h.state().session().mesher().unwrap().n_fixed();
+    let moved = before.iter().zip(after).filter(|(a, b)| a != b).count();
+    assert!(moved > before.len() / 2, "only {moved} of {} nodes moved", before.len());
+    // Fixed points never move.
+    assert_eq!(&before[..n_fixed], &after[..n_fixed]);
+    // Step ×10 and the keyboard (S and the right arrow) step too.
+    h.get_by_label("Step ×10").click();
+    settle(&mut h, 50);
+    assert_eq!(h.state().session().iteration(), 12);
+    h.key_press(egui::Key::S);
+    settle(&mut h, 10);
+    h.key_press(egui::Key::ArrowRight);
+    settle(&mut h, 10);
+    assert_eq!(h.state().session().iteration(), 14);
+    // The status bar says what the last step did.
+    let text = h.state().session().last_event_text();
+    assert!(text.contains("tolp"), "{text}");
+}
+
+#[test]
+fn run_to_convergence_ends_converged_above_q_min() {
+    let mut h = harness("disc");
+    h.step();
+    h.get_by_label("Run to convergence").click();
+    settle(&mut h, 20_000);
+    let s = h.state().session();
+    assert!(s.converged(), "{}", s.last_event_text());
+    assert_eq!(h.state().run_mode(), RunMode::Paused);
+    let q_min = s.settings().q_min;
+    let q = s.qualities();
+    assert!(!q.is_empty());
+    assert!(q.iter().all(|&x| x >= q_min), "min q {}", s.quality_stats().q_min);
+    // The histogram's bars below q_min are empty; its counts add up to the triangles.
+    let hist = Histogram::new(q, HISTOGRAM_BINS);
+    assert_eq!(hist.counts.iter().sum::<usize>(), q.len());
+    for (i, &c) in hist.counts.iter().enumerate() {
+        if hist.bin_start(i) + hist.bin_width() <= q_min {
+            assert_eq!(c, 0, "bin {i}");
+        }
+    }
+    let mesh = s.mesher().unwrap().mesh().unwrap();
+    mesh.validate().unwrap();
+    assert_eq!(mesh.triangles.len(), q.len());
+    // The statistics panel shows the result.
+    h.get_by_label("yes");
+    // The convergence history ends below epsp.
+    let epsp = s.mesher().unwrap().scene().params.epsp;
+    let last_tolp = s.history().iter().rev().find_map(|p| p.tolp).unwrap();
+    assert!(last_tolp < epsp);
+    assert!(s.history().iter().any(|p| p.retriangulated));
+}
+
+#[test]
+fn reset_returns_to_step_zero() {
+    let mut h = harness("disc");
+    h.step();
+    let start = h.state().session().mesher().unwrap().points().to_vec();
+    h.get_by_label("Step ×10").click();
+    settle(&mut h, 50);
+    assert_eq!(h.state().session().iteration(), 10);
+    h.get_by_label("Reset").click();
+    settle(&mut h, 5);
+    let s = h.state().session();
+    assert_eq!(s.iteration(), 0);
+    assert!(s.history().is_empty());
+    assert!(s.mesher().unwrap().triangles().is_empty());
+    // The same seed gives the same Step-0 nodes.
+    assert_eq!(s.mesher().unwrap().points(), &start[..]);
+    // The R key resets too.
+    h.key_press(egui::Key::S);
+    settle(&mut h, 10);
+    assert_eq!(h.state().session().iteration(), 1);
+    h.key_press(egui::Key::R);
+    settle(&mut h, 5);
+    assert_eq!(h.state().session().iteration(), 0);
+}
+
+#[test]
+fn changing_the_domain_restarts() {
+    let mut h = harness("disc");
+    h.step();
+    h.get_by_label("Step ×10").click();
+    settle(&mut h, 50);
+    let restarts = h.state().session().restarts();
+    let disc_nodes = h.state().session().mesher().unwrap().points().len();
+    h.get_by_label("lshape").click();
+    settle(&mut h, 5);
+    let s = h.state().session();
+    assert_eq!(s.settings().example, "lshape");
+    assert_eq!(s.restarts(), restarts + 1);
+    assert_eq!(s.iteration(), 0);
+    let m = s.mesher().unwrap();
+    assert_eq!(m.n_fixed(), 6);
+    assert_ne!(m.points().len(), disc_nodes);
+    assert_eq!(m.scene().bbox.min, [-1.0, -2.0]);
+    // The view was fitted to the new domain: its corners are on screen.
+    let v = *h.state().view();
+    for p in [[-1.0, -2.0], [2.0, 2.0]] {
+        assert!(v.rect.contains(v.screen_from_world(kmg_core::DVec2::new(p[0], p[1]))));
+    }
+}
+
+#[test]
+fn step_zero_nodes_are_drawn_before_the_first_triangulation() {
+    let mut h = harness("lshape");
+    h.step();
+    let d = h.state().frame_draw();
+    let m = h.state().session().mesher().unwrap();
+    assert_eq!(d.triangles, 0);
+    assert_eq!(d.nodes, m.points().len() - m.n_fixed());
+    assert!(d.nodes > 50);
+    assert_eq!(d.fixed_points, 6);
+    h.get_by_label("Step").click();
+    settle(&mut h, 10);
+    let d = h.state().frame_draw();
+    assert_eq!(d.triangles, h.state().session().qualities().len());
+    assert!(d.triangles > 0 && d.boundary_segments > 0 && d.edges > 0);
+}
+
+#[test]
+fn toggling_the_medial_axis_changes_what_is_drawn() {
+    let mut h = harness("hook");
+    h.step();
+    assert_eq!(h.state().frame_draw().medial_axis_points, 0);
+    let n_ma = h.state().session().mesher().unwrap().medial_axis().len();
+    assert!(n_ma > 10);
+    h.get_by_label("Medial axis").click();
+    h.run_steps(2);
+    assert_eq!(h.state().frame_draw().medial_axis_points, n_ma);
+    assert_eq!(h.state().mesh_layer().medial_axis.len(), n_ma);
+    h.get_by_label("Medial axis").click();
+    h.run_steps(2);
+    assert_eq!(h.state().frame_draw().medial_axis_points, 0);
+    // Edges can be hidden the same way.
+    h.get_by_label("Step").click();
+    settle(&mut h, 10);
+    assert!(h.state().frame_draw().edges > 0);
+    h.get_by_label("Edges").click();
+    h.run_steps(2);
+    assert_eq!(h.state().frame_draw().edges, 0);
+}
+
+#[test]
+fn play_and_pause_with_the_space_key() {
+    let mut h = harness("disc");
+    h.state_mut().speed = 2.0;
+    h.step();
+    h.key_press(egui::Key::Space);
+    h.step();
+    assert_eq!(h.state().run_mode(), RunMode::Playing);
+    for _ in 0..30 {
+        h.step();
+    }
+    let it = h.state().session().iteration();
+    assert!(it > 0 && it < 20, "{it}");
+    h.get_by_label("Pause").click();
+    h.step();
+    h.step();
+    assert_eq!(h.state().run_mode(), RunMode::Paused);
+    let it = h.state().session().iteration();
+    h.run_steps(5);
+    assert_eq!(h.state().session().iteration(), it);
+}
+
+#[test]
+fn live_edits_and_bad_values_do_not_panic() {
+    let mut h = harness("hook");
+    h.step();
+    h.state_mut().act(Action::Step(5));
+    settle(&mut h, 50);
+    // q_min and α are changed live: no restart.
+    let restarts = h.state().session().restarts();
+    h.state_mut().act(Action::Session(Command::SetQMin(0.6)));
+    h.state_mut().act(Action::Session(Command::SetAlpha(0.8)));
+    h.step();
+    let s = h.state().session();
+    assert_eq!(s.restarts(), restarts);
+    assert_eq!(s.iteration(), 5);
+    assert_eq!(s.mesher().unwrap().scene().params.q_min, 0.6);
+    assert!(s.error().is_none());
+    // Out-of-range values are refused with a message, the app keeps running.
+    h.state_mut().act(Action::Session(Command::SetQMin(1.5)));
+    assert!(h.state().session().error().unwrap().contains("q_min"));
+    h.state_mut().act(Action::Session(Command::SetAlpha(-1.0)));
+    h.state_mut().act(Action::Session(Command::SetH0(f64::NAN)));
+    h.step();
+    // An h0 far too small for the studio: an error, no mesher, the frame still draws.
+    h.state_mut().act(Action::Session(Command::SetH0(1e-4)));
+    h.run_steps(3);
+    let s = h.state().session();
+    assert!(s.mesher().is_none());
+    assert!(s.error().unwrap().contains("too small"), "{:?}", s.error());
+    assert_eq!(h.state().frame_draw().triangles, 0);
+    h.get_by_label("Step").click();
+    h.run_steps(3);
+    // A good h0 brings it back.
+    h.state_mut().act(Action::Session(Command::SetH0(0.05)));
+    h.run_steps(2);
+    assert!(h.state().session().mesher().is_some());
+    assert!(h.state().session().error().is_none());
+}
+
+#[test]
+fn hover_reports_nodes_and_triangles() {
+    let mut h = harness("disc");
+    h.step();
+    h.get_by_label("Step ×10").click();
+    settle(&mut h, 50);
+    let (p, world_tri) = {
+        let s = h.state().session();
+        let m = s.mesher().unwrap();
+        let t = m.triangles()[0];
+        let c = (m.points()[t[0] as usize] + m.points()[t[1] as usize] + m.points()[t[2] as usize])
+            / 3.0;
+        (m.points()[0], c)
+    };
+    let v = *h.state().view();
+    h.hover_at(v.screen_from_world(p));
+    h.run_steps(2);
+    assert_eq!(
+        h.state().hover(),
+        Some(kmg_app::Hover::Node {
+            index: 0,
+            fixed: true
+        })
+    );
+    h.hover_at(v.screen_from_world(world_tri));
+    h.run_steps(2);
+    match h.state().hover() {
+        Some(kmg_app::Hover::Triangle { q, .. }) => assert!(q > 0.0 && q <= 1.0),
+        Some(kmg_app::Hover::Node { .. }) => {} // a node can be within 6 points of a centroid
+        None => panic!("nothing under the pointer"),
+    }
+}
