@@ -67,6 +67,9 @@ pub struct FrameClock {
     recent: VecDeque<f64>,
     /// Every frame interval recorded since the last [`FrameClock::mark`], in seconds.
     pub recorded: Vec<f64>,
+    work_start: Option<Instant>,
+    /// The app's own time (logic + ui) of every frame since the last mark, in seconds.
+    pub work: Vec<f64>,
 }
 
 impl FrameClock {
@@ -81,6 +84,12 @@ impl FrameClock {
             self.recorded.push(dt);
         }
         self.last = Some(now);
+        self.work_start = Some(now);
+    }
+    fn end_work(&mut self) {
+        if let Some(t) = self.work_start.take() {
+            self.work.push(t.elapsed().as_secs_f64());
+        }
     }
     /// Frames per second over the last 60 frames (0 before two frames).
     pub fn fps(&self) -> f64 {
@@ -91,19 +100,37 @@ impl FrameClock {
             0.0
         }
     }
-    /// Starts a new recording; returns the previous one.
-    pub fn mark(&mut self) -> Vec<f64> {
-        std::mem::take(&mut self.recorded)
+    /// Starts a new recording; returns the previous frame intervals and app times.
+    pub fn mark(&mut self) -> (Vec<f64>, Vec<f64>) {
+        (
+            std::mem::take(&mut self.recorded),
+            std::mem::take(&mut self.work),
+        )
     }
 }
 
-/// Summary of a list of frame intervals: (frames, mean fps, fps of the slowest frame).
-pub fn frame_summary(dts: &[f64]) -> (usize, f64, f64) {
+/// Frame intervals and app times in words: frames, mean fps, the slowest frame, and the app's
+/// own milliseconds per frame (logic + ui, without the rasterizer).
+pub fn frame_summary((dts, work): &(Vec<f64>, Vec<f64>)) -> String {
     let sum: f64 = dts.iter().sum();
     let worst = dts.iter().copied().fold(0.0, f64::max);
-    let mean = if sum > 0.0 { dts.len() as f64 / sum } else { 0.0 };
+    let mean = if sum > 0.0 {
+        dts.len() as f64 / sum
+    } else {
+        0.0
+    };
     let min = if worst > 0.0 { 1.0 / worst } else { 0.0 };
-    (dts.len(), mean, min)
+    let wsum: f64 = work.iter().sum();
+    let wmean = if work.is_empty() {
+        0.0
+    } else {
+        1e3 * wsum / work.len() as f64
+    };
+    let wmax = 1e3 * work.iter().copied().fold(0.0, f64::max);
+    format!(
+        "{} frames, mean {mean:.1} fps, slowest frame {min:.1} fps; app time per frame mean {wmean:.1} ms, max {wmax:.1} ms",
+        dts.len()
+    )
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -178,10 +205,10 @@ impl StudioApp {
         };
         let mut app = Self::headless(config);
         app.has_gpu = has_gpu;
-        if let Some(s) = &app.script {
-            if !has_gpu {
-                s.fail("no wgpu renderer: the window has no GPU adapter".to_owned());
-            }
+        if let Some(s) = &app.script
+            && !has_gpu
+        {
+            s.fail("no wgpu renderer: the window has no GPU adapter".to_owned());
         }
         app
     }
@@ -201,6 +228,9 @@ impl StudioApp {
             });
         if let Some(h0) = config.h0 {
             settings.h0 = h0;
+        }
+        if let Some(seed) = config.seed {
+            settings.seed = seed;
         }
         let session = Session::new(settings);
         let layers = Layers {
@@ -406,7 +436,10 @@ impl StudioApp {
 
     fn script_logic(&mut self, ctx: &egui::Context) {
         let busy = self.busy();
-        let uploads = self.counters.uploads.load(std::sync::atomic::Ordering::Relaxed);
+        let uploads = self
+            .counters
+            .uploads
+            .load(std::sync::atomic::Ordering::Relaxed);
         let nodes = self.session.mesher().map_or(0, |m| m.points().len());
         let Some(run) = &mut self.script else {
             return;
@@ -418,11 +451,9 @@ impl StudioApp {
                     run.fail(format!("the mesher failed: {e}"));
                     run.phase = ScriptPhase::Done;
                 } else if !busy {
-                    let dts = self.clock.mark();
-                    let (frames, mean, min) = frame_summary(&dts);
+                    let summary = frame_summary(&self.clock.mark());
                     run.line(format!(
-                        "smoothing: {} iterations, {nodes} nodes, {frames} frames, mean {mean:.1} \
-                         fps, slowest frame {min:.1} fps, {:.2} ms per step",
+                        "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, {summary}",
                         self.session.iteration(),
                         self.session.step_ms()
                     ));
@@ -452,12 +483,11 @@ impl StudioApp {
                     self.view.pan(egui::vec2(2.0, 1.0));
                     run.phase = ScriptPhase::PanZoom(i + 1);
                 } else {
-                    let dts = self.clock.mark();
-                    let (frames, mean, min) = frame_summary(&dts);
+                    let summary = frame_summary(&self.clock.mark());
                     let tris = self.layer.triangles.len() / 3;
                     run.line(format!(
-                        "pan/zoom: {tris} triangles, {frames} frames, mean {mean:.1} fps, slowest \
-                         frame {min:.1} fps, GPU mesh uploads during pan/zoom: {}",
+                        "pan/zoom: {tris} triangles, {summary}, GPU mesh uploads during pan/zoom: \
+                         {}",
                         uploads - run.uploads_before
                     ));
                     run.phase = ScriptPhase::WaitingForScreenshot;
@@ -486,7 +516,7 @@ impl StudioApp {
                     run.phase = ScriptPhase::Done;
                 }
             }
-            ScriptPhase::Done => {}
+            ScriptPhase::Done => return,
         }
         if run.phase == ScriptPhase::Done {
             if let Ok(mut o) = run.outcome.lock() {
@@ -495,7 +525,9 @@ impl StudioApp {
                     o.lines.push(format!(
                         "gpu: {} mesh uploads, {} frames painted",
                         uploads,
-                        self.counters.frames.load(std::sync::atomic::Ordering::Relaxed)
+                        self.counters
+                            .frames
+                            .load(std::sync::atomic::Ordering::Relaxed)
                     ));
                 }
             }
@@ -592,6 +624,7 @@ impl eframe::App for StudioApp {
         if self.busy() {
             ui.ctx().request_repaint();
         }
+        self.clock.end_work();
     }
 }
 
@@ -602,7 +635,7 @@ impl StudioApp {
             return;
         }
         self.layer = Arc::new(match self.session.mesher() {
-            Some(m) => MeshLayer::build(m, version, ppp),
+            Some(m) => MeshLayer::build(m, self.session.qualities(), version, ppp),
             None => MeshLayer {
                 version,
                 ..MeshLayer::default()
@@ -625,8 +658,13 @@ impl StudioApp {
             self.view.pan(response.drag_delta());
         }
         if response.hovered() {
-            let (scroll, zoom, pointer) =
-                ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta(), i.pointer.hover_pos()));
+            let (scroll, zoom, pointer) = ui.input(|i| {
+                (
+                    i.smooth_scroll_delta.y,
+                    i.zoom_delta(),
+                    i.pointer.hover_pos(),
+                )
+            });
             if let Some(p) = pointer {
                 let factor = f64::from(zoom) * (f64::from(scroll) * 0.002).exp();
                 if factor != 1.0 {
@@ -686,7 +724,8 @@ impl StudioApp {
     }
 
     fn hover_ui(&mut self, ui: &egui::Ui, response: &egui::Response, painter: &egui::Painter) {
-        let pos = if response.dragged() {
+        // No hover in a scripted start: the pointer of a virtual display sits anywhere.
+        let pos = if response.dragged() || self.script.is_some() {
             None
         } else {
             response.hover_pos()
@@ -793,7 +832,12 @@ impl StudioApp {
         );
         if self.frame_draw.medial_axis_points > 0 {
             let c = pos2(bar.left() + 13.0, sw.bottom() + 12.0);
-            painter.circle(c, 3.0, crate::draw::MEDIAL_COLOR, Stroke::new(1.0, Color32::BLACK));
+            painter.circle(
+                c,
+                3.0,
+                crate::draw::MEDIAL_COLOR,
+                Stroke::new(1.0, Color32::BLACK),
+            );
             painter.text(
                 pos2(sw.right() + 6.0, c.y),
                 egui::Align2::LEFT_CENTER,

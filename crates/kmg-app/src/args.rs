@@ -1,5 +1,5 @@
-//! The command line of `kmg-studio`: `[--example NAME] [--h0 X] [--medial-axis]
-//! [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report]`.
+//! The command line of `kmg-studio`: `[--example NAME] [--h0 X] [--seed N] [--medial-axis]
+//! [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]`.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -37,8 +37,12 @@ pub struct AppConfig {
     pub example: String,
     /// An h0 other than the paper's.
     pub h0: Option<f64>,
+    /// A seed other than the paper's 0.
+    pub seed: Option<u64>,
     /// Start with the medial-axis overlay on.
     pub medial_axis: bool,
+    /// Present without waiting for vertical sync (for measuring frame rates).
+    pub no_vsync: bool,
     /// A scripted start: do the steps, take the screenshot and close.
     pub script: Option<Script>,
 }
@@ -48,7 +52,9 @@ impl Default for AppConfig {
         Self {
             example: "hook".to_owned(),
             h0: None,
+            seed: None,
             medial_axis: false,
+            no_vsync: false,
             script: None,
         }
     }
@@ -79,8 +85,8 @@ pub enum ArgsError {
 }
 
 /// The usage text.
-pub const USAGE: &str = "usage: kmg-studio [--example NAME] [--h0 X] [--medial-axis] \
-[--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report]";
+pub const USAGE: &str = "usage: kmg-studio [--example NAME] [--h0 X] [--seed N] [--medial-axis] \
+[--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]";
 
 impl fmt::Display for ArgsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -95,7 +101,11 @@ impl fmt::Display for ArgsError {
             } => write!(f, "{option} {value:?}: expected {expected}"),
             ArgsError::UnknownExample(n) => {
                 let names: Vec<&str> = examples::EXAMPLES.iter().map(|e| e.name).collect();
-                write!(f, "unknown example {n:?}; the examples are: {}", names.join(", "))
+                write!(
+                    f,
+                    "unknown example {n:?}; the examples are: {}",
+                    names.join(", ")
+                )
             }
             ArgsError::StepsAndRun => write!(f, "--steps and --run exclude each other"),
         }
@@ -137,7 +147,19 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
                     }
                 }
             }
+            "--seed" => {
+                let v = value("--seed")?;
+                let Ok(seed) = v.parse::<u64>() else {
+                    return Err(ArgsError::BadValue {
+                        option: "--seed",
+                        value: v,
+                        expected: "a whole number",
+                    });
+                };
+                config.seed = Some(seed);
+            }
             "--medial-axis" => config.medial_axis = true,
+            "--no-vsync" => config.no_vsync = true,
             "--steps" => {
                 let v = value("--steps")?;
                 if steps == ScriptSteps::ToEnd {
@@ -204,7 +226,15 @@ mod tests {
 
     #[test]
     fn scripted_start() {
-        let c = p(&["--example", "lshape", "--steps", "40", "--screenshot", "a.png"]).unwrap();
+        let c = p(&[
+            "--example",
+            "lshape",
+            "--steps",
+            "40",
+            "--screenshot",
+            "a.png",
+        ])
+        .unwrap();
         assert_eq!(c.example, "lshape");
         let s = c.script.unwrap();
         assert_eq!(s.steps, ScriptSteps::Count(40));
@@ -218,12 +248,29 @@ mod tests {
     #[test]
     fn mistakes_are_errors_not_panics() {
         assert_eq!(p(&["--steps"]), Err(ArgsError::MissingValue("--steps")));
-        assert!(matches!(p(&["--steps", "x"]), Err(ArgsError::BadValue { .. })));
-        assert!(matches!(p(&["--h0", "-1"]), Err(ArgsError::BadValue { .. })));
-        assert!(matches!(p(&["--h0", "nan"]), Err(ArgsError::BadValue { .. })));
+        assert!(matches!(
+            p(&["--steps", "x"]),
+            Err(ArgsError::BadValue { .. })
+        ));
+        assert!(matches!(
+            p(&["--h0", "-1"]),
+            Err(ArgsError::BadValue { .. })
+        ));
+        assert!(matches!(
+            p(&["--h0", "nan"]),
+            Err(ArgsError::BadValue { .. })
+        ));
         assert_eq!(p(&["--run", "--steps", "3"]), Err(ArgsError::StepsAndRun));
-        assert!(matches!(p(&["--example", "moon"]), Err(ArgsError::UnknownExample(_))));
+        assert!(matches!(
+            p(&["--example", "moon"]),
+            Err(ArgsError::UnknownExample(_))
+        ));
         assert!(matches!(p(&["--frobnicate"]), Err(ArgsError::Unknown(_))));
-        assert!(p(&["--example", "moon"]).unwrap_err().to_string().contains("hook"));
+        assert!(
+            p(&["--example", "moon"])
+                .unwrap_err()
+                .to_string()
+                .contains("hook")
+        );
     }
 }

@@ -90,8 +90,9 @@ pub struct MeshLayer {
 }
 
 impl MeshLayer {
-    /// Builds the buffers from the mesher's current state; sizes are in physical pixels.
-    pub fn build(mesher: &Mesher, version: u64, pixels_per_point: f32) -> Self {
+    /// Builds the buffers from the mesher's current state and the qualities of its triangles
+    /// (as [`Mesher::qualities`] gives them); sizes are in physical pixels.
+    pub fn build(mesher: &Mesher, q: &[f64], version: u64, pixels_per_point: f32) -> Self {
         let scene = mesher.scene();
         let bb = scene.bbox;
         let origin = DVec2::new(0.5 * (bb.min[0] + bb.max[0]), 0.5 * (bb.min[1] + bb.max[1]));
@@ -101,9 +102,8 @@ impl MeshLayer {
         let n_fixed = mesher.n_fixed().min(p.len());
         let ppp = pixels_per_point.max(0.1);
 
-        let q = mesher.qualities();
         let mut triangles = Vec::with_capacity(3 * t.len());
-        for (tri, &qk) in t.iter().zip(&q) {
+        for (tri, &qk) in t.iter().zip(q) {
             for &v in tri {
                 triangles.push(TriVertex {
                     pos: rel(p[v as usize]),
@@ -252,7 +252,11 @@ impl FrameDraw {
             } else {
                 0
             },
-            boundary_segments: if layers.boundary { layer.boundary.len() } else { 0 },
+            boundary_segments: if layers.boundary {
+                layer.boundary.len()
+            } else {
+                0
+            },
             nodes: if show_nodes { layer.nodes.len() } else { 0 },
             fixed_points: if layers.fixed { layer.fixed.len() } else { 0 },
             medial_axis_points: if layers.medial_axis {
@@ -308,12 +312,7 @@ mod tests {
 
     #[test]
     fn picking() {
-        let p = [
-            DVec2::ZERO,
-            DVec2::X,
-            DVec2::new(1.0, 1.0),
-            DVec2::Y,
-        ];
+        let p = [DVec2::ZERO, DVec2::X, DVec2::new(1.0, 1.0), DVec2::Y];
         let t = [[0, 1, 2], [0, 2, 3]];
         assert_eq!(pick_triangle(&p, &t, DVec2::new(0.7, 0.2)), Some(0));
         assert_eq!(pick_triangle(&p, &t, DVec2::new(0.2, 0.7)), Some(1));

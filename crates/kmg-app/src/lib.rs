@@ -26,4 +26,4 @@ pub mod view;
 
 pub use app::{Action, Hover, RunMode, StudioApp};
 pub use args::AppConfig;
-pub use panels::HISTOGRAM_BINS;
+pub use session::HISTOGRAM_BINS;

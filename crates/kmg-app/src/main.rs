@@ -22,6 +22,10 @@ fn main() -> ExitCode {
             .with_inner_size([1400.0, 900.0]),
         ..Default::default()
     };
+    let mut options = options;
+    if config.no_vsync {
+        options.wgpu_options.surface.present_mode = egui_wgpu::wgpu::PresentMode::AutoNoVsync;
+    }
     let outcome = std::sync::Arc::new(std::sync::Mutex::new(None));
     let slot = outcome.clone();
     let result = eframe::run_native(

@@ -3,14 +3,11 @@
 
 use egui::{Color32, RichText};
 use egui_plot::{Bar, BarChart, HLine, Line, Plot, PlotPoints, Points, VLine};
-use kmg_core::{ForceLaw, Histogram, QualityStats, examples};
+use kmg_core::{ForceLaw, examples};
 
 use crate::app::{Action, RunMode, StudioApp};
 use crate::colormap::{BAD_RED, viridis_color};
 use crate::session::{Command, SizeChoice};
-
-/// Bins of the quality histogram.
-pub const HISTOGRAM_BINS: usize = 20;
 
 impl StudioApp {
     pub(crate) fn controls_ui(&mut self, ui: &mut egui::Ui) {
@@ -121,10 +118,12 @@ impl StudioApp {
             self.push(Action::Session(Command::SetQMin(q)));
         }
         ui.label("Size function");
-        for choice in [SizeChoice::Example, SizeChoice::Uniform, SizeChoice::Geometric] {
-            if ui
-                .radio(settings.size == choice, choice.label())
-                .clicked()
+        for choice in [
+            SizeChoice::Example,
+            SizeChoice::Uniform,
+            SizeChoice::Geometric,
+        ] {
+            if ui.radio(settings.size == choice, choice.label()).clicked()
                 && settings.size != choice
             {
                 self.push(Action::Session(Command::SetSize(choice)));
@@ -179,17 +178,17 @@ impl StudioApp {
     }
 
     fn histogram_ui(&mut self, ui: &mut egui::Ui) {
-        let q = self.session().qualities();
+        let n = self.session().qualities().len();
         let q_min = self.session().settings().q_min;
-        let below = QualityStats::count_below(q, q_min);
+        let below = self.session().count_below_q_min();
         ui.heading("Quality histogram");
-        let text = format!("{below} of {} triangles below q_min = {q_min:.2}", q.len());
+        let text = format!("{below} of {n} triangles below q_min = {q_min:.2}");
         ui.label(if below > 0 {
             RichText::new(text).color(BAD_RED)
         } else {
             RichText::new(text)
         });
-        let hist = Histogram::new(q, HISTOGRAM_BINS);
+        let hist = self.session().histogram();
         let w = hist.bin_width();
         let bars: Vec<Bar> = hist
             .counts
@@ -197,11 +196,7 @@ impl StudioApp {
             .enumerate()
             .map(|(i, &c)| {
                 let x = hist.bin_start(i) + 0.5 * w;
-                let fill = if x < q_min {
-                    BAD_RED
-                } else {
-                    viridis_color(x)
-                };
+                let fill = if x < q_min { BAD_RED } else { viridis_color(x) };
                 Bar::new(x, c as f64).width(w * 0.95).fill(fill)
             })
             .collect();
@@ -252,7 +247,10 @@ impl StudioApp {
             .x_axis_label("iteration")
             .y_axis_formatter(|mark, _range| format!("1e{:.0}", mark.value))
             .show(ui, |p| {
-                p.line(Line::new("tolp", PlotPoints::from(moved)).color(Color32::from_rgb(40, 90, 200)));
+                p.line(
+                    Line::new("tolp", PlotPoints::from(moved))
+                        .color(Color32::from_rgb(40, 90, 200)),
+                );
                 p.points(
                     Points::new("retriangulation", PlotPoints::from(retri))
                         .radius(2.5)
@@ -260,7 +258,9 @@ impl StudioApp {
                 );
                 p.hline(HLine::new("epsp", epsp.log10()).color(BAD_RED).width(1.5));
             });
-        ui.label(format!("{n_retri} retriangulations shown; red line: epsp = {epsp}"));
+        ui.label(format!(
+            "{n_retri} retriangulations shown; red line: epsp = {epsp}"
+        ));
     }
 
     fn stats_ui(&mut self, ui: &mut egui::Ui) {
@@ -291,16 +291,22 @@ impl StudioApp {
                     "–".to_owned()
                 },
             ),
-            ("converged", if s.converged() { "yes" } else { "no" }.to_owned()),
+            (
+                "converged",
+                if s.converged() { "yes" } else { "no" }.to_owned(),
+            ),
             ("ms per step", format!("{:.2}", s.step_ms())),
             ("frames per second", format!("{:.0}", self.fps())),
         ];
-        egui::Grid::new("stats").num_columns(2).striped(true).show(ui, |ui| {
-            for (k, v) in rows {
-                ui.label(k);
-                ui.label(v);
-                ui.end_row();
-            }
-        });
+        egui::Grid::new("stats")
+            .num_columns(2)
+            .striped(true)
+            .show(ui, |ui| {
+                for (k, v) in rows {
+                    ui.label(k);
+                    ui.label(v);
+                    ui.end_row();
+                }
+            });
     }
 }

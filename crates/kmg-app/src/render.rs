@@ -78,11 +78,7 @@ impl GpuResources {
     /// Creates the pipelines for `target_format` and stores them in the renderer.
     pub fn install(render_state: &egui_wgpu::RenderState) {
         let res = Self::new(&render_state.device, render_state.target_format);
-        render_state
-            .renderer
-            .write()
-            .callback_resources
-            .insert(res);
+        render_state.renderer.write().callback_resources.insert(res);
     }
 
     fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
@@ -299,7 +295,10 @@ impl egui_wgpu::CallbackTrait for ViewportCallback {
             // Draw order: medial axis, nodes, then the handles on top.
             let medial_start = b.n_nodes + b.n_fixed;
             if d.medial_axis_points > 0 {
-                pass.draw(0..6, medial_start..medial_start + d.medial_axis_points as u32);
+                pass.draw(
+                    0..6,
+                    medial_start..medial_start + d.medial_axis_points as u32,
+                );
             }
             if d.nodes > 0 {
                 pass.draw(0..6, 0..d.nodes as u32);

@@ -6,7 +6,12 @@
 
 use std::time::{Duration, Instant};
 
-use kmg_core::{ForceLaw, Mesher, QualityStats, Scene, SizeFunction, StepEvent, examples};
+use kmg_core::{
+    ForceLaw, Histogram, Mesher, QualityStats, Scene, SizeFunction, StepEvent, examples,
+};
+
+/// Bins of the quality histogram.
+pub const HISTOGRAM_BINS: usize = 20;
 
 /// Which size function the mesher uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -159,6 +164,7 @@ pub struct Session {
     history: Vec<HistoryPoint>,
     qualities: Vec<f64>,
     stats: QualityStats,
+    histogram: Histogram,
     version: u64,
     step_ms: f64,
     restarts: u64,
@@ -174,6 +180,7 @@ impl Session {
             history: Vec::new(),
             qualities: Vec::new(),
             stats: QualityStats::of(&[]),
+            histogram: Histogram::new(&[], HISTOGRAM_BINS),
             version: 0,
             step_ms: 0.0,
             restarts: 0,
@@ -192,7 +199,11 @@ impl Session {
         self.step_ms = 0.0;
         self.restarts += 1;
         self.version += 1;
-        match self.settings.scene().and_then(|s| Mesher::new(s).map_err(|e| e.to_string())) {
+        match self
+            .settings
+            .scene()
+            .and_then(|s| Mesher::new(s).map_err(|e| e.to_string()))
+        {
             Ok(m) => {
                 self.mesher = Some(m);
                 self.error = None;
@@ -206,8 +217,13 @@ impl Session {
     }
 
     fn refresh(&mut self) {
-        self.qualities = self.mesher.as_ref().map(Mesher::qualities).unwrap_or_default();
+        self.qualities = self
+            .mesher
+            .as_ref()
+            .map(Mesher::qualities)
+            .unwrap_or_default();
         self.stats = QualityStats::of(&self.qualities);
+        self.histogram = Histogram::new(&self.qualities, HISTOGRAM_BINS);
     }
 
     /// Applies an edit; errors are kept in [`Session::error`] and also returned.
@@ -345,6 +361,14 @@ impl Session {
     /// The quality of every current triangle: the data of the histogram.
     pub fn qualities(&self) -> &[f64] {
         &self.qualities
+    }
+    /// The histogram of [`Session::qualities`] ([`HISTOGRAM_BINS`] bins over `[0, 1]`).
+    pub fn histogram(&self) -> &Histogram {
+        &self.histogram
+    }
+    /// How many triangles are below q_min now.
+    pub fn count_below_q_min(&self) -> usize {
+        QualityStats::count_below(&self.qualities, self.settings.q_min)
     }
     /// Statistics of [`Session::qualities`].
     pub fn quality_stats(&self) -> &QualityStats {

@@ -46,7 +46,11 @@ fn step_advances_the_iteration_and_moves_nodes() {
     assert_eq!(before.len(), after.len());
     let n_fixed = h.state().session().mesher().unwrap().n_fixed();
     let moved = before.iter().zip(after).filter(|(a, b)| a != b).count();
-    assert!(moved > before.len() / 2, "only {moved} of {} nodes moved", before.len());
+    assert!(
+        moved > before.len() / 2,
+        "only {moved} of {} nodes moved",
+        before.len()
+    );
     // Fixed points never move.
     assert_eq!(&before[..n_fixed], &after[..n_fixed]);
     // Step ×10 and the keyboard (S and the right arrow) step too.
@@ -75,10 +79,18 @@ fn run_to_convergence_ends_converged_above_q_min() {
     let q_min = s.settings().q_min;
     let q = s.qualities();
     assert!(!q.is_empty());
-    assert!(q.iter().all(|&x| x >= q_min), "min q {}", s.quality_stats().q_min);
+    assert!(
+        q.iter().all(|&x| x >= q_min),
+        "min q {}",
+        s.quality_stats().q_min
+    );
     // The histogram's bars below q_min are empty; its counts add up to the triangles.
-    let hist = Histogram::new(q, HISTOGRAM_BINS);
+    let hist = s.histogram();
+    assert_eq!(hist.counts.len(), HISTOGRAM_BINS);
     assert_eq!(hist.counts.iter().sum::<usize>(), q.len());
+    assert_eq!(s.count_below_q_min(), 0);
+    // The histogram counts exactly the session's qualities.
+    assert_eq!(hist, &Histogram::new(q, HISTOGRAM_BINS));
     for (i, &c) in hist.counts.iter().enumerate() {
         if hist.bin_start(i) + hist.bin_width() <= q_min {
             assert_eq!(c, 0, "bin {i}");
@@ -142,7 +154,10 @@ fn changing_the_domain_restarts() {
     // The view was fitted to the new domain: its corners are on screen.
     let v = *h.state().view();
     for p in [[-1.0, -2.0], [2.0, 2.0]] {
-        assert!(v.rect.contains(v.screen_from_world(kmg_core::DVec2::new(p[0], p[1]))));
+        assert!(
+            v.rect
+                .contains(v.screen_from_world(kmg_core::DVec2::new(p[0], p[1])))
+        );
     }
 }
 
