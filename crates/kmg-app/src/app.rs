@@ -249,7 +249,7 @@ impl StudioApp {
             max_speed: false,
             step_credit: 0.0,
             pending_steps: 0,
-            budget: Duration::from_millis(12),
+            budget: Duration::from_millis(8),
             layer: Arc::new(MeshLayer::default()),
             layer_ppp: 0.0,
             frame_draw: FrameDraw::default(),
