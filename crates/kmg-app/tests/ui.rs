@@ -293,3 +293,49 @@ fn hover_reports_nodes_and_triangles() {
         None => panic!("nothing under the pointer"),
     }
 }
+
+#[test]
+fn drag_pans_wheel_zooms_about_the_cursor_and_f_fits() {
+    let mut h = harness("disc");
+    h.run_steps(2);
+    let v0 = *h.state().view();
+    let anchor = v0.rect.center() + egui::vec2(60.0, -40.0);
+    let world = v0.world_from_screen(anchor);
+    h.hover_at(anchor);
+    h.step();
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 120.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Wheel,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run_steps(20);
+    let v1 = *h.state().view();
+    assert!(v1.scale > v0.scale * 1.05, "{} -> {}", v0.scale, v1.scale);
+    // The world point under the cursor stayed there.
+    let s = v1.screen_from_world(world);
+    assert!((s - anchor).length() < 1.0, "{s:?} vs {anchor:?}");
+    // A drag moves the picture with the pointer.
+    let start = v1.rect.center();
+    let end = start + egui::vec2(80.0, 30.0);
+    let p = kmg_core::DVec2::new(0.2, 0.1);
+    let before = v1.screen_from_world(p);
+    h.drag_at(start);
+    h.step();
+    h.hover_at(start + egui::vec2(40.0, 15.0));
+    h.step();
+    h.hover_at(end);
+    h.step();
+    h.drop_at(end);
+    h.run_steps(3);
+    let v2 = *h.state().view();
+    let moved = v2.screen_from_world(p) - before;
+    assert!((moved - egui::vec2(80.0, 30.0)).length() < 2.0, "{moved:?}");
+    // F fits the domain again.
+    h.key_press(egui::Key::F);
+    h.run_steps(2);
+    let v3 = *h.state().view();
+    assert!((v3.scale - v0.scale).abs() < 1e-9 * v0.scale);
+    assert!((v3.center - v0.center).length() < 1e-12);
+}
