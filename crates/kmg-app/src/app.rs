@@ -15,6 +15,9 @@ use crate::render::{GpuCounters, GpuResources, ViewUniform, ViewportCallback};
 use crate::session::{Command, Session, Settings};
 use crate::view::View;
 
+/// Height of the legend box, in points.
+const LEGEND_HEIGHT: f32 = 104.0;
+
 /// How the mesher advances between frames.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RunMode {
@@ -650,7 +653,13 @@ impl StudioApp {
         self.view.rect = rect;
         if self.needs_fit {
             if let Some(m) = self.session.mesher() {
-                self.view.fit(m.scene().bbox);
+                // Keep the legend's strip free when there is room.
+                let top = if rect.height() > 500.0 {
+                    LEGEND_HEIGHT + 16.0
+                } else {
+                    0.0
+                };
+                self.view.fit_below(m.scene().bbox, top);
             }
             self.needs_fit = false;
         }
@@ -772,7 +781,7 @@ impl StudioApp {
         use egui::{Color32, FontId, Rect, Stroke, pos2, vec2};
         let origin = rect.min + vec2(12.0, 12.0);
         let bar = Rect::from_min_size(origin + vec2(8.0, 22.0), vec2(170.0, 14.0));
-        let bg = Rect::from_min_size(origin, vec2(186.0, 104.0));
+        let bg = Rect::from_min_size(origin, vec2(186.0, LEGEND_HEIGHT));
         painter.rect_filled(bg, 4.0, Color32::from_white_alpha(225));
         painter.text(
             origin + vec2(8.0, 4.0),

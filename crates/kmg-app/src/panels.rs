@@ -245,7 +245,14 @@ impl StudioApp {
             .include_y(epsp.log10() - 0.5)
             .include_x(0.0)
             .x_axis_label("iteration")
-            .y_axis_formatter(|mark, _range| format!("1e{:.0}", mark.value))
+            .y_axis_formatter(|mark, _range| {
+                // Only whole powers of ten get a label.
+                if (mark.value - mark.value.round()).abs() < 1e-9 {
+                    format!("1e{:.0}", mark.value)
+                } else {
+                    String::new()
+                }
+            })
             .show(ui, |p| {
                 p.line(
                     Line::new("tolp", PlotPoints::from(moved))

@@ -68,19 +68,30 @@ impl View {
 
     /// Shows all of `bbox` with a small margin.
     pub fn fit(&mut self, bbox: BBox) {
+        self.fit_below(bbox, 0.0);
+    }
+
+    /// Shows all of `bbox` in the part of the viewport below its top `top` points (where an
+    /// overlay such as the legend sits).
+    pub fn fit_below(&mut self, bbox: BBox, top: f32) {
+        let top = top.clamp(0.0, 0.5 * self.rect.height());
+        let inner = Rect::from_min_max(self.rect.min + Vec2::new(0.0, top), self.rect.max);
         let size = bbox.size();
-        let w = f64::from(self.rect.width().max(1.0));
-        let h = f64::from(self.rect.height().max(1.0));
+        let w = f64::from(inner.width().max(1.0));
+        let h = f64::from(inner.height().max(1.0));
         let sx = if size.x > 0.0 { w / size.x } else { 1.0 };
         let sy = if size.y > 0.0 { h / size.y } else { 1.0 };
         let scale = 0.92 * sx.min(sy);
         if scale.is_finite() && scale > 0.0 {
             self.scale = scale.clamp(MIN_SCALE, MAX_SCALE);
         }
-        self.center = DVec2::new(
+        let mid = DVec2::new(
             0.5 * (bbox.min[0] + bbox.max[0]),
             0.5 * (bbox.min[1] + bbox.max[1]),
         );
+        // Put the box's middle at the middle of `inner`.
+        let shift = inner.center() - self.rect.center();
+        self.center = mid - DVec2::new(f64::from(shift.x), -f64::from(shift.y)) / self.scale;
     }
 }
 
@@ -123,6 +134,18 @@ mod tests {
         v.pan(Vec2::new(12.0, -7.0));
         let after = v.screen_from_world(p);
         assert!((after - before - Vec2::new(12.0, -7.0)).length() < 1e-3);
+    }
+
+    #[test]
+    fn fit_below_keeps_the_top_free() {
+        let mut v = view();
+        let bb = BBox::new([-1.0, -1.0], [1.0, 1.0]);
+        v.fit_below(bb, 100.0);
+        let top = v.rect.top() + 100.0;
+        for p in [[-1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [1.0, -1.0]] {
+            let s = v.screen_from_world(DVec2::new(p[0], p[1]));
+            assert!(v.rect.contains(s) && s.y >= top, "{p:?} -> {s:?}");
+        }
     }
 
     #[test]
