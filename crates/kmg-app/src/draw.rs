@@ -4,7 +4,9 @@
 
 use bytemuck::{Pod, Zeroable};
 use egui::Color32;
-use kmg_core::{DVec2, Mesher};
+use kmg_core::DVec2;
+
+use crate::session::Shown;
 
 /// One corner of a filled triangle (`shaders/triangles.wgsl`).
 #[repr(C)]
@@ -90,16 +92,16 @@ pub struct MeshLayer {
 }
 
 impl MeshLayer {
-    /// Builds the buffers from the mesher's current state and the qualities of its triangles
-    /// (as [`Mesher::qualities`] gives them); sizes are in physical pixels.
-    pub fn build(mesher: &Mesher, q: &[f64], version: u64, pixels_per_point: f32) -> Self {
-        let scene = mesher.scene();
-        let bb = scene.bbox;
+    /// Builds the buffers from what the session shows (the mesher's current state or a
+    /// refined mesh); sizes are in physical pixels.
+    pub fn build(shown: Shown<'_>, version: u64, pixels_per_point: f32) -> Self {
+        let bb = shown.bbox;
         let origin = DVec2::new(0.5 * (bb.min[0] + bb.max[0]), 0.5 * (bb.min[1] + bb.max[1]));
         let rel = |p: DVec2| [(p.x - origin.x) as f32, (p.y - origin.y) as f32];
-        let p = mesher.points();
-        let t = mesher.triangles();
-        let n_fixed = mesher.n_fixed().min(p.len());
+        let p = shown.points;
+        let t = shown.triangles;
+        let q = shown.qualities;
+        let n_fixed = shown.n_fixed.min(p.len());
         let ppp = pixels_per_point.max(0.1);
 
         let mut triangles = Vec::with_capacity(3 * t.len());
@@ -111,18 +113,18 @@ impl MeshLayer {
                 });
             }
         }
-        let mut edges = Vec::with_capacity(2 * mesher.edges().len());
+        let mut edges = Vec::with_capacity(2 * shown.edges.len());
         let mut sum = 0.0;
-        for e in mesher.edges() {
+        for e in shown.edges {
             let (a, b) = (p[e[0] as usize], p[e[1] as usize]);
             sum += (a - b).length();
             edges.push(rel(a));
             edges.push(rel(b));
         }
-        let mean_edge = if mesher.edges().is_empty() {
-            scene.h0
+        let mean_edge = if shown.edges.is_empty() {
+            shown.h0
         } else {
-            sum / mesher.edges().len() as f64
+            sum / shown.edges.len() as f64
         };
         let boundary = boundary_edges(t)
             .into_iter()
@@ -146,8 +148,8 @@ impl MeshLayer {
             .iter()
             .map(|&q| marker(q, FIXED_RADIUS, FIXED_COLOR))
             .collect();
-        let medial_axis = mesher
-            .medial_axis()
+        let medial_axis = shown
+            .medial_axis
             .iter()
             .map(|&q| marker(q, MEDIAL_RADIUS, MEDIAL_COLOR))
             .collect();

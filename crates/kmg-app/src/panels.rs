@@ -148,6 +148,25 @@ impl StudioApp {
             }
         }
         ui.separator();
+        ui.heading("Refinement");
+        ui.add(egui::Slider::new(&mut self.refine_levels, 1..=6).text("levels"));
+        let refined = self.session().refined().map(|r| r.levels);
+        ui.horizontal(|ui| {
+            if ui
+                .button("Refine")
+                .on_hover_text("split every triangle into four, this many times")
+                .clicked()
+            {
+                self.push(Action::Session(Command::Refine(self.refine_levels)));
+            }
+            if refined.is_some() && ui.button("Unrefine").clicked() {
+                self.push(Action::Session(Command::Refine(0)));
+            }
+        });
+        if let Some(levels) = refined {
+            ui.label(format!("showing the mesh refined {levels}×"));
+        }
+        ui.separator();
         ui.heading("Show");
         ui.checkbox(&mut self.layers.edges, "Edges");
         ui.checkbox(&mut self.layers.nodes, "Nodes");
@@ -272,7 +291,7 @@ impl StudioApp {
 
     fn stats_ui(&mut self, ui: &mut egui::Ui) {
         let s = self.session();
-        let nodes = s.mesher().map_or(0, |m| m.points().len());
+        let nodes = s.shown().map_or(0, |m| m.points.len());
         let triangles = s.qualities().len();
         let stats = s.quality_stats();
         let retri = s.mesher().map_or(0, |m| m.stats().retriangulations);
@@ -301,6 +320,11 @@ impl StudioApp {
             (
                 "converged",
                 if s.converged() { "yes" } else { "no" }.to_owned(),
+            ),
+            (
+                "refined",
+                s.refined()
+                    .map_or("no".to_owned(), |r| format!("{} levels", r.levels)),
             ),
             ("ms per step", format!("{:.2}", s.step_ms())),
             ("frames per second", format!("{:.0}", self.fps())),

@@ -7,7 +7,8 @@
 use std::time::{Duration, Instant};
 
 use kmg_core::{
-    ForceLaw, Histogram, Mesher, QualityStats, Scene, SizeFunction, StepEvent, examples,
+    BBox, DVec2, ForceLaw, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene, SizeFunction,
+    StepEvent, examples, refine,
 };
 
 /// Bins of the quality histogram.
@@ -140,6 +141,43 @@ pub enum Command {
     SetForce(ForceLaw),
     /// Change the seed and restart.
     SetSeed(u64),
+    /// Show the current mesh refined this many times (Section 6: each triangle split into
+    /// four, boundary midpoints projected); 0 shows the mesher's mesh again. Any step or other
+    /// edit also goes back to the mesher's mesh.
+    Refine(usize),
+}
+
+/// The most triangles a refinement may make in the studio.
+pub const MAX_REFINED_TRIANGLES: usize = 8_000_000;
+
+/// A refined copy of the mesher's mesh, shown instead of it.
+pub struct Refined {
+    /// How many refinement levels.
+    pub levels: usize,
+    /// The refined mesh (validated).
+    pub mesh: Mesh,
+    qualities: Vec<f64>,
+}
+
+/// What the viewport shows: the mesher's live state or a refined mesh.
+#[derive(Clone, Copy)]
+pub struct Shown<'a> {
+    /// Node positions; the first `n_fixed` are the fixed points.
+    pub points: &'a [DVec2],
+    /// Triangles (counter-clockwise).
+    pub triangles: &'a [[u32; 3]],
+    /// Unique edges.
+    pub edges: &'a [[u32; 2]],
+    /// Number of fixed points.
+    pub n_fixed: usize,
+    /// The medial-axis points of the size function.
+    pub medial_axis: &'a [DVec2],
+    /// The scene's bounding box.
+    pub bbox: BBox,
+    /// A typical edge length when there are no edges yet (h0).
+    pub h0: f64,
+    /// The quality of each triangle.
+    pub qualities: &'a [f64],
 }
 
 /// One iteration as the convergence plot sees it.
@@ -162,6 +200,7 @@ pub struct Session {
     mesher: Option<Mesher>,
     error: Option<String>,
     history: Vec<HistoryPoint>,
+    refined: Option<Refined>,
     qualities: Vec<f64>,
     stats: QualityStats,
     histogram: Histogram,
@@ -178,6 +217,7 @@ impl Session {
             mesher: None,
             error: None,
             history: Vec::new(),
+            refined: None,
             qualities: Vec::new(),
             stats: QualityStats::of(&[]),
             histogram: Histogram::new(&[], HISTOGRAM_BINS),
@@ -222,8 +262,41 @@ impl Session {
             .as_ref()
             .map(Mesher::qualities)
             .unwrap_or_default();
-        self.stats = QualityStats::of(&self.qualities);
-        self.histogram = Histogram::new(&self.qualities, HISTOGRAM_BINS);
+        let q = self
+            .refined
+            .as_ref()
+            .map_or(&self.qualities, |r| &r.qualities);
+        self.stats = QualityStats::of(q);
+        self.histogram = Histogram::new(q, HISTOGRAM_BINS);
+    }
+
+    fn refine(&mut self, levels: usize) -> Result<(), String> {
+        self.refined = None;
+        if levels == 0 {
+            return Ok(());
+        }
+        let Some(m) = &self.mesher else {
+            return Err("nothing to refine: there is no mesh".to_owned());
+        };
+        let base = m.mesh().map_err(|e| e.to_string())?;
+        let estimate = base
+            .triangles
+            .len()
+            .saturating_mul(4usize.saturating_pow(levels.min(30) as u32));
+        if estimate > MAX_REFINED_TRIANGLES {
+            return Err(format!(
+                "{levels} refinements would make {estimate} triangles; the studio's limit is {MAX_REFINED_TRIANGLES}"
+            ));
+        }
+        let mesh = refine(&base, &*m.scene().geometry, levels, Parallelism::Rayon);
+        mesh.validate().map_err(|e| e.to_string())?;
+        let qualities = mesh.qualities();
+        self.refined = Some(Refined {
+            levels,
+            mesh,
+            qualities,
+        });
+        Ok(())
     }
 
     /// Applies an edit; errors are kept in [`Session::error`] and also returned.
@@ -236,6 +309,15 @@ impl Session {
     }
 
     fn apply_inner(&mut self, command: Command) -> Result<(), String> {
+        if let Command::Refine(levels) = command {
+            let r = self.refine(levels);
+            self.version += 1;
+            self.refresh();
+            return r;
+        }
+        if self.refined.take().is_some() {
+            self.refresh();
+        }
         match command {
             Command::Reset => self.restart(),
             Command::SetExample(name) => {
@@ -283,6 +365,7 @@ impl Session {
                     None => self.restart(),
                 }
             }
+            Command::Refine(_) => {}
             Command::SetForce(force) => {
                 self.settings.force = force;
                 match &mut self.mesher {
@@ -303,6 +386,9 @@ impl Session {
         };
         let start = Instant::now();
         let mut done = 0;
+        if max > 0 && !m.finished() {
+            self.refined = None;
+        }
         while done < max && !m.finished() {
             let t = Instant::now();
             let retri_before = m.stats().retriangulations;
@@ -358,9 +444,43 @@ impl Session {
     pub fn history(&self) -> &[HistoryPoint] {
         &self.history
     }
-    /// The quality of every current triangle: the data of the histogram.
+    /// The quality of every triangle shown (the refined mesh's when there is one): the data
+    /// of the histogram.
     pub fn qualities(&self) -> &[f64] {
-        &self.qualities
+        self.refined
+            .as_ref()
+            .map_or(&self.qualities, |r| &r.qualities)
+    }
+    /// The refined mesh shown instead of the mesher's, if any.
+    pub fn refined(&self) -> Option<&Refined> {
+        self.refined.as_ref()
+    }
+    /// What the viewport shows (`None` without a mesher).
+    pub fn shown(&self) -> Option<Shown<'_>> {
+        let m = self.mesher.as_ref()?;
+        let scene = m.scene();
+        Some(match &self.refined {
+            Some(r) => Shown {
+                points: &r.mesh.points,
+                triangles: &r.mesh.triangles,
+                edges: &r.mesh.edges,
+                n_fixed: r.mesh.n_fixed,
+                medial_axis: m.medial_axis(),
+                bbox: scene.bbox,
+                h0: scene.h0,
+                qualities: &r.qualities,
+            },
+            None => Shown {
+                points: m.points(),
+                triangles: m.triangles(),
+                edges: m.edges(),
+                n_fixed: m.n_fixed(),
+                medial_axis: m.medial_axis(),
+                bbox: scene.bbox,
+                h0: scene.h0,
+                qualities: &self.qualities,
+            },
+        })
     }
     /// The histogram of [`Session::qualities`] ([`HISTOGRAM_BINS`] bins over `[0, 1]`).
     pub fn histogram(&self) -> &Histogram {
@@ -368,7 +488,7 @@ impl Session {
     }
     /// How many triangles are below q_min now.
     pub fn count_below_q_min(&self) -> usize {
-        QualityStats::count_below(&self.qualities, self.settings.q_min)
+        QualityStats::count_below(self.qualities(), self.settings.q_min)
     }
     /// Statistics of [`Session::qualities`].
     pub fn quality_stats(&self) -> &QualityStats {
@@ -417,6 +537,9 @@ pub fn describe(event: StepEvent) -> String {
         StepEvent::Moved { tolp, .. } => format!("moved the nodes: tolp = {tolp:.2e}"),
         StepEvent::EdgesSplit { count } => {
             format!("split {count} long edges at their midpoints; retriangulating next")
+        }
+        StepEvent::NodesOutside { count } => {
+            format!("converged, but {count} nodes were outside the domain: brought back")
         }
         StepEvent::NegativeArea { count } => {
             format!("converged, but {count} triangles were inverted: retriangulating")

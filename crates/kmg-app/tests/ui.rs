@@ -339,3 +339,45 @@ fn drag_pans_wheel_zooms_about_the_cursor_and_f_fits() {
     assert!((v3.scale - v0.scale).abs() < 1e-9 * v0.scale);
     assert!((v3.center - v0.center).length() < 1e-12);
 }
+
+#[test]
+fn refine_shows_four_times_the_triangles_until_an_edit() {
+    let mut h = harness("disc");
+    h.step();
+    h.get_by_label("Run to convergence").click();
+    settle(&mut h, 20_000);
+    assert!(h.state().session().converged());
+    let base = h.state().session().mesher().unwrap().mesh().unwrap();
+    base.validate().unwrap();
+    h.get_by_label("Refine").click();
+    h.run_steps(3);
+    let s = h.state().session();
+    let r = s.refined().expect("a refined mesh");
+    assert_eq!(r.levels, 1);
+    r.mesh.validate().unwrap();
+    assert_eq!(r.mesh.triangles.len(), 4 * base.triangles.len());
+    // Each level adds one node per edge.
+    assert_eq!(r.mesh.points.len(), base.points.len() + base.edges.len());
+    assert_eq!(s.qualities().len(), r.mesh.triangles.len());
+    assert_eq!(
+        s.histogram().counts.iter().sum::<usize>(),
+        r.mesh.triangles.len()
+    );
+    assert_eq!(h.state().frame_draw().triangles, r.mesh.triangles.len());
+    h.get_by_label("Unrefine").click();
+    h.run_steps(3);
+    assert!(h.state().session().refined().is_none());
+    assert_eq!(h.state().frame_draw().triangles, base.triangles.len());
+    // Refine again, then a live edit (q_min) goes back to the mesher's mesh.
+    h.get_by_label("Refine").click();
+    h.run_steps(3);
+    assert!(h.state().session().refined().is_some());
+    h.state_mut().act(Action::Session(Command::SetQMin(0.55)));
+    h.run_steps(2);
+    assert!(h.state().session().refined().is_none());
+    // Too many levels: refused with a message, no panic.
+    h.state_mut().act(Action::Session(Command::Refine(9)));
+    h.run_steps(2);
+    assert!(h.state().session().error().unwrap().contains("limit"));
+    assert!(h.state().session().refined().is_none());
+}
