@@ -497,3 +497,27 @@ fn multilevel_start_gives_a_valid_mesh_of_the_same_size() {
     assert!((0.85..1.15).contains(&ratio), "{ratio}");
     assert!(r.mesh.quality_stats().q_min >= 0.5);
 }
+
+#[test]
+fn the_papers_stopping_rule_is_kept_as_an_option() {
+    // relative_stop (the default) measures each node's move against its own size; the
+    // paper's rule against h0 everywhere. Same domain, same start: both converge with the
+    // guaranteed quality and the same node count; the paper's rule needs more iterations on
+    // a graded mesh.
+    let relative = examples::scene("lshape").unwrap().with_h0(0.025);
+    let mut paper = relative.clone();
+    paper.params.relative_stop = false;
+    let a = generate(relative.clone()).unwrap();
+    let b = generate(paper.clone()).unwrap();
+    for (r, s) in [(&a, &relative), (&b, &paper)] {
+        r.mesh.validate_on(&*s.geometry, &s.fixed, false).unwrap();
+        assert!(r.converged && r.mesh.quality_stats().q_min >= 0.5);
+    }
+    assert_eq!(a.mesh.points.len(), b.mesh.points.len());
+    assert!(
+        a.stats.iterations < b.stats.iterations,
+        "{} vs {}",
+        a.stats.iterations,
+        b.stats.iterations
+    );
+}
