@@ -16,20 +16,32 @@
 pub mod delaunay;
 pub mod error;
 pub mod examples;
+pub mod expr;
 pub mod geometry;
+pub mod io;
 pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
+pub mod par;
+pub mod projection;
 pub mod quality;
+pub mod refine;
+pub mod scene_file;
+pub mod shape_gradient;
 pub mod size;
 
 pub use error::{GeometryError, InvalidMesh, MeshError};
+pub use expr::{ExprError, ExprKind, Expression};
 pub use geometry::{BBox, Distance, Shape};
+pub use io::{Format, IoError, read_mesh, write_mesh};
 pub use mesh::{Mesh, NO_NEIGHBOUR};
 pub use mesher::{
     ForceLaw, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, StepEvent, generate,
 };
+pub use par::Parallelism;
 pub use quality::{Histogram, QualityStats};
+pub use refine::{refine, to_quadratic};
+pub use scene_file::{SceneError, SceneFile, SizeSpec};
 pub use size::{SizeEval, SizeField, SizeFunction};
 
 /// Re-exported vector type used throughout the API.
