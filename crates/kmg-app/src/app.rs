@@ -3,17 +3,56 @@
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
-use egui::{Key, Pos2, Sense};
-use kmg_core::DVec2;
+use egui::{Key, KeyboardShortcut, Modifiers, Pos2, Sense};
+use kmg_core::{DVec2, Format, scene_file, write_mesh};
 
 use crate::args::{AppConfig, Script, ScriptSteps};
-use crate::draw::{FrameDraw, Layers, MeshLayer, pick_node, pick_triangle};
+use crate::draw::{FrameDraw, Layers, MeshLayer, pick_node, pick_triangle, zero_contour};
+use crate::files::{
+    self, ExportOptions, FileDialogs, NativeDialogs, export_mesh, format_filter, scene_filter,
+};
 use crate::render::{GpuCounters, GpuResources, ViewUniform, ViewportCallback};
-use crate::session::{Command, Session, Settings};
+use crate::session::{Command, Edit, Session, Settings};
 use crate::view::View;
+
+/// Every keyboard shortcut and mouse gesture, as Help ▸ Keyboard shortcuts lists them.
+pub const SHORTCUTS: &[(&str, &str)] = &[
+    ("Space", "play / pause"),
+    ("S or →", "one step"),
+    ("R", "reset to Step 0"),
+    ("F", "fit the view to the domain"),
+    ("Ctrl+Z", "undo (fixed points, parameters, typed functions)"),
+    ("Ctrl+Shift+Z or Ctrl+Y", "redo"),
+    ("Ctrl+O", "open scene…"),
+    ("Ctrl+S", "save scene"),
+    ("Ctrl+Shift+S", "save scene as…"),
+    ("Ctrl+E", "export mesh…"),
+    ("Ctrl+Q", "quit"),
+    ("F1", "this list"),
+    ("Delete", "remove the fixed point under the cursor"),
+    (
+        "drag a fixed point",
+        "move it; the mesh follows (refused outside the domain)",
+    ),
+    ("double-click inside", "add a fixed point"),
+    ("double-click outside", "fit the view"),
+    ("right-click a fixed point", "remove it"),
+    ("drag elsewhere", "pan"),
+    ("wheel", "zoom about the cursor"),
+];
+
+/// Grab radius of a fixed point, in points.
+const GRAB_RADIUS: f32 = 9.0;
+/// Recent scenes kept.
+const RECENT_LIMIT: usize = 8;
+/// Storage keys of eframe persistence.
+const KEY_RECENT: &str = "kmg.recent";
+const KEY_SCENE: &str = "kmg.last_scene";
+const KEY_NAME: &str = "kmg.last_scene_name";
+const KEY_PATH: &str = "kmg.last_scene_path";
 
 /// Height of the legend box, in points.
 const LEGEND_HEIGHT: f32 = 104.0;
@@ -42,6 +81,62 @@ pub enum Action {
     RunToConvergence,
     /// Fit the view to the domain.
     Fit,
+    /// An edit of the session in the middle of a slider drag: one undo entry for the drag.
+    Live(Command),
+    /// Take back the last edit.
+    Undo,
+    /// Do the last undone edit again.
+    Redo,
+    /// File ▸ New from example (asks about unsaved changes first).
+    New(String),
+    /// File ▸ Open scene…: the dialog (asks about unsaved changes first).
+    OpenScene,
+    /// Open this scene file (a recent one, one of `assets/scenes/`); asks about unsaved changes.
+    OpenPath(PathBuf),
+    /// File ▸ Save scene (Save as… when the scene has no file yet).
+    SaveScene,
+    /// File ▸ Save scene as…
+    SaveSceneAs,
+    /// File ▸ Export mesh…: the options window.
+    ShowExport,
+    /// The export window's Export… button: the dialog, then the mesh written.
+    ExportMesh,
+    /// File ▸ Export picture ▸ PNG of the viewport.
+    ExportPng,
+    /// File ▸ Export picture ▸ SVG of the mesh.
+    ExportSvg,
+    /// File ▸ Quit (asks about unsaved changes first).
+    Quit,
+    /// Help ▸ Keyboard shortcuts.
+    ShowShortcuts,
+}
+
+/// What an open file dialog is for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DialogPurpose {
+    /// Open a scene.
+    Open,
+    /// Save the scene, then perform the action (the one that asked about unsaved changes).
+    SaveAs(Option<Box<Action>>),
+    /// Export the mesh with [`StudioApp::export`].
+    ExportMesh,
+    /// A PNG of the viewport.
+    ExportPng,
+    /// An SVG of the mesh.
+    ExportSvg,
+}
+
+/// A fixed point being dragged.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FixedDrag {
+    /// Where it was when the drag began.
+    pub origin: DVec2,
+    /// Where it is now (the last accepted position).
+    pub current: DVec2,
+    /// Why the position under the pointer was refused, if it was.
+    pub refused: Option<String>,
+    /// The pointer, in world coordinates.
+    pub pointer: DVec2,
 }
 
 /// What the pointer is over in the viewport.
@@ -194,6 +289,30 @@ pub struct StudioApp {
     pub(crate) draft_seed: u64,
     script: Option<ScriptRunner>,
     viewport_rect: egui::Rect,
+    drag: Option<FixedDrag>,
+    dialogs: Arc<dyn FileDialogs>,
+    dialog: Option<(DialogPurpose, mpsc::Receiver<Option<PathBuf>>)>,
+    ctx: Option<egui::Context>,
+    scene_path: Option<PathBuf>,
+    recent: Vec<PathBuf>,
+    message: Option<(String, bool)>,
+    pub(crate) confirm: Option<Action>,
+    /// What Export mesh… writes.
+    pub export: ExportOptions,
+    pub(crate) show_export: bool,
+    pub(crate) show_shortcuts: bool,
+    png: Option<(PathBuf, Arc<Mutex<Option<Arc<egui::ColorImage>>>>)>,
+    quit: bool,
+    title: String,
+    /// The text of the typed distance function.
+    pub(crate) d_text: String,
+    /// The text of the typed size function.
+    pub(crate) h_text: String,
+    d_error: Option<String>,
+    h_error: Option<String>,
+    outline: (u64, Vec<[DVec2; 2]>),
+    bundled: Vec<PathBuf>,
+    pub(crate) file_menu_rect: egui::Rect,
 }
 
 impl StudioApp {
@@ -206,8 +325,13 @@ impl StudioApp {
         } else {
             false
         };
+        let restore = config.restore && config.script.is_none();
         let mut app = Self::headless(config);
         app.has_gpu = has_gpu;
+        app.dialogs = Arc::new(NativeDialogs);
+        if restore && let Some(storage) = cc.storage {
+            app.restore(storage);
+        }
         if let Some(s) = &app.script
             && !has_gpu
         {
@@ -220,14 +344,14 @@ impl StudioApp {
     pub fn headless(config: AppConfig) -> Self {
         let mut settings = Settings::for_example(&config.example)
             .or_else(|| Settings::for_example("hook"))
-            .unwrap_or_else(|| Settings {
-                example: config.example.clone(),
-                h0: 0.05,
-                size: crate::session::SizeChoice::Uniform,
-                alpha: 0.4,
-                q_min: 0.5,
-                force: kmg_core::ForceLaw::BossenHeckbert,
-                seed: 0,
+            .unwrap_or_else(|| {
+                // Not reached (the hook is built in), but no panic if it were.
+                let disc = kmg_core::Shape::Circle {
+                    center: [0.0, 0.0],
+                    radius: 1.0,
+                };
+                let bbox = kmg_core::BBox::new([-1.0, -1.0], [1.0, 1.0]);
+                Settings::from_file("disc", kmg_core::SceneFile::new(disc, 0.1, bbox))
             });
         if let Some(h0) = config.h0 {
             settings.h0 = h0;
@@ -264,7 +388,31 @@ impl StudioApp {
             actions: Vec::new(),
             script: None,
             viewport_rect: egui::Rect::NOTHING,
+            drag: None,
+            dialogs: Arc::new(files::QueuedPaths::default()),
+            dialog: None,
+            ctx: None,
+            scene_path: None,
+            recent: Vec::new(),
+            message: None,
+            confirm: None,
+            export: ExportOptions::default(),
+            show_export: false,
+            show_shortcuts: false,
+            png: None,
+            quit: false,
+            title: String::new(),
+            d_text: String::new(),
+            h_text: String::new(),
+            d_error: None,
+            h_error: None,
+            outline: (u64::MAX, Vec::new()),
+            bundled: files::bundled_scenes(),
+            file_menu_rect: egui::Rect::NOTHING,
         };
+        if let Some(path) = config.scene.clone() {
+            app.open_path(&path);
+        }
         if let Some(script) = config.script {
             match script.steps {
                 ScriptSteps::None => {}
@@ -336,28 +484,8 @@ impl StudioApp {
     /// Handles one action now: the only place where panels and keys change the state.
     pub fn act(&mut self, action: Action) {
         match action {
-            Action::Session(command) => {
-                let restarts = matches!(
-                    command,
-                    Command::Reset
-                        | Command::SetExample(_)
-                        | Command::SetH0(_)
-                        | Command::SetSize(_)
-                        | Command::SetSeed(_)
-                );
-                let example_changed = matches!(command, Command::SetExample(_));
-                // A refused edit is shown in the left panel (Session::error); nothing else to do.
-                let _ = self.session.apply(command);
-                if restarts {
-                    self.pending_steps = 0;
-                    self.run_mode = RunMode::Paused;
-                }
-                if example_changed {
-                    self.needs_fit = true;
-                }
-                self.draft_h0 = self.session.settings().h0;
-                self.draft_seed = self.session.settings().seed;
-            }
+            Action::Session(command) => self.command(command, false),
+            Action::Live(command) => self.command(command, true),
             Action::Step(n) => {
                 self.run_mode = RunMode::Paused;
                 self.pending_steps = self.pending_steps.saturating_add(n);
@@ -372,6 +500,401 @@ impl StudioApp {
             }
             Action::RunToConvergence => self.run_mode = RunMode::ToConvergence,
             Action::Fit => self.needs_fit = true,
+            Action::Undo => {
+                let restarts = self.session.restarts();
+                match self.session.undo() {
+                    Some(label) => self.note(format!("undid {label}")),
+                    None if self.session.undo_label().is_none() => self.note("nothing to undo"),
+                    None => {}
+                }
+                self.after_history(restarts);
+            }
+            Action::Redo => {
+                let restarts = self.session.restarts();
+                match self.session.redo() {
+                    Some(label) => self.note(format!("redid {label}")),
+                    None => self.note("nothing to redo"),
+                }
+                self.after_history(restarts);
+            }
+            Action::New(_) | Action::OpenScene | Action::OpenPath(_) | Action::Quit
+                if self.session.dirty() =>
+            {
+                self.confirm = Some(action);
+            }
+            other => self.perform(other),
+        }
+    }
+
+    /// Carries out a File action without asking about unsaved changes.
+    fn perform(&mut self, action: Action) {
+        match action {
+            Action::New(name) => {
+                self.command(Command::SetExample(name), false);
+                self.scene_path = None;
+            }
+            Action::OpenScene => self.start_dialog(DialogPurpose::Open),
+            Action::OpenPath(path) => self.open_path(&path),
+            Action::SaveScene => match self.scene_path.clone() {
+                Some(path) => {
+                    self.save_to(&path);
+                }
+                None => self.start_dialog(DialogPurpose::SaveAs(None)),
+            },
+            Action::SaveSceneAs => self.start_dialog(DialogPurpose::SaveAs(None)),
+            Action::ShowExport => self.show_export = true,
+            Action::ExportMesh => self.start_dialog(DialogPurpose::ExportMesh),
+            Action::ExportPng => self.start_dialog(DialogPurpose::ExportPng),
+            Action::ExportSvg => self.start_dialog(DialogPurpose::ExportSvg),
+            Action::Quit => {
+                self.quit = true;
+                if let Some(ctx) = &self.ctx {
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+            }
+            Action::ShowShortcuts => self.show_shortcuts = true,
+            other => self.act(other),
+        }
+    }
+
+    /// Applies a session command; `coalesce` merges it with the last undo entry of its kind.
+    fn command(&mut self, command: Command, coalesce: bool) {
+        let restarts = command.restarts();
+        let fresh = matches!(command, Command::SetExample(_) | Command::Open(_));
+        let which = match command {
+            Command::SetDistance(_) => Some(true),
+            Command::SetSizeExpr(_) => Some(false),
+            _ => None,
+        };
+        let result = if coalesce {
+            self.session.apply_coalesced(command)
+        } else {
+            self.session.apply(command)
+        };
+        match which {
+            Some(true) => self.d_error = result.as_ref().err().cloned(),
+            Some(false) => self.h_error = result.as_ref().err().cloned(),
+            None => {
+                // A refused edit is shown in the left panel (Session::error).
+            }
+        }
+        if restarts && result.is_ok() {
+            self.pending_steps = 0;
+            self.run_mode = RunMode::Paused;
+        }
+        if fresh && result.is_ok() {
+            self.needs_fit = true;
+            self.sync_texts();
+        }
+        self.draft_h0 = self.session.settings().h0;
+        self.draft_seed = self.session.settings().seed;
+    }
+
+    fn after_history(&mut self, restarts: u64) {
+        if self.session.restarts() != restarts {
+            self.pending_steps = 0;
+            self.run_mode = RunMode::Paused;
+        }
+        self.sync_texts();
+        self.draft_h0 = self.session.settings().h0;
+        self.draft_seed = self.session.settings().seed;
+    }
+
+    fn sync_texts(&mut self) {
+        let s = self.session.settings();
+        self.d_text = s
+            .distance
+            .as_ref()
+            .map(|e| e.text().to_owned())
+            .unwrap_or_default();
+        self.h_text = s
+            .size_expr
+            .as_ref()
+            .map(|e| e.text().to_owned())
+            .unwrap_or_default();
+        self.d_error = None;
+        self.h_error = None;
+    }
+
+    /// The scene files of `assets/scenes/` that New from example offers.
+    pub fn bundled_scenes(&self) -> &[PathBuf] {
+        &self.bundled
+    }
+
+    /// The unsaved-changes question answered Save: save, then carry on.
+    pub(crate) fn save_then(&mut self, action: Action) {
+        match self.scene_path.clone() {
+            Some(path) => {
+                if self.save_to(&path) {
+                    self.perform(action);
+                }
+            }
+            None => self.start_dialog(DialogPurpose::SaveAs(Some(Box::new(action)))),
+        }
+    }
+
+    /// The unsaved-changes question answered Discard: carry on.
+    pub(crate) fn discard_then(&mut self, action: Action) {
+        self.perform(action);
+    }
+
+    fn note(&mut self, text: impl Into<String>) {
+        self.message = Some((text.into(), false));
+    }
+    fn fail(&mut self, text: impl Into<String>) {
+        self.message = Some((text.into(), true));
+    }
+
+    /// The last File message: its text and whether it is an error.
+    pub fn message(&self) -> Option<(&str, bool)> {
+        self.message.as_ref().map(|(t, e)| (t.as_str(), *e))
+    }
+    /// The scene file being edited, once opened or saved.
+    pub fn scene_path(&self) -> Option<&Path> {
+        self.scene_path.as_deref()
+    }
+    /// Recent scene files, newest first.
+    pub fn recent(&self) -> &[PathBuf] {
+        &self.recent
+    }
+    /// The action waiting for an answer about unsaved changes.
+    pub fn confirming(&self) -> Option<&Action> {
+        self.confirm.as_ref()
+    }
+    /// The fixed point being dragged.
+    pub fn fixed_drag(&self) -> Option<&FixedDrag> {
+        self.drag.as_ref()
+    }
+    /// Whether a file dialog is open (or its answer not yet handled).
+    pub fn dialog_pending(&self) -> bool {
+        self.dialog.is_some()
+    }
+    /// The error under the d(x, y) field.
+    pub fn distance_error(&self) -> Option<&str> {
+        self.d_error.as_deref()
+    }
+    /// The error under the h(x, y) field.
+    pub fn size_error(&self) -> Option<&str> {
+        self.h_error.as_deref()
+    }
+    /// Hands in the file dialogs (tests use [`files::QueuedPaths`]).
+    pub fn set_dialogs(&mut self, dialogs: Arc<dyn FileDialogs>) {
+        self.dialogs = dialogs;
+    }
+    /// Whether Quit was chosen (and confirmed).
+    pub fn quitting(&self) -> bool {
+        self.quit
+    }
+
+    fn push_recent(&mut self, path: &Path) {
+        let path = path.canonicalize().unwrap_or_else(|_| path.to_owned());
+        self.recent.retain(|p| p != &path);
+        self.recent.insert(0, path);
+        self.recent.truncate(RECENT_LIMIT);
+    }
+
+    /// Opens a scene file; a failure is shown as the File message and changes nothing.
+    pub fn open_path(&mut self, path: &Path) {
+        match scene_file::load(path) {
+            Ok(file) => {
+                let settings = Settings::from_file(&files::stem(path), file);
+                self.command(Command::Open(Box::new(settings)), false);
+                if self.session.error().is_none() {
+                    self.scene_path = Some(path.to_owned());
+                    self.push_recent(path);
+                    self.note(format!("opened {}", path.display()));
+                } else {
+                    let e = self.session.error().unwrap_or_default().to_owned();
+                    self.fail(format!("{}: {e}", path.display()));
+                }
+            }
+            Err(e) => self.fail(format!("cannot open {}: {e}", path.display())),
+        }
+    }
+
+    /// Saves the scene to `path`; returns whether it worked (a failure is the File message).
+    pub fn save_to(&mut self, path: &Path) -> bool {
+        match scene_file::save(path, &self.session.scene_file()) {
+            Ok(()) => {
+                self.session.mark_saved();
+                self.scene_path = Some(path.to_owned());
+                self.push_recent(path);
+                self.note(format!("saved {}", path.display()));
+                true
+            }
+            Err(e) => {
+                self.fail(format!("cannot save: {e}"));
+                false
+            }
+        }
+    }
+
+    fn start_dialog(&mut self, purpose: DialogPurpose) {
+        if self.dialog.is_some() {
+            return;
+        }
+        let dialogs = self.dialogs.clone();
+        let ctx = self.ctx.clone();
+        let name = files::stem(Path::new(&self.session.settings().example));
+        let (tx, rx) = mpsc::channel();
+        let kind = purpose.clone();
+        let format = self.export.format;
+        std::thread::spawn(move || {
+            let answer = match kind {
+                DialogPurpose::Open => dialogs.open("Open scene", &[scene_filter()]),
+                DialogPurpose::SaveAs(_) => {
+                    dialogs.save("Save scene as", &format!("{name}.ron"), &[scene_filter()])
+                }
+                DialogPurpose::ExportMesh => {
+                    let mut filters = vec![format_filter(format)];
+                    filters.extend(
+                        Format::ALL
+                            .iter()
+                            .filter(|f| **f != format)
+                            .map(|f| format_filter(*f)),
+                    );
+                    dialogs.save(
+                        "Export mesh",
+                        &format!("{name}.{}", format.extension()),
+                        &filters,
+                    )
+                }
+                DialogPurpose::ExportPng => dialogs.save(
+                    "Export picture (PNG)",
+                    &format!("{name}.png"),
+                    &[files::FileFilter::new("PNG", &["png"])],
+                ),
+                DialogPurpose::ExportSvg => dialogs.save(
+                    "Export picture (SVG)",
+                    &format!("{name}.svg"),
+                    &[files::FileFilter::new("SVG", &["svg"])],
+                ),
+            };
+            let _ = tx.send(answer);
+            if let Some(ctx) = ctx {
+                ctx.request_repaint();
+            }
+        });
+        self.dialog = Some((purpose, rx));
+    }
+
+    fn poll_dialog(&mut self) {
+        let Some((_, rx)) = &self.dialog else {
+            return;
+        };
+        let answer = match rx.try_recv() {
+            Ok(a) => a,
+            Err(mpsc::TryRecvError::Empty) => return,
+            Err(mpsc::TryRecvError::Disconnected) => None,
+        };
+        let Some((purpose, _)) = self.dialog.take() else {
+            return;
+        };
+        let Some(path) = answer else {
+            return; // cancelled
+        };
+        match purpose {
+            DialogPurpose::Open => self.open_path(&path),
+            DialogPurpose::SaveAs(then) => {
+                let path = files::with_default_extension(path, "ron");
+                if self.save_to(&path)
+                    && let Some(action) = then
+                {
+                    self.perform(*action);
+                }
+            }
+            DialogPurpose::ExportMesh => {
+                let path = files::with_default_extension(path, self.export.format.extension());
+                let result = match self.session.mesher() {
+                    Some(m) => export_mesh(m, &path, &self.export),
+                    None => Err("no mesh to export".to_owned()),
+                };
+                match result {
+                    Ok(written) => {
+                        let names: Vec<String> =
+                            written.iter().map(|p| p.display().to_string()).collect();
+                        self.note(format!("exported {}", names.join(", ")));
+                    }
+                    Err(e) => self.fail(format!("export failed: {e}")),
+                }
+            }
+            DialogPurpose::ExportSvg => {
+                let path = files::with_default_extension(path, "svg");
+                let result = match self.session.mesher() {
+                    Some(m) => m
+                        .mesh()
+                        .map_err(|e| format!("no mesh yet: {e}"))
+                        .and_then(|mesh| {
+                            write_mesh(&path, &mesh, Format::Svg).map_err(|e| e.to_string())
+                        }),
+                    None => Err("no mesh".to_owned()),
+                };
+                match result {
+                    Ok(_) => self.note(format!("wrote {}", path.display())),
+                    Err(e) => self.fail(format!("SVG export failed: {e}")),
+                }
+            }
+            DialogPurpose::ExportPng => {
+                let path = files::with_default_extension(path, "png");
+                match &self.ctx {
+                    Some(ctx) if self.has_gpu => {
+                        let slot = Arc::new(Mutex::new(None));
+                        let s2 = slot.clone();
+                        let repaint = ctx.clone();
+                        ctx.request_screenshot(move |image| {
+                            if let Ok(mut s) = s2.lock() {
+                                *s = Some(image);
+                            }
+                            repaint.request_repaint();
+                        });
+                        self.png = Some((path, slot));
+                    }
+                    _ => self.fail("PNG export needs the GPU renderer (the window's picture)"),
+                }
+            }
+        }
+    }
+
+    fn poll_png(&mut self, ctx: &egui::Context) {
+        let Some((path, slot)) = &self.png else {
+            return;
+        };
+        let Some(image) = slot.lock().ok().and_then(|mut s| s.take()) else {
+            return;
+        };
+        let path = path.clone();
+        self.png = None;
+        let ppp = image.width() as f32 / ctx.content_rect().width().max(1.0);
+        let region = image.region(&self.viewport_rect, Some(ppp));
+        match save_png(&path, &region) {
+            Ok(()) => self.note(format!("wrote {}", path.display())),
+            Err(e) => self.fail(format!("cannot write {}: {e}", path.display())),
+        }
+    }
+
+    fn restore(&mut self, storage: &dyn eframe::Storage) {
+        if let Some(r) = storage.get_string(KEY_RECENT) {
+            self.recent = r
+                .lines()
+                .filter(|l| !l.is_empty())
+                .map(PathBuf::from)
+                .collect();
+        }
+        let Some(text) = storage.get_string(KEY_SCENE) else {
+            return;
+        };
+        if let Ok(file) = scene_file::parse(&text) {
+            let name = storage
+                .get_string(KEY_NAME)
+                .unwrap_or_else(|| "scene".to_owned());
+            self.command(
+                Command::Open(Box::new(Settings::from_file(&name, file))),
+                false,
+            );
+            self.scene_path = storage
+                .get_string(KEY_PATH)
+                .filter(|p| !p.is_empty())
+                .map(PathBuf::from);
         }
     }
 
@@ -382,34 +905,80 @@ impl StudioApp {
     }
 
     fn shortcuts(&mut self, ctx: &egui::Context) {
-        if ctx.egui_wants_keyboard_input() {
-            return;
-        }
-        let (space, step, reset, fit) = ctx.input(|i| {
-            (
-                i.key_pressed(Key::Space),
-                i.key_pressed(Key::S) || i.key_pressed(Key::ArrowRight),
-                i.key_pressed(Key::R),
-                i.key_pressed(Key::F),
-            )
+        let sc = |m: Modifiers, k: Key| KeyboardShortcut::new(m, k);
+        let shift_cmd = Modifiers::COMMAND | Modifiers::SHIFT;
+        let typing = ctx.egui_wants_keyboard_input();
+        let mut actions = Vec::new();
+        ctx.input_mut(|i| {
+            // The longer shortcuts first: Ctrl+Z would also match Ctrl+Shift+Z.
+            if i.consume_shortcut(&sc(shift_cmd, Key::S)) {
+                actions.push(Action::SaveSceneAs);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::S)) {
+                actions.push(Action::SaveScene);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::O)) {
+                actions.push(Action::OpenScene);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::E)) {
+                actions.push(Action::ShowExport);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::Q)) {
+                actions.push(Action::Quit);
+            }
+            if typing {
+                return; // Ctrl+Z in a text field is the field's own undo.
+            }
+            if i.consume_shortcut(&sc(shift_cmd, Key::Z))
+                || i.consume_shortcut(&sc(Modifiers::COMMAND, Key::Y))
+            {
+                actions.push(Action::Redo);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::Z)) {
+                actions.push(Action::Undo);
+            }
+            if i.modifiers.command || i.modifiers.alt {
+                return;
+            }
+            if i.key_pressed(Key::Space) {
+                actions.push(Action::TogglePlay);
+            }
+            if i.key_pressed(Key::S) || i.key_pressed(Key::ArrowRight) {
+                actions.push(Action::Step(1));
+            }
+            if i.key_pressed(Key::R) {
+                actions.push(Action::Session(Command::Reset));
+            }
+            if i.key_pressed(Key::F) {
+                actions.push(Action::Fit);
+            }
+            if i.key_pressed(Key::F1) {
+                actions.push(Action::ShowShortcuts);
+            }
         });
-        if space {
-            self.act(Action::TogglePlay);
+        if !typing
+            && ctx.input(|i| i.key_pressed(Key::Delete) || i.key_pressed(Key::Backspace))
+            && let Some(Hover::Node { index, fixed: true }) = self.hover
+            && let Some(p) = self
+                .session
+                .mesher()
+                .and_then(|m| m.points().get(index).copied())
+        {
+            actions.push(Action::Session(Command::RemoveFixed(p)));
         }
-        if step {
-            self.act(Action::Step(1));
-        }
-        if reset {
-            self.act(Action::Session(Command::Reset));
-        }
-        if fit {
-            self.act(Action::Fit);
+        for a in actions {
+            self.act(a);
         }
     }
 
     /// Advances the mesher within the frame budget.
     fn advance(&mut self, dt: f64) {
         let wanted = match self.run_mode {
+            // While a fixed point is dragged the mesh keeps smoothing, even when paused.
+            RunMode::Paused if self.drag.is_some() => {
+                self.step_credit = (self.step_credit + dt * self.speed.max(30.0)).min(1000.0);
+                (self.step_credit.floor() as usize).max(self.pending_steps)
+            }
             RunMode::Paused => self.pending_steps,
             RunMode::Playing if self.max_speed => usize::MAX,
             RunMode::Playing => {
@@ -421,6 +990,10 @@ impl StudioApp {
         if wanted > 0 && !self.session.finished() {
             let done = self.session.step(wanted, self.budget);
             match self.run_mode {
+                RunMode::Paused if self.drag.is_some() => {
+                    self.step_credit = (self.step_credit - done as f64).max(0.0);
+                    self.pending_steps -= done.min(self.pending_steps);
+                }
                 RunMode::Paused => self.pending_steps -= done.min(self.pending_steps),
                 RunMode::Playing if !self.max_speed => self.step_credit -= done as f64,
                 _ => {}
@@ -434,7 +1007,8 @@ impl StudioApp {
 
     /// Whether the mesher is still to be stepped.
     pub fn busy(&self) -> bool {
-        !self.session.finished() && (self.pending_steps > 0 || self.run_mode != RunMode::Paused)
+        !self.session.finished()
+            && (self.pending_steps > 0 || self.run_mode != RunMode::Paused || self.drag.is_some())
     }
 
     fn script_logic(&mut self, ctx: &egui::Context) {
@@ -596,7 +1170,35 @@ pub fn save_png(path: &Path, image: &egui::ColorImage) -> Result<(), String> {
 impl eframe::App for StudioApp {
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
         self.clock.tick();
+        if self.ctx.is_none() {
+            self.ctx = Some(ctx.clone());
+        }
         self.shortcuts(ctx);
+        self.poll_dialog();
+        self.poll_png(ctx);
+        if self.script.is_none()
+            && !self.quit
+            && self.session.dirty()
+            && ctx.input(|i| i.viewport().close_requested())
+        {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.confirm = Some(Action::Quit);
+        }
+        let title = format!(
+            "KMG Studio — {}{}",
+            self.scene_path.as_deref().map_or_else(
+                || self.session.settings().example.clone(),
+                |p| p.display().to_string()
+            ),
+            if self.session.dirty() { " •" } else { "" }
+        );
+        if title != self.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+        if self.dialog.is_some() || self.png.is_some() {
+            ctx.request_repaint_after(Duration::from_millis(50));
+        }
         let dt = f64::from(ctx.input(|i| i.stable_dt)).clamp(0.0, 0.1);
         self.advance(dt);
         self.script_logic(ctx);
@@ -605,24 +1207,44 @@ impl eframe::App for StudioApp {
         }
     }
 
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        let recent: Vec<String> = self
+            .recent
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        storage.set_string(KEY_RECENT, recent.join("\n"));
+        storage.set_string(KEY_SCENE, self.session.scene_file().to_ron());
+        storage.set_string(KEY_NAME, self.session.settings().example.clone());
+        storage.set_string(
+            KEY_PATH,
+            self.scene_path
+                .as_deref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+        );
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        egui::Panel::top("menu bar").show(ui, |ui| self.menu_ui(ui));
         egui::Panel::top("run controls").show(ui, |ui| self.controls_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
         egui::Panel::left("settings")
-            .resizable(false)
-            .exact_size(230.0)
+            .resizable(true)
+            .default_size(240.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.settings_ui(ui));
             });
         egui::Panel::right("plots")
-            .resizable(false)
-            .exact_size(330.0)
+            .resizable(true)
+            .default_size(330.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.plots_ui(ui));
             });
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
             .show(ui, |ui| self.viewport_ui(ui));
+        self.windows_ui(ui.ctx());
         self.flush_actions();
         if self.busy() {
             ui.ctx().request_repaint();
@@ -663,9 +1285,7 @@ impl StudioApp {
             }
             self.needs_fit = false;
         }
-        if response.dragged() {
-            self.view.pan(response.drag_delta());
-        }
+        self.edit_ui(ui, &response);
         if response.hovered() {
             let (scroll, zoom, pointer) = ui.input(|i| {
                 (
@@ -680,9 +1300,6 @@ impl StudioApp {
                     self.view.zoom_about(p, factor);
                 }
             }
-        }
-        if response.double_clicked() {
-            self.needs_fit = true;
         }
         let ppp = ui.ctx().pixels_per_point();
         self.refresh_layer(ppp);
@@ -728,13 +1345,150 @@ impl StudioApp {
                 egui::Color32::GRAY,
             );
         }
+        self.outline_ui(&painter);
         self.legend_ui(&painter, rect);
         self.hover_ui(ui, &response, &painter);
+        self.drag_ui(&painter);
+    }
+
+    /// The fixed point within grab reach of a screen position.
+    fn fixed_under(&self, pos: Pos2) -> Option<DVec2> {
+        let m = self.session.mesher()?;
+        let world = self.view.world_from_screen(pos);
+        let i = m.fixed_point_near(world, f64::from(GRAB_RADIUS) / self.view.scale)?;
+        m.points().get(i).copied()
+    }
+
+    /// Mouse edits of the viewport: drag a fixed point (or pan), double-click adds a fixed
+    /// point (or fits, outside the domain), right-click removes one.
+    fn edit_ui(&mut self, ui: &egui::Ui, response: &egui::Response) {
+        if response.drag_started_by(egui::PointerButton::Primary) {
+            let origin = ui.input(|i| i.pointer.press_origin());
+            if let Some(p) = origin.and_then(|o| self.fixed_under(o)) {
+                self.drag = Some(FixedDrag {
+                    origin: p,
+                    current: p,
+                    refused: None,
+                    pointer: p,
+                });
+            }
+        }
+        if let Some(mut drag) = self.drag.take() {
+            if let Some(pos) = response.interact_pointer_pos() {
+                let w = self.view.world_from_screen(pos);
+                drag.pointer = w;
+                if w != drag.current {
+                    match self.session.apply_unrecorded(Command::MoveFixed {
+                        from: drag.current,
+                        to: w,
+                    }) {
+                        Ok(()) => {
+                            drag.current = w;
+                            drag.refused = None;
+                        }
+                        Err(e) => drag.refused = Some(e),
+                    }
+                }
+            }
+            if response.dragged() {
+                self.drag = Some(drag);
+            } else {
+                // Released: one undo entry for the whole drag.
+                if drag.current != drag.origin {
+                    self.session.record(Edit {
+                        forward: Command::MoveFixed {
+                            from: drag.origin,
+                            to: drag.current,
+                        },
+                        inverse: Command::MoveFixed {
+                            from: drag.current,
+                            to: drag.origin,
+                        },
+                    });
+                }
+                if drag.refused.is_some() {
+                    self.fail("the fixed point stays inside the domain");
+                }
+            }
+        } else if response.dragged() {
+            self.view.pan(response.drag_delta());
+        }
+        if response.double_clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let w = self.view.world_from_screen(pos);
+            let inside = self
+                .session
+                .mesher()
+                .is_some_and(|m| m.scene().geometry.distance(w) < 0.0);
+            if inside {
+                if let Err(e) = self.session.apply(Command::AddFixed(w)) {
+                    self.fail(format!("cannot add a fixed point: {e}"));
+                }
+            } else {
+                self.needs_fit = true;
+            }
+        }
+        if response.secondary_clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+            && let Some(p) = self.fixed_under(pos)
+        {
+            self.act(Action::Session(Command::RemoveFixed(p)));
+        }
+    }
+
+    /// The domain's outline (the zero contour of d) while there are no triangles yet.
+    fn outline_ui(&mut self, painter: &egui::Painter) {
+        let Some(m) = self.session.mesher() else {
+            return;
+        };
+        if !m.triangles().is_empty() {
+            return;
+        }
+        let key = self.session.restarts();
+        if self.outline.0 != key {
+            self.outline = (
+                key,
+                zero_contour(m.scene().geometry.as_ref(), m.scene().bbox, 200),
+            );
+        }
+        let stroke = egui::Stroke::new(1.5, egui::Color32::from_rgb(30, 60, 160));
+        for [a, b] in &self.outline.1 {
+            painter.line_segment(
+                [
+                    self.view.screen_from_world(*a),
+                    self.view.screen_from_world(*b),
+                ],
+                stroke,
+            );
+        }
+    }
+
+    /// The dragged point's handle, and the hint when the pointer is outside the domain.
+    fn drag_ui(&self, painter: &egui::Painter) {
+        use egui::{Color32, FontId, Stroke};
+        let Some(d) = &self.drag else {
+            return;
+        };
+        let at = self.view.screen_from_world(d.current);
+        painter.circle_stroke(at, GRAB_RADIUS + 3.0, Stroke::new(2.5, Color32::BLACK));
+        if d.refused.is_some() {
+            let ptr = self.view.screen_from_world(d.pointer);
+            painter.line_segment([at, ptr], Stroke::new(1.5, crate::colormap::BAD_RED));
+            painter.circle_stroke(ptr, GRAB_RADIUS, Stroke::new(2.0, crate::colormap::BAD_RED));
+            let text = "outside the domain: the fixed point stays at its last place inside";
+            let galley =
+                painter.layout_no_wrap(text.to_owned(), FontId::proportional(13.0), Color32::WHITE);
+            let pos = ptr + egui::vec2(14.0, -26.0);
+            let bg = egui::Rect::from_min_size(pos, galley.size()).expand(4.0);
+            painter.rect_filled(bg, 3.0, crate::colormap::BAD_RED);
+            painter.galley(pos, galley, Color32::WHITE);
+        }
     }
 
     fn hover_ui(&mut self, ui: &egui::Ui, response: &egui::Response, painter: &egui::Painter) {
         // No hover in a scripted start: the pointer of a virtual display sits anywhere.
-        let pos = if response.dragged() || self.script.is_some() {
+        let pos = if response.dragged() || (self.script.is_some() && self.drag.is_none()) {
             None
         } else {
             response.hover_pos()

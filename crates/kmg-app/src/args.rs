@@ -28,6 +28,11 @@ pub struct Script {
     pub pan_zoom_frames: usize,
     /// Print frame-rate and upload figures to stdout at the end.
     pub report: bool,
+    /// After the steps, drag the fixed point nearest `(fx, fy)` towards `(tx, ty)` with
+    /// synthesized pointer events, and take the screenshot while the button is still down.
+    pub drag: Option<[f64; 4]>,
+    /// After the steps, click the File menu open and take the screenshot with it open.
+    pub file_menu: bool,
 }
 
 /// Everything the command line chose.
@@ -45,6 +50,11 @@ pub struct AppConfig {
     pub no_vsync: bool,
     /// A scripted start: do the steps, take the screenshot and close.
     pub script: Option<Script>,
+    /// A scene file to open instead of the example (`--scene FILE`).
+    pub scene: Option<PathBuf>,
+    /// Open the scene of the last session (eframe persistence) when no example, scene or
+    /// script was given on the command line.
+    pub restore: bool,
 }
 
 impl Default for AppConfig {
@@ -56,6 +66,8 @@ impl Default for AppConfig {
             medial_axis: false,
             no_vsync: false,
             script: None,
+            scene: None,
+            restore: false,
         }
     }
 }
@@ -86,7 +98,8 @@ pub enum ArgsError {
 
 /// The usage text.
 pub const USAGE: &str = "usage: kmg-studio [--example NAME] [--h0 X] [--seed N] [--medial-axis] \
-[--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]";
+[--scene FILE] [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--drag FX,FY,TX,TY] \
+[--file-menu] [--report] [--no-vsync]";
 
 impl fmt::Display for ArgsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -122,6 +135,9 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
     let mut pan_zoom_frames = 0;
     let mut report = false;
     let mut scripted = false;
+    let mut drag = None;
+    let mut file_menu = false;
+    let mut chosen = false;
     let mut it = args.into_iter();
     while let Some(arg) = it.next() {
         let mut value = |option: &'static str| it.next().ok_or(ArgsError::MissingValue(option));
@@ -133,6 +149,32 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
                     return Err(ArgsError::UnknownExample(name));
                 }
                 config.example = name;
+                chosen = true;
+            }
+            "--scene" => {
+                config.scene = Some(PathBuf::from(value("--scene")?));
+                chosen = true;
+            }
+            "--drag" => {
+                let v = value("--drag")?;
+                let nums: Vec<f64> = v
+                    .split(',')
+                    .filter_map(|x| x.trim().parse::<f64>().ok())
+                    .filter(|x| x.is_finite())
+                    .collect();
+                let [a, b, c, d] = nums[..] else {
+                    return Err(ArgsError::BadValue {
+                        option: "--drag",
+                        value: v,
+                        expected: "four numbers FX,FY,TX,TY",
+                    });
+                };
+                drag = Some([a, b, c, d]);
+                scripted = true;
+            }
+            "--file-menu" => {
+                file_menu = true;
+                scripted = true;
             }
             "--h0" => {
                 let v = value("--h0")?;
@@ -211,8 +253,11 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
             screenshot,
             pan_zoom_frames,
             report,
+            drag,
+            file_menu,
         });
     }
+    config.restore = !chosen && config.script.is_none();
     Ok(config)
 }
 
@@ -242,7 +287,24 @@ mod tests {
         let c = p(&["--run", "--h0", "0.02"]).unwrap();
         assert_eq!(c.h0, Some(0.02));
         assert_eq!(c.script.unwrap().steps, ScriptSteps::ToEnd);
-        assert_eq!(p(&[]).unwrap(), AppConfig::default());
+        // Nothing given: the defaults, and the last session's scene is restored.
+        assert_eq!(
+            p(&[]).unwrap(),
+            AppConfig {
+                restore: true,
+                ..AppConfig::default()
+            }
+        );
+        assert!(!p(&["--example", "disc"]).unwrap().restore);
+        let c = p(&["--scene", "s.ron", "--drag", "0,1,0.2,0.5", "--file-menu"]).unwrap();
+        assert_eq!(c.scene, Some(PathBuf::from("s.ron")));
+        let s = c.script.unwrap();
+        assert_eq!(s.drag, Some([0.0, 1.0, 0.2, 0.5]));
+        assert!(s.file_menu);
+        assert!(matches!(
+            p(&["--drag", "1,2,3"]),
+            Err(ArgsError::BadValue { .. })
+        ));
     }
 
     #[test]

@@ -326,3 +326,52 @@ mod tests {
         assert_eq!(pack(Color32::from_rgb(1, 2, 3)), 0xff03_0201);
     }
 }
+
+/// The zero contour of `d` over `bbox` (slightly enlarged) by marching squares on an
+/// `n × n` grid: the domain's outline as segments, for drawing before the first triangulation.
+pub fn zero_contour(d: &dyn kmg_core::Distance, bbox: kmg_core::BBox, n: usize) -> Vec<[DVec2; 2]> {
+    let n = n.clamp(2, 1000);
+    let lo = DVec2::new(bbox.min[0], bbox.min[1]);
+    let hi = DVec2::new(bbox.max[0], bbox.max[1]);
+    let pad = (hi - lo) * 0.02;
+    let (lo, hi) = (lo - pad, hi + pad);
+    let step = (hi - lo) / n as f64;
+    let at = |i: usize, j: usize| lo + DVec2::new(i as f64 * step.x, j as f64 * step.y);
+    let values: Vec<f64> = (0..=n)
+        .flat_map(|j| (0..=n).map(move |i| (i, j)))
+        .map(|(i, j)| d.distance(at(i, j)))
+        .collect();
+    let v = |i: usize, j: usize| values[j * (n + 1) + i];
+    let cross = |a: DVec2, b: DVec2, fa: f64, fb: f64| {
+        let t = if fa == fb { 0.5 } else { fa / (fa - fb) };
+        a + (b - a) * t.clamp(0.0, 1.0)
+    };
+    let mut out = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let f: Vec<f64> = corners.iter().map(|&(a, b)| v(a, b)).collect();
+            if f.iter().any(|x| !x.is_finite()) {
+                continue;
+            }
+            let mut pts = Vec::with_capacity(4);
+            for k in 0..4 {
+                let (a, b) = (k, (k + 1) % 4);
+                if (f[a] < 0.0) != (f[b] < 0.0) {
+                    let pa = at(corners[a].0, corners[a].1);
+                    let pb = at(corners[b].0, corners[b].1);
+                    pts.push(cross(pa, pb, f[a], f[b]));
+                }
+            }
+            match pts.len() {
+                2 => out.push([pts[0], pts[1]]),
+                4 => {
+                    out.push([pts[0], pts[1]]);
+                    out.push([pts[2], pts[3]]);
+                }
+                _ => {}
+            }
+        }
+    }
+    out
+}

@@ -10,6 +10,8 @@
 //! - [`app`] — [`StudioApp`]: the frame loop (`logic()` steps within a time budget, `ui()` draws).
 //! - `panels` — run controls, settings, plots and statistics.
 //! - [`view`] — the camera with its `screen_from_world` transform.
+//! - [`files`] — file dialogs behind a trait, scene/mesh/picture writers of the File menu.
+//! - `menu` — the menu bar and its windows (Export mesh…, shortcuts, unsaved changes).
 //! - [`draw`] — CPU-side vertex and instance buffers, per-frame draw counts, picking.
 //! - [`render`] — wgpu pipelines and the egui paint callback; WGSL in `shaders/`.
 //! - [`colormap`] — the viridis-like colour map.
@@ -19,11 +21,13 @@ pub mod app;
 pub mod args;
 pub mod colormap;
 pub mod draw;
+pub mod files;
+mod menu;
 mod panels;
 pub mod render;
 pub mod session;
 pub mod view;
 
-pub use app::{Action, Hover, RunMode, StudioApp};
+pub use app::{Action, DialogPurpose, FixedDrag, Hover, RunMode, SHORTCUTS, StudioApp};
 pub use args::AppConfig;
 pub use session::HISTOGRAM_BINS;

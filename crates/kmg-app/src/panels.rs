@@ -107,15 +107,13 @@ impl StudioApp {
             ui.end_row();
         });
         let mut q = settings.q_min;
-        if ui
-            .add(
-                egui::Slider::new(&mut q, 0.0..=0.95)
-                    .step_by(0.01)
-                    .text("q_min"),
-            )
-            .changed()
-        {
-            self.push(Action::Session(Command::SetQMin(q)));
+        let r = ui.add(
+            egui::Slider::new(&mut q, 0.0..=0.95)
+                .step_by(0.01)
+                .text("q_min"),
+        );
+        if r.changed() {
+            self.push(live(&r, Command::SetQMin(q)));
         }
         ui.label("Size function");
         for choice in [
@@ -131,13 +129,37 @@ impl StudioApp {
         }
         ui.add_enabled_ui(settings.is_geometric(), |ui| {
             let mut alpha = settings.alpha;
-            if ui
-                .add(egui::Slider::new(&mut alpha, 0.05..=2.0).text("α"))
-                .changed()
-            {
-                self.push(Action::Session(Command::SetAlpha(alpha)));
+            let r = ui.add(egui::Slider::new(&mut alpha, 0.05..=2.0).text("α"));
+            if r.changed() {
+                self.push(live(&r, Command::SetAlpha(alpha)));
             }
         });
+        ui.separator();
+        ui.heading("Typed functions");
+        ui.label("d(x, y): replaces the domain (empty: the scene's own)");
+        let r = ui.add(
+            egui::TextEdit::singleline(&mut self.d_text)
+                .hint_text("max(abs(x), abs(y)) - 1")
+                .desired_width(f32::INFINITY),
+        );
+        if r.changed() {
+            self.push(Action::Session(Command::SetDistance(self.d_text.clone())));
+        }
+        if let Some(e) = self.distance_error() {
+            ui.label(RichText::new(format!("d: {e}")).color(BAD_RED));
+        }
+        ui.label("h(x, y): replaces the size function (may use d)");
+        let r = ui.add(
+            egui::TextEdit::singleline(&mut self.h_text)
+                .hint_text("1 + 2*abs(d)")
+                .desired_width(f32::INFINITY),
+        );
+        if r.changed() {
+            self.push(Action::Session(Command::SetSizeExpr(self.h_text.clone())));
+        }
+        if let Some(e) = self.size_error() {
+            ui.label(RichText::new(format!("h: {e}")).color(BAD_RED));
+        }
         ui.label("Force law");
         for (force, label) in [
             (ForceLaw::BossenHeckbert, "Bossen–Heckbert"),
@@ -315,5 +337,14 @@ impl StudioApp {
                     ui.end_row();
                 }
             });
+    }
+}
+
+/// A slider's edit: coalesced with the previous one while the slider is being dragged.
+fn live(r: &egui::Response, command: Command) -> Action {
+    if r.dragged() && !r.drag_started() {
+        Action::Live(command)
+    } else {
+        Action::Session(command)
     }
 }

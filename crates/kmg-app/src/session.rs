@@ -7,7 +7,8 @@
 use std::time::{Duration, Instant};
 
 use kmg_core::{
-    ForceLaw, Histogram, Mesher, QualityStats, Scene, SizeFunction, StepEvent, examples,
+    DVec2, Expression, ForceLaw, Histogram, Mesher, QualityStats, Scene, SceneFile, Shape,
+    SizeSpec, StepEvent,
 };
 
 /// Bins of the quality histogram.
@@ -35,11 +36,14 @@ impl SizeChoice {
     }
 }
 
-/// What the person chose in the left panel.
+/// What the person chose in the left panel, on top of the scene they opened.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
-    /// Name of one of [`examples::EXAMPLES`].
+    /// The scene's name: an example of [`kmg_core::examples::EXAMPLES`] or a scene file's stem.
     pub example: String,
+    /// The scene as opened (an example's [`SceneFile::from_example`] or a file read by
+    /// [`kmg_core::scene_file::load`]); its fixed points follow the edits.
+    pub file: SceneFile,
     /// The reference edge length.
     pub h0: f64,
     /// The size function.
@@ -52,37 +56,71 @@ pub struct Settings {
     pub force: ForceLaw,
     /// Seed of the rejection step.
     pub seed: u64,
+    /// A typed distance function `d(x, y)` that replaces the scene's geometry.
+    pub distance: Option<Expression>,
+    /// A typed size function `h(x, y)` that replaces the size function.
+    pub size_expr: Option<Expression>,
 }
 
 impl Settings {
     /// The paper's settings for the named example; `None` for an unknown name.
     pub fn for_example(name: &str) -> Option<Self> {
-        let scene = examples::scene(name)?;
-        let alpha = match scene.size {
-            SizeFunction::Geometric { alpha } => alpha,
+        SceneFile::from_example(name).map(|f| Self::from_file(name, f))
+    }
+
+    /// Settings that reproduce a scene file exactly ([`Settings::scene_file`] gives it back).
+    pub fn from_file(name: &str, file: SceneFile) -> Self {
+        let alpha = match file.size {
+            SizeSpec::Geometric { alpha } => alpha,
             _ => 0.4,
         };
-        Some(Self {
+        Self {
             example: name.to_owned(),
-            h0: scene.h0,
+            h0: file.h0,
             size: SizeChoice::Example,
             alpha,
-            q_min: scene.params.q_min,
-            force: scene.params.force,
-            seed: scene.params.seed,
-        })
+            q_min: file.params.q_min,
+            force: file.params.force,
+            seed: file.params.seed,
+            distance: None,
+            size_expr: None,
+            file,
+        }
+    }
+
+    /// The scene file these settings describe (what Save writes).
+    pub fn scene_file(&self) -> SceneFile {
+        let mut f = self.file.clone();
+        f.h0 = self.h0;
+        if let Some(d) = &self.distance {
+            f.geometry = Shape::Expr(d.clone());
+        }
+        f.size = if let Some(h) = &self.size_expr {
+            SizeSpec::Expr(h.clone())
+        } else {
+            match self.size {
+                SizeChoice::Example => match &self.file.size {
+                    SizeSpec::Geometric { .. } => SizeSpec::Geometric { alpha: self.alpha },
+                    other => other.clone(),
+                },
+                SizeChoice::Uniform => SizeSpec::Uniform,
+                SizeChoice::Geometric => SizeSpec::Geometric { alpha: self.alpha },
+            }
+        };
+        f.params.q_min = self.q_min;
+        f.params.force = self.force;
+        f.params.seed = self.seed;
+        f
     }
 
     /// The scene these settings describe.
     pub fn scene(&self) -> Result<Scene, String> {
-        let Some(mut scene) = examples::scene(&self.example) else {
-            return Err(format!("unknown example {:?}", self.example));
-        };
         let h0 = self.h0;
         if !(h0.is_finite() && h0 > 0.0) {
             return Err(format!("h0 = {h0} must be a positive number"));
         }
-        let size = scene.bbox.size();
+        let file = self.scene_file();
+        let size = file.bbox.size();
         let estimate = (size.x / h0 + 1.0) * (size.y / (h0 * 0.75f64.sqrt()) + 1.0);
         if estimate > MAX_STUDIO_GRID as f64 {
             return Err(format!(
@@ -90,30 +128,12 @@ impl Settings {
                  bounding box, the limit is {MAX_STUDIO_GRID}"
             ));
         }
-        scene.h0 = h0;
-        match self.size {
-            SizeChoice::Example => {
-                if let SizeFunction::Geometric { .. } = scene.size {
-                    scene.size = SizeFunction::Geometric { alpha: self.alpha };
-                }
-            }
-            SizeChoice::Uniform => scene.size = SizeFunction::Uniform,
-            SizeChoice::Geometric => scene.size = SizeFunction::Geometric { alpha: self.alpha },
-        }
-        scene.params.q_min = self.q_min;
-        scene.params.force = self.force;
-        scene.params.seed = self.seed;
-        Ok(scene)
+        file.to_scene().map_err(|e| e.to_string())
     }
 
     /// Whether the size function in use is geometry-based (so α applies).
     pub fn is_geometric(&self) -> bool {
-        match self.size {
-            SizeChoice::Geometric => true,
-            SizeChoice::Uniform => false,
-            SizeChoice::Example => examples::scene(&self.example)
-                .is_some_and(|s| matches!(s.size, SizeFunction::Geometric { .. })),
-        }
+        matches!(self.scene_file().size, SizeSpec::Geometric { .. })
     }
 }
 
@@ -140,7 +160,79 @@ pub enum Command {
     SetForce(ForceLaw),
     /// Change the seed and restart.
     SetSeed(u64),
+    /// Move the fixed point at `from` to `to` (live; refused outside the domain).
+    MoveFixed {
+        /// Where the fixed point is now (found by its exact position).
+        from: DVec2,
+        /// Where it goes.
+        to: DVec2,
+    },
+    /// Add a fixed point (live; refused outside the domain).
+    AddFixed(DVec2),
+    /// Remove the fixed point at this position (live; its node stays as a free node).
+    RemoveFixed(DVec2),
+    /// Replace the geometry by a typed `d(x, y)` (empty text: back to the scene's own) and
+    /// restart; fixed points outside the new domain are dropped. A bad expression is refused
+    /// and the last good mesh stays.
+    SetDistance(String),
+    /// Replace the size function by a typed `h(x, y)` (empty text: back to the chosen one) and
+    /// restart; a bad expression is refused and the last good mesh stays.
+    SetSizeExpr(String),
+    /// Open a scene (new settings) and restart; the undo history starts afresh.
+    Open(Box<Settings>),
+    /// Put back earlier settings and restart (what undoing a restarting edit does).
+    Restore(Box<Settings>),
 }
+
+impl Command {
+    /// Whether the command starts again from Step 0.
+    pub fn restarts(&self) -> bool {
+        matches!(
+            self,
+            Command::Reset
+                | Command::SetExample(_)
+                | Command::SetH0(_)
+                | Command::SetSize(_)
+                | Command::SetSeed(_)
+                | Command::SetDistance(_)
+                | Command::SetSizeExpr(_)
+                | Command::Open(_)
+                | Command::Restore(_)
+        )
+    }
+
+    /// A short description for the Edit menu.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Command::Reset => "reset",
+            Command::SetExample(_) | Command::Open(_) => "open scene",
+            Command::SetH0(_) => "h0",
+            Command::SetSize(_) => "size function",
+            Command::SetAlpha(_) => "α",
+            Command::SetQMin(_) => "q_min",
+            Command::SetForce(_) => "force law",
+            Command::SetSeed(_) => "seed",
+            Command::MoveFixed { .. } => "move fixed point",
+            Command::AddFixed(_) => "add fixed point",
+            Command::RemoveFixed(_) => "remove fixed point",
+            Command::SetDistance(_) => "d(x, y)",
+            Command::SetSizeExpr(_) => "h(x, y)",
+            Command::Restore(_) => "settings",
+        }
+    }
+}
+
+/// One undoable edit: the command that did it and the command that takes it back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Edit {
+    /// What was done (applied again by redo).
+    pub forward: Command,
+    /// What undoes it.
+    pub inverse: Command,
+}
+
+/// Undo entries kept at most.
+pub const UNDO_LIMIT: usize = 200;
 
 /// One iteration as the convergence plot sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -168,6 +260,9 @@ pub struct Session {
     version: u64,
     step_ms: f64,
     restarts: u64,
+    undo: Vec<Edit>,
+    redo: Vec<Edit>,
+    dirty: bool,
 }
 
 impl Session {
@@ -184,6 +279,9 @@ impl Session {
             version: 0,
             step_ms: 0.0,
             restarts: 0,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            dirty: false,
         };
         s.restart();
         s
@@ -195,24 +293,32 @@ impl Session {
     }
 
     fn restart(&mut self) {
-        self.history.clear();
-        self.step_ms = 0.0;
-        self.restarts += 1;
-        self.version += 1;
         match self
             .settings
             .scene()
             .and_then(|s| Mesher::new(s).map_err(|e| e.to_string()))
         {
-            Ok(m) => {
-                self.mesher = Some(m);
-                self.error = None;
-            }
+            Ok(m) => self.start_with(m),
             Err(e) => {
+                self.begin();
                 self.mesher = None;
                 self.error = Some(e);
+                self.refresh();
             }
         }
+    }
+
+    fn begin(&mut self) {
+        self.history.clear();
+        self.step_ms = 0.0;
+        self.restarts += 1;
+        self.version += 1;
+    }
+
+    fn start_with(&mut self, mesher: Mesher) {
+        self.begin();
+        self.mesher = Some(mesher);
+        self.error = None;
         self.refresh();
     }
 
@@ -226,13 +332,177 @@ impl Session {
         self.histogram = Histogram::new(&self.qualities, HISTOGRAM_BINS);
     }
 
-    /// Applies an edit; errors are kept in [`Session::error`] and also returned.
+    /// Applies an edit and records it for undo. A refused edit changes nothing; its error is
+    /// returned and, except for typed expressions (whose errors belong under their field),
+    /// kept in [`Session::error`].
     pub fn apply(&mut self, command: Command) -> Result<(), String> {
-        let result = self.apply_inner(command);
-        if let Err(e) = &result {
-            self.error = Some(e.clone());
+        self.apply_recorded(command, false)
+    }
+
+    /// Like [`Session::apply`], but a command of the same kind as the last undo entry replaces
+    /// that entry's forward command (one undo step for a whole slider drag).
+    pub fn apply_coalesced(&mut self, command: Command) -> Result<(), String> {
+        self.apply_recorded(command, true)
+    }
+
+    fn apply_recorded(&mut self, command: Command, coalesce: bool) -> Result<(), String> {
+        let inverse = self.inverse_of(&command);
+        let typed = matches!(command, Command::SetDistance(_) | Command::SetSizeExpr(_));
+        let fresh = matches!(command, Command::SetExample(_) | Command::Open(_));
+        let result = self.apply_unrecorded(command.clone());
+        match &result {
+            Err(e) if !typed => self.error = Some(e.clone()),
+            Err(_) => {}
+            Ok(()) if fresh => {
+                self.undo.clear();
+                self.redo.clear();
+                self.dirty = false;
+            }
+            Ok(()) => {
+                if let Some(inverse) = inverse {
+                    let merge = coalesce
+                        && self.redo.is_empty()
+                        && self.undo.last().is_some_and(|e| {
+                            std::mem::discriminant(&e.forward) == std::mem::discriminant(&command)
+                        });
+                    if merge {
+                        if let Some(last) = self.undo.last_mut() {
+                            last.forward = command;
+                        }
+                    } else {
+                        self.record(Edit {
+                            forward: command,
+                            inverse,
+                        });
+                    }
+                }
+            }
         }
         result
+    }
+
+    /// Records an edit that was already applied (a whole fixed-point drag, say) for undo.
+    pub fn record(&mut self, edit: Edit) {
+        self.undo.push(edit);
+        if self.undo.len() > UNDO_LIMIT {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+        self.dirty = true;
+    }
+
+    /// Applies an edit without recording it (each frame of a drag). Errors are only returned.
+    pub fn apply_unrecorded(&mut self, command: Command) -> Result<(), String> {
+        let result = self.apply_inner(command);
+        if result.is_ok() && self.mesher.is_some() {
+            // A good edit clears an earlier refusal, so that stepping goes on.
+            self.error = None;
+        }
+        result
+    }
+
+    /// The command that undoes `command` in the current state (`None`: not undoable).
+    fn inverse_of(&self, command: &Command) -> Option<Command> {
+        let s = &self.settings;
+        Some(match command {
+            Command::Reset | Command::SetExample(_) | Command::Open(_) => return None,
+            Command::SetH0(_) => Command::SetH0(s.h0),
+            Command::SetSize(_) => Command::SetSize(s.size),
+            Command::SetAlpha(_) => Command::SetAlpha(s.alpha),
+            Command::SetQMin(_) => Command::SetQMin(s.q_min),
+            Command::SetForce(_) => Command::SetForce(s.force),
+            Command::SetSeed(_) => Command::SetSeed(s.seed),
+            Command::MoveFixed { from, to } => Command::MoveFixed {
+                from: *to,
+                to: *from,
+            },
+            Command::AddFixed(p) => Command::RemoveFixed(*p),
+            Command::RemoveFixed(p) => Command::AddFixed(*p),
+            Command::SetDistance(_) | Command::SetSizeExpr(_) | Command::Restore(_) => {
+                Command::Restore(Box::new(s.clone()))
+            }
+        })
+    }
+
+    /// Takes back the last recorded edit; returns what it was, or `None` when there is none.
+    pub fn undo(&mut self) -> Option<&'static str> {
+        let edit = self.undo.pop()?;
+        let label = edit.forward.label();
+        match self.apply_unrecorded(edit.inverse.clone()) {
+            Ok(()) => {
+                self.redo.push(edit);
+                self.dirty = true;
+                Some(label)
+            }
+            Err(e) => {
+                self.error = Some(format!("cannot undo {label}: {e}"));
+                None
+            }
+        }
+    }
+
+    /// Does again the last undone edit.
+    pub fn redo(&mut self) -> Option<&'static str> {
+        let edit = self.redo.pop()?;
+        let label = edit.forward.label();
+        match self.apply_unrecorded(edit.forward.clone()) {
+            Ok(()) => {
+                self.undo.push(edit);
+                self.dirty = true;
+                Some(label)
+            }
+            Err(e) => {
+                self.error = Some(format!("cannot redo {label}: {e}"));
+                None
+            }
+        }
+    }
+
+    /// What undo would take back.
+    pub fn undo_label(&self) -> Option<&'static str> {
+        self.undo.last().map(|e| e.forward.label())
+    }
+    /// What redo would do again.
+    pub fn redo_label(&self) -> Option<&'static str> {
+        self.redo.last().map(|e| e.forward.label())
+    }
+    /// Whether there are edits since the scene was opened or saved.
+    pub fn dirty(&self) -> bool {
+        self.dirty
+    }
+    /// Marks the scene as saved.
+    pub fn mark_saved(&mut self) {
+        self.dirty = false;
+    }
+
+    /// The scene as it stands now, fixed points included: what Save writes.
+    pub fn scene_file(&self) -> SceneFile {
+        self.settings.scene_file()
+    }
+
+    /// Index of the fixed point at exactly `p` (or, failing that, within 1e-12 of it).
+    pub fn fixed_index(&self, p: DVec2) -> Option<usize> {
+        let m = self.mesher.as_ref()?;
+        let fixed = &m.scene().fixed;
+        fixed
+            .iter()
+            .position(|&q| q == p)
+            .or_else(|| m.fixed_point_near(p, 1e-12))
+    }
+
+    fn sync_fixed(&mut self) {
+        if let Some(m) = &self.mesher {
+            self.settings.file.fixed = m.scene().fixed.iter().map(|p| [p.x, p.y]).collect();
+        }
+    }
+
+    fn with_expression(&mut self, candidate: Settings) -> Result<(), String> {
+        // Build the mesher first: a refused expression leaves the current one running.
+        let scene = candidate.scene()?;
+        let mesher = Mesher::new(scene).map_err(|e| e.to_string())?;
+        self.settings = candidate;
+        self.start_with(mesher);
+        Ok(())
     }
 
     fn apply_inner(&mut self, command: Command) -> Result<(), String> {
@@ -289,6 +559,59 @@ impl Session {
                     Some(m) => m.set_force(force),
                     None => self.restart(),
                 }
+            }
+            Command::MoveFixed { from, to } => {
+                let i = self
+                    .fixed_index(from)
+                    .ok_or_else(|| format!("no fixed point at ({}, {})", from.x, from.y))?;
+                if let Some(m) = &mut self.mesher {
+                    m.move_fixed_point(i, to).map_err(|e| e.to_string())?;
+                }
+                self.sync_fixed();
+            }
+            Command::AddFixed(p) => {
+                let Some(m) = &mut self.mesher else {
+                    return Err("no mesh to add a fixed point to".to_owned());
+                };
+                m.add_fixed_point(p).map_err(|e| e.to_string())?;
+                self.sync_fixed();
+            }
+            Command::RemoveFixed(p) => {
+                let i = self
+                    .fixed_index(p)
+                    .ok_or_else(|| format!("no fixed point at ({}, {})", p.x, p.y))?;
+                if let Some(m) = &mut self.mesher {
+                    m.remove_fixed_point(i).map_err(|e| e.to_string())?;
+                }
+                self.sync_fixed();
+            }
+            Command::SetDistance(text) => {
+                let mut candidate = self.settings.clone();
+                if text.trim().is_empty() {
+                    candidate.distance = None;
+                } else {
+                    let e = Expression::distance(&text).map_err(|e| e.to_string())?;
+                    // Fixed points outside the new domain are dropped.
+                    let shape = Shape::Expr(e.clone());
+                    candidate.file.fixed.retain(|p| {
+                        kmg_core::Distance::distance(&shape, DVec2::new(p[0], p[1])) <= 0.0
+                    });
+                    candidate.distance = Some(e);
+                }
+                self.with_expression(candidate)?;
+            }
+            Command::SetSizeExpr(text) => {
+                let mut candidate = self.settings.clone();
+                candidate.size_expr = if text.trim().is_empty() {
+                    None
+                } else {
+                    Some(Expression::size(&text).map_err(|e| e.to_string())?)
+                };
+                self.with_expression(candidate)?;
+            }
+            Command::Open(settings) | Command::Restore(settings) => {
+                self.settings = *settings;
+                self.restart();
             }
         }
         self.version += 1;
@@ -417,6 +740,9 @@ pub fn describe(event: StepEvent) -> String {
         StepEvent::Moved { tolp, .. } => format!("moved the nodes: tolp = {tolp:.2e}"),
         StepEvent::EdgesSplit { count } => {
             format!("split {count} long edges at their midpoints; retriangulating next")
+        }
+        StepEvent::NodesOutside { count } => {
+            format!("converged, but {count} nodes were outside: brought back, retriangulating")
         }
         StepEvent::NegativeArea { count } => {
             format!("converged, but {count} triangles were inverted: retriangulating")

@@ -1,0 +1,208 @@
+//! The File menu's work: file dialogs behind [`FileDialogs`] (rfd's native dialogs on a worker
+//! thread in the app, [`QueuedPaths`] in tests and scripts), and the writers they lead to —
+//! scene files, meshes in every [`Format`], pictures.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use kmg_core::{Format, Mesher, Parallelism, refine, to_quadratic, write_mesh};
+
+/// One entry of a dialog's file-type list.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FileFilter {
+    /// What the person reads, e.g. `"Scene (RON)"`.
+    pub name: String,
+    /// Extensions without the dot.
+    pub extensions: Vec<String>,
+}
+
+impl FileFilter {
+    /// A filter from a name and extensions.
+    pub fn new(name: &str, extensions: &[&str]) -> Self {
+        Self {
+            name: name.to_owned(),
+            extensions: extensions.iter().map(|e| (*e).to_owned()).collect(),
+        }
+    }
+}
+
+/// The filter of scene files.
+pub fn scene_filter() -> FileFilter {
+    FileFilter::new("KMG scene (RON)", &["ron"])
+}
+
+/// The filter of a mesh format.
+pub fn format_filter(format: Format) -> FileFilter {
+    FileFilter::new(format.name(), &[format.extension()])
+}
+
+/// Asks the person for a file. Implementations may block (they are called on a worker thread);
+/// `None` means the dialog was cancelled.
+pub trait FileDialogs: Send + Sync {
+    /// A file to open.
+    fn open(&self, title: &str, filters: &[FileFilter]) -> Option<PathBuf>;
+    /// A file to write, suggesting `file_name`.
+    fn save(&self, title: &str, file_name: &str, filters: &[FileFilter]) -> Option<PathBuf>;
+}
+
+/// The system's dialogs through rfd (the XDG portal on Linux; `None` at once without one).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NativeDialogs;
+
+fn rfd_dialog(title: &str, filters: &[FileFilter]) -> rfd::FileDialog {
+    let mut d = rfd::FileDialog::new().set_title(title);
+    for f in filters {
+        d = d.add_filter(&f.name, &f.extensions);
+    }
+    d
+}
+
+impl FileDialogs for NativeDialogs {
+    fn open(&self, title: &str, filters: &[FileFilter]) -> Option<PathBuf> {
+        rfd_dialog(title, filters).pick_file()
+    }
+    fn save(&self, title: &str, file_name: &str, filters: &[FileFilter]) -> Option<PathBuf> {
+        rfd_dialog(title, filters)
+            .set_file_name(file_name)
+            .save_file()
+    }
+}
+
+/// Dialogs that answer with paths handed in beforehand, first in first out (`None`, as a
+/// cancelled dialog, when none is left). What tests and scripted starts use.
+#[derive(Debug, Default)]
+pub struct QueuedPaths {
+    open: Mutex<VecDeque<PathBuf>>,
+    save: Mutex<VecDeque<PathBuf>>,
+}
+
+impl QueuedPaths {
+    /// Queues the answer of the next Open dialog.
+    pub fn push_open(&self, path: impl Into<PathBuf>) {
+        if let Ok(mut q) = self.open.lock() {
+            q.push_back(path.into());
+        }
+    }
+    /// Queues the answer of the next Save dialog.
+    pub fn push_save(&self, path: impl Into<PathBuf>) {
+        if let Ok(mut q) = self.save.lock() {
+            q.push_back(path.into());
+        }
+    }
+}
+
+impl FileDialogs for QueuedPaths {
+    fn open(&self, _title: &str, _filters: &[FileFilter]) -> Option<PathBuf> {
+        self.open.lock().ok()?.pop_front()
+    }
+    fn save(&self, _title: &str, _file_name: &str, _filters: &[FileFilter]) -> Option<PathBuf> {
+        self.save.lock().ok()?.pop_front()
+    }
+}
+
+/// What Export mesh… writes besides the file type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ExportOptions {
+    /// The file type when the chosen file's extension does not name one.
+    pub format: Format,
+    /// Regular refinement levels applied before writing (0–4).
+    pub refine: u32,
+    /// Element order: 1 (3-node) or 2 (6-node triangles).
+    pub order: u8,
+    /// With order 2: boundary midpoints projected onto the curved boundary.
+    pub curved: bool,
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        Self {
+            format: Format::Msh41,
+            refine: 0,
+            order: 1,
+            curved: true,
+        }
+    }
+}
+
+/// Most refinement levels Export mesh… offers.
+pub const MAX_EXPORT_REFINE: u32 = 4;
+
+/// The file type of `path`: the chosen format when the extension is its own (`.msh` has four),
+/// else the format the extension names, else the chosen one.
+pub fn format_for(path: &Path, chosen: Format) -> Format {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext {
+        Some(e) if e == chosen.extension() => chosen,
+        Some(_) => Format::from_path(path).unwrap_or(chosen),
+        None => chosen,
+    }
+}
+
+/// The mesher's current mesh, refined and raised to the chosen order, written to `path`;
+/// returns the files written. Earlier files are left intact on failure (the writers write to
+/// a temporary file and rename).
+pub fn export_mesh(
+    mesher: &Mesher,
+    path: &Path,
+    opts: &ExportOptions,
+) -> Result<Vec<PathBuf>, String> {
+    if opts.refine > MAX_EXPORT_REFINE {
+        return Err(format!(
+            "{} refinement levels: at most {MAX_EXPORT_REFINE}",
+            opts.refine
+        ));
+    }
+    if !matches!(opts.order, 1 | 2) {
+        return Err(format!("element order {}: 1 or 2", opts.order));
+    }
+    let mut mesh = mesher
+        .mesh()
+        .map_err(|e| format!("no mesh to export: {e}"))?;
+    let geometry = mesher.scene().geometry.as_ref();
+    if opts.refine > 0 {
+        mesh = refine(&mesh, geometry, opts.refine as usize, Parallelism::Rayon);
+    }
+    if opts.order == 2 {
+        mesh = to_quadratic(&mesh, geometry, opts.curved);
+    }
+    let format = format_for(path, opts.format);
+    write_mesh(path, &mesh, format).map_err(|e| e.to_string())
+}
+
+/// `path` with the extension of `format` when it has none.
+pub fn with_default_extension(path: PathBuf, extension: &str) -> PathBuf {
+    if path.extension().is_some() {
+        path
+    } else {
+        path.with_extension(extension)
+    }
+}
+
+/// The scene files shipped in `assets/scenes/`, sorted by name (empty if the folder is not
+/// there: an installed binary without the source tree).
+pub fn bundled_scenes() -> Vec<PathBuf> {
+    let mut dirs = vec![PathBuf::from("assets/scenes")];
+    dirs.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes"));
+    for dir in dirs {
+        if let Ok(rd) = std::fs::read_dir(&dir) {
+            let mut v: Vec<PathBuf> = rd
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+                .collect();
+            v.sort();
+            if !v.is_empty() {
+                return v;
+            }
+        }
+    }
+    Vec::new()
+}
+
+/// A file's stem for titles and scene names.
+pub fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map_or_else(|| "scene".to_owned(), |s| s.to_string_lossy().into_owned())
+}
