@@ -21,7 +21,7 @@ use crate::view::View;
 /// Every keyboard shortcut and mouse gesture, as Help ▸ Keyboard shortcuts lists them.
 pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Space", "play / pause"),
-    ("S or →", "one step"),
+    ("S or Right arrow", "one step"),
     ("R", "reset to Step 0"),
     ("F", "fit the view to the domain"),
     ("Ctrl+Z", "undo (fixed points, parameters, typed functions)"),
@@ -43,6 +43,9 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("drag elsewhere", "pan"),
     ("wheel", "zoom about the cursor"),
 ];
+
+/// Where a requested screenshot arrives.
+type ShotSlot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
 
 /// Grab radius of a fixed point, in points.
 const GRAB_RADIUS: f32 = 9.0;
@@ -301,7 +304,7 @@ pub struct StudioApp {
     pub export: ExportOptions,
     pub(crate) show_export: bool,
     pub(crate) show_shortcuts: bool,
-    png: Option<(PathBuf, Arc<Mutex<Option<Arc<egui::ColorImage>>>>)>,
+    png: Option<(PathBuf, ShotSlot)>,
     quit: bool,
     title: String,
     /// The text of the typed distance function.
@@ -1413,8 +1416,10 @@ impl StudioApp {
         } else if response.dragged() {
             self.view.pan(response.drag_delta());
         }
+        let click_pos = ui.input(|i| i.pointer.interact_pos());
+
         if response.double_clicked()
-            && let Some(pos) = response.interact_pointer_pos()
+            && let Some(pos) = click_pos
         {
             let w = self.view.world_from_screen(pos);
             let inside = self
@@ -1430,7 +1435,7 @@ impl StudioApp {
             }
         }
         if response.secondary_clicked()
-            && let Some(pos) = response.interact_pointer_pos()
+            && let Some(pos) = click_pos
             && let Some(p) = self.fixed_under(pos)
         {
             self.act(Action::Session(Command::RemoveFixed(p)));

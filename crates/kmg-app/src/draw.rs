@@ -299,34 +299,6 @@ pub fn pick_triangle(points: &[DVec2], triangles: &[[u32; 3]], p: DVec2) -> Opti
     })
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn boundary_of_two_triangles_is_the_square() {
-        let t = [[0, 1, 2], [0, 2, 3]];
-        let b = boundary_edges(&t);
-        assert_eq!(b, vec![[0, 1], [3, 0], [1, 2], [2, 3]]);
-    }
-
-    #[test]
-    fn picking() {
-        let p = [DVec2::ZERO, DVec2::X, DVec2::new(1.0, 1.0), DVec2::Y];
-        let t = [[0, 1, 2], [0, 2, 3]];
-        assert_eq!(pick_triangle(&p, &t, DVec2::new(0.7, 0.2)), Some(0));
-        assert_eq!(pick_triangle(&p, &t, DVec2::new(0.2, 0.7)), Some(1));
-        assert_eq!(pick_triangle(&p, &t, DVec2::new(1.5, 0.5)), None);
-        assert_eq!(pick_node(&p, DVec2::new(0.95, 0.02), 0.1), Some(1));
-        assert_eq!(pick_node(&p, DVec2::new(0.5, 0.5), 0.1), None);
-    }
-
-    #[test]
-    fn colours_pack_red_first() {
-        assert_eq!(pack(Color32::from_rgb(1, 2, 3)), 0xff03_0201);
-    }
-}
-
 /// The zero contour of `d` over `bbox` (slightly enlarged) by marching squares on an
 /// `n × n` grid: the domain's outline as segments, for drawing before the first triangulation.
 pub fn zero_contour(d: &dyn kmg_core::Distance, bbox: kmg_core::BBox, n: usize) -> Vec<[DVec2; 2]> {
@@ -374,4 +346,47 @@ pub fn zero_contour(d: &dyn kmg_core::Distance, bbox: kmg_core::BBox, n: usize) 
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boundary_of_two_triangles_is_the_square() {
+        let t = [[0, 1, 2], [0, 2, 3]];
+        let b = boundary_edges(&t);
+        assert_eq!(b, vec![[0, 1], [3, 0], [1, 2], [2, 3]]);
+    }
+
+    #[test]
+    fn picking() {
+        let p = [DVec2::ZERO, DVec2::X, DVec2::new(1.0, 1.0), DVec2::Y];
+        let t = [[0, 1, 2], [0, 2, 3]];
+        assert_eq!(pick_triangle(&p, &t, DVec2::new(0.7, 0.2)), Some(0));
+        assert_eq!(pick_triangle(&p, &t, DVec2::new(0.2, 0.7)), Some(1));
+        assert_eq!(pick_triangle(&p, &t, DVec2::new(1.5, 0.5)), None);
+        assert_eq!(pick_node(&p, DVec2::new(0.95, 0.02), 0.1), Some(1));
+        assert_eq!(pick_node(&p, DVec2::new(0.5, 0.5), 0.1), None);
+    }
+
+    #[test]
+    fn colours_pack_red_first() {
+        assert_eq!(pack(Color32::from_rgb(1, 2, 3)), 0xff03_0201);
+    }
+
+    #[test]
+    fn the_zero_contour_of_a_circle_lies_on_it() {
+        let c = kmg_core::Shape::Circle {
+            center: [0.0, 0.0],
+            radius: 1.0,
+        };
+        let segs = super::zero_contour(&c, kmg_core::BBox::new([-1.0, -1.0], [1.0, 1.0]), 100);
+        assert!(segs.len() > 200, "{}", segs.len());
+        for s in &segs {
+            for p in s {
+                assert!((p.length() - 1.0).abs() < 1e-3, "{p:?}");
+            }
+        }
+    }
 }

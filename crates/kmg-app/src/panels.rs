@@ -113,7 +113,11 @@ impl StudioApp {
                 .text("q_min"),
         );
         if r.changed() {
-            self.push(live(&r, Command::SetQMin(q)));
+            // Hundredths exactly (the slider's steps), so 0.7 is 0.7.
+            let q = (q * 100.0).round() / 100.0;
+            if q != settings.q_min {
+                self.push(live(&r, Command::SetQMin(q)));
+            }
         }
         ui.label("Size function");
         for choice in [
@@ -130,7 +134,7 @@ impl StudioApp {
         ui.add_enabled_ui(settings.is_geometric(), |ui| {
             let mut alpha = settings.alpha;
             let r = ui.add(egui::Slider::new(&mut alpha, 0.05..=2.0).text("α"));
-            if r.changed() {
+            if r.changed() && alpha != settings.alpha {
                 self.push(live(&r, Command::SetAlpha(alpha)));
             }
         });
