@@ -1,4 +1,4 @@
-//! The command line of `kmg-studio`: `[--example NAME] [--h0 X] [--seed N] [--medial-axis]
+//! The command line of `kmg-studio`: `[--example NAME | --scene FILE] [--h0 X] [--seed N] [--medial-axis]
 //! [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]`.
 
 use std::fmt;
@@ -28,11 +28,6 @@ pub struct Script {
     pub pan_zoom_frames: usize,
     /// Print frame-rate and upload figures to stdout at the end.
     pub report: bool,
-    /// After the steps, drag the fixed point nearest `(fx, fy)` towards `(tx, ty)` with
-    /// synthesized pointer events, and take the screenshot while the button is still down.
-    pub drag: Option<[f64; 4]>,
-    /// After the steps, click the File menu open and take the screenshot with it open.
-    pub file_menu: bool,
 }
 
 /// Everything the command line chose.
@@ -98,8 +93,8 @@ pub enum ArgsError {
 
 /// The usage text.
 pub const USAGE: &str = "usage: kmg-studio [--example NAME] [--h0 X] [--seed N] [--medial-axis] \
-[--scene FILE] [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--drag FX,FY,TX,TY] \
-[--file-menu] [--report] [--no-vsync]";
+[--scene FILE] [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report] \
+[--no-vsync]";
 
 impl fmt::Display for ArgsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -135,8 +130,6 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
     let mut pan_zoom_frames = 0;
     let mut report = false;
     let mut scripted = false;
-    let mut drag = None;
-    let mut file_menu = false;
     let mut chosen = false;
     let mut it = args.into_iter();
     while let Some(arg) = it.next() {
@@ -154,27 +147,6 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
             "--scene" => {
                 config.scene = Some(PathBuf::from(value("--scene")?));
                 chosen = true;
-            }
-            "--drag" => {
-                let v = value("--drag")?;
-                let nums: Vec<f64> = v
-                    .split(',')
-                    .filter_map(|x| x.trim().parse::<f64>().ok())
-                    .filter(|x| x.is_finite())
-                    .collect();
-                let [a, b, c, d] = nums[..] else {
-                    return Err(ArgsError::BadValue {
-                        option: "--drag",
-                        value: v,
-                        expected: "four numbers FX,FY,TX,TY",
-                    });
-                };
-                drag = Some([a, b, c, d]);
-                scripted = true;
-            }
-            "--file-menu" => {
-                file_menu = true;
-                scripted = true;
             }
             "--h0" => {
                 let v = value("--h0")?;
@@ -253,8 +225,6 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
             screenshot,
             pan_zoom_frames,
             report,
-            drag,
-            file_menu,
         });
     }
     config.restore = !chosen && config.script.is_none();
@@ -296,15 +266,9 @@ mod tests {
             }
         );
         assert!(!p(&["--example", "disc"]).unwrap().restore);
-        let c = p(&["--scene", "s.ron", "--drag", "0,1,0.2,0.5", "--file-menu"]).unwrap();
+        let c = p(&["--scene", "s.ron"]).unwrap();
         assert_eq!(c.scene, Some(PathBuf::from("s.ron")));
-        let s = c.script.unwrap();
-        assert_eq!(s.drag, Some([0.0, 1.0, 0.2, 0.5]));
-        assert!(s.file_menu);
-        assert!(matches!(
-            p(&["--drag", "1,2,3"]),
-            Err(ArgsError::BadValue { .. })
-        ));
+        assert!(!c.restore);
     }
 
     #[test]
