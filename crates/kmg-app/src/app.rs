@@ -278,6 +278,8 @@ pub struct StudioApp {
     pending_steps: usize,
     /// Time the mesher may use per frame.
     pub budget: Duration,
+    /// Levels for the Refine button.
+    pub refine_levels: usize,
     layer: Arc<MeshLayer>,
     layer_ppp: f32,
     frame_draw: FrameDraw,
@@ -380,6 +382,7 @@ impl StudioApp {
             step_credit: 0.0,
             pending_steps: 0,
             budget: Duration::from_millis(8),
+            refine_levels: 1,
             layer: Arc::new(MeshLayer::default()),
             layer_ppp: 0.0,
             frame_draw: FrameDraw::default(),
@@ -1031,6 +1034,18 @@ impl StudioApp {
                     run.fail(format!("the mesher failed: {e}"));
                     run.phase = ScriptPhase::Done;
                 } else if !busy {
+                    if run.script.refine > 0 {
+                        let levels = run.script.refine;
+                        let t = Instant::now();
+                        match self.session.apply(Command::Refine(levels)) {
+                            Ok(()) => run.line(format!(
+                                "refined {levels}x in {:.0} ms: {} triangles",
+                                t.elapsed().as_secs_f64() * 1e3,
+                                self.session.qualities().len()
+                            )),
+                            Err(e) => run.fail(format!("refinement failed: {e}")),
+                        }
+                    }
                     let summary = frame_summary(&self.clock.mark());
                     run.line(format!(
                         "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, {summary}",
@@ -1262,8 +1277,8 @@ impl StudioApp {
         if self.layer.version == version && self.layer_ppp == ppp {
             return;
         }
-        self.layer = Arc::new(match self.session.mesher() {
-            Some(m) => MeshLayer::build(m, self.session.qualities(), version, ppp),
+        self.layer = Arc::new(match self.session.shown() {
+            Some(shown) => MeshLayer::build(shown, version, ppp),
             None => MeshLayer {
                 version,
                 ..MeshLayer::default()
@@ -1506,17 +1521,17 @@ impl StudioApp {
         let key = (pos, self.session.version());
         if self.hover_key != Some(key) {
             self.hover_key = Some(key);
-            self.hover = self.session.mesher().and_then(|m| {
+            self.hover = self.session.shown().and_then(|m| {
                 let world: DVec2 = self.view.world_from_screen(pos);
                 let radius = 6.0 / self.view.scale;
-                if let Some(i) = pick_node(m.points(), world, radius) {
+                if let Some(i) = pick_node(m.points, world, radius) {
                     return Some(Hover::Node {
                         index: i,
-                        fixed: i < m.n_fixed(),
+                        fixed: i < m.n_fixed,
                     });
                 }
-                let k = pick_triangle(m.points(), m.triangles(), world)?;
-                let q = self.session.qualities().get(k).copied()?;
+                let k = pick_triangle(m.points, m.triangles, world)?;
+                let q = m.qualities.get(k).copied()?;
                 Some(Hover::Triangle { index: k, q })
             });
         }

@@ -1,5 +1,5 @@
 //! The command line of `kmg-studio`: `[--example NAME | --scene FILE] [--h0 X] [--seed N] [--medial-axis]
-//! [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]`.
+//! [--steps N | --run] [--refine LEVELS] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]`.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -24,6 +24,8 @@ pub struct Script {
     pub steps: ScriptSteps,
     /// Where to save a PNG of the window, if anywhere.
     pub screenshot: Option<PathBuf>,
+    /// Refinement levels applied after the steps (0: none).
+    pub refine: usize,
     /// Frames of scripted pan and zoom after the steps (for measuring the frame rate).
     pub pan_zoom_frames: usize,
     /// Print frame-rate and upload figures to stdout at the end.
@@ -93,7 +95,7 @@ pub enum ArgsError {
 
 /// The usage text.
 pub const USAGE: &str = "usage: kmg-studio [--example NAME] [--h0 X] [--seed N] [--medial-axis] \
-[--scene FILE] [--steps N | --run] [--screenshot PATH] [--pan-zoom FRAMES] [--report] \
+[--scene FILE] [--steps N | --run] [--refine LEVELS] [--screenshot PATH] [--pan-zoom FRAMES] [--report] \
 [--no-vsync]";
 
 impl fmt::Display for ArgsError {
@@ -128,6 +130,7 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
     let mut steps = ScriptSteps::None;
     let mut screenshot = None;
     let mut pan_zoom_frames = 0;
+    let mut refine = 0;
     let mut report = false;
     let mut scripted = false;
     let mut chosen = false;
@@ -212,6 +215,20 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
                 pan_zoom_frames = n;
                 scripted = true;
             }
+            "--refine" => {
+                let v = value("--refine")?;
+                match v.parse::<usize>() {
+                    Ok(n) if n <= 10 => refine = n,
+                    _ => {
+                        return Err(ArgsError::BadValue {
+                            option: "--refine",
+                            value: v,
+                            expected: "a number of levels from 0 to 10",
+                        });
+                    }
+                }
+                scripted = true;
+            }
             "--report" => {
                 report = true;
                 scripted = true;
@@ -223,6 +240,7 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
         config.script = Some(Script {
             steps,
             screenshot,
+            refine,
             pan_zoom_frames,
             report,
         });

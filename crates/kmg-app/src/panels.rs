@@ -138,6 +138,51 @@ impl StudioApp {
                 self.push(live(&r, Command::SetAlpha(alpha)));
             }
         });
+
+        ui.label("Force law");
+        for (force, label) in [
+            (ForceLaw::BossenHeckbert, "Bossen–Heckbert"),
+            (ForceLaw::PerssonStrang, "Persson–Strang"),
+        ] {
+            if ui.radio(settings.force == force, label).clicked() && settings.force != force {
+                self.push(Action::Session(Command::SetForce(force)));
+            }
+        }
+        ui.separator();
+        ui.heading("Refinement");
+        ui.add(egui::Slider::new(&mut self.refine_levels, 1..=6).text("levels"));
+        let refined = self.session().refined().map(|r| r.levels);
+        ui.horizontal(|ui| {
+            if ui
+                .button("Refine")
+                .on_hover_text("split every triangle into four, this many times")
+                .clicked()
+            {
+                self.push(Action::Session(Command::Refine(self.refine_levels)));
+            }
+            if refined.is_some() && ui.button("Unrefine").clicked() {
+                self.push(Action::Session(Command::Refine(0)));
+            }
+        });
+        if let Some(levels) = refined {
+            ui.label(format!("showing the mesh refined {levels}×"));
+        }
+        ui.separator();
+        ui.heading("Show");
+        ui.checkbox(&mut self.layers.edges, "Edges");
+        ui.checkbox(&mut self.layers.nodes, "Nodes");
+        ui.checkbox(&mut self.layers.fixed, "Fixed points");
+        ui.checkbox(&mut self.layers.boundary, "Boundary");
+        let has_ma = self
+            .session()
+            .mesher()
+            .is_some_and(|m| !m.medial_axis().is_empty());
+        ui.checkbox(&mut self.layers.medial_axis, "Medial axis")
+            .on_hover_text(if has_ma {
+                "the approximate medial axis of the geometry-based size function"
+            } else {
+                "only the geometry-based size function has a medial axis"
+            });
         ui.separator();
         ui.heading("Typed functions");
         ui.label("d(x, y): replaces the domain (empty: the scene's own)");
@@ -164,31 +209,6 @@ impl StudioApp {
         if let Some(e) = self.size_error() {
             ui.label(RichText::new(format!("h: {e}")).color(BAD_RED));
         }
-        ui.label("Force law");
-        for (force, label) in [
-            (ForceLaw::BossenHeckbert, "Bossen–Heckbert"),
-            (ForceLaw::PerssonStrang, "Persson–Strang"),
-        ] {
-            if ui.radio(settings.force == force, label).clicked() && settings.force != force {
-                self.push(Action::Session(Command::SetForce(force)));
-            }
-        }
-        ui.separator();
-        ui.heading("Show");
-        ui.checkbox(&mut self.layers.edges, "Edges");
-        ui.checkbox(&mut self.layers.nodes, "Nodes");
-        ui.checkbox(&mut self.layers.fixed, "Fixed points");
-        ui.checkbox(&mut self.layers.boundary, "Boundary");
-        let has_ma = self
-            .session()
-            .mesher()
-            .is_some_and(|m| !m.medial_axis().is_empty());
-        ui.checkbox(&mut self.layers.medial_axis, "Medial axis")
-            .on_hover_text(if has_ma {
-                "the approximate medial axis of the geometry-based size function"
-            } else {
-                "only the geometry-based size function has a medial axis"
-            });
         if let Some(e) = self.session().error() {
             ui.separator();
             ui.label(RichText::new(e).color(BAD_RED));
@@ -298,7 +318,7 @@ impl StudioApp {
 
     fn stats_ui(&mut self, ui: &mut egui::Ui) {
         let s = self.session();
-        let nodes = s.mesher().map_or(0, |m| m.points().len());
+        let nodes = s.shown().map_or(0, |m| m.points.len());
         let triangles = s.qualities().len();
         let stats = s.quality_stats();
         let retri = s.mesher().map_or(0, |m| m.stats().retriangulations);
@@ -327,6 +347,11 @@ impl StudioApp {
             (
                 "converged",
                 if s.converged() { "yes" } else { "no" }.to_owned(),
+            ),
+            (
+                "refined",
+                s.refined()
+                    .map_or("no".to_owned(), |r| format!("{} levels", r.levels)),
             ),
             ("ms per step", format!("{:.2}", s.step_ms())),
             ("frames per second", format!("{:.0}", self.fps())),

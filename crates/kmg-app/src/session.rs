@@ -7,8 +7,8 @@
 use std::time::{Duration, Instant};
 
 use kmg_core::{
-    DVec2, Expression, ForceLaw, Histogram, Mesher, QualityStats, Scene, SceneFile, Shape,
-    SizeSpec, StepEvent,
+    BBox, DVec2, Expression, ForceLaw, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene,
+    SceneFile, Shape, SizeSpec, StepEvent, refine,
 };
 
 /// Bins of the quality histogram.
@@ -182,6 +182,43 @@ pub enum Command {
     Open(Box<Settings>),
     /// Put back earlier settings and restart (what undoing a restarting edit does).
     Restore(Box<Settings>),
+    /// Show the current mesh refined this many times (Section 6: each triangle split into
+    /// four, boundary midpoints projected); 0 shows the mesher's mesh again. Any step or other
+    /// edit also goes back to the mesher's mesh.
+    Refine(usize),
+}
+
+/// The most triangles a refinement may make in the studio.
+pub const MAX_REFINED_TRIANGLES: usize = 8_000_000;
+
+/// A refined copy of the mesher's mesh, shown instead of it.
+pub struct Refined {
+    /// How many refinement levels.
+    pub levels: usize,
+    /// The refined mesh (validated).
+    pub mesh: Mesh,
+    qualities: Vec<f64>,
+}
+
+/// What the viewport shows: the mesher's live state or a refined mesh.
+#[derive(Clone, Copy)]
+pub struct Shown<'a> {
+    /// Node positions; the first `n_fixed` are the fixed points.
+    pub points: &'a [DVec2],
+    /// Triangles (counter-clockwise).
+    pub triangles: &'a [[u32; 3]],
+    /// Unique edges.
+    pub edges: &'a [[u32; 2]],
+    /// Number of fixed points.
+    pub n_fixed: usize,
+    /// The medial-axis points of the size function.
+    pub medial_axis: &'a [DVec2],
+    /// The scene's bounding box.
+    pub bbox: BBox,
+    /// A typical edge length when there are no edges yet (h0).
+    pub h0: f64,
+    /// The quality of each triangle.
+    pub qualities: &'a [f64],
 }
 
 impl Command {
@@ -218,6 +255,7 @@ impl Command {
             Command::SetDistance(_) => "d(x, y)",
             Command::SetSizeExpr(_) => "h(x, y)",
             Command::Restore(_) => "settings",
+            Command::Refine(_) => "refine",
         }
     }
 }
@@ -254,6 +292,7 @@ pub struct Session {
     mesher: Option<Mesher>,
     error: Option<String>,
     history: Vec<HistoryPoint>,
+    refined: Option<Refined>,
     qualities: Vec<f64>,
     stats: QualityStats,
     histogram: Histogram,
@@ -273,6 +312,7 @@ impl Session {
             mesher: None,
             error: None,
             history: Vec::new(),
+            refined: None,
             qualities: Vec::new(),
             stats: QualityStats::of(&[]),
             histogram: Histogram::new(&[], HISTOGRAM_BINS),
@@ -328,8 +368,41 @@ impl Session {
             .as_ref()
             .map(Mesher::qualities)
             .unwrap_or_default();
-        self.stats = QualityStats::of(&self.qualities);
-        self.histogram = Histogram::new(&self.qualities, HISTOGRAM_BINS);
+        let q = self
+            .refined
+            .as_ref()
+            .map_or(&self.qualities, |r| &r.qualities);
+        self.stats = QualityStats::of(q);
+        self.histogram = Histogram::new(q, HISTOGRAM_BINS);
+    }
+
+    fn refine(&mut self, levels: usize) -> Result<(), String> {
+        self.refined = None;
+        if levels == 0 {
+            return Ok(());
+        }
+        let Some(m) = &self.mesher else {
+            return Err("nothing to refine: there is no mesh".to_owned());
+        };
+        let base = m.mesh().map_err(|e| e.to_string())?;
+        let estimate = base
+            .triangles
+            .len()
+            .saturating_mul(4usize.saturating_pow(levels.min(30) as u32));
+        if estimate > MAX_REFINED_TRIANGLES {
+            return Err(format!(
+                "{levels} refinements would make {estimate} triangles; the studio's limit is {MAX_REFINED_TRIANGLES}"
+            ));
+        }
+        let mesh = refine(&base, &*m.scene().geometry, levels, Parallelism::Rayon);
+        mesh.validate().map_err(|e| e.to_string())?;
+        let qualities = mesh.qualities();
+        self.refined = Some(Refined {
+            levels,
+            mesh,
+            qualities,
+        });
+        Ok(())
     }
 
     /// Applies an edit and records it for undo. A refused edit changes nothing; its error is
@@ -405,7 +478,9 @@ impl Session {
     fn inverse_of(&self, command: &Command) -> Option<Command> {
         let s = &self.settings;
         Some(match command {
-            Command::Reset | Command::SetExample(_) | Command::Open(_) => return None,
+            Command::Reset | Command::SetExample(_) | Command::Open(_) | Command::Refine(_) => {
+                return None;
+            }
             Command::SetH0(_) => Command::SetH0(s.h0),
             Command::SetSize(_) => Command::SetSize(s.size),
             Command::SetAlpha(_) => Command::SetAlpha(s.alpha),
@@ -506,6 +581,15 @@ impl Session {
     }
 
     fn apply_inner(&mut self, command: Command) -> Result<(), String> {
+        if let Command::Refine(levels) = command {
+            let r = self.refine(levels);
+            self.version += 1;
+            self.refresh();
+            return r;
+        }
+        if self.refined.take().is_some() {
+            self.refresh();
+        }
         match command {
             Command::Reset => self.restart(),
             Command::SetExample(name) => {
@@ -553,6 +637,7 @@ impl Session {
                     None => self.restart(),
                 }
             }
+            Command::Refine(_) => {}
             Command::SetForce(force) => {
                 self.settings.force = force;
                 match &mut self.mesher {
@@ -626,6 +711,9 @@ impl Session {
         };
         let start = Instant::now();
         let mut done = 0;
+        if max > 0 && !m.finished() {
+            self.refined = None;
+        }
         while done < max && !m.finished() {
             let t = Instant::now();
             let retri_before = m.stats().retriangulations;
@@ -681,9 +769,43 @@ impl Session {
     pub fn history(&self) -> &[HistoryPoint] {
         &self.history
     }
-    /// The quality of every current triangle: the data of the histogram.
+    /// The quality of every triangle shown (the refined mesh's when there is one): the data
+    /// of the histogram.
     pub fn qualities(&self) -> &[f64] {
-        &self.qualities
+        self.refined
+            .as_ref()
+            .map_or(&self.qualities, |r| &r.qualities)
+    }
+    /// The refined mesh shown instead of the mesher's, if any.
+    pub fn refined(&self) -> Option<&Refined> {
+        self.refined.as_ref()
+    }
+    /// What the viewport shows (`None` without a mesher).
+    pub fn shown(&self) -> Option<Shown<'_>> {
+        let m = self.mesher.as_ref()?;
+        let scene = m.scene();
+        Some(match &self.refined {
+            Some(r) => Shown {
+                points: &r.mesh.points,
+                triangles: &r.mesh.triangles,
+                edges: &r.mesh.edges,
+                n_fixed: r.mesh.n_fixed,
+                medial_axis: m.medial_axis(),
+                bbox: scene.bbox,
+                h0: scene.h0,
+                qualities: &r.qualities,
+            },
+            None => Shown {
+                points: m.points(),
+                triangles: m.triangles(),
+                edges: m.edges(),
+                n_fixed: m.n_fixed(),
+                medial_axis: m.medial_axis(),
+                bbox: scene.bbox,
+                h0: scene.h0,
+                qualities: &self.qualities,
+            },
+        })
     }
     /// The histogram of [`Session::qualities`] ([`HISTOGRAM_BINS`] bins over `[0, 1]`).
     pub fn histogram(&self) -> &Histogram {
@@ -691,7 +813,7 @@ impl Session {
     }
     /// How many triangles are below q_min now.
     pub fn count_below_q_min(&self) -> usize {
-        QualityStats::count_below(&self.qualities, self.settings.q_min)
+        QualityStats::count_below(self.qualities(), self.settings.q_min)
     }
     /// Statistics of [`Session::qualities`].
     pub fn quality_stats(&self) -> &QualityStats {
@@ -742,7 +864,7 @@ pub fn describe(event: StepEvent) -> String {
             format!("split {count} long edges at their midpoints; retriangulating next")
         }
         StepEvent::NodesOutside { count } => {
-            format!("converged, but {count} nodes were outside: brought back, retriangulating")
+            format!("converged, but {count} nodes were outside the domain: brought back")
         }
         StepEvent::NegativeArea { count } => {
             format!("converged, but {count} triangles were inverted: retriangulating")
