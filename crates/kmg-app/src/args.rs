@@ -1,4 +1,4 @@
-//! The command line of `kmg-studio`: `[--example NAME] [--h0 X] [--seed N] [--medial-axis]
+//! The command line of `kmg-studio`: `[--example NAME | --scene FILE] [--h0 X] [--seed N] [--medial-axis]
 //! [--steps N | --run] [--refine LEVELS] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]`.
 
 use std::fmt;
@@ -47,6 +47,11 @@ pub struct AppConfig {
     pub no_vsync: bool,
     /// A scripted start: do the steps, take the screenshot and close.
     pub script: Option<Script>,
+    /// A scene file to open instead of the example (`--scene FILE`).
+    pub scene: Option<PathBuf>,
+    /// Open the scene of the last session (eframe persistence) when no example, scene or
+    /// script was given on the command line.
+    pub restore: bool,
 }
 
 impl Default for AppConfig {
@@ -58,6 +63,8 @@ impl Default for AppConfig {
             medial_axis: false,
             no_vsync: false,
             script: None,
+            scene: None,
+            restore: false,
         }
     }
 }
@@ -88,7 +95,8 @@ pub enum ArgsError {
 
 /// The usage text.
 pub const USAGE: &str = "usage: kmg-studio [--example NAME] [--h0 X] [--seed N] [--medial-axis] \
-[--steps N | --run] [--refine LEVELS] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]";
+[--scene FILE] [--steps N | --run] [--refine LEVELS] [--screenshot PATH] [--pan-zoom FRAMES] [--report] \
+[--no-vsync]";
 
 impl fmt::Display for ArgsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -125,6 +133,7 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
     let mut refine = 0;
     let mut report = false;
     let mut scripted = false;
+    let mut chosen = false;
     let mut it = args.into_iter();
     while let Some(arg) = it.next() {
         let mut value = |option: &'static str| it.next().ok_or(ArgsError::MissingValue(option));
@@ -136,6 +145,11 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
                     return Err(ArgsError::UnknownExample(name));
                 }
                 config.example = name;
+                chosen = true;
+            }
+            "--scene" => {
+                config.scene = Some(PathBuf::from(value("--scene")?));
+                chosen = true;
             }
             "--h0" => {
                 let v = value("--h0")?;
@@ -231,6 +245,7 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
             report,
         });
     }
+    config.restore = !chosen && config.script.is_none();
     Ok(config)
 }
 
@@ -260,7 +275,18 @@ mod tests {
         let c = p(&["--run", "--h0", "0.02"]).unwrap();
         assert_eq!(c.h0, Some(0.02));
         assert_eq!(c.script.unwrap().steps, ScriptSteps::ToEnd);
-        assert_eq!(p(&[]).unwrap(), AppConfig::default());
+        // Nothing given: the defaults, and the last session's scene is restored.
+        assert_eq!(
+            p(&[]).unwrap(),
+            AppConfig {
+                restore: true,
+                ..AppConfig::default()
+            }
+        );
+        assert!(!p(&["--example", "disc"]).unwrap().restore);
+        let c = p(&["--scene", "s.ron"]).unwrap();
+        assert_eq!(c.scene, Some(PathBuf::from("s.ron")));
+        assert!(!c.restore);
     }
 
     #[test]
