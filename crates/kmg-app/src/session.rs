@@ -726,7 +726,9 @@ impl Session {
                         0.8 * self.step_ms + 0.2 * ms
                     };
                     let tolp = match event {
-                        StepEvent::EdgesSplit { .. } | StepEvent::IterationLimit => None,
+                        StepEvent::EdgesSplit { .. }
+                        | StepEvent::Resized { .. }
+                        | StepEvent::IterationLimit => None,
                         _ => Some(m.last_tolp()).filter(|t| t.is_finite()),
                     };
                     self.history.push(HistoryPoint {
@@ -863,6 +865,9 @@ pub fn describe(event: StepEvent) -> String {
         StepEvent::EdgesSplit { count } => {
             format!("split {count} long edges at their midpoints; retriangulating next")
         }
+        StepEvent::Resized { added, removed } => format!(
+            "the size function changed: {added} nodes added, {removed} merged; retriangulating next"
+        ),
         StepEvent::NodesOutside { count } => {
             format!("converged, but {count} nodes were outside the domain: brought back")
         }

@@ -219,7 +219,7 @@ fn double_click_adds_and_right_click_removes_a_fixed_point() {
 }
 
 #[test]
-fn the_alpha_slider_changes_the_hook_live_and_its_node_count_from_step_0() {
+fn the_alpha_slider_changes_the_hook_and_its_node_count_live() {
     let mut h = harness("hook");
     h.step();
     steps(&mut h, 60);
@@ -243,12 +243,19 @@ fn the_alpha_slider_changes_the_hook_live_and_its_node_count_from_step_0() {
     assert_eq!(m.iteration(), 70);
     assert_ne!(m.points(), &positions[..]);
     m.mesh().unwrap().validate().unwrap();
-    // The node count follows α from Step 0 (R): the core only adds nodes by edge splits,
-    // which wait N iterations since the last one, so a live change keeps the count.
+    // The node count follows α live: the mesher adds and merges nodes towards the density
+    // Step 0 would give the new size function.
+    let live = m.points().len();
+    assert!(live > nodes, "α = 1.5 live: {live} nodes, α = 0.4: {nodes}");
+    // And from Step 0 (R) it is about the same.
     h.key_press(egui::Key::R);
     h.step();
     let after = h.state().session().mesher().unwrap().points().len();
     assert_ne!(after, nodes, "α = 1.5 kept {nodes} nodes");
+    assert!(
+        (live as f64 / after as f64 - 1.0).abs() < 0.1,
+        "live {live} vs Step 0 {after}"
+    );
     steps(&mut h, 20);
     h.state()
         .session()

@@ -270,6 +270,16 @@ pub enum StepEvent {
         /// How many triangles.
         count: usize,
     },
+    /// The size function changed ([`Mesher::set_alpha`]): nodes were added at the midpoints
+    /// of the longest interior edges or merged at the shortest ones, moving the node count
+    /// towards the density Step 0 would give the new size function; the next step
+    /// retriangulates.
+    Resized {
+        /// Nodes added.
+        added: usize,
+        /// Nodes removed.
+        removed: usize,
+    },
     /// The smoothing converged but some node lies outside the domain: they are brought back
     /// and the nodes retriangulated.
     NodesOutside {
@@ -397,6 +407,11 @@ pub struct Mesher {
     inc_start: Vec<u32>,
     inc: Vec<(u32, f64)>,
     need_retri: Retri,
+    /// Step 0's grid points inside the domain (for the node count a new size function asks for).
+    grid_inside: Vec<DVec2>,
+    /// A node count to move to, after the size function changed.
+    resize_to: Option<usize>,
+    resize_rounds: usize,
     /// Neighbour triangle across each local edge of `t` (u32::MAX on the boundary).
     nbr: Vec<[u32; 3]>,
     /// Flip-based retriangulations since the last full rebuild.
@@ -604,6 +619,9 @@ impl Mesher {
             bars: Vec::new(),
             boundary: Vec::new(),
             need_retri: Retri::Full,
+            grid_inside: inside,
+            resize_to: None,
+            resize_rounds: 0,
             nbr: Vec::new(),
             flips_since_full: 0,
             state: State::Running,
@@ -704,6 +722,8 @@ impl Mesher {
             Size::Geometric(g) => {
                 g.set_alpha(alpha);
                 self.scene.size = SizeFunction::Geometric { alpha };
+                self.resize_to = Some(self.expected_nodes());
+                self.resize_rounds = 0;
                 self.reopen();
                 Ok(())
             }
@@ -713,6 +733,15 @@ impl Mesher {
                 why: "the size function is not geometry-based",
             }),
         }
+    }
+
+    /// The node count Step 0 gives the current size function on average: the fixed points
+    /// plus, for each inside grid point, its keep probability `(h_min / h)²`.
+    pub fn expected_nodes(&self) -> usize {
+        let h: Vec<f64> = self.grid_inside.iter().map(|&p| self.size.at(p)).collect();
+        let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+        let kept: f64 = h.iter().map(|&x| (h_min / x) * (h_min / x)).sum();
+        self.n_fixed + kept.round() as usize
     }
 
     /// Changes q_min; a converged run re-checks its quality at the next step.
@@ -951,6 +980,18 @@ impl Mesher {
         // Step 2: bar lengths and forces.
         let (sum_l2, sum_h2) = self.measure_bars();
         let scale = params.fscale * (sum_l2 / sum_h2).sqrt();
+        if let Some(target) = self.resize_to.take() {
+            let (added, removed) = self.resize(target, scale);
+            if added + removed > 0 {
+                // Again after the retriangulation, until nothing changes (at most 8 rounds).
+                self.resize_rounds += 1;
+                if self.resize_rounds < 8 {
+                    self.resize_to = Some(target);
+                }
+                self.need_retri = Retri::Full;
+                return Ok(StepEvent::Resized { added, removed });
+            }
+        }
         // Edge splitting after N iterations since the start (or the last split).
         if self.stats.iterations > self.split_base + n {
             let long: Vec<usize> = (0..self.bars.len())
@@ -1134,6 +1175,96 @@ impl Mesher {
             triangles: repaired,
             worst_q,
         })
+    }
+
+    /// Moves the node count towards `target`: splits the longest interior edges (relative to
+    /// their desired length) or merges the two ends of the shortest ones (a free end goes; a
+    /// free interior survivor moves to the midpoint), at most one change per node. Returns
+    /// (added, removed).
+    fn resize(&mut self, target: usize, scale: f64) -> (usize, usize) {
+        let n = self.p.len();
+        let rel: Vec<f64> = (0..self.bars.len())
+            .map(|i| self.bar_len[i] / (self.bar_h[i] * scale))
+            .collect();
+        let mut used = vec![false; n];
+        // Where the mesh is too dense for the new size (edges under half their desired
+        // length) nodes merge; where too sparse (over 1.25) edges split; then the count is
+        // moved towards the target with the next shortest or longest edges.
+        let mut by_len: Vec<usize> = (0..self.bars.len()).collect();
+        by_len.sort_by(|&a, &b| rel[a].total_cmp(&rel[b]).then(a.cmp(&b)));
+        let mut dead = Vec::new();
+        let mut moved = Vec::new();
+        let mut added = Vec::new();
+        let try_merge = |i: usize,
+                         used: &mut Vec<bool>,
+                         dead: &mut Vec<usize>,
+                         moved: &mut Vec<(usize, DVec2)>| {
+            let [a, b] = self.bars[i].map(|v| v as usize);
+            if used[a] || used[b] || (a < self.n_fixed && b < self.n_fixed) {
+                return;
+            }
+            used[a] = true;
+            used[b] = true;
+            let (keep, gone) = if a < self.n_fixed {
+                (a, b)
+            } else if b < self.n_fixed {
+                (b, a)
+            } else {
+                (a.min(b), a.max(b))
+            };
+            if keep >= self.n_fixed && self.role[keep] != 2 && self.role[gone] != 2 {
+                moved.push((keep, (self.p[a] + self.p[b]) * 0.5));
+            }
+            dead.push(gone);
+        };
+        let try_split = |i: usize, used: &mut Vec<bool>, added: &mut Vec<DVec2>| {
+            let [a, b] = self.bars[i].map(|v| v as usize);
+            // Not a boundary edge: its midpoint would sit on the chord, off the boundary.
+            if used[a] || used[b] || (self.role[a] == 2 && self.role[b] == 2) {
+                return;
+            }
+            used[a] = true;
+            used[b] = true;
+            added.push((self.p[a] + self.p[b]) * 0.5);
+        };
+        for &i in &by_len {
+            if rel[i] >= 0.5 {
+                break;
+            }
+            try_merge(i, &mut used, &mut dead, &mut moved);
+        }
+        for &i in by_len.iter().rev() {
+            if rel[i] <= 1.25 {
+                break;
+            }
+            try_split(i, &mut used, &mut added);
+        }
+        let count = |added: &Vec<DVec2>, dead: &Vec<usize>| n + added.len() - dead.len();
+        for &i in by_len.iter().rev() {
+            if count(&added, &dead) >= target {
+                break;
+            }
+            try_split(i, &mut used, &mut added);
+        }
+        for &i in &by_len {
+            if count(&added, &dead) <= target {
+                break;
+            }
+            try_merge(i, &mut used, &mut dead, &mut moved);
+        }
+        for (k, q) in moved {
+            self.p[k] = q;
+        }
+        for m in &added {
+            self.p.push(*m);
+            self.p_tri.push(DVec2::splat(f64::INFINITY));
+            self.role.push(0);
+            self.frozen.push(false);
+            self.force.push(DVec2::ZERO);
+        }
+        dead.sort_unstable();
+        self.remove_nodes(&dead);
+        (added.len(), dead.len())
     }
 
     /// Fills the bar scratch buffers and returns `(Σ L², Σ h²)`, summed per fixed-size chunk

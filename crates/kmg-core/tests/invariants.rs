@@ -521,3 +521,49 @@ fn the_papers_stopping_rule_is_kept_as_an_option() {
         b.stats.iterations
     );
 }
+
+#[test]
+fn alpha_changes_the_node_count_live() {
+    // A new alpha asks Step 0 for another density: the running mesher merges nodes where the
+    // mesh is now too dense and splits edges where it is too sparse, moving the count to
+    // what Step 0 would give, and smooths on without a restart.
+    let scene = examples::scene("hook").unwrap();
+    let mut m = Mesher::new(scene.clone()).unwrap();
+    let first = m.run().unwrap();
+    let it = m.iteration();
+    let n0 = first.mesh.points.len();
+    let fresh = |alpha: f64| {
+        let mut s = scene.clone();
+        s.size = SizeFunction::Geometric { alpha };
+        generate(s).unwrap().mesh.points.len()
+    };
+    let (n_up, n_down) = (fresh(1.0), fresh(0.2));
+    m.set_alpha(1.0).unwrap();
+    assert!(matches!(m.step().unwrap(), StepEvent::Resized { added, .. } if added > 0));
+    let r = m.run().unwrap();
+    assert!(r.converged, "{:?}", r.stats);
+    assert!(m.iteration() > it);
+    r.mesh
+        .validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+    assert!(r.mesh.quality_stats().q_min >= 0.5);
+    let n1 = r.mesh.points.len();
+    assert!(n1 > n0, "alpha 1: {n1} nodes, alpha 0.4: {n0}");
+    assert!(
+        (n1 as f64 / n_up as f64 - 1.0).abs() < 0.1,
+        "{n1} vs a fresh run's {n_up}"
+    );
+    m.set_alpha(0.2).unwrap();
+    let r = m.run().unwrap();
+    assert!(r.converged, "{:?}", r.stats);
+    r.mesh
+        .validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+    assert!(r.mesh.quality_stats().q_min >= 0.5);
+    let n2 = r.mesh.points.len();
+    assert!(n2 < n1, "alpha 0.2: {n2} nodes, alpha 1: {n1}");
+    assert!(
+        (n2 as f64 / n_down as f64 - 1.0).abs() < 0.15,
+        "{n2} vs a fresh run's {n_down}"
+    );
+}
