@@ -107,13 +107,28 @@ pub fn dintersect(d1: f64, d2: f64) -> f64 {
 /// Exact signed distance to a closed polygon: distance to the nearest segment, negative inside
 /// (even–odd rule, which equals the winding rule for simple polygons).
 pub fn dpolygon(p: DVec2, vertices: &[DVec2]) -> f64 {
-    let n = vertices.len();
+    polygon_nearest(p, vertices.len(), |i| vertices[i]).0
+}
+
+/// The side of the closed polygon with `n` vertices (`vertex(i)`, the last joined to the
+/// first) nearest to `p`: the signed distance (negative inside, by crossing parity), the side's
+/// index and the nearest point on it. The one polygon query behind [`dpolygon`], the tagged
+/// evaluation and the exact gradient of [`Shape::Polygon`].
+pub fn polygon_nearest(p: DVec2, n: usize, vertex: impl Fn(usize) -> DVec2) -> (f64, usize, DVec2) {
     let mut best = f64::INFINITY;
+    let mut side = 0;
+    let mut nearest = p;
     let mut inside = false;
     for i in 0..n {
-        let a = vertices[i];
-        let b = vertices[(i + 1) % n];
-        best = best.min(segment_distance_sq(p, a, b));
+        let a = vertex(i);
+        let b = vertex((i + 1) % n);
+        let q = segment_closest(p, a, b);
+        let d2 = (p - q).length_squared();
+        if d2 < best {
+            best = d2;
+            side = i;
+            nearest = q;
+        }
         if (a.y > p.y) != (b.y > p.y) {
             let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
             if p.x < x {
@@ -122,12 +137,12 @@ pub fn dpolygon(p: DVec2, vertices: &[DVec2]) -> f64 {
         }
     }
     let d = best.sqrt();
-    if inside { -d } else { d }
+    (if inside { -d } else { d }, side, nearest)
 }
 
-/// Squared distance from `p` to the segment `[a, b]`.
+/// The point of the segment `[a, b]` nearest to `p`.
 #[inline]
-pub fn segment_distance_sq(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+pub fn segment_closest(p: DVec2, a: DVec2, b: DVec2) -> DVec2 {
     let ab = b - a;
     let len2 = ab.length_squared();
     let t = if len2 > 0.0 {
@@ -135,7 +150,13 @@ pub fn segment_distance_sq(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     } else {
         0.0
     };
-    (p - (a + ab * t)).length_squared()
+    a + ab * t
+}
+
+/// Squared distance from `p` to the segment `[a, b]`.
+#[inline]
+pub fn segment_distance_sq(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    (p - segment_closest(p, a, b)).length_squared()
 }
 
 /// Signed distance to an axis-aligned ellipse centred at the origin with semi-axes `a`, `b`.
@@ -526,28 +547,9 @@ impl Shape {
             }
             Shape::Polygon { vertices } => {
                 let id = *next;
-                let n = vertices.len();
-                *next += n as u32;
-                let mut best = f64::INFINITY;
-                let mut side = 0;
-                let mut inside = false;
-                for i in 0..n {
-                    let a = v(vertices[i]);
-                    let b = v(vertices[(i + 1) % n]);
-                    let d2 = segment_distance_sq(p, a, b);
-                    if d2 < best {
-                        best = d2;
-                        side = i;
-                    }
-                    if (a.y > p.y) != (b.y > p.y) {
-                        let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
-                        if p.x < x {
-                            inside = !inside;
-                        }
-                    }
-                }
-                let d = best.sqrt();
-                (if inside { -d } else { d }, id + side as u32)
+                *next += vertices.len() as u32;
+                let (d, side, _) = polygon_nearest(p, vertices.len(), |i| v(vertices[i]));
+                (d, id + side as u32)
             }
             Shape::HalfPlane { point, normal } => {
                 let id = *next;

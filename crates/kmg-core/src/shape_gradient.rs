@@ -4,7 +4,7 @@
 
 use glam::DVec2;
 
-use crate::geometry::{Distance, Shape, dellipse, segment_distance_sq};
+use crate::geometry::{Distance, Shape, dellipse, polygon_nearest};
 
 #[inline]
 fn v(a: [f64; 2]) -> DVec2 {
@@ -56,36 +56,10 @@ impl Shape {
                 (-s[k], g)
             }
             Shape::Polygon { vertices } => {
-                let n = vertices.len();
-                let mut best = f64::INFINITY;
-                let mut nearest = p;
-                let mut inside = false;
-                for i in 0..n {
-                    let a = v(vertices[i]);
-                    let b = v(vertices[(i + 1) % n]);
-                    let d2 = segment_distance_sq(p, a, b);
-                    if d2 < best {
-                        best = d2;
-                        let ab = b - a;
-                        let len2 = ab.length_squared();
-                        let t = if len2 > 0.0 {
-                            ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-                        } else {
-                            0.0
-                        };
-                        nearest = a + ab * t;
-                    }
-                    if (a.y > p.y) != (b.y > p.y) {
-                        let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
-                        if p.x < x {
-                            inside = !inside;
-                        }
-                    }
-                }
-                let d = best.sqrt();
-                if d > 0.0 {
-                    let g = (p - nearest) / d;
-                    if inside { (-d, -g) } else { (d, g) }
+                let (d, _, nearest) = polygon_nearest(p, vertices.len(), |i| v(vertices[i]));
+                if d != 0.0 {
+                    // The gradient points from the nearest boundary point, outwards.
+                    (d, (p - nearest) / d)
                 } else {
                     forward(|x| self.distance(x), p, h)
                 }
@@ -118,7 +92,11 @@ impl Shape {
             Shape::Difference(a, b) => {
                 let ra = a.eval_gradient(p, h);
                 let rb = b.eval_gradient(p, h);
-                if -rb.0 > ra.0 { (-rb.0, -rb.1) } else { ra }
+                if -rb.0 > ra.0 || rb.0.is_nan() {
+                    (-rb.0, -rb.1)
+                } else {
+                    ra
+                }
             }
             Shape::Translate { offset, shape } => shape.eval_gradient(p - v(*offset), h),
             Shape::Rotate {
