@@ -37,8 +37,7 @@ use glam::DVec2;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use thiserror::Error;
 
-use crate::geometry::Distance;
-use crate::size::SizeField;
+use crate::distance::Distance;
 
 /// What an expression describes: it decides which variables and functions it may use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -903,7 +902,7 @@ impl Builder {
                 r
             }
             Func::DCircle => {
-                // As geometry::dcircle: |p - c| - r.
+                // As distance::dcircle: |p - c| - r.
                 want(5)?;
                 let dx = self.bin(B::Sub, a[0], a[2]);
                 let dy = self.bin(B::Sub, a[1], a[3]);
@@ -914,7 +913,7 @@ impl Builder {
                 self.bin(B::Sub, l, a[4])
             }
             Func::DRectangle => {
-                // As geometry::drectangle: -min(y - y1, y2 - y, x - x1, x2 - x).
+                // As distance::drectangle: -min(y - y1, y2 - y, x - x1, x2 - x).
                 want(6)?;
                 let (x, y, x1, x2, y1, y2) = (a[0], a[1], a[2], a[3], a[4], a[5]);
                 let s1 = self.bin(B::Sub, y, y1);
@@ -1251,29 +1250,6 @@ pub fn deserialize_size<'de, D: Deserializer<'de>>(d: D) -> Result<Expression, D
     deserialize_kind(d, ExprKind::Size)
 }
 
-/// A size expression `h(x, y)` bound to the domain whose `d` it may use.
-pub struct ExprSize {
-    expr: Expression,
-    domain: Arc<dyn Distance>,
-}
-
-impl ExprSize {
-    /// Binds `expr` to `domain`.
-    pub fn new(expr: Expression, domain: Arc<dyn Distance>) -> Self {
-        Self { expr, domain }
-    }
-    /// The expression.
-    pub fn expression(&self) -> &Expression {
-        &self.expr
-    }
-}
-
-impl SizeField for ExprSize {
-    fn size(&self, p: DVec2) -> f64 {
-        self.expr.eval(p, Some(&*self.domain))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1330,15 +1306,15 @@ mod tests {
             ("max(x, y, 0.1)", x),
             (
                 "dcircle(x, y, 1, 2, 0.5)",
-                crate::geometry::dcircle(DVec2::new(x, y), DVec2::new(1.0, 2.0), 0.5),
+                crate::distance::dcircle(DVec2::new(x, y), DVec2::new(1.0, 2.0), 0.5),
             ),
             (
                 "drectangle(x, y, -1, 1, -0.5, 0.5)",
-                crate::geometry::drectangle(DVec2::new(x, y), -1.0, 1.0, -0.5, 0.5),
+                crate::distance::drectangle(DVec2::new(x, y), -1.0, 1.0, -0.5, 0.5),
             ),
-            ("ddiff(x, y)", crate::geometry::ddiff(x, y)),
-            ("dunion(x, y)", crate::geometry::dunion(x, y)),
-            ("dintersect(x, y)", crate::geometry::dintersect(x, y)),
+            ("ddiff(x, y)", crate::distance::ddiff(x, y)),
+            ("dunion(x, y)", crate::distance::dunion(x, y)),
+            ("dintersect(x, y)", crate::distance::dintersect(x, y)),
         ];
         for (text, want) in cases {
             let got = ev(text, x, y);

@@ -14,6 +14,7 @@
 //! ```
 
 pub mod delaunay;
+pub mod distance;
 pub mod error;
 pub mod examples;
 pub mod expr;

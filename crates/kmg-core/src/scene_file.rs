@@ -31,10 +31,10 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::examples;
-use crate::expr::{self, ExprSize, Expression};
+use crate::expr::{self, Expression};
 use crate::geometry::{BBox, Distance, Shape};
 use crate::mesher::{Params, Scene};
-use crate::size::{SizeField, SizeFunction};
+use crate::size::{ExprSize, SizeField, SizeFunction};
 
 /// The size function of a scene file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]

@@ -10,8 +10,10 @@ use std::sync::Arc;
 
 use glam::DVec2;
 
+use crate::distance::Distance;
 use crate::error::MeshError;
-use crate::geometry::{BBox, Distance};
+use crate::expr::Expression;
+use crate::geometry::BBox;
 use crate::kdtree::KdTree;
 
 /// A size function: relative desired edge length at a point (positive, finite).
@@ -364,6 +366,29 @@ impl SizeField for GeometricSize {
                 SizeEval::Grid => self.grid_base(p),
                 SizeEval::KdTree => self.exact_base(p),
             }
+    }
+}
+
+/// A size expression `h(x, y)` bound to the domain whose `d` it may use.
+pub struct ExprSize {
+    expr: Expression,
+    domain: Arc<dyn Distance>,
+}
+
+impl ExprSize {
+    /// Binds `expr` to `domain`.
+    pub fn new(expr: Expression, domain: Arc<dyn Distance>) -> Self {
+        Self { expr, domain }
+    }
+    /// The expression.
+    pub fn expression(&self) -> &Expression {
+        &self.expr
+    }
+}
+
+impl SizeField for ExprSize {
+    fn size(&self, p: DVec2) -> f64 {
+        self.expr.eval(p, Some(&*self.domain))
     }
 }
 
