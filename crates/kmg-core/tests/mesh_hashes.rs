@@ -112,7 +112,8 @@ fn paper_cases_are_unchanged() {
 #[test]
 fn option_paths_are_unchanged() {
     let mut cases = Vec::new();
-    let variants: [(&str, fn(&mut Scene)); 6] = [
+    type Variant = (&'static str, fn(&mut Scene));
+    let variants: [Variant; 6] = [
         ("coarse1", |s| s.params.coarse_levels = 1),
         ("coarse2", |s| s.params.coarse_levels = 2),
         ("parallel", |s| s.params.parallel = true),

@@ -1,0 +1,96 @@
+//! What the mesher reports: the [`StepEvent`] of each step, the counters of a run
+//! ([`RunStats`]) and the final [`MeshResult`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::mesh::Mesh;
+
+/// What one call of [`Mesher::step`](crate::mesher::Mesher::step) did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepEvent {
+    /// Nodes moved (Step 2–4); `tolp` is the largest interior move over h0 (over the node's
+    /// own relative size with [`Params::relative_stop`](crate::mesher::Params::relative_stop)).
+    Moved {
+        /// Largest interior move / h0.
+        tolp: f64,
+        /// Whether this iteration started with a Delaunay retriangulation.
+        retriangulated: bool,
+    },
+    /// Edges longer than the split threshold got a midpoint each; the next step retriangulates.
+    EdgesSplit {
+        /// How many edges were split.
+        count: usize,
+    },
+    /// The smoothing converged but some triangle had non-positive area: retriangulate, go on.
+    NegativeArea {
+        /// How many triangles.
+        count: usize,
+    },
+    /// The size function changed ([`Mesher::set_alpha`](crate::mesher::Mesher::set_alpha)): nodes were added at the midpoints
+    /// of the longest interior edges or merged at the shortest ones, moving the node count
+    /// towards the density Step 0 would give the new size function; the next step
+    /// retriangulates.
+    Resized {
+        /// Nodes added.
+        added: usize,
+        /// Nodes removed.
+        removed: usize,
+    },
+    /// The smoothing converged but some node lies outside the domain: they are brought back
+    /// and the nodes retriangulated.
+    NodesOutside {
+        /// How many nodes.
+        count: usize,
+    },
+    /// The smoothing converged but triangles were below q_min: they were repaired (see
+    /// [`QualityFix`](crate::mesher::QualityFix)) and the smoothing restarts.
+    QualityFix {
+        /// How many triangles were repaired.
+        triangles: usize,
+        /// The worst quality found.
+        worst_q: f64,
+    },
+    /// Converged with every triangle at `q >= q_min`: the mesh is final.
+    Converged,
+    /// The iteration limit was reached: the mesh is returned as it is, `converged: false`.
+    IterationLimit,
+}
+
+impl StepEvent {
+    /// Whether the run is over.
+    pub fn is_final(&self) -> bool {
+        matches!(self, StepEvent::Converged | StepEvent::IterationLimit)
+    }
+}
+
+/// The outcome of a whole run.
+#[derive(Clone, Debug)]
+pub struct MeshResult {
+    /// The mesh.
+    pub mesh: Mesh,
+    /// Whether the smoothing converged with every `q >= q_min`.
+    pub converged: bool,
+    /// Counters of the run.
+    pub stats: RunStats,
+}
+
+/// Counters of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunStats {
+    /// Iterations performed.
+    pub iterations: usize,
+    /// Retriangulations (full Delaunay rebuilds and edge-flip passes).
+    pub retriangulations: usize,
+    /// Full Delaunay rebuilds with spade.
+    pub rebuilds: usize,
+    /// Edge flips done by the flip passes.
+    pub flips: usize,
+    /// Iterations spent on the coarser levels of a multilevel start (`Params::coarse_levels`).
+    pub coarse_iterations: usize,
+    /// Edge-splitting passes.
+    pub splits: usize,
+    /// Quality-fix passes.
+    pub quality_fixes: usize,
+    /// Triangles repaired by the quality fixes.
+    pub repaired: usize,
+}

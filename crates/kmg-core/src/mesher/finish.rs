@@ -1,0 +1,167 @@
+//! The final mesh ([`Mesher::mesh`]): always a mesh that passes `Mesh::validate_on`, or a
+//! typed error naming why there is none (a domain thinner than h0, a pinched boundary, nodes
+//! too far from settled).
+
+use glam::DVec2;
+
+use super::Mesher;
+use super::nodes::Role;
+use super::topology::delaunay_inside;
+use crate::error::MeshError;
+use crate::mesh::Mesh;
+use crate::projection;
+
+impl Mesher {
+    /// Builds the mesh from the current state: boundary nodes projected to a tight tolerance,
+    /// unused nodes dropped, topology and boundary tags computed. The result satisfies every
+    /// invariant of [`Mesh::validate_on`] or is an error naming why it cannot (a domain
+    /// thinner than h0 somewhere, or nodes still so far from settled that projecting the
+    /// boundary nodes inverts a triangle even after retriangulating).
+    pub fn mesh(&self) -> Result<Mesh, MeshError> {
+        let geometry = &*self.scene.geometry;
+        let all_inside = (self.nodes.n_fixed..self.nodes.p.len()).all(|i| {
+            self.nodes.role.get(i) == Some(&Role::Unused)
+                || geometry.distance(self.nodes.p[i]) <= self.geps
+        });
+        let mut pts = self.nodes.p.clone();
+        let mut tris = (self.triangulation_current() && all_inside).then(|| self.topo.t.clone());
+        for _attempt in 0..6 {
+            let t = match tris.take() {
+                Some(t) => t,
+                None => {
+                    // Nodes were added or removed, or a triangle is inverted: triangulate anew.
+                    for q in &mut pts[self.nodes.n_fixed..] {
+                        *q = self.bring_inside(*q);
+                    }
+                    let mut dead = dead_nodes(&pts, self.nodes.n_fixed, self.geps, true);
+                    dead.extend(
+                        (self.nodes.n_fixed..pts.len())
+                            .filter(|&i| geometry.distance(pts[i]) > self.geps),
+                    );
+                    dead.sort_unstable();
+                    dead.dedup();
+                    let mut k = 0;
+                    pts.retain(|_| {
+                        k += 1;
+                        dead.binary_search(&(k - 1)).is_err()
+                    });
+                    delaunay_inside(geometry, self.geps, self.scene.h0, &pts)?.0
+                }
+            };
+            let mesh = self.finish_mesh(&pts, &t)?;
+            if mesh.areas().iter().all(|&a| a > 0.0) {
+                return Ok(mesh);
+            }
+            // Projecting the boundary nodes inverted a triangle: start again from the
+            // projected nodes (fixed points are still first and in order).
+            pts = mesh.points;
+        }
+        Err(MeshError::Unsettled {
+            iteration: self.stats.iterations,
+        })
+    }
+
+    /// Compacts `pts`/`tris` into a [`Mesh`], checks thin-domain failures, projects the
+    /// boundary nodes tightly, checks every node is inside and assigns the boundary tags.
+    fn finish_mesh(&self, pts: &[DVec2], tris: &[[u32; 3]]) -> Result<Mesh, MeshError> {
+        let geometry = &*self.scene.geometry;
+        let n = pts.len();
+        let mut used = vec![false; n];
+        for t in tris {
+            for &v in t {
+                used[v as usize] = true;
+            }
+        }
+        // Keep the fixed points first and in order.
+        let mut map = vec![u32::MAX; n];
+        let mut points = Vec::with_capacity(n);
+        for i in 0..n {
+            if used[i] || i < self.nodes.n_fixed {
+                map[i] = points.len() as u32;
+                points.push(pts[i]);
+            }
+        }
+        let triangles: Vec<[u32; 3]> = tris
+            .iter()
+            .map(|t| [map[t[0] as usize], map[t[1] as usize], map[t[2] as usize]])
+            .collect();
+        let h0 = self.scene.h0;
+        if let Some(index) = (0..self.nodes.n_fixed).find(|&i| !used[i]) {
+            let f = pts[index];
+            return Err(MeshError::FixedPointUnused {
+                index,
+                x: f.x,
+                y: f.y,
+                h0,
+            });
+        }
+        let mut mesh = Mesh::from_triangles(points, triangles, self.nodes.n_fixed);
+        let mut out_degree = vec![0u8; mesh.points.len()];
+        for e in &mesh.boundary_edges {
+            let d = &mut out_degree[e[0] as usize];
+            *d = d.saturating_add(1);
+            if *d > 1 {
+                let q = mesh.points[e[0] as usize];
+                return Err(MeshError::Pinched { x: q.x, y: q.y, h0 });
+            }
+        }
+        // Final tight projection of the boundary nodes (fixed points never move).
+        let tol = 1e-13 * self.scene.bbox.diameter();
+        for k in 0..mesh.boundary_nodes.len() {
+            let v = mesh.boundary_nodes[k] as usize;
+            if v >= self.nodes.n_fixed {
+                mesh.points[v] =
+                    projection::onto_boundary(geometry, mesh.points[v], self.deps, tol);
+            }
+        }
+        let tol = 1e-10 * mesh.extent();
+        for (i, &q) in mesh.points.iter().enumerate() {
+            let d = geometry.distance(q);
+            if !(d < tol) {
+                return Err(MeshError::NodeOutside {
+                    index: i,
+                    x: q.x,
+                    y: q.y,
+                    d,
+                    h0,
+                });
+            }
+        }
+        mesh.assign_tags(geometry);
+        Ok(mesh)
+    }
+}
+
+/// Free nodes (index >= `n_fixed`) that must go before a triangulation, sorted: those within
+/// `geps` of a fixed point and (if asked) exact duplicates of an earlier node.
+pub(super) fn dead_nodes(
+    p: &[DVec2],
+    n_fixed: usize,
+    geps: f64,
+    exact_duplicates: bool,
+) -> Vec<usize> {
+    let mut dead: Vec<usize> = (n_fixed..p.len())
+        .filter(|&i| p[..n_fixed].iter().any(|&f| (f - p[i]).length() <= geps))
+        .collect();
+    if !exact_duplicates {
+        return dead;
+    }
+    let mut idx: Vec<u32> = (0..p.len() as u32).collect();
+    idx.sort_by(|&a, &b| {
+        let (pa, pb) = (p[a as usize], p[b as usize]);
+        pa.x.total_cmp(&pb.x)
+            .then(pa.y.total_cmp(&pb.y))
+            .then(a.cmp(&b))
+    });
+    for w in idx.windows(2) {
+        if p[w[0] as usize] == p[w[1] as usize] {
+            let v = w[0].max(w[1]) as usize;
+            if v >= n_fixed {
+                dead.push(v);
+            }
+        }
+    }
+    dead.sort_unstable();
+    dead.dedup();
+    dead
+}

@@ -1,0 +1,248 @@
+//! Step 2: bar lengths and desired lengths, the bar force kernel (per-edge forces gathered
+//! per node through the CSR incidence, optionally on rayon threads with identical bits), the
+//! move of the free nodes, and the splitting of long edges.
+
+use glam::DVec2;
+
+use super::nodes::Role;
+use super::{ForceLaw, Mesher, Retri, StepEvent};
+
+/// Per-bar scratch of the force step.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BarData {
+    /// The bar's vector `p[a] - p[b]`.
+    pub vec: Vec<DVec2>,
+    /// Its length.
+    pub len: Vec<f64>,
+    /// The size function at its midpoint.
+    pub h: Vec<f64>,
+    /// The bar force on its first node.
+    pub force: Vec<DVec2>,
+}
+
+impl Mesher {
+    /// Fills the bar scratch buffers and returns the scale of the desired lengths,
+    /// `Fscale · sqrt(Σ L² / Σ h²)`, the sums taken per fixed-size chunk and then over chunks
+    /// in order, so the parallel and sequential paths agree bit for bit.
+    pub(super) fn measure_bars(&mut self) -> f64 {
+        const CHUNK: usize = 2048;
+        let nb = self.topo.bars.len();
+        self.bar.vec.resize(nb, DVec2::ZERO);
+        self.bar.len.resize(nb, 0.0);
+        self.bar.h.resize(nb, 0.0);
+        let p = &self.nodes.p;
+        let size = &self.size;
+        let bars = &self.topo.bars;
+        type Chunk<'a> = (
+            ((&'a [[u32; 2]], &'a mut [DVec2]), &'a mut [f64]),
+            &'a mut [f64],
+        );
+        let work = |(((bars, vec), len), hh): Chunk<'_>| {
+            let (mut l2, mut h2) = (0.0, 0.0);
+            for i in 0..bars.len() {
+                let (pa, pb) = (p[bars[i][0] as usize], p[bars[i][1] as usize]);
+                let v = pa - pb;
+                let l = v.length();
+                let h = size.at((pa + pb) * 0.5);
+                vec[i] = v;
+                len[i] = l;
+                hh[i] = h;
+                l2 += l * l;
+                h2 += h * h;
+            }
+            (l2, h2)
+        };
+        let partials: Vec<(f64, f64)> = if self.scene.params.parallel {
+            use rayon::prelude::*;
+            bars.par_chunks(CHUNK)
+                .zip(self.bar.vec.par_chunks_mut(CHUNK))
+                .zip(self.bar.len.par_chunks_mut(CHUNK))
+                .zip(self.bar.h.par_chunks_mut(CHUNK))
+                .map(work)
+                .collect()
+        } else {
+            bars.chunks(CHUNK)
+                .zip(self.bar.vec.chunks_mut(CHUNK))
+                .zip(self.bar.len.chunks_mut(CHUNK))
+                .zip(self.bar.h.chunks_mut(CHUNK))
+                .map(work)
+                .collect()
+        };
+        let (sum_l2, sum_h2) = partials
+            .iter()
+            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        self.scene.params.fscale * (sum_l2 / sum_h2).sqrt()
+    }
+
+    /// Edge splitting, N iterations after the start (or the last split): every bar longer
+    /// than `split_threshold` times its desired length gets a node at its midpoint.
+    pub(super) fn split_long_edges(&mut self, scale: f64) -> Option<StepEvent> {
+        let n = self.nodes.len();
+        if self.stats.iterations <= self.split_base + n {
+            return None;
+        }
+        let threshold = self.scene.params.split_threshold;
+        let long: Vec<usize> = (0..self.topo.bars.len())
+            .filter(|&i| self.bar.len[i] / (self.bar.h[i] * scale) > threshold)
+            .collect();
+        if long.is_empty() {
+            return None;
+        }
+        for &i in &long {
+            let b = self.topo.bars[i];
+            let m = (self.nodes.p[b[0] as usize] + self.nodes.p[b[1] as usize]) * 0.5;
+            self.nodes.push_free(m);
+        }
+        self.split_base = self.stats.iterations;
+        self.stats.splits += 1;
+        self.need_retri = Retri::Full;
+        Some(StepEvent::EdgesSplit { count: long.len() })
+    }
+
+    /// The forces and the move `p ← p + Δt F` of the free nodes; after `m·N` iterations a
+    /// triangulated node slower than `Δt·epsp·h0` is frozen.
+    pub(super) fn move_nodes(&mut self, scale: f64) {
+        let params = &self.scene.params;
+        let (law, dt, h0) = (params.force, params.dt, self.scene.h0);
+        let n = self.nodes.len();
+        let freeze = self.stats.iterations as f64 > params.freeze_after * n as f64;
+        let vmin = dt * params.epsp * h0;
+        self.assemble_forces(scale, law);
+        let nodes = &mut self.nodes;
+        for f in &mut nodes.force[..nodes.n_fixed] {
+            *f = DVec2::ZERO;
+        }
+        for i in nodes.n_fixed..n {
+            if nodes.frozen[i] {
+                nodes.force[i] = DVec2::ZERO;
+                continue;
+            }
+            let dp = nodes.force[i] * dt;
+            if freeze && nodes.role[i] != Role::Unused && dp.length() < vmin {
+                nodes.frozen[i] = true;
+            }
+            nodes.p[i] += dp;
+        }
+    }
+
+    /// Bar forces, then each node's total gathered over its incident bars in a fixed order.
+    fn assemble_forces(&mut self, scale: f64, law: ForceLaw) {
+        let nb = self.topo.bars.len();
+        self.bar.force.resize(nb, DVec2::ZERO);
+        let bar_fn = |(v, l, h): (&DVec2, &f64, &f64)| {
+            let ln = l / (h * scale);
+            let f = match law {
+                ForceLaw::BossenHeckbert => {
+                    let l4 = (ln * ln) * (ln * ln);
+                    (1.0 - l4) * exp_neg(l4) / ln
+                }
+                ForceLaw::PerssonStrang => (1.0 - ln).max(0.0) / ln,
+            };
+            *v * f
+        };
+        let inc_start = &self.topo.inc_start;
+        let inc = &self.topo.inc;
+        if self.scene.params.parallel {
+            use rayon::prelude::*;
+            self.bar
+                .vec
+                .par_iter()
+                .zip(self.bar.len.par_iter())
+                .zip(self.bar.h.par_iter())
+                .map(|((v, l), h)| bar_fn((v, l, h)))
+                .collect_into_vec(&mut self.bar.force);
+            let bf = &self.bar.force;
+            self.nodes
+                .force
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, f)| {
+                    *f = gather(bf, inc, inc_start, i);
+                });
+        } else {
+            for (i, ((v, l), h)) in self
+                .bar
+                .vec
+                .iter()
+                .zip(&self.bar.len)
+                .zip(&self.bar.h)
+                .enumerate()
+            {
+                self.bar.force[i] = bar_fn((v, l, h));
+            }
+            let bf = &self.bar.force;
+            for (i, f) in self.nodes.force.iter_mut().enumerate() {
+                *f = gather(bf, inc, inc_start, i);
+            }
+        }
+    }
+}
+
+/// `e^(-x)` for `x >= 0` in plain IEEE arithmetic (range reduction by ln 2, a degree-13
+/// Taylor polynomial, exact scaling by a power of two): the same bits on every machine, unlike
+/// the platform's `exp`, and about twice as fast. Relative error below 1e-15.
+#[inline]
+pub fn exp_neg(x: f64) -> f64 {
+    if !(x < 708.0) {
+        return if x.is_nan() { f64::NAN } else { 0.0 };
+    }
+    // ln 2 split as fdlibm does: the high part has trailing zero bits, so k·LN2_HI is exact.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    // k = round(x / ln 2) by truncation of a non-negative number (one instruction; `round`
+    // is a library call on baseline x86-64).
+    let k = -(((x * std::f64::consts::LOG2_E + 0.5) as i64) as f64);
+    let r = (-x - k * LN2_HI) - k * LN2_LO;
+    // Taylor series of e^r for |r| <= ln2 / 2, Horner form.
+    let mut e = 1.0 / 6_227_020_800.0;
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        e = e * r + c;
+    }
+    // 2^k is a normal number here (k >= -1022).
+    let scale = f64::from_bits(((k as i64 + 1023) as u64) << 52);
+    e * scale
+}
+
+/// The total force on node `i`: its incident bar forces, signed, in incidence order.
+#[inline]
+fn gather(bar_force: &[DVec2], inc: &[(u32, f64)], inc_start: &[u32], i: usize) -> DVec2 {
+    let mut f = DVec2::ZERO;
+    for &(k, sign) in &inc[inc_start[i] as usize..inc_start[i + 1] as usize] {
+        f += bar_force[k as usize] * sign;
+    }
+    f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_neg_matches_the_platform_exp() {
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let x = i as f64 * 0.003_5;
+            let (a, b) = (exp_neg(x), (-x).exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(worst < 1e-15, "relative error {worst:e}");
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert_eq!(exp_neg(800.0), 0.0);
+        assert_eq!(exp_neg(f64::INFINITY), 0.0);
+        assert!(exp_neg(f64::NAN).is_nan());
+    }
+}

@@ -1,0 +1,286 @@
+//! Algorithm 1 of the paper as a state machine the caller drives: [`Mesher::step`] performs
+//! exactly one iteration and says what happened; [`Mesher::run`] steps to the end.
+//!
+//! The mesher never draws, prints, sleeps or writes files. Between steps a caller may move,
+//! add or remove fixed points and change α, q_min and the force law; the next step takes the
+//! change into account without restarting from scratch.
+//!
+//! One module per concern, in the order of the paper:
+//! - [`scene`] — what the mesher is given: [`Scene`], [`Params`], [`ForceLaw`], [`QualityFix`];
+//! - [`event`] — what it reports: [`StepEvent`], [`RunStats`], [`MeshResult`];
+//! - `nodes` — positions, roles (`Role`), frozen flags and forces (`Nodes`);
+//! - `topology` — triangles, neighbours, bars, incidence, Lawson's `legalize` and the
+//!   `sanity_check` run after every step in debug and test builds (`Topology`);
+//! - `start` — Step 0 (hexagonal grid, rejection) and the multilevel start ([`Mesher::new`]);
+//! - `triangulate` — Step 1: Delaunay rebuilds with spade, or edge flips in between;
+//! - `forces` — Step 2: bar lengths, the force kernel, the move, edge splitting;
+//! - `boundary` — Step 3: boundary nodes projected back onto the boundary;
+//! - `stop` — Step 4: the termination and retriangulation criteria;
+//! - `repair` — Step 5: the quality check and the repair of triangles below q_min;
+//! - `resize` — node count changes after α changed;
+//! - `edits` — live edits between steps (fixed points, α, q_min, force law);
+//! - `finish` — [`Mesher::mesh`]: the final, always valid, mesh.
+
+use glam::DVec2;
+
+use crate::error::MeshError;
+use crate::quality::triangle_quality;
+
+mod boundary;
+mod edits;
+pub mod event;
+mod finish;
+mod forces;
+mod nodes;
+mod repair;
+mod resize;
+pub mod scene;
+mod start;
+mod stop;
+mod topology;
+mod triangulate;
+
+pub use event::{MeshResult, RunStats, StepEvent};
+pub use forces::exp_neg;
+pub use scene::{ForceLaw, Params, QualityFix, Scene};
+
+use forces::BarData;
+use nodes::Nodes;
+use start::Size;
+use topology::Topology;
+
+/// What the next retriangulation must do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Retri {
+    No,
+    /// Nodes moved far: restore the Delaunay property by edge flips if the triangulation is
+    /// still valid (no inverted triangle), else rebuild.
+    Flip,
+    /// The node set changed: rebuild with spade.
+    Full,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum State {
+    Running,
+    Converged,
+    Limit,
+}
+
+/// The steppable mesh generator.
+pub struct Mesher {
+    scene: Scene,
+    size: Size,
+    geps: f64,
+    deps: f64,
+    nodes: Nodes,
+    topo: Topology,
+    /// Per-bar scratch of the force step.
+    bar: BarData,
+    need_retri: Retri,
+    /// Step 0's grid points inside the domain (for the node count a new size function asks for).
+    grid_inside: Vec<DVec2>,
+    /// A node count to move to, after the size function changed.
+    resize_to: Option<usize>,
+    resize_rounds: usize,
+    /// Flip-based retriangulations since the last full rebuild.
+    flips_since_full: usize,
+    state: State,
+    stats: RunStats,
+    /// Iteration of the start or of the last split.
+    split_base: usize,
+    last_tolp: f64,
+    last_event: Option<StepEvent>,
+}
+
+impl Mesher {
+    /// The scene being meshed (with the fixed points and parameters as currently set).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    /// Current node positions (fixed points first). Before the first step: the Step 0 nodes.
+    pub fn points(&self) -> &[DVec2] {
+        &self.nodes.p
+    }
+    /// The triangles of the current triangulation (empty before the first step).
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.topo.t
+    }
+    /// The unique edges of the current triangulation.
+    pub fn edges(&self) -> &[[u32; 2]] {
+        &self.topo.bars
+    }
+    /// The boundary nodes of the current triangulation.
+    pub fn boundary_nodes(&self) -> &[u32] {
+        &self.topo.boundary
+    }
+    /// Number of fixed points (the first nodes).
+    pub fn n_fixed(&self) -> usize {
+        self.nodes.n_fixed
+    }
+    /// Iterations performed so far.
+    pub fn iteration(&self) -> usize {
+        self.stats.iterations
+    }
+    /// Counters of the run so far.
+    pub fn stats(&self) -> &RunStats {
+        &self.stats
+    }
+    /// Whether the run converged.
+    pub fn converged(&self) -> bool {
+        self.state == State::Converged
+    }
+    /// Whether the run is over (converged or at the iteration limit).
+    pub fn finished(&self) -> bool {
+        self.state != State::Running
+    }
+    /// The tolp of the last move.
+    pub fn last_tolp(&self) -> f64 {
+        self.last_tolp
+    }
+    /// The event of the last step.
+    pub fn last_event(&self) -> Option<StepEvent> {
+        self.last_event
+    }
+    /// The approximate medial axis (empty unless the size function is geometry-based).
+    pub fn medial_axis(&self) -> &[DVec2] {
+        match &self.size {
+            Size::Geometric(g) => g.medial_axis(),
+            _ => &[],
+        }
+    }
+    /// The size function at `p`.
+    pub fn size_at(&self, p: DVec2) -> f64 {
+        self.size.at(p)
+    }
+    /// The quality of every current triangle.
+    pub fn qualities(&self) -> Vec<f64> {
+        self.topo
+            .t
+            .iter()
+            .map(|t| {
+                triangle_quality(
+                    self.nodes.p[t[0] as usize],
+                    self.nodes.p[t[1] as usize],
+                    self.nodes.p[t[2] as usize],
+                )
+            })
+            .collect()
+    }
+
+    /// Performs one iteration of Algorithm 1 and says what happened. After the run is over it
+    /// returns the final event again without doing anything.
+    pub fn step(&mut self) -> Result<StepEvent, MeshError> {
+        let event = self.step_inner()?;
+        #[cfg(debug_assertions)]
+        self.sanity_check();
+        self.last_event = Some(event);
+        Ok(event)
+    }
+
+    /// The paper's Steps 1–5, each in its own module; a step that changes the node set
+    /// (resize, split, repair) ends the iteration early.
+    fn step_inner(&mut self) -> Result<StepEvent, MeshError> {
+        if let Some(event) = self.check_finished()? {
+            return Ok(event);
+        }
+        self.stats.iterations += 1;
+        // Step 1: retriangulate (full rebuild or edge flips) when asked to.
+        let retriangulated = self.need_retri != Retri::No;
+        if retriangulated {
+            self.retriangulate()?;
+        }
+        // Step 2: bar lengths; pending resizing or edge splitting; forces and the move.
+        let scale = self.measure_bars();
+        if let Some(event) = self.resize_if_asked(scale) {
+            return Ok(event);
+        }
+        if let Some(event) = self.split_long_edges(scale) {
+            return Ok(event);
+        }
+        self.move_nodes(scale);
+        // Step 3: boundary nodes back onto the boundary.
+        self.project_boundary();
+        // Step 4: termination (tolp) and retriangulation (tolr) criteria.
+        let tolp = self.termination_measure();
+        if tolp >= self.scene.params.epsp {
+            return Ok(StepEvent::Moved {
+                tolp,
+                retriangulated,
+            });
+        }
+        if let Some(event) = self.nodes_outside() {
+            return Ok(event);
+        }
+        // Step 5: quality check, repair below q_min.
+        Ok(self.quality_check())
+    }
+
+    /// The final event again once the run is over; at the iteration limit, the final
+    /// triangulation made current first.
+    fn check_finished(&mut self) -> Result<Option<StepEvent>, MeshError> {
+        match self.state {
+            State::Converged => return Ok(Some(StepEvent::Converged)),
+            State::Limit => return Ok(Some(StepEvent::IterationLimit)),
+            State::Running => {}
+        }
+        if self.stats.iterations >= self.scene.params.iter_max {
+            self.state = State::Limit;
+            if !self.triangulation_current() {
+                self.need_retri = Retri::Full;
+                self.retriangulate()?;
+            }
+            return Ok(Some(StepEvent::IterationLimit));
+        }
+        Ok(None)
+    }
+
+    /// Panics if the node or triangulation structures are inconsistent (debug and test
+    /// builds, after every step).
+    #[cfg(debug_assertions)]
+    fn sanity_check(&self) {
+        if let Err(e) = self
+            .nodes
+            .sanity_check()
+            .and_then(|()| self.topo.sanity_check(self.nodes.len(), &self.nodes.role))
+        {
+            panic!(
+                "mesher sanity check failed after iteration {}: {e}",
+                self.stats.iterations
+            );
+        }
+    }
+
+    /// Reorders nodes: new node `k` is old node `order[k]`, or `new_point` where `u32::MAX`.
+    /// Triangles and bars are remapped (those touching a dropped node are dropped).
+    fn apply_order(&mut self, order: &[u32], new_point: Option<DVec2>) {
+        let map = self.nodes.reorder(order, new_point);
+        self.topo.remap(&map);
+    }
+
+    /// Removes the nodes `victims` (any order), keeping the others in order.
+    fn remove_nodes(&mut self, victims: &[usize]) {
+        let order = self.nodes.order_without(victims);
+        self.apply_order(&order, None);
+    }
+
+    /// Steps until the run is over and returns the mesh.
+    pub fn run(&mut self) -> Result<MeshResult, MeshError> {
+        while !self.step()?.is_final() {}
+        self.result()
+    }
+
+    /// The mesh and the counters of the run so far.
+    pub fn result(&self) -> Result<MeshResult, MeshError> {
+        Ok(MeshResult {
+            mesh: self.mesh()?,
+            converged: self.converged(),
+            stats: self.stats.clone(),
+        })
+    }
+}
+
+/// Meshes a scene: [`Mesher::new`] then [`Mesher::run`].
+pub fn generate(scene: Scene) -> Result<MeshResult, MeshError> {
+    Mesher::new(scene)?.run()
+}

@@ -1,0 +1,133 @@
+//! Step 5: the quality check once the smoothing converged. Inverted triangles send the run
+//! back to Step 1; triangles below q_min are repaired ([`QualityFix`]): a flat triangle whose
+//! wide free corner faces a boundary edge has that corner moved onto the boundary, any other
+//! bad triangle is collapsed to its centre of mass; then the smoothing restarts.
+
+use glam::DVec2;
+
+use super::nodes::Role;
+use super::{Mesher, QualityFix, Retri, State, StepEvent};
+use crate::quality::{signed_area, triangle_quality};
+
+impl Mesher {
+    /// Step 5: converged with every `q >= q_min`, or the repairs done this time.
+    pub(super) fn quality_check(&mut self) -> StepEvent {
+        let params = self.scene.params.clone();
+        let n = self.nodes.len();
+        let mut negative = 0;
+        let mut bad: Vec<(f64, usize)> = Vec::new();
+        for (k, t) in self.topo.t.iter().enumerate() {
+            let (a, b, c) = (
+                self.nodes.p[t[0] as usize],
+                self.nodes.p[t[1] as usize],
+                self.nodes.p[t[2] as usize],
+            );
+            if signed_area(a, b, c) <= 0.0 {
+                negative += 1;
+            } else {
+                let q = triangle_quality(a, b, c);
+                if q < params.q_min {
+                    bad.push((q, k));
+                }
+            }
+        }
+        if negative > 0 {
+            self.need_retri = Retri::Full;
+            return StepEvent::NegativeArea { count: negative };
+        }
+        if bad.is_empty() {
+            self.state = State::Converged;
+            return StepEvent::Converged;
+        }
+        bad.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let worst_q = bad[0].0;
+        let mut taken = vec![false; n];
+        let mut dead = Vec::new();
+        let mut added = Vec::new();
+        let mut snapped = Vec::new();
+        let mut repaired = 0;
+        for &(_, k) in &bad {
+            let t = self.topo.t[k];
+            if t.iter().any(|&v| taken[v as usize]) {
+                continue;
+            }
+            let free: Vec<u32> = t
+                .iter()
+                .copied()
+                .filter(|&v| v as usize >= self.nodes.n_fixed)
+                .collect();
+            if free.is_empty() {
+                continue;
+            }
+            for &v in &t {
+                taken[v as usize] = true;
+            }
+            repaired += 1;
+            if params.quality_fix == QualityFix::Repair
+                && let Some((apex, target)) = self.cap_against_boundary(t)
+            {
+                snapped.push((apex, target));
+                continue;
+            }
+            let c = (self.nodes.p[t[0] as usize]
+                + self.nodes.p[t[1] as usize]
+                + self.nodes.p[t[2] as usize])
+                / 3.0;
+            dead.extend(free.iter().map(|&v| v as usize));
+            added.push(c);
+            if params.quality_fix == QualityFix::Original {
+                break;
+            }
+        }
+        if repaired == 0 {
+            // Every bad triangle has only fixed corners: nothing can be done; accept.
+            self.state = State::Converged;
+            return StepEvent::Converged;
+        }
+        for (apex, target) in snapped {
+            self.nodes.p[apex] = target;
+        }
+        self.remove_nodes(&dead);
+        for c in added {
+            self.nodes.push_free(c);
+        }
+        self.stats.quality_fixes += 1;
+        self.stats.repaired += repaired;
+        self.need_retri = Retri::Full;
+        StepEvent::QualityFix {
+            triangles: repaired,
+            worst_q,
+        }
+    }
+
+    /// For a flat triangle whose widest corner is a free interior node facing two boundary
+    /// nodes, the corner and its projection onto the boundary, if that projection falls
+    /// between the two boundary nodes (so it splits the boundary edge they share).
+    fn cap_against_boundary(&self, t: [u32; 3]) -> Option<(usize, DVec2)> {
+        let pts = t.map(|v| self.nodes.p[v as usize]);
+        // The widest corner is opposite the longest side (no trigonometry: portable bits).
+        let side2 = |k: usize| (pts[(k + 1) % 3] - pts[(k + 2) % 3]).length_squared();
+        let k = (0..3).max_by(|&a, &b| side2(a).total_cmp(&side2(b)))?;
+        let apex = t[k] as usize;
+        let (b0, b1) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+        if apex < self.nodes.n_fixed
+            || self.nodes.role[apex] != Role::Interior
+            || self.nodes.role[b0] != Role::Boundary
+            || self.nodes.role[b1] != Role::Boundary
+        {
+            return None;
+        }
+        // Law of cosines: the corner is wider than 100° when cos < cos 100°.
+        let (u, w) = (pts[(k + 1) % 3] - pts[k], pts[(k + 2) % 3] - pts[k]);
+        const COS_100_DEG: f64 = -0.173_648_177_666_930_3;
+        if u.dot(w) >= COS_100_DEG * (u.length() * w.length()) {
+            return None;
+        }
+        let target = self.project(self.nodes.p[apex], 1000.0 * self.deps, 20);
+        let (a, b) = (self.nodes.p[b0], self.nodes.p[b1]);
+        let ab = b - a;
+        let s = (target - a).dot(ab) / ab.length_squared();
+        let moved = (target - self.nodes.p[apex]).length();
+        (s > 0.15 && s < 0.85 && moved < 0.5 * ab.length()).then_some((apex, target))
+    }
+}

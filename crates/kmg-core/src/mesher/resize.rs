@@ -1,0 +1,128 @@
+//! Resizing after the size function changed ([`Mesher::set_alpha`]): nodes merged where the
+//! mesh is too dense for the new size, edges split where too sparse, the node count moved
+//! towards what Step 0 would give the new size function.
+
+use glam::DVec2;
+
+use super::nodes::Role;
+use super::{Mesher, Retri, StepEvent};
+
+impl Mesher {
+    /// A pending resize: one round of merges and splits (the next step retriangulates and
+    /// does another, until nothing changes or 8 rounds).
+    pub(super) fn resize_if_asked(&mut self, scale: f64) -> Option<StepEvent> {
+        let target = self.resize_to.take()?;
+        let (added, removed) = self.resize(target, scale);
+        if added + removed == 0 {
+            return None;
+        }
+        // Again after the retriangulation, until nothing changes (at most 8 rounds).
+        self.resize_rounds += 1;
+        if self.resize_rounds < 8 {
+            self.resize_to = Some(target);
+        }
+        self.need_retri = Retri::Full;
+        Some(StepEvent::Resized { added, removed })
+    }
+
+    /// The node count Step 0 gives the current size function on average: the fixed points
+    /// plus, for each inside grid point, its keep probability `(h_min / h)²`.
+    pub fn expected_nodes(&self) -> usize {
+        let h: Vec<f64> = self.grid_inside.iter().map(|&p| self.size.at(p)).collect();
+        let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+        let kept: f64 = h.iter().map(|&x| (h_min / x) * (h_min / x)).sum();
+        self.nodes.n_fixed + kept.round() as usize
+    }
+
+    /// Moves the node count towards `target`: splits the longest interior edges (relative to
+    /// their desired length) or merges the two ends of the shortest ones (a free end goes; a
+    /// free interior survivor moves to the midpoint), at most one change per node. Returns
+    /// (added, removed).
+    fn resize(&mut self, target: usize, scale: f64) -> (usize, usize) {
+        let n = self.nodes.p.len();
+        let rel: Vec<f64> = (0..self.topo.bars.len())
+            .map(|i| self.bar.len[i] / (self.bar.h[i] * scale))
+            .collect();
+        let mut used = vec![false; n];
+        // Where the mesh is too dense for the new size (edges under half their desired
+        // length) nodes merge; where too sparse (over 1.25) edges split; then the count is
+        // moved towards the target with the next shortest or longest edges.
+        let mut by_len: Vec<usize> = (0..self.topo.bars.len()).collect();
+        by_len.sort_by(|&a, &b| rel[a].total_cmp(&rel[b]).then(a.cmp(&b)));
+        let mut dead = Vec::new();
+        let mut moved = Vec::new();
+        let mut added = Vec::new();
+        let try_merge = |i: usize,
+                         used: &mut Vec<bool>,
+                         dead: &mut Vec<usize>,
+                         moved: &mut Vec<(usize, DVec2)>| {
+            let [a, b] = self.topo.bars[i].map(|v| v as usize);
+            if used[a] || used[b] || (a < self.nodes.n_fixed && b < self.nodes.n_fixed) {
+                return;
+            }
+            used[a] = true;
+            used[b] = true;
+            let (keep, gone) = if a < self.nodes.n_fixed {
+                (a, b)
+            } else if b < self.nodes.n_fixed {
+                (b, a)
+            } else {
+                (a.min(b), a.max(b))
+            };
+            if keep >= self.nodes.n_fixed
+                && self.nodes.role[keep] != Role::Boundary
+                && self.nodes.role[gone] != Role::Boundary
+            {
+                moved.push((keep, (self.nodes.p[a] + self.nodes.p[b]) * 0.5));
+            }
+            dead.push(gone);
+        };
+        let try_split = |i: usize, used: &mut Vec<bool>, added: &mut Vec<DVec2>| {
+            let [a, b] = self.topo.bars[i].map(|v| v as usize);
+            // Not a boundary edge: its midpoint would sit on the chord, off the boundary.
+            if used[a]
+                || used[b]
+                || (self.nodes.role[a] == Role::Boundary && self.nodes.role[b] == Role::Boundary)
+            {
+                return;
+            }
+            used[a] = true;
+            used[b] = true;
+            added.push((self.nodes.p[a] + self.nodes.p[b]) * 0.5);
+        };
+        for &i in &by_len {
+            if rel[i] >= 0.5 {
+                break;
+            }
+            try_merge(i, &mut used, &mut dead, &mut moved);
+        }
+        for &i in by_len.iter().rev() {
+            if rel[i] <= 1.25 {
+                break;
+            }
+            try_split(i, &mut used, &mut added);
+        }
+        let count = |added: &Vec<DVec2>, dead: &Vec<usize>| n + added.len() - dead.len();
+        for &i in by_len.iter().rev() {
+            if count(&added, &dead) >= target {
+                break;
+            }
+            try_split(i, &mut used, &mut added);
+        }
+        for &i in &by_len {
+            if count(&added, &dead) <= target {
+                break;
+            }
+            try_merge(i, &mut used, &mut dead, &mut moved);
+        }
+        for (k, q) in moved {
+            self.nodes.p[k] = q;
+        }
+        for m in &added {
+            self.nodes.push_free(*m);
+        }
+        dead.sort_unstable();
+        self.remove_nodes(&dead);
+        (added.len(), dead.len())
+    }
+}

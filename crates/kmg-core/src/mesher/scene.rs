@@ -1,0 +1,240 @@
+//! What the mesher is given: the [`Scene`] (geometry, size function, h0, bbox, fixed points)
+//! and the [`Params`] of Algorithm 1, with the force law and the quality-fix strategy.
+
+use std::sync::Arc;
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::MeshError;
+use crate::geometry::{BBox, Distance};
+use crate::size::{SizeEval, SizeFunction};
+
+/// The bar force law of the smoothing step, as a function of the normalised length `L`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum ForceLaw {
+    /// `F = (1 - L⁴) exp(-L⁴) / L` along the edge vector (the paper's default).
+    #[default]
+    BossenHeckbert,
+    /// `F = max(1 - L, 0) / L` along the edge vector (distmesh).
+    PerssonStrang,
+}
+
+/// What the quality check (Step 5) does with triangles below `q_min`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum QualityFix {
+    /// Repair every bad triangle that shares no node with a worse one, at once: a flat
+    /// triangle whose wide-angled free corner faces a boundary edge has that corner moved onto
+    /// the boundary (it splits the boundary edge); any other bad triangle is collapsed to its
+    /// centre of mass.
+    #[default]
+    Repair,
+    /// The original code: collapse only the worst triangle to its centre of mass.
+    Original,
+}
+
+/// The parameters of Algorithm 1, with the original `kmg2d.m` defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Params {
+    /// `Fscale`: desired lengths are this much longer than the mean (1.2).
+    pub fscale: f64,
+    /// `dt`, the time step (0.1).
+    pub dt: f64,
+    /// `epsp`: stop when the largest interior move is below `epsp·h0` (0.005).
+    pub epsp: f64,
+    /// `epsr`: retriangulate when a node moved more than `epsr·h0` since the last one (0.5).
+    pub epsr: f64,
+    /// The iteration limit (5000); reaching it is not an error.
+    pub iter_max: usize,
+    /// `m`: nodes slower than `dt·epsp` are frozen after `m·N` iterations (5).
+    pub freeze_after: f64,
+    /// The prescribed minimum quality (0.5).
+    pub q_min: f64,
+    /// Edges longer than this normalised length are split (1.5).
+    pub split_threshold: f64,
+    /// The force law.
+    pub force: ForceLaw,
+    /// What the quality check does.
+    pub quality_fix: QualityFix,
+    /// Seed of the rejection step's random numbers (PCG-64 MCG).
+    pub seed: u64,
+    /// Medial-axis threshold on `|∇d|` for the geometry-based size (0.99; the paper says 0.9).
+    pub ma_threshold: f64,
+    /// How the geometry-based size is evaluated.
+    pub size_eval: SizeEval,
+    /// Project boundary midpoints of 6-node meshes onto the curved boundary (false).
+    pub curved_midpoints: bool,
+    /// Retriangulations between full Delaunay rebuilds: the others restore the Delaunay
+    /// property by edge flips on the current triangulation (much cheaper; 1 = always rebuild,
+    /// as the original code does). A rebuild also happens whenever a triangle is inverted or
+    /// the node set changed.
+    pub rebuild_every: usize,
+    /// Flip passes happen when a node moved more than `flip_fraction · epsr · h0` since the
+    /// last retriangulation (1: the original schedule; smaller values flip more often, which
+    /// keeps triangles from inverting but was measured slower on the paper's cases).
+    pub flip_fraction: f64,
+    /// A multilevel start instead of Step 0's random nodes: mesh at `2·h0` (recursively,
+    /// this many levels), then start from its nodes plus its edge midpoints. 0 (the default)
+    /// is the paper's Step 0.
+    pub coarse_levels: usize,
+    /// Spread the per-edge and per-node work over threads with rayon. The result is identical
+    /// to the sequential one, bit for bit.
+    pub parallel: bool,
+    /// Stop when every interior node's move is below `epsp` times its own desired edge length
+    /// relative to the finest, so coarse regions need not settle to a fraction of the finest
+    /// edges' length (the default; measured 2–3× fewer iterations on graded meshes at the same
+    /// node count and guaranteed q_min). `false` is the paper's `max |Δp| / h0 < epsp`; both are
+    /// the same for a uniform size function.
+    pub relative_stop: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            fscale: 1.2,
+            dt: 0.1,
+            epsp: 0.005,
+            epsr: 0.5,
+            iter_max: 5000,
+            freeze_after: 5.0,
+            q_min: 0.5,
+            split_threshold: 1.5,
+            force: ForceLaw::BossenHeckbert,
+            quality_fix: QualityFix::Repair,
+            seed: 0,
+            ma_threshold: 0.99,
+            size_eval: SizeEval::Grid,
+            curved_midpoints: false,
+            rebuild_every: 16,
+            flip_fraction: 1.0,
+            coarse_levels: 0,
+            parallel: false,
+            relative_stop: true,
+        }
+    }
+}
+
+impl Params {
+    /// Sets `q_min`.
+    pub fn with_q_min(mut self, q_min: f64) -> Self {
+        self.q_min = q_min;
+        self
+    }
+    /// Sets the seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// Sets the force law.
+    pub fn with_force(mut self, force: ForceLaw) -> Self {
+        self.force = force;
+        self
+    }
+    /// Sets the iteration limit.
+    pub fn with_iter_max(mut self, iter_max: usize) -> Self {
+        self.iter_max = iter_max;
+        self
+    }
+    /// Sets the quality-fix strategy.
+    pub fn with_quality_fix(mut self, fix: QualityFix) -> Self {
+        self.quality_fix = fix;
+        self
+    }
+    /// Sets how the geometry-based size is evaluated.
+    pub fn with_size_eval(mut self, eval: SizeEval) -> Self {
+        self.size_eval = eval;
+        self
+    }
+
+    /// Checks every parameter's range (what [`Mesher::new`](crate::mesher::Mesher::new) checks).
+    pub fn check(&self) -> Result<(), MeshError> {
+        let range = |name: &'static str, value: f64, ok: bool, why: &'static str| {
+            if ok && value.is_finite() {
+                Ok(())
+            } else {
+                Err(MeshError::BadParameter { name, value, why })
+            }
+        };
+        range("fscale", self.fscale, self.fscale > 0.0, "must be > 0")?;
+        range("dt", self.dt, self.dt > 0.0, "must be > 0")?;
+        range("epsp", self.epsp, self.epsp > 0.0, "must be > 0")?;
+        range("epsr", self.epsr, self.epsr > 0.0, "must be > 0")?;
+        range(
+            "q_min",
+            self.q_min,
+            (0.0..1.0).contains(&self.q_min),
+            "must be in [0, 1)",
+        )?;
+        range(
+            "split_threshold",
+            self.split_threshold,
+            self.split_threshold > 1.0,
+            "must be > 1",
+        )?;
+        range(
+            "freeze_after",
+            self.freeze_after,
+            self.freeze_after >= 0.0,
+            "must be >= 0",
+        )?;
+        range(
+            "ma_threshold",
+            self.ma_threshold,
+            self.ma_threshold > 0.0,
+            "must be > 0",
+        )?;
+        Ok(())
+    }
+}
+
+/// Everything a mesh needs: geometry, size function, h0, bbox, fixed points and parameters.
+#[derive(Clone)]
+pub struct Scene {
+    /// The domain `d < 0`.
+    pub geometry: Arc<dyn Distance>,
+    /// The relative size function.
+    pub size: SizeFunction,
+    /// The reference edge length.
+    pub h0: f64,
+    /// A box containing the domain.
+    pub bbox: BBox,
+    /// Points that are nodes of the mesh and never move.
+    pub fixed: Vec<DVec2>,
+    /// Algorithm parameters.
+    pub params: Params,
+}
+
+impl Scene {
+    /// A scene with uniform size, no fixed points and default parameters.
+    pub fn new(geometry: impl Distance + 'static, h0: f64, bbox: BBox) -> Self {
+        Self {
+            geometry: Arc::new(geometry),
+            size: SizeFunction::Uniform,
+            h0,
+            bbox,
+            fixed: Vec::new(),
+            params: Params::default(),
+        }
+    }
+    /// Sets the size function.
+    pub fn with_size(mut self, size: SizeFunction) -> Self {
+        self.size = size;
+        self
+    }
+    /// Sets the fixed points.
+    pub fn with_fixed(mut self, fixed: &[[f64; 2]]) -> Self {
+        self.fixed = fixed.iter().map(|a| DVec2::new(a[0], a[1])).collect();
+        self
+    }
+    /// Sets the parameters.
+    pub fn with_params(mut self, params: Params) -> Self {
+        self.params = params;
+        self
+    }
+    /// Sets h0.
+    pub fn with_h0(mut self, h0: f64) -> Self {
+        self.h0 = h0;
+        self
+    }
+}
