@@ -1,0 +1,56 @@
+"""KMG: a distmesh-style triangular mesh generator for the finite element method.
+
+Koko's KMG2D (Persson–Strang's distmesh with the Bossen–Heckbert force, boundary projection,
+a guaranteed minimum quality q_min and boundary data) in Rust, driven from Python:
+
+>>> import kmg, numpy as np
+>>> m = kmg.distmesh(lambda p: np.sqrt((p**2).sum(1)) - 1, None, 0.2, [-1, -1, 1, 1])
+>>> bool(m.quality.min() >= 0.5)
+True
+>>> p, t = m                       # distmesh's (p, t)
+
+`kmg.mesh(scene)` meshes a scene file, RON text or `kmg.Scene`; `kmg.example(name)` a
+built-in domain; `kmg.Mesher(scene)` steps Algorithm 1 one iteration at a time.
+"""
+
+import numpy as _np
+
+from ._kmg import (
+    KmgError,
+    Mesh,
+    Mesher,
+    MeshError,
+    Scene,
+    SceneError,
+    __version__,
+    distmesh,
+    example,
+    examples,
+    mesh,
+)
+
+__all__ = [
+    "KmgError",
+    "Mesh",
+    "Mesher",
+    "MeshError",
+    "Scene",
+    "SceneError",
+    "__version__",
+    "distmesh",
+    "example",
+    "examples",
+    "huniform",
+    "mesh",
+]
+
+
+def huniform(p):
+    """The uniform size function of distmesh: ones at every point of the (n, 2) array `p`.
+
+    Passed as `fh`, it is recognised and meshed as kmg's own uniform size (no Python calls).
+    """
+    return _np.ones(len(p))
+
+
+huniform.__kmg_uniform__ = True

@@ -1,0 +1,53 @@
+"""`kmg.Mesh.to_meshio()`: a meshio.Mesh with cell sets and Gmsh physical groups per tag."""
+
+import numpy as np
+
+
+def _boundary_midpoints(mesh):
+    """The midpoint node of each boundary edge of a 6-node mesh."""
+    t = mesh.triangles
+    n = len(mesh.points)
+    corners = [(0, 1, 3), (1, 2, 4), (2, 0, 5)]
+    keys = np.concatenate(
+        [np.minimum(t[:, a], t[:, b]) * n + np.maximum(t[:, a], t[:, b]) for a, b, _ in corners]
+    )
+    mids = np.concatenate([t[:, m] for _, _, m in corners])
+    order = np.argsort(keys, kind="stable")
+    keys, mids = keys[order], mids[order]
+    be = mesh.boundary_edges
+    want = np.minimum(be[:, 0], be[:, 1]) * n + np.maximum(be[:, 0], be[:, 1])
+    return mids[np.searchsorted(keys, want)]
+
+
+def to_meshio(mesh):
+    """The kmg.Mesh `mesh` as a meshio.Mesh (see kmg.Mesh.to_meshio)."""
+    try:
+        import meshio
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("kmg.Mesh.to_meshio() needs meshio: pip install meshio") from e
+    points = np.zeros((len(mesh.points), 3))
+    points[:, :2] = mesh.points
+    tags = np.asarray(mesh.boundary_tags)
+    names = list(mesh.tag_names)
+    be = np.asarray(mesh.boundary_edges)
+    if mesh.order == 2:
+        tri_type, line_type = "triangle6", "line3"
+        lines = np.column_stack([be, _boundary_midpoints(mesh)])
+    else:
+        tri_type, line_type = "triangle", "line"
+        lines = be
+    tris = np.asarray(mesh.triangles)
+    domain_id = len(names) + 1
+    physical = [np.full(len(tris), domain_id, dtype=np.int64), tags.astype(np.int64) + 1]
+    field_data = {name: np.array([k + 1, 1]) for k, name in enumerate(names)}
+    field_data["domain"] = np.array([domain_id, 2])
+    empty = np.zeros(0, dtype=np.int64)
+    cell_sets = {name: [empty, np.flatnonzero(tags == k)] for k, name in enumerate(names)}
+    cell_sets["domain"] = [np.arange(len(tris)), empty]
+    return meshio.Mesh(
+        points,
+        [(tri_type, tris), (line_type, lines)],
+        cell_data={"gmsh:physical": physical, "gmsh:geometrical": [p.copy() for p in physical]},
+        field_data=field_data,
+        cell_sets=cell_sets,
+    )

@@ -1,0 +1,260 @@
+//! Python callables as kmg-core's `Distance` and `SizeField`.
+//!
+//! A callable takes an `(n, 2)` float64 array and returns `n` values. kmg-core asks for
+//! values in batches where it can (`Distance::distance_many`: Step 0's grid, the medial-axis
+//! grid) but point by point elsewhere (bar midpoints, the boundary projection, centroids), so
+//! each callable keeps a cache keyed by the exact bits of the point, filled in one batched call
+//! before every step with the points that step is about to ask for ([`PyFn::prefetch`]); a
+//! point not in the cache is a call with a `(1, 2)` or, for a gradient, a `(3, 2)` array.
+//!
+//! An exception raised by the callable (or a result of the wrong shape) is kept, every later
+//! evaluation returns NaN without calling Python again, and the binding raises the kept
+//! exception as soon as the mesher returns.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use kmg_core::geometry::Distance;
+use kmg_core::size::SizeField;
+use kmg_core::{DVec2, MeshError};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyReadonlyArray1, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyAnyMethods;
+
+/// A Python callable `f(p) -> values` with its point cache and the first error it raised.
+pub struct PyFn {
+    func: Py<PyAny>,
+    /// `"fd"` or `"fh"`, for messages.
+    name: &'static str,
+    cache: Mutex<HashMap<[u64; 2], f64>>,
+    error: Mutex<Option<PyErr>>,
+    failed: AtomicBool,
+    calls: AtomicU64,
+    points: AtomicU64,
+}
+
+fn key(p: DVec2) -> [u64; 2] {
+    [p.x.to_bits(), p.y.to_bits()]
+}
+
+impl PyFn {
+    /// Wraps `func`; `name` appears in error messages.
+    pub fn new(func: Py<PyAny>, name: &'static str) -> Self {
+        Self {
+            func,
+            name,
+            cache: Mutex::new(HashMap::new()),
+            error: Mutex::new(None),
+            failed: AtomicBool::new(false),
+            calls: AtomicU64::new(0),
+            points: AtomicU64::new(0),
+        }
+    }
+
+    /// Calls into Python so far and the points they carried.
+    pub fn counts(&self) -> (u64, u64) {
+        (
+            self.calls.load(Ordering::Relaxed),
+            self.points.load(Ordering::Relaxed),
+        )
+    }
+
+    /// Takes the exception the callable raised, if any (the callable is usable again after).
+    pub fn take_error(&self) -> Option<PyErr> {
+        let e = self.error.lock().ok()?.take();
+        self.failed.store(false, Ordering::Relaxed);
+        e
+    }
+
+    fn call_py(&self, py: Python<'_>, ps: &[DVec2]) -> PyResult<Vec<f64>> {
+        let n = ps.len();
+        let flat: Vec<f64> = ps.iter().flat_map(|p| [p.x, p.y]).collect();
+        let arr = Array2::from_shape_vec((n, 2), flat)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .into_pyarray(py);
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        self.points.fetch_add(n as u64, Ordering::Relaxed);
+        let result = self.func.bind(py).call1((arr,))?;
+        let np = py.import("numpy")?;
+        let a = np.call_method1("asarray", (&result, "float64"))?;
+        let ndim: usize = a.getattr("ndim")?.extract()?;
+        let a = if ndim == 0 {
+            np.call_method1("full", (n, a))?
+        } else {
+            a.call_method1("reshape", (-1,))?
+        };
+        let a: PyReadonlyArray1<'_, f64> = a.extract()?;
+        if a.len() != n {
+            let shape = np.call_method1("shape", (&result,))?;
+            return Err(PyValueError::new_err(format!(
+                "{} returned an array of shape {shape} for {n} points: it must take an (n, 2) \
+                 array and return n values",
+                self.name
+            )));
+        }
+        Ok(a.as_array().iter().copied().collect())
+    }
+
+    /// The values at `ps`, in one call (NaN everywhere once the callable has failed).
+    pub fn eval(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        out.clear();
+        if ps.is_empty() {
+            return;
+        }
+        if !self.failed.load(Ordering::Relaxed) {
+            match Python::attach(|py| self.call_py(py, ps)) {
+                Ok(v) => {
+                    out.extend(v);
+                    return;
+                }
+                Err(e) => self.fail(e),
+            }
+        }
+        out.resize(ps.len(), f64::NAN);
+    }
+
+    fn fail(&self, e: PyErr) {
+        if let Ok(mut slot) = self.error.lock()
+            && slot.is_none()
+        {
+            *slot = Some(e);
+        }
+        self.failed.store(true, Ordering::Relaxed);
+    }
+
+    /// The value at `p`: from the cache, or one call.
+    pub fn one(&self, p: DVec2) -> f64 {
+        if let Some(v) = self.cache.lock().ok().and_then(|c| c.get(&key(p)).copied()) {
+            return v;
+        }
+        let mut out = Vec::with_capacity(1);
+        self.eval(&[p], &mut out);
+        out[0]
+    }
+
+    /// The values at several points: the cached ones, and the others in one call.
+    fn some(&self, ps: &[DVec2]) -> Vec<f64> {
+        let mut values = vec![f64::NAN; ps.len()];
+        let mut missing = Vec::new();
+        if let Ok(cache) = self.cache.lock() {
+            for (k, p) in ps.iter().enumerate() {
+                match cache.get(&key(*p)) {
+                    Some(&v) => values[k] = v,
+                    None => missing.push(k),
+                }
+            }
+        } else {
+            missing.extend(0..ps.len());
+        }
+        if !missing.is_empty() {
+            let asked: Vec<DVec2> = missing.iter().map(|&k| ps[k]).collect();
+            let mut out = Vec::new();
+            self.eval(&asked, &mut out);
+            for (&k, v) in missing.iter().zip(out) {
+                values[k] = v;
+            }
+        }
+        values
+    }
+
+    /// Replaces the cache with the values at `ps`, evaluated in one call (the GIL is held).
+    pub fn prefetch(&self, py: Python<'_>, ps: &[DVec2]) {
+        if self.failed.load(Ordering::Relaxed) {
+            return;
+        }
+        let values = if ps.is_empty() {
+            Ok(Vec::new())
+        } else {
+            self.call_py(py, ps)
+        };
+        match values {
+            Ok(v) => {
+                if let Ok(mut cache) = self.cache.lock() {
+                    cache.clear();
+                    cache.extend(ps.iter().map(|&p| key(p)).zip(v));
+                }
+            }
+            Err(e) => self.fail(e),
+        }
+    }
+
+    /// Empties the cache.
+    pub fn clear(&self) {
+        if let Ok(mut cache) = self.cache.lock() {
+            cache.clear();
+        }
+    }
+}
+
+/// A Python `fd` as the domain's signed distance.
+pub struct PyDistance(pub std::sync::Arc<PyFn>);
+
+impl Distance for PyDistance {
+    fn distance(&self, p: DVec2) -> f64 {
+        self.0.one(p)
+    }
+
+    fn distance_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        self.0.eval(ps, out);
+    }
+
+    /// Forward differences as kmg-core's default (the same arithmetic, so a typed expression of
+    /// the same function gives the same bits), with the three points in one call.
+    fn distance_gradient(&self, p: DVec2, h: f64) -> (f64, DVec2) {
+        let v = self
+            .0
+            .some(&[p, p + DVec2::new(h, 0.0), p + DVec2::new(0.0, h)]);
+        let d = v[0];
+        (d, DVec2::new((v[1] - d) / h, (v[2] - d) / h))
+    }
+
+    fn gradient(&self, p: DVec2, h: f64) -> DVec2 {
+        self.distance_gradient(p, h).1
+    }
+}
+
+/// A Python `fh` as the relative size function.
+pub struct PySize(pub std::sync::Arc<PyFn>);
+
+impl SizeField for PySize {
+    fn size(&self, p: DVec2) -> f64 {
+        self.0.one(p)
+    }
+}
+
+/// The exception a callable raised during the last mesher call, if any; the first of `fns`.
+pub fn take_errors(fns: &[std::sync::Arc<PyFn>]) -> Option<PyErr> {
+    let mut first = None;
+    for f in fns {
+        if let Some(e) = f.take_error() {
+            first.get_or_insert(e);
+        }
+    }
+    first
+}
+
+/// Step 0's hexagonal grid over the bbox (the points `Mesher::new` evaluates the size at), as
+/// kmg-core computes it; used only to prefetch `fh`, so a difference would cost calls, not bits.
+pub fn hex_grid(bbox: &kmg_core::BBox, h0: f64) -> Result<Vec<DVec2>, MeshError> {
+    let size = bbox.size();
+    let nx = (size.x / h0 + 1e-9).floor() as u64 + 1;
+    let ny = (size.y / (h0 * 3f64.sqrt() / 2.0) + 1e-9).floor() as u64 + 1;
+    if !(h0 > 0.0) || nx.saturating_mul(ny) > 60_000_000 {
+        return Ok(Vec::new());
+    }
+    let dy = h0 * 3f64.sqrt() / 2.0;
+    let mut grid = Vec::with_capacity((nx * ny) as usize);
+    for j in 0..ny {
+        let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
+        for i in 0..nx {
+            grid.push(DVec2::new(
+                bbox.min[0] + i as f64 * h0 + shift,
+                bbox.min[1] + j as f64 * dy,
+            ));
+        }
+    }
+    Ok(grid)
+}
