@@ -266,7 +266,7 @@ impl PyScene {
                     .call_method1("reshape", (-1,))?
                     .extract()?;
                 let a: Vec<f64> = a.as_array().iter().copied().collect();
-                if a.len() % 2 != 0 {
+                if !a.len().is_multiple_of(2) {
                     return Err(errors::bad_argument(format!(
                         "pfix must be an (k, 2) array of points, got {} numbers",
                         a.len()

@@ -1,0 +1,259 @@
+"""Type stubs of kmg's compiled module (re-exported by `kmg`)."""
+
+import os
+from typing import Any, Callable, Iterator, Literal, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+PointFunction = Callable[[FloatArray], npt.ArrayLike]
+SceneSource = Union["Scene", str, os.PathLike[str]]
+BBoxLike = Union[Sequence[float], Sequence[Sequence[float]], npt.ArrayLike]
+
+class KmgError(Exception):
+    """Base class of the errors of kmg."""
+
+class SceneError(KmgError):
+    """A scene (file, RON text, expression or argument) is invalid."""
+
+    line: Optional[int]
+    """1-based line of the mistake, when known."""
+    column: Optional[int]
+    """1-based column of the mistake, when known."""
+    path: Optional[str]
+    """Where in the scene tree (or the file, or "fd"/"fh"), when known."""
+
+class MeshError(KmgError):
+    """The mesher could not start or finish, or a mesh violates an invariant."""
+
+class Scene:
+    """A scene: domain, size function, h0, bbox, fixed points, parameters, refine, order."""
+
+    def __init__(self, source: Union[str, os.PathLike[str]]) -> None:
+        """A scene from a path to a scene file (RON) or from RON text."""
+    @staticmethod
+    def example(name: str) -> "Scene":
+        """The scene of a built-in example (see `kmg.examples()`)."""
+    @staticmethod
+    def from_ron(text: str) -> "Scene":
+        """A scene from RON text."""
+    @staticmethod
+    def load(path: Union[str, os.PathLike[str]]) -> "Scene":
+        """A scene from a scene file."""
+    @staticmethod
+    def distmesh(
+        fd: Union[PointFunction, str],
+        fh: Union[PointFunction, str, None],
+        h0: float,
+        bbox: BBoxLike,
+        pfix: Optional[npt.ArrayLike] = None,
+        *,
+        alpha: Optional[float] = None,
+    ) -> "Scene":
+        """distmesh's call shape (see `kmg.distmesh`)."""
+    def replace(
+        self,
+        *,
+        h0: Optional[float] = None,
+        seed: Optional[int] = None,
+        q_min: Optional[float] = None,
+        alpha: Optional[float] = None,
+        refine: Optional[int] = None,
+        order: Optional[int] = None,
+        curved: Optional[bool] = None,
+        iter_max: Optional[int] = None,
+    ) -> "Scene":
+        """A copy with overrides (each None keeps the scene's value)."""
+    def to_ron(self) -> str:
+        """The scene as RON text (scenes from a file, RON text or an example)."""
+    def distance(self, points: npt.ArrayLike) -> list[float]:
+        """The signed distance at each point of an (n, 2) array."""
+    @property
+    def h0(self) -> float: ...
+    @property
+    def bbox(self) -> tuple[float, float, float, float]: ...
+    @property
+    def fixed(self) -> list[tuple[float, float]]: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def q_min(self) -> float: ...
+    @property
+    def alpha(self) -> Optional[float]: ...
+    @property
+    def refine(self) -> int: ...
+    @property
+    def order(self) -> int: ...
+    @property
+    def curved(self) -> bool: ...
+    @property
+    def iter_max(self) -> int: ...
+    @property
+    def tag_names(self) -> list[str]: ...
+
+class Mesh:
+    """A triangular mesh; arrays are read-only NumPy arrays, made once."""
+
+    @property
+    def points(self) -> FloatArray:
+        """Node coordinates, (n, 2) float64."""
+    @property
+    def triangles(self) -> IntArray:
+        """(m, 3) or (m, 6) int64: counter-clockwise corners, then edge midpoints."""
+    @property
+    def edges(self) -> IntArray:
+        """Unique edges [a, b], a < b, sorted; (e, 2)."""
+    @property
+    def neighbours(self) -> IntArray:
+        """The triangle across each local edge (corners k, k+1), -1 on the boundary; (m, 3)."""
+    @property
+    def boundary_edges(self) -> IntArray:
+        """Boundary edges with the domain on their left; (b, 2)."""
+    @property
+    def boundary_tags(self) -> IntArray:
+        """The tag of each boundary edge, an index into tag_names; (b,)."""
+    @property
+    def boundary_nodes(self) -> IntArray:
+        """Sorted boundary nodes."""
+    @property
+    def quality(self) -> FloatArray:
+        """q = 2 r_in / r_out of each triangle; (m,)."""
+    @property
+    def tag_names(self) -> list[str]: ...
+    @property
+    def n_fixed(self) -> int: ...
+    @property
+    def order(self) -> int: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def stats(self) -> dict[str, Any]:
+        """Counters of the run, sizes, q_min/q_mean, and fd/fh calls and points."""
+    def areas(self) -> FloatArray:
+        """The signed area of each triangle."""
+    def validate(self) -> None:
+        """Checks every invariant; raises MeshError naming the first violation."""
+    def refine(self, levels: int = 1) -> "Mesh":
+        """`levels` regular 1 -> 4 refinements."""
+    def to_quadratic(self, curved: bool = False) -> "Mesh":
+        """The 6-node mesh (boundary midpoints on the curved boundary with `curved`)."""
+    def write(
+        self, path: Union[str, os.PathLike[str]], format: Optional[str] = None
+    ) -> list[str]:
+        """Writes with kmg-core's writers; returns the paths written."""
+    def to_meshio(self) -> Any:
+        """A meshio.Mesh with a cell set and Gmsh physical group per boundary tag."""
+    def __iter__(self) -> Iterator[npt.NDArray[Any]]:
+        """`p, t = mesh`."""
+
+EventKind = Literal[
+    "moved",
+    "edges_split",
+    "negative_area",
+    "resized",
+    "nodes_outside",
+    "quality_fix",
+    "converged",
+    "iteration_limit",
+]
+
+class Mesher:
+    """Algorithm 1 one iteration at a time."""
+
+    def __init__(
+        self,
+        scene: SceneSource,
+        *,
+        h0: Optional[float] = None,
+        seed: Optional[int] = None,
+        q_min: Optional[float] = None,
+        alpha: Optional[float] = None,
+        refine: Optional[int] = None,
+        order: Optional[int] = None,
+        curved: Optional[bool] = None,
+        iter_max: Optional[int] = None,
+    ) -> None: ...
+    def step(self, n: int = 1) -> dict[str, Any]:
+        """`n` iterations; the last event as a dict with `kind` (an EventKind) and `iteration`."""
+    def run(self) -> Mesh:
+        """Steps to the end; the mesh, refined and 6-node as the scene says."""
+    def result(self) -> Mesh:
+        """The mesh of the current state."""
+    def set_alpha(self, alpha: float) -> None: ...
+    def set_q_min(self, q_min: float) -> None: ...
+    @property
+    def points(self) -> FloatArray: ...
+    @property
+    def triangles(self) -> IntArray: ...
+    @property
+    def edges(self) -> IntArray: ...
+    @property
+    def boundary_nodes(self) -> IntArray: ...
+    @property
+    def quality(self) -> list[float]: ...
+    @property
+    def events(self) -> list[dict[str, Any]]: ...
+    @property
+    def iteration(self) -> int: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def last_tolp(self) -> float: ...
+    @property
+    def scene(self) -> Scene: ...
+
+def mesh(
+    scene: SceneSource,
+    *,
+    h0: Optional[float] = None,
+    seed: Optional[int] = None,
+    q_min: Optional[float] = None,
+    alpha: Optional[float] = None,
+    refine: Optional[int] = None,
+    order: Optional[int] = None,
+    curved: Optional[bool] = None,
+    iter_max: Optional[int] = None,
+) -> Mesh:
+    """Meshes a kmg.Scene, a path to a scene file or RON text."""
+
+def example(
+    name: str,
+    h0: Optional[float] = None,
+    seed: int = 0,
+    *,
+    q_min: Optional[float] = None,
+    alpha: Optional[float] = None,
+    refine: Optional[int] = None,
+    order: Optional[int] = None,
+    curved: Optional[bool] = None,
+    iter_max: Optional[int] = None,
+) -> Mesh:
+    """Meshes a built-in example."""
+
+def examples() -> list[str]:
+    """The names of the built-in examples."""
+
+def distmesh(
+    fd: Union[PointFunction, str],
+    fh: Union[PointFunction, str, None],
+    h0: float,
+    bbox: BBoxLike,
+    pfix: Optional[npt.ArrayLike] = None,
+    *,
+    seed: Optional[int] = None,
+    q_min: Optional[float] = None,
+    alpha: Optional[float] = None,
+    refine: Optional[int] = None,
+    order: Optional[int] = None,
+    curved: Optional[bool] = None,
+    iter_max: Optional[int] = None,
+) -> Mesh:
+    """distmesh's call shape: p, t = kmg.distmesh(fd, fh, h0, bbox, pfix)."""
