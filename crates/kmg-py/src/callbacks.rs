@@ -78,6 +78,13 @@ impl PyFn {
         self.calls.fetch_add(1, Ordering::Relaxed);
         self.points.fetch_add(n as u64, Ordering::Relaxed);
         let result = self.func.bind(py).call1((arr,))?;
+        // The usual answer, a 1-d float64 array, is read as it is; anything else goes through
+        // numpy.asarray (lists, other dtypes, (n, 1) columns, a scalar for every point).
+        if let Ok(a) = result.extract::<PyReadonlyArray1<'_, f64>>()
+            && a.len() == n
+        {
+            return Ok(a.as_array().iter().copied().collect());
+        }
         let np = py.import("numpy")?;
         let a = np.call_method1("asarray", (&result, "float64"))?;
         let ndim: usize = a.getattr("ndim")?.extract()?;

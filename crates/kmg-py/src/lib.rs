@@ -67,34 +67,46 @@ impl Prefetcher {
     /// (each corner order), which a Delaunay rebuild checks.
     fn before_step(&mut self, py: Python<'_>, mesher: &Mesher, callables: &Callables) {
         let p = mesher.points();
+        let params = &mesher.scene().params;
+        let limit = params.epsr * params.flip_fraction * mesher.scene().h0;
+        let due = !matches!(self.last, Some(StepEvent::Moved { .. }))
+            || self.p_tri.len() != p.len()
+            || p.iter()
+                .zip(&self.p_tri)
+                .any(|(a, b)| (*a - *b).length() > limit);
+        // A retriangulation (edge flips towards Delaunay, or a rebuild) is due: the next
+        // triangles are those of the Delaunay triangulation of the current nodes, up to the
+        // few nodes the rebuild brings back inside.
+        let delaunay = if due {
+            kmg_core::delaunay::delaunay(p).unwrap_or_default()
+        } else {
+            Vec::new()
+        };
+        let t: &[[u32; 3]] = if due { &delaunay } else { mesher.triangles() };
         if let Some(fh) = &callables.fh {
-            let mids: Vec<DVec2> = mesher
-                .edges()
-                .iter()
-                .map(|e| (p[e[0] as usize] + p[e[1] as usize]) * 0.5)
-                .collect();
+            let mid = |a: u32, b: u32| (p[a as usize] + p[b as usize]) * 0.5;
+            let mut mids: Vec<DVec2> = mesher.edges().iter().map(|e| mid(e[0], e[1])).collect();
+            if due {
+                for tri in t {
+                    for k in 0..3 {
+                        mids.push(mid(tri[k], tri[(k + 1) % 3]));
+                    }
+                }
+            }
             fh.prefetch(py, &mids);
         }
-        if let Some(fd) = &callables.fd {
-            let params = &mesher.scene().params;
-            let limit = params.epsr * params.flip_fraction * mesher.scene().h0;
-            let due = !matches!(self.last, Some(StepEvent::Moved { .. }))
-                || self.p_tri.len() != p.len()
-                || p.iter()
-                    .zip(&self.p_tri)
-                    .any(|(a, b)| (*a - *b).length() > limit);
-            if due {
-                let t = mesher.triangles();
-                let mut pts = Vec::with_capacity(p.len() + 3 * t.len());
-                pts.extend_from_slice(p);
-                for tri in t {
-                    let [a, b, c] = tri.map(|v| p[v as usize]);
-                    pts.push((a + b + c) / 3.0);
-                    pts.push((b + c + a) / 3.0);
-                    pts.push((c + a + b) / 3.0);
-                }
-                fd.prefetch(py, &pts);
+        if let Some(fd) = &callables.fd
+            && due
+        {
+            let mut pts = Vec::with_capacity(p.len() + 3 * t.len());
+            pts.extend_from_slice(p);
+            for tri in t {
+                let [a, b, c] = tri.map(|v| p[v as usize]);
+                pts.push((a + b + c) / 3.0);
+                pts.push((b + c + a) / 3.0);
+                pts.push((c + a + b) / 3.0);
             }
+            fd.prefetch(py, &pts);
         }
     }
 
