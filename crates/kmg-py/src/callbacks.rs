@@ -143,9 +143,14 @@ impl PyFn {
     }
 
     /// The values at several points: the cached ones, and the others in one call.
-    fn some(&self, ps: &[DVec2]) -> Vec<f64> {
+    pub fn some(&self, ps: &[DVec2]) -> Vec<f64> {
         let mut values = vec![f64::NAN; ps.len()];
         let mut missing = Vec::new();
+        let empty = self.cache.lock().map_or(true, |c| c.is_empty());
+        if empty {
+            self.eval(ps, &mut values);
+            return values;
+        }
         if let Ok(cache) = self.cache.lock() {
             for (k, p) in ps.iter().enumerate() {
                 match cache.get(&key(*p)) {
@@ -205,7 +210,7 @@ impl Distance for PyDistance {
     }
 
     fn distance_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
-        self.0.eval(ps, out);
+        *out = self.0.some(ps);
     }
 
     /// Forward differences as kmg-core's default (the same arithmetic, so a typed expression of

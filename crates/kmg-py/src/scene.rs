@@ -198,6 +198,11 @@ impl PyScene {
         alpha: Option<f64>,
     ) -> PyResult<Self> {
         let py = fd.py();
+        if !(h0.is_finite() && h0 > 0.0) {
+            return Err(errors::bad_argument(format!(
+                "h0 must be a positive finite number, got {h0}"
+            )));
+        }
         let np = py.import("numpy")?;
         let b: PyReadonlyArray1<'_, f64> = np
             .call_method1("asarray", (bbox, "float64"))?

@@ -172,8 +172,12 @@ def test_mesh_errors_and_callable_errors():
         kmg.distmesh(lambda p: np.sqrt((p**2).sum(1)) + 1, None, 0.1, [-1, -1, 1, 1])
     with pytest.raises(kmg.MeshError, match="fixed point 0"):
         kmg.distmesh(fd_disc, None, 0.1, [-1, -1, 1, 1], [(3, 3)])
-    with pytest.raises(kmg.SceneError, match="h0"):
-        kmg.distmesh(fd_disc, None, 0.1, [-1, -1, 1, 1], h0=-1) if False else kmg.example("disc", h0=-1)
+    with pytest.raises(kmg.SceneError, match="h0 must be a positive"):
+        kmg.distmesh(fd_disc, None, -0.1, [-1, -1, 1, 1])
+    with pytest.raises(kmg.SceneError, match="h0 must be a positive"):
+        kmg.example("disc", h0=float("nan"))
+    with pytest.raises(kmg.MeshError, match="bounding box"):
+        kmg.distmesh(fd_disc, None, 0.1, [1, 1, -1, -1])
 
     class Boom(RuntimeError):
         pass
@@ -300,10 +304,11 @@ def test_ctrl_c_interrupts_a_long_run():
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            kmg.example("hook", h0=0.0015, iter_max=100000)
+            kmg.example("disc", h0=0.004, iter_max=100000)
     finally:
         timer.cancel()
-    assert time.perf_counter() - t0 < 5.0
+    # The run alone takes far longer (some 60 000 nodes, hundreds of iterations).
+    assert time.perf_counter() - t0 < 3.0
 
 
 def test_poisson_rates_with_scikit_fem():
