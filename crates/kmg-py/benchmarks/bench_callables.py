@@ -5,9 +5,10 @@
 Cases: the hook (the paper's Section 8 formula, geometry-based size α = 0.4, h0 = 0.0125)
 with `fd` as a NumPy callable, as the same typed expression, and as kmg's built-in tree
 (`kmg.example("hook")`, exact gradients); and the graded disc (h0 = 0.0125) with
-`fh = 1 + r` as a NumPy callable and as a typed expression (`fd` typed in both). Prints the best wall time of each, the ratio to the typed
-expression, and how often Python was called and for how many points. The callable and the
-typed expression give the same mesh, bit for bit (checked).
+`fh = 1 + r` as a NumPy callable and as a typed expression (`fd` typed in both). Prints the
+least CPU and wall time of each, the CPU-time ratio to the first case of its group, and how
+often Python was called and for how many points. The callable and the typed expression give
+the same mesh, bit for bit (checked).
 """
 
 import argparse
@@ -35,29 +36,32 @@ def fh_disc(p):
 
 
 def best(f, repeat):
-    times, out = [], None
+    """The least CPU time of the process (and the least wall time) over `repeat` runs: CPU time
+    is what a shared machine's load disturbs least."""
+    cpu, wall, out = [], [], None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         out = f()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+        cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - t0)
+    return min(cpu), min(wall), out
 
 
-def row(name, t, base, m):
+def row(name, t, wall, base, m):
     s = m.stats
     calls = s.get("fd_calls", 0) + s.get("fh_calls", 0)
     points = s.get("fd_points", 0) + s.get("fh_points", 0)
-    print(f"{name:34} {t:8.3f} {t / base:7.2f} {len(m.points):7d} {m.iterations:6d} "
-          f"{calls:9d} {points:10d}")
+    print(f"{name:34} {t:7.3f} {wall:7.3f} {t / base:7.2f} {len(m.points):7d} "
+          f"{m.iterations:6d} {calls:9d} {points:10d}")
 
 
 def table(cases, repeat):
     results, base = {}, None
     for name, f in cases:
-        t, m = best(f, repeat)
+        t, wall, m = best(f, repeat)
         base = base or t
         results[name] = m
-        row(name, t, base, m)
+        row(name, t, wall, base, m)
     return results
 
 
@@ -65,7 +69,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    print(f"{'case':34} {'time s':>8} {'ratio':>7} {'nodes':>7} {'iters':>6} "
+    print(f"{'case':34} {'cpu s':>7} {'wall s':>7} {'ratio':>7} {'nodes':>7} {'iters':>6} "
           f"{'py calls':>9} {'py points':>10}")
     hook = dict(h0=0.0125, bbox=[-1, 0, 1, 1], pfix=HOOK_FIXED, alpha=0.4)
     r = table([

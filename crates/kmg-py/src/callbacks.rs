@@ -12,6 +12,7 @@
 //! exception as soon as the mesher returns.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -24,12 +25,77 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyAnyMethods;
 
+/// A multiply-rotate hasher (FxHash's) for the point cache: the keys are the bits of two
+/// floats, so SipHash's resistance to chosen keys buys nothing and costs most of the time.
+#[derive(Default)]
+struct PointHasher(u64);
+
+impl Hasher for PointHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut b = [0u8; 8];
+            b[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(b));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
+}
+
+type PointMap = HashMap<[u64; 2], f64, BuildHasherDefault<PointHasher>>;
+
+/// The prefetched values: in the order they were asked for (kmg-core evaluates the bar
+/// midpoints in bar order, so the next point is usually the one at `cursor`), with a hash map
+/// built on the first point out of order.
+#[derive(Default)]
+struct Cache {
+    seq: Vec<([u64; 2], f64)>,
+    cursor: usize,
+    map: Option<PointMap>,
+}
+
+impl Cache {
+    fn get(&mut self, k: [u64; 2]) -> Option<f64> {
+        if let Some(&(key, v)) = self.seq.get(self.cursor)
+            && key == k
+        {
+            self.cursor += 1;
+            return Some(v);
+        }
+        if self.seq.is_empty() {
+            return None;
+        }
+        let seq = &self.seq;
+        let map = self
+            .map
+            .get_or_insert_with(|| seq.iter().copied().collect());
+        map.get(&k).copied()
+    }
+
+    fn is_empty(&self) -> bool {
+        self.seq.is_empty()
+    }
+
+    fn clear(&mut self) {
+        self.seq.clear();
+        self.cursor = 0;
+        self.map = None;
+    }
+}
+
 /// A Python callable `f(p) -> values` with its point cache and the first error it raised.
 pub struct PyFn {
     func: Py<PyAny>,
     /// `"fd"` or `"fh"`, for messages.
     name: &'static str,
-    cache: Mutex<HashMap<[u64; 2], f64>>,
+    cache: Mutex<Cache>,
     error: Mutex<Option<PyErr>>,
     failed: AtomicBool,
     calls: AtomicU64,
@@ -46,7 +112,7 @@ impl PyFn {
         Self {
             func,
             name,
-            cache: Mutex::new(HashMap::new()),
+            cache: Mutex::new(Cache::default()),
             error: Mutex::new(None),
             failed: AtomicBool::new(false),
             calls: AtomicU64::new(0),
@@ -134,7 +200,7 @@ impl PyFn {
 
     /// The value at `p`: from the cache, or one call.
     pub fn one(&self, p: DVec2) -> f64 {
-        if let Some(v) = self.cache.lock().ok().and_then(|c| c.get(&key(p)).copied()) {
+        if let Some(v) = self.cache.lock().ok().and_then(|mut c| c.get(key(p))) {
             return v;
         }
         let mut out = Vec::with_capacity(1);
@@ -151,10 +217,10 @@ impl PyFn {
             self.eval(ps, &mut values);
             return values;
         }
-        if let Ok(cache) = self.cache.lock() {
+        if let Ok(mut cache) = self.cache.lock() {
             for (k, p) in ps.iter().enumerate() {
-                match cache.get(&key(*p)) {
-                    Some(&v) => values[k] = v,
+                match cache.get(key(*p)) {
+                    Some(v) => values[k] = v,
                     None => missing.push(k),
                 }
             }
@@ -186,7 +252,7 @@ impl PyFn {
             Ok(v) => {
                 if let Ok(mut cache) = self.cache.lock() {
                     cache.clear();
-                    cache.extend(ps.iter().map(|&p| key(p)).zip(v));
+                    cache.seq.extend(ps.iter().map(|&p| key(p)).zip(v));
                 }
             }
             Err(e) => self.fail(e),
