@@ -128,6 +128,12 @@ impl PyFn {
         )
     }
 
+    /// Sets the call counters to zero (at the start of a run).
+    pub fn reset_counts(&self) {
+        self.calls.store(0, Ordering::Relaxed);
+        self.points.store(0, Ordering::Relaxed);
+    }
+
     /// Takes the exception the callable raised, if any (the callable is usable again after).
     pub fn take_error(&self) -> Option<PyErr> {
         let e = self.error.lock().ok()?.take();

@@ -127,6 +127,9 @@ impl Prefetcher {
 /// Starts a mesher on the scene without the GIL (Python callables prefetched on Step 0's grid).
 fn start(py: Python<'_>, scene: &PyScene) -> PyResult<Mesher> {
     let c = &scene.callables;
+    for f in c.all() {
+        f.reset_counts();
+    }
     if c.any() {
         let mut grid = hex_grid(&scene.scene.bbox, scene.scene.h0).unwrap_or_default();
         if let Some(fh) = &c.fh {

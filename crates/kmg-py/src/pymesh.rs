@@ -37,6 +37,8 @@ pub struct PyMesh {
     pub converged: bool,
     pub stats: RunStats,
     pub callables: Callables,
+    /// Calls into Python and points they carried, for `fd` and `fh`, during the run.
+    counts: [Option<(u64, u64)>; 2],
     arrays: [PyOnceLock<Py<PyAny>>; 8],
 }
 
@@ -99,13 +101,17 @@ impl PyMesh {
             curved,
             converged,
             stats,
+            counts: [
+                callables.fd.as_ref().map(|f| f.counts()),
+                callables.fh.as_ref().map(|f| f.counts()),
+            ],
             callables,
             arrays: std::array::from_fn(|_| PyOnceLock::new()),
         }
     }
 
     fn derived(&self, mesh: Mesh, curved: bool) -> Self {
-        Self::new(
+        let mut m = Self::new(
             mesh,
             self.geometry.clone(),
             self.fixed.clone(),
@@ -113,7 +119,9 @@ impl PyMesh {
             self.converged,
             self.stats.clone(),
             self.callables.clone(),
-        )
+        );
+        m.counts = self.counts;
+        m
     }
 
     fn array(
@@ -254,7 +262,7 @@ impl PyMesh {
         self.stats.iterations
     }
     /// The mesher's counters, the mesh's sizes and quality, and (with Python callables) how
-    /// often `fd` and `fh` were called and for how many points.
+    /// often `fd` and `fh` were called during the run and for how many points.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -274,13 +282,11 @@ impl PyMesh {
         let q = self.mesh.quality_stats();
         d.set_item("q_min", q.q_min)?;
         d.set_item("q_mean", q.q_mean)?;
-        if let Some(f) = &self.callables.fd {
-            let (calls, points) = f.counts();
+        if let Some((calls, points)) = self.counts[0] {
             d.set_item("fd_calls", calls)?;
             d.set_item("fd_points", points)?;
         }
-        if let Some(f) = &self.callables.fh {
-            let (calls, points) = f.counts();
+        if let Some((calls, points)) = self.counts[1] {
             d.set_item("fh_calls", calls)?;
             d.set_item("fh_points", points)?;
         }

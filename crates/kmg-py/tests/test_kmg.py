@@ -271,7 +271,11 @@ def test_mesher_with_callables_steps_too():
         m.step(5)
     r = m.run()
     check_mesh(r, DOMAINS["disc"], q_min=0.5)
-    assert r.points.tobytes() == kmg.mesh(s).points.tobytes()
+    a, b = kmg.mesh(s), kmg.mesh(s)
+    assert r.points.tobytes() == a.points.tobytes() == b.points.tobytes()
+    # The counts are those of each run.
+    assert a.stats["fh_calls"] == b.stats["fh_calls"] > 0
+    assert a.stats["fd_points"] == b.stats["fd_points"] > a.stats["fd_calls"]
 
 
 def test_gil_is_released_while_meshing():
