@@ -194,6 +194,10 @@ def test_mesh_errors_and_callable_errors():
         kmg.distmesh(fd_late, None, 0.1, [-1, -1, 1, 1])
     with pytest.raises(ValueError, match="fh returned an array of shape"):
         kmg.distmesh(fd_disc, lambda p: np.ones((len(p), 2)), 0.1, [-1, -1, 1, 1])
+    with pytest.raises(kmg.MeshError, match="distance function returned NaN"):
+        kmg.distmesh(lambda p: np.full(len(p), np.nan), None, 0.1, [-1, -1, 1, 1])
+    with pytest.raises(kmg.MeshError, match="size function returned -1"):
+        kmg.distmesh(fd_disc, lambda p: -np.ones(len(p)), 0.1, [-1, -1, 1, 1])
     with pytest.raises(ZeroDivisionError):
         kmg.distmesh(lambda p: 1 / 0, None, 0.1, [-1, -1, 1, 1])
     with pytest.raises(kmg.SceneError, match="bbox"):
