@@ -38,26 +38,27 @@ def to_meshio(mesh):
         lines = be
     tris = np.asarray(mesh.triangles)
     domain_id = len(names) + 1
-    # One cell block per boundary tag (meshio's Gmsh writers give each block one entity and
-    # one physical group), in tag order.
-    blocks = [np.flatnonzero(tags == k) for k in range(len(names))]
+    # One cell block per boundary tag that has edges (meshio's Gmsh writers give each block
+    # one entity and one physical group), in tag order.
+    present = [k for k in range(len(names)) if (tags == k).any()]
+    blocks = [np.flatnonzero(tags == k) for k in present]
     cells = [(tri_type, tris)] + [(line_type, lines[b]) for b in blocks]
     physical = [np.full(len(tris), domain_id, dtype=np.int64)]
-    physical += [np.full(len(b), k + 1, dtype=np.int64) for k, b in enumerate(blocks)]
+    physical += [np.full(len(b), k + 1, dtype=np.int64) for k, b in zip(present, blocks)]
     field_data = {name: np.array([k + 1, 1]) for k, name in enumerate(names)}
     field_data["domain"] = np.array([domain_id, 2])
     empty = np.zeros(0, dtype=np.int64)
     cell_sets = {}
-    for k, name in enumerate(names):
-        cell_sets[name] = [empty] + [np.arange(len(b)) if j == k else empty
-                                     for j, b in enumerate(blocks)]
+    for j, k in enumerate(present):
+        cell_sets[names[k]] = [empty] + [
+            np.arange(len(b)) if i == j else empty for i, b in enumerate(blocks)
+        ]
     cell_sets["domain"] = [np.arange(len(tris))] + [empty for _ in blocks]
     # Gmsh 4.1 wants each node's entity: the domain's, or for a boundary node the tag of a
     # boundary edge through it.
     dim_tags = np.column_stack([np.full(len(points), 2), np.full(len(points), domain_id)])
-    ends = lines[:, :]
-    dim_tags[ends.ravel(), 0] = 1
-    dim_tags[ends.ravel(), 1] = np.repeat(tags + 1, ends.shape[1])
+    dim_tags[lines.ravel(), 0] = 1
+    dim_tags[lines.ravel(), 1] = np.repeat(tags + 1, lines.shape[1])
     return meshio.Mesh(
         points,
         cells,
