@@ -14,6 +14,7 @@
 //! ```
 
 pub mod delaunay;
+pub mod drawing;
 pub mod error;
 pub mod examples;
 pub mod expr;

@@ -69,18 +69,30 @@ pub struct SceneFile {
     /// One line about the scene.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub description: String,
-    /// The domain.
+    /// The domain. May be left out when [`SceneFile::drawing`] is given (it is derived).
+    #[serde(default = "crate::drawing::scene::missing_geometry")]
     pub geometry: Shape,
     /// The relative size function.
     #[serde(default)]
     pub size: SizeSpec,
     /// The reference edge length.
     pub h0: f64,
-    /// A box containing the domain.
+    /// A box containing the domain. May be left out when [`SceneFile::drawing`] is given
+    /// (derived from it, [`crate::drawing::Drawing::bbox`]).
+    #[serde(default = "crate::drawing::scene::missing_bbox")]
     pub bbox: BBox,
     /// Points that are nodes of the mesh and never move.
     #[serde(default)]
     pub fixed: Vec<[f64; 2]>,
+    /// Whether the geometry's corners ([`crate::drawing::corners::find`]) join the fixed
+    /// points; left out: yes for a drawing or when no fixed points are listed
+    /// ([`crate::drawing::scene::corners_enabled`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corners: Option<bool>,
+    /// The drawing the geometry comes from (primitives, set formula, boundary names, local
+    /// sizes), when the scene was drawn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drawing: Option<crate::drawing::Drawing>,
     /// The mesher's parameters (each left out takes the paper's default).
     #[serde(default)]
     pub params: Params,
@@ -223,6 +235,8 @@ impl SceneFile {
             h0,
             bbox,
             fixed: Vec::new(),
+            corners: None,
+            drawing: None,
             params: Params::default(),
             refine: 0,
             order: 1,
@@ -264,6 +278,8 @@ impl SceneFile {
             h0: scene.h0,
             bbox: scene.bbox,
             fixed: scene.fixed.iter().map(|p| [p.x, p.y]).collect(),
+            corners: None,
+            drawing: None,
             params: scene.params,
             refine: 0,
             order: 1,
@@ -289,6 +305,9 @@ impl SceneFile {
     }
 
     fn problems(&self) -> Result<(), Problem> {
+        if let Some((path, message, needle)) = crate::drawing::scene::problem(self) {
+            return Err(Problem::new(&path, message, needle));
+        }
         self.geometry.check().map_err(|e| match e {
             crate::GeometryError::Invalid { path, what } => {
                 Problem::new(&path, what, Some(("geometry:".to_owned(), 1)))
@@ -475,14 +494,16 @@ impl SceneFile {
                 SizeFunction::Custom(Arc::new(ExprSize::new(e.clone(), geometry.clone())))
             }
         };
-        Ok(Scene {
+        let mut scene = Scene {
             geometry,
             size,
             h0: self.h0,
             bbox: self.bbox,
             fixed: self.fixed.iter().map(|p| DVec2::new(p[0], p[1])).collect(),
             params: self.params.clone(),
-        })
+        };
+        crate::drawing::scene::finish_scene(self, &mut scene)?;
+        Ok(scene)
     }
 }
 
@@ -507,10 +528,11 @@ impl SizeField for RadialSize {
 /// line and column where it was found when it can be placed.
 pub fn parse(text: &str) -> Result<SceneFile, SceneError> {
     let _ = expr::take_last_error();
-    let file: SceneFile = match ron::from_str(text) {
+    let mut file: SceneFile = match ron::from_str(text) {
         Ok(f) => f,
         Err(e) => return Err(syntax_error(text, &e)),
     };
+    crate::drawing::scene::complete(&mut file);
     file.problems().map_err(|p| p.into_error(Some(text)))?;
     Ok(file)
 }

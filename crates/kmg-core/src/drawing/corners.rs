@@ -1,0 +1,350 @@
+//! Corners of a [`Shape`] found automatically: the vertices of its rectangles and polygons and
+//! the points where two primitives' boundaries cross (line–line, line–circle and circle–circle
+//! exactly, ellipses by a bracketed solve), kept where they lie on the final boundary and the
+//! boundary turns there by more than [`MIN_TURN`].
+//!
+//! ```
+//! use kmg_core::{drawing::corners, examples};
+//! let lshape = examples::shape("lshape").unwrap();
+//! let bbox = examples::scene("lshape").unwrap().bbox;
+//! assert_eq!(corners::find(&lshape, bbox).len(), 6);
+//! ```
+
+use glam::{DAffine2, DVec2};
+
+use crate::geometry::{BBox, Distance, Shape};
+
+/// The smallest turn of the boundary's direction (radians, 5°) that makes a point a corner:
+/// smaller kinks (a polygon's nearly straight vertex, a flattened curve's joints) are left to
+/// the boundary projection.
+pub const MIN_TURN: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// A primitive's boundary curve in world coordinates.
+#[derive(Clone, Copy, Debug)]
+enum Curve {
+    /// The segment from `a` to `b`, or the whole line through them when `bounded` is false.
+    Linear { a: DVec2, b: DVec2, bounded: bool },
+    /// A circle.
+    Circle { c: DVec2, r: f64 },
+    /// The ellipse `c + u cos t + v sin t` (`u ⟂ v`).
+    Ellipse { c: DVec2, u: DVec2, v: DVec2 },
+}
+
+fn collect(shape: &Shape, m: DAffine2, curves: &mut Vec<Curve>, vertices: &mut Vec<DVec2>) {
+    let at = |p: [f64; 2]| m.transform_point2(DVec2::from(p));
+    let mut polygon = |pts: Vec<DVec2>, curves: &mut Vec<Curve>| {
+        let n = pts.len();
+        for i in 0..n {
+            curves.push(Curve::Linear {
+                a: pts[i],
+                b: pts[(i + 1) % n],
+                bounded: true,
+            });
+        }
+        vertices.extend(pts);
+    };
+    match shape {
+        Shape::Circle { center, radius } => curves.push(Curve::Circle {
+            c: at(*center),
+            r: radius * m.matrix2.x_axis.length(),
+        }),
+        Shape::Rectangle { min, max } => polygon(
+            vec![
+                at(*min),
+                at([max[0], min[1]]),
+                at(*max),
+                at([min[0], max[1]]),
+            ],
+            curves,
+        ),
+        Shape::Polygon { vertices: vs } => polygon(vs.iter().map(|&p| at(p)).collect(), curves),
+        Shape::Ellipse { center, radii } => curves.push(Curve::Ellipse {
+            c: at(*center),
+            u: m.transform_vector2(DVec2::new(radii[0], 0.0)),
+            v: m.transform_vector2(DVec2::new(0.0, radii[1])),
+        }),
+        Shape::HalfPlane { point, normal } => {
+            let a = at(*point);
+            let n = m.transform_vector2(DVec2::from(*normal));
+            curves.push(Curve::Linear {
+                a,
+                b: a + n.perp(),
+                bounded: false,
+            });
+        }
+        Shape::Union(c) | Shape::Intersection(c) => {
+            for s in c {
+                collect(s, m, curves, vertices);
+            }
+        }
+        Shape::Difference(a, b) => {
+            collect(a, m, curves, vertices);
+            collect(b, m, curves, vertices);
+        }
+        Shape::Translate { offset, shape } => collect(
+            shape,
+            m * DAffine2::from_translation(DVec2::from(*offset)),
+            curves,
+            vertices,
+        ),
+        Shape::Rotate {
+            angle,
+            center,
+            shape,
+        } => {
+            let c = DVec2::from(*center);
+            let r = DAffine2::from_translation(c)
+                * DAffine2::from_angle(*angle)
+                * DAffine2::from_translation(-c);
+            collect(shape, m * r, curves, vertices);
+        }
+        Shape::Scale { factor, shape } => collect(
+            shape,
+            m * DAffine2::from_scale(DVec2::splat(*factor)),
+            curves,
+            vertices,
+        ),
+        Shape::Named { shape, .. } => collect(shape, m, curves, vertices),
+        // A typed distance function has no curve to intersect.
+        Shape::Expr(_) => {}
+    }
+}
+
+const PARAM_EPS: f64 = 1e-12;
+
+fn in_range(t: f64, bounded: bool) -> bool {
+    !bounded || (-PARAM_EPS..=1.0 + PARAM_EPS).contains(&t)
+}
+
+/// The implicit function of a curve (zero on it) and, for a segment, whether a point of its
+/// line lies within it.
+fn implicit(c: &Curve, p: DVec2) -> f64 {
+    match *c {
+        Curve::Linear { a, b, .. } => {
+            let d = b - a;
+            (p - a).perp_dot(d) / d.length()
+        }
+        Curve::Circle { c, r } => (p - c).length() - r,
+        Curve::Ellipse { c, u, v } => {
+            let q = p - c;
+            let x = q.dot(u) / u.length_squared();
+            let y = q.dot(v) / v.length_squared();
+            (x * x + y * y).sqrt() - 1.0
+        }
+    }
+}
+
+fn within(c: &Curve, p: DVec2) -> bool {
+    match *c {
+        Curve::Linear { a, b, bounded } => {
+            let d = b - a;
+            in_range((p - a).dot(d) / d.length_squared(), bounded)
+        }
+        _ => true,
+    }
+}
+
+fn intersections(x: &Curve, y: &Curve, out: &mut Vec<DVec2>) {
+    match (*x, *y) {
+        (
+            Curve::Linear {
+                a: a1,
+                b: b1,
+                bounded: s1,
+            },
+            Curve::Linear {
+                a: a2,
+                b: b2,
+                bounded: s2,
+            },
+        ) => {
+            let (d1, d2) = (b1 - a1, b2 - a2);
+            let den = d1.perp_dot(d2);
+            if den.abs() <= 1e-14 * d1.length() * d2.length() {
+                return;
+            }
+            let w = a2 - a1;
+            let t = w.perp_dot(d2) / den;
+            let u = w.perp_dot(d1) / den;
+            if in_range(t, s1) && in_range(u, s2) {
+                out.push(a1 + d1 * t);
+            }
+        }
+        (Curve::Linear { a, b, bounded }, Curve::Circle { c, r })
+        | (Curve::Circle { c, r }, Curve::Linear { a, b, bounded }) => {
+            let d = b - a;
+            let f = a - c;
+            let (qa, qb, qc) = (d.dot(d), 2.0 * f.dot(d), f.dot(f) - r * r);
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc < 0.0 {
+                return;
+            }
+            let s = disc.sqrt();
+            // The numerically stable pair of roots.
+            let q = -0.5 * (qb + qb.signum() * s);
+            let mut roots = if q == 0.0 {
+                vec![0.0]
+            } else {
+                vec![q / qa, qc / q]
+            };
+            if disc == 0.0 {
+                roots.truncate(1);
+            }
+            for t in roots {
+                if in_range(t, bounded) {
+                    out.push(a + d * t);
+                }
+            }
+        }
+        (Curve::Circle { c: c1, r: r1 }, Curve::Circle { c: c2, r: r2 }) => {
+            let d = c2 - c1;
+            let l = d.length();
+            if l == 0.0 || l > r1 + r2 || l < (r1 - r2).abs() {
+                return;
+            }
+            let a = (r1 * r1 - r2 * r2 + l * l) / (2.0 * l);
+            let h = (r1 * r1 - a * a).max(0.0).sqrt();
+            let e = d / l;
+            let m = c1 + e * a;
+            out.push(m + e.perp() * h);
+            if h > 0.0 {
+                out.push(m - e.perp() * h);
+            }
+        }
+        (Curve::Ellipse { c, u, v }, other) | (other, Curve::Ellipse { c, u, v }) => {
+            // Bracket sign changes of the other curve's implicit function along the ellipse,
+            // then bisect.
+            const N: usize = 720;
+            let at = |t: f64| c + u * t.cos() + v * t.sin();
+            let f = |t: f64| implicit(&other, at(t));
+            let step = std::f64::consts::TAU / N as f64;
+            let mut t0 = 0.0;
+            let mut f0 = f(t0);
+            for i in 1..=N {
+                let t1 = i as f64 * step;
+                let f1 = f(t1);
+                if f0 == 0.0 || (f0 < 0.0) != (f1 < 0.0) && f1 != 0.0 {
+                    let (mut lo, mut hi, mut flo) = (t0, t1, f0);
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        let fm = f(mid);
+                        if (fm < 0.0) == (flo < 0.0) {
+                            lo = mid;
+                            flo = fm;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    let p = at(if f0 == 0.0 { t0 } else { 0.5 * (lo + hi) });
+                    if within(&other, p) {
+                        out.push(p);
+                    }
+                }
+                t0 = t1;
+                f0 = f1;
+            }
+        }
+    }
+}
+
+/// Whether the boundary of `shape` turns at `p` by more than [`MIN_TURN`] (or is not a
+/// simple curve there), looking at the sign of `d` on a small circle of radius `eps` about `p`.
+fn is_corner(shape: &Shape, p: DVec2, eps: f64) -> bool {
+    const M: usize = 360;
+    let ring = |a: f64| p + DVec2::from_angle(a) * eps;
+    let angles: Vec<f64> = (0..M)
+        .map(|i| i as f64 * std::f64::consts::TAU / M as f64)
+        .collect();
+    let pts: Vec<DVec2> = angles.iter().map(|&a| ring(a)).collect();
+    let mut d = Vec::new();
+    shape.distance_many(&pts, &mut d);
+    let inside: Vec<bool> = d.iter().map(|&x| x <= 0.0).collect();
+    let mut crossings = Vec::new();
+    for i in 0..M {
+        let j = (i + 1) % M;
+        if inside[i] != inside[j] {
+            let (mut lo, mut hi) = (angles[i], angles[i] + std::f64::consts::TAU / M as f64);
+            for _ in 0..50 {
+                let mid = 0.5 * (lo + hi);
+                if (shape.distance(ring(mid)) <= 0.0) == inside[i] {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            crossings.push(0.5 * (lo + hi));
+        }
+    }
+    match crossings.len() {
+        0 => false,
+        2 => {
+            let gap = (crossings[1] - crossings[0]).rem_euclid(std::f64::consts::TAU);
+            (gap - std::f64::consts::PI).abs() > MIN_TURN
+        }
+        _ => true,
+    }
+}
+
+/// The corners of `shape` inside `bbox`: vertices of rectangles and polygons and crossings of
+/// two primitives' boundaries that lie on the boundary of the whole shape (`|d| ≤ 1e-9·L`,
+/// `L` the box's diameter) where the boundary turns by more than [`MIN_TURN`]. In a fixed
+/// order (the tree's leaves depth-first, then the crossings pair by pair), without duplicates.
+/// Typed-expression leaves contribute no vertices or crossings.
+pub fn find(shape: &Shape, bbox: BBox) -> Vec<DVec2> {
+    let mut curves = Vec::new();
+    let mut cand = Vec::new();
+    collect(shape, DAffine2::IDENTITY, &mut curves, &mut cand);
+    for i in 0..curves.len() {
+        for j in i + 1..curves.len() {
+            intersections(&curves[i], &curves[j], &mut cand);
+        }
+    }
+    let l = bbox.diameter();
+    let on_tol = 1e-9 * l;
+    let same = 1e-9 * l;
+    let inside_box = |p: DVec2| {
+        p.x >= bbox.min[0] - on_tol
+            && p.x <= bbox.max[0] + on_tol
+            && p.y >= bbox.min[1] - on_tol
+            && p.y <= bbox.max[1] + on_tol
+    };
+    let mut out: Vec<DVec2> = Vec::new();
+    for p in cand {
+        if !p.is_finite() || !inside_box(p) || shape.distance(p).abs() > on_tol {
+            continue;
+        }
+        if out.iter().any(|q| (*q - p).length() <= same) {
+            continue;
+        }
+        if is_corner(shape, p, 1e-6 * l) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ellipse_crossings_match_the_exact_points() {
+        // The ellipse x²/4 + y² = 1 meets the circle x² + y² = 2 where x² = 4/3, y² = 2/3.
+        let e = Curve::Ellipse {
+            c: DVec2::ZERO,
+            u: DVec2::new(2.0, 0.0),
+            v: DVec2::new(0.0, 1.0),
+        };
+        let c = Curve::Circle {
+            c: DVec2::ZERO,
+            r: 2f64.sqrt(),
+        };
+        let mut out = Vec::new();
+        intersections(&e, &c, &mut out);
+        assert_eq!(out.len(), 4, "{out:?}");
+        for p in out {
+            assert!((p.x.abs() - (4.0f64 / 3.0).sqrt()).abs() < 1e-12, "{p:?}");
+            assert!((p.y.abs() - (2.0f64 / 3.0).sqrt()).abs() < 1e-12, "{p:?}");
+        }
+    }
+}

@@ -1,0 +1,211 @@
+//! How a scene file uses a drawing and the corners: the parts of [`SceneFile`] this module
+//! owns (called from `scene_file`).
+
+use std::sync::Arc;
+
+use glam::DVec2;
+
+use super::{Drawing, DrawingError, corners, size::LocalSizes};
+use crate::geometry::{BBox, Shape};
+use crate::mesher::Scene;
+use crate::scene_file::{SceneError, SceneFile, SizeSpec};
+use crate::size::{GeometricSize, SizeField, SizeFunction};
+
+/// The `geometry` of a scene file that leaves it out (a drawing gives it).
+pub(crate) fn missing_geometry() -> Shape {
+    Shape::Union(Vec::new())
+}
+
+/// The `bbox` of a scene file that leaves it out (a drawing gives it).
+pub(crate) fn missing_bbox() -> BBox {
+    BBox::new([f64::NAN; 2], [f64::NAN; 2])
+}
+
+fn is_missing_geometry(s: &Shape) -> bool {
+    matches!(s, Shape::Union(v) if v.is_empty())
+}
+
+fn is_missing_bbox(b: &BBox) -> bool {
+    b.min.iter().chain(&b.max).all(|x| x.is_nan())
+}
+
+/// Fills a left-out `geometry` and `bbox` from the drawing (when the drawing is valid; an
+/// invalid one is reported by [`problem`]).
+pub(crate) fn complete(file: &mut SceneFile) {
+    let Some(d) = &file.drawing else { return };
+    if is_missing_geometry(&file.geometry)
+        && let Ok(s) = d.to_shape()
+    {
+        file.geometry = s;
+    }
+    if is_missing_bbox(&file.bbox)
+        && let Ok(b) = d.bbox()
+    {
+        file.bbox = b;
+    }
+}
+
+/// A problem of the drawing part of a scene file: its path, message, and the text to look
+/// for in the file with the column inside it.
+pub(crate) type FileProblem = (String, String, Option<(String, usize)>);
+
+/// The first problem with the scene file's drawing (or its missing geometry), if any.
+pub(crate) fn problem(file: &SceneFile) -> Option<FileProblem> {
+    let Some(d) = &file.drawing else {
+        if is_missing_geometry(&file.geometry) {
+            return Some((
+                "geometry".into(),
+                "a scene needs a geometry (a shape tree) or a drawing".into(),
+                None,
+            ));
+        }
+        if is_missing_bbox(&file.bbox) {
+            return Some((
+                "bbox".into(),
+                "a scene needs a bbox (only a drawing's box is derived)".into(),
+                None,
+            ));
+        }
+        return None;
+    };
+    if let Err(e) = d.check() {
+        return Some(drawing_problem(d, &e));
+    }
+    match d.to_shape() {
+        Ok(s) if !is_missing_geometry(&file.geometry) && s != file.geometry => {
+            return Some((
+                "geometry".into(),
+                "the geometry differs from the drawing's; leave geometry out of a scene with a drawing (it is derived from the drawing)".into(),
+                Some(("geometry:".into(), 1)),
+            ));
+        }
+        Ok(_) => {}
+        Err(e) => return Some(drawing_problem(d, &e)),
+    }
+    if is_missing_bbox(&file.bbox) {
+        return Some((
+            "bbox".into(),
+            "the drawing's bounding box is empty".into(),
+            None,
+        ));
+    }
+    None
+}
+
+fn drawing_problem(d: &Drawing, e: &DrawingError) -> FileProblem {
+    match e {
+        DrawingError::Formula { error, .. } => (
+            "drawing/formula".into(),
+            e.to_string(),
+            Some((format!("{:?}", d.formula), error.column + 1)),
+        ),
+        DrawingError::Primitive { label, .. } if !label.is_empty() => (
+            format!("drawing/{label}"),
+            e.to_string(),
+            Some((format!("{label:?}"), 1)),
+        ),
+        DrawingError::Primitive { .. } => (
+            "drawing".into(),
+            e.to_string(),
+            Some(("drawing:".into(), 1)),
+        ),
+    }
+}
+
+/// Whether the scene's corners are added to its fixed points: `corners: true` or `false` when
+/// the file says so; otherwise for a drawing, or when the file lists no fixed points.
+pub fn corners_enabled(file: &SceneFile) -> bool {
+    file.corners
+        .unwrap_or(file.drawing.is_some() || file.fixed.is_empty())
+}
+
+/// The corners [`SceneFile::to_scene`] adds to the fixed points: [`corners::find`] on the
+/// geometry, less those within `0.01·h0` of a listed fixed point. Empty when
+/// [`corners_enabled`] is false.
+pub fn added_corners(file: &SceneFile) -> Vec<DVec2> {
+    if !corners_enabled(file) {
+        return Vec::new();
+    }
+    let listed: Vec<DVec2> = file.fixed.iter().map(|&p| DVec2::from(p)).collect();
+    corners::find(&file.geometry, file.bbox)
+        .into_iter()
+        .filter(|c| listed.iter().all(|f| (*f - *c).length() > 0.01 * file.h0))
+        .collect()
+}
+
+/// The drawing's and the corners' part of [`SceneFile::to_scene`]: the corners join the fixed
+/// points; with a drawing the geometry's boundary tags carry its names and the local sizes
+/// are blended into the size function.
+pub(crate) fn finish_scene(file: &SceneFile, scene: &mut Scene) -> Result<(), SceneError> {
+    scene.fixed.extend(added_corners(file));
+    let Some(d) = &file.drawing else {
+        return Ok(());
+    };
+    let invalid = |path: &str, e: String| SceneError::Invalid {
+        path: path.to_owned(),
+        message: e,
+        position: None,
+    };
+    let geometry = d
+        .geometry()
+        .map_err(|e| invalid("drawing", e.to_string()))?;
+    scene.geometry = Arc::new(geometry);
+    let locals = d
+        .local_sizes()
+        .map_err(|e| invalid("drawing", e.to_string()))?;
+    if locals.is_empty() {
+        return Ok(());
+    }
+    let base: Option<Arc<dyn SizeField>> = match (&scene.size, &file.size) {
+        (SizeFunction::Uniform, _) => None,
+        (SizeFunction::Custom(f), _) => Some(f.clone()),
+        (SizeFunction::Geometric { alpha }, SizeSpec::Geometric { .. }) => Some(Arc::new(
+            GeometricSize::new(
+                scene.geometry.clone(),
+                scene.bbox,
+                scene.h0,
+                *alpha,
+                scene.params.ma_threshold,
+                &scene.fixed,
+                scene.params.size_eval,
+            )
+            .map_err(|e| invalid("size", e.to_string()))?,
+        )),
+        (SizeFunction::Geometric { .. }, _) => None,
+    };
+    scene.size = SizeFunction::Custom(Arc::new(LocalSizes::new(base, locals, d.grade, scene.h0)));
+    Ok(())
+}
+
+impl SceneFile {
+    /// A scene file meshing `drawing` with uniform size and reference length `h0`: the
+    /// geometry and the bounding box are derived from the drawing, its corners are fixed.
+    pub fn from_drawing(drawing: Drawing, h0: f64) -> Result<Self, SceneError> {
+        let shape = drawing.to_shape().map_err(|e| {
+            let (path, message, _) = drawing_problem(&drawing, &e);
+            SceneError::Invalid {
+                path,
+                message,
+                position: None,
+            }
+        })?;
+        let bbox = drawing.bbox().map_err(|e| SceneError::Invalid {
+            path: "drawing".into(),
+            message: e.to_string(),
+            position: None,
+        })?;
+        let mut f = SceneFile::new(shape, h0, bbox);
+        f.drawing = Some(drawing);
+        Ok(f)
+    }
+
+    /// Replaces the drawing and re-derives the geometry and the bounding box from it.
+    pub fn set_drawing(&mut self, drawing: Drawing) -> Result<(), SceneError> {
+        let h0 = self.h0;
+        let f = SceneFile::from_drawing(drawing, h0)?;
+        self.geometry = f.geometry;
+        self.bbox = f.bbox;
+        self.drawing = f.drawing;
+        Ok(())
+    }
+}
