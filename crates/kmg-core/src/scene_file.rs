@@ -87,11 +87,19 @@ pub struct SceneFile {
     /// Whether the geometry's corners ([`crate::drawing::corners::find`]) join the fixed
     /// points; left out: yes for a drawing or when no fixed points are listed
     /// ([`crate::drawing::scene::corners_enabled`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::drawing::bare_option"
+    )]
     pub corners: Option<bool>,
     /// The drawing the geometry comes from (primitives, set formula, boundary names, local
     /// sizes), when the scene was drawn.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::drawing::bare_option"
+    )]
     pub drawing: Option<crate::drawing::Drawing>,
     /// The mesher's parameters (each left out takes the paper's default).
     #[serde(default)]

@@ -46,10 +46,14 @@ pub struct Primitive {
     /// ([`PrimitiveShape::center`]).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub angle: f64,
-    /// The local size: the value of the (relative) size function on this primitive's
-    /// boundary, growing away from it by [`Drawing::grade`]; `None` leaves the size function
-    /// alone.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The local size: the edge length wanted on this primitive's boundary (in the units of
+    /// the coordinates, like h0), growing away from it by [`Drawing::grade`]
+    /// ([`size::LocalSizes`]); `None` leaves the size function alone.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::drawing::bare_option"
+    )]
     pub h: Option<f64>,
     /// A name for the whole boundary of this primitive (empty: named after the label).
     #[serde(default, skip_serializing_if = "String::is_empty")]
@@ -661,5 +665,26 @@ impl Distance for NamedBoundary {
     }
     fn tag_names(&self) -> Vec<String> {
         self.names.clone()
+    }
+}
+
+/// Serde helpers for an optional field written bare (`h: 0.5`, not `h: Some(0.5)`): used with
+/// `default` and `skip_serializing_if = "Option::is_none"`.
+pub(crate) mod bare_option {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Writes the value inside (called only for `Some`).
+    pub fn serialize<T: Serialize, S: Serializer>(v: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(x) => x.serialize(s),
+            None => s.serialize_none(),
+        }
+    }
+
+    /// Reads a bare value as `Some`.
+    pub fn deserialize<'de, T: Deserialize<'de>, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Option<T>, D::Error> {
+        T::deserialize(d).map(Some)
     }
 }

@@ -173,7 +173,9 @@ pub(crate) fn finish_scene(file: &SceneFile, scene: &mut Scene) -> Result<(), Sc
         )),
         (SizeFunction::Geometric { .. }, _) => None,
     };
-    scene.size = SizeFunction::Custom(Arc::new(LocalSizes::new(base, locals, d.grade, scene.h0)));
+    let field = LocalSizes::new(base, locals, d.grade, scene.h0);
+    scene.h0 = field.h0();
+    scene.size = SizeFunction::Custom(Arc::new(field));
     Ok(())
 }
 
