@@ -19,6 +19,7 @@
 //! - `repair` — Step 5: the quality check and the repair of triangles below q_min;
 //! - `resize` — node count changes after α changed;
 //! - `edits` — live edits between steps (fixed points, α, q_min, force law);
+//! - `set_geometry` — a new domain between steps ([`Mesher::set_geometry`]);
 //! - `finish` — [`Mesher::mesh`]: the final, always valid, mesh.
 
 use glam::DVec2;
@@ -35,6 +36,7 @@ mod nodes;
 mod repair;
 mod resize;
 pub mod scene;
+mod set_geometry;
 mod start;
 mod stop;
 mod topology;

@@ -122,7 +122,11 @@ impl Mesher {
             self.nodes.push_free(*m);
         }
         dead.sort_unstable();
-        self.remove_nodes(&dead);
+        // Removing nothing would still remap the topology and clear its incidence, which the
+        // force step of this same iteration needs when nothing changed.
+        if !dead.is_empty() {
+            self.remove_nodes(&dead);
+        }
         (added.len(), dead.len())
     }
 }

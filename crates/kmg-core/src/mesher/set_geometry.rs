@@ -1,0 +1,263 @@
+//! A new domain between steps ([`Mesher::set_geometry`]): the mesh flows onto it without a
+//! restart. Nodes that fall outside are projected onto the new boundary (within a band of
+//! half an edge) or dropped, new nodes appear where the domain grew (Step 0's rejection on
+//! the grown part of the grid, then the resize machinery that α uses moves the count to what
+//! the new domain asks for), boundary nodes are re-projected by the next steps, and the new
+//! fixed points (the new corners) replace the old.
+
+use glam::DVec2;
+use rand_core::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::nodes::Nodes;
+use super::start::Size;
+use super::topology::Topology;
+use super::{Mesher, Retri, Scene, State};
+use crate::error::MeshError;
+use crate::projection;
+use crate::size::{GeometricSize, SizeFunction};
+
+/// Upper bound on the number of points of the new grid (as Step 0's).
+const MAX_GRID_POINTS: u64 = 60_000_000;
+
+/// Buckets of points on a square grid, for "is any kept node within r?" queries.
+struct Buckets {
+    cell: f64,
+    map: std::collections::HashMap<(i64, i64), Vec<DVec2>>,
+}
+
+impl Buckets {
+    fn new(cell: f64) -> Self {
+        Self {
+            cell,
+            map: std::collections::HashMap::new(),
+        }
+    }
+    fn key(&self, p: DVec2) -> (i64, i64) {
+        (
+            (p.x / self.cell).floor() as i64,
+            (p.y / self.cell).floor() as i64,
+        )
+    }
+    fn insert(&mut self, p: DVec2) {
+        let k = self.key(p);
+        self.map.entry(k).or_default().push(p);
+    }
+    /// Whether a point lies within `r <= cell` of `p`.
+    fn near(&self, p: DVec2, r: f64) -> bool {
+        let (i, j) = self.key(p);
+        (i - 1..=i + 1).any(|a| {
+            (j - 1..=j + 1).any(|b| {
+                self.map
+                    .get(&(a, b))
+                    .is_some_and(|v| v.iter().any(|q| (*q - p).length() < r))
+            })
+        })
+    }
+}
+
+impl Mesher {
+    /// Replaces the domain between steps with `scene`'s geometry, size function, h0, bounding
+    /// box and fixed points (the parameters stay as they are, live edits included), and goes
+    /// on from the current nodes instead of restarting:
+    ///
+    /// - nodes inside the new domain stay; those outside within half an edge of it are
+    ///   projected onto its boundary, the others dropped (projected nodes that land within a
+    ///   quarter edge of a kept node are dropped too);
+    /// - where the domain grew (grid points inside the new domain more than half an edge
+    ///   outside the old), nodes are added by Step 0's rejection, seeded by the parameters'
+    ///   seed and the iteration, so the same edits give the same mesh;
+    /// - the new fixed points (e.g. the new drawing's corners) replace the old ones; the old
+    ///   ones become free nodes;
+    /// - the next step rebuilds the triangulation, projects the boundary nodes onto the new
+    ///   boundary and resizes the node count towards what Step 0 would give the new domain
+    ///   (as after an α change); a converged run starts running again.
+    ///
+    /// Errors (the mesher is left unchanged): a bad h0 or bbox, a fixed point outside the new
+    /// domain or two that coincide, a size function that is not positive, an empty domain.
+    pub fn set_geometry(&mut self, scene: Scene) -> Result<(), MeshError> {
+        let h0 = scene.h0;
+        if !(h0.is_finite() && h0 > 0.0) {
+            return Err(MeshError::BadH0(h0));
+        }
+        let bb = scene.bbox;
+        let corners_ok = bb.min.iter().chain(&bb.max).all(|x| x.is_finite());
+        if !corners_ok || bb.min[0] >= bb.max[0] || bb.min[1] >= bb.max[1] {
+            return Err(MeshError::BadBBox {
+                min: bb.min,
+                max: bb.max,
+            });
+        }
+        let size = bb.size();
+        let nx = (size.x / h0 + 1e-9).floor() as u64 + 1;
+        let ny = (size.y / (h0 * 3f64.sqrt() / 2.0) + 1e-9).floor() as u64 + 1;
+        if nx.saturating_mul(ny) > MAX_GRID_POINTS {
+            return Err(MeshError::TooManyPoints {
+                h0,
+                points: nx.saturating_mul(ny),
+                limit: MAX_GRID_POINTS,
+            });
+        }
+        let geps = 0.001 * h0;
+        let deps = f64::EPSILON.sqrt() * h0;
+        let geometry = scene.geometry.clone();
+        for (index, &f) in scene.fixed.iter().enumerate() {
+            let d = geometry.distance(f);
+            if !f.is_finite() || !(d <= geps) {
+                return Err(MeshError::FixedPointOutside {
+                    index,
+                    x: f.x,
+                    y: f.y,
+                    d,
+                });
+            }
+            if scene.fixed[..index]
+                .iter()
+                .any(|&g| (g - f).length() <= geps)
+            {
+                return Err(MeshError::BadParameter {
+                    name: "fixed points",
+                    value: index as f64,
+                    why: "two fixed points coincide (closer than 0.001·h0)",
+                });
+            }
+        }
+        let params = &self.scene.params;
+        let compiled = match &scene.size {
+            SizeFunction::Uniform => Size::Uniform,
+            SizeFunction::Geometric { alpha } => {
+                if !(alpha.is_finite() && *alpha > 0.0) {
+                    return Err(MeshError::BadParameter {
+                        name: "alpha",
+                        value: *alpha,
+                        why: "must be > 0",
+                    });
+                }
+                Size::Geometric(Box::new(GeometricSize::new(
+                    geometry.clone(),
+                    bb,
+                    h0,
+                    *alpha,
+                    params.ma_threshold,
+                    &scene.fixed,
+                    params.size_eval,
+                )?))
+            }
+            SizeFunction::Custom(f) => Size::Custom(f.clone()),
+        };
+        // The new Step 0 grid, inside the new domain.
+        let dy = h0 * 3f64.sqrt() / 2.0;
+        let mut grid = Vec::with_capacity((nx * ny) as usize);
+        for j in 0..ny {
+            let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
+            for i in 0..nx {
+                grid.push(DVec2::new(
+                    bb.min[0] + i as f64 * h0 + shift,
+                    bb.min[1] + j as f64 * dy,
+                ));
+            }
+        }
+        let mut d = Vec::new();
+        geometry.distance_many(&grid, &mut d);
+        if let Some(k) = d.iter().position(|x| x.is_nan()) {
+            return Err(MeshError::BadDistance {
+                value: d[k],
+                x: grid[k].x,
+                y: grid[k].y,
+            });
+        }
+        let inside: Vec<DVec2> = grid
+            .iter()
+            .zip(&d)
+            .filter(|(_, d)| **d < geps)
+            .map(|(p, _)| *p)
+            .collect();
+        if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
+            return Err(MeshError::EmptyDomain { h0 });
+        }
+        let mut h = Vec::with_capacity(inside.len());
+        for &p in &inside {
+            let v = compiled.at(p);
+            if !(v.is_finite() && v > 0.0) {
+                return Err(MeshError::BadSize {
+                    value: v,
+                    x: p.x,
+                    y: p.y,
+                });
+            }
+            h.push(v);
+        }
+        let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
+        // The edge length Step 0 aims at near p.
+        let edge = |hp: f64| h0 * hp / h_min;
+
+        // The nodes carried over: the new fixed points first, then every old node (the old
+        // fixed points as free nodes) inside, or projected from within half an edge outside.
+        let n_fixed = scene.fixed.len();
+        let mut p: Vec<DVec2> = scene.fixed.clone();
+        let mut kept = Buckets::new(h0);
+        for &f in &p {
+            kept.insert(f);
+        }
+        let mut projected = Vec::new();
+        for &q in &self.nodes.p {
+            if !q.is_finite() {
+                continue;
+            }
+            let dq = geometry.distance(q);
+            if dq <= geps {
+                if !kept.near(q, geps.max(1e-300)) {
+                    kept.insert(q);
+                    p.push(q);
+                }
+            } else if dq <= 0.5 * h0 {
+                projected.push(q);
+            }
+        }
+        for q in projected {
+            let b = projection::onto_boundary(&*geometry, q, deps, 1000.0 * deps);
+            if b.is_finite() && geometry.distance(b).abs() <= geps && !kept.near(b, 0.25 * h0) {
+                kept.insert(b);
+                p.push(b);
+            }
+        }
+        // Where the domain grew: Step 0's rejection on the grid points more than half an edge
+        // outside the old domain.
+        let old = self.scene.geometry.clone();
+        let mut rng = Pcg64Mcg::seed_from_u64(
+            params.seed ^ (self.stats.iterations as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        );
+        for (&q, &hq) in inside.iter().zip(&h) {
+            let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+            let r = (h_min / hq) * (h_min / hq);
+            if u < r && old.distance(q) > 0.5 * edge(hq) && !kept.near(q, 0.5 * h0) {
+                kept.insert(q);
+                p.push(q);
+            }
+        }
+
+        self.scene.geometry = scene.geometry;
+        self.scene.size = scene.size;
+        self.scene.h0 = h0;
+        self.scene.bbox = bb;
+        self.scene.fixed = scene.fixed;
+        self.size = compiled;
+        self.geps = geps;
+        self.deps = deps;
+        self.grid_inside = inside;
+        self.nodes = Nodes::new(p, n_fixed);
+        self.topo = Topology::default();
+        self.need_retri = Retri::Full;
+        self.flips_since_full = 0;
+        self.last_tolp = f64::INFINITY;
+        self.resize_to = Some(self.expected_nodes());
+        self.resize_rounds = 0;
+        if self.state == State::Converged
+            || (self.state == State::Limit && self.stats.iterations < self.scene.params.iter_max)
+        {
+            self.state = State::Running;
+        }
+        self.split_base = self.stats.iterations;
+        Ok(())
+    }
+}
