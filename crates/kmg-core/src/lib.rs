@@ -20,6 +20,7 @@ pub mod error;
 pub mod examples;
 pub mod expr;
 pub mod geometry;
+pub mod import;
 pub mod io;
 pub mod kdtree;
 pub mod mesh;
