@@ -174,7 +174,7 @@ pub(crate) fn finish_scene(file: &SceneFile, scene: &mut Scene) -> Result<(), Sc
         (SizeFunction::Geometric { .. }, _) => None,
     };
     let field = LocalSizes::new(base, locals, d.grade, scene.h0);
-    scene.h0 = field.h0();
+    scene.h0 = field.mesher_h0();
     scene.size = SizeFunction::Custom(Arc::new(field));
     Ok(())
 }

@@ -13,7 +13,7 @@
 //! use kmg_core::{DVec2, Shape, size::SizeField};
 //! // Edges of 0.025 on the circle, 0.1 far away: the mesher's h0 becomes 0.025.
 //! let f = LocalSizes::new(None, vec![(Shape::circle([0.0, 0.0], 0.5), 0.025)], 0.3, 0.1);
-//! assert_eq!(f.h0(), 0.025);
+//! assert_eq!(f.mesher_h0(), 0.025);
 //! assert_eq!(f.size(DVec2::new(0.5, 0.0)), 1.0);
 //! assert!((f.size(DVec2::new(0.6, 0.0)) - (0.025 + 0.3 * 0.1) / 0.025).abs() < 1e-12);
 //! assert_eq!(f.size(DVec2::new(5.0, 0.0)), 4.0);
@@ -58,7 +58,7 @@ impl LocalSizes {
     }
 
     /// The h0 the mesher must use with this field: `min(h0, min_i h_i)`.
-    pub fn h0(&self) -> f64 {
+    pub fn mesher_h0(&self) -> f64 {
         self.h0_mesher
     }
 }
