@@ -70,7 +70,10 @@ pub struct SceneFile {
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub description: String,
     /// The domain. May be left out when [`SceneFile::drawing`] is given (it is derived).
-    #[serde(default = "crate::drawing::scene::missing_geometry")]
+    #[serde(
+        default = "crate::drawing::scene::missing_geometry",
+        skip_serializing_if = "crate::drawing::scene::is_missing_geometry"
+    )]
     pub geometry: Shape,
     /// The relative size function.
     #[serde(default)]
@@ -79,7 +82,10 @@ pub struct SceneFile {
     pub h0: f64,
     /// A box containing the domain. May be left out when [`SceneFile::drawing`] is given
     /// (derived from it, [`crate::drawing::Drawing::bbox`]).
-    #[serde(default = "crate::drawing::scene::missing_bbox")]
+    #[serde(
+        default = "crate::drawing::scene::missing_bbox",
+        skip_serializing_if = "crate::drawing::scene::is_missing_bbox"
+    )]
     pub bbox: BBox,
     /// Points that are nodes of the mesh and never move.
     #[serde(default)]
@@ -294,14 +300,16 @@ impl SceneFile {
         })
     }
 
-    /// The scene as RON text (pretty-printed; every field written).
+    /// The scene as RON text (pretty-printed; every field written but, with a drawing, the
+    /// geometry and bbox derived from it).
     pub fn to_ron(&self) -> String {
+        let file = crate::drawing::scene::for_writing(self);
         let config = ron::ser::PrettyConfig::new()
             .depth_limit(64)
             .indentor("    ")
             .compact_arrays(false);
         // Serialising plain data with finite numbers cannot fail.
-        ron::ser::to_string_pretty(self, config).unwrap_or_else(|e| format!("// {e}"))
+        ron::ser::to_string_pretty(&*file, config).unwrap_or_else(|e| format!("// {e}"))
     }
 
     /// Checks every value: the geometry tree ([`Shape::check`]), h0, bbox, fixed points,

@@ -452,6 +452,11 @@ fn a_drawn_scene_file_meshes_with_derived_geometry_bbox_and_corners() {
     // Round trip through RON, and the written file still has its drawing.
     let text = file.to_ron();
     assert!(text.contains("formula: \"R1 - C1 - C2\""), "{text}");
+    // The derived geometry and bbox are not written.
+    assert!(
+        !text.contains("geometry") && !text.contains("bbox"),
+        "{text}"
+    );
     assert_eq!(scene_file::parse(&text).unwrap(), file);
     let (mesh, scene) = run(&file);
     // The rectangle's corners are the fixed points, and the mesh's first nodes.

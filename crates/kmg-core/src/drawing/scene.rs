@@ -21,12 +21,30 @@ pub(crate) fn missing_bbox() -> BBox {
     BBox::new([f64::NAN; 2], [f64::NAN; 2])
 }
 
-fn is_missing_geometry(s: &Shape) -> bool {
+/// Whether `geometry` was left out (serde's `skip_serializing_if`).
+pub(crate) fn is_missing_geometry(s: &Shape) -> bool {
     matches!(s, Shape::Union(v) if v.is_empty())
 }
 
-fn is_missing_bbox(b: &BBox) -> bool {
+/// Whether `bbox` was left out (serde's `skip_serializing_if`).
+pub(crate) fn is_missing_bbox(b: &BBox) -> bool {
     b.min.iter().chain(&b.max).all(|x| x.is_nan())
+}
+
+/// The file as it is written: with a drawing, the geometry and a bbox equal to the drawing's
+/// are left out (they are derived again when the file is read).
+pub(crate) fn for_writing(file: &SceneFile) -> std::borrow::Cow<'_, SceneFile> {
+    let Some(d) = &file.drawing else {
+        return std::borrow::Cow::Borrowed(file);
+    };
+    let mut out = file.clone();
+    if d.to_shape().is_ok_and(|s| s == file.geometry) {
+        out.geometry = missing_geometry();
+    }
+    if d.bbox().is_ok_and(|b| b == file.bbox) {
+        out.bbox = missing_bbox();
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// Fills a left-out `geometry` and `bbox` from the drawing (when the drawing is valid; an
