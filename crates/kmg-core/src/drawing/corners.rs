@@ -30,10 +30,20 @@ enum Curve {
     Ellipse { c: DVec2, u: DVec2, v: DVec2 },
 }
 
-fn collect(shape: &Shape, m: DAffine2, curves: &mut Vec<Curve>, vertices: &mut Vec<DVec2>) {
+/// A vertex of a rectangle or polygon: where, its own turn there, and the range of its
+/// polygon's sides in the curve list.
+#[derive(Clone, Copy, Debug)]
+struct Vertex {
+    p: DVec2,
+    turn: f64,
+    sides: (usize, usize),
+}
+
+fn collect(shape: &Shape, m: DAffine2, curves: &mut Vec<Curve>, vertices: &mut Vec<Vertex>) {
     let at = |p: [f64; 2]| m.transform_point2(DVec2::from(p));
     let mut polygon = |pts: Vec<DVec2>, curves: &mut Vec<Curve>| {
         let n = pts.len();
+        let first = curves.len();
         for i in 0..n {
             curves.push(Curve::Linear {
                 a: pts[i],
@@ -41,7 +51,14 @@ fn collect(shape: &Shape, m: DAffine2, curves: &mut Vec<Curve>, vertices: &mut V
                 bounded: true,
             });
         }
-        vertices.extend(pts);
+        for i in 0..n {
+            let (a, b, c) = (pts[(i + n - 1) % n], pts[i], pts[(i + 1) % n]);
+            vertices.push(Vertex {
+                p: b,
+                turn: (b - a).angle_to(c - b).abs(),
+                sides: (first, first + n),
+            });
+        }
     };
     match shape {
         Shape::Circle { center, radius } => curves.push(Curve::Circle {
@@ -130,6 +147,26 @@ fn implicit(c: &Curve, p: DVec2) -> f64 {
             let x = q.dot(u) / u.length_squared();
             let y = q.dot(v) / v.length_squared();
             (x * x + y * y).sqrt() - 1.0
+        }
+    }
+}
+
+/// Whether `p` lies within `tol` of the curve (for an ellipse, of its implicit level set,
+/// scaled by its larger semi-axis: a generous test).
+fn near(c: &Curve, p: DVec2, tol: f64) -> bool {
+    match *c {
+        Curve::Linear { a, b, bounded } => {
+            let q = if bounded {
+                crate::geometry::segment_closest(p, a, b)
+            } else {
+                let d = b - a;
+                a + d * ((p - a).dot(d) / d.length_squared())
+            };
+            (p - q).length() <= tol
+        }
+        Curve::Circle { c, r } => ((p - c).length() - r).abs() <= tol,
+        Curve::Ellipse { u, v, .. } => {
+            implicit(c, p).abs() * u.length().max(v.length()) <= 10.0 * tol
         }
     }
 }
@@ -292,35 +329,55 @@ fn is_corner(shape: &Shape, p: DVec2, eps: f64) -> bool {
 /// Typed-expression leaves contribute no vertices or crossings.
 pub fn find(shape: &Shape, bbox: BBox) -> Vec<DVec2> {
     let mut curves = Vec::new();
-    let mut cand = Vec::new();
-    collect(shape, DAffine2::IDENTITY, &mut curves, &mut cand);
-    for i in 0..curves.len() {
-        for j in i + 1..curves.len() {
-            intersections(&curves[i], &curves[j], &mut cand);
+    let mut vertices = Vec::new();
+    collect(shape, DAffine2::IDENTITY, &mut curves, &mut vertices);
+    let l = bbox.diameter();
+    let same = 1e-9 * l;
+    // A vertex where its own polygon turns by less than MIN_TURN and no other curve passes
+    // is no corner, whatever the formula: skip the ring test (flattened curves have many).
+    let mut cand: Vec<DVec2> = vertices
+        .iter()
+        .filter(|v| {
+            v.turn > MIN_TURN
+                || curves
+                    .iter()
+                    .enumerate()
+                    .any(|(k, c)| !(v.sides.0..v.sides.1).contains(&k) && near(c, v.p, 1e-6 * l))
+        })
+        .map(|v| v.p)
+        .collect();
+    // The polygon each curve belongs to: two sides of one (simple) polygon meet only at
+    // their shared vertex, already a candidate.
+    let mut owner: Vec<usize> = (0..curves.len()).collect();
+    for v in &vertices {
+        for o in &mut owner[v.sides.0..v.sides.1] {
+            *o = v.sides.0;
         }
     }
-    let l = bbox.diameter();
+    for i in 0..curves.len() {
+        for j in i + 1..curves.len() {
+            if owner[i] != owner[j] {
+                intersections(&curves[i], &curves[j], &mut cand);
+            }
+        }
+    }
     let on_tol = 1e-9 * l;
-    let same = 1e-9 * l;
     let inside_box = |p: DVec2| {
         p.x >= bbox.min[0] - on_tol
             && p.x <= bbox.max[0] + on_tol
             && p.y >= bbox.min[1] - on_tol
             && p.y <= bbox.max[1] + on_tol
     };
-    let mut out: Vec<DVec2> = Vec::new();
+    // Each point once (a polygon's vertex is also where its two sides meet), in order.
+    let mut seen: Vec<DVec2> = Vec::new();
     for p in cand {
-        if !p.is_finite() || !inside_box(p) || shape.distance(p).abs() > on_tol {
-            continue;
-        }
-        if out.iter().any(|q| (*q - p).length() <= same) {
-            continue;
-        }
-        if is_corner(shape, p, 1e-6 * l) {
-            out.push(p);
+        if p.is_finite() && inside_box(p) && !seen.iter().any(|q| (*q - p).length() <= same) {
+            seen.push(p);
         }
     }
-    out
+    seen.into_iter()
+        .filter(|&p| shape.distance(p).abs() <= on_tol && is_corner(shape, p, 1e-6 * l))
+        .collect()
 }
 
 #[cfg(test)]
