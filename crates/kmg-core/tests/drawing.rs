@@ -523,6 +523,20 @@ fn drawing_errors_in_scene_files_are_placed() {
     let e = scene_file::parse(&bad).unwrap_err();
     assert_eq!(e.position().map(|p| p.0), Some(7), "{e}");
     assert!(e.to_string().contains("C1"), "{e}");
+    // A formula whose boxes do not meet has an empty domain.
+    let far = DRAWN.replace("\"R1 - C1 - C2\"", "\"R1 * C3\"").replace(
+        "        ],\n",
+        "            (label: \"C3\", shape: Circle(center: (9, 9), radius: 0.2)),\n        ],\n",
+    );
+    let e = scene_file::parse(&far).unwrap_err();
+    assert!(e.to_string().contains("empty"), "{e}");
+    // A drawing set by hand without its derived fields is refused, not meshed wrongly.
+    let mut file = scene_file::parse(DRAWN).unwrap();
+    file.geometry = Shape::Union(Vec::new());
+    let Err(e) = file.to_scene() else {
+        panic!("a scene from a drawing without its geometry")
+    };
+    assert!(e.to_string().contains("set_drawing"), "{e}");
     // Without a drawing, geometry and bbox stay required.
     let e = scene_file::parse("(h0: 0.1, bbox: (min: (0, 0), max: (1, 1)))").unwrap_err();
     assert!(e.to_string().contains("geometry"), "{e}");

@@ -89,8 +89,20 @@ pub(crate) fn problem(file: &SceneFile) -> Option<FileProblem> {
     if let Err(e) = d.check() {
         return Some(drawing_problem(d, &e));
     }
+    if is_missing_bbox(&file.bbox)
+        && let Err(e) = d.bbox()
+    {
+        return Some(drawing_problem(d, &e));
+    }
+    if is_missing_geometry(&file.geometry) || is_missing_bbox(&file.bbox) {
+        return Some((
+            "geometry".into(),
+            "the geometry and bbox were not derived from the drawing: read the file with scene_file::parse or load, or set the drawing with SceneFile::set_drawing".into(),
+            None,
+        ));
+    }
     match d.to_shape() {
-        Ok(s) if !is_missing_geometry(&file.geometry) && s != file.geometry => {
+        Ok(s) if s != file.geometry => {
             return Some((
                 "geometry".into(),
                 "the geometry differs from the drawing's; leave geometry out of a scene with a drawing (it is derived from the drawing)".into(),
@@ -99,13 +111,6 @@ pub(crate) fn problem(file: &SceneFile) -> Option<FileProblem> {
         }
         Ok(_) => {}
         Err(e) => return Some(drawing_problem(d, &e)),
-    }
-    if is_missing_bbox(&file.bbox) {
-        return Some((
-            "bbox".into(),
-            "the drawing's bounding box is empty".into(),
-            None,
-        ));
     }
     None
 }
