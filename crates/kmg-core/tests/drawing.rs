@@ -662,3 +662,57 @@ fn named_boundary_keeps_the_shapes_distances() {
         assert_eq!(renamed, expect);
     }
 }
+
+#[test]
+fn polygon_sides_and_rotated_rectangles_carry_their_names() {
+    // A triangle with its base named, beside a rectangle rotated by 90° about its centre
+    // whose (local) top side is named: after the rotation that side faces -x.
+    let d = drawing(
+        vec![
+            Primitive::new(
+                "P1",
+                PrimitiveShape::Polygon {
+                    vertices: vec![[0.0, 0.0], [2.0, 0.0], [1.0, 1.0]],
+                },
+            )
+            .with_side_name(0, "base")
+            .named("roof"),
+            rect("R1", [3.0, 0.0], [5.0, 1.0])
+                .rotated(std::f64::consts::FRAC_PI_2)
+                .with_side_name(2, "face"),
+        ],
+        "",
+    );
+    let g = d.geometry().unwrap();
+    let name = |x: f64, y: f64| g.tag_names()[g.boundary_tag(DVec2::new(x, y)) as usize].clone();
+    assert_eq!(name(1.0, 0.001), "base");
+    assert_eq!(name(0.5, 0.499), "roof");
+    assert_eq!(name(1.5, 0.499), "roof");
+    // R1 rotated about (4, 0.5) covers x in [3.5, 4.5], y in [-0.5, 1.5]; its local top
+    // (y = 1) is now at x = 3.5.
+    assert_eq!(name(3.501, 0.5), "face");
+    assert_eq!(name(4.499, 0.5), "R1.bottom");
+    // "roof" covers two sides but is one tag.
+    let mut names = g.tag_names();
+    names.sort();
+    assert_eq!(
+        names,
+        ["R1.bottom", "R1.left", "R1.right", "base", "face", "roof"]
+    );
+    // The rotated rectangle's corners are corners of the union.
+    let c = corners::find(&d.to_shape().unwrap(), d.bbox().unwrap());
+    same_points(
+        &c,
+        &[
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [1.0, 1.0],
+            [4.5, -0.5],
+            [4.5, 1.5],
+            [3.5, 1.5],
+            [3.5, -0.5],
+        ],
+        1e-12,
+    );
+    assert_eq!(d.bbox().unwrap(), BBox::new([0.0, -0.5], [4.5, 1.5]));
+}
