@@ -15,10 +15,12 @@
 
 pub mod delaunay;
 pub mod distance;
+pub mod drawing;
 pub mod error;
 pub mod examples;
 pub mod expr;
 pub mod geometry;
+pub mod import;
 pub mod io;
 pub mod kdtree;
 pub mod mesh;
