@@ -138,18 +138,35 @@ impl Mesh {
         self.boundary_nodes = bn;
     }
 
-    /// Tags every boundary edge with the geometry piece active at its midpoint.
+    /// Tags every boundary edge with the geometry piece active at its midpoint. Pieces that
+    /// share a name (a `Named` node over several circles) share one tag: `tag_names` holds
+    /// each name once, in the order the names first appear.
     pub fn assign_tags(&mut self, geometry: &dyn Distance) {
-        self.tag_names = geometry.tag_names();
-        let n = self.tag_names.len() as u32;
+        let mut names = geometry.tag_names();
+        if names.is_empty() {
+            names.push("boundary".to_owned());
+        }
+        let mut index: std::collections::HashMap<&str, u32> = std::collections::HashMap::new();
+        let mut unique: Vec<String> = Vec::new();
+        let remap: Vec<u32> = names
+            .iter()
+            .map(|name| {
+                *index.entry(name.as_str()).or_insert_with(|| {
+                    unique.push(name.clone());
+                    unique.len() as u32 - 1
+                })
+            })
+            .collect();
+        let last = remap.len() - 1;
         self.boundary_tags = self
             .boundary_edges
             .iter()
             .map(|e| {
                 let m = (self.points[e[0] as usize] + self.points[e[1] as usize]) * 0.5;
-                geometry.boundary_tag(m).min(n.saturating_sub(1))
+                remap[(geometry.boundary_tag(m) as usize).min(last)]
             })
             .collect();
+        self.tag_names = unique;
     }
 
     /// 1 for 3-node triangles, 2 for 6-node triangles.
@@ -196,12 +213,122 @@ impl Mesh {
             .collect()
     }
 
-    /// Number of corner nodes (all nodes for order 1).
+    /// Number of corner nodes (all nodes for order 1); 0 for an inconsistent 6-node mesh with
+    /// more edge midpoints than nodes (which [`Mesh::validate`] refuses).
     pub fn corner_count(&self) -> usize {
         match &self.edge_midpoints {
-            Some(m) => self.points.len() - m.len(),
+            Some(m) => self.points.len().saturating_sub(m.len()),
             None => self.points.len(),
         }
+    }
+
+    /// Checks that every index in every list refers to something that exists and that the
+    /// per-triangle and per-boundary-edge lists have their lengths, before anything indexes
+    /// with them: a crafted file whose lists disagree gets an error, never a panic. Called
+    /// first by [`Mesh::validate`]; statistics such as [`Mesh::qualities`] are safe once it
+    /// passes.
+    pub fn check_indices(&self) -> Result<(), InvalidMesh> {
+        let err = |s: String| Err(InvalidMesh(s));
+        let np = self.points.len();
+        let nt = self.triangles.len();
+        let ne = self.edges.len();
+        if let Some((t, v)) = self
+            .triangles
+            .iter()
+            .enumerate()
+            .find_map(|(t, tri)| tri.iter().find(|&&v| v as usize >= np).map(|&v| (t, v)))
+        {
+            return err(format!(
+                "triangle {t} refers to node {v}, past the {np} nodes"
+            ));
+        }
+        match (&self.mid_nodes, &self.edge_midpoints) {
+            (None, None) => {}
+            (Some(mid), Some(em)) => {
+                if mid.len() != nt {
+                    return err(format!("{} midpoint triples for {nt} triangles", mid.len()));
+                }
+                if em.len() != ne {
+                    return err(format!("{} edge midpoints for {ne} edges", em.len()));
+                }
+                if em.len() > np {
+                    return err(format!("{} edge midpoints but only {np} nodes", em.len()));
+                }
+                if let Some(&v) = mid.iter().flatten().chain(em).find(|&&v| v as usize >= np) {
+                    return err(format!("midpoint node {v} is past the {np} nodes"));
+                }
+            }
+            (Some(_), None) => return err("6-node triangles without edge midpoints".into()),
+            (None, Some(_)) => return err("edge midpoints given for 3-node triangles".into()),
+        }
+        if let Some(e) = self
+            .edges
+            .iter()
+            .find(|e| e.iter().any(|&v| v as usize >= np))
+        {
+            return err(format!("edge {e:?} refers to a node past the {np} nodes"));
+        }
+        if self.triangle_edges.len() != nt || self.neighbours.len() != nt {
+            return err(format!(
+                "{} triangle-edge rows and {} neighbour rows for {nt} triangles",
+                self.triangle_edges.len(),
+                self.neighbours.len()
+            ));
+        }
+        if let Some(&e) = self
+            .triangle_edges
+            .iter()
+            .flatten()
+            .find(|&&e| e as usize >= ne)
+        {
+            return err(format!(
+                "a triangle refers to edge {e}, past the {ne} edges"
+            ));
+        }
+        if let Some(&n) = self
+            .neighbours
+            .iter()
+            .flatten()
+            .find(|&&n| n != NO_NEIGHBOUR && n as usize >= nt)
+        {
+            return err(format!(
+                "a triangle lists neighbour {n}, past the {nt} triangles"
+            ));
+        }
+        let nb = self.boundary_edges.len();
+        if let Some(e) = self
+            .boundary_edges
+            .iter()
+            .find(|e| e.iter().any(|&v| v as usize >= np))
+        {
+            return err(format!(
+                "boundary edge {e:?} refers to a node past the {np} nodes"
+            ));
+        }
+        if self.boundary_edge_ids.len() != nb || self.boundary_tags.len() != nb {
+            return err(format!(
+                "{} boundary edge ids and {} boundary tags for {nb} boundary edges",
+                self.boundary_edge_ids.len(),
+                self.boundary_tags.len()
+            ));
+        }
+        if let Some(&e) = self.boundary_edge_ids.iter().find(|&&e| e as usize >= ne) {
+            return err(format!("boundary edge id {e} is past the {ne} edges"));
+        }
+        if let Some(&t) = self
+            .boundary_tags
+            .iter()
+            .find(|&&t| t as usize >= self.tag_names.len())
+        {
+            return err(format!(
+                "boundary tag {t} has no name ({} names)",
+                self.tag_names.len()
+            ));
+        }
+        if let Some(&v) = self.boundary_nodes.iter().find(|&&v| v as usize >= np) {
+            return err(format!("boundary node {v} is past the {np} nodes"));
+        }
+        Ok(())
     }
 
     /// Number of closed boundary loops (outer boundaries plus holes).
@@ -261,6 +388,7 @@ impl Mesh {
     /// domain). For 6-node meshes also the midpoint nodes.
     pub fn validate(&self) -> Result<(), InvalidMesh> {
         let err = |s: String| Err(InvalidMesh(s));
+        self.check_indices()?;
         let np = self.points.len();
         let nc = self.corner_count();
         if self.triangles.is_empty() {

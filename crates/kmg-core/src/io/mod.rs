@@ -15,6 +15,7 @@ mod json;
 mod matlab;
 mod msh;
 mod msh_binary;
+mod msh_common;
 mod svg;
 mod text;
 mod triangle;
@@ -345,65 +346,8 @@ fn write_temp(
 
 /// Refuses meshes whose indices would make a writer index out of bounds.
 fn check_indices(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
-    let np = mesh.points.len() as u32;
-    let nt = mesh.triangles.len();
-    let bad = |what: &str| {
-        Err(IoError::invalid(
-            path,
-            format!("cannot write the mesh: {what}"),
-        ))
-    };
-    if mesh.triangles.iter().flatten().any(|&v| v >= np) {
-        return bad("a triangle refers to a node that does not exist");
-    }
-    if let Some(m) = &mesh.mid_nodes
-        && (m.len() != nt || m.iter().flatten().any(|&v| v >= np))
-    {
-        return bad("the midpoint nodes do not match the triangles");
-    }
-    if let Some(m) = &mesh.edge_midpoints
-        && (m.len() != mesh.edges.len() || m.iter().any(|&v| v >= np))
-    {
-        return bad("the edge midpoints do not match the edges");
-    }
-    if mesh.mid_nodes.is_some() != mesh.edge_midpoints.is_some() {
-        return bad("a 6-node mesh needs both mid_nodes and edge_midpoints");
-    }
-    if mesh.edges.iter().flatten().any(|&v| v >= np)
-        || mesh.boundary_edges.iter().flatten().any(|&v| v >= np)
-        || mesh.boundary_nodes.iter().any(|&v| v >= np)
-    {
-        return bad("an edge or boundary node refers to a node that does not exist");
-    }
-    if mesh.triangle_edges.len() != nt
-        || mesh.neighbours.len() != nt
-        || mesh
-            .triangle_edges
-            .iter()
-            .flatten()
-            .any(|&e| e as usize >= mesh.edges.len())
-        || mesh
-            .neighbours
-            .iter()
-            .flatten()
-            .any(|&n| n != crate::NO_NEIGHBOUR && n as usize >= nt)
-    {
-        return bad("triangle edges or neighbours do not match the triangles");
-    }
-    if mesh.boundary_tags.len() != mesh.boundary_edges.len()
-        || mesh.boundary_edge_ids.len() != mesh.boundary_edges.len()
-        || mesh
-            .boundary_edge_ids
-            .iter()
-            .any(|&e| e as usize >= mesh.edges.len())
-        || mesh
-            .boundary_tags
-            .iter()
-            .any(|&t| t as usize >= mesh.tag_names.len())
-    {
-        return bad("boundary edge ids or tags do not match the boundary edges");
-    }
-    Ok(())
+    mesh.check_indices()
+        .map_err(|e| IoError::invalid(path, format!("cannot write the mesh: {}", e.0)))
 }
 
 /// The midpoint node of each boundary edge of a 6-node mesh.
@@ -610,13 +554,17 @@ pub(crate) fn tags_from_groups(
         .collect();
     groups.sort_unstable();
     groups.dedup();
+    // The first name given for each group, as a linear look-up.
+    let mut by_group: std::collections::HashMap<i64, &str> = std::collections::HashMap::new();
+    for (g, name) in names {
+        by_group.entry(*g).or_insert(name);
+    }
     let tag_names = groups
         .iter()
         .map(|&g| {
-            names
-                .iter()
-                .find(|n| n.0 == g)
-                .map_or_else(|| format!("tag{g}"), |n| n.1.clone())
+            by_group
+                .get(&g)
+                .map_or_else(|| format!("tag{g}"), |n| (*n).to_owned())
         })
         .collect();
     let lines = lines

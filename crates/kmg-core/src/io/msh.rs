@@ -1,70 +1,23 @@
 //! Gmsh MSH 4.1 and 2.2, ASCII.
 //!
-//! Boundary tag `i` is the physical curve group `i + 1` named after the tag (one curve entity
-//! per tag); the triangles are the physical surface group `tag_names.len() + 1`, `"domain"`.
+//! Boundary tag `i` is curve entity `i + 1` (one per tag) in the physical curve group of its
+//! name: one group per distinct name, numbered from 1 in the order the names first appear
+//! (tags that share a name share a group); the triangles are the physical surface group after
+//! them, `"domain"`. Names are written between quotes: a `"` becomes `'`, a line break a space.
 //! Triangles are element type 2 (or 9 for 6 nodes), boundary edges type 1 (or 8 with their
 //! midpoint). Node `i` of the mesh is node tag `i + 1`. MSH 4.1 always has `$Entities`.
 
-use std::collections::HashMap;
 use std::io::{self, Write};
 use std::path::Path;
 
 use glam::DVec2;
 
+use super::IoError;
+use super::msh_common::{
+    Groups, Parsed, bbox, build, lines_by_tag, nodes_of_type, write_physical_names,
+};
 use super::text::Tokens;
-use super::{IoError, RawMesh};
 use crate::mesh::Mesh;
-
-/// Name of the physical surface group of the triangles.
-pub(crate) const DOMAIN: &str = "domain";
-
-fn quoted(name: &str) -> String {
-    name.replace('"', "'")
-}
-
-pub(crate) fn write_physical_names<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
-    let k = mesh.tag_names.len();
-    writeln!(w, "$PhysicalNames")?;
-    writeln!(w, "{}", k + 1)?;
-    for (i, name) in mesh.tag_names.iter().enumerate() {
-        writeln!(w, "1 {} \"{}\"", i + 1, quoted(name))?;
-    }
-    writeln!(w, "2 {} \"{DOMAIN}\"", k + 1)?;
-    writeln!(w, "$EndPhysicalNames")
-}
-
-/// Boundary edges of each tag, with their midpoints for 6-node meshes.
-pub(crate) fn lines_by_tag(mesh: &Mesh) -> Vec<Vec<Vec<u32>>> {
-    let bmid = super::boundary_midpoints(mesh);
-    let mut by_tag = vec![Vec::new(); mesh.tag_names.len()];
-    for (i, (e, &tag)) in mesh
-        .boundary_edges
-        .iter()
-        .zip(&mesh.boundary_tags)
-        .enumerate()
-    {
-        let mut v = e.to_vec();
-        if let Some(m) = &bmid {
-            v.push(m[i]);
-        }
-        by_tag[tag as usize].push(v);
-    }
-    by_tag
-}
-
-pub(crate) fn bbox(mesh: &Mesh, nodes: impl Iterator<Item = u32>) -> [f64; 4] {
-    let mut lo = DVec2::splat(f64::INFINITY);
-    let mut hi = DVec2::splat(f64::NEG_INFINITY);
-    for v in nodes {
-        lo = lo.min(mesh.points[v as usize]);
-        hi = hi.max(mesh.points[v as usize]);
-    }
-    if lo.x > hi.x {
-        [0.0; 4]
-    } else {
-        [lo.x, lo.y, hi.x, hi.y]
-    }
-}
 
 pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let k = mesh.tag_names.len();
@@ -72,20 +25,26 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let nt = mesh.triangles.len();
     let by_tag = lines_by_tag(mesh);
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
+    let groups = Groups::of(mesh);
     writeln!(w, "$MeshFormat\n4.1 0 8\n$EndMeshFormat")?;
-    write_physical_names(w, mesh)?;
+    write_physical_names(w, &groups)?;
     writeln!(w, "$Entities")?;
     writeln!(w, "0 {k} 1 0")?;
     for (i, lines) in by_tag.iter().enumerate() {
         let [x0, y0, x1, y1] = bbox(mesh, lines.iter().flatten().copied());
-        writeln!(w, "{} {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} 0", i + 1, i + 1)?;
+        writeln!(
+            w,
+            "{} {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} 0",
+            i + 1,
+            groups.of_tag[i]
+        )?;
     }
     let [x0, y0, x1, y1] = bbox(mesh, 0..np as u32);
     let used: Vec<usize> = (0..k).filter(|&i| !by_tag[i].is_empty()).collect();
     write!(
         w,
         "1 {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} {}",
-        k + 1,
+        groups.domain,
         used.len()
     )?;
     for i in &used {
@@ -131,13 +90,13 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
 }
 
 pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
-    let k = mesh.tag_names.len();
     let np = mesh.points.len();
     let nt = mesh.triangles.len();
     let by_tag = lines_by_tag(mesh);
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
+    let groups = Groups::of(mesh);
     writeln!(w, "$MeshFormat\n2.2 0 8\n$EndMeshFormat")?;
-    write_physical_names(w, mesh)?;
+    write_physical_names(w, &groups)?;
     writeln!(w, "$Nodes\n{np}")?;
     for (i, p) in mesh.points.iter().enumerate() {
         writeln!(w, "{} {:?} {:?} 0", i + 1, p.x, p.y)?;
@@ -148,7 +107,7 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     for (i, lines) in by_tag.iter().enumerate() {
         for l in lines {
             id += 1;
-            write!(w, "{id} {line_type} 2 {} {}", i + 1, i + 1)?;
+            write!(w, "{id} {line_type} 2 {} {}", groups.of_tag[i], i + 1)?;
             for v in l {
                 write!(w, " {}", v + 1)?;
             }
@@ -157,48 +116,13 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     }
     for t in 0..nt {
         id += 1;
-        write!(w, "{id} {tri_type} 2 {} 1", k + 1)?;
+        write!(w, "{id} {tri_type} 2 {} 1", groups.domain)?;
         for v in mesh.element_nodes(t) {
             write!(w, " {}", v + 1)?;
         }
         writeln!(w)?;
     }
     writeln!(w, "$EndElements")
-}
-
-/// Nodes per element of the Gmsh types this reader can skip or use.
-pub(crate) fn nodes_of_type(t: u32) -> Option<usize> {
-    Some(match t {
-        1 => 2,
-        2 => 3,
-        3 => 4,
-        4 => 4,
-        5 => 8,
-        6 => 6,
-        7 => 5,
-        8 => 3,
-        9 => 6,
-        10 => 9,
-        11 => 10,
-        15 => 1,
-        16 => 8,
-        _ => return None,
-    })
-}
-
-/// What an MSH file holds, before numbering: the ASCII and binary readers both fill it.
-#[derive(Default)]
-pub(crate) struct Parsed {
-    /// `$PhysicalNames`: dimension, tag, name.
-    pub names: Vec<(u32, i64, String)>,
-    /// Physical tag of each entity `(dim, tag)`.
-    pub entity_physical: HashMap<(u32, i64), i64>,
-    /// Node tags and coordinates.
-    pub nodes: Vec<(i64, DVec2)>,
-    /// Triangles as node tags: 3 corners, then for 6 nodes the midpoints.
-    pub triangles: Vec<Vec<i64>>,
-    /// Lines as node tags, with their physical group.
-    pub lines: Vec<([i64; 2], i64)>,
 }
 
 /// Reads an ASCII or binary MSH 4.1 or 2.2 file.
@@ -334,7 +258,7 @@ fn read_nodes41(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
         let _tag: i64 = tk.parse("an entity tag")?;
         let parametric: u32 = tk.parse("the parametric flag")?;
         let n: usize = tk.parse("the number of nodes in the block")?;
-        let mut tags = Vec::with_capacity(n);
+        let mut tags = Vec::with_capacity(tk.capacity(n, 1));
         for _ in 0..n {
             tags.push(tk.parse::<i64>("a node tag")?);
         }
@@ -416,63 +340,4 @@ fn read_elements22(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
         element(tk, p, etype, group)?;
     }
     tk.expect("$EndElements")
-}
-
-pub(crate) fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
-    p.nodes.sort_by_key(|n| n.0);
-    if let Some(w) = p.nodes.windows(2).find(|w| w[0].0 == w[1].0) {
-        return Err(IoError::invalid(
-            path,
-            format!("node tag {} appears twice", w[0].0),
-        ));
-    }
-    let index: HashMap<i64, u32> = p
-        .nodes
-        .iter()
-        .enumerate()
-        .map(|(i, n)| (n.0, i as u32))
-        .collect();
-    let look = |tag: i64| {
-        index.get(&tag).copied().ok_or_else(|| {
-            IoError::invalid(
-                path,
-                format!("an element refers to node tag {tag}, which is not in $Nodes"),
-            )
-        })
-    };
-    let width = p.triangles.first().map_or(3, Vec::len);
-    if p.triangles.iter().any(|t| t.len() != width) {
-        return Err(IoError::invalid(
-            path,
-            "the file mixes 3-node and 6-node triangles",
-        ));
-    }
-    let mut triangles = Vec::with_capacity(p.triangles.len());
-    let mut mids = Vec::new();
-    for t in &p.triangles {
-        triangles.push([look(t[0])?, look(t[1])?, look(t[2])?]);
-        if width == 6 {
-            mids.push([look(t[3])?, look(t[4])?, look(t[5])?]);
-        }
-    }
-    let mut lines = Vec::with_capacity(p.lines.len());
-    for (l, g) in &p.lines {
-        lines.push(([look(l[0])?, look(l[1])?], *g));
-    }
-    let names: Vec<(i64, String)> = p
-        .names
-        .iter()
-        .filter(|n| n.0 == 1)
-        .map(|n| (n.1, n.2.clone()))
-        .collect();
-    let (tag_names, lines) = super::tags_from_groups(&names, lines);
-    RawMesh {
-        points: p.nodes.iter().map(|n| n.1).collect(),
-        triangles,
-        mid_nodes: (width == 6).then_some(mids),
-        lines,
-        tag_names,
-        n_fixed: 0,
-    }
-    .build(path)
 }

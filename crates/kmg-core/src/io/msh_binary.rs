@@ -7,7 +7,9 @@ use std::path::Path;
 use glam::DVec2;
 
 use super::IoError;
-use super::msh::{Parsed, bbox, lines_by_tag, nodes_of_type, write_physical_names};
+use super::msh_common::{
+    Groups, Parsed, bbox, build, lines_by_tag, nodes_of_type, write_physical_names,
+};
 use super::text::Tokens;
 use crate::mesh::Mesh;
 
@@ -40,8 +42,9 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let nt = mesh.triangles.len();
     let by_tag = lines_by_tag(mesh);
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
+    let groups = Groups::of(mesh);
     header(w, "4.1")?;
-    write_physical_names(w, mesh)?;
+    write_physical_names(w, &groups)?;
     writeln!(w, "$Entities")?;
     for n in [0, k, 1, 0] {
         size(w, n)?;
@@ -53,7 +56,7 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
             float(w, v)?;
         }
         size(w, 1)?;
-        int(w, i(t + 1)?)?;
+        int(w, i(groups.of_tag[t])?)?;
         size(w, 0)?;
     }
     let [x0, y0, x1, y1] = bbox(mesh, 0..np as u32);
@@ -63,7 +66,7 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         float(w, v)?;
     }
     size(w, 1)?;
-    int(w, i(k + 1)?)?;
+    int(w, i(groups.domain)?)?;
     size(w, used.len())?;
     for &t in &used {
         int(w, i(t + 1)?)?;
@@ -120,13 +123,13 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
 }
 
 pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
-    let k = mesh.tag_names.len();
     let np = mesh.points.len();
     let nt = mesh.triangles.len();
     let by_tag = lines_by_tag(mesh);
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
+    let groups = Groups::of(mesh);
     header(w, "2.2")?;
-    write_physical_names(w, mesh)?;
+    write_physical_names(w, &groups)?;
     writeln!(w, "$Nodes\n{np}")?;
     for (v, p) in mesh.points.iter().enumerate() {
         int(w, i(v + 1)?)?;
@@ -147,7 +150,7 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         for l in lines {
             id += 1;
             int(w, i(id)?)?;
-            int(w, i(t + 1)?)?;
+            int(w, i(groups.of_tag[t])?)?;
             int(w, i(t + 1)?)?;
             for &v in l {
                 int(w, i(v as usize + 1)?)?;
@@ -160,7 +163,7 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     for t in 0..nt {
         id += 1;
         int(w, i(id)?)?;
-        int(w, i(k + 1)?)?;
+        int(w, i(groups.domain)?)?;
         int(w, 1)?;
         for v in mesh.element_nodes(t) {
             int(w, i(v as usize + 1)?)?;
@@ -174,9 +177,30 @@ struct Bin<'a> {
     path: &'a Path,
     data: &'a [u8],
     pos: usize,
+    /// Newlines counted so far, up to byte `counted` (line numbers in linear time).
+    newlines: usize,
+    counted: usize,
 }
 
 impl<'a> Bin<'a> {
+    /// The 1-based line of byte `at`, which must not be before an earlier call's.
+    fn line_of(&mut self, at: usize) -> usize {
+        let at = at.min(self.data.len());
+        if at > self.counted {
+            self.newlines += self.data[self.counted..at]
+                .iter()
+                .filter(|&&c| c == b'\n')
+                .count();
+            self.counted = at;
+        }
+        self.newlines + 1
+    }
+
+    /// A capacity for `n` declared items of `bytes` bytes each, capped by what is left.
+    fn capacity(&self, n: usize, bytes: usize) -> usize {
+        n.min(self.data.len().saturating_sub(self.pos) / bytes.max(1))
+    }
+
     fn err(&self, what: impl std::fmt::Display) -> IoError {
         IoError::invalid(self.path, format!("at byte {}: {what}", self.pos))
     }
@@ -270,7 +294,13 @@ impl<'a> Bin<'a> {
 
 /// Reads a binary MSH 4.1 or 2.2 file (`v41` tells which) after its `$MeshFormat` line pair.
 pub(crate) fn read(path: &Path, data: &[u8], v41: bool) -> Result<Mesh, IoError> {
-    let mut b = Bin { path, data, pos: 0 };
+    let mut b = Bin {
+        path,
+        data,
+        pos: 0,
+        newlines: 0,
+        counted: 0,
+    };
     let mut p = Parsed::default();
     b.skip_to("$MeshFormat")?;
     let fmt = b.line()?;
@@ -291,7 +321,7 @@ pub(crate) fn read(path: &Path, data: &[u8], v41: bool) -> Result<Mesh, IoError>
                 b.skip_to("$EndPhysicalNames")?;
                 let text = std::str::from_utf8(&data[start..b.pos])
                     .map_err(|_| IoError::invalid(path, "$PhysicalNames is not text"))?;
-                let first_line = data[..start].iter().filter(|&&c| c == b'\n').count() + 1;
+                let first_line = b.line_of(start);
                 let mut tk = Tokens::at_line(path, text, None, first_line);
                 let n: usize = tk.parse("the number of physical names")?;
                 for _ in 0..n {
@@ -336,7 +366,7 @@ pub(crate) fn read(path: &Path, data: &[u8], v41: bool) -> Result<Mesh, IoError>
                     b.int()?;
                     let parametric = b.int()?;
                     let n = b.size()?;
-                    let mut tags = Vec::with_capacity(n);
+                    let mut tags = Vec::with_capacity(b.capacity(n, 8));
                     for _ in 0..n {
                         tags.push(b.size()? as i64);
                     }
@@ -429,5 +459,5 @@ pub(crate) fn read(path: &Path, data: &[u8], v41: bool) -> Result<Mesh, IoError>
             s => return Err(b.err(format!("expected a section such as $Nodes, found {s:?}"))),
         }
     }
-    super::msh::build(path, p)
+    build(path, p)
 }

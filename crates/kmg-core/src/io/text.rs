@@ -49,6 +49,14 @@ impl<'a> Tokens<'a> {
         (self.pos, self.line, self.token_line) = state;
     }
 
+    /// A capacity for `n` items of `tokens_per_item` tokens each, as declared by the file,
+    /// capped by what the rest of the text can hold (a token and its separator take at least
+    /// two bytes): a declared count never allocates more than the input could fill.
+    pub fn capacity(&self, n: usize, tokens_per_item: usize) -> usize {
+        let rest = self.text.len().saturating_sub(self.pos);
+        n.min(rest / (2 * tokens_per_item.max(1)) + 1)
+    }
+
     /// A parse error at the last token's line.
     pub fn error(&self, what: impl Into<String>) -> IoError {
         IoError::parse(self.path, self.token_line, what)

@@ -248,6 +248,7 @@ pub(crate) fn hole_points(mesh: &Mesh) -> Vec<DVec2> {
 
 /// Tag names and `n_fixed` from the comments of a Triangle file.
 fn comments(text: &str, names: &mut Vec<(i64, String)>, n_fixed: &mut usize) {
+    let mut seen: std::collections::HashSet<i64> = names.iter().map(|n| n.0).collect();
     for line in text.lines() {
         let Some(rest) = line.trim_start().strip_prefix('#') else {
             continue;
@@ -256,7 +257,7 @@ fn comments(text: &str, names: &mut Vec<(i64, String)>, n_fixed: &mut usize) {
         match (it.next(), it.next(), it.next()) {
             (Some("tag"), Some(k), Some(name)) => {
                 if let Ok(k) = k.parse::<i64>()
-                    && !names.iter().any(|n| n.0 == k)
+                    && seen.insert(k)
                 {
                     names.push((k, name.trim().to_owned()));
                 }
@@ -300,7 +301,10 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
     }
     let attrs: usize = tk.parse("the number of attributes")?;
     let markers: usize = tk.parse("the number of boundary markers (0 or 1)")?;
-    let mut points = Vec::with_capacity(n);
+    let Some(extra) = attrs.checked_add(markers.min(1)) else {
+        return Err(tk.error(format!("{attrs} attributes per node is too many")));
+    };
+    let mut points = Vec::with_capacity(tk.capacity(n, 3));
     let mut node_base = 1;
     for i in 0..n {
         let id: i64 = tk.parse("a node number")?;
@@ -318,7 +322,7 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
         }
         let x = tk.float("x")?;
         let y = tk.float("y")?;
-        for _ in 0..attrs + markers.min(1) {
+        for _ in 0..extra {
             tk.parse::<f64>("a node attribute or marker")?;
         }
         points.push(DVec2::new(x, y));
@@ -332,7 +336,7 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
         return Err(tk.error(format!("{per} nodes per triangle; 3 or 6 expected")));
     }
     let attrs: usize = tk.parse("the number of attributes")?;
-    let mut triangles = Vec::with_capacity(nt);
+    let mut triangles = Vec::with_capacity(tk.capacity(nt, 4));
     let mut mids = Vec::new();
     for _ in 0..nt {
         tk.parse::<i64>("a triangle number")?;

@@ -321,7 +321,7 @@ impl Grid {
 }
 
 fn read_points(tk: &mut Tokens<'_>, n: usize, grid: &mut Grid) -> Result<(), IoError> {
-    grid.points.reserve(n);
+    grid.points.reserve(tk.capacity(n, 3));
     for _ in 0..n {
         let x = tk.float("x")?;
         let y = tk.float("y")?;
@@ -381,13 +381,18 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
                     let comps: usize = tk.parse("the number of components")?;
                     let tuples: usize = tk.parse("the number of tuples")?;
                     let ty = tk.next("a data type")?.to_ascii_lowercase();
-                    let mut values = Vec::with_capacity(comps * tuples);
-                    for _ in 0..comps * tuples {
+                    let Some(count) = comps.checked_mul(tuples) else {
+                        return Err(tk.error(format!(
+                            "field array {name}: {comps} components × {tuples} tuples is too many"
+                        )));
+                    };
+                    let mut values = Vec::with_capacity(tk.capacity(count, 1));
+                    for _ in 0..count {
                         values.push(tk.parse::<f64>("a field value")?);
                     }
                     if in_cell_data && name == "boundary_tag" && values.len() == data_n {
                         g.boundary_tag = Some(values.iter().map(|&v| v as i64).collect());
-                    } else if !in_cell_data && comps * tuples == 1 && ty.contains("int") {
+                    } else if !in_cell_data && count == 1 && ty.contains("int") {
                         g.names.push((values[0] as i64, name));
                     }
                 }
@@ -426,7 +431,7 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
                     tk.restore(save);
                     for _ in 0..n {
                         let k: usize = tk.parse("the number of points of a cell")?;
-                        let mut c = Vec::with_capacity(k);
+                        let mut c = Vec::with_capacity(tk.capacity(k, 1));
                         for _ in 0..k {
                             let v: i64 = tk.parse("a point index")?;
                             c.push(node_index(&tk, v)?);
@@ -460,8 +465,13 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
                     return Err(tk.error(format!("expected LOOKUP_TABLE, found {tok:?}")));
                 }
                 tk.next("the lookup table's name")?;
-                let mut values = Vec::with_capacity(data_n * comps);
-                for _ in 0..data_n * comps {
+                let Some(count) = data_n.checked_mul(comps) else {
+                    return Err(tk.error(format!(
+                        "scalars {name}: {data_n} values × {comps} components is too many"
+                    )));
+                };
+                let mut values = Vec::with_capacity(tk.capacity(count, 1));
+                for _ in 0..count {
                     values.push(tk.parse::<f64>("a scalar value")?);
                 }
                 if in_cell_data && name == "boundary_tag" && comps == 1 {
@@ -505,7 +515,19 @@ fn attribute(tag: &str, key: &str) -> Option<String> {
 }
 
 pub(crate) fn read_vtu(path: &Path, text: &str) -> Result<Mesh, IoError> {
-    let line_at = |pos: usize| text[..pos].bytes().filter(|&b| b == b'\n').count() + 1;
+    // Line numbers counted as the reader moves forward: linear in the file, not quadratic.
+    let mut counted = (0usize, 1usize);
+    let mut line_at = |pos: usize| {
+        let (from, line) = counted;
+        let pos = pos.max(from);
+        let line = line
+            + text.as_bytes()[from..pos]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+        counted = (pos, line);
+        line
+    };
     if !text.contains("<VTKFile") || !text.contains("UnstructuredGrid") {
         return Err(IoError::parse(
             path,
@@ -555,12 +577,18 @@ pub(crate) fn read_vtu(path: &Path, text: &str) -> Result<Mesh, IoError> {
                         ),
                     });
                 }
-                let Some(end) = text[pos..].find("</DataArray>") else {
-                    return Err(IoError::parse(path, line, "DataArray without </DataArray>"));
+                let (body, body_line) = if tag.ends_with('/') {
+                    // <DataArray … />: an empty array.
+                    ("", line)
+                } else {
+                    let Some(end) = text[pos..].find("</DataArray>") else {
+                        return Err(IoError::parse(path, line, "DataArray without </DataArray>"));
+                    };
+                    let body = &text[pos..pos + end];
+                    let body_line = line_at(pos);
+                    pos += end + "</DataArray>".len();
+                    (body, body_line)
                 };
-                let body = &text[pos..pos + end];
-                let body_line = line_at(pos);
-                pos += end + "</DataArray>".len();
                 let array_name = attribute(tag, "Name").unwrap_or_default();
                 let mut tk = Tokens::at_line(path, body, None, body_line);
                 match section.as_str() {
