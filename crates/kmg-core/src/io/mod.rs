@@ -20,9 +20,9 @@ mod svg;
 mod text;
 mod triangle;
 mod vtk;
+mod write;
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use glam::DVec2;
@@ -223,66 +223,73 @@ impl IoError {
     }
 }
 
+/// The files [`write_mesh`] writes for `path` in `format`: `path` itself, or Triangle's five
+/// (`.node`, `.ele`, `.edge`, `.neigh`, `.poly` on the base name of `path`).
+pub fn output_paths(path: &Path, format: Format) -> Vec<PathBuf> {
+    match format {
+        Format::Triangle => {
+            let base = triangle::base_path(path);
+            triangle::Part::ALL
+                .iter()
+                .map(|part| triangle::part_path(&base, part.extension()))
+                .collect()
+        }
+        _ => vec![path.to_owned()],
+    }
+}
+
 /// Writes `mesh` to `path` in `format` and returns the files written (one, or five for
 /// Triangle: the base name of `path` gets `.node`, `.ele`, `.edge`, `.neigh` and `.poly`).
 ///
-/// Each file is first written to a temporary file in the same folder and then renamed over the
-/// target, so on any error an earlier file at that path stays intact; the error names the path.
-/// The mesh should satisfy [`Mesh::validate`]; a mesh with out-of-range indices is refused.
+/// Each file is first written to a temporary file in the same folder (a short name, so any
+/// valid target name works) and then renamed over the target, so on any error an earlier
+/// file at that path stays intact and no temporary file is left; the error names the path.
+/// Triangle's five files are replaced all or none. A target that is a FIFO or a device
+/// (`/dev/null`, `/dev/stdout`) is written into, never replaced; a symbolic link is followed.
+/// A write that would pass the process's file-size limit fails with "file too large"
+/// instead of being killed by SIGXFSZ. The mesh must pass [`Mesh::check_indices`]; one with
+/// out-of-range indices is refused before anything is written.
 pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBuf>, IoError> {
     check_indices(path, mesh)?;
     match format {
         Format::Triangle => {
-            let base = triangle::base_path(path);
-            let files: Vec<(PathBuf, triangle::Part)> = triangle::Part::ALL
-                .iter()
-                .map(|&part| (triangle::part_path(&base, part.extension()), part))
+            type Body<'a> = Box<dyn FnOnce(&mut dyn Write) -> std::io::Result<()> + 'a>;
+            let parts: Vec<(PathBuf, Body<'_>)> = output_paths(path, format)
+                .into_iter()
+                .zip(triangle::Part::ALL)
+                .map(|(file, part)| {
+                    let body: Body<'_> =
+                        Box::new(move |mut w: &mut dyn Write| triangle::write(&mut w, mesh, part));
+                    (file, body)
+                })
                 .collect();
-            let mut temps = Vec::new();
-            for (file, part) in &files {
-                match write_temp(file, |w| triangle::write(w, mesh, *part)) {
-                    Ok(t) => temps.push(t),
-                    Err(e) => {
-                        for t in &temps {
-                            let _ = std::fs::remove_file(t);
-                        }
-                        return Err(e);
-                    }
-                }
-            }
-            let mut written = Vec::new();
-            for (i, ((file, _), temp)) in files.iter().zip(&temps).enumerate() {
-                if let Err(e) = std::fs::rename(temp, file) {
-                    for t in &temps[i..] {
-                        let _ = std::fs::remove_file(t);
-                    }
-                    return Err(IoError::io(file, e));
-                }
-                written.push(file.clone());
-            }
-            Ok(written)
+            write::write_set(parts)
         }
         _ => {
-            let temp = write_temp(path, |w| match format {
-                Format::Msh41 => msh::write41(w, mesh),
-                Format::Msh22 => msh::write22(w, mesh),
-                Format::Msh41Binary => msh_binary::write41(w, mesh),
-                Format::Msh22Binary => msh_binary::write22(w, mesh),
-                Format::Vtu => vtk::write_vtu(w, mesh),
-                Format::Vtk => vtk::write_legacy(w, mesh),
-                Format::Matlab => matlab::write(w, mesh),
-                Format::Json => json::write(w, mesh),
-                Format::Svg => svg::write(w, mesh),
+            let file = write::write_one(path, |mut w: &mut dyn Write| match format {
+                Format::Msh41 => msh::write41(&mut w, mesh),
+                Format::Msh22 => msh::write22(&mut w, mesh),
+                Format::Msh41Binary => msh_binary::write41(&mut w, mesh),
+                Format::Msh22Binary => msh_binary::write22(&mut w, mesh),
+                Format::Vtu => vtk::write_vtu(&mut w, mesh),
+                Format::Vtk => vtk::write_legacy(&mut w, mesh),
+                Format::Matlab => matlab::write(&mut w, mesh),
+                Format::Json => json::write(&mut w, mesh),
+                Format::Svg => svg::write(&mut w, mesh),
                 Format::Triangle => unreachable!("handled above"),
             })?;
-            if let Err(e) = std::fs::rename(&temp, path) {
-                let _ = std::fs::remove_file(&temp);
-                return Err(IoError::io(path, e));
-            }
-            Ok(vec![path.to_owned()])
+            Ok(vec![file])
         }
     }
 }
+
+/// Writes `bytes` to `path` as [`write_mesh`] writes a file: through a temporary file and a
+/// rename, or into a FIFO or device; nothing left behind on an error.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
+    write::write_one(path, |w| w.write_all(bytes)).map(|_| ())
+}
+
+pub use write::{file_size_limit, process_limit};
 
 /// Reads a mesh written in `format` (every format but [`Format::Svg`]); the four Gmsh formats
 /// each read ASCII and binary MSH 4.1 and 2.2 alike. For Triangle, `path`
@@ -314,34 +321,6 @@ pub fn read_mesh(path: &Path, format: Format) -> Result<Mesh, IoError> {
 
 pub(crate) fn read_text(path: &Path) -> Result<String, IoError> {
     std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))
-}
-
-/// Writes through `body` into a fresh temporary file beside `target`; returns its path.
-fn write_temp(
-    target: &Path,
-    body: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<PathBuf, IoError> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let Some(name) = target.file_name() else {
-        return Err(IoError::invalid(target, "the path names no file"));
-    };
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let mut temp_name = std::ffi::OsString::from(".");
-    temp_name.push(name);
-    temp_name.push(format!(".{}-{n}.tmp", std::process::id()));
-    let temp = target.with_file_name(temp_name);
-    let file = File::create(&temp).map_err(|e| IoError::io(target, e))?;
-    let mut w = BufWriter::new(file);
-    let result = body(&mut w)
-        .and_then(|()| w.flush())
-        .and_then(|()| w.get_ref().sync_all());
-    drop(w);
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&temp);
-        return Err(IoError::io(target, e));
-    }
-    Ok(temp)
 }
 
 /// Refuses meshes whose indices would make a writer index out of bounds.
