@@ -29,6 +29,10 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
             restored = true;
         }
     }
+    // Lists whose indices are out of range: say so before anything indexes with them.
+    if let Err(e) = mesh.check_indices() {
+        bail!("{}: {e}", args.file.display());
+    }
     let q = mesh.qualities();
     let stats = QualityStats::of(&q);
     let nc = mesh.corner_count();

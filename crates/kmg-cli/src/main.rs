@@ -93,13 +93,13 @@ struct MeshArgs {
     #[arg(long, value_name = "F")]
     format: Option<String>,
     /// Reference edge length h0 (overrides the scene's).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
     h0: Option<f64>,
     /// Seed of the rejection step's random numbers.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     seed: Option<u64>,
     /// Regular refinements (1 -> 4 splits) after meshing [default: the scene file's, or 0].
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     refine: Option<u32>,
     /// Element order: 1 (3-node) or 2 (6-node triangles) [default: the scene file's, or 1].
     #[arg(long, value_name = "1|2", value_parser = clap::value_parser!(u8).range(1..=2))]
@@ -108,16 +108,16 @@ struct MeshArgs {
     #[arg(long)]
     curved: bool,
     /// α of the geometry-based size function (> 0; only for scenes that use it).
-    #[arg(long, value_name = "A")]
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
     alpha: Option<f64>,
     /// The guaranteed minimum triangle quality, in [0, 1).
-    #[arg(long, value_name = "Q")]
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     qmin: Option<f64>,
     /// The force law.
     #[arg(long, value_enum, value_name = "LAW")]
     force: Option<Force>,
     /// The iteration limit (the mesh is returned, not converged, when it is reached).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     iter_max: Option<usize>,
     /// Write statistics of the run as one JSON object to FILE.
     #[arg(long, value_name = "FILE")]

@@ -70,6 +70,22 @@ pub fn generate(
     let result = mesher.result().context("meshing failed")?;
     let mesh_seconds = t0.elapsed().as_secs_f64();
     let base_nodes = result.mesh.points.len();
+    // The memory all levels need, against what this process may use, before any level runs.
+    let limit = kmg_core::refine::memory_limit();
+    if levels > 0 {
+        let needed = kmg_core::refine::refine_memory(&result.mesh, levels as usize);
+        if let Some((bytes, name)) = &limit
+            && needed > *bytes
+        {
+            bail!(
+                "--refine {levels} of {} triangles needs about {} of memory, more than {name} ({}); \
+                 use fewer refinements or a larger h0",
+                result.mesh.triangles.len(),
+                kmg_core::error::mib(needed),
+                kmg_core::error::mib(*bytes)
+            );
+        }
+    }
     let estimate = (result.mesh.triangles.len() as u64).saturating_mul(4u64.saturating_pow(levels));
     if estimate > MAX_TRIANGLES {
         bail!(
@@ -87,7 +103,8 @@ pub fn generate(
             mesh.points.len()
         ));
         let t = Instant::now();
-        mesh = kmg_core::refine(&mesh, &*geometry, 1, par);
+        mesh = kmg_core::refine::try_refine(&mesh, &*geometry, 1, par, limit.clone())
+            .with_context(|| format!("--refine {levels}: level {level}"))?;
         refine_seconds.push(t.elapsed().as_secs_f64());
     }
     let mut quadratic_seconds = 0.0;
@@ -215,6 +232,19 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
     };
     if let Some(path) = &args.stats_json {
         check_folder(path, "--stats-json")?;
+        if let (Some(out), Some(format)) = (&args.output, format) {
+            for file in kmg_core::io::output_paths(out, format) {
+                if same_file(&file, path) {
+                    bail!(
+                        "-o {} and --stats-json {} name the same file {}: the statistics would \
+                         replace the mesh; give them different names",
+                        out.display(),
+                        path.display(),
+                        file.display()
+                    );
+                }
+            }
+        }
     }
     let par = if args.sequential {
         Parallelism::Sequential
@@ -264,7 +294,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             "files": files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         });
         let text = serde_json::to_string_pretty(&stats).context("cannot format statistics")?;
-        write_atomic(path, format!("{text}\n").as_bytes())
+        kmg_core::io::write_bytes(path, format!("{text}\n").as_bytes())
             .with_context(|| format!("cannot write --stats-json {}", path.display()))?;
     }
     if !args.quiet {
@@ -320,19 +350,28 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
     }
 }
 
-/// Writes `bytes` to a temporary file beside `path` and renames it over `path`.
-fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let name = path.file_name().map_or_else(
-        || std::ffi::OsString::from("stats"),
-        std::ffi::OsStr::to_os_string,
-    );
-    let mut temp_name = std::ffi::OsString::from(".");
-    temp_name.push(&name);
-    temp_name.push(format!(".{}.tmp", std::process::id()));
-    let temp = path.with_file_name(temp_name);
-    let result = std::fs::write(&temp, bytes).and_then(|()| std::fs::rename(&temp, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temp);
+/// Whether `a` and `b` are the same file: the same device and inode when both exist (so
+/// different spellings, `./x`, `dir/../x`, hard and symbolic links all count), else the same
+/// folder (resolved) and name.
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+        return x.dev() == y.dev() && x.ino() == y.ino();
     }
-    result
+    let resolved = |p: &Path| -> Option<PathBuf> {
+        // A dangling symbolic link names the file it would create.
+        let p = match std::fs::read_link(p) {
+            Ok(target) => p.parent().map_or(target.clone(), |d| d.join(target)),
+            Err(_) => p.to_owned(),
+        };
+        let folder = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+            _ => PathBuf::from("."),
+        };
+        Some(std::fs::canonicalize(folder).ok()?.join(p.file_name()?))
+    };
+    match (resolved(a), resolved(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
 }

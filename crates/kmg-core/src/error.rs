@@ -169,3 +169,33 @@ pub enum MeshError {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("mesh invariant violated: {0}")]
 pub struct InvalidMesh(pub String);
+
+/// A request that needs more memory than the process may use: refused before it starts (or
+/// when a fallible reservation of its large buffers fails), with the estimate and the limit.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error(
+    "{what} needs about {} of memory, more than {limit_name} ({}); {advice}",
+    mib(*needed),
+    mib(*limit)
+)]
+pub struct MemoryError {
+    /// What was asked for, e.g. `--refine 8 of 12 000 triangles`.
+    pub what: String,
+    /// Bytes the request needs (an estimate of its peak).
+    pub needed: u64,
+    /// Bytes the process may use.
+    pub limit: u64,
+    /// Which limit: the memory available, the address-space limit (`ulimit -v`) …
+    pub limit_name: String,
+    /// What to do instead.
+    pub advice: String,
+}
+
+/// Bytes in MiB or GiB for messages.
+pub fn mib(bytes: u64) -> String {
+    if bytes >= 10 << 30 {
+        format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
+    } else {
+        format!("{:.0} MiB", (bytes as f64 / (1u64 << 20) as f64).ceil())
+    }
+}

@@ -285,6 +285,7 @@ pub enum Shape {
 /// Keep it variant for variant equal to `Shape`.
 #[derive(Deserialize)]
 #[serde(remote = "Shape", rename = "Shape")]
+#[serde(deny_unknown_fields)]
 enum ShapeDef {
     Circle {
         center: [f64; 2],
@@ -864,6 +865,7 @@ fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
 
 /// An axis-aligned bounding box.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BBox {
     /// Lower-left corner.
     pub min: [f64; 2],

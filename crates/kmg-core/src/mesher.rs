@@ -46,6 +46,7 @@ pub enum QualityFix {
 /// The parameters of Algorithm 1, with the original `kmg2d.m` defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct Params {
     /// `Fscale`: desired lengths are this much longer than the mean (1.2).
     pub fscale: f64,

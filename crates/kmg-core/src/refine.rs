@@ -139,6 +139,160 @@ pub fn refine(mesh: &Mesh, geometry: &dyn Distance, levels: usize, par: Parallel
     current
 }
 
+/// Node, edge, triangle and boundary-edge counts of a mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Counts {
+    n: u64,
+    e: u64,
+    t: u64,
+    b: u64,
+}
+
+impl Counts {
+    /// Bytes of a 3-node mesh of these counts (every list of [`Mesh`]).
+    fn bytes(self) -> u64 {
+        let Counts { n, e, t, b } = self;
+        // points 16, boundary_nodes 4 (at most n), triangles + triangle_edges + neighbours 36,
+        // edges 8, boundary_edges + ids + tags 16.
+        20u64
+            .saturating_mul(n)
+            .saturating_add(36u64.saturating_mul(t))
+            .saturating_add(8u64.saturating_mul(e))
+            .saturating_add(16u64.saturating_mul(b))
+    }
+
+    /// The counts after one level: `N + E` nodes, `2E + 3T` edges, `4T` triangles, `2B`.
+    fn child(self) -> Counts {
+        Counts {
+            n: self.n.saturating_add(self.e),
+            e: self
+                .e
+                .saturating_mul(2)
+                .saturating_add(self.t.saturating_mul(3)),
+            t: self.t.saturating_mul(4),
+            b: self.b.saturating_mul(2),
+        }
+    }
+}
+
+/// The peak memory, in bytes, of [`refine`] applied `levels` times to `mesh`: at each level
+/// the parent, the child and the level's work lists (12 bytes an edge, 4 a node); the largest
+/// over the levels (`u64::MAX` when it overflows).
+pub fn refine_memory(mesh: &Mesh, levels: usize) -> u64 {
+    let mut c = Counts {
+        n: mesh.corner_count() as u64,
+        e: mesh.edges.len() as u64,
+        t: mesh.triangles.len() as u64,
+        b: mesh.boundary_edges.len() as u64,
+    };
+    let mut peak = 0u64;
+    for _ in 0..levels {
+        let child = c.child();
+        let work = 12u64
+            .saturating_mul(c.e)
+            .saturating_add(4u64.saturating_mul(c.n));
+        peak = peak.max(c.bytes().saturating_add(child.bytes()).saturating_add(work));
+        c = child;
+    }
+    peak
+}
+
+/// The memory this process may still use, in bytes, and which limit that is: the smaller of
+/// the memory available on the machine (`MemAvailable` of `/proc/meminfo`) and what the
+/// address-space limit (`ulimit -v`, `/proc/self/limits`) leaves above the process's
+/// present size (`VmSize` of `/proc/self/status`). `None` where neither can be read.
+pub fn memory_limit() -> Option<(u64, String)> {
+    let kib = |file: &str, key: &str| -> Option<u64> {
+        let text = std::fs::read_to_string(file).ok()?;
+        let line = text.lines().find(|l| l.starts_with(key))?;
+        let v: u64 = line[key.len()..].split_whitespace().next()?.parse().ok()?;
+        Some(v.saturating_mul(1024))
+    };
+    let available = kib("/proc/meminfo", "MemAvailable:")
+        .map(|v| (v, "the memory available on this machine".to_owned()));
+    let address = crate::io::process_limit("Max address space").map(|limit| {
+        let used = kib("/proc/self/status", "VmSize:").unwrap_or(0);
+        (
+            limit.saturating_sub(used),
+            format!(
+                "what the address-space limit (ulimit -v, {}) leaves",
+                crate::error::mib(limit)
+            ),
+        )
+    });
+    match (available, address) {
+        (Some(a), Some(b)) => Some(if b.0 < a.0 { b } else { a }),
+        (a, b) => a.or(b),
+    }
+}
+
+/// [`refine`] that first estimates the memory it needs ([`refine_memory`]) and refuses when
+/// that is more than `limit` bytes (by default [`memory_limit`]), and that reserves each
+/// level's memory fallibly before building it, so a run short of memory gets a
+/// [`MemoryError`](crate::error::MemoryError) naming the estimate and the limit instead of
+/// an abort. The mesh is the same as [`refine`]'s, bit for bit.
+pub fn try_refine(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    levels: usize,
+    par: Parallelism,
+    limit: Option<(u64, String)>,
+) -> Result<Mesh, crate::error::MemoryError> {
+    let what = |levels: usize| {
+        format!(
+            "refining {} triangles {levels} time{} (to about {} triangles)",
+            mesh.triangles.len(),
+            if levels == 1 { "" } else { "s" },
+            (mesh.triangles.len() as u64).saturating_mul(4u64.saturating_pow(levels as u32))
+        )
+    };
+    let advice = "use fewer refinements or a larger h0".to_owned();
+    let needed = refine_memory(mesh, levels);
+    let limit = limit.or_else(memory_limit);
+    if let Some((limit, name)) = &limit
+        && needed > *limit
+    {
+        return Err(crate::error::MemoryError {
+            what: what(levels),
+            needed,
+            limit: *limit,
+            limit_name: name.clone(),
+            advice,
+        });
+    }
+    if levels == 0 {
+        return Ok(mesh.clone());
+    }
+    // Each level's peak is reserved (and released) before the level runs: under an
+    // address-space limit the reservation fails cleanly where the level's own allocations
+    // would abort.
+    let probe = |m: &Mesh| -> Result<(), crate::error::MemoryError> {
+        let bytes = refine_memory(m, 1);
+        let mut v: Vec<u8> = Vec::new();
+        v.try_reserve_exact(usize::try_from(bytes).unwrap_or(usize::MAX))
+            .map_err(|_| crate::error::MemoryError {
+                what: what(levels),
+                needed,
+                limit: limit.as_ref().map_or(bytes, |l| l.0),
+                limit_name: format!(
+                    "what could be reserved (a reservation of {} for one level failed)",
+                    crate::error::mib(bytes)
+                ),
+                advice: advice.clone(),
+            })
+    };
+    probe(mesh)?;
+    let base = linear(mesh, geometry, par);
+    let tol = PROJECT_REL_TOL * base.extent().max(f64::MIN_POSITIVE);
+    let mut current = refine_checked(&base, geometry, tol, par);
+    drop(base);
+    for _ in 1..levels {
+        probe(&current)?;
+        current = refine_checked(&current, geometry, tol, par);
+    }
+    Ok(current)
+}
+
 /// Projects the midpoint nodes `base + e` of the boundary edges `ids` (edges `edges[e]`).
 fn project_midpoints(
     points: &mut [DVec2],

@@ -38,6 +38,7 @@ use crate::size::{SizeField, SizeFunction};
 
 /// The size function of a scene file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
 pub enum SizeSpec {
     /// `h = 1`.
     #[default]
@@ -213,6 +214,9 @@ fn byte_of(text: &str, line: usize, col: usize) -> usize {
 /// Grid points per side of the check of typed expressions over the bbox.
 const CHECK_GRID: usize = 129;
 
+/// Points per side of the bbox at which the domain must not be inside (d < 0).
+pub const BBOX_SAMPLES: usize = 1024;
+
 impl SceneFile {
     /// A scene file with uniform size and default everything else.
     pub fn new(geometry: Shape, h0: f64, bbox: BBox) -> Self {
@@ -384,7 +388,60 @@ impl SceneFile {
                 ),
             ));
         }
-        self.check_expressions()
+        self.check_expressions()?;
+        self.check_placement()
+    }
+
+    /// The fixed points inside the domain (d at most a relative 1e-9 of the bbox's
+    /// diagonal; the mesher's own tolerance, 0.001·h0, would let a point just outside through
+    /// to fail later with a vaguer message) and the bbox around the whole domain (d ≥ 0 at
+    /// [`BBOX_SAMPLES`] points along each side; a bbox that cuts the domain would mesh only
+    /// the part inside it).
+    fn check_placement(&self) -> Result<(), Problem> {
+        let bb = self.bbox;
+        let diag = bb.size().length();
+        let tol = 1e-9 * diag;
+        for (i, p) in self.fixed.iter().enumerate() {
+            let d = self.geometry.distance(DVec2::new(p[0], p[1]));
+            if !(d <= tol) {
+                return Err(Problem::field(
+                    &format!("fixed/{i}"),
+                    format!(
+                        "fixed point {i} at ({}, {}) lies outside the domain: d = {d:e} > 0",
+                        p[0], p[1]
+                    ),
+                ));
+            }
+        }
+        let lo = DVec2::new(bb.min[0], bb.min[1]);
+        let hi = DVec2::new(bb.max[0], bb.max[1]);
+        let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
+        let mut pts = Vec::with_capacity(4 * BBOX_SAMPLES);
+        for k in 0..4 {
+            let (a, b) = (corners[k], corners[(k + 1) % 4]);
+            for i in 0..BBOX_SAMPLES {
+                pts.push(a.lerp(b, i as f64 / BBOX_SAMPLES as f64));
+            }
+        }
+        let mut d = Vec::new();
+        self.geometry.distance_many(&pts, &mut d);
+        // The deepest point of the domain on the bbox's sides.
+        if let Some((k, &dk)) = d
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v < -tol)
+            .min_by(|a, b| a.1.total_cmp(b.1))
+        {
+            return Err(Problem::field(
+                "bbox",
+                format!(
+                    "the bounding box min {:?} max {:?} cuts the domain: at ({}, {}) on its side \
+                     d = {dk:e} < 0, so only the part inside the box would be meshed; enlarge it",
+                    bb.min, bb.max, pts[k].x, pts[k].y
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn check_grid(&self) -> Vec<DVec2> {

@@ -248,7 +248,10 @@ pub(crate) fn write_one(
 /// Writes a set of files all or none: every part is staged, every existing part backed up,
 /// then the parts are renamed in; on a failure the parts already replaced are restored.
 pub(crate) fn write_set(
-    parts: Vec<(PathBuf, Box<dyn FnOnce(&mut dyn Write) -> io::Result<()> + '_>)>,
+    parts: Vec<(
+        PathBuf,
+        Box<dyn FnOnce(&mut dyn Write) -> io::Result<()> + '_>,
+    )>,
 ) -> Result<Vec<PathBuf>, IoError> {
     let mut staged: Vec<(PathBuf, Staged)> = Vec::new();
     let discard_all = |staged: &[(PathBuf, Staged)]| {
