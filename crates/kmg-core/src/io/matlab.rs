@@ -102,7 +102,7 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let names: Vec<String> = mesh
         .tag_names
         .iter()
-        .map(|n| format!("'{}'", n.replace('\'', "''").replace('\n', " ")))
+        .map(|n| format!("'{}'", super::one_line(n).replace('\'', "''")))
         .collect();
     writeln!(w, "tag_names = {{{}}};", names.join(", "))?;
     writeln!(w, "nfix = {};", mesh.n_fixed)?;

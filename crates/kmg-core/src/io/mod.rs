@@ -557,12 +557,20 @@ fn edge_key(a: u32, b: u32) -> u64 {
     (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
 }
 
+/// A boundary tag name on one line: every control character (a line break, a tab, …)
+/// becomes a space, for formats with no escape for them.
+pub(crate) fn one_line(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect()
+}
+
 /// A boundary tag name made safe for formats that split on white space.
 pub(crate) fn safe_name(name: &str) -> String {
     let s: String = name
         .chars()
         .map(|c| {
-            if c.is_whitespace() || c == '"' || c == '\'' {
+            if c.is_whitespace() || c.is_control() || c == '"' || c == '\'' {
                 '_'
             } else {
                 c

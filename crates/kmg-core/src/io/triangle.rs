@@ -63,7 +63,7 @@ pub(crate) fn part_path(base: &Path, ext: &str) -> PathBuf {
 
 fn tag_comments<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     for (i, name) in mesh.tag_names.iter().enumerate() {
-        writeln!(w, "# tag {} {}", i + 1, name.replace('\n', " "))?;
+        writeln!(w, "# tag {} {}", i + 1, super::one_line(name))?;
     }
     Ok(())
 }
