@@ -153,6 +153,15 @@ fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8)> {
         if !(h0.is_finite() && h0 > 0.0) {
             bail!("--h0 must be a positive finite number, got {h0}");
         }
+        let grid = kmg_core::scene_file::grid_estimate(h0, scene.bbox);
+        if !(grid < kmg_core::scene_file::GRID_OVERFLOW_GUARD) {
+            bail!(
+                "--h0 {h0} over the bounding box min {:?} max {:?} gives about {grid:e} grid \
+                 points, far more than the mesher takes; use a larger h0 and --refine",
+                scene.bbox.min,
+                scene.bbox.max
+            );
+        }
         scene = scene.with_h0(h0);
     }
     if let Some(seed) = args.seed {

@@ -214,6 +214,17 @@ fn byte_of(text: &str, line: usize, col: usize) -> usize {
 /// Grid points per side of the check of typed expressions over the bbox.
 const CHECK_GRID: usize = 129;
 
+/// The number of points of the mesher's Step-0 hexagonal grid over `bbox` at spacing `h0`,
+/// in floating point (so a tiny h0 cannot overflow it): `(w/h0 + 1)·(h/(h0·√3/2) + 1)`;
+/// infinite or NaN when h0 is not a positive finite number.
+pub fn grid_estimate(h0: f64, bbox: BBox) -> f64 {
+    let s = bbox.size();
+    (s.x / h0 + 1.0) * (s.y / (h0 * 3f64.sqrt() / 2.0) + 1.0)
+}
+
+/// Grid sizes past this are refused before the mesher's integer arithmetic sees them.
+pub const GRID_OVERFLOW_GUARD: f64 = 1e15;
+
 /// Points per side of the bbox at which the domain must not be inside (d < 0).
 pub const BBOX_SAMPLES: usize = 1024;
 
@@ -314,6 +325,17 @@ impl SceneFile {
                 format!(
                     "the bounding box needs min < max with finite corners, got min {:?} max {:?}",
                     bb.min, bb.max
+                ),
+            ));
+        }
+        let grid = grid_estimate(self.h0, bb);
+        if !(grid < GRID_OVERFLOW_GUARD) {
+            return Err(Problem::field(
+                "h0",
+                format!(
+                    "h0 = {} over the bounding box min {:?} max {:?} gives about {grid:e} grid \
+                     points, far more than the mesher takes; use a larger h0 and refine",
+                    self.h0, bb.min, bb.max
                 ),
             ));
         }
