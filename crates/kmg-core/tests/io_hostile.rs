@@ -121,6 +121,19 @@ fn declared_counts_are_not_trusted() {
     .unwrap();
     let e = read_mesh(&base.with_extension("node"), Format::Triangle).unwrap_err();
     assert!(e.to_string().contains("too many"), "{e}");
+    // Found by the fuzz campaign: a node number of i64::MIN overflowed `v - base`.
+    std::fs::write(
+        base.with_extension("node"),
+        "3 2 0 0\n1 0 0\n2 1 0\n3 0 1\n",
+    )
+    .unwrap();
+    std::fs::write(
+        base.with_extension("ele"),
+        format!("1 3 0\n1 {} 2 3\n", i64::MIN),
+    )
+    .unwrap();
+    let e = read_mesh(&base.with_extension("node"), Format::Triangle).unwrap_err();
+    assert!(e.to_string().contains("out of range"), "{e}");
     // Triangle .ele with 2^62 triangles.
     std::fs::write(
         base.with_extension("node"),

@@ -273,7 +273,7 @@ fn comments(text: &str, names: &mut Vec<(i64, String)>, n_fixed: &mut usize) {
 }
 
 fn index(tk: &Tokens<'_>, v: i64, base: i64, count: usize, what: &str) -> Result<u32, IoError> {
-    let i = v - base;
+    let i = v.checked_sub(base).unwrap_or(-1);
     if i < 0 || i as u64 >= count as u64 {
         Err(tk.error(format!(
             "{what} {v} is out of range {base}..={}",
