@@ -416,13 +416,10 @@ impl SceneFile {
 
     /// The fixed points inside the domain (d at most a relative 1e-9 of the bbox's
     /// diagonal; the mesher's own tolerance, 0.001·h0, would let a point just outside through
-    /// to fail later with a vaguer message) and the bbox around the whole domain (d ≥ 0 at
-    /// [`BBOX_SAMPLES`] points along each side; a bbox that cuts the domain would mesh only
-    /// the part inside it).
+    /// to fail later with a vaguer message).
     fn check_placement(&self) -> Result<(), Problem> {
         let bb = self.bbox;
-        let diag = bb.size().length();
-        let tol = 1e-9 * diag;
+        let tol = 1e-9 * bb.size().length();
         for (i, p) in self.fixed.iter().enumerate() {
             let d = self.geometry.distance(DVec2::new(p[0], p[1]));
             if !(d <= tol) {
@@ -435,6 +432,21 @@ impl SceneFile {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// Whether the bbox holds the whole domain: d ≥ 0 (to a relative 1e-9 of its diagonal) at
+    /// [`BBOX_SAMPLES`] points along each side. A bbox that cuts the domain meshes only the
+    /// part inside it; [`SceneFile::check`] lets such a file through (a scene may crop on
+    /// purpose), and `kmg mesh` refuses it with this error, which names the deepest point of
+    /// the domain on the box's sides and d there.
+    pub fn check_bbox(&self) -> Result<(), SceneError> {
+        self.bbox_problem().map_err(|p| p.into_error(None))
+    }
+
+    fn bbox_problem(&self) -> Result<(), Problem> {
+        let bb = self.bbox;
+        let tol = 1e-9 * bb.size().length();
         let lo = DVec2::new(bb.min[0], bb.min[1]);
         let hi = DVec2::new(bb.max[0], bb.max[1]);
         let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];

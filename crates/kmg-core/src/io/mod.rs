@@ -253,12 +253,11 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBu
     check_indices(path, mesh)?;
     match format {
         Format::Triangle => {
-            type Body<'a> = Box<dyn FnOnce(&mut dyn Write) -> std::io::Result<()> + 'a>;
-            let parts: Vec<(PathBuf, Body<'_>)> = output_paths(path, format)
+            let parts: Vec<(PathBuf, write::Body<'_>)> = output_paths(path, format)
                 .into_iter()
                 .zip(triangle::Part::ALL)
                 .map(|(file, part)| {
-                    let body: Body<'_> =
+                    let body: write::Body<'_> =
                         Box::new(move |mut w: &mut dyn Write| triangle::write(&mut w, mesh, part));
                     (file, body)
                 })

@@ -245,14 +245,12 @@ pub(crate) fn write_one(
     Ok(path.to_owned())
 }
 
+/// What writes one file of a set.
+pub(crate) type Body<'a> = Box<dyn FnOnce(&mut dyn Write) -> io::Result<()> + 'a>;
+
 /// Writes a set of files all or none: every part is staged, every existing part backed up,
 /// then the parts are renamed in; on a failure the parts already replaced are restored.
-pub(crate) fn write_set(
-    parts: Vec<(
-        PathBuf,
-        Box<dyn FnOnce(&mut dyn Write) -> io::Result<()> + '_>,
-    )>,
-) -> Result<Vec<PathBuf>, IoError> {
+pub(crate) fn write_set(parts: Vec<(PathBuf, Body<'_>)>) -> Result<Vec<PathBuf>, IoError> {
     let mut staged: Vec<(PathBuf, Staged)> = Vec::new();
     let discard_all = |staged: &[(PathBuf, Staged)]| {
         for (_, s) in staged {
