@@ -638,27 +638,19 @@ pub fn load(path: impl AsRef<Path>) -> Result<SceneFile, SceneError> {
     parse(&text)
 }
 
-/// Writes a scene file atomically: to a temporary file in the same folder, then renamed.
+/// Writes a scene file atomically as [`crate::io::write_mesh`] writes a mesh: to a temporary
+/// file with a short name in the same folder, then renamed (a FIFO or device is written
+/// into, a symbolic link followed); on an error the old file stays and nothing is left.
 pub fn save(path: impl AsRef<Path>, file: &SceneFile) -> Result<(), SceneError> {
     let path = path.as_ref();
-    let io = |e: std::io::Error| SceneError::Io {
-        path: path.to_owned(),
-        message: e.to_string(),
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map_or_else(|| "scene".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let mut text = file.to_ron();
     text.push('\n');
-    std::fs::write(&tmp, text).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
+    crate::io::write_bytes(path, text.as_bytes()).map_err(|e| SceneError::Io {
+        path: path.to_owned(),
+        message: match e {
+            crate::io::IoError::Io { source, .. } => source.to_string(),
+            other => other.to_string(),
+        },
     })
 }
 

@@ -145,3 +145,20 @@ fn a_bbox_that_cuts_the_domain_and_a_fixed_point_outside_are_reported() {
         .unwrap_err();
     assert!(e.to_string().contains("h0"), "{e}");
 }
+
+#[test]
+fn scenes_save_under_names_of_255_bytes_and_leave_nothing_behind() {
+    let dir = std::env::temp_dir().join(format!("kmg-scene-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = kmg_core::SceneFile::from_example("disc").unwrap();
+    let path = dir.join(format!("{}.ron", "s".repeat(251)));
+    scene_file::save(&path, &file).unwrap();
+    assert_eq!(scene_file::load(&path).unwrap(), file);
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
