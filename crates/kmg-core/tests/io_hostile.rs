@@ -406,3 +406,61 @@ fn output_names_of_255_bytes_work() {
     assert!(listing(&dir).iter().all(|n| !n.starts_with(".kmg-")));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `chattr` on `path`; whether it worked (the file system may not support the attribute).
+fn chattr(flag: &str, path: &Path) -> bool {
+    std::process::Command::new("chattr")
+        .arg(flag)
+        .arg(path)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn an_immutable_part_rolls_the_whole_triangle_set_back() {
+    let dir = temp_dir("tri-immutable");
+    let base = dir.join("m");
+    write_mesh(
+        &base.with_extension("node"),
+        &square(["old", "old2"]),
+        Format::Triangle,
+    )
+    .unwrap();
+    let exts = ["node", "ele", "edge", "neigh", "poly"];
+    let before: Vec<Vec<u8>> = exts
+        .iter()
+        .map(|e| std::fs::read(base.with_extension(e)).unwrap())
+        .collect();
+    // The fourth part cannot be replaced: the renames of the first three succeed and must be
+    // undone. (Needs a file system with the immutable attribute, as ext4 has; where chattr
+    // fails this part is not run and says so.)
+    let neigh = base.with_extension("neigh");
+    if !chattr("+i", &neigh) {
+        eprintln!("chattr +i is not supported here: the rollback case was not run");
+        std::fs::remove_dir_all(&dir).unwrap();
+        return;
+    }
+    let result = write_mesh(
+        &base.with_extension("node"),
+        &square(["new", "new2"]),
+        Format::Triangle,
+    );
+    assert!(chattr("-i", &neigh));
+    let e = result.unwrap_err();
+    assert!(
+        e.to_string().contains("none of the 5 files was replaced"),
+        "{e}"
+    );
+    for (ext, bytes) in exts.iter().zip(&before) {
+        assert_eq!(
+            &std::fs::read(base.with_extension(ext)).unwrap(),
+            bytes,
+            ".{ext} differs from the old set"
+        );
+    }
+    assert_eq!(
+        listing(&dir),
+        ["m.edge", "m.ele", "m.neigh", "m.node", "m.poly"]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
