@@ -146,6 +146,37 @@ fn declared_counts_are_not_trusted() {
 }
 
 #[test]
+fn devices_and_folders_are_not_read_as_meshes() {
+    // /dev/zero never ends: refused at once rather than read until memory runs out.
+    for format in [Format::Msh41, Format::Json, Format::Vtu] {
+        let e = read_mesh(Path::new("/dev/zero"), format).unwrap_err();
+        assert!(e.to_string().contains("is a device"), "{e}");
+    }
+    let dir = temp_dir("folder");
+    let e = read_mesh(&dir, Format::Json).unwrap_err();
+    assert!(e.to_string().contains("folder"), "{e}");
+    // A pipe is read: the mesh comes through a FIFO.
+    let mesh = square(["a", "b"]);
+    let file = dir.join("m.json");
+    write_mesh(&file, &mesh, Format::Json).unwrap();
+    let fifo = dir.join("in.json");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let writer = {
+        let (fifo, bytes) = (fifo.clone(), std::fs::read(&file).unwrap());
+        std::thread::spawn(move || std::fs::write(fifo, bytes).unwrap())
+    };
+    assert_eq!(read_mesh(&fifo, Format::Json).unwrap().points, mesh.points);
+    writer.join().unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn crafted_6_node_json_gets_an_error_not_a_panic() {
     let dir = temp_dir("json6");
     // A 6-node triangle whose lists are complete but hold more edge midpoints than points.

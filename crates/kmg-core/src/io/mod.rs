@@ -3,9 +3,17 @@
 //! picture coloured by quality.
 //!
 //! [`write_mesh`] writes every file to a temporary file in the same folder and renames it, so an
-//! error leaves an earlier file at that path intact; [`read_mesh`] reads every format but SVG
-//! back into a [`Mesh`] (node and triangle order kept, boundary tags and their names restored
-//! where the format carries them).
+//! error leaves an earlier file at that path intact and no temporary file (see `write`: FIFOs
+//! and devices are written into, Triangle's five files replaced all or none, the file-size
+//! limit respected); [`read_mesh`] reads every format but SVG back into a [`Mesh`] (node and
+//! triangle order kept, boundary tags and their names restored where the format carries
+//! them). Readers never allocate from a declared count more than the rest of the file can
+//! hold, are linear in their input, refuse devices, and answer an [`IoError`] naming the file
+//! (and line or byte) for any malformed input — never a panic.
+//!
+//! Tag names: JSON and `.vtu` keep any name; Gmsh files write a `"` as `'` and a control
+//! character (a line break) as a space, Triangle comments and MATLAB scripts the control
+//! characters as spaces, the legacy `.vtk` title white space, quotes and commas as `_`.
 //!
 //! Tag numbers in files: boundary tag `i` (an index into [`Mesh::tag_names`]) is written as
 //! `i + 1`, so every tag is at least 1; the domain (the triangles) is group `tag_names.len() + 1`
@@ -303,7 +311,7 @@ pub use write::{file_size_limit, process_limit};
 pub fn read_mesh(path: &Path, format: Format) -> Result<Mesh, IoError> {
     match format {
         Format::Msh41 | Format::Msh22 | Format::Msh41Binary | Format::Msh22Binary => {
-            let data = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+            let data = read_bytes(path)?;
             msh::read_bytes(path, &data)
         }
         Format::Vtu => vtk::read_vtu(path, &read_text(path)?),
@@ -318,8 +326,65 @@ pub fn read_mesh(path: &Path, format: Format) -> Result<Mesh, IoError> {
     }
 }
 
+/// The most bytes a reader takes from a file: a quarter of the memory this process may use
+/// ([`crate::refine::memory_limit`]; parsing needs several times the file), at most 64 GiB.
+fn read_limit() -> u64 {
+    crate::refine::memory_limit()
+        .map_or(64 << 30, |(bytes, _)| bytes / 4)
+        .clamp(1 << 20, 64 << 30)
+}
+
+/// The bytes of a mesh file. A device (`/dev/zero`, a disk) is refused: it is no mesh file
+/// and may never end; a FIFO or a file is read up to [`read_limit`], past which the file is
+/// refused as too large rather than read until memory runs out.
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
+    use std::io::Read;
+    use std::os::unix::fs::FileTypeExt;
+    let meta = std::fs::metadata(path).map_err(|e| IoError::io(path, e))?;
+    let ft = meta.file_type();
+    if ft.is_char_device() || ft.is_block_device() {
+        return Err(IoError::invalid(
+            path,
+            "is a device, not a mesh file (a mesh is read from a file or a pipe)",
+        ));
+    }
+    if ft.is_dir() {
+        return Err(IoError::invalid(path, "is a folder, not a mesh file"));
+    }
+    let limit = read_limit();
+    if meta.len() > limit {
+        return Err(IoError::invalid(
+            path,
+            format!(
+                "the file has {} bytes; at most {limit} are read (a quarter of the memory available)",
+                meta.len()
+            ),
+        ));
+    }
+    let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+    let mut data = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut data)
+        .map_err(|e| IoError::io(path, e))?;
+    if data.len() as u64 > limit {
+        return Err(IoError::invalid(
+            path,
+            format!("more than {limit} bytes come from it; at most that many are read"),
+        ));
+    }
+    Ok(data)
+}
+
 pub(crate) fn read_text(path: &Path) -> Result<String, IoError> {
-    std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))
+    String::from_utf8(read_bytes(path)?).map_err(|e| {
+        IoError::invalid(
+            path,
+            format!(
+                "not text: invalid UTF-8 at byte {}",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
 }
 
 /// Refuses meshes whose indices would make a writer index out of bounds.
