@@ -431,7 +431,7 @@ impl Lcg {
             .0
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
-        ((self.0 >> 33) % n as u64) as usize
+        ((self.0 >> 33) % n.max(1) as u64) as usize
     }
 }
 
@@ -589,11 +589,19 @@ fn kmg_check_on_corrupt_files_exits_0_or_1() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let good = std::fs::read(dir.join("m.msh")).unwrap();
+    let cases: usize = std::env::var("KMG_CLI_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .map_or(30, |n: usize| n.max(30));
     let mut r = Lcg(7);
-    for case in 0..30 {
+    let mut codes = [0usize; 2];
+    for case in 0..cases {
         let mut bad = good.clone();
         for _ in 0..1 + r.u(3) {
             let at = r.u(bad.len());
+            if bad.is_empty() {
+                break;
+            }
             match r.u(3) {
                 0 => bad[at] = b"0123456789-e. \n$"[r.u(16)],
                 1 => bad.truncate(at),
@@ -611,7 +619,12 @@ fn kmg_check_on_corrupt_files_exits_0_or_1() {
             o.status
         );
         assert!(!err.contains("panicked"), "case {case}: {err}");
+        codes[o.status.code().unwrap() as usize] += 1;
     }
+    eprintln!(
+        "{cases} corrupt files checked: exit 0 ×{}, 1 ×{}",
+        codes[0], codes[1]
+    );
     // The crafted 6-node JSON with more edge midpoints than points.
     std::fs::write(
         dir.join("six.json"),
