@@ -59,6 +59,13 @@ fn read_text(dir: &Path, name: &str, format: Format, text: &[u8]) -> Result<Mesh
     read_mesh(&path, format)
 }
 
+/// A mesh read back from a file kmg wrote: it must pass `validate()`.
+fn read_valid(path: &Path, format: Format) -> Mesh {
+    let m = read_mesh(path, format).unwrap();
+    m.validate().unwrap();
+    m
+}
+
 const HUGE: &str = "4611686018427387904";
 
 #[test]
@@ -171,7 +178,7 @@ fn devices_and_folders_are_not_read_as_meshes() {
         let (fifo, bytes) = (fifo.clone(), std::fs::read(&file).unwrap());
         std::thread::spawn(move || std::fs::write(fifo, bytes).unwrap())
     };
-    assert_eq!(read_mesh(&fifo, Format::Json).unwrap().points, mesh.points);
+    assert_eq!(read_valid(&fifo, Format::Json).points, mesh.points);
     writer.join().unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -305,7 +312,7 @@ fn tags_that_share_a_name_make_one_physical_group() {
         let data = std::fs::read(&path).unwrap();
         let text = String::from_utf8_lossy(&data);
         assert_eq!(text.matches("\"hole\"").count(), 1, "{format}");
-        let back = read_mesh(&path, format).unwrap();
+        let back = read_valid(&path, format);
         assert_eq!(back.tag_names, ["hole", "outer"], "{format}");
         // The edges of tags 0 and 2 are all "hole" now.
         let holes = back.boundary_tags.iter().filter(|&&t| t == 0).count();
@@ -346,7 +353,7 @@ fn special_files_are_written_into_never_replaced() {
     );
     let copy = dir.join("copy.json");
     std::fs::write(&copy, &bytes).unwrap();
-    assert_eq!(read_mesh(&copy, Format::Json).unwrap().points, mesh.points);
+    assert_eq!(read_valid(&copy, Format::Json).points, mesh.points);
     // Triangle's five files cannot all go into one FIFO: refused, and the FIFO kept.
     let tri_fifo = dir.join("f.node");
     assert!(
@@ -380,7 +387,7 @@ fn special_files_are_written_into_never_replaced() {
             .file_type()
             .is_symlink()
     );
-    assert_eq!(read_mesh(&real, Format::Json).unwrap().points, mesh.points);
+    assert_eq!(read_valid(&real, Format::Json).points, mesh.points);
     assert!(listing(&dir).iter().all(|n| !n.starts_with(".kmg-")));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -414,7 +421,7 @@ fn triangle_files_are_replaced_all_or_none() {
     // With the folder gone, the whole set is replaced.
     std::fs::remove_dir_all(base.with_extension("neigh")).unwrap();
     write_mesh(&base.with_extension("node"), &new, Format::Triangle).unwrap();
-    let back = read_mesh(&base.with_extension("node"), Format::Triangle).unwrap();
+    let back = read_valid(&base.with_extension("node"), Format::Triangle);
     assert_eq!(back.tag_names, ["new", "new2"]);
     assert_eq!(
         listing(&dir),
@@ -432,7 +439,7 @@ fn output_names_of_255_bytes_work() {
         assert_eq!(name.len(), len);
         let path = dir.join(&name);
         write_mesh(&path, &mesh, Format::Json).unwrap();
-        assert_eq!(read_mesh(&path, Format::Json).unwrap().points, mesh.points);
+        assert_eq!(read_valid(&path, Format::Json).points, mesh.points);
     }
     assert!(listing(&dir).iter().all(|n| !n.starts_with(".kmg-")));
     std::fs::remove_dir_all(&dir).unwrap();
