@@ -38,6 +38,7 @@ use crate::size::{ExprSize, SizeField, SizeFunction};
 
 /// The size function of a scene file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
 pub enum SizeSpec {
     /// `h = 1`.
     #[default]
@@ -239,6 +240,20 @@ fn byte_of(text: &str, line: usize, col: usize) -> usize {
 /// Grid points per side of the check of typed expressions over the bbox.
 const CHECK_GRID: usize = 129;
 
+/// The number of points of the mesher's Step-0 hexagonal grid over `bbox` at spacing `h0`,
+/// in floating point (so a tiny h0 cannot overflow it): `(w/h0 + 1)·(h/(h0·√3/2) + 1)`;
+/// infinite or NaN when h0 is not a positive finite number.
+pub fn grid_estimate(h0: f64, bbox: BBox) -> f64 {
+    let s = bbox.size();
+    (s.x / h0 + 1.0) * (s.y / (h0 * 3f64.sqrt() / 2.0) + 1.0)
+}
+
+/// Grid sizes past this are refused before the mesher's integer arithmetic sees them.
+pub const GRID_OVERFLOW_GUARD: f64 = 1e15;
+
+/// Points per side of the bbox at which the domain must not be inside (d < 0).
+pub const BBOX_SAMPLES: usize = 1024;
+
 impl SceneFile {
     /// A scene file with uniform size and default everything else.
     pub fn new(geometry: Shape, h0: f64, bbox: BBox) -> Self {
@@ -348,6 +363,17 @@ impl SceneFile {
                 ),
             ));
         }
+        let grid = grid_estimate(self.h0, bb);
+        if !(grid < GRID_OVERFLOW_GUARD) {
+            return Err(Problem::field(
+                "h0",
+                format!(
+                    "h0 = {} over the bounding box min {:?} max {:?} gives about {grid:e} grid \
+                     points, far more than the mesher takes; use a larger h0 and refine",
+                    self.h0, bb.min, bb.max
+                ),
+            ));
+        }
         if let Some(i) = self
             .fixed
             .iter()
@@ -419,7 +445,72 @@ impl SceneFile {
                 ),
             ));
         }
-        self.check_expressions()
+        self.check_expressions()?;
+        self.check_placement()
+    }
+
+    /// The fixed points inside the domain (d at most a relative 1e-9 of the bbox's
+    /// diagonal; the mesher's own tolerance, 0.001·h0, would let a point just outside through
+    /// to fail later with a vaguer message).
+    fn check_placement(&self) -> Result<(), Problem> {
+        let bb = self.bbox;
+        let tol = 1e-9 * bb.size().length();
+        for (i, p) in self.fixed.iter().enumerate() {
+            let d = self.geometry.distance(DVec2::new(p[0], p[1]));
+            if !(d <= tol) {
+                return Err(Problem::field(
+                    &format!("fixed/{i}"),
+                    format!(
+                        "fixed point {i} at ({}, {}) lies outside the domain: d = {d:e} > 0",
+                        p[0], p[1]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the bbox holds the whole domain: d ≥ 0 (to a relative 1e-9 of its diagonal) at
+    /// [`BBOX_SAMPLES`] points along each side. A bbox that cuts the domain meshes only the
+    /// part inside it; [`SceneFile::check`] lets such a file through (a scene may crop on
+    /// purpose), and `kmg mesh` refuses it with this error, which names the deepest point of
+    /// the domain on the box's sides and d there.
+    pub fn check_bbox(&self) -> Result<(), SceneError> {
+        self.bbox_problem().map_err(|p| p.into_error(None))
+    }
+
+    fn bbox_problem(&self) -> Result<(), Problem> {
+        let bb = self.bbox;
+        let tol = 1e-9 * bb.size().length();
+        let lo = DVec2::new(bb.min[0], bb.min[1]);
+        let hi = DVec2::new(bb.max[0], bb.max[1]);
+        let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
+        let mut pts = Vec::with_capacity(4 * BBOX_SAMPLES);
+        for k in 0..4 {
+            let (a, b) = (corners[k], corners[(k + 1) % 4]);
+            for i in 0..BBOX_SAMPLES {
+                pts.push(a.lerp(b, i as f64 / BBOX_SAMPLES as f64));
+            }
+        }
+        let mut d = Vec::new();
+        self.geometry.distance_many(&pts, &mut d);
+        // The deepest point of the domain on the bbox's sides.
+        if let Some((k, &dk)) = d
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v < -tol)
+            .min_by(|a, b| a.1.total_cmp(b.1))
+        {
+            return Err(Problem::field(
+                "bbox",
+                format!(
+                    "the bounding box min {:?} max {:?} cuts the domain: at ({}, {}) on its side \
+                     d = {dk:e} < 0, so only the part inside the box would be meshed; enlarge it",
+                    bb.min, bb.max, pts[k].x, pts[k].y
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn check_grid(&self) -> Vec<DVec2> {
@@ -585,27 +676,19 @@ pub fn load(path: impl AsRef<Path>) -> Result<SceneFile, SceneError> {
     parse(&text)
 }
 
-/// Writes a scene file atomically: to a temporary file in the same folder, then renamed.
+/// Writes a scene file atomically as [`crate::io::write_mesh`] writes a mesh: to a temporary
+/// file with a short name in the same folder, then renamed (a FIFO or device is written
+/// into, a symbolic link followed); on an error the old file stays and nothing is left.
 pub fn save(path: impl AsRef<Path>, file: &SceneFile) -> Result<(), SceneError> {
     let path = path.as_ref();
-    let io = |e: std::io::Error| SceneError::Io {
-        path: path.to_owned(),
-        message: e.to_string(),
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map_or_else(|| "scene".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let mut text = file.to_ron();
     text.push('\n');
-    std::fs::write(&tmp, text).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
+    crate::io::write_bytes(path, text.as_bytes()).map_err(|e| SceneError::Io {
+        path: path.to_owned(),
+        message: match e {
+            crate::io::IoError::Io { source, .. } => source.to_string(),
+            other => other.to_string(),
+        },
     })
 }
 

@@ -3,9 +3,17 @@
 //! picture coloured by quality.
 //!
 //! [`write_mesh`] writes every file to a temporary file in the same folder and renames it, so an
-//! error leaves an earlier file at that path intact; [`read_mesh`] reads every format but SVG
-//! back into a [`Mesh`] (node and triangle order kept, boundary tags and their names restored
-//! where the format carries them).
+//! error leaves an earlier file at that path intact and no temporary file (see `write`: FIFOs
+//! and devices are written into, Triangle's five files replaced all or none, the file-size
+//! limit respected); [`read_mesh`] reads every format but SVG back into a [`Mesh`] (node and
+//! triangle order kept, boundary tags and their names restored where the format carries
+//! them). Readers never allocate from a declared count more than the rest of the file can
+//! hold, are linear in their input, refuse devices, and answer an [`IoError`] naming the file
+//! (and line or byte) for any malformed input — never a panic.
+//!
+//! Tag names: JSON and `.vtu` keep any name; Gmsh files write a `"` as `'` and a control
+//! character (a line break) as a space, Triangle comments and MATLAB scripts the control
+//! characters as spaces, the legacy `.vtk` title white space, quotes and commas as `_`.
 //!
 //! Tag numbers in files: boundary tag `i` (an index into [`Mesh::tag_names`]) is written as
 //! `i + 1`, so every tag is at least 1; the domain (the triangles) is group `tag_names.len() + 1`
@@ -15,13 +23,14 @@ mod json;
 mod matlab;
 mod msh;
 mod msh_binary;
+mod msh_common;
 mod svg;
 mod text;
 mod triangle;
 mod vtk;
+mod write;
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use glam::DVec2;
@@ -222,66 +231,72 @@ impl IoError {
     }
 }
 
+/// The files [`write_mesh`] writes for `path` in `format`: `path` itself, or Triangle's five
+/// (`.node`, `.ele`, `.edge`, `.neigh`, `.poly` on the base name of `path`).
+pub fn output_paths(path: &Path, format: Format) -> Vec<PathBuf> {
+    match format {
+        Format::Triangle => {
+            let base = triangle::base_path(path);
+            triangle::Part::ALL
+                .iter()
+                .map(|part| triangle::part_path(&base, part.extension()))
+                .collect()
+        }
+        _ => vec![path.to_owned()],
+    }
+}
+
 /// Writes `mesh` to `path` in `format` and returns the files written (one, or five for
 /// Triangle: the base name of `path` gets `.node`, `.ele`, `.edge`, `.neigh` and `.poly`).
 ///
-/// Each file is first written to a temporary file in the same folder and then renamed over the
-/// target, so on any error an earlier file at that path stays intact; the error names the path.
-/// The mesh should satisfy [`Mesh::validate`]; a mesh with out-of-range indices is refused.
+/// Each file is first written to a temporary file in the same folder (a short name, so any
+/// valid target name works) and then renamed over the target, so on any error an earlier
+/// file at that path stays intact and no temporary file is left; the error names the path.
+/// Triangle's five files are replaced all or none. A target that is a FIFO or a device
+/// (`/dev/null`, `/dev/stdout`) is written into, never replaced; a symbolic link is followed.
+/// A write that would pass the process's file-size limit fails with "file too large"
+/// instead of being killed by SIGXFSZ. The mesh must pass [`Mesh::check_indices`]; one with
+/// out-of-range indices is refused before anything is written.
 pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBuf>, IoError> {
     check_indices(path, mesh)?;
     match format {
         Format::Triangle => {
-            let base = triangle::base_path(path);
-            let files: Vec<(PathBuf, triangle::Part)> = triangle::Part::ALL
-                .iter()
-                .map(|&part| (triangle::part_path(&base, part.extension()), part))
+            let parts: Vec<(PathBuf, write::Body<'_>)> = output_paths(path, format)
+                .into_iter()
+                .zip(triangle::Part::ALL)
+                .map(|(file, part)| {
+                    let body: write::Body<'_> =
+                        Box::new(move |mut w: &mut dyn Write| triangle::write(&mut w, mesh, part));
+                    (file, body)
+                })
                 .collect();
-            let mut temps = Vec::new();
-            for (file, part) in &files {
-                match write_temp(file, |w| triangle::write(w, mesh, *part)) {
-                    Ok(t) => temps.push(t),
-                    Err(e) => {
-                        for t in &temps {
-                            let _ = std::fs::remove_file(t);
-                        }
-                        return Err(e);
-                    }
-                }
-            }
-            let mut written = Vec::new();
-            for (i, ((file, _), temp)) in files.iter().zip(&temps).enumerate() {
-                if let Err(e) = std::fs::rename(temp, file) {
-                    for t in &temps[i..] {
-                        let _ = std::fs::remove_file(t);
-                    }
-                    return Err(IoError::io(file, e));
-                }
-                written.push(file.clone());
-            }
-            Ok(written)
+            write::write_set(parts)
         }
         _ => {
-            let temp = write_temp(path, |w| match format {
-                Format::Msh41 => msh::write41(w, mesh),
-                Format::Msh22 => msh::write22(w, mesh),
-                Format::Msh41Binary => msh_binary::write41(w, mesh),
-                Format::Msh22Binary => msh_binary::write22(w, mesh),
-                Format::Vtu => vtk::write_vtu(w, mesh),
-                Format::Vtk => vtk::write_legacy(w, mesh),
-                Format::Matlab => matlab::write(w, mesh),
-                Format::Json => json::write(w, mesh),
-                Format::Svg => svg::write(w, mesh),
+            let file = write::write_one(path, |mut w: &mut dyn Write| match format {
+                Format::Msh41 => msh::write41(&mut w, mesh),
+                Format::Msh22 => msh::write22(&mut w, mesh),
+                Format::Msh41Binary => msh_binary::write41(&mut w, mesh),
+                Format::Msh22Binary => msh_binary::write22(&mut w, mesh),
+                Format::Vtu => vtk::write_vtu(&mut w, mesh),
+                Format::Vtk => vtk::write_legacy(&mut w, mesh),
+                Format::Matlab => matlab::write(&mut w, mesh),
+                Format::Json => json::write(&mut w, mesh),
+                Format::Svg => svg::write(&mut w, mesh),
                 Format::Triangle => unreachable!("handled above"),
             })?;
-            if let Err(e) = std::fs::rename(&temp, path) {
-                let _ = std::fs::remove_file(&temp);
-                return Err(IoError::io(path, e));
-            }
-            Ok(vec![path.to_owned()])
+            Ok(vec![file])
         }
     }
 }
+
+/// Writes `bytes` to `path` as [`write_mesh`] writes a file: through a temporary file and a
+/// rename, or into a FIFO or device; nothing left behind on an error.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
+    write::write_one(path, |w| w.write_all(bytes)).map(|_| ())
+}
+
+pub use write::{file_size_limit, process_limit};
 
 /// Reads a mesh written in `format` (every format but [`Format::Svg`]); the four Gmsh formats
 /// each read ASCII and binary MSH 4.1 and 2.2 alike. For Triangle, `path`
@@ -296,7 +311,7 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBu
 pub fn read_mesh(path: &Path, format: Format) -> Result<Mesh, IoError> {
     match format {
         Format::Msh41 | Format::Msh22 | Format::Msh41Binary | Format::Msh22Binary => {
-            let data = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+            let data = read_bytes(path)?;
             msh::read_bytes(path, &data)
         }
         Format::Vtu => vtk::read_vtu(path, &read_text(path)?),
@@ -311,99 +326,71 @@ pub fn read_mesh(path: &Path, format: Format) -> Result<Mesh, IoError> {
     }
 }
 
-pub(crate) fn read_text(path: &Path) -> Result<String, IoError> {
-    std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))
+/// The most bytes a reader takes from a file: a quarter of the memory this process may use
+/// ([`crate::refine::memory_limit`]; parsing needs several times the file), at most 64 GiB.
+fn read_limit() -> u64 {
+    crate::refine::memory_limit()
+        .map_or(64 << 30, |(bytes, _)| bytes / 4)
+        .clamp(1 << 20, 64 << 30)
 }
 
-/// Writes through `body` into a fresh temporary file beside `target`; returns its path.
-fn write_temp(
-    target: &Path,
-    body: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<PathBuf, IoError> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let Some(name) = target.file_name() else {
-        return Err(IoError::invalid(target, "the path names no file"));
-    };
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let mut temp_name = std::ffi::OsString::from(".");
-    temp_name.push(name);
-    temp_name.push(format!(".{}-{n}.tmp", std::process::id()));
-    let temp = target.with_file_name(temp_name);
-    let file = File::create(&temp).map_err(|e| IoError::io(target, e))?;
-    let mut w = BufWriter::new(file);
-    let result = body(&mut w)
-        .and_then(|()| w.flush())
-        .and_then(|()| w.get_ref().sync_all());
-    drop(w);
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&temp);
-        return Err(IoError::io(target, e));
+/// The bytes of a mesh file. A device (`/dev/zero`, a disk) is refused: it is no mesh file
+/// and may never end; a FIFO or a file is read up to [`read_limit`], past which the file is
+/// refused as too large rather than read until memory runs out.
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
+    use std::io::Read;
+    use std::os::unix::fs::FileTypeExt;
+    let meta = std::fs::metadata(path).map_err(|e| IoError::io(path, e))?;
+    let ft = meta.file_type();
+    if ft.is_char_device() || ft.is_block_device() {
+        return Err(IoError::invalid(
+            path,
+            "is a device, not a mesh file (a mesh is read from a file or a pipe)",
+        ));
     }
-    Ok(temp)
+    if ft.is_dir() {
+        return Err(IoError::invalid(path, "is a folder, not a mesh file"));
+    }
+    let limit = read_limit();
+    if meta.len() > limit {
+        return Err(IoError::invalid(
+            path,
+            format!(
+                "the file has {} bytes; at most {limit} are read (a quarter of the memory available)",
+                meta.len()
+            ),
+        ));
+    }
+    let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+    let mut data = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut data)
+        .map_err(|e| IoError::io(path, e))?;
+    if data.len() as u64 > limit {
+        return Err(IoError::invalid(
+            path,
+            format!("more than {limit} bytes come from it; at most that many are read"),
+        ));
+    }
+    Ok(data)
+}
+
+pub(crate) fn read_text(path: &Path) -> Result<String, IoError> {
+    String::from_utf8(read_bytes(path)?).map_err(|e| {
+        IoError::invalid(
+            path,
+            format!(
+                "not text: invalid UTF-8 at byte {}",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
 }
 
 /// Refuses meshes whose indices would make a writer index out of bounds.
 fn check_indices(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
-    let np = mesh.points.len() as u32;
-    let nt = mesh.triangles.len();
-    let bad = |what: &str| {
-        Err(IoError::invalid(
-            path,
-            format!("cannot write the mesh: {what}"),
-        ))
-    };
-    if mesh.triangles.iter().flatten().any(|&v| v >= np) {
-        return bad("a triangle refers to a node that does not exist");
-    }
-    if let Some(m) = &mesh.mid_nodes
-        && (m.len() != nt || m.iter().flatten().any(|&v| v >= np))
-    {
-        return bad("the midpoint nodes do not match the triangles");
-    }
-    if let Some(m) = &mesh.edge_midpoints
-        && (m.len() != mesh.edges.len() || m.iter().any(|&v| v >= np))
-    {
-        return bad("the edge midpoints do not match the edges");
-    }
-    if mesh.mid_nodes.is_some() != mesh.edge_midpoints.is_some() {
-        return bad("a 6-node mesh needs both mid_nodes and edge_midpoints");
-    }
-    if mesh.edges.iter().flatten().any(|&v| v >= np)
-        || mesh.boundary_edges.iter().flatten().any(|&v| v >= np)
-        || mesh.boundary_nodes.iter().any(|&v| v >= np)
-    {
-        return bad("an edge or boundary node refers to a node that does not exist");
-    }
-    if mesh.triangle_edges.len() != nt
-        || mesh.neighbours.len() != nt
-        || mesh
-            .triangle_edges
-            .iter()
-            .flatten()
-            .any(|&e| e as usize >= mesh.edges.len())
-        || mesh
-            .neighbours
-            .iter()
-            .flatten()
-            .any(|&n| n != crate::NO_NEIGHBOUR && n as usize >= nt)
-    {
-        return bad("triangle edges or neighbours do not match the triangles");
-    }
-    if mesh.boundary_tags.len() != mesh.boundary_edges.len()
-        || mesh.boundary_edge_ids.len() != mesh.boundary_edges.len()
-        || mesh
-            .boundary_edge_ids
-            .iter()
-            .any(|&e| e as usize >= mesh.edges.len())
-        || mesh
-            .boundary_tags
-            .iter()
-            .any(|&t| t as usize >= mesh.tag_names.len())
-    {
-        return bad("boundary edge ids or tags do not match the boundary edges");
-    }
-    Ok(())
+    mesh.check_indices()
+        .map_err(|e| IoError::invalid(path, format!("cannot write the mesh: {}", e.0)))
 }
 
 /// The midpoint node of each boundary edge of a 6-node mesh.
@@ -610,13 +597,17 @@ pub(crate) fn tags_from_groups(
         .collect();
     groups.sort_unstable();
     groups.dedup();
+    // The first name given for each group, as a linear look-up.
+    let mut by_group: std::collections::HashMap<i64, &str> = std::collections::HashMap::new();
+    for (g, name) in names {
+        by_group.entry(*g).or_insert(name);
+    }
     let tag_names = groups
         .iter()
         .map(|&g| {
-            names
-                .iter()
-                .find(|n| n.0 == g)
-                .map_or_else(|| format!("tag{g}"), |n| n.1.clone())
+            by_group
+                .get(&g)
+                .map_or_else(|| format!("tag{g}"), |n| (*n).to_owned())
         })
         .collect();
     let lines = lines
@@ -630,12 +621,20 @@ fn edge_key(a: u32, b: u32) -> u64 {
     (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
 }
 
+/// A boundary tag name on one line: every control character (a line break, a tab, …)
+/// becomes a space, for formats with no escape for them.
+pub(crate) fn one_line(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect()
+}
+
 /// A boundary tag name made safe for formats that split on white space.
 pub(crate) fn safe_name(name: &str) -> String {
     let s: String = name
         .chars()
         .map(|c| {
-            if c.is_whitespace() || c == '"' || c == '\'' {
+            if c.is_whitespace() || c.is_control() || c == '"' || c == '\'' {
                 '_'
             } else {
                 c
