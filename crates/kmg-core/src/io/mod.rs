@@ -266,23 +266,23 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, format: Format) -> Result<Vec<PathBu
                 .zip(triangle::Part::ALL)
                 .map(|(file, part)| {
                     let body: write::Body<'_> =
-                        Box::new(move |mut w: &mut dyn Write| triangle::write(&mut w, mesh, part));
+                        Box::new(move |w: &mut write::Out<'_>| triangle::write(w, mesh, part));
                     (file, body)
                 })
                 .collect();
             write::write_set(parts)
         }
         _ => {
-            let file = write::write_one(path, |mut w: &mut dyn Write| match format {
-                Format::Msh41 => msh::write41(&mut w, mesh),
-                Format::Msh22 => msh::write22(&mut w, mesh),
-                Format::Msh41Binary => msh_binary::write41(&mut w, mesh),
-                Format::Msh22Binary => msh_binary::write22(&mut w, mesh),
-                Format::Vtu => vtk::write_vtu(&mut w, mesh),
-                Format::Vtk => vtk::write_legacy(&mut w, mesh),
-                Format::Matlab => matlab::write(&mut w, mesh),
-                Format::Json => json::write(&mut w, mesh),
-                Format::Svg => svg::write(&mut w, mesh),
+            let file = write::write_one(path, |w: &mut write::Out<'_>| match format {
+                Format::Msh41 => msh::write41(w, mesh),
+                Format::Msh22 => msh::write22(w, mesh),
+                Format::Msh41Binary => msh_binary::write41(w, mesh),
+                Format::Msh22Binary => msh_binary::write22(w, mesh),
+                Format::Vtu => vtk::write_vtu(w, mesh),
+                Format::Vtk => vtk::write_legacy(w, mesh),
+                Format::Matlab => matlab::write(w, mesh),
+                Format::Json => json::write(w, mesh),
+                Format::Svg => svg::write(w, mesh),
                 Format::Triangle => unreachable!("handled above"),
             })?;
             Ok(vec![file])
@@ -361,8 +361,20 @@ pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
             ),
         ));
     }
+    if ft.is_file() {
+        // Its size is known and within the limit.
+        return std::fs::read(path).map_err(|e| IoError::io(path, e));
+    }
     let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
     let mut data = Vec::new();
+    // The size the file says it has, reserved fallibly (a pipe says 0 and grows).
+    data.try_reserve_exact(meta.len() as usize + 1)
+        .map_err(|_| {
+            IoError::invalid(
+                path,
+                format!("not enough memory to read its {} bytes", meta.len()),
+            )
+        })?;
     file.take(limit + 1)
         .read_to_end(&mut data)
         .map_err(|e| IoError::io(path, e))?;

@@ -81,7 +81,7 @@ fn too_large(limit: u64) -> io::Error {
 
 /// The writer behind every format: memory first (fallible), then the file; the file-size
 /// limit checked before each write.
-struct Sink {
+pub(crate) struct Sink {
     buf: Vec<u8>,
     file: Option<BufWriter<File>>,
     /// Where the file goes: a fresh temporary file, or the special file itself.
@@ -149,6 +149,11 @@ impl Write for Sink {
     }
 }
 
+/// What the format writers write into: a buffer in front of the sink, so that their many small
+/// writes reach the sink (and its checks) in 64 KiB pieces; a concrete type, so the writers
+/// are compiled for it.
+pub(crate) type Out<'a> = BufWriter<&'a mut Sink>;
+
 /// A file being written: either a temporary file to rename over `target`, or (for a special
 /// file) `target` itself, already written.
 pub(crate) struct Staged {
@@ -174,7 +179,7 @@ pub(crate) fn stage(
     shown: &Path,
     target: &Path,
     special_ok: bool,
-    body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    body: impl FnOnce(&mut Out<'_>) -> io::Result<()>,
 ) -> Result<Staged, IoError> {
     if target.file_name().is_none() {
         return Err(IoError::invalid(shown, "the path names no file"));
@@ -207,7 +212,11 @@ pub(crate) fn stage(
         limit: if temporary { file_size_limit() } else { None },
         written: 0,
     };
-    let result = body(&mut sink).and_then(|()| sink.finish());
+    let result = {
+        let mut front = BufWriter::with_capacity(1 << 16, &mut sink);
+        body(&mut front).and_then(|()| front.flush())
+    }
+    .and_then(|()| sink.finish());
     if let Err(e) = result {
         if temporary {
             let _ = std::fs::remove_file(&dest);
@@ -235,7 +244,7 @@ fn commit(staged: &Staged) -> io::Result<()> {
 /// Writes one file safely (see the module's documentation).
 pub(crate) fn write_one(
     path: &Path,
-    body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    body: impl FnOnce(&mut Out<'_>) -> io::Result<()>,
 ) -> Result<PathBuf, IoError> {
     let staged = stage(path, path, true, body)?;
     if let Err(e) = commit(&staged) {
@@ -246,7 +255,7 @@ pub(crate) fn write_one(
 }
 
 /// What writes one file of a set.
-pub(crate) type Body<'a> = Box<dyn FnOnce(&mut dyn Write) -> io::Result<()> + 'a>;
+pub(crate) type Body<'a> = Box<dyn FnOnce(&mut Out<'_>) -> io::Result<()> + 'a>;
 
 /// Writes a set of files all or none: every part is staged, every existing part backed up,
 /// then the parts are renamed in; on a failure the parts already replaced are restored.
