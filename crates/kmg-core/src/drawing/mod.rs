@@ -71,6 +71,7 @@ fn is_zero(x: &f64) -> bool {
 
 /// The shape of a primitive, unrotated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum PrimitiveShape {
     /// The rectangle `[min.x, max.x] × [min.y, max.y]`.
     Rectangle {
