@@ -3,8 +3,8 @@
 
 use std::time::Instant;
 
-use anyhow::bail;
-use kmg_core::{Parallelism, Scene};
+use anyhow::{Context, bail};
+use kmg_core::{Parallelism, Scene, Schedule, SizeFunction};
 
 use crate::mesh_cmd::{Run, generate};
 use crate::progress::Progress;
@@ -101,6 +101,9 @@ fn mesh(scene: Scene, label: &str, progress: &mut Progress) -> anyhow::Result<Ru
 
 /// `kmg bench`.
 pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
+    if args.peers {
+        return peers(args);
+    }
     const KNOWN: [&str; 5] = ["5", "6", "8", "9", "geometry"];
     if let Some(t) = args.tables.iter().find(|t| !KNOWN.contains(&t.as_str())) {
         bail!("unknown table {t:?} in --tables; known: 5, 6, 8, 9, geometry");
@@ -228,5 +231,174 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
     }
     progress.finish();
     out!("\ntotal {:.1} s", started.elapsed().as_secs_f64());
+    Ok(Outcome::Done)
+}
+
+/// One case of `kmg bench --peers`: label, example (geometry and fixed points), the Gmsh
+/// script's case name, h0, whether the size is uniform, whether only with --full.
+const PEER_CASES: [(&str, &str, &str, f64, bool, bool); 7] = [
+    ("L-shape 7k", "lshape", "lshape", 0.05 / 8.0, false, false),
+    ("L-shape 29k", "lshape", "lshape", 0.05 / 16.0, false, false),
+    ("L-shape 116k", "lshape", "lshape", 0.05 / 32.0, false, true),
+    ("disc 2k", "disc", "disc", 0.0407, true, false),
+    ("disc 35k", "disc", "disc", 0.0102, true, false),
+    ("holes 1k", "holes", "holes", 0.0556, true, false),
+    ("holes 20k", "holes", "holes", 0.01362, true, false),
+];
+
+/// Median of five runs of ours, on one thread: (run of the median time, median seconds).
+fn ours_median(scene: &Scene, label: &str, progress: &mut Progress) -> anyhow::Result<(Run, f64)> {
+    let mut runs = Vec::new();
+    for _ in 0..5 {
+        let r = generate(
+            scene.clone(),
+            0,
+            1,
+            false,
+            Parallelism::Sequential,
+            progress,
+            label,
+        )?;
+        runs.push(r);
+    }
+    progress.finish();
+    for r in &runs[1..] {
+        if r.mesh != runs[0].mesh {
+            bail!("{label}: two runs of the same scene gave different meshes");
+        }
+    }
+    runs.sort_by(|a, b| a.mesh_seconds.total_cmp(&b.mesh_seconds));
+    let median = runs[2].mesh_seconds;
+    Ok((runs.swap_remove(2), median))
+}
+
+/// Gmsh's side: `peers_gmsh.py CASE N` → (N, seconds, q_min, q_mean).
+fn gmsh_side(python: &str, case: &str, n: usize) -> anyhow::Result<(usize, f64, f64, f64)> {
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../kmg-core/benches/peers_gmsh.py"
+    );
+    let out = std::process::Command::new(python)
+        .arg(script)
+        .arg(case)
+        .arg(n.to_string())
+        .output()
+        .with_context(|| format!("cannot run {python} {script}"))?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        bail!(
+            "{python} {script} {case} {n} failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+    }
+    let line = stdout
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .with_context(|| format!("no JSON line from {script}: {stdout}"))?;
+    let v: serde_json::Value =
+        serde_json::from_str(line).context("bad JSON from the Gmsh script")?;
+    let num = |k: &str| {
+        v[k].as_f64()
+            .with_context(|| format!("no {k} in the Gmsh script's answer {line}"))
+    };
+    Ok((
+        num("n")? as usize,
+        num("seconds")?,
+        num("q_min")?,
+        num("q_mean")?,
+    ))
+}
+
+/// `kmg bench --peers`: ours and Gmsh's Frontal-Delaunay side by side.
+fn peers(args: &BenchArgs) -> anyhow::Result<Outcome> {
+    let schedule = match args.schedule.as_str() {
+        "multilevel" => Schedule::Multilevel,
+        "paper" => Schedule::Paper,
+        other => bail!("unknown --schedule {other:?}; known: multilevel, paper"),
+    };
+    let python = args.python.clone().unwrap_or_else(|| {
+        std::env::var("KMG_PYTHON").unwrap_or_else(|_| {
+            if std::path::Path::new(".venv/bin/python").exists() {
+                ".venv/bin/python".to_owned()
+            } else {
+                "python3".to_owned()
+            }
+        })
+    });
+    let mut progress = Progress::new(false);
+    out!(
+        "kmg bench --peers: ours ({schedule:?} schedule, one thread) beside Gmsh Frontal-Delaunay \
+         (Mesh.Algorithm 6, one thread); seconds: median of 5, meshing only"
+    );
+    out!(
+        "  {:<13} {:>7} {:>6} {:>8} {:>6} {:>7} | {:>7} {:>8} {:>6} {:>7} | {:>6}",
+        "case",
+        "N",
+        "iter",
+        "seconds",
+        "q_min",
+        "q_mean",
+        "N",
+        "seconds",
+        "q_min",
+        "q_mean",
+        "ratio"
+    );
+    for (label, example, gmsh_case, h0, uniform, full_only) in PEER_CASES {
+        if full_only && !args.full {
+            continue;
+        }
+        let mut scene = example_scene(example)?.with_h0(h0);
+        if uniform {
+            scene = scene.with_size(SizeFunction::Uniform);
+        }
+        scene.params.schedule = schedule;
+        scene.params.parallel = false;
+        let (r, seconds) = ours_median(&scene, label, &mut progress)?;
+        let geometry = scene.geometry.clone();
+        r.mesh
+            .validate_on(&*geometry, &scene.fixed, false)
+            .with_context(|| format!("{label}: our mesh is invalid"))?;
+        let q = r.mesh.quality_stats();
+        let n = r.mesh.points.len();
+        let (gn, gs, gq_min, gq_mean) = gmsh_side(&python, gmsh_case, n)?;
+        out!(
+            "  {label:<13} {n:>7} {:>6} {seconds:>8.3} {:>6.3} {:>7.4} | {gn:>7} {gs:>8.3} {gq_min:>6.3} \
+             {gq_mean:>7.4} | {:>6.2}",
+            format!("{}", r.stats.iterations),
+            q.q_min,
+            q.q_mean,
+            seconds / gs
+        );
+    }
+    out!("\nGeometry-based size, alpha = 0.4 (ours only)");
+    out!(
+        "  {:<13} {:>7} {:>6} {:>8} {:>6} {:>7}",
+        "case",
+        "N",
+        "iter",
+        "seconds",
+        "q_min",
+        "q_mean"
+    );
+    for name in ["hook", "holes", "cavity"] {
+        let mut scene = example_scene(name)?;
+        scene.params.schedule = schedule;
+        scene.params.parallel = false;
+        let (r, seconds) = ours_median(&scene, name, &mut progress)?;
+        r.mesh
+            .validate_on(&*scene.geometry, &scene.fixed, false)
+            .with_context(|| format!("{name}: our mesh is invalid"))?;
+        let q = r.mesh.quality_stats();
+        out!(
+            "  {name:<13} {:>7} {:>6} {seconds:>8.3} {:>6.3} {:>7.4}",
+            r.mesh.points.len(),
+            r.stats.iterations,
+            q.q_min,
+            q.q_mean
+        );
+    }
+    out!("\niter: iterations on the finest level (coarse levels not counted); ratio: ours / Gmsh");
     Ok(Outcome::Done)
 }

@@ -157,6 +157,16 @@ struct BenchArgs {
     /// Only these tables: 5, 6, 8, 9, geometry (comma separated; default all).
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     tables: Vec<String>,
+    /// Instead of the paper's tables: ours beside Gmsh's Frontal-Delaunay, one thread,
+    /// median of 5, on the L-shape and uniform cases (needs Python with the gmsh package).
+    #[arg(long)]
+    peers: bool,
+    /// The schedule of ours with --peers: multilevel or paper.
+    #[arg(long, default_value = "multilevel", value_name = "NAME")]
+    schedule: String,
+    /// The Python that runs the Gmsh side (default: $KMG_PYTHON, else .venv/bin/python, else python3).
+    #[arg(long, value_name = "PATH")]
+    python: Option<String>,
 }
 
 fn main() -> ExitCode {

@@ -165,6 +165,11 @@ impl Mesher {
             self.state = State::Running;
         }
         self.nodes.frozen.iter_mut().for_each(|f| *f = false);
+        if self.polish.take().is_some() {
+            // Stopped between two sweeps: the bars are stale.
+            self.need_retri = Retri::Full;
+        }
+        self.polished = false;
         self.split_base = self.stats.iterations;
     }
 }

@@ -93,4 +93,12 @@ pub struct RunStats {
     pub quality_fixes: usize,
     /// Triangles repaired by the quality fixes.
     pub repaired: usize,
+    /// Sweeps of the quality polish ([`Schedule::Multilevel`](crate::mesher::Schedule)).
+    pub polish_sweeps: usize,
+    /// Node moves the polish kept.
+    pub polish_moves: usize,
+    /// Whether the polished mesh failed the final check, so the mesh before it was kept.
+    pub polish_undone: bool,
+    /// Coarse levels of the multilevel start.
+    pub coarse_levels: usize,
 }

@@ -32,6 +32,7 @@ pub mod event;
 mod finish;
 mod forces;
 mod nodes;
+mod polish;
 mod repair;
 mod resize;
 pub mod scene;
@@ -42,7 +43,7 @@ mod triangulate;
 
 pub use event::{MeshResult, RunStats, StepEvent};
 pub use forces::exp_neg;
-pub use scene::{ForceLaw, Params, QualityFix, Scene};
+pub use scene::{ForceLaw, MULTILEVEL_COARSEST, Params, QualityFix, Scene, Schedule};
 
 use forces::BarData;
 use nodes::Nodes;
@@ -91,6 +92,10 @@ pub struct Mesher {
     split_base: usize,
     last_tolp: f64,
     last_event: Option<StepEvent>,
+    /// The quality polish in progress ([`Schedule::Multilevel`]).
+    polish: Option<polish::Polish>,
+    /// Whether the polish ran since the last edit.
+    polished: bool,
 }
 
 impl Mesher {
@@ -168,6 +173,40 @@ impl Mesher {
             .collect()
     }
 
+    /// The stage the run is in, in words, for a live view: the multilevel start's coarse
+    /// levels (already meshed by [`Mesher::new`]), the smoothing, a sweep of the quality
+    /// polish of [`Schedule::Multilevel`], or the end.
+    pub fn stage(&self) -> String {
+        let start = if self.stats.coarse_levels > 0 {
+            format!(
+                "started from {} coarse level(s) ({} iterations), refined 1 → 4; ",
+                self.stats.coarse_levels, self.stats.coarse_iterations
+            )
+        } else {
+            String::new()
+        };
+        let now = match (&self.polish, self.state) {
+            (Some(p), _) => format!(
+                "quality polish: sweep {} of {}",
+                p.done, self.scene.params.polish_sweeps
+            ),
+            (None, State::Converged) if self.stats.polish_sweeps > 0 => format!(
+                "polished ({} sweeps, {} moves{}), done",
+                self.stats.polish_sweeps,
+                self.stats.polish_moves,
+                if self.stats.polish_undone {
+                    "; undone: the polished mesh failed the check"
+                } else {
+                    ""
+                }
+            ),
+            (None, State::Converged) => "converged, done".to_owned(),
+            (None, State::Limit) => "stopped at the iteration limit".to_owned(),
+            (None, State::Running) => "smoothing (Steps 1–5)".to_owned(),
+        };
+        start + &now
+    }
+
     /// Performs one iteration of Algorithm 1 and says what happened. After the run is over it
     /// returns the final event again without doing anything.
     pub fn step(&mut self) -> Result<StepEvent, MeshError> {
@@ -185,6 +224,10 @@ impl Mesher {
             return Ok(event);
         }
         self.stats.iterations += 1;
+        // After convergence, the quality polish of the multilevel schedule.
+        if self.polish.is_some() {
+            return Ok(self.polish_step());
+        }
         // Step 1: retriangulate (full rebuild or edge flips) when asked to.
         let retriangulated = self.need_retri != Retri::No;
         if retriangulated {
@@ -203,7 +246,7 @@ impl Mesher {
         self.project_boundary();
         // Step 4: termination (tolp) and retriangulation (tolr) criteria.
         let tolp = self.termination_measure();
-        if tolp >= self.scene.params.epsp {
+        if tolp >= self.scene.params.stop_tolerance() {
             return Ok(StepEvent::Moved {
                 tolp,
                 retriangulated,

@@ -107,6 +107,7 @@ impl Nodes {
     }
 
     /// Checks that every per-node vector has the node count.
+    #[cfg(debug_assertions)]
     pub fn sanity_check(&self) -> Result<(), String> {
         let n = self.p.len();
         if self.n_fixed > n {

@@ -6,7 +6,8 @@
 use glam::DVec2;
 
 use super::nodes::Role;
-use super::{Mesher, QualityFix, Retri, State, StepEvent};
+use super::polish::Polish;
+use super::{Mesher, QualityFix, Retri, Schedule, State, StepEvent};
 use crate::quality::{signed_area, triangle_quality};
 
 impl Mesher {
@@ -36,6 +37,12 @@ impl Mesher {
             return StepEvent::NegativeArea { count: negative };
         }
         if bad.is_empty() {
+            if params.schedule == Schedule::Multilevel && params.polish_sweeps > 0 && !self.polished
+            {
+                self.polish = Some(Polish::new(self));
+                self.polished = true;
+                return self.polish_step();
+            }
             self.state = State::Converged;
             return StepEvent::Converged;
         }

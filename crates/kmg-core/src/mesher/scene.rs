@@ -33,6 +33,27 @@ pub enum QualityFix {
     Original,
 }
 
+/// How the iterations are scheduled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Schedule {
+    /// The paper's Algorithm 1: Step 0's random nodes (or [`Params::coarse_levels`] coarse
+    /// levels, as set), smoothed until converged with every `q >= q_min`. Reproduces the
+    /// paper's Tables 5–8.
+    #[default]
+    Paper,
+    /// A multilevel start with as many coarse levels as the node count asks for (the coarsest
+    /// with about [`MULTILEVEL_COARSEST`] nodes, each level's nodes plus its edge midpoints
+    /// starting the next), the paper's smoothing on the finest level, then a quality polish:
+    /// sweeps of local moves of the free nodes towards the mean of the ideal (equilateral)
+    /// apexes their triangles offer, each kept only where the star's mean quality rises and
+    /// its worst stays above `min(worst before, 0.9)` and `q_min`, with Lawson flips between
+    /// sweeps. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`.
+    Multilevel,
+}
+
+/// The node count the coarsest level of [`Schedule::Multilevel`] aims at.
+pub const MULTILEVEL_COARSEST: f64 = 600.0;
+
 /// The parameters of Algorithm 1, with the original `kmg2d.m` defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -87,6 +108,13 @@ pub struct Params {
     /// node count and guaranteed q_min). `false` is the paper's `max |Δp| / h0 < epsp`; both are
     /// the same for a uniform size function.
     pub relative_stop: bool,
+    /// The schedule: the paper's, or the multilevel start with a quality polish.
+    pub schedule: Schedule,
+    /// Sweeps of the quality polish of [`Schedule::Multilevel`] (10; 0: none).
+    pub polish_sweeps: usize,
+    /// The stopping tolerance that replaces `epsp` on every level of
+    /// [`Schedule::Multilevel`] (0.02): the start is close, and the polish does the fine work.
+    pub multilevel_epsp: f64,
 }
 
 impl Default for Params {
@@ -111,6 +139,9 @@ impl Default for Params {
             coarse_levels: 0,
             parallel: false,
             relative_stop: true,
+            schedule: Schedule::Paper,
+            polish_sweeps: 10,
+            multilevel_epsp: 0.02,
         }
     }
 }
@@ -141,10 +172,24 @@ impl Params {
         self.quality_fix = fix;
         self
     }
+    /// Sets the schedule.
+    pub fn with_schedule(mut self, schedule: Schedule) -> Self {
+        self.schedule = schedule;
+        self
+    }
     /// Sets how the geometry-based size is evaluated.
     pub fn with_size_eval(mut self, eval: SizeEval) -> Self {
         self.size_eval = eval;
         self
+    }
+
+    /// The tolerance on tolp that ends the smoothing: `multilevel_epsp` under
+    /// [`Schedule::Multilevel`] (the polish does the fine work), else `epsp`.
+    pub fn stop_tolerance(&self) -> f64 {
+        match self.schedule {
+            Schedule::Multilevel => self.multilevel_epsp,
+            Schedule::Paper => self.epsp,
+        }
     }
 
     /// Checks every parameter's range (what [`Mesher::new`](crate::mesher::Mesher::new) checks).
@@ -160,6 +205,12 @@ impl Params {
         range("dt", self.dt, self.dt > 0.0, "must be > 0")?;
         range("epsp", self.epsp, self.epsp > 0.0, "must be > 0")?;
         range("epsr", self.epsr, self.epsr > 0.0, "must be > 0")?;
+        range(
+            "multilevel_epsp",
+            self.multilevel_epsp,
+            self.multilevel_epsp > 0.0,
+            "must be > 0",
+        )?;
         range(
             "q_min",
             self.q_min,

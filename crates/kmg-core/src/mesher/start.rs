@@ -11,7 +11,7 @@ use rand_pcg::Pcg64Mcg;
 use super::forces::BarData;
 use super::nodes::Nodes;
 use super::topology::Topology;
-use super::{Mesher, Retri, RunStats, Scene, State};
+use super::{MULTILEVEL_COARSEST, Mesher, Retri, RunStats, Scene, Schedule, State};
 use crate::error::MeshError;
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
@@ -162,16 +162,34 @@ impl Mesher {
             });
         }
         p.truncate(n_fixed);
-        if scene.params.coarse_levels > 0 {
+        let levels = match scene.params.schedule {
+            Schedule::Paper => scene.params.coarse_levels,
+            Schedule::Multilevel => {
+                // Step 0's expected node count, divided by 4 per level down to the coarsest.
+                let mut expected = n_fixed as f64 + r0.iter().map(|r| r / r_max).sum::<f64>();
+                let mut k = 0;
+                while expected > 4.0 * MULTILEVEL_COARSEST && k < 10 {
+                    expected /= 4.0;
+                    k += 1;
+                }
+                k
+            }
+        };
+        if levels > 0 {
             // A better start: mesh at 2·h0, then put a node at every edge midpoint (boundary
             // midpoints projected onto the boundary), as one regular refinement would.
             let mut coarse = scene.clone();
             coarse.h0 = 2.0 * h0;
-            coarse.params.coarse_levels -= 1;
+            coarse.params.coarse_levels = levels - 1;
+            if scene.params.schedule == Schedule::Multilevel {
+                coarse.params.schedule = Schedule::Paper;
+                coarse.params.epsp = scene.params.multilevel_epsp;
+            }
             let mut m = Mesher::new(coarse)?;
             while !m.step()?.is_final() {}
             let mut st = m.stats.clone();
             st.iterations += st.coarse_iterations;
+            st.coarse_levels = levels;
             coarse_stats = Some(st);
             p.extend_from_slice(&m.nodes.p[m.nodes.n_fixed..]);
             let tol = 1000.0 * deps;
@@ -225,12 +243,15 @@ impl Mesher {
             flips_since_full: 0,
             state: State::Running,
             stats: RunStats {
-                coarse_iterations: coarse_stats.map_or(0, |s| s.iterations),
+                coarse_iterations: coarse_stats.as_ref().map_or(0, |s| s.iterations),
+                coarse_levels: coarse_stats.map_or(0, |s| s.coarse_levels),
                 ..RunStats::default()
             },
             split_base: 0,
             last_tolp: f64::INFINITY,
             last_event: None,
+            polish: None,
+            polished: false,
             scene,
         })
     }

@@ -216,6 +216,7 @@ impl Topology {
     /// current (`nbr` not cleared), bars that are exactly the triangles' edges, the incidence
     /// listing each bar at both ends (nodes appended since have none and no role), and roles
     /// and boundary nodes that match the triangles.
+    #[cfg(debug_assertions)]
     pub fn sanity_check(&self, n: usize, role: &[Role]) -> Result<(), String> {
         for (ti, t) in self.t.iter().enumerate() {
             if t.iter().any(|&v| v as usize >= n) {
@@ -258,6 +259,10 @@ impl Topology {
                     }
                 }
             }
+        }
+        if self.bars.is_empty() && self.inc_start.is_empty() {
+            // Between the polish's sweeps: the bars follow after the last one.
+            return Ok(());
         }
         let edges = (3 * self.t.len() + boundary_edges) / 2;
         if self.bars.len() != edges {
