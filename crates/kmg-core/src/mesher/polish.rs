@@ -75,6 +75,7 @@ impl Mesher {
             corners.clear();
             let (mut old_min, mut old_sum) = (f64::INFINITY, 0.0);
             let (mut wsum, mut csum) = (0.0, DVec2::ZERO);
+            let mut worst_apex = x;
             for &k in &star[start[i] as usize..start[i + 1] as usize] {
                 let t = self.topo.t[k as usize];
                 let j = t.iter().position(|&v| v as usize == i).unwrap_or(0);
@@ -84,20 +85,33 @@ impl Mesher {
                 );
                 corners.push((b, c));
                 let q = triangle_quality(x, b, c);
-                old_min = old_min.min(q);
-                old_sum += q;
                 // The apex of the equilateral triangle on the opposite side.
                 let e = c - b;
+                let apex = (b + c) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
+                if q < old_min {
+                    old_min = q;
+                    worst_apex = apex;
+                }
+                old_sum += q;
                 wsum += 1.0;
-                csum += (b + c) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
+                csum += apex;
             }
             if corners.is_empty() || !(wsum > 0.0) {
                 continue;
             }
             let target = csum / wsum;
             let floor = old_min.min(0.9).max(q_floor);
-            for omega in [1.0, 0.5] {
-                let mut y = x + (target - x) * omega;
+            // The mean of the apexes, half-way, then (for a poor star) towards its worst
+            // triangle's own apex.
+            let candidates = [
+                (target, 1.0),
+                (target, 0.5),
+                (worst_apex, 0.5),
+                (worst_apex, 0.25),
+            ];
+            let tries = if old_min < 0.9 { 4 } else { 2 };
+            for &(goal, omega) in &candidates[..tries] {
+                let mut y = x + (goal - x) * omega;
                 if on_boundary {
                     // Slide along the boundary: the move projected back onto it.
                     y = self.project(y, tol, 10);
