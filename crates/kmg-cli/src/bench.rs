@@ -332,7 +332,7 @@ fn peers(args: &BenchArgs) -> anyhow::Result<Outcome> {
          (Mesh.Algorithm 6, one thread); seconds: median of 5, meshing only"
     );
     out!(
-        "  {:<13} {:>7} {:>6} {:>8} {:>6} {:>7} | {:>7} {:>8} {:>6} {:>7} | {:>6}",
+        "  {:<13} {:>7} {:>10} {:>8} {:>6} {:>7} | {:>7} {:>8} {:>6} {:>7} | {:>6}",
         "case",
         "N",
         "iter",
@@ -364,9 +364,9 @@ fn peers(args: &BenchArgs) -> anyhow::Result<Outcome> {
         let n = r.mesh.points.len();
         let (gn, gs, gq_min, gq_mean) = gmsh_side(&python, gmsh_case, n)?;
         out!(
-            "  {label:<13} {n:>7} {:>6} {seconds:>8.3} {:>6.3} {:>7.4} | {gn:>7} {gs:>8.3} {gq_min:>6.3} \
+            "  {label:<13} {n:>7} {:>10} {seconds:>8.3} {:>6.3} {:>7.4} | {gn:>7} {gs:>8.3} {gq_min:>6.3} \
              {gq_mean:>7.4} | {:>6.2}",
-            format!("{}", r.stats.iterations),
+            format!("{}+{}", r.stats.iterations, r.stats.coarse_iterations),
             q.q_min,
             q.q_mean,
             seconds / gs
@@ -374,7 +374,7 @@ fn peers(args: &BenchArgs) -> anyhow::Result<Outcome> {
     }
     out!("\nGeometry-based size, alpha = 0.4 (ours only)");
     out!(
-        "  {:<13} {:>7} {:>6} {:>8} {:>6} {:>7}",
+        "  {:<13} {:>7} {:>10} {:>8} {:>6} {:>7}",
         "case",
         "N",
         "iter",
@@ -392,13 +392,16 @@ fn peers(args: &BenchArgs) -> anyhow::Result<Outcome> {
             .with_context(|| format!("{name}: our mesh is invalid"))?;
         let q = r.mesh.quality_stats();
         out!(
-            "  {name:<13} {:>7} {:>6} {seconds:>8.3} {:>6.3} {:>7.4}",
+            "  {name:<13} {:>7} {:>10} {seconds:>8.3} {:>6.3} {:>7.4}",
             r.mesh.points.len(),
-            r.stats.iterations,
+            format!("{}+{}", r.stats.iterations, r.stats.coarse_iterations),
             q.q_min,
             q.q_mean
         );
     }
-    out!("\niter: iterations on the finest level (coarse levels not counted); ratio: ours / Gmsh");
+    out!(
+        "\niter: iterations on the finest level (smoothing and polish sweeps) + on the coarse \
+         levels; ratio: ours / Gmsh"
+    );
     Ok(Outcome::Done)
 }
