@@ -50,6 +50,14 @@ pub trait Distance: Send + Sync {
         0
     }
 
+    /// The same geometry with a spatial index, when one makes evaluation faster (a
+    /// [`crate::geometry::Shape`] with a polygon of many sides or a union of many shapes:
+    /// [`crate::geometry_index::IndexedShape`]); the same values, tags and gradients bit for
+    /// bit. `None` (the default): evaluate `self`.
+    fn accelerated(&self) -> Option<std::sync::Arc<dyn Distance>> {
+        None
+    }
+
     /// The names of the boundary pieces, indexed by [`Distance::boundary_tag`].
     fn tag_names(&self) -> Vec<String> {
         vec!["boundary".to_owned()]

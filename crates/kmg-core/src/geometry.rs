@@ -321,7 +321,7 @@ impl Shape {
         self.eval(p, &mut next)
     }
 
-    fn leaf_count(&self) -> u32 {
+    pub(crate) fn leaf_count(&self) -> u32 {
         match self {
             Shape::Circle { .. }
             | Shape::Ellipse { .. }
@@ -338,7 +338,7 @@ impl Shape {
         }
     }
 
-    fn eval(&self, p: DVec2, next: &mut u32) -> (f64, u32) {
+    pub(crate) fn eval(&self, p: DVec2, next: &mut u32) -> (f64, u32) {
         match self {
             Shape::Circle { center, radius } => {
                 let id = *next;
@@ -431,7 +431,7 @@ impl Shape {
     /// The signed distance at every point of `ps`, into `out` (same length): the batch form
     /// of [`Shape::distance_tagged`]`.0`, equal to it bit for bit. Expression leaves are
     /// evaluated a batch at a time.
-    fn eval_many(&self, ps: &[DVec2], out: &mut [f64]) {
+    pub(crate) fn eval_many(&self, ps: &[DVec2], out: &mut [f64]) {
         match self {
             Shape::Circle { .. }
             | Shape::Rectangle { .. }
@@ -626,6 +626,11 @@ impl Distance for Shape {
     fn distance_gradient(&self, p: DVec2, h: f64) -> (f64, DVec2) {
         self.eval_gradient(p, h)
     }
+    fn accelerated(&self) -> Option<std::sync::Arc<dyn Distance>> {
+        let ix = crate::geometry_index::IndexedShape::new(self.clone());
+        ix.is_indexed()
+            .then(|| std::sync::Arc::new(ix) as std::sync::Arc<dyn Distance>)
+    }
     fn tag_names(&self) -> Vec<String> {
         let names = self.leaf_names();
         debug_assert_eq!(names.len() as u32, self.leaf_count());
@@ -642,8 +647,22 @@ pub fn polygon_area(pts: &[DVec2]) -> f64 {
         / 2.0
 }
 
-/// The first pair of non-adjacent polygon edges that intersect, if any (O(n²)).
+/// The first pair of non-adjacent polygon edges that intersect, if any (`(i, i)` for a side
+/// of zero length): O(n log n) with a BVH over the sides for polygons that do not cross
+/// themselves, the same answer as the pairwise search.
 pub fn polygon_self_intersection(pts: &[DVec2]) -> Option<(usize, usize)> {
+    let n = pts.len();
+    if n >= 16 && pts.iter().all(|p| p.is_finite()) {
+        return crate::geometry_index::polygon_self_intersection_indexed(pts, |i, j| {
+            segments_intersect(pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n])
+        });
+    }
+    polygon_self_intersection_pairwise(pts)
+}
+
+/// The pairwise O(n²) search behind [`polygon_self_intersection`] (small polygons, and the
+/// reference the indexed search is tested against).
+pub fn polygon_self_intersection_pairwise(pts: &[DVec2]) -> Option<(usize, usize)> {
     let n = pts.len();
     for i in 0..n {
         let (a, b) = (pts[i], pts[(i + 1) % n]);

@@ -376,8 +376,9 @@ pub struct ExprSize {
 }
 
 impl ExprSize {
-    /// Binds `expr` to `domain`.
+    /// Binds `expr` to `domain` (its spatial index, when it has one: the same values).
     pub fn new(expr: Expression, domain: Arc<dyn Distance>) -> Self {
+        let domain = domain.accelerated().unwrap_or(domain);
         Self { expr, domain }
     }
     /// The expression.

@@ -39,7 +39,11 @@ const MAX_GRID_POINTS: u64 = 60_000_000;
 impl Mesher {
     /// Checks the scene and performs Step 0: the hexagonal grid, the rejection method and the
     /// fixed points. No triangulation yet: the first [`Mesher::step`] does it.
-    pub fn new(scene: Scene) -> Result<Self, MeshError> {
+    pub fn new(mut scene: Scene) -> Result<Self, MeshError> {
+        // Large geometries get a spatial index (same bits, log-time evaluation).
+        if let Some(g) = scene.geometry.accelerated() {
+            scene.geometry = g;
+        }
         let h0 = scene.h0;
         if !(h0.is_finite() && h0 > 0.0) {
             return Err(MeshError::BadH0(h0));
