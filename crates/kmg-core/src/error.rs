@@ -41,6 +41,38 @@ pub enum MeshError {
         /// The limit.
         limit: u64,
     },
+    /// A grid over the bounding box would have too many points (or its count overflows).
+    #[error(
+        "the {what} (spacing {spacing:e} over a {w:e} × {h:e} bounding box) would have {points:e} points (limit {limit}); use a larger h0 or a smaller bounding box",
+        w = extent[0],
+        h = extent[1]
+    )]
+    GridTooLarge {
+        /// Which grid.
+        what: &'static str,
+        /// Its spacing.
+        spacing: f64,
+        /// The bounding box's width and height.
+        extent: [f64; 2],
+        /// The points it would have (may be infinite).
+        points: f64,
+        /// The limit.
+        limit: u64,
+    },
+    /// A request needs more memory than this process may use.
+    #[error(
+        "{what} needs about {mib:.0} MiB, more than the {limit_mib:.0} MiB this process may use; use a larger h0 or fewer refinement levels",
+        mib = bytes / 1048576.0,
+        limit_mib = *limit as f64 / 1048576.0
+    )]
+    OutOfMemory {
+        /// What needs it.
+        what: &'static str,
+        /// The estimate, in bytes.
+        bytes: f64,
+        /// The limit, in bytes.
+        limit: u64,
+    },
     /// No grid point lies inside the domain.
     #[error(
         "the domain is empty: no point of the initial grid (h0 = {h0}) lies inside d < 0 in the bounding box"

@@ -19,6 +19,7 @@ pub mod error;
 pub mod examples;
 pub mod expr;
 pub mod geometry;
+pub mod geometry_grid;
 pub mod geometry_index;
 pub mod io;
 pub mod kdtree;

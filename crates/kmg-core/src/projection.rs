@@ -4,14 +4,19 @@ use glam::DVec2;
 
 use crate::geometry::Distance;
 
-/// The paper's Newton-like projection (4.2): `p <- p - d(p) ∇d(p)` until `|d| < tol` or
+/// Newton's projection onto `d = 0`: `p <- p - d(p) ∇d(p) / |∇d(p)|²` until `|d| < tol` or
 /// `max_iter` iterations, with `∇d` from [`Distance::distance_gradient`] (forward differences
 /// of step `fd_step` unless the geometry knows its exact gradient).
+///
+/// For an exact distance `|∇d| = 1` and this is the paper's `p <- p - d ∇d` (4.2); where
+/// `|∇d|²` is 1 to within 1e-12 that step is taken as is, so exact distances give the same
+/// bits as the paper's form. A level set that is not a distance (`|∇d| ≠ 1`, as most typed
+/// functions are) needs the division to land on the boundary.
 pub fn newton(g: &dyn Distance, mut p: DVec2, fd_step: f64, tol: f64, max_iter: usize) -> DVec2 {
     let (mut d, mut grad) = g.distance_gradient(p, fd_step);
     let mut it = 0;
     while d.abs() > tol && it < max_iter {
-        let q = p - grad * d;
+        let q = p - newton_step(grad, d);
         if !q.is_finite() {
             break;
         }
@@ -20,6 +25,20 @@ pub fn newton(g: &dyn Distance, mut p: DVec2, fd_step: f64, tol: f64, max_iter: 
         it += 1;
     }
     p
+}
+
+/// The Newton step `d ∇d / |∇d|²`, exactly `∇d · d` where `|∇d|² = 1 ± 1e-12`; zero where
+/// the gradient vanishes or is not finite.
+#[inline]
+pub fn newton_step(grad: DVec2, d: f64) -> DVec2 {
+    let g2 = grad.length_squared();
+    if (g2 - 1.0).abs() <= 1e-12 {
+        grad * d
+    } else if g2 > 0.0 && g2.is_finite() {
+        grad * (d / g2)
+    } else {
+        DVec2::ZERO
+    }
 }
 
 /// A point of the boundary near `p`, to `|d| <= tol`: Newton first; where it converges
@@ -80,6 +99,31 @@ pub fn onto_boundary(g: &dyn Distance, p: DVec2, fd_step: f64, tol: f64) -> DVec
 mod tests {
     use super::*;
     use crate::geometry::Shape;
+
+    #[test]
+    fn projects_level_sets_that_are_not_distances() {
+        // (x/2)² + (y/0.2)² - 1: |∇d| runs from 1 to 10 along the boundary.
+        let e = crate::expr::Expression::distance("(x/2)^2 + (y/0.2)^2 - 1").unwrap();
+        let s = Shape::Expr(e);
+        for k in 0..64 {
+            let t = k as f64 / 64.0 * std::f64::consts::TAU;
+            let p = DVec2::new(2.3 * t.cos(), 0.3 * t.sin());
+            let q = newton(&s, p, 1e-9, 1e-12, 20);
+            assert!(
+                s.distance(q).abs() <= 1e-12,
+                "{p:?} -> {q:?}: {}",
+                s.distance(q)
+            );
+        }
+        // The unit step is kept for exact distances (same bits as p - d ∇d).
+        let g = DVec2::new(0.6, 0.8);
+        assert_eq!(newton_step(g, 0.25), g * 0.25);
+        assert_eq!(newton_step(DVec2::ZERO, 0.25), DVec2::ZERO);
+        assert_eq!(
+            newton_step(DVec2::new(0.0, 10.0), 1.0),
+            DVec2::new(0.0, 0.1)
+        );
+    }
 
     #[test]
     fn projects_onto_a_circle_and_into_a_concave_corner() {

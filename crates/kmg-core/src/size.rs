@@ -112,19 +112,21 @@ impl GeometricSize {
     ) -> Result<Self, MeshError> {
         let spacing = h0 / 2.0;
         let size = bbox.size();
-        let nx = (size.x / spacing + 1e-9).floor() as usize + 1;
-        let ny = (size.y / spacing + 1e-9).floor() as usize + 1;
         const LIMIT: u64 = 40_000_000;
-        let count = (nx as u64).saturating_mul(ny as u64);
-        if count > LIMIT {
-            return Err(MeshError::TooManyPoints {
-                h0,
-                points: count,
-                limit: LIMIT,
-            });
-        }
+        let (nx, ny) = crate::geometry_grid::grid_points(
+            "size function grid (h0/2)",
+            [size.x, size.y],
+            spacing,
+            spacing,
+            LIMIT,
+        )?;
+        // Points, distances, flags and the field: about 48 bytes a point.
+        crate::geometry_grid::check_memory(
+            "the geometry-based size function's grid",
+            (nx * ny) as f64 * 48.0,
+        )?;
         let origin = DVec2::new(bbox.min[0], bbox.min[1]);
-        let mut pts = Vec::with_capacity(nx * ny);
+        let mut pts = crate::geometry_grid::try_vec("the size function grid", nx * ny)?;
         for j in 0..ny {
             for i in 0..nx {
                 pts.push(origin + DVec2::new(i as f64, j as f64) * spacing);

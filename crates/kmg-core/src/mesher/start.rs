@@ -57,16 +57,18 @@ impl Mesher {
             });
         }
         scene.params.check()?;
-        let size = bb.size();
-        let nx = (size.x / h0 + 1e-9).floor() as u64 + 1;
-        let ny = (size.y / (h0 * 3f64.sqrt() / 2.0) + 1e-9).floor() as u64 + 1;
-        if nx.saturating_mul(ny) > MAX_GRID_POINTS {
-            return Err(MeshError::TooManyPoints {
-                h0,
-                points: nx.saturating_mul(ny),
-                limit: MAX_GRID_POINTS,
-            });
-        }
+        let (nx, ny) = crate::geometry_grid::grid_points(
+            "start grid",
+            [bb.max[0] - bb.min[0], bb.max[1] - bb.min[1]],
+            h0,
+            h0 * 3f64.sqrt() / 2.0,
+            MAX_GRID_POINTS,
+        )?;
+        let grid_len = nx * ny;
+        // The start grid with its distances (48 bytes a point), and the nodes, triangles,
+        // bars and incidence of a mesh on at most that many nodes (about 200 bytes a node);
+        // the geometry-based size adds its own grid at h0/2 (checked there).
+        crate::geometry_grid::check_memory("the mesh at this h0", grid_len as f64 * 250.0)?;
         let geps = 0.001 * h0;
         let deps = f64::EPSILON.sqrt() * h0;
         let geometry = scene.geometry.clone();
@@ -105,7 +107,7 @@ impl Mesher {
         };
         // Step 0: the hexagonal grid.
         let dy = h0 * 3f64.sqrt() / 2.0;
-        let mut grid = Vec::new();
+        let mut grid = crate::geometry_grid::try_vec("the start grid", grid_len)?;
         for j in 0..ny {
             let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
             for i in 0..nx {
