@@ -116,7 +116,10 @@ mod tests {
         let e = check_memory("the start grid", 1e30)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("the start grid") && e.contains("MiB this process may use"), "{e}");
+        assert!(
+            e.contains("the start grid") && e.contains("MiB this process may use"),
+            "{e}"
+        );
         assert!(try_vec::<u64>("huge buffer", usize::MAX / 4).is_err());
         assert!(try_vec::<u64>("small buffer", 10).unwrap().capacity() >= 10);
     }

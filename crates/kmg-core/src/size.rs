@@ -363,13 +363,22 @@ fn edt_1d(f: &[f64], out: &mut Vec<f64>) {
 impl SizeField for GeometricSize {
     #[inline]
     fn size(&self, p: DVec2) -> f64 {
-        self.alpha
-            + match self.eval {
-                SizeEval::Grid => self.grid_base(p),
-                SizeEval::KdTree => self.exact_base(p),
-            }
+        let base = match self.eval {
+            SizeEval::Grid => self.grid_base(p),
+            SizeEval::KdTree => self.exact_base(p),
+        };
+        // Sizes are relative: beyond 2^60, α + base rounds to α (base ≤ 2) and 1/h² would
+        // underflow; (α + base)/α is the same field, at unit scale.
+        if self.alpha > HUGE_ALPHA {
+            1.0 + base / self.alpha
+        } else {
+            self.alpha + base
+        }
     }
 }
+
+/// Above this α the geometry-based size is evaluated relative to α.
+const HUGE_ALPHA: f64 = 1.152_921_504_606_847e18; // 2^60
 
 /// A size expression `h(x, y)` bound to the domain whose `d` it may use.
 pub struct ExprSize {

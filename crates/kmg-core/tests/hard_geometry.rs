@@ -153,3 +153,51 @@ fn tiny_h0_and_huge_boxes_are_refused_for_what_they_are() {
         Scene::new(disc, 1e-20, bbox).with_size(kmg_core::SizeFunction::Geometric { alpha: 0.5 });
     assert!(Mesher::new(scene).is_err());
 }
+
+fn expr_size(text: &str, domain: &Shape) -> kmg_core::SizeFunction {
+    let e = Expression::size(text).unwrap();
+    let domain: std::sync::Arc<dyn Distance> = std::sync::Arc::new(domain.clone());
+    kmg_core::SizeFunction::Custom(std::sync::Arc::new(kmg_core::size::ExprSize::new(
+        e, domain,
+    )))
+}
+
+#[test]
+fn sizes_far_from_unit_scale_mesh_like_the_plain_forms() {
+    let disc = Shape::circle([0.0, 0.0], 1.0);
+    let bbox = BBox::new([-1.0, -1.0], [1.0, 1.0]);
+    let mesh = |size: kmg_core::SizeFunction| {
+        let r = generate(Scene::new(disc.clone(), 0.1, bbox).with_size(size)).unwrap();
+        r.mesh.validate_on(&disc, &[], false).unwrap();
+        assert!(r.converged);
+        assert!(r.mesh.quality_stats().q_min >= 0.5);
+        r.mesh
+    };
+    let plain = mesh(expr_size("1", &disc));
+    for text in ["1e300", "1e-300"] {
+        let m = mesh(expr_size(text, &disc));
+        // A constant size: the same rejection (every ratio is 1) and the same mesh up to
+        // the rounding of the desired lengths' scale.
+        let (a, b) = (m.points.len() as f64, plain.points.len() as f64);
+        assert!((a - b).abs() <= 0.02 * b, "{text}: {a} nodes vs {b}");
+    }
+    let graded = mesh(expr_size("1 + abs(x)", &disc));
+    let tiny = mesh(expr_size("1e-200*(1 + abs(x))", &disc));
+    let (a, b) = (tiny.points.len() as f64, graded.points.len() as f64);
+    assert!((a - b).abs() <= 0.05 * b, "{a} nodes vs {b}");
+    // α = 1e300: the geometry-based size is uniform at that scale.
+    let huge = mesh(kmg_core::SizeFunction::Geometric { alpha: 1e300 });
+    let uniform = mesh(kmg_core::SizeFunction::Uniform);
+    let (a, b) = (huge.points.len() as f64, uniform.points.len() as f64);
+    assert!((a - b).abs() <= 0.05 * b, "{a} nodes vs {b}");
+    // A size varying by a factor beyond 1e150 is refused for what it is.
+    let e = Mesher::new(
+        Scene::new(disc.clone(), 0.1, bbox).with_size(expr_size("1e-200 + max(x, 0)", &disc)),
+    )
+    .err()
+    .unwrap();
+    assert!(
+        e.to_string().contains("varies by more than a factor 1e150"),
+        "{e}"
+    );
+}

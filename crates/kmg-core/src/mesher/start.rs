@@ -19,7 +19,9 @@ use crate::size::{GeometricSize, SizeField, SizeFunction};
 pub(super) enum Size {
     Uniform,
     Geometric(Box<GeometricSize>),
-    Custom(Arc<dyn SizeField>),
+    /// A size field and the power of two it is multiplied by (1 unless its values lie
+    /// beyond 2^±100, where `1/h²` would over- or underflow: sizes are relative).
+    Custom(Arc<dyn SizeField>, f64),
 }
 
 impl Size {
@@ -28,7 +30,7 @@ impl Size {
         match self {
             Size::Uniform => 1.0,
             Size::Geometric(g) => g.size(p),
-            Size::Custom(f) => f.size(p),
+            Size::Custom(f, scale) => f.size(p) * scale,
         }
     }
 }
@@ -83,7 +85,7 @@ impl Mesher {
                 });
             }
         }
-        let compiled = match &scene.size {
+        let mut compiled = match &scene.size {
             SizeFunction::Uniform => Size::Uniform,
             SizeFunction::Geometric { alpha } => {
                 if !(alpha.is_finite() && *alpha > 0.0) {
@@ -103,7 +105,7 @@ impl Mesher {
                     scene.params.size_eval,
                 )?))
             }
-            SizeFunction::Custom(f) => Size::Custom(f.clone()),
+            SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
         };
         // Step 0: the hexagonal grid.
         let dy = h0 * 3f64.sqrt() / 2.0;
@@ -135,7 +137,7 @@ impl Mesher {
         if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
             return Err(MeshError::EmptyDomain { h0 });
         }
-        let mut r0 = Vec::with_capacity(inside.len());
+        let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
         for &p in &inside {
             let h = compiled.at(p);
             if !(h.is_finite() && h > 0.0) {
@@ -145,6 +147,30 @@ impl Mesher {
                     y: p.y,
                 });
             }
+            hs.push(h);
+        }
+        let h_min = hs.iter().copied().fold(f64::INFINITY, f64::min);
+        let h_max = hs.iter().copied().fold(0.0, f64::max);
+        if !(h_max / h_min <= 1e150) {
+            return Err(MeshError::BadParameter {
+                name: "size function",
+                value: h_max / h_min,
+                why: "varies by more than a factor 1e150 over the domain (its largest value over its smallest)",
+            });
+        }
+        // Sizes are relative: a size field far from 1 (1e300, 1e-300) is multiplied by a
+        // power of two, which leaves every ratio of sizes, hence the mesh, as it would be.
+        if let Size::Custom(_, scale) = &mut compiled
+            && !(h_max <= 2f64.powi(100) && h_min >= 2f64.powi(-100))
+        {
+            let k = (-(h_max.log2().floor()) as i64).clamp(-1000, 1000);
+            *scale = f64::from_bits(((1023 + k) as u64) << 52);
+            for h in &mut hs {
+                *h *= *scale;
+            }
+        }
+        let mut r0 = Vec::with_capacity(inside.len());
+        for &h in &hs {
             r0.push(1.0 / (h * h));
         }
         let r_max = r0.iter().copied().fold(0.0, f64::max);
