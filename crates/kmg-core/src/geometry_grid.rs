@@ -20,9 +20,8 @@ pub fn grid_points(
     let count = |e: f64, s: f64| (e / s + 1e-9).floor() + 1.0;
     let (nx, ny) = (count(extent[0], dx), count(extent[1], dy));
     let points = nx * ny;
-    if !(extent[0].is_finite() && extent[1].is_finite())
-        || !(points.is_finite() && points >= 1.0 && points <= limit as f64)
-    {
+    let fits = points.is_finite() && points >= 1.0 && points <= limit as f64;
+    if !(extent[0].is_finite() && extent[1].is_finite() && fits) {
         return Err(MeshError::GridTooLarge {
             what,
             spacing: dx,

@@ -493,7 +493,7 @@ fn bound(s: &Shape) -> Option<(Aabb, f64)> {
             let mut r = Aabb::of(corners[0], corners[1]);
             r = r.join(Aabb::of(corners[2], corners[3]));
             // Grow by the rounding of the rotation; L∞ is not rotation invariant: 1/√2.
-            (r.grown(1e-12 * r.magnitude()), f * 0.7071)
+            (r.grown(1e-12 * r.magnitude()), f * (std::f64::consts::FRAC_1_SQRT_2 * (1.0 - 1e-12)))
         }
         Shape::Scale { factor, shape } => {
             let (b, f) = bound(shape)?;
@@ -522,7 +522,7 @@ fn offsets(children: &[Shape]) -> Vec<u32> {
 
 impl Node {
     fn build(s: &Shape) -> Node {
-        let node = match s {
+        match s {
             Shape::Polygon { vertices } if vertices.len() >= POLYGON_MIN => {
                 let v = vertices.iter().map(|a| DVec2::new(a[0], a[1])).collect();
                 let ix = SegIndex::new(v);
@@ -593,8 +593,7 @@ impl Node {
                 k => Node::Unary(Box::new(k)),
             },
             _ => Node::Plain,
-        };
-        node
+        }
     }
 }
 
