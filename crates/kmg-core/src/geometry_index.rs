@@ -493,7 +493,10 @@ fn bound(s: &Shape) -> Option<(Aabb, f64)> {
             let mut r = Aabb::of(corners[0], corners[1]);
             r = r.join(Aabb::of(corners[2], corners[3]));
             // Grow by the rounding of the rotation; L∞ is not rotation invariant: 1/√2.
-            (r.grown(1e-12 * r.magnitude()), f * (std::f64::consts::FRAC_1_SQRT_2 * (1.0 - 1e-12)))
+            (
+                r.grown(1e-12 * r.magnitude()),
+                f * (std::f64::consts::FRAC_1_SQRT_2 * (1.0 - 1e-12)),
+            )
         }
         Shape::Scale { factor, shape } => {
             let (b, f) = bound(shape)?;

@@ -20,6 +20,14 @@ use crate::kdtree::KdTree;
 pub trait SizeField: Send + Sync {
     /// The relative size at `p`.
     fn size(&self, p: DVec2) -> f64;
+
+    /// The relative size at every point of `ps`, into `out` (resized to `ps.len()`): bit for
+    /// bit [`SizeField::size`] point by point. Typed expressions ([`ExprSize`]) evaluate a
+    /// batch at a time.
+    fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(ps.iter().map(|&p| self.size(p)));
+    }
 }
 
 /// A closure `Fn(DVec2) -> f64` as a size function.
@@ -402,12 +410,38 @@ impl SizeField for ExprSize {
     fn size(&self, p: DVec2) -> f64 {
         self.expr.eval(p, Some(&*self.domain))
     }
+    fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        self.expr.eval_many(ps, out, Some(&*self.domain));
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::Shape;
+
+    #[test]
+    fn batched_expression_sizes_have_the_bits_of_point_by_point() {
+        let g: Arc<dyn Distance> = Arc::new(crate::examples::shape("hook").unwrap());
+        let e = Expression::size("0.2 + abs(d)^1.5 + 0.1*sin(3*x)*cos(2*y)").unwrap();
+        let s = ExprSize::new(e, g);
+        let ps: Vec<DVec2> = (0..1000)
+            .map(|i| {
+                let t = i as f64;
+                DVec2::new(
+                    (t * 0.618_034).fract() * 2.4 - 1.2,
+                    (t * 0.414_214).fract() * 2.4 - 1.2,
+                )
+            })
+            .collect();
+        let mut out = Vec::new();
+        s.size_many(&ps, &mut out);
+        assert_eq!(out.len(), ps.len());
+        for (&p, &h) in ps.iter().zip(&out) {
+            assert_eq!(h.to_bits(), s.size(p).to_bits(), "{p:?}");
+        }
+        assert!(out.iter().any(|&h| h > 0.3) && out.iter().any(|&h| h < 0.3));
+    }
 
     #[test]
     fn medial_axis_of_a_disc_is_near_its_centre() {

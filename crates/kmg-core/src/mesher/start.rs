@@ -25,6 +25,24 @@ pub(super) enum Size {
 }
 
 impl Size {
+    /// The size at every point of `ps` into `out`: bit for bit [`Size::at`] point by point,
+    /// typed size expressions evaluated a batch at a time.
+    pub(super) fn at_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        match self {
+            Size::Uniform => {
+                out.clear();
+                out.resize(ps.len(), 1.0);
+            }
+            Size::Geometric(g) => g.size_many(ps, out),
+            Size::Custom(f, scale) => {
+                f.size_many(ps, out);
+                for h in out.iter_mut() {
+                    *h *= scale;
+                }
+            }
+        }
+    }
+
     #[inline]
     pub(super) fn at(&self, p: DVec2) -> f64 {
         match self {
@@ -138,16 +156,13 @@ impl Mesher {
             return Err(MeshError::EmptyDomain { h0 });
         }
         let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
-        for &p in &inside {
-            let h = compiled.at(p);
-            if !(h.is_finite() && h > 0.0) {
-                return Err(MeshError::BadSize {
-                    value: h,
-                    x: p.x,
-                    y: p.y,
-                });
-            }
-            hs.push(h);
+        compiled.at_many(&inside, &mut hs);
+        if let Some(k) = hs.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
+            return Err(MeshError::BadSize {
+                value: hs[k],
+                x: inside[k].x,
+                y: inside[k].y,
+            });
         }
         let h_min = hs.iter().copied().fold(f64::INFINITY, f64::min);
         let h_max = hs.iter().copied().fold(0.0, f64::max);
