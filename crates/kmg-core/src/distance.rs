@@ -58,6 +58,14 @@ pub trait Distance: Send + Sync {
         None
     }
 
+    /// Parts of the geometry smaller than `h0` across whose boundary is part of the domain's
+    /// (a small hole or island), as `(name, centre, radius)`: a mesh of edge length `h0`
+    /// would lose them. The default knows none; [`crate::geometry::Shape`] finds its
+    /// primitives' (`crate::geometry_index::small_features`).
+    fn small_features(&self, _h0: f64) -> Vec<(String, DVec2, f64)> {
+        Vec::new()
+    }
+
     /// The names of the boundary pieces, indexed by [`Distance::boundary_tag`].
     fn tag_names(&self) -> Vec<String> {
         vec!["boundary".to_owned()]

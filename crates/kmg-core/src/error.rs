@@ -73,6 +73,22 @@ pub enum MeshError {
         /// The limit, in bytes.
         limit: u64,
     },
+    /// A part of the boundary is smaller than h0 and would vanish from the mesh.
+    #[error(
+        "the boundary part {name:?} at ({x}, {y}) is {size:e} across, smaller than h0 = {h0}: the mesh would lose it; use h0 <= {size:e}, or the uniform size function (refined near it automatically)"
+    )]
+    FeatureLost {
+        /// The part's boundary name.
+        name: String,
+        /// Where (its centre).
+        x: f64,
+        /// Where (its centre).
+        y: f64,
+        /// Its extent (the diagonal of its bounding box).
+        size: f64,
+        /// The h0 asked for.
+        h0: f64,
+    },
     /// No grid point lies inside the domain.
     #[error(
         "the domain is empty: no point of the initial grid (h0 = {h0}) lies inside d < 0 in the bounding box"

@@ -626,6 +626,12 @@ impl Distance for Shape {
     fn distance_gradient(&self, p: DVec2, h: f64) -> (f64, DVec2) {
         self.eval_gradient(p, h)
     }
+    fn small_features(&self, h0: f64) -> Vec<(String, DVec2, f64)> {
+        crate::geometry_index::small_features(self, self, h0)
+            .into_iter()
+            .map(|f| (f.name, f.center, f.radius))
+            .collect()
+    }
     fn accelerated(&self) -> Option<std::sync::Arc<dyn Distance>> {
         let ix = crate::geometry_index::IndexedShape::new(self.clone());
         ix.is_indexed()

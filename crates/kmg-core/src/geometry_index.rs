@@ -75,6 +75,12 @@ impl Distance for IndexedShape {
     fn tag_names(&self) -> Vec<String> {
         self.shape.tag_names()
     }
+    fn small_features(&self, h0: f64) -> Vec<(String, DVec2, f64)> {
+        small_features(&self.shape, self, h0)
+            .into_iter()
+            .map(|f| (f.name, f.center, f.radius))
+            .collect()
+    }
 }
 
 /// An axis-aligned box.
@@ -1099,4 +1105,117 @@ mod tests {
                 .is_ok()
         );
     }
+}
+
+/// A primitive of the tree much smaller than the mesh size, whose boundary is part of the
+/// domain's: a hole or an island that a mesh of edge length `h0` would lose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmallFeature {
+    /// The leaf's boundary name (as in [`Distance::tag_names`]).
+    pub name: String,
+    /// The centre of its bounding box, in world coordinates.
+    pub center: DVec2,
+    /// Half the diagonal of its bounding box.
+    pub radius: f64,
+}
+
+/// The world-frame box of every bounded primitive, with its first leaf id.
+fn leaf_boxes(s: &Shape, next: &mut u32, map: &dyn Fn(Aabb) -> Aabb, out: &mut Vec<(u32, Aabb)>) {
+    let v = |a: [f64; 2]| DVec2::new(a[0], a[1]);
+    match s {
+        Shape::Circle { .. }
+        | Shape::Rectangle { .. }
+        | Shape::Ellipse { .. }
+        | Shape::Polygon { .. } => {
+            if let Some((b, _)) = bound(s) {
+                out.push((*next, map(b)));
+            }
+            *next += s.leaf_count();
+        }
+        Shape::HalfPlane { .. } | Shape::Expr(_) => *next += 1,
+        Shape::Union(c) | Shape::Intersection(c) => {
+            for k in c {
+                leaf_boxes(k, next, map, out);
+            }
+        }
+        Shape::Difference(a, b) => {
+            leaf_boxes(a, next, map, out);
+            leaf_boxes(b, next, map, out);
+        }
+        Shape::Translate { offset, shape } => {
+            let o = v(*offset);
+            leaf_boxes(
+                shape,
+                next,
+                &|b: Aabb| map(Aabb::of(b.min + o, b.max + o)),
+                out,
+            );
+        }
+        Shape::Scale { factor, shape } => {
+            let f = *factor;
+            leaf_boxes(
+                shape,
+                next,
+                &|b: Aabb| map(Aabb::of(b.min * f, b.max * f)),
+                out,
+            );
+        }
+        Shape::Rotate {
+            angle,
+            center,
+            shape,
+        } => {
+            let c = v(*center);
+            let (sn, co) = angle.sin_cos();
+            let rot = move |q: DVec2| {
+                let q = q - c;
+                c + DVec2::new(co * q.x - sn * q.y, sn * q.x + co * q.y)
+            };
+            leaf_boxes(
+                shape,
+                next,
+                &|b: Aabb| {
+                    let r = Aabb::of(rot(b.min), rot(b.max)).join(Aabb::of(
+                        rot(DVec2::new(b.min.x, b.max.y)),
+                        rot(DVec2::new(b.max.x, b.min.y)),
+                    ));
+                    map(r)
+                },
+                out,
+            );
+        }
+        Shape::Named { shape, .. } => leaf_boxes(shape, next, map, out),
+    }
+}
+
+/// The primitives of `shape` smaller than `h0` across (bounding-box diagonal under `h0`)
+/// whose boundary is part of the domain's: the domain's sign at the box centre differs from
+/// its sign somewhere on a ring of radius `h0` around it (a hole inside the domain, or an
+/// island outside it). `d` is the domain's distance.
+pub fn small_features(shape: &Shape, d: &dyn Distance, h0: f64) -> Vec<SmallFeature> {
+    let mut boxes = Vec::new();
+    leaf_boxes(shape, &mut 0, &|b| b, &mut boxes);
+    let names = shape.leaf_names();
+    let mut out = Vec::new();
+    for (id, b) in boxes {
+        let radius = (b.max - b.min).length() / 2.0;
+        if !(radius.is_finite() && 2.0 * radius < h0) {
+            continue;
+        }
+        let center = (b.min + b.max) * 0.5;
+        let inside = d.distance(center) < 0.0;
+        let differs = (0..16).any(|k| {
+            let t = k as f64 / 16.0 * std::f64::consts::TAU;
+            let q = center + DVec2::new(t.cos(), t.sin()) * (radius + h0);
+            (d.distance(q) < 0.0) != inside
+        });
+        if differs {
+            out.push(SmallFeature {
+                name: names[id as usize].clone(),
+                center,
+                radius,
+            });
+        }
+    }
+    out
 }

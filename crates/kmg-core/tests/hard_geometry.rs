@@ -201,3 +201,51 @@ fn sizes_far_from_unit_scale_mesh_like_the_plain_forms() {
         "{e}"
     );
 }
+
+#[test]
+fn a_hole_smaller_than_h0_is_kept_by_refining_near_it() {
+    let shape = Shape::rectangle(0.0, 1.0, 0.0, 1.0)
+        .named("outer")
+        .minus(Shape::circle([0.5, 0.5], 0.01).named("hole"));
+    let bbox = BBox::new([0.0, 0.0], [1.0, 1.0]);
+    let r = generate(Scene::new(shape.clone(), 0.05, bbox)).unwrap();
+    r.mesh.validate_on(&shape, &[], false).unwrap();
+    assert!(r.converged);
+    assert!(r.mesh.quality_stats().q_min >= 0.5);
+    // The hole has boundary edges, every one of them on the circle and tagged "hole".
+    let names = shape.tag_names();
+    let hole = names.iter().position(|n| n == "hole").unwrap() as u32;
+    let on_hole: Vec<usize> = (0..r.mesh.boundary_edges.len())
+        .filter(|&k| r.mesh.boundary_tags[k] == hole)
+        .collect();
+    assert!(on_hole.len() >= 5, "{} edges on the hole", on_hole.len());
+    for &k in &on_hole {
+        for v in r.mesh.boundary_edges[k] {
+            let p = r.mesh.points[v as usize];
+            assert!(
+                ((p - DVec2::new(0.5, 0.5)).length() - 0.01).abs() < 1e-6,
+                "{p:?}"
+            );
+        }
+    }
+    // Far from the hole the edges keep their length (about h0).
+    let far = r
+        .mesh
+        .points
+        .iter()
+        .filter(|p| (**p - DVec2::new(0.5, 0.5)).length() > 0.3)
+        .count();
+    assert!(far < 600, "{far} nodes far from the hole");
+    // With a custom size function the same: refined near the hole.
+    let graded = Scene::new(shape.clone(), 0.05, bbox)
+        .with_size(kmg_core::SizeFunction::from_fn(|p: DVec2| 1.0 + p.x));
+    let g = generate(graded).unwrap();
+    g.mesh.validate_on(&shape, &[], false).unwrap();
+    assert!(g.mesh.boundary_tags.iter().filter(|&&t| t == hole).count() >= 5);
+    // With the geometry-based size function it is refused, naming the part.
+    let scene =
+        Scene::new(shape, 0.05, bbox).with_size(kmg_core::SizeFunction::Geometric { alpha: 0.5 });
+    let e = Mesher::new(scene).err().unwrap();
+    assert!(matches!(e, MeshError::FeatureLost { .. }), "{e}");
+    assert!(e.to_string().contains("\"hole\""), "{e}");
+}

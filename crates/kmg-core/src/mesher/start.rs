@@ -53,6 +53,31 @@ impl Size {
     }
 }
 
+/// The size refined near features smaller than h0: `1` (edges of `fine`) at each
+/// feature, growing by 30 % of an edge per edge away from it, up to `coarse` (the h0 asked
+/// for, over `fine`).
+/// A custom size function (`base`, smallest value `base_min`) is scaled the same way.
+struct FeatureSize {
+    coarse: f64,
+    fine: f64,
+    features: Vec<(DVec2, f64)>,
+    base: Option<Arc<dyn SizeField>>,
+    base_min: f64,
+}
+
+impl SizeField for FeatureSize {
+    fn size(&self, p: DVec2) -> f64 {
+        let far = match &self.base {
+            None => self.coarse,
+            Some(f) => f.size(p) / self.base_min * self.coarse,
+        };
+        self.features
+            .iter()
+            .map(|&(c, r)| 1.0 + 0.3 * ((p - c).length() - r).max(0.0) / self.fine)
+            .fold(far, f64::min)
+    }
+}
+
 /// Upper bound on the number of points of the initial grid.
 const MAX_GRID_POINTS: u64 = 60_000_000;
 
@@ -77,6 +102,59 @@ impl Mesher {
             });
         }
         scene.params.check()?;
+        // A hole or island smaller than h0 would vanish: refine near it (uniform size), or
+        // say which part it is.
+        let small = scene.geometry.small_features(h0);
+        if let Some((name, c, r)) = small.first() {
+            let lost = || MeshError::FeatureLost {
+                name: name.clone(),
+                x: c.x,
+                y: c.y,
+                size: 2.0 * r,
+                h0,
+            };
+            let base: Option<Arc<dyn SizeField>> = match &scene.size {
+                SizeFunction::Uniform => None,
+                SizeFunction::Custom(f) => Some(f.clone()),
+                SizeFunction::Geometric { .. } => return Err(lost()),
+            };
+            // The size function's smallest value in the domain, sampled on a 64 × 64 grid
+            // (an overestimate only makes the far edges finer than asked).
+            let base_min = match &base {
+                None => 1.0,
+                Some(f) => {
+                    let (w, hgt) = (bb.max[0] - bb.min[0], bb.max[1] - bb.min[1]);
+                    let mut m = f64::INFINITY;
+                    for j in 0..64 {
+                        for i in 0..64 {
+                            let p = DVec2::new(
+                                bb.min[0] + w * (i as f64 + 0.5) / 64.0,
+                                bb.min[1] + hgt * (j as f64 + 0.5) / 64.0,
+                            );
+                            if scene.geometry.distance(p) < 0.0 {
+                                m = m.min(f.size(p));
+                            }
+                        }
+                    }
+                    m
+                }
+            };
+            if !(base_min.is_finite() && base_min > 0.0) {
+                return Err(lost());
+            }
+            let fine = small.iter().map(|f| 0.75 * f.2).fold(h0, f64::min);
+            let features: Vec<(DVec2, f64)> = small.iter().map(|f| (f.1, f.2)).collect();
+            let mut refined = scene.clone();
+            refined.h0 = fine;
+            refined.size = SizeFunction::Custom(Arc::new(FeatureSize {
+                coarse: h0 / fine,
+                fine,
+                features,
+                base,
+                base_min,
+            }));
+            return Mesher::new(refined);
+        }
         let (nx, ny) = crate::geometry_grid::grid_points(
             "start grid",
             [bb.max[0] - bb.min[0], bb.max[1] - bb.min[1]],
