@@ -89,6 +89,22 @@ fn run(name: &str, shape: Shape, bbox: BBox, linear: bool) {
 
 fn main() {
     let indexed_only = std::env::args().any(|a| a == "indexed");
+    // The polygon self-crossing check on 30 000 vertices: the BVH against the pairwise one.
+    let Shape::Polygon { vertices } = wavy(30_000) else {
+        unreachable!()
+    };
+    let pts: Vec<DVec2> = vertices.iter().map(|a| DVec2::new(a[0], a[1])).collect();
+    let t = Instant::now();
+    assert!(kmg_core::geometry::polygon_self_intersection(&pts).is_none());
+    let fast = t.elapsed().as_secs_f64();
+    if !indexed_only {
+        let t = Instant::now();
+        assert!(kmg_core::geometry::polygon_self_intersection_pairwise(&pts).is_none());
+        let slow = t.elapsed().as_secs_f64();
+        println!("self-crossing check, 30 000 vertices: indexed {fast:.4} s, pairwise {slow:.3} s");
+    } else {
+        println!("self-crossing check, 30 000 vertices: indexed {fast:.4} s");
+    }
     if std::env::args().any(|a| a == "circles-linear") {
         run(
             "union of 1 000 circles",
