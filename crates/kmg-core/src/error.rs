@@ -41,6 +41,54 @@ pub enum MeshError {
         /// The limit.
         limit: u64,
     },
+    /// A grid over the bounding box would have too many points (or its count overflows).
+    #[error(
+        "the {what} (spacing {spacing:e} over a {w:e} × {h:e} bounding box) would have {points:e} points (limit {limit}); use a larger h0 or a smaller bounding box",
+        w = extent[0],
+        h = extent[1]
+    )]
+    GridTooLarge {
+        /// Which grid.
+        what: &'static str,
+        /// Its spacing.
+        spacing: f64,
+        /// The bounding box's width and height.
+        extent: [f64; 2],
+        /// The points it would have (may be infinite).
+        points: f64,
+        /// The limit.
+        limit: u64,
+    },
+    /// A request needs more memory than this process may use.
+    #[error(
+        "{what} needs about {mib:.0} MiB, more than the {limit_mib:.0} MiB this process may use; use a larger h0 or fewer refinement levels",
+        mib = bytes / 1048576.0,
+        limit_mib = *limit as f64 / 1048576.0
+    )]
+    OutOfMemory {
+        /// What needs it.
+        what: &'static str,
+        /// The estimate, in bytes.
+        bytes: f64,
+        /// The limit, in bytes.
+        limit: u64,
+    },
+    /// A part of the boundary is smaller than h0 and would vanish from the mesh.
+    #[error(
+        "the boundary part {name:?} at ({x}, {y}) is {size:e} across, smaller than h0 = {h0}: the mesh would lose it; use h0 <= {size:e}, or the uniform size function (refined near it automatically)"
+    )]
+    FeatureLost {
+        /// The part's boundary name.
+        name: String,
+        /// Where (its centre).
+        x: f64,
+        /// Where (its centre).
+        y: f64,
+        /// Its extent (the diagonal of its bounding box).
+        size: f64,
+        /// The h0 asked for.
+        h0: f64,
+    },
     /// No grid point lies inside the domain.
     #[error(
         "the domain is empty: no point of the initial grid (h0 = {h0}) lies inside d < 0 in the bounding box"

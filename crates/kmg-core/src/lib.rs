@@ -21,6 +21,8 @@ pub mod examples;
 pub mod expr;
 pub mod geometry;
 pub mod import;
+pub mod geometry_grid;
+pub mod geometry_index;
 pub mod io;
 pub mod kdtree;
 pub mod mesh;

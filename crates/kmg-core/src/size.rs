@@ -20,6 +20,14 @@ use crate::kdtree::KdTree;
 pub trait SizeField: Send + Sync {
     /// The relative size at `p`.
     fn size(&self, p: DVec2) -> f64;
+
+    /// The relative size at every point of `ps`, into `out` (resized to `ps.len()`): bit for
+    /// bit [`SizeField::size`] point by point. Typed expressions ([`ExprSize`]) evaluate a
+    /// batch at a time.
+    fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(ps.iter().map(|&p| self.size(p)));
+    }
 }
 
 /// A closure `Fn(DVec2) -> f64` as a size function.
@@ -112,19 +120,21 @@ impl GeometricSize {
     ) -> Result<Self, MeshError> {
         let spacing = h0 / 2.0;
         let size = bbox.size();
-        let nx = (size.x / spacing + 1e-9).floor() as usize + 1;
-        let ny = (size.y / spacing + 1e-9).floor() as usize + 1;
         const LIMIT: u64 = 40_000_000;
-        let count = (nx as u64).saturating_mul(ny as u64);
-        if count > LIMIT {
-            return Err(MeshError::TooManyPoints {
-                h0,
-                points: count,
-                limit: LIMIT,
-            });
-        }
+        let (nx, ny) = crate::geometry_grid::grid_points(
+            "size function grid (h0/2)",
+            [size.x, size.y],
+            spacing,
+            spacing,
+            LIMIT,
+        )?;
+        // Points, distances, flags and the field: about 48 bytes a point.
+        crate::geometry_grid::check_memory(
+            "the geometry-based size function's grid",
+            (nx * ny) as f64 * 48.0,
+        )?;
         let origin = DVec2::new(bbox.min[0], bbox.min[1]);
-        let mut pts = Vec::with_capacity(nx * ny);
+        let mut pts = crate::geometry_grid::try_vec("the size function grid", nx * ny)?;
         for j in 0..ny {
             for i in 0..nx {
                 pts.push(origin + DVec2::new(i as f64, j as f64) * spacing);
@@ -361,13 +371,22 @@ fn edt_1d(f: &[f64], out: &mut Vec<f64>) {
 impl SizeField for GeometricSize {
     #[inline]
     fn size(&self, p: DVec2) -> f64 {
-        self.alpha
-            + match self.eval {
-                SizeEval::Grid => self.grid_base(p),
-                SizeEval::KdTree => self.exact_base(p),
-            }
+        let base = match self.eval {
+            SizeEval::Grid => self.grid_base(p),
+            SizeEval::KdTree => self.exact_base(p),
+        };
+        // Sizes are relative: beyond 2^60, α + base rounds to α (base ≤ 2) and 1/h² would
+        // underflow; (α + base)/α is the same field, at unit scale.
+        if self.alpha > HUGE_ALPHA {
+            1.0 + base / self.alpha
+        } else {
+            self.alpha + base
+        }
     }
 }
+
+/// Above this α the geometry-based size is evaluated relative to α.
+const HUGE_ALPHA: f64 = 1.152_921_504_606_847e18; // 2^60
 
 /// A size expression `h(x, y)` bound to the domain whose `d` it may use.
 pub struct ExprSize {
@@ -376,8 +395,9 @@ pub struct ExprSize {
 }
 
 impl ExprSize {
-    /// Binds `expr` to `domain`.
+    /// Binds `expr` to `domain` (its spatial index, when it has one: the same values).
     pub fn new(expr: Expression, domain: Arc<dyn Distance>) -> Self {
+        let domain = domain.accelerated().unwrap_or(domain);
         Self { expr, domain }
     }
     /// The expression.
@@ -390,12 +410,38 @@ impl SizeField for ExprSize {
     fn size(&self, p: DVec2) -> f64 {
         self.expr.eval(p, Some(&*self.domain))
     }
+    fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        self.expr.eval_many(ps, out, Some(&*self.domain));
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::Shape;
+
+    #[test]
+    fn batched_expression_sizes_have_the_bits_of_point_by_point() {
+        let g: Arc<dyn Distance> = Arc::new(crate::examples::shape("hook").unwrap());
+        let e = Expression::size("0.2 + abs(d)^1.5 + 0.1*sin(3*x)*cos(2*y)").unwrap();
+        let s = ExprSize::new(e, g);
+        let ps: Vec<DVec2> = (0..1000)
+            .map(|i| {
+                let t = i as f64;
+                DVec2::new(
+                    (t * 0.618_034).fract() * 2.4 - 1.2,
+                    (t * 0.414_214).fract() * 2.4 - 1.2,
+                )
+            })
+            .collect();
+        let mut out = Vec::new();
+        s.size_many(&ps, &mut out);
+        assert_eq!(out.len(), ps.len());
+        for (&p, &h) in ps.iter().zip(&out) {
+            assert_eq!(h.to_bits(), s.size(p).to_bits(), "{p:?}");
+        }
+        assert!(out.iter().any(|&h| h > 0.3) && out.iter().any(|&h| h < 0.3));
+    }
 
     #[test]
     fn medial_axis_of_a_disc_is_near_its_centre() {

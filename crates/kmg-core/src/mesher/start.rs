@@ -19,17 +19,62 @@ use crate::size::{GeometricSize, SizeField, SizeFunction};
 pub(super) enum Size {
     Uniform,
     Geometric(Box<GeometricSize>),
-    Custom(Arc<dyn SizeField>),
+    /// A size field and the power of two it is multiplied by (1 unless its values lie
+    /// beyond 2^±100, where `1/h²` would over- or underflow: sizes are relative).
+    Custom(Arc<dyn SizeField>, f64),
 }
 
 impl Size {
+    /// The size at every point of `ps` into `out`: bit for bit [`Size::at`] point by point,
+    /// typed size expressions evaluated a batch at a time.
+    pub(super) fn at_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        match self {
+            Size::Uniform => {
+                out.clear();
+                out.resize(ps.len(), 1.0);
+            }
+            Size::Geometric(g) => g.size_many(ps, out),
+            Size::Custom(f, scale) => {
+                f.size_many(ps, out);
+                for h in out.iter_mut() {
+                    *h *= scale;
+                }
+            }
+        }
+    }
+
     #[inline]
     pub(super) fn at(&self, p: DVec2) -> f64 {
         match self {
             Size::Uniform => 1.0,
             Size::Geometric(g) => g.size(p),
-            Size::Custom(f) => f.size(p),
+            Size::Custom(f, scale) => f.size(p) * scale,
         }
+    }
+}
+
+/// The size refined near features smaller than h0: `1` (edges of `fine`) at each
+/// feature, growing by 30 % of an edge per edge away from it, up to `coarse` (the h0 asked
+/// for, over `fine`).
+/// A custom size function (`base`, smallest value `base_min`) is scaled the same way.
+struct FeatureSize {
+    coarse: f64,
+    fine: f64,
+    features: Vec<(DVec2, f64)>,
+    base: Option<Arc<dyn SizeField>>,
+    base_min: f64,
+}
+
+impl SizeField for FeatureSize {
+    fn size(&self, p: DVec2) -> f64 {
+        let far = match &self.base {
+            None => self.coarse,
+            Some(f) => f.size(p) / self.base_min * self.coarse,
+        };
+        self.features
+            .iter()
+            .map(|&(c, r)| 1.0 + 0.3 * ((p - c).length() - r).max(0.0) / self.fine)
+            .fold(far, f64::min)
     }
 }
 
@@ -39,7 +84,11 @@ const MAX_GRID_POINTS: u64 = 60_000_000;
 impl Mesher {
     /// Checks the scene and performs Step 0: the hexagonal grid, the rejection method and the
     /// fixed points. No triangulation yet: the first [`Mesher::step`] does it.
-    pub fn new(scene: Scene) -> Result<Self, MeshError> {
+    pub fn new(mut scene: Scene) -> Result<Self, MeshError> {
+        // Large geometries get a spatial index (same bits, log-time evaluation).
+        if let Some(g) = scene.geometry.accelerated() {
+            scene.geometry = g;
+        }
         let h0 = scene.h0;
         if !(h0.is_finite() && h0 > 0.0) {
             return Err(MeshError::BadH0(h0));
@@ -53,16 +102,71 @@ impl Mesher {
             });
         }
         scene.params.check()?;
-        let size = bb.size();
-        let nx = (size.x / h0 + 1e-9).floor() as u64 + 1;
-        let ny = (size.y / (h0 * 3f64.sqrt() / 2.0) + 1e-9).floor() as u64 + 1;
-        if nx.saturating_mul(ny) > MAX_GRID_POINTS {
-            return Err(MeshError::TooManyPoints {
+        // A hole or island smaller than h0 would vanish: refine near it (uniform size), or
+        // say which part it is.
+        let small = scene.geometry.small_features(h0);
+        if let Some((name, c, r)) = small.first() {
+            let lost = || MeshError::FeatureLost {
+                name: name.clone(),
+                x: c.x,
+                y: c.y,
+                size: 2.0 * r,
                 h0,
-                points: nx.saturating_mul(ny),
-                limit: MAX_GRID_POINTS,
-            });
+            };
+            let base: Option<Arc<dyn SizeField>> = match &scene.size {
+                SizeFunction::Uniform => None,
+                SizeFunction::Custom(f) => Some(f.clone()),
+                SizeFunction::Geometric { .. } => return Err(lost()),
+            };
+            // The size function's smallest value in the domain, sampled on a 64 × 64 grid
+            // (an overestimate only makes the far edges finer than asked).
+            let base_min = match &base {
+                None => 1.0,
+                Some(f) => {
+                    let (w, hgt) = (bb.max[0] - bb.min[0], bb.max[1] - bb.min[1]);
+                    let mut m = f64::INFINITY;
+                    for j in 0..64 {
+                        for i in 0..64 {
+                            let p = DVec2::new(
+                                bb.min[0] + w * (i as f64 + 0.5) / 64.0,
+                                bb.min[1] + hgt * (j as f64 + 0.5) / 64.0,
+                            );
+                            if scene.geometry.distance(p) < 0.0 {
+                                m = m.min(f.size(p));
+                            }
+                        }
+                    }
+                    m
+                }
+            };
+            if !(base_min.is_finite() && base_min > 0.0) {
+                return Err(lost());
+            }
+            let fine = small.iter().map(|f| 0.75 * f.2).fold(h0, f64::min);
+            let features: Vec<(DVec2, f64)> = small.iter().map(|f| (f.1, f.2)).collect();
+            let mut refined = scene.clone();
+            refined.h0 = fine;
+            refined.size = SizeFunction::Custom(Arc::new(FeatureSize {
+                coarse: h0 / fine,
+                fine,
+                features,
+                base,
+                base_min,
+            }));
+            return Mesher::new(refined);
         }
+        let (nx, ny) = crate::geometry_grid::grid_points(
+            "start grid",
+            [bb.max[0] - bb.min[0], bb.max[1] - bb.min[1]],
+            h0,
+            h0 * 3f64.sqrt() / 2.0,
+            MAX_GRID_POINTS,
+        )?;
+        let grid_len = nx * ny;
+        // The start grid with its distances (48 bytes a point), and the nodes, triangles,
+        // bars and incidence of a mesh on at most that many nodes (about 200 bytes a node);
+        // the geometry-based size adds its own grid at h0/2 (checked there).
+        crate::geometry_grid::check_memory("the mesh at this h0", grid_len as f64 * 250.0)?;
         let geps = 0.001 * h0;
         let deps = f64::EPSILON.sqrt() * h0;
         let geometry = scene.geometry.clone();
@@ -77,7 +181,7 @@ impl Mesher {
                 });
             }
         }
-        let compiled = match &scene.size {
+        let mut compiled = match &scene.size {
             SizeFunction::Uniform => Size::Uniform,
             SizeFunction::Geometric { alpha } => {
                 if !(alpha.is_finite() && *alpha > 0.0) {
@@ -97,11 +201,11 @@ impl Mesher {
                     scene.params.size_eval,
                 )?))
             }
-            SizeFunction::Custom(f) => Size::Custom(f.clone()),
+            SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
         };
         // Step 0: the hexagonal grid.
         let dy = h0 * 3f64.sqrt() / 2.0;
-        let mut grid = Vec::new();
+        let mut grid = crate::geometry_grid::try_vec("the start grid", grid_len)?;
         for j in 0..ny {
             let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
             for i in 0..nx {
@@ -129,16 +233,37 @@ impl Mesher {
         if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
             return Err(MeshError::EmptyDomain { h0 });
         }
-        let mut r0 = Vec::with_capacity(inside.len());
-        for &p in &inside {
-            let h = compiled.at(p);
-            if !(h.is_finite() && h > 0.0) {
-                return Err(MeshError::BadSize {
-                    value: h,
-                    x: p.x,
-                    y: p.y,
-                });
+        let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
+        compiled.at_many(&inside, &mut hs);
+        if let Some(k) = hs.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
+            return Err(MeshError::BadSize {
+                value: hs[k],
+                x: inside[k].x,
+                y: inside[k].y,
+            });
+        }
+        let h_min = hs.iter().copied().fold(f64::INFINITY, f64::min);
+        let h_max = hs.iter().copied().fold(0.0, f64::max);
+        if !(h_max / h_min <= 1e150) {
+            return Err(MeshError::BadParameter {
+                name: "size function",
+                value: h_max / h_min,
+                why: "varies by more than a factor 1e150 over the domain (its largest value over its smallest)",
+            });
+        }
+        // Sizes are relative: a size field far from 1 (1e300, 1e-300) is multiplied by a
+        // power of two, which leaves every ratio of sizes, hence the mesh, as it would be.
+        if let Size::Custom(_, scale) = &mut compiled
+            && !(h_max <= 2f64.powi(100) && h_min >= 2f64.powi(-100))
+        {
+            let k = (-(h_max.log2().floor()) as i64).clamp(-1000, 1000);
+            *scale = f64::from_bits(((1023 + k) as u64) << 52);
+            for h in &mut hs {
+                *h *= *scale;
             }
+        }
+        let mut r0 = Vec::with_capacity(inside.len());
+        for &h in &hs {
             r0.push(1.0 / (h * h));
         }
         let r_max = r0.iter().copied().fold(0.0, f64::max);
