@@ -33,36 +33,11 @@ pub fn grid_points(
     Ok((nx as usize, ny as usize))
 }
 
-/// The memory, in bytes, this process may use: the smaller of the address-space limit
-/// (`ulimit -v`, from `/proc/self/limits`) and the memory available (`MemAvailable` in
-/// `/proc/meminfo`), or `KMG_MEMORY_LIMIT` (bytes) when set; `u64::MAX` where none is known.
+/// The memory, in bytes, this process may use: [`crate::refine::memory_limit`] (the smaller
+/// of `MemAvailable` and what `ulimit -v` leaves), or `KMG_MEMORY_LIMIT` (bytes) when set;
+/// `u64::MAX` where none is known.
 pub fn memory_limit() -> u64 {
-    if let Some(v) = std::env::var("KMG_MEMORY_LIMIT")
-        .ok()
-        .and_then(|s| s.trim().parse::<u64>().ok())
-    {
-        return v;
-    }
-    let mut limit = u64::MAX;
-    if let Ok(s) = std::fs::read_to_string("/proc/self/limits")
-        && let Some(line) = s.lines().find(|l| l.starts_with("Max address space"))
-        && let Some(v) = line
-            .split_whitespace()
-            .nth(3)
-            .and_then(|v| v.parse::<u64>().ok())
-    {
-        limit = limit.min(v);
-    }
-    if let Ok(s) = std::fs::read_to_string("/proc/meminfo")
-        && let Some(line) = s.lines().find(|l| l.starts_with("MemAvailable:"))
-        && let Some(kb) = line
-            .split_whitespace()
-            .nth(1)
-            .and_then(|v| v.parse::<u64>().ok())
-    {
-        limit = limit.min(kb.saturating_mul(1024));
-    }
-    limit
+    crate::refine::memory_limit().map_or(u64::MAX, |(bytes, _)| bytes)
 }
 
 /// Refuses a request whose estimated memory `bytes` exceeds [`memory_limit`], naming the

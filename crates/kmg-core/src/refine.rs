@@ -200,8 +200,15 @@ pub fn refine_memory(mesh: &Mesh, levels: usize) -> u64 {
 /// The memory this process may still use, in bytes, and which limit that is: the smaller of
 /// the memory available on the machine (`MemAvailable` of `/proc/meminfo`) and what the
 /// address-space limit (`ulimit -v`, `/proc/self/limits`) leaves above the process's
-/// present size (`VmSize` of `/proc/self/status`). `None` where neither can be read.
+/// present size (`VmSize` of `/proc/self/status`); `KMG_MEMORY_LIMIT` (bytes) instead when it
+/// is set. `None` where neither can be read.
 pub fn memory_limit() -> Option<(u64, String)> {
+    if let Some(v) = std::env::var("KMG_MEMORY_LIMIT")
+        .ok()
+        .and_then(|s| s.trim().parse::<u64>().ok())
+    {
+        return Some((v, "KMG_MEMORY_LIMIT".to_owned()));
+    }
     let kib = |file: &str, key: &str| -> Option<u64> {
         let text = std::fs::read_to_string(file).ok()?;
         let line = text.lines().find(|l| l.starts_with(key))?;

@@ -89,15 +89,14 @@ impl Mesher {
             });
         }
         let size = bb.size();
-        let nx = (size.x / h0 + 1e-9).floor() as u64 + 1;
-        let ny = (size.y / (h0 * 3f64.sqrt() / 2.0) + 1e-9).floor() as u64 + 1;
-        if nx.saturating_mul(ny) > MAX_GRID_POINTS {
-            return Err(MeshError::TooManyPoints {
-                h0,
-                points: nx.saturating_mul(ny),
-                limit: MAX_GRID_POINTS,
-            });
-        }
+        let (nx, ny) = crate::geometry_grid::grid_points(
+            "start grid",
+            [size.x, size.y],
+            h0,
+            h0 * 3f64.sqrt() / 2.0,
+            MAX_GRID_POINTS,
+        )?;
+        crate::geometry_grid::check_memory("the mesh at this h0", (nx * ny) as f64 * 250.0)?;
         let geps = 0.001 * h0;
         let deps = f64::EPSILON.sqrt() * h0;
         let geometry = scene.geometry.clone();
@@ -143,11 +142,11 @@ impl Mesher {
                     params.size_eval,
                 )?))
             }
-            SizeFunction::Custom(f) => Size::Custom(f.clone()),
+            SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
         };
         // The new Step 0 grid, inside the new domain.
         let dy = h0 * 3f64.sqrt() / 2.0;
-        let mut grid = Vec::with_capacity((nx * ny) as usize);
+        let mut grid = crate::geometry_grid::try_vec("the start grid", nx * ny)?;
         for j in 0..ny {
             let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
             for i in 0..nx {
