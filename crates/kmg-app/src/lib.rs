@@ -14,6 +14,7 @@
 //! - `menu` — the menu bar and its windows (Export mesh…, shortcuts, unsaved changes).
 //! - [`draw`] — CPU-side vertex and instance buffers, per-frame draw counts, picking.
 //! - [`render`] — wgpu pipelines and the egui paint callback; WGSL in `shaders/`.
+//! - `legend` — the colour-bar legend over the viewport; [`png_out`] — the PNG writer.
 //! - [`colormap`] — the viridis-like colour map.
 //! - [`args`] — the command line of `kmg-studio`.
 
@@ -22,8 +23,10 @@ pub mod args;
 pub mod colormap;
 pub mod draw;
 pub mod files;
+mod legend;
 mod menu;
 mod panels;
+pub mod png_out;
 pub mod render;
 pub mod session;
 pub mod view;

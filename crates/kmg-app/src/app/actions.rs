@@ -1,0 +1,334 @@
+//! [`StudioApp::act`]: every edit and command of the panels, the keys and the mouse goes
+//! through it; keyboard shortcuts; stepping the mesher.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use egui::{Key, KeyboardShortcut, Modifiers};
+
+use super::*;
+
+impl StudioApp {
+    /// Queues an action (it is handled at the end of the frame).
+    pub fn push(&mut self, action: Action) {
+        self.actions.push(action);
+    }
+
+    /// Handles one action now: the only place where panels and keys change the state.
+    pub fn act(&mut self, action: Action) {
+        match action {
+            Action::Session(command) => self.command(command, false),
+            Action::Live(command) => self.command(command, true),
+            Action::Step(n) => {
+                self.run_mode = RunMode::Paused;
+                self.pending_steps = self.pending_steps.saturating_add(n);
+            }
+            Action::TogglePlay => {
+                self.run_mode = if self.run_mode == RunMode::Paused {
+                    RunMode::Playing
+                } else {
+                    RunMode::Paused
+                };
+                self.step_credit = 0.0;
+            }
+            Action::RunToConvergence => self.run_mode = RunMode::ToConvergence,
+            Action::Fit => self.needs_fit = true,
+            Action::Undo => {
+                let restarts = self.session.restarts();
+                match self.session.undo() {
+                    Some(label) => self.note(format!("undid {label}")),
+                    None if self.session.undo_label().is_none() => self.note("nothing to undo"),
+                    None => {}
+                }
+                self.after_history(restarts);
+            }
+            Action::Redo => {
+                let restarts = self.session.restarts();
+                match self.session.redo() {
+                    Some(label) => self.note(format!("redid {label}")),
+                    None => self.note("nothing to redo"),
+                }
+                self.after_history(restarts);
+            }
+            Action::New(_) | Action::OpenScene | Action::OpenPath(_) | Action::Quit
+                if self.session.dirty() =>
+            {
+                self.confirm = Some(action);
+            }
+            other => self.perform(other),
+        }
+    }
+
+    /// Carries out a File action without asking about unsaved changes.
+    pub(crate) fn perform(&mut self, action: Action) {
+        match action {
+            Action::New(name) => {
+                self.command(Command::SetExample(name), false);
+                self.scene_path = None;
+            }
+            Action::OpenScene => self.start_dialog(DialogPurpose::Open),
+            Action::OpenPath(path) => self.open_path(&path),
+            Action::SaveScene => match self.scene_path.clone() {
+                Some(path) => {
+                    self.save_to(&path);
+                }
+                None => self.start_dialog(DialogPurpose::SaveAs(None)),
+            },
+            Action::SaveSceneAs => self.start_dialog(DialogPurpose::SaveAs(None)),
+            Action::ShowExport => self.show_export = true,
+            Action::ExportMesh => self.start_dialog(DialogPurpose::ExportMesh),
+            Action::ExportPng => self.start_dialog(DialogPurpose::ExportPng),
+            Action::ExportSvg => self.start_dialog(DialogPurpose::ExportSvg),
+            Action::Quit => {
+                self.quit = true;
+                if let Some(ctx) = &self.ctx {
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+            }
+            Action::ShowShortcuts => self.show_shortcuts = true,
+            other => self.act(other),
+        }
+    }
+
+    /// Applies a session command; `coalesce` merges it with the last undo entry of its kind.
+    pub(crate) fn command(&mut self, command: Command, coalesce: bool) {
+        let restarts = command.restarts();
+        let fresh = matches!(command, Command::SetExample(_) | Command::Open(_));
+        let which = match command {
+            Command::SetDistance(_) => Some(true),
+            Command::SetSizeExpr(_) => Some(false),
+            _ => None,
+        };
+        let result = if coalesce {
+            self.session.apply_coalesced(command)
+        } else {
+            self.session.apply(command)
+        };
+        match which {
+            Some(true) => self.d_error = result.as_ref().err().cloned(),
+            Some(false) => self.h_error = result.as_ref().err().cloned(),
+            None => {
+                // A refused edit is shown in the left panel (Session::error).
+            }
+        }
+        if restarts && result.is_ok() {
+            self.pending_steps = 0;
+            self.run_mode = RunMode::Paused;
+        }
+        if fresh && result.is_ok() {
+            self.needs_fit = true;
+            self.sync_texts();
+        }
+        self.draft_h0 = self.session.settings().h0;
+        self.draft_seed = self.session.settings().seed;
+    }
+
+    pub(crate) fn after_history(&mut self, restarts: u64) {
+        if self.session.restarts() != restarts {
+            self.pending_steps = 0;
+            self.run_mode = RunMode::Paused;
+        }
+        self.sync_texts();
+        self.draft_h0 = self.session.settings().h0;
+        self.draft_seed = self.session.settings().seed;
+    }
+
+    pub(crate) fn sync_texts(&mut self) {
+        let s = self.session.settings();
+        self.d_text = s
+            .distance
+            .as_ref()
+            .map(|e| e.text().to_owned())
+            .unwrap_or_default();
+        self.h_text = s
+            .size_expr
+            .as_ref()
+            .map(|e| e.text().to_owned())
+            .unwrap_or_default();
+        self.d_error = None;
+        self.h_error = None;
+    }
+
+    /// The scene files of `assets/scenes/` that New from example offers.
+    pub fn bundled_scenes(&self) -> &[PathBuf] {
+        &self.bundled
+    }
+
+    /// The unsaved-changes question answered Save: save, then carry on.
+    pub(crate) fn save_then(&mut self, action: Action) {
+        match self.scene_path.clone() {
+            Some(path) => {
+                if self.save_to(&path) {
+                    self.perform(action);
+                }
+            }
+            None => self.start_dialog(DialogPurpose::SaveAs(Some(Box::new(action)))),
+        }
+    }
+
+    /// The unsaved-changes question answered Discard: carry on.
+    pub(crate) fn discard_then(&mut self, action: Action) {
+        self.perform(action);
+    }
+
+    pub(crate) fn note(&mut self, text: impl Into<String>) {
+        self.message = Some((text.into(), false));
+    }
+    pub(crate) fn fail(&mut self, text: impl Into<String>) {
+        self.message = Some((text.into(), true));
+    }
+
+    /// The last File message: its text and whether it is an error.
+    pub fn message(&self) -> Option<(&str, bool)> {
+        self.message.as_ref().map(|(t, e)| (t.as_str(), *e))
+    }
+    /// The scene file being edited, once opened or saved.
+    pub fn scene_path(&self) -> Option<&Path> {
+        self.scene_path.as_deref()
+    }
+    /// Recent scene files, newest first.
+    pub fn recent(&self) -> &[PathBuf] {
+        &self.recent
+    }
+    /// The action waiting for an answer about unsaved changes.
+    pub fn confirming(&self) -> Option<&Action> {
+        self.confirm.as_ref()
+    }
+    /// The fixed point being dragged.
+    pub fn fixed_drag(&self) -> Option<&FixedDrag> {
+        self.drag.as_ref()
+    }
+    /// Whether a file dialog is open (or its answer not yet handled).
+    pub fn dialog_pending(&self) -> bool {
+        self.dialog.is_some()
+    }
+    /// The error under the d(x, y) field.
+    pub fn distance_error(&self) -> Option<&str> {
+        self.d_error.as_deref()
+    }
+    /// The error under the h(x, y) field.
+    pub fn size_error(&self) -> Option<&str> {
+        self.h_error.as_deref()
+    }
+    /// Hands in the file dialogs (tests use [`files::QueuedPaths`]).
+    pub fn set_dialogs(&mut self, dialogs: Arc<dyn FileDialogs>) {
+        self.dialogs = dialogs;
+    }
+    /// Whether Quit was chosen (and confirmed).
+    pub fn quitting(&self) -> bool {
+        self.quit
+    }
+
+    pub(crate) fn flush_actions(&mut self) {
+        for a in std::mem::take(&mut self.actions) {
+            self.act(a);
+        }
+    }
+
+    pub(crate) fn shortcuts(&mut self, ctx: &egui::Context) {
+        let sc = |m: Modifiers, k: Key| KeyboardShortcut::new(m, k);
+        let shift_cmd = Modifiers::COMMAND | Modifiers::SHIFT;
+        let typing = ctx.egui_wants_keyboard_input();
+        let mut actions = Vec::new();
+        ctx.input_mut(|i| {
+            // The longer shortcuts first: Ctrl+Z would also match Ctrl+Shift+Z.
+            if i.consume_shortcut(&sc(shift_cmd, Key::S)) {
+                actions.push(Action::SaveSceneAs);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::S)) {
+                actions.push(Action::SaveScene);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::O)) {
+                actions.push(Action::OpenScene);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::E)) {
+                actions.push(Action::ShowExport);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::Q)) {
+                actions.push(Action::Quit);
+            }
+            if typing {
+                return; // Ctrl+Z in a text field is the field's own undo.
+            }
+            if i.consume_shortcut(&sc(shift_cmd, Key::Z))
+                || i.consume_shortcut(&sc(Modifiers::COMMAND, Key::Y))
+            {
+                actions.push(Action::Redo);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::Z)) {
+                actions.push(Action::Undo);
+            }
+            if i.modifiers.command || i.modifiers.alt {
+                return;
+            }
+            if i.key_pressed(Key::Space) {
+                actions.push(Action::TogglePlay);
+            }
+            if i.key_pressed(Key::S) || i.key_pressed(Key::ArrowRight) {
+                actions.push(Action::Step(1));
+            }
+            if i.key_pressed(Key::R) {
+                actions.push(Action::Session(Command::Reset));
+            }
+            if i.key_pressed(Key::F) {
+                actions.push(Action::Fit);
+            }
+            if i.key_pressed(Key::F1) {
+                actions.push(Action::ShowShortcuts);
+            }
+        });
+        if !typing
+            && ctx.input(|i| i.key_pressed(Key::Delete) || i.key_pressed(Key::Backspace))
+            && let Some(Hover::Node { index, fixed: true }) = self.hover
+            && let Some(p) = self
+                .session
+                .mesher()
+                .and_then(|m| m.points().get(index).copied())
+        {
+            actions.push(Action::Session(Command::RemoveFixed(p)));
+        }
+        for a in actions {
+            self.act(a);
+        }
+    }
+
+    /// Advances the mesher within the frame budget.
+    pub(crate) fn advance(&mut self, dt: f64) {
+        let wanted = match self.run_mode {
+            // While a fixed point is dragged the mesh keeps smoothing, even when paused.
+            RunMode::Paused if self.drag.is_some() => {
+                self.step_credit = (self.step_credit + dt * self.speed.max(30.0)).min(1000.0);
+                (self.step_credit.floor() as usize).max(self.pending_steps)
+            }
+            RunMode::Paused => self.pending_steps,
+            RunMode::Playing if self.max_speed => usize::MAX,
+            RunMode::Playing => {
+                self.step_credit = (self.step_credit + dt * self.speed).min(1000.0);
+                self.step_credit.floor() as usize
+            }
+            RunMode::ToConvergence => usize::MAX,
+        };
+        if wanted > 0 && !self.session.finished() {
+            let done = self.session.step(wanted, self.budget);
+            match self.run_mode {
+                RunMode::Paused if self.drag.is_some() => {
+                    self.step_credit = (self.step_credit - done as f64).max(0.0);
+                    self.pending_steps -= done.min(self.pending_steps);
+                }
+                RunMode::Paused => self.pending_steps -= done.min(self.pending_steps),
+                RunMode::Playing if !self.max_speed => self.step_credit -= done as f64,
+                _ => {}
+            }
+        }
+        if self.session.finished() {
+            self.pending_steps = 0;
+            self.run_mode = RunMode::Paused;
+        }
+    }
+
+    /// Whether the mesher is still to be stepped.
+    pub fn busy(&self) -> bool {
+        !self.session.finished()
+            && (self.pending_steps > 0 || self.run_mode != RunMode::Paused || self.drag.is_some())
+    }
+}

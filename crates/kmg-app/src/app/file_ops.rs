@@ -1,0 +1,222 @@
+//! Open, save, file dialogs and exports.
+
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, mpsc};
+
+use kmg_core::{Format, scene_file, write_mesh};
+
+use super::*;
+
+impl StudioApp {
+    pub(crate) fn push_recent(&mut self, path: &Path) {
+        let path = path.canonicalize().unwrap_or_else(|_| path.to_owned());
+        self.recent.retain(|p| p != &path);
+        self.recent.insert(0, path);
+        self.recent.truncate(RECENT_LIMIT);
+    }
+
+    /// Opens a scene file; a failure is shown as the File message and changes nothing.
+    pub fn open_path(&mut self, path: &Path) {
+        match scene_file::load(path) {
+            Ok(file) => {
+                let settings = Settings::from_file(&files::stem(path), file);
+                self.command(Command::Open(Box::new(settings)), false);
+                if self.session.error().is_none() {
+                    self.scene_path = Some(path.to_owned());
+                    self.push_recent(path);
+                    self.note(format!("opened {}", path.display()));
+                } else {
+                    let e = self.session.error().unwrap_or_default().to_owned();
+                    self.fail(format!("{}: {e}", path.display()));
+                }
+            }
+            Err(e) => self.fail(format!("cannot open {}: {e}", path.display())),
+        }
+    }
+
+    /// Saves the scene to `path`; returns whether it worked (a failure is the File message).
+    pub fn save_to(&mut self, path: &Path) -> bool {
+        match scene_file::save(path, &self.session.scene_file()) {
+            Ok(()) => {
+                self.session.mark_saved();
+                self.scene_path = Some(path.to_owned());
+                self.push_recent(path);
+                self.note(format!("saved {}", path.display()));
+                true
+            }
+            Err(e) => {
+                self.fail(format!("cannot save: {e}"));
+                false
+            }
+        }
+    }
+
+    pub(crate) fn start_dialog(&mut self, purpose: DialogPurpose) {
+        if self.dialog.is_some() {
+            return;
+        }
+        let dialogs = self.dialogs.clone();
+        let ctx = self.ctx.clone();
+        let name = files::stem(Path::new(&self.session.settings().example));
+        let (tx, rx) = mpsc::channel();
+        let kind = purpose.clone();
+        let format = self.export.format;
+        std::thread::spawn(move || {
+            let answer = match kind {
+                DialogPurpose::Open => dialogs.open("Open scene", &[scene_filter()]),
+                DialogPurpose::SaveAs(_) => {
+                    dialogs.save("Save scene as", &format!("{name}.ron"), &[scene_filter()])
+                }
+                DialogPurpose::ExportMesh => {
+                    let mut filters = vec![format_filter(format)];
+                    filters.extend(
+                        Format::ALL
+                            .iter()
+                            .filter(|f| **f != format)
+                            .map(|f| format_filter(*f)),
+                    );
+                    dialogs.save(
+                        "Export mesh",
+                        &format!("{name}.{}", format.extension()),
+                        &filters,
+                    )
+                }
+                DialogPurpose::ExportPng => dialogs.save(
+                    "Export picture (PNG)",
+                    &format!("{name}.png"),
+                    &[files::FileFilter::new("PNG", &["png"])],
+                ),
+                DialogPurpose::ExportSvg => dialogs.save(
+                    "Export picture (SVG)",
+                    &format!("{name}.svg"),
+                    &[files::FileFilter::new("SVG", &["svg"])],
+                ),
+            };
+            let _ = tx.send(answer);
+            if let Some(ctx) = ctx {
+                ctx.request_repaint();
+            }
+        });
+        self.dialog = Some((purpose, rx));
+    }
+
+    pub(crate) fn poll_dialog(&mut self) {
+        let Some((_, rx)) = &self.dialog else {
+            return;
+        };
+        let answer = match rx.try_recv() {
+            Ok(a) => a,
+            Err(mpsc::TryRecvError::Empty) => return,
+            Err(mpsc::TryRecvError::Disconnected) => None,
+        };
+        let Some((purpose, _)) = self.dialog.take() else {
+            return;
+        };
+        let Some(path) = answer else {
+            return; // cancelled
+        };
+        match purpose {
+            DialogPurpose::Open => self.open_path(&path),
+            DialogPurpose::SaveAs(then) => {
+                let path = files::with_default_extension(path, "ron");
+                if self.save_to(&path)
+                    && let Some(action) = then
+                {
+                    self.perform(*action);
+                }
+            }
+            DialogPurpose::ExportMesh => {
+                let path = files::with_default_extension(path, self.export.format.extension());
+                let result = match self.session.mesher() {
+                    Some(m) => export_mesh(m, &path, &self.export),
+                    None => Err("no mesh to export".to_owned()),
+                };
+                match result {
+                    Ok(written) => {
+                        let names: Vec<String> =
+                            written.iter().map(|p| p.display().to_string()).collect();
+                        self.note(format!("exported {}", names.join(", ")));
+                    }
+                    Err(e) => self.fail(format!("export failed: {e}")),
+                }
+            }
+            DialogPurpose::ExportSvg => {
+                let path = files::with_default_extension(path, "svg");
+                let result = match self.session.mesher() {
+                    Some(m) => m
+                        .mesh()
+                        .map_err(|e| format!("no mesh yet: {e}"))
+                        .and_then(|mesh| {
+                            write_mesh(&path, &mesh, Format::Svg).map_err(|e| e.to_string())
+                        }),
+                    None => Err("no mesh".to_owned()),
+                };
+                match result {
+                    Ok(_) => self.note(format!("wrote {}", path.display())),
+                    Err(e) => self.fail(format!("SVG export failed: {e}")),
+                }
+            }
+            DialogPurpose::ExportPng => {
+                let path = files::with_default_extension(path, "png");
+                match &self.ctx {
+                    Some(ctx) if self.has_gpu => {
+                        let slot = Arc::new(Mutex::new(None));
+                        let s2 = slot.clone();
+                        let repaint = ctx.clone();
+                        ctx.request_screenshot(move |image| {
+                            if let Ok(mut s) = s2.lock() {
+                                *s = Some(image);
+                            }
+                            repaint.request_repaint();
+                        });
+                        self.png = Some((path, slot));
+                    }
+                    _ => self.fail("PNG export needs the GPU renderer (the window's picture)"),
+                }
+            }
+        }
+    }
+
+    pub(crate) fn poll_png(&mut self, ctx: &egui::Context) {
+        let Some((path, slot)) = &self.png else {
+            return;
+        };
+        let Some(image) = slot.lock().ok().and_then(|mut s| s.take()) else {
+            return;
+        };
+        let path = path.clone();
+        self.png = None;
+        let ppp = image.width() as f32 / ctx.content_rect().width().max(1.0);
+        let region = image.region(&self.viewport_rect, Some(ppp));
+        match crate::png_out::save_png(&path, &region) {
+            Ok(()) => self.note(format!("wrote {}", path.display())),
+            Err(e) => self.fail(format!("cannot write {}: {e}", path.display())),
+        }
+    }
+
+    pub(crate) fn restore(&mut self, storage: &dyn eframe::Storage) {
+        if let Some(r) = storage.get_string(KEY_RECENT) {
+            self.recent = r
+                .lines()
+                .filter(|l| !l.is_empty())
+                .map(PathBuf::from)
+                .collect();
+        }
+        let Some(text) = storage.get_string(KEY_SCENE) else {
+            return;
+        };
+        if let Ok(file) = scene_file::parse(&text) {
+            let name = storage
+                .get_string(KEY_NAME)
+                .unwrap_or_else(|| "scene".to_owned());
+            self.command(
+                Command::Open(Box::new(Settings::from_file(&name, file))),
+                false,
+            );
+            self.scene_path = storage
+                .get_string(KEY_PATH)
+                .filter(|p| !p.is_empty())
+                .map(PathBuf::from);
+        }
+    }
+}

@@ -1,0 +1,91 @@
+//! The `eframe::App` implementation: `logic()` (keys, dialogs, stepping, script) then `ui()`.
+
+use std::time::Duration;
+
+use super::*;
+
+impl eframe::App for StudioApp {
+    fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        self.clock.tick();
+        if self.ctx.is_none() {
+            self.ctx = Some(ctx.clone());
+        }
+        self.shortcuts(ctx);
+        self.poll_dialog();
+        self.poll_png(ctx);
+        if self.script.is_none()
+            && !self.quit
+            && self.session.dirty()
+            && ctx.input(|i| i.viewport().close_requested())
+        {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.confirm = Some(Action::Quit);
+        }
+        let title = format!(
+            "KMG Studio — {}{}",
+            self.scene_path.as_deref().map_or_else(
+                || self.session.settings().example.clone(),
+                |p| p.display().to_string()
+            ),
+            if self.session.dirty() { " •" } else { "" }
+        );
+        if title != self.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+        if self.dialog.is_some() || self.png.is_some() {
+            ctx.request_repaint_after(Duration::from_millis(50));
+        }
+        let dt = f64::from(ctx.input(|i| i.stable_dt)).clamp(0.0, 0.1);
+        self.advance(dt);
+        self.script_logic(ctx);
+        if self.busy() {
+            ctx.request_repaint();
+        }
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        let recent: Vec<String> = self
+            .recent
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        storage.set_string(KEY_RECENT, recent.join("\n"));
+        storage.set_string(KEY_SCENE, self.session.scene_file().to_ron());
+        storage.set_string(KEY_NAME, self.session.settings().example.clone());
+        storage.set_string(
+            KEY_PATH,
+            self.scene_path
+                .as_deref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+        );
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        egui::Panel::top("menu bar").show(ui, |ui| self.menu_ui(ui));
+        egui::Panel::top("run controls").show(ui, |ui| self.controls_ui(ui));
+        egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
+        egui::Panel::left("settings")
+            .resizable(true)
+            .default_size(240.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.settings_ui(ui));
+            });
+        egui::Panel::right("plots")
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.plots_ui(ui));
+            });
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE)
+            .show(ui, |ui| self.viewport_ui(ui));
+        self.windows_ui(ui.ctx());
+        self.flush_actions();
+        if self.busy() {
+            ui.ctx().request_repaint();
+        }
+        self.clock.end_work();
+    }
+}

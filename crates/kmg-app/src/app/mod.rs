@@ -1,0 +1,397 @@
+//! The studio's state, split by concern into rooms:
+//!
+//! - this file — [`StudioApp`] and the types the panels and tests see ([`Action`], [`RunMode`]…);
+//! - `actions` — [`StudioApp::act`], the one place where actions change the state; keys; stepping;
+//! - `file_ops` — open, save, the file dialogs (native or in-app) and the exports;
+//! - `viewport` — the mesh view, mouse edits (drag, double-click, right-click), hover;
+//! - `script` — the scripted start (`--steps/--run/--screenshot/--report`);
+//! - `clock` — frame-time measurements;
+//! - `frame` — the `eframe::App` implementation (`logic()` then `ui()`).
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, mpsc};
+use std::time::Duration;
+
+use egui::Pos2;
+use kmg_core::DVec2;
+
+use crate::args::{AppConfig, Script, ScriptSteps};
+use crate::draw::{FrameDraw, Layers, MeshLayer, pick_node, pick_triangle, zero_contour};
+use crate::files::{
+    self, ExportOptions, FileDialogs, NativeDialogs, export_mesh, format_filter, scene_filter,
+};
+use crate::render::{GpuCounters, GpuResources, ViewUniform, ViewportCallback};
+use crate::session::{Command, Edit, Session, Settings};
+use crate::view::View;
+
+/// Every keyboard shortcut and mouse gesture, as Help ▸ Keyboard shortcuts lists them.
+pub const SHORTCUTS: &[(&str, &str)] = &[
+    ("Space", "play / pause"),
+    ("S or Right arrow", "one step"),
+    ("R", "reset to Step 0"),
+    ("F", "fit the view to the domain"),
+    ("Ctrl+Z", "undo (fixed points, parameters, typed functions)"),
+    ("Ctrl+Shift+Z or Ctrl+Y", "redo"),
+    ("Ctrl+O", "open scene…"),
+    ("Ctrl+S", "save scene"),
+    ("Ctrl+Shift+S", "save scene as…"),
+    ("Ctrl+E", "export mesh…"),
+    ("Ctrl+Q", "quit"),
+    ("F1", "this list"),
+    ("Delete", "remove the fixed point under the cursor"),
+    (
+        "drag a fixed point",
+        "move it; the mesh follows (refused outside the domain)",
+    ),
+    ("double-click inside", "add a fixed point"),
+    ("double-click outside", "fit the view"),
+    ("right-click a fixed point", "remove it"),
+    ("drag elsewhere", "pan"),
+    ("wheel", "zoom about the cursor"),
+];
+
+/// Where a requested screenshot arrives.
+type ShotSlot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
+
+/// Grab radius of a fixed point, in points.
+const GRAB_RADIUS: f32 = 9.0;
+/// Recent scenes kept.
+const RECENT_LIMIT: usize = 8;
+/// Storage keys of eframe persistence.
+const KEY_RECENT: &str = "kmg.recent";
+const KEY_SCENE: &str = "kmg.last_scene";
+const KEY_NAME: &str = "kmg.last_scene_name";
+const KEY_PATH: &str = "kmg.last_scene_path";
+
+/// How the mesher advances between frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunMode {
+    /// Only explicit steps.
+    Paused,
+    /// Steps at the chosen speed.
+    Playing,
+    /// As many steps per frame as the budget allows, until the run is over.
+    ToConvergence,
+}
+
+/// Something the panels or the keyboard asked for; handled in one place, [`StudioApp::act`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// An edit of the session.
+    Session(Command),
+    /// Do this many steps (spread over frames within the budget).
+    Step(usize),
+    /// Toggle Play/Pause.
+    TogglePlay,
+    /// Run to convergence.
+    RunToConvergence,
+    /// Fit the view to the domain.
+    Fit,
+    /// An edit of the session in the middle of a slider drag: one undo entry for the drag.
+    Live(Command),
+    /// Take back the last edit.
+    Undo,
+    /// Do the last undone edit again.
+    Redo,
+    /// File ▸ New from example (asks about unsaved changes first).
+    New(String),
+    /// File ▸ Open scene…: the dialog (asks about unsaved changes first).
+    OpenScene,
+    /// Open this scene file (a recent one, one of `assets/scenes/`); asks about unsaved changes.
+    OpenPath(PathBuf),
+    /// File ▸ Save scene (Save as… when the scene has no file yet).
+    SaveScene,
+    /// File ▸ Save scene as…
+    SaveSceneAs,
+    /// File ▸ Export mesh…: the options window.
+    ShowExport,
+    /// The export window's Export… button: the dialog, then the mesh written.
+    ExportMesh,
+    /// File ▸ Export picture ▸ PNG of the viewport.
+    ExportPng,
+    /// File ▸ Export picture ▸ SVG of the mesh.
+    ExportSvg,
+    /// File ▸ Quit (asks about unsaved changes first).
+    Quit,
+    /// Help ▸ Keyboard shortcuts.
+    ShowShortcuts,
+}
+
+/// What an open file dialog is for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DialogPurpose {
+    /// Open a scene.
+    Open,
+    /// Save the scene, then perform the action (the one that asked about unsaved changes).
+    SaveAs(Option<Box<Action>>),
+    /// Export the mesh with [`StudioApp::export`].
+    ExportMesh,
+    /// A PNG of the viewport.
+    ExportPng,
+    /// An SVG of the mesh.
+    ExportSvg,
+}
+
+/// A fixed point being dragged.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FixedDrag {
+    /// Where it was when the drag began.
+    pub origin: DVec2,
+    /// Where it is now (the last accepted position).
+    pub current: DVec2,
+    /// Why the position under the pointer was refused, if it was.
+    pub refused: Option<String>,
+    /// The pointer, in world coordinates.
+    pub pointer: DVec2,
+}
+
+/// What the pointer is over in the viewport.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Hover {
+    /// A node (fixed points are the first nodes).
+    Node {
+        /// Its index.
+        index: usize,
+        /// Whether it is a fixed point.
+        fixed: bool,
+    },
+    /// A triangle.
+    Triangle {
+        /// Its index.
+        index: usize,
+        /// Its quality.
+        q: f64,
+    },
+}
+
+/// The studio.
+pub struct StudioApp {
+    session: Session,
+    view: View,
+    needs_fit: bool,
+    /// Which layers are shown.
+    pub layers: Layers,
+    run_mode: RunMode,
+    /// Steps per second while playing.
+    pub speed: f64,
+    /// Play as fast as the frame budget allows.
+    pub max_speed: bool,
+    step_credit: f64,
+    pending_steps: usize,
+    /// Time the mesher may use per frame.
+    pub budget: Duration,
+    /// Levels for the Refine button.
+    pub refine_levels: usize,
+    layer: Arc<MeshLayer>,
+    layer_ppp: f32,
+    frame_draw: FrameDraw,
+    counters: Arc<GpuCounters>,
+    has_gpu: bool,
+    hover: Option<Hover>,
+    hover_key: Option<(Pos2, u64)>,
+    clock: FrameClock,
+    actions: Vec<Action>,
+    /// Drafts of the restarting settings (applied when an edit is finished).
+    pub(crate) draft_h0: f64,
+    pub(crate) draft_seed: u64,
+    script: Option<ScriptRunner>,
+    viewport_rect: egui::Rect,
+    drag: Option<FixedDrag>,
+    dialogs: Arc<dyn FileDialogs>,
+    dialog: Option<(DialogPurpose, mpsc::Receiver<Option<PathBuf>>)>,
+    ctx: Option<egui::Context>,
+    scene_path: Option<PathBuf>,
+    recent: Vec<PathBuf>,
+    message: Option<(String, bool)>,
+    pub(crate) confirm: Option<Action>,
+    /// What Export mesh… writes.
+    pub export: ExportOptions,
+    pub(crate) show_export: bool,
+    pub(crate) show_shortcuts: bool,
+    png: Option<(PathBuf, ShotSlot)>,
+    quit: bool,
+    title: String,
+    /// The text of the typed distance function.
+    pub(crate) d_text: String,
+    /// The text of the typed size function.
+    pub(crate) h_text: String,
+    d_error: Option<String>,
+    h_error: Option<String>,
+    outline: (u64, Vec<[DVec2; 2]>),
+    bundled: Vec<PathBuf>,
+    pub(crate) file_menu_rect: egui::Rect,
+}
+
+impl StudioApp {
+    /// Creates the app from eframe's creation context (installs the GPU pipelines when a wgpu
+    /// renderer is there).
+    pub fn new(cc: &eframe::CreationContext<'_>, config: AppConfig) -> Self {
+        let has_gpu = if let Some(rs) = &cc.wgpu_render_state {
+            GpuResources::install(rs);
+            true
+        } else {
+            false
+        };
+        let restore = config.restore && config.script.is_none();
+        let mut app = Self::headless(config);
+        app.has_gpu = has_gpu;
+        app.dialogs = Arc::new(NativeDialogs);
+        if restore && let Some(storage) = cc.storage {
+            app.restore(storage);
+        }
+        if let Some(s) = &app.script
+            && !has_gpu
+        {
+            s.fail("no wgpu renderer: the window has no GPU adapter".to_owned());
+        }
+        app
+    }
+
+    /// The app without a GPU (what tests drive).
+    pub fn headless(config: AppConfig) -> Self {
+        let mut settings = Settings::for_example(&config.example)
+            .or_else(|| Settings::for_example("hook"))
+            .unwrap_or_else(|| {
+                // Not reached (the hook is built in), but no panic if it were.
+                let disc = kmg_core::Shape::Circle {
+                    center: [0.0, 0.0],
+                    radius: 1.0,
+                };
+                let bbox = kmg_core::BBox::new([-1.0, -1.0], [1.0, 1.0]);
+                Settings::from_file("disc", kmg_core::SceneFile::new(disc, 0.1, bbox))
+            });
+        if let Some(h0) = config.h0 {
+            settings.h0 = h0;
+        }
+        if let Some(seed) = config.seed {
+            settings.seed = seed;
+        }
+        let session = Session::new(settings);
+        let layers = Layers {
+            medial_axis: config.medial_axis,
+            ..Layers::default()
+        };
+        let mut app = Self {
+            draft_h0: session.settings().h0,
+            draft_seed: session.settings().seed,
+            session,
+            view: View::default(),
+            needs_fit: true,
+            layers,
+            run_mode: RunMode::Paused,
+            speed: 30.0,
+            max_speed: false,
+            step_credit: 0.0,
+            pending_steps: 0,
+            budget: Duration::from_millis(8),
+            refine_levels: 1,
+            layer: Arc::new(MeshLayer::default()),
+            layer_ppp: 0.0,
+            frame_draw: FrameDraw::default(),
+            counters: Arc::new(GpuCounters::default()),
+            has_gpu: false,
+            hover: None,
+            hover_key: None,
+            clock: FrameClock::default(),
+            actions: Vec::new(),
+            script: None,
+            viewport_rect: egui::Rect::NOTHING,
+            drag: None,
+            dialogs: Arc::new(files::QueuedPaths::default()),
+            dialog: None,
+            ctx: None,
+            scene_path: None,
+            recent: Vec::new(),
+            message: None,
+            confirm: None,
+            export: ExportOptions::default(),
+            show_export: false,
+            show_shortcuts: false,
+            png: None,
+            quit: false,
+            title: String::new(),
+            d_text: String::new(),
+            h_text: String::new(),
+            d_error: None,
+            h_error: None,
+            outline: (u64::MAX, Vec::new()),
+            bundled: files::bundled_scenes(),
+            file_menu_rect: egui::Rect::NOTHING,
+        };
+        if let Some(path) = config.scene.clone() {
+            app.open_path(&path);
+        }
+        if let Some(script) = config.script {
+            match script.steps {
+                ScriptSteps::None => {}
+                ScriptSteps::Count(n) => app.pending_steps = n,
+                ScriptSteps::ToEnd => app.run_mode = RunMode::ToConvergence,
+            }
+            app.script = Some(ScriptRunner {
+                script,
+                phase: ScriptPhase::Stepping,
+                shot: Arc::new(Mutex::new(None)),
+                outcome: Arc::new(Mutex::new(ScriptOutcome::default())),
+                uploads_before: 0,
+            });
+        }
+        app
+    }
+
+    /// The outcome of the scripted start, shared with `main`.
+    pub fn script_outcome(&self) -> Option<Arc<Mutex<ScriptOutcome>>> {
+        self.script.as_ref().map(|s| s.outcome.clone())
+    }
+
+    /// The session (settings, mesher, history).
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+    /// The camera.
+    pub fn view(&self) -> &View {
+        &self.view
+    }
+    /// The run mode.
+    pub fn run_mode(&self) -> RunMode {
+        self.run_mode
+    }
+    /// What the last frame drew.
+    pub fn frame_draw(&self) -> FrameDraw {
+        self.frame_draw
+    }
+    /// The buffers the viewport shows.
+    pub fn mesh_layer(&self) -> &MeshLayer {
+        &self.layer
+    }
+    /// What the pointer is over.
+    pub fn hover(&self) -> Option<Hover> {
+        self.hover
+    }
+    /// Measured frames per second.
+    pub fn fps(&self) -> f64 {
+        self.clock.fps()
+    }
+    /// GPU upload and frame counters.
+    pub fn gpu_counters(&self) -> &GpuCounters {
+        &self.counters
+    }
+    /// Whether a wgpu renderer draws the viewport.
+    pub fn has_gpu(&self) -> bool {
+        self.has_gpu
+    }
+    /// Steps still queued by Step / Step ×10.
+    pub fn pending_steps(&self) -> usize {
+        self.pending_steps
+    }
+}
+
+mod actions;
+mod clock;
+mod file_ops;
+mod frame;
+mod script;
+mod viewport;
+
+pub use clock::{FrameClock, frame_summary};
+pub use script::ScriptOutcome;
+use script::{ScriptPhase, ScriptRunner};

@@ -1,0 +1,174 @@
+//! The scripted start: steps, refinement, pan/zoom frames, the screenshot and the report.
+
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use super::*;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ScriptPhase {
+    Stepping,
+    Settling(u32),
+    PanZoom(usize),
+    WaitingForScreenshot,
+    Done,
+}
+
+/// The outcome of a scripted start, read by `main` after the window closed.
+#[derive(Clone, Debug, Default)]
+pub struct ScriptOutcome {
+    /// What went wrong, if anything (the process then exits non-zero).
+    pub error: Option<String>,
+    /// Lines to print (the report, the viewport rectangle of the screenshot).
+    pub lines: Vec<String>,
+    /// Whether the script reached its end.
+    pub finished: bool,
+}
+
+pub(crate) struct ScriptRunner {
+    pub(crate) script: Script,
+    pub(crate) phase: ScriptPhase,
+    pub(crate) shot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
+    pub(crate) outcome: Arc<Mutex<ScriptOutcome>>,
+    pub(crate) uploads_before: u64,
+}
+
+impl StudioApp {
+    pub(crate) fn script_logic(&mut self, ctx: &egui::Context) {
+        let busy = self.busy();
+        let uploads = self
+            .counters
+            .uploads
+            .load(std::sync::atomic::Ordering::Relaxed);
+        let nodes = self.session.mesher().map_or(0, |m| m.points().len());
+        let Some(run) = &mut self.script else {
+            return;
+        };
+        ctx.request_repaint();
+        match run.phase {
+            ScriptPhase::Stepping => {
+                if let Some(e) = self.session.error() {
+                    run.fail(format!("the mesher failed: {e}"));
+                    run.phase = ScriptPhase::Done;
+                } else if !busy {
+                    if run.script.refine > 0 {
+                        let levels = run.script.refine;
+                        let t = Instant::now();
+                        match self.session.apply(Command::Refine(levels)) {
+                            Ok(()) => run.line(format!(
+                                "refined {levels}x in {:.0} ms: {} triangles",
+                                t.elapsed().as_secs_f64() * 1e3,
+                                self.session.qualities().len()
+                            )),
+                            Err(e) => run.fail(format!("refinement failed: {e}")),
+                        }
+                    }
+                    let summary = frame_summary(&self.clock.mark());
+                    run.line(format!(
+                        "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, {summary}",
+                        self.session.iteration(),
+                        self.session.step_ms()
+                    ));
+                    run.phase = ScriptPhase::Settling(3);
+                    self.needs_fit = true;
+                }
+            }
+            ScriptPhase::Settling(n) => {
+                if n > 0 {
+                    run.phase = ScriptPhase::Settling(n - 1);
+                } else if run.script.pan_zoom_frames > 0 {
+                    run.uploads_before = uploads;
+                    self.clock.mark();
+                    run.phase = ScriptPhase::PanZoom(0);
+                } else {
+                    run.phase = ScriptPhase::WaitingForScreenshot;
+                    run.request_shot(ctx);
+                }
+            }
+            ScriptPhase::PanZoom(i) => {
+                let total = run.script.pan_zoom_frames;
+                if i < total {
+                    // Zoom in for the first half and out for the second, panning all along.
+                    let factor = if i < total / 2 { 1.03 } else { 1.0 / 1.03 };
+                    let anchor = self.view.rect.center() + egui::vec2(40.0, -25.0);
+                    self.view.zoom_about(anchor, factor);
+                    self.view.pan(egui::vec2(2.0, 1.0));
+                    run.phase = ScriptPhase::PanZoom(i + 1);
+                } else {
+                    let summary = frame_summary(&self.clock.mark());
+                    let tris = self.layer.triangles.len() / 3;
+                    run.line(format!(
+                        "pan/zoom: {tris} triangles, {summary}, GPU mesh uploads during pan/zoom: \
+                         {}",
+                        uploads - run.uploads_before
+                    ));
+                    run.phase = ScriptPhase::WaitingForScreenshot;
+                    run.request_shot(ctx);
+                }
+            }
+            ScriptPhase::WaitingForScreenshot => {
+                if run.script.screenshot.is_none() {
+                    run.phase = ScriptPhase::Done;
+                } else if let Some(image) = run.shot.lock().ok().and_then(|mut s| s.take()) {
+                    if let Some(path) = run.script.screenshot.clone() {
+                        match crate::png_out::save_png(&path, &image) {
+                            Ok(()) => run.line(format!("screenshot: {}", path.display())),
+                            Err(e) => run.fail(format!("cannot save {}: {e}", path.display())),
+                        }
+                    }
+                    let ppp = image.width() as f32 / ctx.content_rect().width().max(1.0);
+                    let r = self.viewport_rect;
+                    run.line(format!(
+                        "viewport_px={},{},{},{}",
+                        (r.min.x * ppp).round(),
+                        (r.min.y * ppp).round(),
+                        (r.max.x * ppp).round(),
+                        (r.max.y * ppp).round()
+                    ));
+                    run.phase = ScriptPhase::Done;
+                }
+            }
+            ScriptPhase::Done => return,
+        }
+        if run.phase == ScriptPhase::Done {
+            if let Ok(mut o) = run.outcome.lock() {
+                o.finished = true;
+                if run.script.report {
+                    o.lines.push(format!(
+                        "gpu: {} mesh uploads, {} frames painted",
+                        uploads,
+                        self.counters
+                            .frames
+                            .load(std::sync::atomic::Ordering::Relaxed)
+                    ));
+                }
+            }
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+}
+
+impl ScriptRunner {
+    pub(crate) fn line(&self, s: String) {
+        if let Ok(mut o) = self.outcome.lock() {
+            o.lines.push(s);
+        }
+    }
+    pub(crate) fn fail(&self, e: String) {
+        if let Ok(mut o) = self.outcome.lock() {
+            o.error.get_or_insert(e);
+        }
+    }
+    pub(crate) fn request_shot(&self, ctx: &egui::Context) {
+        if self.script.screenshot.is_some() {
+            let slot = self.shot.clone();
+            let repaint = ctx.clone();
+            ctx.request_screenshot(move |image| {
+                if let Ok(mut s) = slot.lock() {
+                    *s = Some(image);
+                }
+                repaint.request_repaint();
+            });
+        }
+    }
+}
