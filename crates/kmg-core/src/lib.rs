@@ -14,6 +14,7 @@
 //! ```
 
 pub mod delaunay;
+pub mod domain_box;
 pub mod error;
 pub mod examples;
 pub mod expr;
