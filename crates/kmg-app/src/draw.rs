@@ -44,6 +44,14 @@ pub struct SegmentInstance {
     pub color: u32,
 }
 
+static VERSIONS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+/// A fresh [`MeshLayer::version`], unique in the process (layers are built on the mesher's
+/// worker, its helpers and the UI thread).
+pub fn next_version() -> u64 {
+    VERSIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Packs a colour for the shaders' `unpack4x8unorm`.
 pub fn pack(c: Color32) -> u32 {
     let [r, g, b, a] = c.to_srgba_unmultiplied();

@@ -56,7 +56,16 @@ impl StudioApp {
             ));
             if let Some(e) = self.session().error() {
                 ui.separator();
-                ui.label(RichText::new(e).color(BAD_RED));
+                ui.label(RichText::new(e.to_string()).color(BAD_RED));
+            }
+            if let Some(m) = self.message() {
+                ui.separator();
+                let (text, error) = (m.0.to_owned(), m.1);
+                ui.label(if error {
+                    RichText::new(text).color(BAD_RED)
+                } else {
+                    RichText::new(text)
+                });
             }
         });
     }
@@ -173,10 +182,7 @@ impl StudioApp {
         ui.checkbox(&mut self.layers.nodes, "Nodes");
         ui.checkbox(&mut self.layers.fixed, "Fixed points");
         ui.checkbox(&mut self.layers.boundary, "Boundary");
-        let has_ma = self
-            .session()
-            .mesher()
-            .is_some_and(|m| !m.medial_axis().is_empty());
+        let has_ma = !self.session().medial_axis().is_empty();
         ui.checkbox(&mut self.layers.medial_axis, "Medial axis")
             .on_hover_text(if has_ma {
                 "the approximate medial axis of the geometry-based size function"
@@ -211,7 +217,7 @@ impl StudioApp {
         }
         if let Some(e) = self.session().error() {
             ui.separator();
-            ui.label(RichText::new(e).color(BAD_RED));
+            ui.label(RichText::new(e.to_string()).color(BAD_RED));
         }
     }
 
@@ -264,10 +270,7 @@ impl StudioApp {
 
     fn convergence_ui(&mut self, ui: &mut egui::Ui) {
         let history = self.session().history();
-        let epsp = self
-            .session()
-            .mesher()
-            .map_or(0.005, |m| m.scene().params.epsp);
+        let epsp = self.session().epsp();
         ui.heading("Convergence");
         ui.label("tolp per iteration (log scale); orange dots: retriangulations");
         let mut moved = Vec::new();
@@ -321,7 +324,7 @@ impl StudioApp {
         let nodes = s.shown().map_or(0, |m| m.points.len());
         let triangles = s.qualities().len();
         let stats = s.quality_stats();
-        let retri = s.mesher().map_or(0, |m| m.stats().retriangulations);
+        let retri = s.retriangulations();
         ui.heading("Statistics");
         let rows = [
             ("nodes", nodes.to_string()),

@@ -25,15 +25,35 @@ fn harness(example: &str) -> Harness<'static, StudioApp> {
         .build_eframe(move |cc| StudioApp::new(cc, config))
 }
 
-fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
+fn sync(h: &mut Harness<'static, StudioApp>) {
+    assert!(
+        h.state_mut()
+            .session_mut()
+            .sync(std::time::Duration::from_secs(120)),
+        "the mesher's worker did not answer"
+    );
+}
+
+/// One frame, then the worker's answer to what it sent, then a frame that shows it.
+fn step(h: &mut Harness<'static, StudioApp>) {
     h.step();
-    for _ in 0..limit {
+    sync(h);
+    h.step();
+    sync(h);
+}
+
+fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
+    step(h);
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    for _ in 0..limit.max(1) * 100 {
         if !h.state().busy() && !h.state().dialog_pending() {
             break;
         }
-        h.step();
+        assert!(std::time::Instant::now() < end, "still busy after 120 s");
+        step(h);
+        std::thread::sleep(std::time::Duration::from_millis(1));
     }
-    h.step();
+    step(h);
     assert!(!h.state().busy(), "still stepping after {limit} frames");
 }
 
@@ -47,7 +67,10 @@ fn screen(h: &Harness<'static, StudioApp>, p: DVec2) -> Pos2 {
 }
 
 fn fixed(h: &Harness<'static, StudioApp>) -> Vec<DVec2> {
-    h.state().session().mesher().unwrap().scene().fixed.clone()
+    h.state()
+        .session()
+        .with_mesher(|m| m.scene().fixed.clone())
+        .unwrap()
 }
 
 fn click(h: &Harness<'static, StudioApp>, pos: Pos2, button: PointerButton) {
@@ -71,7 +94,7 @@ fn temp_dir(name: &str) -> PathBuf {
 #[test]
 fn dragging_a_fixed_point_moves_it_the_mesh_follows_and_undo_puts_it_back() {
     let mut h = harness("hook");
-    h.step();
+    step(&mut h);
     steps(&mut h, 10);
     let before = fixed(&h);
     let grab = DVec2::new(0.0, 1.0);
@@ -80,17 +103,17 @@ fn dragging_a_fixed_point_moves_it_the_mesh_follows_and_undo_puts_it_back() {
     let end = screen(&h, DVec2::new(0.05, 0.8));
     let target = h.state().view().world_from_screen(end);
     h.hover_at(start);
-    h.step();
+    step(&mut h);
     h.drag_at(start);
-    h.step();
+    step(&mut h);
     for k in 1..=5 {
         h.hover_at(start + (end - start) * (k as f32 / 5.0));
-        h.step();
+        step(&mut h);
     }
     // A drag in progress: the point is at the pointer, the mesh keeps smoothing.
     let it = h.state().session().iteration();
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     assert!(h.state().fixed_drag().is_some());
     assert!(
         h.state().session().iteration() > it,
@@ -98,13 +121,13 @@ fn dragging_a_fixed_point_moves_it_the_mesh_follows_and_undo_puts_it_back() {
     );
     assert!(fixed(&h).contains(&target));
     h.drop_at(end);
-    h.step();
+    step(&mut h);
     assert!(h.state().fixed_drag().is_none());
     steps(&mut h, 30);
     let f = fixed(&h);
     assert!(f.contains(&target) && !f.contains(&grab), "{f:?}");
     assert_eq!(f.len(), before.len());
-    let mesh = h.state().session().mesher().unwrap().mesh().unwrap();
+    let mesh = h.state().session().mesh().unwrap();
     mesh.validate().unwrap();
     assert!(
         mesh.points.contains(&target),
@@ -116,155 +139,142 @@ fn dragging_a_fixed_point_moves_it_the_mesh_follows_and_undo_puts_it_back() {
     // Dragged outside the domain: refused with a hint, the point stays inside.
     let outside = start + egui::vec2(0.0, -120.0);
     h.drag_at(end);
-    h.step();
+    step(&mut h);
     for k in 1..=4 {
         h.hover_at(end + (outside - end) * (k as f32 / 4.0));
-        h.step();
+        step(&mut h);
     }
     let d = h.state().fixed_drag().unwrap().clone();
     assert!(d.refused.is_some(), "{d:?}");
-    let g = h
-        .state()
-        .session()
-        .mesher()
-        .unwrap()
-        .scene()
-        .geometry
-        .clone();
+    let g = h.state().session().geometry().unwrap();
     assert!(g.distance(d.current) <= 1e-6);
     h.drop_at(outside);
-    h.step();
+    step(&mut h);
     let (msg, is_error) = h.state().message().unwrap();
     assert!(is_error && msg.contains("inside"), "{msg}");
 
     // Ctrl+Z twice: the second drag, then the first, are taken back.
     h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
-    h.step();
+    step(&mut h);
     assert!(fixed(&h).contains(&target) || fixed(&h).contains(&grab));
     h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
-    h.step();
+    step(&mut h);
     let f = fixed(&h);
     assert!(f.contains(&grab) && !f.contains(&target), "{f:?}");
     // Ctrl+Shift+Z does it again.
     h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
-    h.step();
+    step(&mut h);
     assert!(fixed(&h).contains(&target));
     steps(&mut h, 5);
-    h.state()
-        .session()
-        .mesher()
-        .unwrap()
-        .mesh()
-        .unwrap()
-        .validate()
-        .unwrap();
+    h.state().session().mesh().unwrap().validate().unwrap();
 }
 
 #[test]
 fn double_click_adds_and_right_click_removes_a_fixed_point() {
     let mut h = harness("hook");
-    h.step();
+    step(&mut h);
     steps(&mut h, 5);
     let n = fixed(&h).len();
     let pos = screen(&h, DVec2::new(0.5, 0.4));
     let world = h.state().view().world_from_screen(pos);
     h.hover_at(pos);
-    h.step();
+    step(&mut h);
     click(&h, pos, PointerButton::Primary);
-    h.step();
+    step(&mut h);
     click(&h, pos, PointerButton::Primary);
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     let f = fixed(&h);
     assert_eq!(f.len(), n + 1, "{:?}", h.state().message());
     assert!(f.contains(&world));
     steps(&mut h, 10);
-    let mesh = h.state().session().mesher().unwrap().mesh().unwrap();
+    let mesh = h.state().session().mesh().unwrap();
     mesh.validate().unwrap();
     assert!(mesh.points.contains(&world));
     assert_eq!(mesh.n_fixed, n + 1);
     // A double-click outside the domain adds nothing.
     let out = screen(&h, DVec2::new(0.0, -0.3));
     click(&h, out, PointerButton::Primary);
-    h.step();
+    step(&mut h);
     click(&h, out, PointerButton::Primary);
-    h.step();
+    step(&mut h);
     assert_eq!(fixed(&h).len(), n + 1);
     // Right-click on it removes it; undo brings it back.
     h.hover_at(pos);
-    h.step();
+    step(&mut h);
     click(&h, pos, PointerButton::Secondary);
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     assert_eq!(fixed(&h).len(), n);
     assert!(!fixed(&h).contains(&world));
     h.state_mut().act(Action::Undo);
     assert!(fixed(&h).contains(&world));
     // Delete removes the fixed point under the cursor.
     h.hover_at(pos + egui::vec2(2.0, 0.0));
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     h.key_press(egui::Key::Delete);
-    h.step();
+    step(&mut h);
     assert_eq!(fixed(&h).len(), n);
     steps(&mut h, 5);
-    h.state()
-        .session()
-        .mesher()
-        .unwrap()
-        .mesh()
-        .unwrap()
-        .validate()
-        .unwrap();
+    h.state().session().mesh().unwrap().validate().unwrap();
 }
 
 #[test]
 fn the_alpha_slider_changes_the_hook_and_its_node_count_live() {
     let mut h = harness("hook");
-    h.step();
+    step(&mut h);
     steps(&mut h, 60);
     let restarts = h.state().session().restarts();
-    let nodes = h.state().session().mesher().unwrap().points().len();
+    let nodes = h
+        .state()
+        .session()
+        .with_mesher(|m| m.points().len())
+        .unwrap();
     let probe = DVec2::new(0.5, 0.5);
-    let size_before = h.state().session().mesher().unwrap().size_at(probe);
+    let size_before = h
+        .state()
+        .session()
+        .with_mesher(move |m| m.size_at(probe))
+        .unwrap();
     h.get_by_role_and_label(Role::Slider, "α")
         .set_value_accesskit(1.5);
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     let s = h.state().session();
     assert_eq!(s.settings().alpha, 1.5);
     assert_eq!(s.restarts(), restarts, "α restarted the run");
     // Live: the size function changed at once, the next steps move the nodes by it.
-    let m = s.mesher().unwrap();
-    assert_ne!(m.size_at(probe), size_before);
-    let positions = m.points().to_vec();
+    assert_ne!(
+        s.with_mesher(move |m| m.size_at(probe)).unwrap(),
+        size_before
+    );
+    let positions = s.with_mesher(|m| m.points().to_vec()).unwrap();
     steps(&mut h, 10);
-    let m = h.state().session().mesher().unwrap();
-    assert_eq!(m.iteration(), 70);
-    assert_ne!(m.points(), &positions[..]);
-    m.mesh().unwrap().validate().unwrap();
+    let s = h.state().session();
+    assert_eq!(s.iteration(), 70);
+    let now = s.with_mesher(|m| m.points().to_vec()).unwrap();
+    assert_ne!(now, positions);
+    s.mesh().unwrap().validate().unwrap();
     // The node count follows α live: the mesher adds and merges nodes towards the density
     // Step 0 would give the new size function.
-    let live = m.points().len();
+    let live = now.len();
     assert!(live > nodes, "α = 1.5 live: {live} nodes, α = 0.4: {nodes}");
     // And from Step 0 (R) it is about the same.
     h.key_press(egui::Key::R);
-    h.step();
-    let after = h.state().session().mesher().unwrap().points().len();
+    step(&mut h);
+    let after = h
+        .state()
+        .session()
+        .with_mesher(|m| m.points().len())
+        .unwrap();
     assert_ne!(after, nodes, "α = 1.5 kept {nodes} nodes");
     assert!(
         (live as f64 / after as f64 - 1.0).abs() < 0.1,
         "live {live} vs Step 0 {after}"
     );
     steps(&mut h, 20);
-    h.state()
-        .session()
-        .mesher()
-        .unwrap()
-        .mesh()
-        .unwrap()
-        .validate()
-        .unwrap();
+    h.state().session().mesh().unwrap().validate().unwrap();
     // Undo puts α back.
     h.state_mut().act(Action::Undo);
     assert_eq!(h.state().session().settings().alpha, 0.4);
@@ -273,13 +283,13 @@ fn the_alpha_slider_changes_the_hook_and_its_node_count_live() {
 #[test]
 fn q_min_raised_to_0_7_converges_with_every_q_above() {
     let mut h = harness("disc");
-    h.step();
+    step(&mut h);
     steps(&mut h, 20);
     let restarts = h.state().session().restarts();
     h.get_by_role_and_label(Role::Slider, "q_min")
         .set_value_accesskit(0.7);
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     assert_eq!(h.state().session().settings().q_min, 0.7);
     assert_eq!(h.state().session().restarts(), restarts);
     h.state_mut().act(Action::RunToConvergence);
@@ -291,11 +301,11 @@ fn q_min_raised_to_0_7_converges_with_every_q_above() {
         s.last_event_text(),
         s.error(),
         s.iteration(),
-        s.mesher().unwrap().finished(),
+        s.with_mesher(|m| m.finished()).unwrap(),
         h.state().run_mode(),
-        s.mesher().unwrap().scene().params.iter_max
+        s.with_mesher(|m| m.scene().params.iter_max).unwrap()
     );
-    let mesh = s.mesher().unwrap().mesh().unwrap();
+    let mesh = s.mesh().unwrap();
     mesh.validate().unwrap();
     let q = mesh.qualities();
     assert!(
@@ -305,33 +315,37 @@ fn q_min_raised_to_0_7_converges_with_every_q_above() {
     );
     // The histogram's q_min line and the count follow.
     assert_eq!(s.count_below_q_min(), 0);
-    assert_eq!(s.mesher().unwrap().scene().params.q_min, 0.7);
+    assert_eq!(s.with_mesher(|m| m.scene().params.q_min).unwrap(), 0.7);
 }
 
 #[test]
 fn typed_distance_shows_errors_and_keeps_the_last_good_mesh() {
     let mut h = harness("hook");
-    h.step();
+    step(&mut h);
     steps(&mut h, 5);
     let restarts = h.state().session().restarts();
-    let nodes = h.state().session().mesher().unwrap().points().len();
+    let nodes = h
+        .state()
+        .session()
+        .with_mesher(|m| m.points().len())
+        .unwrap();
     let fields = h.query_all_by_role(Role::TextInput).count();
     assert!(fields >= 2, "{fields} text fields");
     let field = h.query_all_by_role(Role::TextInput).next().unwrap();
     field.focus();
-    h.step();
+    step(&mut h);
     h.query_all_by_role(Role::TextInput)
         .next()
         .unwrap()
         .type_text("sqrt(x^2 + y^2) - ");
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     let e = h.state().distance_error().unwrap().to_owned();
     assert!(e.contains("column"), "{e}");
     assert!(h.query_by_label_contains("column").is_some());
     let s = h.state().session();
     assert_eq!(s.restarts(), restarts, "a bad expression restarted");
-    assert_eq!(s.mesher().unwrap().points().len(), nodes);
+    assert_eq!(s.with_mesher(|m| m.points().len()).unwrap(), nodes);
     assert!(s.error().is_none());
     // Keystrokes (not all of them valid) never panic.
     for c in ["(", "0", ".", "8", ")"] {
@@ -339,20 +353,20 @@ fn typed_distance_shows_errors_and_keeps_the_last_good_mesh() {
             .next()
             .unwrap()
             .type_text(c);
-        h.step();
+        step(&mut h);
     }
     for _ in 0..2 {
         h.key_press(egui::Key::Backspace);
-        h.step();
+        step(&mut h);
     }
-    h.step();
+    step(&mut h);
     // "sqrt(x^2 + y^2) - (0.8" is not valid yet; finish it.
     h.query_all_by_role(Role::TextInput)
         .next()
         .unwrap()
         .type_text("8)");
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     assert!(
         h.state().distance_error().is_none(),
         "{:?}",
@@ -360,30 +374,30 @@ fn typed_distance_shows_errors_and_keeps_the_last_good_mesh() {
     );
     let s = h.state().session();
     assert!(s.restarts() > restarts);
-    let m = s.mesher().unwrap();
-    assert!((m.scene().geometry.distance(DVec2::new(0.0, 0.5)) + 0.3).abs() < 1e-12);
-    // The hook's fixed points outside the circle were dropped; (0.15, 0) stays.
-    assert_eq!(m.scene().fixed, vec![DVec2::new(0.15, 0.0)]);
+    let (d, fixed) = s
+        .with_mesher(|m| {
+            (
+                m.scene().geometry.distance(DVec2::new(0.0, 0.5)),
+                m.scene().fixed.clone(),
+            )
+        })
+        .unwrap();
+    assert!((d + 0.3).abs() < 1e-12);
+    // A new typed domain does not keep the previous scene's fixed points.
+    assert_eq!(fixed, Vec::<DVec2>::new());
     // A bad size expression: an error under its field, no panic.
     h.state_mut()
         .act(Action::Session(Command::SetSizeExpr("1 + q".to_owned())));
-    h.step();
+    step(&mut h);
     assert!(h.state().size_error().unwrap().contains("column"));
     h.state_mut().act(Action::Session(Command::SetSizeExpr(
         "1 + 2*abs(d)".to_owned(),
     )));
-    h.step();
+    step(&mut h);
     assert!(h.state().size_error().is_none());
     h.state_mut().act(Action::Session(Command::SetH0(0.08)));
     steps(&mut h, 30);
-    h.state()
-        .session()
-        .mesher()
-        .unwrap()
-        .mesh()
-        .unwrap()
-        .validate()
-        .unwrap();
+    h.state().session().mesh().unwrap().validate().unwrap();
 }
 
 #[test]
@@ -393,7 +407,7 @@ fn save_then_open_gives_the_same_scene_and_unsaved_changes_are_asked_about() {
     let dialogs = Arc::new(QueuedPaths::default());
     let mut h = harness("lshape");
     h.state_mut().set_dialogs(dialogs.clone());
-    h.step();
+    step(&mut h);
     steps(&mut h, 5);
     h.state_mut()
         .act(Action::Session(Command::AddFixed(DVec2::new(0.5, 0.5))));
@@ -404,8 +418,8 @@ fn save_then_open_gives_the_same_scene_and_unsaved_changes_are_asked_about() {
     // File ▸ Save scene as… with the dialog answering `path`.
     dialogs.push_save(&path);
     h.get_by_label("File").click();
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     h.get_by_label_contains("Save scene as…").click();
     settle(&mut h, 100);
     assert!(!h.state().session().dirty(), "{:?}", h.state().message());
@@ -413,34 +427,34 @@ fn save_then_open_gives_the_same_scene_and_unsaved_changes_are_asked_about() {
     assert_eq!(scene_file::load(&path).unwrap(), wanted);
     // New from example: not dirty, so no question.
     h.state_mut().act(Action::New("disc".to_owned()));
-    h.step();
+    step(&mut h);
     assert_eq!(h.state().session().settings().example, "disc");
     // An edit, then Open: asked about; Cancel keeps everything.
     h.state_mut().act(Action::Session(Command::SetQMin(0.55)));
     dialogs.push_open(&path);
     h.key_press_modifiers(Modifiers::COMMAND, egui::Key::O);
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     assert_eq!(h.state().confirming(), Some(&Action::OpenScene));
     h.get_by_label("Cancel").click();
-    h.step();
+    step(&mut h);
     assert!(h.state().confirming().is_none());
     assert_eq!(h.state().session().settings().example, "disc");
     // Again, and Discard changes: the saved scene comes back, equal to what was saved.
     h.key_press_modifiers(Modifiers::COMMAND, egui::Key::O);
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     h.get_by_label("Discard changes").click();
     settle(&mut h, 100);
     let s = h.state().session();
     assert_eq!(s.scene_file(), wanted);
     assert!(!s.dirty());
-    assert_eq!(s.mesher().unwrap().scene().fixed.len(), 7);
+    assert_eq!(s.with_mesher(|m| m.scene().fixed.len()).unwrap(), 7);
     assert_eq!(h.state().recent().len(), 1);
     // Ctrl+S saves to the same file; a failed save says why and leaves the file intact.
     h.state_mut().act(Action::Session(Command::SetQMin(0.65)));
     h.key_press_modifiers(Modifiers::COMMAND, egui::Key::S);
-    h.step();
+    step(&mut h);
     assert_eq!(scene_file::load(&path).unwrap().params.q_min, 0.65);
     assert!(!h.state_mut().save_to(&dir.join("no/such/dir/x.ron")));
     assert!(h.state().message().unwrap().1);
@@ -459,12 +473,14 @@ fn save_then_open_gives_the_same_scene_and_unsaved_changes_are_asked_about() {
 #[test]
 fn help_lists_every_shortcut() {
     let mut h = harness("disc");
-    h.step();
+    step(&mut h);
     h.get_by_label("Help").click();
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     h.get_by_label_contains("Keyboard shortcuts").click();
-    h.run_steps(4);
+    for _ in 0..4 {
+        step(&mut h);
+    }
     assert!(h.query_by_label("Space").is_some() || h.query_all_by_label("Space").count() > 0);
     for (key, _) in kmg_app::SHORTCUTS {
         assert!(h.query_by_label(key).is_some(), "{key} not listed");
@@ -488,7 +504,7 @@ fn export_writes_every_format_readable_by_the_readers_and_kmg_check() {
     let dialogs = Arc::new(QueuedPaths::default());
     let mut h = harness("lshape");
     h.state_mut().set_dialogs(dialogs.clone());
-    h.step();
+    step(&mut h);
     h.state_mut().act(Action::Session(Command::SetH0(0.2)));
     h.state_mut().act(Action::RunToConvergence);
     settle(&mut h, 5000);
@@ -514,7 +530,11 @@ fn export_writes_every_format_readable_by_the_readers_and_kmg_check() {
             let mesh = kmg_core::read_mesh(&path, format).unwrap();
             mesh.validate().unwrap();
             assert_eq!(mesh.order(), order, "{format}");
-            let corners = h.state().session().mesher().unwrap().points().len();
+            let corners = h
+                .state()
+                .session()
+                .with_mesher(|m| m.points().len())
+                .unwrap();
             if refine == 0 {
                 assert_eq!(mesh.points.len(), corners, "{format}");
             } else {

@@ -18,15 +18,35 @@ fn harness(example: &str) -> Harness<'static, StudioApp> {
 }
 
 /// Runs frames until the app has nothing left to step (or `limit` frames).
-fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
+fn sync(h: &mut Harness<'static, StudioApp>) {
+    assert!(
+        h.state_mut()
+            .session_mut()
+            .sync(std::time::Duration::from_secs(120)),
+        "the mesher's worker did not answer"
+    );
+}
+
+/// One frame, then the worker's answer to what it sent, then a frame that shows it.
+fn step(h: &mut Harness<'static, StudioApp>) {
     h.step();
-    for _ in 0..limit {
-        if !h.state().busy() {
+    sync(h);
+    h.step();
+    sync(h);
+}
+
+fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
+    step(h);
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    for _ in 0..limit.max(1) * 100 {
+        if !h.state().busy() && !h.state().dialog_pending() {
             break;
         }
-        h.step();
+        assert!(std::time::Instant::now() < end, "still busy after 120 s");
+        step(h);
+        std::thread::sleep(std::time::Duration::from_millis(1));
     }
-    h.step();
+    step(h);
     assert!(!h.state().busy(), "still stepping after {limit} frames");
 }
 
@@ -38,14 +58,22 @@ fn step_advances_the_iteration_and_moves_nodes() {
     h.get_by_label("Step").click();
     settle(&mut h, 10);
     assert_eq!(h.state().session().iteration(), 1);
-    let before = h.state().session().mesher().unwrap().points().to_vec();
+    let before = h
+        .state()
+        .session()
+        .with_mesher(|m| m.points().to_vec())
+        .unwrap();
     h.get_by_label("Step").click();
     settle(&mut h, 10);
     assert_eq!(h.state().session().iteration(), 2);
-    let after = h.state().session().mesher().unwrap().points();
+    let after = h
+        .state()
+        .session()
+        .with_mesher(|m| m.points().to_vec())
+        .unwrap();
     assert_eq!(before.len(), after.len());
-    let n_fixed = h.state().session().mesher().unwrap().n_fixed();
-    let moved = before.iter().zip(after).filter(|(a, b)| a != b).count();
+    let n_fixed = h.state().session().with_mesher(|m| m.n_fixed()).unwrap();
+    let moved = before.iter().zip(&after).filter(|(a, b)| a != b).count();
     assert!(
         moved > before.len() / 2,
         "only {moved} of {} nodes moved",
@@ -70,7 +98,7 @@ fn step_advances_the_iteration_and_moves_nodes() {
 #[test]
 fn run_to_convergence_ends_converged_above_q_min() {
     let mut h = harness("disc");
-    h.step();
+    step(&mut h);
     h.get_by_label("Run to convergence").click();
     settle(&mut h, 20_000);
     let s = h.state().session();
@@ -90,19 +118,19 @@ fn run_to_convergence_ends_converged_above_q_min() {
     assert_eq!(hist.counts.iter().sum::<usize>(), q.len());
     assert_eq!(s.count_below_q_min(), 0);
     // The histogram counts exactly the session's qualities.
-    assert_eq!(hist, &Histogram::new(q, HISTOGRAM_BINS));
+    assert_eq!(hist, Histogram::new(q, HISTOGRAM_BINS));
     for (i, &c) in hist.counts.iter().enumerate() {
         if hist.bin_start(i) + hist.bin_width() <= q_min {
             assert_eq!(c, 0, "bin {i}");
         }
     }
-    let mesh = s.mesher().unwrap().mesh().unwrap();
+    let mesh = s.mesh().unwrap();
     mesh.validate().unwrap();
     assert_eq!(mesh.triangles.len(), q.len());
     // The statistics panel shows the result.
     h.get_by_label("yes");
     // The convergence history ends below epsp.
-    let epsp = s.mesher().unwrap().scene().params.epsp;
+    let epsp = s.with_mesher(|m| m.scene().params.epsp).unwrap();
     let last_tolp = s.history().iter().rev().find_map(|p| p.tolp).unwrap();
     assert!(last_tolp < epsp);
     assert!(s.history().iter().any(|p| p.retriangulated));
@@ -111,8 +139,12 @@ fn run_to_convergence_ends_converged_above_q_min() {
 #[test]
 fn reset_returns_to_step_zero() {
     let mut h = harness("disc");
-    h.step();
-    let start = h.state().session().mesher().unwrap().points().to_vec();
+    step(&mut h);
+    let start = h
+        .state()
+        .session()
+        .with_mesher(|m| m.points().to_vec())
+        .unwrap();
     h.get_by_label("Step ×10").click();
     settle(&mut h, 50);
     assert_eq!(h.state().session().iteration(), 10);
@@ -121,9 +153,9 @@ fn reset_returns_to_step_zero() {
     let s = h.state().session();
     assert_eq!(s.iteration(), 0);
     assert!(s.history().is_empty());
-    assert!(s.mesher().unwrap().triangles().is_empty());
+    assert!(s.with_mesher(|m| m.triangles().is_empty()).unwrap());
     // The same seed gives the same Step-0 nodes.
-    assert_eq!(s.mesher().unwrap().points(), &start[..]);
+    assert_eq!(s.with_mesher(|m| m.points().to_vec()).unwrap(), &start[..]);
     // The R key resets too.
     h.key_press(egui::Key::S);
     settle(&mut h, 10);
@@ -136,21 +168,27 @@ fn reset_returns_to_step_zero() {
 #[test]
 fn changing_the_domain_restarts() {
     let mut h = harness("disc");
-    h.step();
+    step(&mut h);
     h.get_by_label("Step ×10").click();
     settle(&mut h, 50);
     let restarts = h.state().session().restarts();
-    let disc_nodes = h.state().session().mesher().unwrap().points().len();
+    let disc_nodes = h
+        .state()
+        .session()
+        .with_mesher(|m| m.points().len())
+        .unwrap();
     h.get_by_label("lshape").click();
     settle(&mut h, 5);
     let s = h.state().session();
     assert_eq!(s.settings().example, "lshape");
     assert_eq!(s.restarts(), restarts + 1);
     assert_eq!(s.iteration(), 0);
-    let m = s.mesher().unwrap();
-    assert_eq!(m.n_fixed(), 6);
-    assert_ne!(m.points().len(), disc_nodes);
-    assert_eq!(m.scene().bbox.min, [-1.0, -2.0]);
+    let (n_fixed, nodes, bbox) = s
+        .with_mesher(|m| (m.n_fixed(), m.points().len(), m.scene().bbox))
+        .unwrap();
+    assert_eq!(n_fixed, 6);
+    assert_ne!(nodes, disc_nodes);
+    assert_eq!(bbox.min, [-1.0, -2.0]);
     // The view was fitted to the new domain: its corners are on screen.
     let v = *h.state().view();
     for p in [[-1.0, -2.0], [2.0, 2.0]] {
@@ -164,11 +202,15 @@ fn changing_the_domain_restarts() {
 #[test]
 fn step_zero_nodes_are_drawn_before_the_first_triangulation() {
     let mut h = harness("lshape");
-    h.step();
+    step(&mut h);
     let d = h.state().frame_draw();
-    let m = h.state().session().mesher().unwrap();
+    let (nodes, n_fixed) = h
+        .state()
+        .session()
+        .with_mesher(|m| (m.points().len(), m.n_fixed()))
+        .unwrap();
     assert_eq!(d.triangles, 0);
-    assert_eq!(d.nodes, m.points().len() - m.n_fixed());
+    assert_eq!(d.nodes, nodes - n_fixed);
     assert!(d.nodes > 50);
     assert_eq!(d.fixed_points, 6);
     h.get_by_label("Step").click();
@@ -181,23 +223,33 @@ fn step_zero_nodes_are_drawn_before_the_first_triangulation() {
 #[test]
 fn toggling_the_medial_axis_changes_what_is_drawn() {
     let mut h = harness("hook");
-    h.step();
+    step(&mut h);
     assert_eq!(h.state().frame_draw().medial_axis_points, 0);
-    let n_ma = h.state().session().mesher().unwrap().medial_axis().len();
+    let n_ma = h
+        .state()
+        .session()
+        .with_mesher(|m| m.medial_axis().len())
+        .unwrap();
     assert!(n_ma > 10);
     h.get_by_label("Medial axis").click();
-    h.run_steps(2);
+    for _ in 0..2 {
+        step(&mut h);
+    }
     assert_eq!(h.state().frame_draw().medial_axis_points, n_ma);
     assert_eq!(h.state().mesh_layer().medial_axis.len(), n_ma);
     h.get_by_label("Medial axis").click();
-    h.run_steps(2);
+    for _ in 0..2 {
+        step(&mut h);
+    }
     assert_eq!(h.state().frame_draw().medial_axis_points, 0);
     // Edges can be hidden the same way.
     h.get_by_label("Step").click();
     settle(&mut h, 10);
     assert!(h.state().frame_draw().edges > 0);
     h.get_by_label("Edges").click();
-    h.run_steps(2);
+    for _ in 0..2 {
+        step(&mut h);
+    }
     assert_eq!(h.state().frame_draw().edges, 0);
 }
 
@@ -205,79 +257,102 @@ fn toggling_the_medial_axis_changes_what_is_drawn() {
 fn play_and_pause_with_the_space_key() {
     let mut h = harness("disc");
     h.state_mut().speed = 2.0;
-    h.step();
+    step(&mut h);
     h.key_press(egui::Key::Space);
-    h.step();
+    step(&mut h);
     assert_eq!(h.state().run_mode(), RunMode::Playing);
     for _ in 0..30 {
-        h.step();
+        step(&mut h);
     }
     let it = h.state().session().iteration();
     assert!(it > 0 && it < 20, "{it}");
     h.get_by_label("Pause").click();
-    h.step();
-    h.step();
+    step(&mut h);
+    step(&mut h);
     assert_eq!(h.state().run_mode(), RunMode::Paused);
     let it = h.state().session().iteration();
-    h.run_steps(5);
+    for _ in 0..5 {
+        step(&mut h);
+    }
     assert_eq!(h.state().session().iteration(), it);
 }
 
 #[test]
 fn live_edits_and_bad_values_do_not_panic() {
     let mut h = harness("hook");
-    h.step();
+    step(&mut h);
     h.state_mut().act(Action::Step(5));
     settle(&mut h, 50);
     // q_min and α are changed live: no restart.
     let restarts = h.state().session().restarts();
     h.state_mut().act(Action::Session(Command::SetQMin(0.6)));
     h.state_mut().act(Action::Session(Command::SetAlpha(0.8)));
-    h.step();
+    step(&mut h);
     let s = h.state().session();
     assert_eq!(s.restarts(), restarts);
     assert_eq!(s.iteration(), 5);
-    assert_eq!(s.mesher().unwrap().scene().params.q_min, 0.6);
+    assert_eq!(s.with_mesher(|m| m.scene().params.q_min).unwrap(), 0.6);
     assert!(s.error().is_none());
     // Out-of-range values are refused with a message, the app keeps running.
     h.state_mut().act(Action::Session(Command::SetQMin(1.5)));
-    assert!(h.state().session().error().unwrap().contains("q_min"));
+    assert!(
+        h.state()
+            .session()
+            .error()
+            .unwrap()
+            .to_string()
+            .contains("q_min")
+    );
     h.state_mut().act(Action::Session(Command::SetAlpha(-1.0)));
     h.state_mut().act(Action::Session(Command::SetH0(f64::NAN)));
-    h.step();
-    // An h0 far too small for the studio: an error, no mesher, the frame still draws.
+    step(&mut h);
+    // An h0 far too small for the studio: an error, the last good mesh stays.
+    let shown = h.state().frame_draw().triangles;
+    assert!(shown > 0);
+    let h0_before = h.state().session().settings().h0;
     h.state_mut().act(Action::Session(Command::SetH0(1e-4)));
-    h.run_steps(3);
+    for _ in 0..3 {
+        step(&mut h);
+    }
     let s = h.state().session();
-    assert!(s.mesher().is_none());
-    assert!(s.error().unwrap().contains("too small"), "{:?}", s.error());
-    assert_eq!(h.state().frame_draw().triangles, 0);
+    assert!(
+        s.error().unwrap().to_string().contains("too small"),
+        "{:?}",
+        s.error()
+    );
+    assert_eq!(s.settings().h0, h0_before, "the refused h0 is not kept");
+    assert_eq!(h.state().frame_draw().triangles, shown);
     h.get_by_label("Step").click();
-    h.run_steps(3);
+    for _ in 0..3 {
+        step(&mut h);
+    }
     // A good h0 brings it back.
     h.state_mut().act(Action::Session(Command::SetH0(0.05)));
-    h.run_steps(2);
-    assert!(h.state().session().mesher().is_some());
+    for _ in 0..2 {
+        step(&mut h);
+    }
+    assert!(h.state().session().has_mesh());
     assert!(h.state().session().error().is_none());
 }
 
 #[test]
 fn hover_reports_nodes_and_triangles() {
     let mut h = harness("disc");
-    h.step();
+    step(&mut h);
     h.get_by_label("Step ×10").click();
     settle(&mut h, 50);
     let (p, world_tri) = {
         let s = h.state().session();
-        let m = s.mesher().unwrap();
-        let t = m.triangles()[0];
-        let c = (m.points()[t[0] as usize] + m.points()[t[1] as usize] + m.points()[t[2] as usize])
-            / 3.0;
-        (m.points()[0], c)
+        let m = s.shown().unwrap();
+        let t = m.triangles[0];
+        let c = (m.points[t[0] as usize] + m.points[t[1] as usize] + m.points[t[2] as usize]) / 3.0;
+        (m.points[0], c)
     };
     let v = *h.state().view();
     h.hover_at(v.screen_from_world(p));
-    h.run_steps(2);
+    for _ in 0..2 {
+        step(&mut h);
+    }
     assert_eq!(
         h.state().hover(),
         Some(kmg_app::Hover::Node {
@@ -286,7 +361,9 @@ fn hover_reports_nodes_and_triangles() {
         })
     );
     h.hover_at(v.screen_from_world(world_tri));
-    h.run_steps(2);
+    for _ in 0..2 {
+        step(&mut h);
+    }
     match h.state().hover() {
         Some(kmg_app::Hover::Triangle { q, .. }) => assert!(q > 0.0 && q <= 1.0),
         Some(kmg_app::Hover::Node { .. }) => {} // a node can be within 6 points of a centroid
@@ -297,12 +374,14 @@ fn hover_reports_nodes_and_triangles() {
 #[test]
 fn drag_pans_wheel_zooms_about_the_cursor_and_f_fits() {
     let mut h = harness("disc");
-    h.run_steps(2);
+    for _ in 0..2 {
+        step(&mut h);
+    }
     let v0 = *h.state().view();
     let anchor = v0.rect.center() + egui::vec2(60.0, -40.0);
     let world = v0.world_from_screen(anchor);
     h.hover_at(anchor);
-    h.step();
+    step(&mut h);
     h.event(egui::Event::MouseWheel {
         unit: egui::MouseWheelUnit::Point,
         delta: egui::vec2(0.0, 120.0),
@@ -310,7 +389,9 @@ fn drag_pans_wheel_zooms_about_the_cursor_and_f_fits() {
         source: egui::MouseWheelSource::Wheel,
         modifiers: egui::Modifiers::NONE,
     });
-    h.run_steps(20);
+    for _ in 0..20 {
+        step(&mut h);
+    }
     let v1 = *h.state().view();
     assert!(v1.scale > v0.scale * 1.05, "{} -> {}", v0.scale, v1.scale);
     // The world point under the cursor stayed there.
@@ -322,19 +403,23 @@ fn drag_pans_wheel_zooms_about_the_cursor_and_f_fits() {
     let p = kmg_core::DVec2::new(0.2, 0.1);
     let before = v1.screen_from_world(p);
     h.drag_at(start);
-    h.step();
+    step(&mut h);
     h.hover_at(start + egui::vec2(40.0, 15.0));
-    h.step();
+    step(&mut h);
     h.hover_at(end);
-    h.step();
+    step(&mut h);
     h.drop_at(end);
-    h.run_steps(3);
+    for _ in 0..3 {
+        step(&mut h);
+    }
     let v2 = *h.state().view();
     let moved = v2.screen_from_world(p) - before;
     assert!((moved - egui::vec2(80.0, 30.0)).length() < 2.0, "{moved:?}");
     // F fits the domain again.
     h.key_press(egui::Key::F);
-    h.run_steps(2);
+    for _ in 0..2 {
+        step(&mut h);
+    }
     let v3 = *h.state().view();
     assert!((v3.scale - v0.scale).abs() < 1e-9 * v0.scale);
     assert!((v3.center - v0.center).length() < 1e-12);
@@ -343,14 +428,16 @@ fn drag_pans_wheel_zooms_about_the_cursor_and_f_fits() {
 #[test]
 fn refine_shows_four_times_the_triangles_until_an_edit() {
     let mut h = harness("disc");
-    h.step();
+    step(&mut h);
     h.get_by_label("Run to convergence").click();
     settle(&mut h, 20_000);
     assert!(h.state().session().converged());
-    let base = h.state().session().mesher().unwrap().mesh().unwrap();
+    let base = h.state().session().mesh().unwrap();
     base.validate().unwrap();
     h.get_by_label("Refine").click();
-    h.run_steps(3);
+    for _ in 0..3 {
+        step(&mut h);
+    }
     let s = h.state().session();
     let r = s.refined().expect("a refined mesh");
     assert_eq!(r.levels, 1);
@@ -365,19 +452,34 @@ fn refine_shows_four_times_the_triangles_until_an_edit() {
     );
     assert_eq!(h.state().frame_draw().triangles, r.mesh.triangles.len());
     h.get_by_label("Unrefine").click();
-    h.run_steps(3);
+    for _ in 0..3 {
+        step(&mut h);
+    }
     assert!(h.state().session().refined().is_none());
     assert_eq!(h.state().frame_draw().triangles, base.triangles.len());
     // Refine again, then a live edit (q_min) goes back to the mesher's mesh.
     h.get_by_label("Refine").click();
-    h.run_steps(3);
+    for _ in 0..3 {
+        step(&mut h);
+    }
     assert!(h.state().session().refined().is_some());
     h.state_mut().act(Action::Session(Command::SetQMin(0.55)));
-    h.run_steps(2);
+    for _ in 0..2 {
+        step(&mut h);
+    }
     assert!(h.state().session().refined().is_none());
     // Too many levels: refused with a message, no panic.
     h.state_mut().act(Action::Session(Command::Refine(9)));
-    h.run_steps(2);
-    assert!(h.state().session().error().unwrap().contains("limit"));
+    for _ in 0..2 {
+        step(&mut h);
+    }
+    assert!(
+        h.state()
+            .session()
+            .error()
+            .unwrap()
+            .to_string()
+            .contains("limit")
+    );
     assert!(h.state().session().refined().is_none());
 }

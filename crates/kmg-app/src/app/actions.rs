@@ -7,6 +7,7 @@ use std::sync::Arc;
 use egui::{Key, KeyboardShortcut, Modifiers};
 
 use super::*;
+use crate::session::{RunRate, SessionError};
 
 impl StudioApp {
     /// Queues an action (it is handled at the end of the frame).
@@ -17,8 +18,12 @@ impl StudioApp {
     /// Handles one action now: the only place where panels and keys change the state.
     pub fn act(&mut self, action: Action) {
         match action {
-            Action::Session(command) => self.command(command, false),
-            Action::Live(command) => self.command(command, true),
+            Action::Session(command) => {
+                let _ = self.command(command, false);
+            }
+            Action::Live(command) => {
+                let _ = self.command(command, true);
+            }
             Action::Step(n) => {
                 self.run_mode = RunMode::Paused;
                 self.pending_steps = self.pending_steps.saturating_add(n);
@@ -32,6 +37,62 @@ impl StudioApp {
                 self.step_credit = 0.0;
             }
             Action::RunToConvergence => self.run_mode = RunMode::ToConvergence,
+            Action::GrabFixed(p) => {
+                self.drag = Some(FixedDrag {
+                    origin: p,
+                    current: p,
+                    refused: None,
+                    pointer: p,
+                });
+            }
+            Action::DragFixed(to) => {
+                if let Some(mut drag) = self.drag.take() {
+                    drag.pointer = to;
+                    if to != drag.current {
+                        match self.session.apply_unrecorded(Command::MoveFixed {
+                            from: drag.current,
+                            to,
+                        }) {
+                            Ok(()) => {
+                                drag.current = to;
+                                drag.refused = None;
+                            }
+                            Err(e) => drag.refused = Some(e.to_string()),
+                        }
+                    }
+                    self.drag = Some(drag);
+                }
+            }
+            Action::DropFixed => {
+                if let Some(drag) = self.drag.take() {
+                    // One undo entry for the whole drag.
+                    if drag.current != drag.origin {
+                        self.session.record(Edit {
+                            forward: Command::MoveFixed {
+                                from: drag.origin,
+                                to: drag.current,
+                            },
+                            inverse: Command::MoveFixed {
+                                from: drag.current,
+                                to: drag.origin,
+                            },
+                        });
+                    }
+                    if drag.refused.is_some() {
+                        self.fail("the fixed point stays inside the domain");
+                    }
+                }
+            }
+            Action::DoubleClick(w) => {
+                if self.session.distance(w).is_some_and(|d| d < 0.0) {
+                    if let Err(e) = self.command(Command::AddFixed(w), false) {
+                        self.fail(format!("cannot add a fixed point: {e}"));
+                    }
+                } else {
+                    self.needs_fit = true;
+                }
+            }
+            Action::Cancel => self.session.cancel(),
             Action::Fit => self.needs_fit = true,
             Action::Undo => {
                 let restarts = self.session.restarts();
@@ -63,8 +124,9 @@ impl StudioApp {
     pub(crate) fn perform(&mut self, action: Action) {
         match action {
             Action::New(name) => {
-                self.command(Command::SetExample(name), false);
-                self.scene_path = None;
+                if self.command(Command::SetExample(name), false).is_ok() {
+                    self.scene_path = None;
+                }
             }
             Action::OpenScene => self.start_dialog(DialogPurpose::Open),
             Action::OpenPath(path) => self.open_path(&path),
@@ -91,8 +153,9 @@ impl StudioApp {
     }
 
     /// Applies a session command; `coalesce` merges it with the last undo entry of its kind.
-    pub(crate) fn command(&mut self, command: Command, coalesce: bool) {
+    pub(crate) fn command(&mut self, command: Command, coalesce: bool) -> Result<(), SessionError> {
         let restarts = command.restarts();
+        let bbox_before = self.session.settings().bbox();
         let fresh = matches!(command, Command::SetExample(_) | Command::Open(_));
         let which = match command {
             Command::SetDistance(_) => Some(true),
@@ -105,8 +168,8 @@ impl StudioApp {
             self.session.apply(command)
         };
         match which {
-            Some(true) => self.d_error = result.as_ref().err().cloned(),
-            Some(false) => self.h_error = result.as_ref().err().cloned(),
+            Some(true) => self.d_error = result.as_ref().err().map(ToString::to_string),
+            Some(false) => self.h_error = result.as_ref().err().map(ToString::to_string),
             None => {
                 // A refused edit is shown in the left panel (Session::error).
             }
@@ -119,8 +182,13 @@ impl StudioApp {
             self.needs_fit = true;
             self.sync_texts();
         }
+        if self.session.settings().bbox() != bbox_before {
+            // The box followed the domain: show all of it.
+            self.needs_fit = true;
+        }
         self.draft_h0 = self.session.settings().h0;
         self.draft_seed = self.session.settings().seed;
+        result
     }
 
     pub(crate) fn after_history(&mut self, restarts: u64) {
@@ -280,10 +348,7 @@ impl StudioApp {
         if !typing
             && ctx.input(|i| i.key_pressed(Key::Delete) || i.key_pressed(Key::Backspace))
             && let Some(Hover::Node { index, fixed: true }) = self.hover
-            && let Some(p) = self
-                .session
-                .mesher()
-                .and_then(|m| m.points().get(index).copied())
+            && let Some(p) = self.session.fixed_points().get(index).copied()
         {
             actions.push(Action::Session(Command::RemoveFixed(p)));
         }
@@ -292,43 +357,33 @@ impl StudioApp {
         }
     }
 
-    /// Advances the mesher within the frame budget.
-    pub(crate) fn advance(&mut self, dt: f64) {
-        let wanted = match self.run_mode {
+    /// Tells the worker how to step: the run mode, the speed, counted steps (the worker
+    /// paces the steps itself; the frame only sends what changed).
+    pub(crate) fn advance(&mut self) {
+        let run = match self.run_mode {
             // While a fixed point is dragged the mesh keeps smoothing, even when paused.
-            RunMode::Paused if self.drag.is_some() => {
-                self.step_credit = (self.step_credit + dt * self.speed.max(30.0)).min(1000.0);
-                (self.step_credit.floor() as usize).max(self.pending_steps)
-            }
-            RunMode::Paused => self.pending_steps,
-            RunMode::Playing if self.max_speed => usize::MAX,
-            RunMode::Playing => {
-                self.step_credit = (self.step_credit + dt * self.speed).min(1000.0);
-                self.step_credit.floor() as usize
-            }
-            RunMode::ToConvergence => usize::MAX,
+            RunMode::Paused if self.drag.is_some() => RunRate::Rate(self.speed.max(30.0)),
+            RunMode::Paused => RunRate::Paused,
+            RunMode::Playing if self.max_speed => RunRate::Full,
+            RunMode::Playing => RunRate::Rate(self.speed),
+            RunMode::ToConvergence => RunRate::Full,
         };
-        if wanted > 0 && !self.session.finished() {
-            let done = self.session.step(wanted, self.budget);
-            match self.run_mode {
-                RunMode::Paused if self.drag.is_some() => {
-                    self.step_credit = (self.step_credit - done as f64).max(0.0);
-                    self.pending_steps -= done.min(self.pending_steps);
-                }
-                RunMode::Paused => self.pending_steps -= done.min(self.pending_steps),
-                RunMode::Playing if !self.max_speed => self.step_credit -= done as f64,
-                _ => {}
-            }
-        }
-        if self.session.finished() {
+        self.session.set_run(run);
+        if self.pending_steps > 0 {
+            self.session.add_steps(self.pending_steps);
             self.pending_steps = 0;
+        }
+        if self.session.finished() && !self.session.busy() && self.drag.is_none() {
             self.run_mode = RunMode::Paused;
+            self.session.set_run(RunRate::Paused);
         }
     }
 
     /// Whether the mesher is still to be stepped.
     pub fn busy(&self) -> bool {
-        !self.session.finished()
-            && (self.pending_steps > 0 || self.run_mode != RunMode::Paused || self.drag.is_some())
+        self.pending_steps > 0
+            || self.session.busy()
+            || (!self.session.finished()
+                && (self.run_mode != RunMode::Paused || self.drag.is_some()))
     }
 }

@@ -3,9 +3,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, mpsc};
 
-use kmg_core::{Format, scene_file, write_mesh};
+use kmg_core::{Format, scene_file};
 
 use super::*;
+use crate::session::worker::ExportKind;
 
 impl StudioApp {
     pub(crate) fn push_recent(&mut self, path: &Path) {
@@ -20,14 +21,13 @@ impl StudioApp {
         match scene_file::load(path) {
             Ok(file) => {
                 let settings = Settings::from_file(&files::stem(path), file);
-                self.command(Command::Open(Box::new(settings)), false);
-                if self.session.error().is_none() {
-                    self.scene_path = Some(path.to_owned());
-                    self.push_recent(path);
-                    self.note(format!("opened {}", path.display()));
-                } else {
-                    let e = self.session.error().unwrap_or_default().to_owned();
-                    self.fail(format!("{}: {e}", path.display()));
+                match self.command(Command::Open(Box::new(settings)), false) {
+                    Ok(()) => {
+                        self.scene_path = Some(path.to_owned());
+                        self.push_recent(path);
+                        self.note(format!("opened {}", path.display()));
+                    }
+                    Err(e) => self.fail(format!("{}: {e}", path.display())),
                 }
             }
             Err(e) => self.fail(format!("cannot open {}: {e}", path.display())),
@@ -127,34 +127,11 @@ impl StudioApp {
             }
             DialogPurpose::ExportMesh => {
                 let path = files::with_default_extension(path, self.export.format.extension());
-                let result = match self.session.mesher() {
-                    Some(m) => export_mesh(m, &path, &self.export),
-                    None => Err("no mesh to export".to_owned()),
-                };
-                match result {
-                    Ok(written) => {
-                        let names: Vec<String> =
-                            written.iter().map(|p| p.display().to_string()).collect();
-                        self.note(format!("exported {}", names.join(", ")));
-                    }
-                    Err(e) => self.fail(format!("export failed: {e}")),
-                }
+                self.export_to(path, ExportKind::Mesh(self.export));
             }
             DialogPurpose::ExportSvg => {
                 let path = files::with_default_extension(path, "svg");
-                let result = match self.session.mesher() {
-                    Some(m) => m
-                        .mesh()
-                        .map_err(|e| format!("no mesh yet: {e}"))
-                        .and_then(|mesh| {
-                            write_mesh(&path, &mesh, Format::Svg).map_err(|e| e.to_string())
-                        }),
-                    None => Err("no mesh".to_owned()),
-                };
-                match result {
-                    Ok(_) => self.note(format!("wrote {}", path.display())),
-                    Err(e) => self.fail(format!("SVG export failed: {e}")),
-                }
+                self.export_to(path, ExportKind::Svg);
             }
             DialogPurpose::ExportPng => {
                 let path = files::with_default_extension(path, "png");
@@ -173,6 +150,36 @@ impl StudioApp {
                     }
                     _ => self.fail("PNG export needs the GPU renderer (the window's picture)"),
                 }
+            }
+        }
+    }
+
+    /// Hands an export to the mesher's worker; the outcome is reported by
+    /// [`StudioApp::poll_exports`].
+    pub(crate) fn export_to(&mut self, path: PathBuf, kind: ExportKind) {
+        if !self.session.has_mesh() {
+            self.fail(format!(
+                "cannot write {}: there is no mesh yet",
+                path.display()
+            ));
+            return;
+        }
+        match self.session.export(path.clone(), kind) {
+            Ok(()) => self.note(format!("writing {}…", path.display())),
+            Err(e) => self.fail(format!("cannot write {}: {e}", path.display())),
+        }
+    }
+
+    /// Reports finished exports in the status line.
+    pub(crate) fn poll_exports(&mut self) {
+        for r in self.session.take_exports() {
+            match r.result {
+                Ok(written) => {
+                    let names: Vec<String> =
+                        written.iter().map(|p| p.display().to_string()).collect();
+                    self.note(format!("exported {}", names.join(", ")));
+                }
+                Err(e) => self.fail(format!("export failed: {}: {e}", r.path.display())),
             }
         }
     }
@@ -209,7 +216,7 @@ impl StudioApp {
             let name = storage
                 .get_string(KEY_NAME)
                 .unwrap_or_else(|| "scene".to_owned());
-            self.command(
+            let _ = self.command(
                 Command::Open(Box::new(Settings::from_file(&name, file))),
                 false,
             );

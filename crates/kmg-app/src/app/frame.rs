@@ -10,6 +10,14 @@ impl eframe::App for StudioApp {
         if self.ctx.is_none() {
             self.ctx = Some(ctx.clone());
         }
+        if self.ctx_waker_set.is_none() {
+            let repaint = ctx.clone();
+            self.session.set_waker(move || repaint.request_repaint());
+            self.ctx_waker_set = Some(());
+        }
+        self.session.set_pixels_per_point(ctx.pixels_per_point());
+        self.session.poll();
+        self.poll_exports();
         self.shortcuts(ctx);
         self.poll_dialog();
         self.poll_png(ctx);
@@ -36,8 +44,7 @@ impl eframe::App for StudioApp {
         if self.dialog.is_some() || self.png.is_some() {
             ctx.request_repaint_after(Duration::from_millis(50));
         }
-        let dt = f64::from(ctx.input(|i| i.stable_dt)).clamp(0.0, 0.1);
-        self.advance(dt);
+        self.advance();
         self.script_logic(ctx);
         if self.busy() {
             ctx.request_repaint();

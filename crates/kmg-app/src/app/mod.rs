@@ -17,9 +17,7 @@ use kmg_core::DVec2;
 
 use crate::args::{AppConfig, Script, ScriptSteps};
 use crate::draw::{FrameDraw, Layers, MeshLayer, pick_node, pick_triangle, zero_contour};
-use crate::files::{
-    self, ExportOptions, FileDialogs, NativeDialogs, export_mesh, format_filter, scene_filter,
-};
+use crate::files::{self, ExportOptions, FileDialogs, NativeDialogs, format_filter, scene_filter};
 use crate::render::{GpuCounters, GpuResources, ViewUniform, ViewportCallback};
 use crate::session::{Command, Edit, Session, Settings};
 use crate::view::View;
@@ -115,6 +113,17 @@ pub enum Action {
     Quit,
     /// Help ▸ Keyboard shortcuts.
     ShowShortcuts,
+    /// A drag begins on the fixed point at this position.
+    GrabFixed(DVec2),
+    /// The dragged fixed point follows the pointer here (refused outside the domain).
+    DragFixed(DVec2),
+    /// The drag ends: one undo entry for all of it.
+    DropFixed,
+    /// A double-click in the viewport at this world position: a fixed point inside the
+    /// domain, a fit outside.
+    DoubleClick(DVec2),
+    /// Cancel the restart or refinement in progress.
+    Cancel,
 }
 
 /// What an open file dialog is for.
@@ -183,7 +192,10 @@ pub struct StudioApp {
     /// Levels for the Refine button.
     pub refine_levels: usize,
     layer: Arc<MeshLayer>,
-    layer_ppp: f32,
+    layer_key: (u64, u32),
+    ctx_waker_set: Option<()>,
+    auto_fit: bool,
+    fitted_size: egui::Vec2,
     frame_draw: FrameDraw,
     counters: Arc<GpuCounters>,
     has_gpu: bool,
@@ -286,7 +298,10 @@ impl StudioApp {
             budget: Duration::from_millis(8),
             refine_levels: 1,
             layer: Arc::new(MeshLayer::default()),
-            layer_ppp: 0.0,
+            layer_key: (u64::MAX, 0),
+            ctx_waker_set: None,
+            auto_fit: true,
+            fitted_size: egui::Vec2::ZERO,
             frame_draw: FrameDraw::default(),
             counters: Arc::new(GpuCounters::default()),
             has_gpu: false,
@@ -333,6 +348,8 @@ impl StudioApp {
                 shot: Arc::new(Mutex::new(None)),
                 outcome: Arc::new(Mutex::new(ScriptOutcome::default())),
                 uploads_before: 0,
+                started: None,
+                refine_started: None,
             });
         }
         app
@@ -346,6 +363,10 @@ impl StudioApp {
     /// The session (settings, mesher, history).
     pub fn session(&self) -> &Session {
         &self.session
+    }
+    /// The session, to wait on its worker ([`Session::sync`]) in tests.
+    pub fn session_mut(&mut self) -> &mut Session {
+        &mut self.session
     }
     /// The camera.
     pub fn view(&self) -> &View {

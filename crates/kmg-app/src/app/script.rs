@@ -31,6 +31,10 @@ pub(crate) struct ScriptRunner {
     pub(crate) shot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
     pub(crate) outcome: Arc<Mutex<ScriptOutcome>>,
     pub(crate) uploads_before: u64,
+    /// When the first scripted frame ran.
+    pub(crate) started: Option<Instant>,
+    /// When the scripted refinement was asked for.
+    pub(crate) refine_started: Option<Instant>,
 }
 
 impl StudioApp {
@@ -40,7 +44,7 @@ impl StudioApp {
             .counters
             .uploads
             .load(std::sync::atomic::Ordering::Relaxed);
-        let nodes = self.session.mesher().map_or(0, |m| m.points().len());
+        let nodes = self.session.node_count();
         let Some(run) = &mut self.script else {
             return;
         };
@@ -51,26 +55,45 @@ impl StudioApp {
                     run.fail(format!("the mesher failed: {e}"));
                     run.phase = ScriptPhase::Done;
                 } else if !busy {
-                    if run.script.refine > 0 {
-                        let levels = run.script.refine;
-                        let t = Instant::now();
-                        match self.session.apply(Command::Refine(levels)) {
-                            Ok(()) => run.line(format!(
-                                "refined {levels}x in {:.0} ms: {} triangles",
+                    let started = *run.started.get_or_insert_with(Instant::now);
+                    match run.refine_started {
+                        None => {
+                            let summary = frame_summary(&self.clock.mark());
+                            run.line(format!(
+                                "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, \
+                                 time to the end of the run {:.0} ms (converged: {}), {summary}",
+                                self.session.iteration(),
+                                self.session.step_ms(),
+                                started.elapsed().as_secs_f64() * 1e3,
+                                self.session.converged()
+                            ));
+                            if run.script.refine > 0 {
+                                let levels = run.script.refine;
+                                run.refine_started = Some(Instant::now());
+                                if let Err(e) = self.session.apply(Command::Refine(levels)) {
+                                    run.fail(format!("refinement failed: {e}"));
+                                    run.phase = ScriptPhase::Done;
+                                }
+                                return;
+                            }
+                        }
+                        Some(t) => {
+                            let summary = frame_summary(&self.clock.mark());
+                            run.line(format!(
+                                "refined {}x in {:.0} ms (on the worker): {} triangles, {summary}",
+                                run.script.refine,
                                 t.elapsed().as_secs_f64() * 1e3,
                                 self.session.qualities().len()
-                            )),
-                            Err(e) => run.fail(format!("refinement failed: {e}")),
+                            ));
+                            if self.session.refined().is_none() {
+                                run.fail("the refined mesh is not shown".to_owned());
+                            }
                         }
                     }
-                    let summary = frame_summary(&self.clock.mark());
-                    run.line(format!(
-                        "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, {summary}",
-                        self.session.iteration(),
-                        self.session.step_ms()
-                    ));
                     run.phase = ScriptPhase::Settling(3);
                     self.needs_fit = true;
+                } else {
+                    run.started.get_or_insert_with(Instant::now);
                 }
             }
             ScriptPhase::Settling(n) => {

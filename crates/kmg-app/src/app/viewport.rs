@@ -10,34 +10,45 @@ use super::*;
 impl StudioApp {
     pub(crate) fn refresh_layer(&mut self, ppp: f32) {
         let version = self.session.version();
-        if self.layer.version == version && self.layer_ppp == ppp {
+        if self.layer_key == (version, ppp.to_bits()) {
             return;
         }
-        self.layer = Arc::new(match self.session.shown() {
-            Some(shown) => MeshLayer::build(shown, version, ppp),
-            None => MeshLayer {
-                version,
-                ..MeshLayer::default()
-            },
-        });
-        self.layer_ppp = ppp;
+        // The worker builds the buffers with each snapshot; a new pixel density (rare) is
+        // built here once.
+        let built = self.session.layer();
+        self.layer = if self.session.shown().is_none() || self.session.pixels_per_point() == ppp {
+            built
+        } else {
+            Arc::new(match self.session.shown() {
+                Some(shown) => MeshLayer::build(shown, crate::draw::next_version(), ppp),
+                None => MeshLayer::default(),
+            })
+        };
+        self.layer_key = (version, ppp.to_bits());
     }
 
     pub(crate) fn viewport_ui(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         self.viewport_rect = rect;
         self.view.rect = rect;
-        if self.needs_fit {
-            if let Some(m) = self.session.mesher() {
-                // Keep the legend's strip free when there is room.
-                let top = if rect.height() > 500.0 {
-                    crate::legend::LEGEND_HEIGHT + 16.0
-                } else {
-                    0.0
-                };
-                self.view.fit_below(m.scene().bbox, top);
-            }
+        // A resized window is fitted again unless the view was panned or zoomed since.
+        if self.auto_fit && rect.size() != self.fitted_size {
+            self.needs_fit = true;
+        }
+        if self.needs_fit
+            && !self.session.building()
+            && let Some(bbox) = self.session.bbox()
+        {
+            // Keep the legend's strip free when there is room.
+            let top = if rect.height() > 500.0 {
+                crate::legend::LEGEND_HEIGHT + 16.0
+            } else {
+                0.0
+            };
+            self.view.fit_below(bbox, top);
             self.needs_fit = false;
+            self.auto_fit = true;
+            self.fitted_size = rect.size();
         }
         self.edit_ui(ui, &response);
         if response.hovered() {
@@ -52,6 +63,7 @@ impl StudioApp {
                 let factor = f64::from(zoom) * (f64::from(scroll) * 0.002).exp();
                 if factor != 1.0 {
                     self.view.zoom_about(p, factor);
+                    self.auto_fit = false;
                 }
             }
         }
@@ -112,10 +124,9 @@ impl StudioApp {
 
     /// The fixed point within grab reach of a screen position.
     pub(crate) fn fixed_under(&self, pos: Pos2) -> Option<DVec2> {
-        let m = self.session.mesher()?;
         let world = self.view.world_from_screen(pos);
-        let i = m.fixed_point_near(world, f64::from(GRAB_RADIUS) / self.view.scale)?;
-        m.points().get(i).copied()
+        self.session
+            .fixed_near(world, f64::from(GRAB_RADIUS) / self.view.scale)
     }
 
     /// Mouse edits of the viewport: drag a fixed point (or pan), double-click adds a fixed
@@ -124,53 +135,20 @@ impl StudioApp {
         if response.drag_started_by(egui::PointerButton::Primary) {
             let origin = ui.input(|i| i.pointer.press_origin());
             if let Some(p) = origin.and_then(|o| self.fixed_under(o)) {
-                self.drag = Some(FixedDrag {
-                    origin: p,
-                    current: p,
-                    refused: None,
-                    pointer: p,
-                });
+                self.act(Action::GrabFixed(p));
             }
         }
-        if let Some(mut drag) = self.drag.take() {
+        if self.drag.is_some() {
             if let Some(pos) = response.interact_pointer_pos() {
                 let w = self.view.world_from_screen(pos);
-                drag.pointer = w;
-                if w != drag.current {
-                    match self.session.apply_unrecorded(Command::MoveFixed {
-                        from: drag.current,
-                        to: w,
-                    }) {
-                        Ok(()) => {
-                            drag.current = w;
-                            drag.refused = None;
-                        }
-                        Err(e) => drag.refused = Some(e),
-                    }
-                }
+                self.act(Action::DragFixed(w));
             }
-            if response.dragged() {
-                self.drag = Some(drag);
-            } else {
-                // Released: one undo entry for the whole drag.
-                if drag.current != drag.origin {
-                    self.session.record(Edit {
-                        forward: Command::MoveFixed {
-                            from: drag.origin,
-                            to: drag.current,
-                        },
-                        inverse: Command::MoveFixed {
-                            from: drag.current,
-                            to: drag.origin,
-                        },
-                    });
-                }
-                if drag.refused.is_some() {
-                    self.fail("the fixed point stays inside the domain");
-                }
+            if !response.dragged() {
+                self.act(Action::DropFixed);
             }
         } else if response.dragged() {
             self.view.pan(response.drag_delta());
+            self.auto_fit = false;
         }
         let click_pos = ui.input(|i| i.pointer.interact_pos());
 
@@ -178,17 +156,7 @@ impl StudioApp {
             && let Some(pos) = click_pos
         {
             let w = self.view.world_from_screen(pos);
-            let inside = self
-                .session
-                .mesher()
-                .is_some_and(|m| m.scene().geometry.distance(w) < 0.0);
-            if inside {
-                if let Err(e) = self.session.apply(Command::AddFixed(w)) {
-                    self.fail(format!("cannot add a fixed point: {e}"));
-                }
-            } else {
-                self.needs_fit = true;
-            }
+            self.act(Action::DoubleClick(w));
         }
         if response.secondary_clicked()
             && let Some(pos) = click_pos
@@ -200,18 +168,15 @@ impl StudioApp {
 
     /// The domain's outline (the zero contour of d) while there are no triangles yet.
     pub(crate) fn outline_ui(&mut self, painter: &egui::Painter) {
-        let Some(m) = self.session.mesher() else {
+        let (Some(geometry), Some(bbox)) = (self.session.geometry(), self.session.bbox()) else {
             return;
         };
-        if !m.triangles().is_empty() {
+        if self.session.shown().is_none_or(|s| !s.triangles.is_empty()) {
             return;
         }
         let key = self.session.restarts();
         if self.outline.0 != key {
-            self.outline = (
-                key,
-                zero_contour(m.scene().geometry.as_ref(), m.scene().bbox, 200),
-            );
+            self.outline = (key, zero_contour(geometry.as_ref(), bbox, 200));
         }
         let stroke = egui::Stroke::new(1.5, egui::Color32::from_rgb(30, 60, 160));
         for [a, b] in &self.outline.1 {

@@ -1,0 +1,1256 @@
+//! The one place where the studio talks to the mesher: settings, restarts, live edits, the
+//! undo stack, and the history the plots show.
+//!
+//! Every change goes through [`Session::apply`] with a [`Command`]; the panels never touch the
+//! mesher. The [`kmg_core::Mesher`] itself lives on the worker thread of [`worker`]: commands
+//! go to it as messages and take effect at its next step, and the session shows the latest
+//! [`worker::Snapshot`] it handed back ([`Session::poll`], once a frame).
+
+pub mod error;
+pub mod worker;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use kmg_core::domain_box::{self, DomainBoxError};
+use kmg_core::{
+    BBox, DVec2, Distance, Expression, ForceLaw, Histogram, Mesh, QualityStats, Scene, SceneFile,
+    Shape, SizeSpec, StepEvent,
+};
+
+pub use error::{Field, SessionError};
+use worker::{ExportKind, ExportReport, Msg, Progress, Run, Snapshot, Worker};
+
+use crate::draw::MeshLayer;
+
+/// Bins of the quality histogram.
+pub const HISTOGRAM_BINS: usize = 20;
+
+/// Which size function the mesher uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SizeChoice {
+    /// The example's own size function, as in the paper.
+    Example,
+    /// Uniform size, `h = 1`.
+    Uniform,
+    /// The geometry-based size function of Section 7 with the settings' α.
+    Geometric,
+}
+
+impl SizeChoice {
+    /// A short label for the UI.
+    pub fn label(self) -> &'static str {
+        match self {
+            SizeChoice::Example => "the scene's own",
+            SizeChoice::Uniform => "uniform",
+            SizeChoice::Geometric => "geometry-based (α)",
+        }
+    }
+}
+
+/// What the person chose in the left panel, on top of the scene they opened.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// The scene's name: an example of [`kmg_core::examples::EXAMPLES`] or a scene file's stem.
+    pub example: String,
+    /// The scene as opened (an example's [`SceneFile::from_example`] or a file read by
+    /// [`kmg_core::scene_file::load`]); its fixed points follow the edits.
+    pub file: SceneFile,
+    /// The reference edge length.
+    pub h0: f64,
+    /// The size function.
+    pub size: SizeChoice,
+    /// α of the geometry-based size function.
+    pub alpha: f64,
+    /// The prescribed minimum quality.
+    pub q_min: f64,
+    /// The force law.
+    pub force: ForceLaw,
+    /// Seed of the rejection step.
+    pub seed: u64,
+    /// A typed distance function `d(x, y)` that replaces the scene's geometry.
+    pub distance: Option<Expression>,
+    /// A typed size function `h(x, y)` that replaces the size function.
+    pub size_expr: Option<Expression>,
+    /// A bounding box that replaces the scene's (found for a typed domain, or typed).
+    pub bbox: Option<BBox>,
+    /// Whether the fixed points are kept when a new typed domain replaces the scene's.
+    pub keep_fixed: bool,
+}
+
+impl Settings {
+    /// The paper's settings for the named example; `None` for an unknown name.
+    pub fn for_example(name: &str) -> Option<Self> {
+        SceneFile::from_example(name).map(|f| Self::from_file(name, f))
+    }
+
+    /// Settings that reproduce a scene file exactly ([`Settings::scene_file`] gives it back);
+    /// a scene with typed functions shows them in the typed fields.
+    pub fn from_file(name: &str, file: SceneFile) -> Self {
+        let alpha = match file.size {
+            SizeSpec::Geometric { alpha } => alpha,
+            _ => 0.4,
+        };
+        let distance = match &file.geometry {
+            Shape::Expr(e) => Some(e.clone()),
+            _ => None,
+        };
+        let size_expr = match &file.size {
+            SizeSpec::Expr(e) => Some(e.clone()),
+            _ => None,
+        };
+        Self {
+            example: name.to_owned(),
+            h0: file.h0,
+            size: SizeChoice::Example,
+            alpha,
+            q_min: file.params.q_min,
+            force: file.params.force,
+            seed: file.params.seed,
+            distance,
+            size_expr,
+            bbox: None,
+            keep_fixed: false,
+            file,
+        }
+    }
+
+    /// The bounding box in use.
+    pub fn bbox(&self) -> BBox {
+        self.bbox.unwrap_or(self.file.bbox)
+    }
+
+    /// The geometry in use (the typed d or the scene's tree).
+    pub fn geometry(&self) -> Shape {
+        match &self.distance {
+            Some(d) => Shape::Expr(d.clone()),
+            None => self.file.geometry.clone(),
+        }
+    }
+
+    /// The scene file these settings describe (what Save writes).
+    pub fn scene_file(&self) -> SceneFile {
+        let mut f = self.file.clone();
+        f.h0 = self.h0;
+        f.bbox = self.bbox();
+        if let Some(d) = &self.distance {
+            f.geometry = Shape::Expr(d.clone());
+        }
+        f.size = if let Some(h) = &self.size_expr {
+            SizeSpec::Expr(h.clone())
+        } else {
+            match self.size {
+                SizeChoice::Example => match &self.file.size {
+                    SizeSpec::Geometric { .. } => SizeSpec::Geometric { alpha: self.alpha },
+                    other => other.clone(),
+                },
+                SizeChoice::Uniform => SizeSpec::Uniform,
+                SizeChoice::Geometric => SizeSpec::Geometric { alpha: self.alpha },
+            }
+        };
+        f.params.q_min = self.q_min;
+        f.params.force = self.force;
+        f.params.seed = self.seed;
+        f
+    }
+
+    /// The scene these settings describe.
+    pub fn scene(&self) -> Result<Scene, SessionError> {
+        let h0 = self.h0;
+        if !(h0.is_finite() && h0 > 0.0) {
+            return Err(SessionError::BadValue {
+                name: "h0",
+                value: h0,
+                why: "must be a positive number",
+            });
+        }
+        let file = self.scene_file();
+        let size = file.bbox.size();
+        let estimate = (size.x / h0 + 1.0) * (size.y / (h0 * 0.75f64.sqrt()) + 1.0);
+        if estimate > MAX_STUDIO_GRID as f64 {
+            return Err(SessionError::TooFine {
+                h0,
+                estimate,
+                limit: MAX_STUDIO_GRID,
+            });
+        }
+        Ok(file.to_scene()?)
+    }
+
+    /// Whether the size function in use is geometry-based (so α applies).
+    pub fn is_geometric(&self) -> bool {
+        matches!(self.scene_file().size, SizeSpec::Geometric { .. })
+    }
+}
+
+/// The most Step-0 grid points the studio accepts (larger h0 keep the window responsive).
+pub const MAX_STUDIO_GRID: u64 = 4_000_000;
+
+/// An edit of the session. Changing the domain, h0, the size function or the seed restarts;
+/// α, q_min and the force law are changed live.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Start again from Step 0 with the current settings.
+    Reset,
+    /// Pick another example (its paper settings are loaded) and restart.
+    SetExample(String),
+    /// Change h0 and restart.
+    SetH0(f64),
+    /// Change the size function and restart.
+    SetSize(SizeChoice),
+    /// Change α (live when the size function is geometry-based).
+    SetAlpha(f64),
+    /// Change q_min (live).
+    SetQMin(f64),
+    /// Change the force law (live).
+    SetForce(ForceLaw),
+    /// Change the seed and restart.
+    SetSeed(u64),
+    /// Move the fixed point at `from` to `to` (live; refused outside the domain).
+    MoveFixed {
+        /// Where the fixed point is now (found by its exact position).
+        from: DVec2,
+        /// Where it goes.
+        to: DVec2,
+    },
+    /// Add a fixed point (live; refused outside the domain).
+    AddFixed(DVec2),
+    /// Remove the fixed point at this position (live; its node stays as a free node).
+    RemoveFixed(DVec2),
+    /// Replace the geometry by a typed `d(x, y)` (empty text: back to the scene's own) and
+    /// restart; fixed points outside the new domain are dropped. A bad expression is refused
+    /// and the last good mesh stays.
+    SetDistance(String),
+    /// Replace the size function by a typed `h(x, y)` (empty text: back to the chosen one) and
+    /// restart; a bad expression is refused and the last good mesh stays.
+    SetSizeExpr(String),
+    /// Open a scene (new settings) and restart; the undo history starts afresh.
+    Open(Box<Settings>),
+    /// Put back earlier settings and restart (what undoing a restarting edit does).
+    Restore(Box<Settings>),
+    /// Replace the bounding box (`None`: back to the scene's own, or the one found for a typed
+    /// domain) and restart.
+    SetBBox(Option<BBox>),
+    /// Whether a new typed domain keeps the fixed points (live, no restart).
+    SetKeepFixed(bool),
+    /// Show the current mesh refined this many times (Section 6: each triangle split into
+    /// four, boundary midpoints projected); 0 shows the mesher's mesh again. Any step or other
+    /// edit also goes back to the mesher's mesh.
+    Refine(usize),
+}
+
+/// The most triangles a refinement may make in the studio.
+pub const MAX_REFINED_TRIANGLES: usize = 8_000_000;
+
+/// A refined copy of the mesher's mesh, shown instead of it (made on a helper thread).
+pub struct Refined {
+    /// How many refinement levels.
+    pub levels: usize,
+    /// The refined mesh (validated).
+    pub mesh: Mesh,
+    /// The quality of each triangle.
+    pub qualities: Vec<f64>,
+    /// Their statistics.
+    pub stats: QualityStats,
+    /// Their histogram.
+    pub histogram: Histogram,
+    /// The GPU-ready buffers.
+    pub layer: Arc<MeshLayer>,
+}
+
+/// What the viewport shows: the mesher's live state or a refined mesh.
+#[derive(Clone, Copy)]
+pub struct Shown<'a> {
+    /// Node positions; the first `n_fixed` are the fixed points.
+    pub points: &'a [DVec2],
+    /// Triangles (counter-clockwise).
+    pub triangles: &'a [[u32; 3]],
+    /// Unique edges.
+    pub edges: &'a [[u32; 2]],
+    /// Number of fixed points.
+    pub n_fixed: usize,
+    /// The medial-axis points of the size function.
+    pub medial_axis: &'a [DVec2],
+    /// The scene's bounding box.
+    pub bbox: BBox,
+    /// A typical edge length when there are no edges yet (h0).
+    pub h0: f64,
+    /// The quality of each triangle.
+    pub qualities: &'a [f64],
+}
+
+impl Command {
+    /// Whether the command starts again from Step 0.
+    pub fn restarts(&self) -> bool {
+        matches!(
+            self,
+            Command::Reset
+                | Command::SetExample(_)
+                | Command::SetH0(_)
+                | Command::SetSize(_)
+                | Command::SetSeed(_)
+                | Command::SetDistance(_)
+                | Command::SetSizeExpr(_)
+                | Command::Open(_)
+                | Command::Restore(_)
+                | Command::SetBBox(_)
+        )
+    }
+
+    /// A short description for the Edit menu.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Command::Reset => "reset",
+            Command::SetExample(_) => "domain",
+            Command::Open(_) => "open scene",
+            Command::SetH0(_) => "h0",
+            Command::SetSize(_) => "size function",
+            Command::SetAlpha(_) => "α",
+            Command::SetQMin(_) => "q_min",
+            Command::SetForce(_) => "force law",
+            Command::SetSeed(_) => "seed",
+            Command::MoveFixed { .. } => "move fixed point",
+            Command::AddFixed(_) => "add fixed point",
+            Command::RemoveFixed(_) => "remove fixed point",
+            Command::SetDistance(_) => "d(x, y)",
+            Command::SetSizeExpr(_) => "h(x, y)",
+            Command::Restore(_) => "settings",
+            Command::Refine(_) => "refine",
+            Command::SetBBox(_) => "bounding box",
+            Command::SetKeepFixed(_) => "keep fixed points",
+        }
+    }
+}
+
+/// One undoable edit: the command that did it and the command that takes it back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Edit {
+    /// What was done (applied again by redo).
+    pub forward: Command,
+    /// What undoes it.
+    pub inverse: Command,
+}
+
+/// Undo entries kept at most.
+pub const UNDO_LIMIT: usize = 200;
+
+/// One iteration as the convergence plot sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HistoryPoint {
+    /// The iteration number after the step (1 for the first step).
+    pub iteration: usize,
+    /// The event of the step.
+    pub event: StepEvent,
+    /// tolp of the step (the largest interior move over h0), for steps that moved nodes;
+    /// the converging step has it too (it is below epsp there).
+    pub tolp: Option<f64>,
+    /// Whether the step began with a Delaunay retriangulation.
+    pub retriangulated: bool,
+}
+
+/// What the session knows of the running mesher's scene (for checks on the UI thread).
+#[derive(Clone)]
+struct Meta {
+    geometry: Arc<dyn Distance>,
+    bbox: BBox,
+    h0: f64,
+    epsp: f64,
+}
+
+impl Meta {
+    fn of(scene: &Scene) -> Self {
+        Self {
+            geometry: scene.geometry.clone(),
+            bbox: scene.bbox,
+            h0: scene.h0,
+            epsp: scene.params.epsp,
+        }
+    }
+}
+
+/// A restart waiting for its mesher.
+struct Build {
+    generation: u64,
+    previous: Settings,
+    recorded: bool,
+    meta: Meta,
+}
+
+/// How the mesher advances, as the app asks for it.
+pub use worker::Run as RunRate;
+
+/// The mesher (on its worker thread) and everything the panels show about it.
+pub struct Session {
+    settings: Settings,
+    worker: Worker,
+    generation: u64,
+    building: Option<Build>,
+    meta: Option<Meta>,
+    snap: Option<Snapshot>,
+    history: Vec<HistoryPoint>,
+    error: Option<SessionError>,
+    version: u64,
+    restarts: u64,
+    undo: Vec<Edit>,
+    redo: Vec<Edit>,
+    dirty: bool,
+    exports: Vec<ExportReport>,
+    run: Run,
+    ppp: f32,
+    empty: Arc<MeshLayer>,
+    no_points: Arc<Vec<DVec2>>,
+}
+
+impl Session {
+    /// A session on the given settings: the worker thread starts and builds the first mesher
+    /// (a failure is kept as [`Session::error`], not returned).
+    pub fn new(settings: Settings) -> Self {
+        let mut s = Self {
+            settings: settings.clone(),
+            worker: Worker::spawn(),
+            generation: 0,
+            building: None,
+            meta: None,
+            snap: None,
+            history: Vec::new(),
+            error: None,
+            version: 0,
+            restarts: 0,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            dirty: false,
+            exports: Vec::new(),
+            run: Run::Paused,
+            ppp: 1.0,
+            empty: Arc::new(MeshLayer::default()),
+            no_points: Arc::new(Vec::new()),
+        };
+        if let Err(e) = s.restart(settings) {
+            s.error = Some(e);
+        }
+        s
+    }
+
+    /// A session on a named example with the paper's settings.
+    pub fn for_example(name: &str) -> Option<Self> {
+        Settings::for_example(name).map(Self::new)
+    }
+
+    /// Asks the worker for a mesher of `candidate`; the settings are `candidate` from now on
+    /// and go back if the build fails or is cancelled. A scene that cannot be made is refused
+    /// here and changes nothing.
+    fn restart(&mut self, candidate: Settings) -> Result<(), SessionError> {
+        let scene = candidate.scene()?;
+        let meta = Meta::of(&scene);
+        self.generation += 1;
+        let generation = self.generation;
+        self.worker.send(Msg::Start {
+            generation,
+            scene: Box::new(scene),
+        })?;
+        let previous = std::mem::replace(&mut self.settings, candidate);
+        // A build in progress is superseded; its settings were never shown.
+        let previous = match self.building.take() {
+            Some(b) => b.previous,
+            None => previous,
+        };
+        self.building = Some(Build {
+            generation,
+            previous,
+            recorded: false,
+            meta,
+        });
+        self.restarts += 1;
+        self.set_run(Run::Paused);
+        Ok(())
+    }
+
+    /// Takes what the worker handed back since the last call: the newest snapshot (the mesh,
+    /// the history points, errors), the outcome of a restart, finished exports. Call once a
+    /// frame; returns whether anything changed.
+    pub fn poll(&mut self) -> bool {
+        let mut changed = false;
+        if let Ok(mut v) = self.worker.shared.exports.lock()
+            && !v.is_empty()
+        {
+            self.exports.append(&mut v);
+            changed = true;
+        }
+        let Some(mut snap) = self.worker.take() else {
+            if !self.worker.alive() && self.error.is_none() {
+                self.error = Some(SessionError::WorkerGone);
+                return true;
+            }
+            return changed;
+        };
+        if let Some(b) = &self.building
+            && let Some((generation, outcome)) = &snap.build_outcome
+            && *generation == b.generation
+        {
+            let b = self.building.take();
+            match (outcome, b) {
+                (Ok(()), Some(b)) => {
+                    self.meta = Some(b.meta);
+                    self.history.clear();
+                    self.error = None;
+                }
+                (Err(e), Some(b)) => {
+                    // The last good mesh stays, with its settings and the error.
+                    self.settings = b.previous;
+                    if b.recorded {
+                        self.undo.pop();
+                    }
+                    self.error = Some(e.clone());
+                }
+                _ => {}
+            }
+        }
+        let same = self
+            .snap
+            .as_ref()
+            .is_some_and(|s| s.generation == snap.generation);
+        if !same {
+            self.history.clear();
+        }
+        self.history.append(&mut snap.history);
+        self.snap = Some(snap);
+        self.version += 1;
+        true
+    }
+
+    /// Waits (polling) until the worker has nothing left to do, at most `timeout`; returns
+    /// whether it got there. For tests and scripts, not for a frame.
+    pub fn wait_idle(&mut self, timeout: Duration) -> bool {
+        let end = Instant::now() + timeout;
+        loop {
+            self.poll();
+            if !self.busy() {
+                return true;
+            }
+            if Instant::now() >= end {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// Waits (polling) until the worker has answered every message sent so far and no
+    /// restart or refinement is in progress (a run may go on), at most `timeout`; returns
+    /// whether it got there. For tests and scripts.
+    pub fn sync(&mut self, timeout: Duration) -> bool {
+        let end = Instant::now() + timeout;
+        loop {
+            self.poll();
+            let answered = self
+                .snap
+                .as_ref()
+                .is_some_and(|s| s.seq >= self.worker.seq());
+            let helpers = self
+                .worker
+                .shared
+                .progress
+                .lock()
+                .is_ok_and(|p| p.is_none());
+            if !self.worker.alive() || (answered && self.building.is_none() && helpers) {
+                return true;
+            }
+            if Instant::now() >= end {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// Whether the worker has work in hand: a build or refinement, steps to do, a run, or
+    /// messages it has not answered with a snapshot yet.
+    pub fn busy(&self) -> bool {
+        if !self.worker.alive() {
+            return false;
+        }
+        self.building.is_some()
+            || self
+                .snap
+                .as_ref()
+                .is_none_or(|s| s.seq < self.worker.seq() || !s.idle)
+    }
+
+    /// Sets how the worker steps (sent only when it changes).
+    pub fn set_run(&mut self, run: Run) {
+        if run != self.run {
+            self.run = run;
+            if self.worker.send(Msg::Run(run)).is_err() {
+                self.error = Some(SessionError::WorkerGone);
+            }
+        }
+    }
+
+    /// The run mode last set.
+    pub fn run(&self) -> Run {
+        self.run
+    }
+
+    /// Asks for `n` more steps.
+    pub fn add_steps(&mut self, n: usize) {
+        if n > 0 && self.worker.send(Msg::Steps(n)).is_err() {
+            self.error = Some(SessionError::WorkerGone);
+        }
+    }
+
+    /// Counted steps the worker has still to do (as of the last snapshot).
+    pub fn pending_steps(&self) -> usize {
+        self.snap.as_ref().map_or(0, |s| s.pending_steps)
+    }
+
+    /// Cancels the restart or refinement in progress: the mesh shown stays.
+    pub fn cancel(&mut self) {
+        if self.worker.send(Msg::Cancel).is_err() {
+            self.error = Some(SessionError::WorkerGone);
+        }
+        self.run = Run::Paused;
+    }
+
+    /// Long work in progress (a restart's Step 0, a refinement), for the progress bar.
+    pub fn progress(&self) -> Option<Progress> {
+        let p = self.worker.shared.progress.lock().ok()?.clone();
+        p.or_else(|| {
+            self.building.as_ref().map(|_| Progress {
+                what: "building the new mesh".to_owned(),
+                fraction: None,
+                started: Instant::now(),
+            })
+        })
+    }
+
+    /// The pixels per point the worker builds its layers for.
+    pub fn pixels_per_point(&self) -> f32 {
+        self.ppp
+    }
+
+    /// The display's pixels per point, for the worker's GPU layers.
+    pub fn set_pixels_per_point(&mut self, ppp: f32) {
+        if ppp != self.ppp {
+            self.ppp = ppp;
+            let _ = self.worker.send(Msg::PixelsPerPoint(ppp));
+        }
+    }
+
+    /// Called whenever the worker has something new (the UI's repaint request).
+    pub fn set_waker(&self, waker: impl Fn() + Send + 'static) {
+        if let Ok(mut w) = self.worker.shared.waker.lock() {
+            *w = Some(Box::new(waker));
+        }
+    }
+
+    /// Exports the current mesh on the worker; the outcome comes back in
+    /// [`Session::take_exports`].
+    pub fn export(&mut self, path: PathBuf, kind: ExportKind) -> Result<(), SessionError> {
+        self.worker.send(Msg::Export(path, kind)).map(|_| ())
+    }
+
+    /// Exports finished since the last call.
+    pub fn take_exports(&mut self) -> Vec<ExportReport> {
+        std::mem::take(&mut self.exports)
+    }
+
+    /// The mesher's current mesh, asked of the worker and waited for (tests and scripts; the
+    /// UI exports through [`Session::export`]).
+    pub fn mesh(&self) -> Result<Mesh, SessionError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.worker.send(Msg::Mesh(tx))?;
+        rx.recv_timeout(Duration::from_secs(120))
+            .map_err(|_| SessionError::WorkerGone)?
+    }
+
+    /// Runs `f` on the worker's mesher and waits for the answer (tests and scripts: it waits
+    /// for the step in progress).
+    pub fn with_mesher<T: Send + 'static>(
+        &self,
+        f: impl FnOnce(&kmg_core::Mesher) -> T + Send + 'static,
+    ) -> Result<T, SessionError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.worker.send(Msg::Query(Box::new(move |m| {
+            let _ = tx.send(m.map(f));
+        })))?;
+        rx.recv_timeout(Duration::from_secs(120))
+            .map_err(|_| SessionError::WorkerGone)?
+            .ok_or(SessionError::NoMesh)
+    }
+
+    /// Applies an edit and records it for undo. A refused edit changes nothing; its error is
+    /// returned and, except for typed expressions (whose errors belong under their field),
+    /// kept in [`Session::error`].
+    pub fn apply(&mut self, command: Command) -> Result<(), SessionError> {
+        self.apply_recorded(command, false)
+    }
+
+    /// Like [`Session::apply`], but a command of the same kind as the last undo entry replaces
+    /// that entry's forward command (one undo step for a whole slider drag).
+    pub fn apply_coalesced(&mut self, command: Command) -> Result<(), SessionError> {
+        self.apply_recorded(command, true)
+    }
+
+    fn apply_recorded(&mut self, command: Command, coalesce: bool) -> Result<(), SessionError> {
+        let inverse = self.inverse_of(&command);
+        let typed = matches!(command, Command::SetDistance(_) | Command::SetSizeExpr(_));
+        let fresh = matches!(command, Command::Open(_));
+        let switch = matches!(command, Command::SetExample(_));
+        let restarts = command.restarts();
+        let result = self.apply_unrecorded(command.clone());
+        match &result {
+            Err(e) if !typed => self.error = Some(e.clone()),
+            Err(_) => {}
+            Ok(()) if fresh => {
+                self.undo.clear();
+                self.redo.clear();
+                self.dirty = false;
+            }
+            Ok(()) => {
+                if let Some(inverse) = inverse {
+                    let merge = coalesce
+                        && self.redo.is_empty()
+                        && self.undo.last().is_some_and(|e| {
+                            std::mem::discriminant(&e.forward) == std::mem::discriminant(&command)
+                        });
+                    if merge {
+                        if let Some(last) = self.undo.last_mut() {
+                            last.forward = command;
+                        }
+                    } else {
+                        self.record(Edit {
+                            forward: command,
+                            inverse,
+                        });
+                        if restarts && let Some(b) = &mut self.building {
+                            b.recorded = true;
+                        }
+                    }
+                }
+                if switch {
+                    // Another domain: nothing of it to save yet (undo brings the old back).
+                    self.dirty = false;
+                }
+            }
+        }
+        result
+    }
+
+    /// Records an edit that was already applied (a whole fixed-point drag, say) for undo.
+    pub fn record(&mut self, edit: Edit) {
+        self.undo.push(edit);
+        if self.undo.len() > UNDO_LIMIT {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+        self.dirty = true;
+    }
+
+    /// Applies an edit without recording it (each frame of a drag). Errors are only returned.
+    pub fn apply_unrecorded(&mut self, command: Command) -> Result<(), SessionError> {
+        let result = self.apply_inner(command);
+        if result.is_ok() {
+            // A good edit clears an earlier refusal.
+            self.error = None;
+        }
+        result
+    }
+
+    /// The command that undoes `command` in the current state (`None`: not undoable).
+    fn inverse_of(&self, command: &Command) -> Option<Command> {
+        let s = &self.settings;
+        Some(match command {
+            Command::Reset | Command::Open(_) | Command::Refine(_) => {
+                return None;
+            }
+            Command::SetH0(_) => Command::SetH0(s.h0),
+            Command::SetSize(_) => Command::SetSize(s.size),
+            Command::SetAlpha(_) => Command::SetAlpha(s.alpha),
+            Command::SetQMin(_) => Command::SetQMin(s.q_min),
+            Command::SetForce(_) => Command::SetForce(s.force),
+            Command::SetSeed(_) => Command::SetSeed(s.seed),
+            Command::SetKeepFixed(_) => Command::SetKeepFixed(s.keep_fixed),
+            Command::MoveFixed { from, to } => Command::MoveFixed {
+                from: *to,
+                to: *from,
+            },
+            Command::AddFixed(p) => Command::RemoveFixed(*p),
+            Command::RemoveFixed(p) => Command::AddFixed(*p),
+            Command::SetExample(_)
+            | Command::SetDistance(_)
+            | Command::SetSizeExpr(_)
+            | Command::SetBBox(_)
+            | Command::Restore(_) => Command::Restore(Box::new(s.clone())),
+        })
+    }
+
+    /// Takes back the last recorded edit; returns what it was, or `None` when there is none.
+    pub fn undo(&mut self) -> Option<&'static str> {
+        let edit = self.undo.pop()?;
+        let label = edit.forward.label();
+        match self.apply_unrecorded(edit.inverse.clone()) {
+            Ok(()) => {
+                self.redo.push(edit);
+                self.dirty = true;
+                Some(label)
+            }
+            Err(e) => {
+                self.error = Some(e);
+                None
+            }
+        }
+    }
+
+    /// Does again the last undone edit.
+    pub fn redo(&mut self) -> Option<&'static str> {
+        let edit = self.redo.pop()?;
+        let label = edit.forward.label();
+        match self.apply_unrecorded(edit.forward.clone()) {
+            Ok(()) => {
+                self.undo.push(edit);
+                self.dirty = true;
+                Some(label)
+            }
+            Err(e) => {
+                self.error = Some(e);
+                None
+            }
+        }
+    }
+
+    /// What undo would take back.
+    pub fn undo_label(&self) -> Option<&'static str> {
+        self.undo.last().map(|e| e.forward.label())
+    }
+    /// What redo would do again.
+    pub fn redo_label(&self) -> Option<&'static str> {
+        self.redo.last().map(|e| e.forward.label())
+    }
+    /// Whether there are edits since the scene was opened or saved.
+    pub fn dirty(&self) -> bool {
+        self.dirty
+    }
+    /// Marks the scene as saved.
+    pub fn mark_saved(&mut self) {
+        self.dirty = false;
+    }
+
+    /// The scene as it stands now, fixed points included: what Save writes.
+    pub fn scene_file(&self) -> SceneFile {
+        self.settings.scene_file()
+    }
+
+    /// The fixed points, in the mesher's order.
+    pub fn fixed_points(&self) -> Vec<DVec2> {
+        self.settings
+            .file
+            .fixed
+            .iter()
+            .map(|p| DVec2::new(p[0], p[1]))
+            .collect()
+    }
+
+    /// Index of the fixed point at exactly `p` (or, failing that, within 1e-12 of it).
+    pub fn fixed_index(&self, p: DVec2) -> Option<usize> {
+        let fixed = self.fixed_points();
+        fixed
+            .iter()
+            .position(|&q| q == p)
+            .or_else(|| fixed.iter().position(|&q| (q - p).length() <= 1e-12))
+    }
+
+    /// The fixed point nearest to `p` within `radius`.
+    pub fn fixed_near(&self, p: DVec2, radius: f64) -> Option<DVec2> {
+        self.fixed_points()
+            .into_iter()
+            .map(|q| (q, (q - p).length()))
+            .filter(|&(_, d)| d <= radius)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(q, _)| q)
+    }
+
+    /// The signed distance of the running mesher's domain at `p` (`None` before the first
+    /// mesher).
+    pub fn distance(&self, p: DVec2) -> Option<f64> {
+        self.meta.as_ref().map(|m| m.geometry.distance(p))
+    }
+
+    /// The running mesher's geometry.
+    pub fn geometry(&self) -> Option<Arc<dyn Distance>> {
+        self.meta.as_ref().map(|m| m.geometry.clone())
+    }
+
+    /// epsp of the running scene.
+    pub fn epsp(&self) -> f64 {
+        self.meta.as_ref().map_or(0.005, |m| m.epsp)
+    }
+
+    /// The same checks as the mesher's: inside the domain (d ≤ geps) and on no other fixed
+    /// point.
+    fn check_fixed(&self, p: DVec2, skip: Option<usize>) -> Result<(), SessionError> {
+        if self.building.is_some() {
+            return Err(SessionError::Cancelled(
+                "editing fixed points while the new mesh is built is",
+            ));
+        }
+        let Some(meta) = &self.meta else {
+            return Err(SessionError::NoMesh);
+        };
+        let geps = 0.001 * meta.h0;
+        let d = meta.geometry.distance(p);
+        if !p.is_finite() || !(d <= geps) {
+            return Err(SessionError::FixedOutside { x: p.x, y: p.y, d });
+        }
+        let clash = self
+            .fixed_points()
+            .iter()
+            .enumerate()
+            .any(|(j, &q)| Some(j) != skip && (q - p).length() <= geps);
+        if clash {
+            return Err(SessionError::FixedCoincides { x: p.x, y: p.y });
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, msg: Msg) -> Result<(), SessionError> {
+        self.worker.send(msg).map(|_| ())
+    }
+
+    fn apply_inner(&mut self, command: Command) -> Result<(), SessionError> {
+        match command {
+            Command::Refine(levels) => {
+                if levels > 0 {
+                    let n = self.snap.as_ref().map_or(0, |s| s.triangles.len());
+                    if n == 0 {
+                        return Err(SessionError::NoMesh);
+                    }
+                    let estimate = n.saturating_mul(4usize.saturating_pow(levels.min(30) as u32));
+                    if estimate > MAX_REFINED_TRIANGLES {
+                        return Err(SessionError::TooManyTriangles {
+                            levels,
+                            estimate,
+                            limit: MAX_REFINED_TRIANGLES,
+                        });
+                    }
+                }
+                self.send(Msg::Refine(levels))?;
+            }
+            Command::Reset => self.restart(self.settings.clone())?,
+            Command::SetExample(name) => {
+                let Some(settings) = Settings::for_example(&name) else {
+                    return Err(SessionError::UnknownExample(name));
+                };
+                self.restart(settings)?;
+            }
+            Command::SetH0(h0) => {
+                if !(h0.is_finite() && h0 > 0.0) {
+                    return Err(SessionError::BadValue {
+                        name: "h0",
+                        value: h0,
+                        why: "must be a positive number",
+                    });
+                }
+                let mut c = self.settings.clone();
+                c.h0 = h0;
+                self.restart(c)?;
+            }
+            Command::SetSize(size) => {
+                let mut c = self.settings.clone();
+                c.size = size;
+                self.restart(c)?;
+            }
+            Command::SetSeed(seed) => {
+                let mut c = self.settings.clone();
+                c.seed = seed;
+                self.restart(c)?;
+            }
+            Command::SetAlpha(alpha) => {
+                if !(alpha.is_finite() && alpha > 0.0) {
+                    return Err(SessionError::BadValue {
+                        name: "α",
+                        value: alpha,
+                        why: "must be > 0",
+                    });
+                }
+                self.settings.alpha = alpha;
+                if self.settings.is_geometric() {
+                    self.send(Msg::Alpha(alpha))?;
+                }
+            }
+            Command::SetQMin(q_min) => {
+                if !(0.0..1.0).contains(&q_min) {
+                    return Err(SessionError::BadValue {
+                        name: "q_min",
+                        value: q_min,
+                        why: "must be in [0, 1)",
+                    });
+                }
+                self.settings.q_min = q_min;
+                self.send(Msg::QMin(q_min))?;
+            }
+            Command::SetForce(force) => {
+                self.settings.force = force;
+                self.send(Msg::Force(force))?;
+            }
+            Command::SetKeepFixed(keep) => self.settings.keep_fixed = keep,
+            Command::MoveFixed { from, to } => {
+                let i = self.fixed_index(from).ok_or(SessionError::NoFixedPoint {
+                    x: from.x,
+                    y: from.y,
+                })?;
+                self.check_fixed(to, Some(i))?;
+                self.send(Msg::MoveFixed(i, to))?;
+                self.settings.file.fixed[i] = [to.x, to.y];
+            }
+            Command::AddFixed(p) => {
+                self.check_fixed(p, None)?;
+                self.send(Msg::AddFixed(p))?;
+                self.settings.file.fixed.push([p.x, p.y]);
+            }
+            Command::RemoveFixed(p) => {
+                let i = self
+                    .fixed_index(p)
+                    .ok_or(SessionError::NoFixedPoint { x: p.x, y: p.y })?;
+                if self.building.is_some() {
+                    return Err(SessionError::Cancelled(
+                        "editing fixed points while the new mesh is built is",
+                    ));
+                }
+                self.send(Msg::RemoveFixed(i))?;
+                self.settings.file.fixed.remove(i);
+            }
+            Command::SetDistance(text) => {
+                let mut c = self.settings.clone();
+                if text.trim().is_empty() {
+                    c.distance = None;
+                    c.bbox = None;
+                } else {
+                    let e =
+                        Expression::distance(&text).map_err(|error| SessionError::Expression {
+                            field: Field::Distance,
+                            error,
+                        })?;
+                    let shape = Shape::Expr(e.clone());
+                    // The box follows the domain: searched from the box in use.
+                    let b = domain_box::search_bbox(&shape, c.bbox())?;
+                    if c.keep_fixed {
+                        c.file.fixed.retain(|p| {
+                            shape.distance(DVec2::new(p[0], p[1])) <= 0.0 && b.contains((*p).into())
+                        });
+                    } else {
+                        c.file.fixed.clear();
+                    }
+                    c.distance = Some(e);
+                    c.bbox = Some(b);
+                }
+                self.restart(c)?;
+            }
+            Command::SetSizeExpr(text) => {
+                let mut c = self.settings.clone();
+                c.size_expr = if text.trim().is_empty() {
+                    None
+                } else {
+                    Some(
+                        Expression::size(&text).map_err(|error| SessionError::Expression {
+                            field: Field::Size,
+                            error,
+                        })?,
+                    )
+                };
+                self.restart(c)?;
+            }
+            Command::SetBBox(b) => {
+                if let Some(b) = b {
+                    let ok = b.min.iter().chain(&b.max).all(|v| v.is_finite())
+                        && b.min[0] < b.max[0]
+                        && b.min[1] < b.max[1];
+                    if !ok {
+                        return Err(SessionError::BadBox([
+                            b.min[0], b.max[0], b.min[1], b.max[1],
+                        ]));
+                    }
+                }
+                let mut c = self.settings.clone();
+                c.bbox = b;
+                self.restart(c)?;
+            }
+            Command::Open(settings) | Command::Restore(settings) => self.restart(*settings)?,
+        }
+        Ok(())
+    }
+
+    /// The box the domain fits in, for the panel's "Fit box to domain": from the geometry
+    /// tree where known, else searched from the box in use.
+    pub fn fitted_bbox(&self) -> Result<BBox, DomainBoxError> {
+        domain_box::domain_box(&self.settings.geometry(), self.settings.bbox())
+    }
+
+    /// Where the domain runs out of its bounding box (a point on the box's side with d < 0),
+    /// if it does: the mesh is then cut off at the box.
+    pub fn domain_leaves_box(&self) -> Option<DVec2> {
+        let meta = self.meta.as_ref()?;
+        domain_box::touches_box(&*meta.geometry, meta.bbox, 200, 1e-9 * meta.bbox.diameter())
+    }
+
+    /// The current settings (those of the restart in progress, if one is).
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+    /// The last error (a refused edit, a failed restart or step), if any.
+    pub fn error(&self) -> Option<&SessionError> {
+        self.error
+            .as_ref()
+            .or_else(|| self.snap.as_ref().and_then(|s| s.error.as_ref()))
+    }
+    /// Whether a mesher runs (a snapshot of it arrived).
+    pub fn has_mesh(&self) -> bool {
+        self.meta.is_some() && self.snap.as_ref().is_some_and(|s| !s.points.is_empty())
+    }
+    /// Whether a restart is waiting for its mesher.
+    pub fn building(&self) -> bool {
+        self.building.is_some()
+    }
+    /// Every step since the last restart.
+    pub fn history(&self) -> &[HistoryPoint] {
+        &self.history
+    }
+    /// The quality of every triangle shown (the refined mesh's when there is one): the data
+    /// of the histogram.
+    pub fn qualities(&self) -> &[f64] {
+        match &self.snap {
+            Some(s) => s.refined.as_ref().map_or(&s.qualities, |r| &r.qualities),
+            None => &[],
+        }
+    }
+    /// The refined mesh shown instead of the mesher's, if any.
+    pub fn refined(&self) -> Option<&Refined> {
+        self.snap.as_ref()?.refined.as_deref()
+    }
+    /// What the viewport shows (`None` before the first mesher).
+    pub fn shown(&self) -> Option<Shown<'_>> {
+        let s = self.snap.as_ref()?;
+        let meta = self.meta.as_ref()?;
+        Some(match &s.refined {
+            Some(r) => Shown {
+                points: &r.mesh.points,
+                triangles: &r.mesh.triangles,
+                edges: &r.mesh.edges,
+                n_fixed: r.mesh.n_fixed,
+                medial_axis: &s.medial_axis,
+                bbox: meta.bbox,
+                h0: meta.h0,
+                qualities: &r.qualities,
+            },
+            None => Shown {
+                points: &s.points,
+                triangles: &s.triangles,
+                edges: &s.edges,
+                n_fixed: s.n_fixed,
+                medial_axis: &s.medial_axis,
+                bbox: meta.bbox,
+                h0: meta.h0,
+                qualities: &s.qualities,
+            },
+        })
+    }
+    /// The GPU-ready buffers of what is shown, built on the worker.
+    pub fn layer(&self) -> Arc<MeshLayer> {
+        self.snap
+            .as_ref()
+            .map_or_else(|| self.empty.clone(), |s| s.layer.clone())
+    }
+    /// The medial-axis points of the size function.
+    pub fn medial_axis(&self) -> Arc<Vec<DVec2>> {
+        self.snap
+            .as_ref()
+            .map_or_else(|| self.no_points.clone(), |s| s.medial_axis.clone())
+    }
+    /// The running scene's bounding box.
+    pub fn bbox(&self) -> Option<BBox> {
+        self.meta.as_ref().map(|m| m.bbox)
+    }
+    /// The histogram of [`Session::qualities`] ([`HISTOGRAM_BINS`] bins over `[0, 1]`).
+    pub fn histogram(&self) -> Histogram {
+        self.snap.as_ref().map_or_else(
+            || Histogram::new(&[], HISTOGRAM_BINS),
+            |s| s.histogram.clone(),
+        )
+    }
+    /// How many triangles are below q_min now.
+    pub fn count_below_q_min(&self) -> usize {
+        QualityStats::count_below(self.qualities(), self.settings.q_min)
+    }
+    /// Statistics of [`Session::qualities`].
+    pub fn quality_stats(&self) -> QualityStats {
+        self.snap
+            .as_ref()
+            .map_or_else(|| QualityStats::of(&[]), |s| s.stats.clone())
+    }
+    /// Grows whenever what is drawn could have changed (a new snapshot).
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+    /// How many times the session (re)started from Step 0.
+    pub fn restarts(&self) -> u64 {
+        self.restarts
+    }
+    /// A running average of the milliseconds per step.
+    pub fn step_ms(&self) -> f64 {
+        self.snap.as_ref().map_or(0.0, |s| s.step_ms)
+    }
+    /// Iterations so far (0 before the first step or without a mesher).
+    pub fn iteration(&self) -> usize {
+        self.snap.as_ref().map_or(0, |s| s.iteration)
+    }
+    /// Retriangulations so far.
+    pub fn retriangulations(&self) -> usize {
+        self.snap.as_ref().map_or(0, |s| s.retriangulations)
+    }
+    /// Nodes of the mesher.
+    pub fn node_count(&self) -> usize {
+        self.snap.as_ref().map_or(0, |s| s.points.len())
+    }
+    /// Whether the run converged.
+    pub fn converged(&self) -> bool {
+        self.snap.as_ref().is_some_and(|s| s.converged)
+    }
+    /// Whether the run is over (or cannot run).
+    pub fn finished(&self) -> bool {
+        self.snap.as_ref().is_none_or(|s| s.finished) || self.error().is_some()
+    }
+    /// The event of the last step, in words.
+    pub fn last_event_text(&self) -> String {
+        match self.snap.as_ref().and_then(|s| s.last_event) {
+            None => "Step 0: initial nodes, not yet triangulated".to_owned(),
+            Some(e) => describe(e),
+        }
+    }
+}
+
+/// A [`StepEvent`] in words.
+pub fn describe(event: StepEvent) -> String {
+    match event {
+        StepEvent::Moved {
+            tolp,
+            retriangulated: true,
+        } => format!("retriangulated (Delaunay), then moved the nodes: tolp = {tolp:.2e}"),
+        StepEvent::Moved { tolp, .. } => format!("moved the nodes: tolp = {tolp:.2e}"),
+        StepEvent::EdgesSplit { count } => {
+            format!("split {count} long edges at their midpoints; retriangulating next")
+        }
+        StepEvent::Resized { added, removed } => format!(
+            "the size function changed: {added} nodes added, {removed} merged; retriangulating next"
+        ),
+        StepEvent::NodesOutside { count } => {
+            format!("converged, but {count} nodes were outside the domain: brought back")
+        }
+        StepEvent::NegativeArea { count } => {
+            format!("converged, but {count} triangles were inverted: retriangulating")
+        }
+        StepEvent::QualityFix { triangles, worst_q } => format!(
+            "quality fix: {triangles} triangles below q_min (worst q = {worst_q:.3}) collapsed to \
+             their centres; smoothing again"
+        ),
+        StepEvent::Converged => "converged: every triangle has q ≥ q_min".to_owned(),
+        StepEvent::IterationLimit => "stopped at the iteration limit (not converged)".to_owned(),
+    }
+}

@@ -1,0 +1,869 @@
+//! The mesher's worker thread (`kmg-mesher`), owned by [`super::Session`].
+//!
+//! Protocol: the session sends [`Msg`]s numbered by a sequence number; the worker applies them
+//! between steps, steps at the pace of the [`Run`] mode (full speed, a rate, a count), and
+//! hands back a [`Snapshot`] (positions, triangles, qualities, the latest event, the new
+//! history points, the GPU-ready [`MeshLayer`]) through a one-slot mailbox, at most one
+//! waiting at a time: a snapshot is only made when the slot is empty (the UI took the last
+//! one), after an edit, and when the worker becomes idle. Restarts (`Mesher::new`: Step 0 and
+//! the size function) and refinements run on helper threads with a progress record and a
+//! cancel flag; the mesher running until then stays.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use kmg_core::{
+    DVec2, ForceLaw, Format, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene, StepEvent,
+    refine, write_mesh,
+};
+
+use super::error::SessionError;
+use super::{HISTOGRAM_BINS, HistoryPoint, Refined, Shown};
+use crate::draw::{MeshLayer, next_version};
+use crate::files::{ExportOptions, export_mesh};
+
+/// How the worker steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Run {
+    /// Only counted steps ([`Msg::Steps`]).
+    Paused,
+    /// This many steps per second.
+    Rate(f64),
+    /// As fast as it can, until the run is over.
+    Full,
+}
+
+/// What is being exported.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExportKind {
+    /// The mesh with the export options (refinement, order, format).
+    Mesh(ExportOptions),
+    /// An SVG picture of the mesh.
+    Svg,
+}
+
+/// A finished export: the files written or why not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExportReport {
+    /// The path asked for.
+    pub path: PathBuf,
+    /// The files written, or the error.
+    pub result: Result<Vec<PathBuf>, String>,
+}
+
+/// A closure run on the worker's mesher ([`Msg::Query`]).
+pub type Query = Box<dyn FnOnce(Option<&Mesher>) + Send>;
+
+/// A message to the worker.
+pub enum Msg {
+    /// Build a mesher for this scene on a helper thread; it replaces the running one when
+    /// built (generation `generation`).
+    Start {
+        /// The generation the new mesher will have.
+        generation: u64,
+        /// The scene.
+        scene: Box<Scene>,
+    },
+    /// The helper's answer to [`Msg::Start`].
+    Built {
+        /// Its generation.
+        generation: u64,
+        /// The mesher or why not.
+        result: Result<Box<Mesher>, SessionError>,
+    },
+    /// The run mode.
+    Run(Run),
+    /// This many more steps.
+    Steps(usize),
+    /// α (live).
+    Alpha(f64),
+    /// q_min (live).
+    QMin(f64),
+    /// The force law (live).
+    Force(ForceLaw),
+    /// Move fixed point `index`.
+    MoveFixed(usize, DVec2),
+    /// Add a fixed point.
+    AddFixed(DVec2),
+    /// Remove fixed point `index`.
+    RemoveFixed(usize),
+    /// Refine the current mesh this many times on a helper thread (0: show the mesher's).
+    Refine(usize),
+    /// The helper's answer to [`Msg::Refine`].
+    Refined {
+        /// Which refinement (later ones win).
+        token: u64,
+        /// The refined mesh or why not.
+        result: Result<Arc<Refined>, SessionError>,
+    },
+    /// Cancel the build or refinement in progress.
+    Cancel,
+    /// Export the current mesh.
+    Export(PathBuf, ExportKind),
+    /// Send back the current mesh (`Mesher::mesh`).
+    Mesh(Sender<Result<Mesh, SessionError>>),
+    /// The display's pixels per point (sizes in the GPU layer).
+    PixelsPerPoint(f32),
+    /// Run this on the mesher (tests and scripts; the answer goes back on the closure's own
+    /// channel).
+    Query(Query),
+    /// Stop the thread.
+    Quit,
+}
+
+/// Long work in progress, as the progress bar shows it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Progress {
+    /// What is being done, in words.
+    pub what: String,
+    /// How far, from 0 to 1, when known.
+    pub fraction: Option<f32>,
+    /// When it began.
+    pub started: Instant,
+}
+
+/// What the worker hands the UI.
+#[derive(Clone)]
+pub struct Snapshot {
+    /// The mesher's generation (a restart makes a new one).
+    pub generation: u64,
+    /// The last message applied.
+    pub seq: u64,
+    /// Node positions (fixed points first).
+    pub points: Vec<DVec2>,
+    /// Triangles.
+    pub triangles: Vec<[u32; 3]>,
+    /// Unique edges.
+    pub edges: Vec<[u32; 2]>,
+    /// Fixed points.
+    pub n_fixed: usize,
+    /// The medial axis of the size function.
+    pub medial_axis: Arc<Vec<DVec2>>,
+    /// Quality of each triangle.
+    pub qualities: Vec<f64>,
+    /// Statistics of the shown qualities (the refined mesh's when refined).
+    pub stats: QualityStats,
+    /// Their histogram.
+    pub histogram: Histogram,
+    /// Iterations so far.
+    pub iteration: usize,
+    /// Whether the run converged.
+    pub converged: bool,
+    /// Whether the run is over.
+    pub finished: bool,
+    /// The last step's event.
+    pub last_event: Option<StepEvent>,
+    /// Retriangulations so far.
+    pub retriangulations: usize,
+    /// History points since the previous snapshot.
+    pub history: Vec<HistoryPoint>,
+    /// Running mean of the milliseconds per step.
+    pub step_ms: f64,
+    /// A failed step or refused live edit.
+    pub error: Option<SessionError>,
+    /// Nothing to do: paused with no steps left, or finished, and no helper at work.
+    pub idle: bool,
+    /// Counted steps still to do.
+    pub pending_steps: usize,
+    /// The refined mesh shown instead of the mesher's, if any.
+    pub refined: Option<Arc<Refined>>,
+    /// The GPU-ready buffers of what is shown.
+    pub layer: Arc<MeshLayer>,
+    /// How the last restart ended: its generation and whether the mesher was built (an
+    /// error or a cancel leaves the previous mesher running).
+    pub build_outcome: Option<(u64, Result<(), SessionError>)>,
+}
+
+/// The shared state between the session and its worker.
+pub struct Shared {
+    /// The newest snapshot not yet taken.
+    pub slot: Mutex<Option<Snapshot>>,
+    /// Long work in progress.
+    pub progress: Mutex<Option<Progress>>,
+    /// Finished exports not yet reported.
+    pub exports: Mutex<Vec<ExportReport>>,
+    /// Called when a snapshot or report is ready (the UI's repaint).
+    pub waker: Mutex<Option<Box<dyn Fn() + Send>>>,
+    /// Set to cancel the helper at work.
+    pub cancel: Mutex<Arc<AtomicBool>>,
+}
+
+impl Shared {
+    fn wake(&self) {
+        if let Ok(w) = self.waker.lock()
+            && let Some(w) = w.as_ref()
+        {
+            w();
+        }
+    }
+    fn set_progress(&self, p: Option<Progress>) {
+        if let Ok(mut s) = self.progress.lock() {
+            *s = p;
+        }
+        self.wake();
+    }
+}
+
+/// The session's handle on the worker thread.
+pub struct Worker {
+    tx: Sender<(u64, Msg)>,
+    seq: std::sync::atomic::AtomicU64,
+    /// The shared mailbox.
+    pub shared: Arc<Shared>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Worker {
+    /// Starts the thread.
+    pub fn spawn() -> Self {
+        let (tx, rx) = mpsc::channel();
+        let shared = Arc::new(Shared {
+            slot: Mutex::new(None),
+            progress: Mutex::new(None),
+            exports: Mutex::new(Vec::new()),
+            waker: Mutex::new(None),
+            cancel: Mutex::new(Arc::new(AtomicBool::new(false))),
+        });
+        let s2 = shared.clone();
+        let helper_tx = tx.clone();
+        let thread = std::thread::Builder::new()
+            .name("kmg-mesher".to_owned())
+            .spawn(move || State::new(s2, helper_tx).run(rx))
+            .ok();
+        Self {
+            tx,
+            seq: std::sync::atomic::AtomicU64::new(0),
+            shared,
+            thread,
+        }
+    }
+
+    /// Sends a message; returns its sequence number (`Err` when the thread is gone).
+    pub fn send(&self, msg: Msg) -> Result<u64, SessionError> {
+        if let Msg::Cancel = msg
+            && let Ok(c) = self.shared.cancel.lock()
+        {
+            c.store(true, Ordering::SeqCst);
+        }
+        let seq = self.seq.fetch_add(1, Ordering::SeqCst) + 1;
+        self.tx
+            .send((seq, msg))
+            .map_err(|_| SessionError::WorkerGone)?;
+        Ok(seq)
+    }
+
+    /// The last sequence number sent.
+    pub fn seq(&self) -> u64 {
+        self.seq.load(Ordering::SeqCst)
+    }
+
+    /// Takes the waiting snapshot, if any.
+    pub fn take(&self) -> Option<Snapshot> {
+        self.shared.slot.lock().ok()?.take()
+    }
+
+    /// Whether the thread is still there.
+    pub fn alive(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        let _ = self.tx.send((u64::MAX, Msg::Quit));
+        if let Ok(c) = self.shared.cancel.lock() {
+            c.store(true, Ordering::SeqCst);
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+struct State {
+    shared: Arc<Shared>,
+    tx: Sender<(u64, Msg)>,
+    mesher: Option<Box<Mesher>>,
+    generation: u64,
+    seq: u64,
+    run: Run,
+    pending: usize,
+    credit: f64,
+    last_tick: Instant,
+    history: Vec<HistoryPoint>,
+    step_ms: f64,
+    steps_this_gen: usize,
+    error: Option<SessionError>,
+    building: Option<u64>,
+    refining: Option<u64>,
+    token: u64,
+    refined: Option<Arc<Refined>>,
+    medial: Arc<Vec<DVec2>>,
+    ppp: Arc<AtomicU32>,
+    changed: bool,
+    was_idle: bool,
+    build_outcome: Option<(u64, Result<(), SessionError>)>,
+}
+
+impl State {
+    fn new(shared: Arc<Shared>, tx: Sender<(u64, Msg)>) -> Self {
+        Self {
+            shared,
+            tx,
+            mesher: None,
+            generation: 0,
+            seq: 0,
+            run: Run::Paused,
+            pending: 0,
+            credit: 0.0,
+            last_tick: Instant::now(),
+            history: Vec::new(),
+            step_ms: 0.0,
+            steps_this_gen: 0,
+            error: None,
+            building: None,
+            refining: None,
+            token: 0,
+            refined: None,
+            medial: Arc::new(Vec::new()),
+            ppp: Arc::new(AtomicU32::new(1.0f32.to_bits())),
+            changed: false,
+            was_idle: false,
+            build_outcome: None,
+        }
+    }
+
+    fn can_step(&self) -> bool {
+        self.error.is_none() && self.mesher.as_ref().is_some_and(|m| !m.finished())
+    }
+
+    fn wants_step(&self) -> bool {
+        self.can_step()
+            && (self.pending > 0
+                || self.run == Run::Full
+                || matches!(self.run, Run::Rate(_)) && self.credit >= 1.0)
+    }
+
+    fn idle(&self) -> bool {
+        self.building.is_none()
+            && self.refining.is_none()
+            && !(self.can_step() && (self.pending > 0 || self.run != Run::Paused))
+    }
+
+    fn run(mut self, rx: Receiver<(u64, Msg)>) {
+        loop {
+            self.tick_credit();
+            // Wait for a message unless there is a step to do.
+            let first = if self.wants_step() {
+                match rx.try_recv() {
+                    Ok(m) => Some(m),
+                    Err(mpsc::TryRecvError::Empty) => None,
+                    Err(mpsc::TryRecvError::Disconnected) => return,
+                }
+            } else if let (Run::Rate(rate), true) = (self.run, self.can_step()) {
+                let wait = ((1.0 - self.credit) / rate.max(1e-3)).clamp(0.0005, 0.25);
+                match rx.recv_timeout(Duration::from_secs_f64(wait)) {
+                    Ok(m) => Some(m),
+                    Err(RecvTimeoutError::Timeout) => None,
+                    Err(RecvTimeoutError::Disconnected) => return,
+                }
+            } else {
+                match rx.recv() {
+                    Ok(m) => Some(m),
+                    Err(_) => return,
+                }
+            };
+            let mut got = first.is_some();
+            let mut next = first;
+            while let Some((seq, msg)) = next {
+                if let Msg::Quit = msg {
+                    return;
+                }
+                if seq != 0 {
+                    self.seq = self.seq.max(seq);
+                }
+                self.handle(msg);
+                next = rx.try_recv().ok();
+            }
+            if got {
+                self.changed = true;
+            }
+            if self.wants_step() {
+                self.step();
+                got = true;
+            }
+            let idle = self.idle();
+            let force = (got && self.changed_needs_show()) || (idle && !self.was_idle);
+            self.was_idle = idle;
+            if force || (got && self.slot_empty()) {
+                self.publish();
+            }
+        }
+    }
+
+    fn changed_needs_show(&self) -> bool {
+        // Edits and restarts are shown at once; plain steps only when the UI took the last
+        // snapshot.
+        self.changed
+    }
+
+    fn slot_empty(&self) -> bool {
+        self.shared
+            .slot
+            .lock()
+            .map(|s| s.is_none())
+            .unwrap_or(false)
+    }
+
+    fn tick_credit(&mut self) {
+        let now = Instant::now();
+        let dt = (now - self.last_tick).as_secs_f64();
+        self.last_tick = now;
+        if let Run::Rate(rate) = self.run {
+            // At most a quarter second of steps owed, so a slow step does not cause a burst.
+            self.credit = (self.credit + dt * rate).min(1.0 + 0.25 * rate);
+        }
+    }
+
+    fn live<T>(
+        &mut self,
+        f: impl FnOnce(&mut Mesher) -> Result<T, kmg_core::MeshError>,
+    ) -> Option<T> {
+        let m = self.mesher.as_mut()?;
+        match f(m) {
+            Ok(v) => {
+                self.error = None;
+                self.unrefine();
+                Some(v)
+            }
+            Err(e) => {
+                self.error = Some(SessionError::Mesh(e));
+                None
+            }
+        }
+    }
+
+    fn unrefine(&mut self) {
+        self.refined = None;
+        self.refining = None;
+    }
+
+    fn handle(&mut self, msg: Msg) {
+        match msg {
+            Msg::Quit => {}
+            Msg::Start { generation, scene } => {
+                self.building = Some(generation);
+                self.pending = 0;
+                let cancel = self.fresh_cancel();
+                let tx = self.tx.clone();
+                let shared = self.shared.clone();
+                let nodes_hint = {
+                    let s = scene.bbox.size();
+                    (s.x * s.y / (scene.h0 * scene.h0 * 0.866)).max(0.0) as u64
+                };
+                shared.set_progress(Some(Progress {
+                    what: format!("Step 0: placing up to {nodes_hint} grid points"),
+                    fraction: None,
+                    started: Instant::now(),
+                }));
+                let spawned = std::thread::Builder::new()
+                    .name("kmg-build".to_owned())
+                    .spawn(move || {
+                        let result = Mesher::new(*scene)
+                            .map(Box::new)
+                            .map_err(SessionError::Mesh);
+                        if !cancel.load(Ordering::SeqCst) {
+                            let _ = tx.send((0, Msg::Built { generation, result }));
+                        }
+                    });
+                if spawned.is_err() {
+                    self.building = None;
+                    self.error = Some(SessionError::WorkerGone);
+                }
+            }
+            Msg::Built { generation, result } => {
+                if self.building != Some(generation) {
+                    return; // cancelled or superseded
+                }
+                self.building = None;
+                self.shared.set_progress(None);
+                match result {
+                    Ok(m) => {
+                        self.mesher = Some(m);
+                        self.generation = generation;
+                        self.build_outcome = Some((generation, Ok(())));
+                        self.history.clear();
+                        self.steps_this_gen = 0;
+                        self.step_ms = 0.0;
+                        self.error = None;
+                        self.credit = 0.0;
+                        self.unrefine();
+                        self.medial = Arc::new(
+                            self.mesher
+                                .as_ref()
+                                .map(|m| m.medial_axis().to_vec())
+                                .unwrap_or_default(),
+                        );
+                    }
+                    Err(e) => {
+                        // The running mesher stays; the session puts its settings back.
+                        self.build_outcome = Some((generation, Err(e)));
+                    }
+                }
+            }
+            Msg::Run(run) => {
+                if run != self.run {
+                    self.credit = 0.0;
+                }
+                self.run = run;
+            }
+            Msg::Steps(n) => self.pending = self.pending.saturating_add(n),
+            Msg::Alpha(a) => {
+                if self.live(|m| m.set_alpha(a)).is_some() {
+                    self.medial = Arc::new(
+                        self.mesher
+                            .as_ref()
+                            .map(|m| m.medial_axis().to_vec())
+                            .unwrap_or_default(),
+                    );
+                }
+            }
+            Msg::QMin(q) => {
+                self.live(|m| m.set_q_min(q));
+            }
+            Msg::Force(f) => {
+                self.live(|m| {
+                    m.set_force(f);
+                    Ok(())
+                });
+            }
+            Msg::MoveFixed(i, p) => {
+                self.live(|m| m.move_fixed_point(i, p));
+            }
+            Msg::AddFixed(p) => {
+                self.live(|m| m.add_fixed_point(p));
+            }
+            Msg::RemoveFixed(i) => {
+                self.live(|m| m.remove_fixed_point(i));
+            }
+            Msg::Refine(levels) => self.start_refine(levels),
+            Msg::Refined { token, result } => {
+                if self.refining != Some(token) {
+                    return;
+                }
+                self.refining = None;
+                self.shared.set_progress(None);
+                match result {
+                    Ok(r) => self.refined = Some(r),
+                    Err(e) => self.error = Some(e),
+                }
+            }
+            Msg::Cancel => {
+                if let Some(generation) = self.building.take() {
+                    let e = SessionError::Cancelled("building the new mesh");
+                    self.build_outcome = Some((generation, Err(e)));
+                }
+                if self.refining.take().is_some() {
+                    self.error = Some(SessionError::Cancelled("refinement"));
+                }
+                self.shared.set_progress(None);
+                self.pending = 0;
+                self.run = Run::Paused;
+            }
+            Msg::Export(path, kind) => {
+                let result = match &self.mesher {
+                    None => Err("no mesh to export".to_owned()),
+                    Some(m) => match kind {
+                        ExportKind::Mesh(opts) => export_mesh(m, &path, &opts),
+                        ExportKind::Svg => m
+                            .mesh()
+                            .map_err(|e| format!("no mesh yet: {e}"))
+                            .and_then(|mesh| {
+                                write_mesh(&path, &mesh, Format::Svg).map_err(|e| e.to_string())
+                            }),
+                    },
+                };
+                if let Ok(mut v) = self.shared.exports.lock() {
+                    v.push(ExportReport { path, result });
+                }
+                self.shared.wake();
+            }
+            Msg::Mesh(reply) => {
+                let r = match &self.mesher {
+                    Some(m) => m.mesh().map_err(SessionError::Mesh),
+                    None => Err(SessionError::NoMesh),
+                };
+                let _ = reply.send(r);
+            }
+            Msg::Query(f) => f(self.mesher.as_deref()),
+            Msg::PixelsPerPoint(ppp) => {
+                self.ppp.store(ppp.to_bits(), Ordering::Relaxed);
+            }
+        }
+    }
+
+    fn fresh_cancel(&self) -> Arc<AtomicBool> {
+        let c = Arc::new(AtomicBool::new(false));
+        if let Ok(mut slot) = self.shared.cancel.lock() {
+            *slot = c.clone();
+        }
+        c
+    }
+
+    fn start_refine(&mut self, levels: usize) {
+        self.unrefine();
+        if levels == 0 {
+            return;
+        }
+        let Some(m) = &self.mesher else {
+            self.error = Some(SessionError::NoMesh);
+            return;
+        };
+        let base = match m.mesh() {
+            Ok(b) => b,
+            Err(e) => {
+                self.error = Some(SessionError::Mesh(e));
+                return;
+            }
+        };
+        let estimate = base
+            .triangles
+            .len()
+            .saturating_mul(4usize.saturating_pow(levels.min(30) as u32));
+        if estimate > super::MAX_REFINED_TRIANGLES {
+            self.error = Some(SessionError::TooManyTriangles {
+                levels,
+                estimate,
+                limit: super::MAX_REFINED_TRIANGLES,
+            });
+            return;
+        }
+        self.token += 1;
+        let token = self.token;
+        self.refining = Some(token);
+        let geometry = m.scene().geometry.clone();
+        let bbox = m.scene().bbox;
+        let h0 = m.scene().h0;
+        let medial = self.medial.clone();
+        let cancel = self.fresh_cancel();
+        let tx = self.tx.clone();
+        let shared = self.shared.clone();
+        let ppp = self.ppp.clone();
+        let started = Instant::now();
+        let what = move |done: usize| {
+            format!(
+                "refining {levels}× to {estimate} triangles: level {} of {levels}",
+                (done + 1).min(levels)
+            )
+        };
+        shared.set_progress(Some(Progress {
+            what: what(0),
+            fraction: Some(0.0),
+            started,
+        }));
+        let spawned = std::thread::Builder::new()
+            .name("kmg-refine".to_owned())
+            .spawn(move || {
+                let mut mesh = base;
+                // Each level makes four times the triangles of the one before: the work of
+                // level k is 4^k of the first's.
+                let total: f64 = (1..=levels).map(|k| 4f64.powi(k as i32)).sum();
+                let mut done = 0.0;
+                for k in 1..=levels {
+                    if cancel.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    mesh = refine(&mesh, &*geometry, 1, Parallelism::Rayon);
+                    done += 4f64.powi(k as i32);
+                    shared.set_progress(Some(Progress {
+                        what: what(k),
+                        fraction: Some((done / total) as f32),
+                        started,
+                    }));
+                }
+                if cancel.load(Ordering::SeqCst) {
+                    return;
+                }
+                let result = mesh.validate().map_err(SessionError::Invalid);
+                let result = result.map(|()| {
+                    let qualities = mesh.qualities();
+                    let shown = Shown {
+                        points: &mesh.points,
+                        triangles: &mesh.triangles,
+                        edges: &mesh.edges,
+                        n_fixed: mesh.n_fixed,
+                        medial_axis: &medial,
+                        bbox,
+                        h0,
+                        qualities: &qualities,
+                    };
+                    let layer = MeshLayer::build(
+                        shown,
+                        next_version(),
+                        f32::from_bits(ppp.load(Ordering::Relaxed)),
+                    );
+                    Arc::new(Refined {
+                        levels,
+                        stats: QualityStats::of(&qualities),
+                        histogram: Histogram::new(&qualities, HISTOGRAM_BINS),
+                        mesh,
+                        qualities,
+                        layer: Arc::new(layer),
+                    })
+                });
+                if !cancel.load(Ordering::SeqCst) {
+                    let _ = tx.send((0, Msg::Refined { token, result }));
+                }
+            });
+        if spawned.is_err() {
+            self.refining = None;
+            self.error = Some(SessionError::WorkerGone);
+        }
+    }
+
+    fn step(&mut self) {
+        let Some(m) = &mut self.mesher else {
+            return;
+        };
+        self.refined = None;
+        let t = Instant::now();
+        let retri_before = m.stats().retriangulations;
+        match m.step() {
+            Ok(event) => {
+                let ms = t.elapsed().as_secs_f64() * 1e3;
+                self.step_ms = if self.steps_this_gen == 0 {
+                    ms
+                } else {
+                    0.8 * self.step_ms + 0.2 * ms
+                };
+                self.steps_this_gen += 1;
+                let tolp = match event {
+                    StepEvent::EdgesSplit { .. }
+                    | StepEvent::Resized { .. }
+                    | StepEvent::IterationLimit => None,
+                    _ => Some(m.last_tolp()).filter(|t| t.is_finite()),
+                };
+                self.history.push(HistoryPoint {
+                    iteration: m.iteration(),
+                    event,
+                    tolp,
+                    retriangulated: m.stats().retriangulations > retri_before,
+                });
+                if matches!(event, StepEvent::Resized { .. }) {
+                    self.medial = Arc::new(m.medial_axis().to_vec());
+                }
+            }
+            Err(e) => self.error = Some(SessionError::Mesh(e)),
+        }
+        if self.pending > 0 {
+            self.pending -= 1;
+        }
+        if let Run::Rate(_) = self.run {
+            self.credit = (self.credit - 1.0).max(0.0);
+        }
+        if self.mesher.as_ref().is_some_and(|m| m.finished()) {
+            self.pending = 0;
+        }
+    }
+
+    fn publish(&mut self) {
+        self.changed = false;
+        let idle = self.idle();
+        let ppp = f32::from_bits(self.ppp.load(Ordering::Relaxed));
+        let mut history = std::mem::take(&mut self.history);
+        let snap = match &self.mesher {
+            Some(m) => {
+                let qualities = m.qualities();
+                let scene = m.scene();
+                let (stats, histogram, layer) = match &self.refined {
+                    Some(r) => (r.stats.clone(), r.histogram.clone(), r.layer.clone()),
+                    None => {
+                        let shown = Shown {
+                            points: m.points(),
+                            triangles: m.triangles(),
+                            edges: m.edges(),
+                            n_fixed: m.n_fixed(),
+                            medial_axis: &self.medial,
+                            bbox: scene.bbox,
+                            h0: scene.h0,
+                            qualities: &qualities,
+                        };
+                        (
+                            QualityStats::of(&qualities),
+                            Histogram::new(&qualities, HISTOGRAM_BINS),
+                            Arc::new(MeshLayer::build(shown, next_version(), ppp)),
+                        )
+                    }
+                };
+                Snapshot {
+                    generation: self.generation,
+                    seq: self.seq,
+                    points: m.points().to_vec(),
+                    triangles: m.triangles().to_vec(),
+                    edges: m.edges().to_vec(),
+                    n_fixed: m.n_fixed(),
+                    medial_axis: self.medial.clone(),
+                    qualities,
+                    stats,
+                    histogram,
+                    iteration: m.iteration(),
+                    converged: m.converged(),
+                    finished: m.finished(),
+                    last_event: m.last_event(),
+                    retriangulations: m.stats().retriangulations,
+                    history: Vec::new(),
+                    step_ms: self.step_ms,
+                    error: self.error.clone(),
+                    idle,
+                    pending_steps: self.pending,
+                    refined: self.refined.clone(),
+                    layer,
+                    build_outcome: self.build_outcome.clone(),
+                }
+            }
+            None => Snapshot {
+                generation: self.generation,
+                seq: self.seq,
+                points: Vec::new(),
+                triangles: Vec::new(),
+                edges: Vec::new(),
+                n_fixed: 0,
+                medial_axis: self.medial.clone(),
+                qualities: Vec::new(),
+                stats: QualityStats::of(&[]),
+                histogram: Histogram::new(&[], HISTOGRAM_BINS),
+                iteration: 0,
+                converged: false,
+                finished: true,
+                last_event: None,
+                retriangulations: 0,
+                history: Vec::new(),
+                step_ms: 0.0,
+                error: self.error.clone(),
+                idle,
+                pending_steps: self.pending,
+                refined: None,
+                layer: Arc::new(MeshLayer {
+                    version: next_version(),
+                    ..MeshLayer::default()
+                }),
+                build_outcome: self.build_outcome.clone(),
+            },
+        };
+        if let Ok(mut slot) = self.shared.slot.lock() {
+            // An unread snapshot's history is kept: the plots miss no step.
+            if let Some(old) = slot.take()
+                && old.generation == snap.generation
+            {
+                let mut h = old.history;
+                h.append(&mut history);
+                history = h;
+            }
+            *slot = Some(Snapshot { history, ..snap });
+        }
+        self.shared.wake();
+    }
+}
