@@ -44,6 +44,32 @@ pub trait FileDialogs: Send + Sync {
     fn open(&self, title: &str, filters: &[FileFilter]) -> Option<PathBuf>;
     /// A file to write, suggesting `file_name`.
     fn save(&self, title: &str, file_name: &str, filters: &[FileFilter]) -> Option<PathBuf>;
+    /// Why these dialogs cannot be shown at all (the studio then shows its own), if so.
+    fn unavailable(&self) -> Option<String> {
+        None
+    }
+    /// Whether these are the system's dialogs (an answer within a few milliseconds then
+    /// means none was shown).
+    fn native(&self) -> bool {
+        false
+    }
+}
+
+/// No dialogs at all: what a session without a desktop portal has (the studio shows its own
+/// dialog, with this reason).
+#[derive(Clone, Debug, Default)]
+pub struct NoDialogs(pub String);
+
+impl FileDialogs for NoDialogs {
+    fn open(&self, _title: &str, _filters: &[FileFilter]) -> Option<PathBuf> {
+        None
+    }
+    fn save(&self, _title: &str, _file_name: &str, _filters: &[FileFilter]) -> Option<PathBuf> {
+        None
+    }
+    fn unavailable(&self) -> Option<String> {
+        Some(self.0.clone())
+    }
 }
 
 /// The system's dialogs through rfd (the XDG portal on Linux; `None` at once without one).
@@ -66,6 +92,23 @@ impl FileDialogs for NativeDialogs {
         rfd_dialog(title, filters)
             .set_file_name(file_name)
             .save_file()
+    }
+    fn unavailable(&self) -> Option<String> {
+        // rfd reaches the XDG desktop portal over the D-Bus session bus; `KMG_FILE_DIALOG=app`
+        // asks for the studio's own dialog.
+        if std::env::var("KMG_FILE_DIALOG").is_ok_and(|v| v == "app") {
+            return Some("KMG_FILE_DIALOG=app asks for the studio's own file dialog".to_owned());
+        }
+        if std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_none() {
+            return Some(
+                "no D-Bus session bus, so no XDG desktop portal to show the system's file dialog"
+                    .to_owned(),
+            );
+        }
+        None
+    }
+    fn native(&self) -> bool {
+        true
     }
 }
 

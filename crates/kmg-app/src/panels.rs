@@ -13,11 +13,10 @@ impl StudioApp {
     pub(crate) fn controls_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             let playing = self.run_mode() == RunMode::Playing;
-            if ui
-                .button(if playing { "Pause" } else { "Play" })
-                .on_hover_text("Space")
-                .clicked()
-            {
+            // One width for both labels, so that the toolbar does not shift.
+            let play = egui::Button::new(if playing { "Pause" } else { "Play" })
+                .min_size(egui::vec2(52.0, 0.0));
+            if ui.add(play).on_hover_text("Space").clicked() {
                 self.push(Action::TogglePlay);
             }
             if ui.button("Step").on_hover_text("S or →").clicked() {
@@ -44,6 +43,22 @@ impl StudioApp {
                     .text("speed"),
             );
             ui.checkbox(&mut self.max_speed, "max");
+            if let Some(p) = self.session().progress() {
+                ui.separator();
+                let secs = p.started.elapsed().as_secs_f32();
+                let bar = match p.fraction {
+                    Some(f) => egui::ProgressBar::new(f).show_percentage(),
+                    None => egui::ProgressBar::new((secs * 0.5).fract()).animate(true),
+                };
+                ui.add(bar.desired_width(160.0))
+                    .on_hover_text(format!("{} ({secs:.1} s)", p.what));
+                ui.label(format!("{} ({secs:.1} s)", p.what));
+                if ui.button("Cancel").clicked() {
+                    self.push(Action::Cancel);
+                }
+                ui.ctx()
+                    .request_repaint_after(std::time::Duration::from_millis(100));
+            }
         });
     }
 
@@ -81,7 +96,8 @@ impl StudioApp {
                 .clicked()
                 && !selected
             {
-                self.push(Action::Session(Command::SetExample(ex.name.to_owned())));
+                // Like File ▸ New: asks about unsaved changes, and is undoable.
+                self.push(Action::New(ex.name.to_owned()));
             }
         }
         ui.separator();
@@ -193,11 +209,13 @@ impl StudioApp {
         ui.heading("Typed functions");
         ui.label("d(x, y): replaces the domain (empty: the scene's own)");
         let r = ui.add(
-            egui::TextEdit::singleline(&mut self.d_text)
+            egui::TextEdit::multiline(&mut self.d_text)
                 .hint_text("max(abs(x), abs(y)) - 1")
+                .desired_rows(3)
+                .code_editor()
                 .desired_width(f32::INFINITY),
         );
-        if r.changed() {
+        if self.typed_edit(&r, true) {
             self.push(Action::Session(Command::SetDistance(self.d_text.clone())));
         }
         if let Some(e) = self.distance_error() {
@@ -205,19 +223,151 @@ impl StudioApp {
         }
         ui.label("h(x, y): replaces the size function (may use d)");
         let r = ui.add(
-            egui::TextEdit::singleline(&mut self.h_text)
+            egui::TextEdit::multiline(&mut self.h_text)
                 .hint_text("1 + 2*abs(d)")
+                .desired_rows(2)
+                .code_editor()
                 .desired_width(f32::INFINITY),
         );
-        if r.changed() {
+        if self.typed_edit(&r, false) {
             self.push(Action::Session(Command::SetSizeExpr(self.h_text.clone())));
         }
         if let Some(e) = self.size_error() {
             ui.label(RichText::new(format!("h: {e}")).color(BAD_RED));
         }
+        ui.horizontal(|ui| {
+            egui::ComboBox::from_label("apply")
+                .selected_text(match self.apply_after {
+                    None => "on Enter".to_owned(),
+                    Some(s) => format!("{s:.1} s after typing"),
+                })
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut self.apply_after, None, "on Enter");
+                    for s in [0.5, 1.0, 2.0] {
+                        ui.selectable_value(
+                            &mut self.apply_after,
+                            Some(s),
+                            format!("{s:.1} s after typing"),
+                        );
+                    }
+                })
+                .response
+                .on_hover_text("Enter or Ctrl+Enter applies; Shift+Enter is a new line");
+        });
+        let mut keep = settings.keep_fixed;
+        if ui
+            .checkbox(&mut keep, "keep fixed points in a new typed domain")
+            .changed()
+        {
+            self.push(Action::Session(Command::SetKeepFixed(keep)));
+        }
+        ui.separator();
+        self.bbox_ui(ui, &settings);
         if let Some(e) = self.session().error() {
             ui.separator();
             ui.label(RichText::new(e.to_string()).color(BAD_RED));
+        }
+    }
+
+    /// Whether a typed field's text is to be applied now: Enter or Ctrl+Enter in it (the
+    /// newline the multi-line editor typed is taken out again; Shift+Enter keeps it), or the
+    /// chosen pause after the last keystroke.
+    fn typed_edit(&mut self, r: &egui::Response, distance: bool) -> bool {
+        let text = if distance {
+            &mut self.d_text
+        } else {
+            &mut self.h_text
+        };
+        let now = r.ctx.input(|i| i.time);
+        let enter = r.has_focus()
+            && r.ctx.input(|i| {
+                i.events.iter().any(|e| {
+                    matches!(
+                        e,
+                        egui::Event::Key {
+                            key: egui::Key::Enter,
+                            pressed: true,
+                            modifiers,
+                            ..
+                        } if !modifiers.shift
+                    )
+                })
+            });
+        if enter {
+            // The editor inserted a newline at the cursor: an expression has none.
+            *text = text.replace(['\n', '\r'], " ").trim().to_owned();
+            self.typed_at = None;
+            return true;
+        }
+        if r.changed() {
+            self.typed_at = Some((distance, now));
+        }
+        if let (Some(pause), Some((which, at))) = (self.apply_after, self.typed_at)
+            && which == distance
+        {
+            if now - at >= pause {
+                self.typed_at = None;
+                return true;
+            }
+            r.ctx
+                .request_repaint_after(std::time::Duration::from_millis(100));
+        }
+        false
+    }
+
+    /// The bounding box: shown, editable, fitted to the domain; a warning when the domain
+    /// runs out of it.
+    fn bbox_ui(&mut self, ui: &mut egui::Ui, settings: &crate::session::Settings) {
+        ui.heading("Bounding box");
+        let b = settings.bbox();
+        let current = [b.min[0], b.max[0], b.min[1], b.max[1]];
+        // A draft made from another box (a restart, an undo) starts again from this one.
+        let mut draft = match self.bbox_draft {
+            Some((from, d)) if from == current => d,
+            _ => current,
+        };
+        let mut done = false;
+        egui::Grid::new("bbox").num_columns(4).show(ui, |ui| {
+            for (k, name) in ["x from", "x to", "y from", "y to"].into_iter().enumerate() {
+                let label = ui.label(name);
+                let r = ui
+                    .add(
+                        egui::DragValue::new(&mut draft[k])
+                            .speed(0.01)
+                            .max_decimals(4),
+                    )
+                    .labelled_by(label.id);
+                done |= (r.changed() && !r.dragged()) || r.drag_stopped() || r.lost_focus();
+                if k % 2 == 1 {
+                    ui.end_row();
+                }
+            }
+        });
+        self.bbox_draft = Some((current, draft));
+        if done && draft != current {
+            let bbox = kmg_core::BBox::new([draft[0], draft[2]], [draft[1], draft[3]]);
+            self.push(Action::Session(Command::SetBBox(Some(bbox))));
+            self.bbox_draft = None;
+        }
+        if ui
+            .button("Fit box to domain")
+            .on_hover_text(
+                "from the geometry tree where it is known, else searched for d > 0 all round",
+            )
+            .clicked()
+        {
+            self.push(Action::FitBox);
+            self.bbox_draft = None;
+        }
+        if let Some(p) = self.session().domain_leaves_box() {
+            ui.label(
+                RichText::new(format!(
+                    "⚠ the domain runs out of the box at ({:.3}, {:.3}): the mesh is cut off \
+                     there (Fit box to domain)",
+                    p.x, p.y
+                ))
+                .color(BAD_RED),
+            );
         }
     }
 

@@ -329,15 +329,22 @@ fn typed_distance_shows_errors_and_keeps_the_last_good_mesh() {
         .session()
         .with_mesher(|m| m.points().len())
         .unwrap();
-    let fields = h.query_all_by_role(Role::TextInput).count();
+    let fields = h.query_all_by_role(Role::MultilineTextInput).count();
     assert!(fields >= 2, "{fields} text fields");
-    let field = h.query_all_by_role(Role::TextInput).next().unwrap();
+    let field = h
+        .query_all_by_role(Role::MultilineTextInput)
+        .next()
+        .unwrap();
     field.focus();
     step(&mut h);
-    h.query_all_by_role(Role::TextInput)
+    h.query_all_by_role(Role::MultilineTextInput)
         .next()
         .unwrap()
         .type_text("sqrt(x^2 + y^2) - ");
+    step(&mut h);
+    // Nothing is applied while typing: Enter applies.
+    assert!(h.state().distance_error().is_none());
+    h.key_press(egui::Key::Enter);
     step(&mut h);
     step(&mut h);
     let e = h.state().distance_error().unwrap().to_owned();
@@ -349,7 +356,7 @@ fn typed_distance_shows_errors_and_keeps_the_last_good_mesh() {
     assert!(s.error().is_none());
     // Keystrokes (not all of them valid) never panic.
     for c in ["(", "0", ".", "8", ")"] {
-        h.query_all_by_role(Role::TextInput)
+        h.query_all_by_role(Role::MultilineTextInput)
             .next()
             .unwrap()
             .type_text(c);
@@ -361,10 +368,15 @@ fn typed_distance_shows_errors_and_keeps_the_last_good_mesh() {
     }
     step(&mut h);
     // "sqrt(x^2 + y^2) - (0.8" is not valid yet; finish it.
-    h.query_all_by_role(Role::TextInput)
+    h.query_all_by_role(Role::MultilineTextInput)
         .next()
         .unwrap()
         .type_text("8)");
+    step(&mut h);
+    step(&mut h);
+    // A whole valid expression typed: still nothing restarts until Enter.
+    assert_eq!(h.state().session().restarts(), restarts);
+    h.key_press(egui::Key::Enter);
     step(&mut h);
     step(&mut h);
     assert!(

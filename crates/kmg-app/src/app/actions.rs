@@ -93,6 +93,12 @@ impl StudioApp {
                 }
             }
             Action::Cancel => self.session.cancel(),
+            Action::FitBox => match self.session.fitted_bbox() {
+                Ok(b) => {
+                    let _ = self.command(Command::SetBBox(Some(b)), false);
+                }
+                Err(e) => self.fail(format!("cannot fit the box: {e}")),
+            },
             Action::Fit => self.needs_fit = true,
             Action::Undo => {
                 let restarts = self.session.restarts();

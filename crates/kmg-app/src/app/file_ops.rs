@@ -6,6 +6,17 @@ use std::sync::{Arc, Mutex, mpsc};
 use kmg_core::{Format, scene_file};
 
 use super::*;
+
+/// A native dialog that answers faster than this was not shown.
+const NOT_SHOWN: Duration = Duration::from_millis(150);
+
+/// What the dialog thread sends back.
+pub(crate) enum DialogReply {
+    /// The native dialog's answer.
+    Answer(Option<PathBuf>),
+    /// No native dialog could be shown.
+    NotShown,
+}
 use crate::session::worker::ExportKind;
 
 impl StudioApp {
@@ -51,22 +62,74 @@ impl StudioApp {
         }
     }
 
+    /// The name files are proposed under: the scene file's stem, else the scene's name.
+    pub(crate) fn file_stem(&self) -> String {
+        match &self.scene_path {
+            Some(p) => files::stem(p),
+            None => files::stem(Path::new(&self.session.settings().example)),
+        }
+    }
+
+    /// Title, whether it writes, the proposed file name and the filters of a dialog.
+    pub(crate) fn dialog_spec(
+        &self,
+        purpose: &DialogPurpose,
+    ) -> (String, bool, String, Vec<String>) {
+        let name = self.file_stem();
+        let format = self.export.format;
+        let (title, save, file, exts): (&str, bool, String, Vec<String>) = match purpose {
+            DialogPurpose::Open => ("Open scene", false, String::new(), vec!["ron".into()]),
+            DialogPurpose::SaveAs(_) => (
+                "Save scene as",
+                true,
+                format!("{name}.ron"),
+                vec!["ron".into()],
+            ),
+            DialogPurpose::ExportMesh => (
+                "Export mesh",
+                true,
+                format!("{name}.{}", format.extension()),
+                Format::ALL
+                    .iter()
+                    .map(|f| f.extension().to_owned())
+                    .collect(),
+            ),
+            DialogPurpose::ExportPng => (
+                "Export picture (PNG)",
+                true,
+                format!("{name}.png"),
+                vec!["png".into()],
+            ),
+            DialogPurpose::ExportSvg => (
+                "Export picture (SVG)",
+                true,
+                format!("{name}.svg"),
+                vec!["svg".into()],
+            ),
+        };
+        (title.to_owned(), save, file, exts)
+    }
+
+    /// Asks for a file: the native dialog on a thread, or the in-app one when no native
+    /// dialog can be shown.
     pub(crate) fn start_dialog(&mut self, purpose: DialogPurpose) {
-        if self.dialog.is_some() {
+        if self.dialog.is_some() || self.in_app.is_some() {
+            return;
+        }
+        if let Some(reason) = self.dialogs.unavailable() {
+            self.open_in_app_dialog(purpose, reason);
             return;
         }
         let dialogs = self.dialogs.clone();
         let ctx = self.ctx.clone();
-        let name = files::stem(Path::new(&self.session.settings().example));
+        let (title, save, file, _) = self.dialog_spec(&purpose);
         let (tx, rx) = mpsc::channel();
         let kind = purpose.clone();
         let format = self.export.format;
         std::thread::spawn(move || {
-            let answer = match kind {
-                DialogPurpose::Open => dialogs.open("Open scene", &[scene_filter()]),
-                DialogPurpose::SaveAs(_) => {
-                    dialogs.save("Save scene as", &format!("{name}.ron"), &[scene_filter()])
-                }
+            let t = std::time::Instant::now();
+            let filters = match kind {
+                DialogPurpose::Open | DialogPurpose::SaveAs(_) => vec![scene_filter()],
                 DialogPurpose::ExportMesh => {
                     let mut filters = vec![format_filter(format)];
                     filters.extend(
@@ -75,24 +138,23 @@ impl StudioApp {
                             .filter(|f| **f != format)
                             .map(|f| format_filter(*f)),
                     );
-                    dialogs.save(
-                        "Export mesh",
-                        &format!("{name}.{}", format.extension()),
-                        &filters,
-                    )
+                    filters
                 }
-                DialogPurpose::ExportPng => dialogs.save(
-                    "Export picture (PNG)",
-                    &format!("{name}.png"),
-                    &[files::FileFilter::new("PNG", &["png"])],
-                ),
-                DialogPurpose::ExportSvg => dialogs.save(
-                    "Export picture (SVG)",
-                    &format!("{name}.svg"),
-                    &[files::FileFilter::new("SVG", &["svg"])],
-                ),
+                DialogPurpose::ExportPng => vec![files::FileFilter::new("PNG", &["png"])],
+                DialogPurpose::ExportSvg => vec![files::FileFilter::new("SVG", &["svg"])],
             };
-            let _ = tx.send(answer);
+            let answer = if save {
+                dialogs.save(&title, &file, &filters)
+            } else {
+                dialogs.open(&title, &filters)
+            };
+            // No person cancels a dialog within 150 ms: none was shown.
+            let not_shown = answer.is_none() && dialogs.native() && t.elapsed() < NOT_SHOWN;
+            let _ = tx.send(if not_shown {
+                DialogReply::NotShown
+            } else {
+                DialogReply::Answer(answer)
+            });
             if let Some(ctx) = ctx {
                 ctx.request_repaint();
             }
@@ -104,14 +166,26 @@ impl StudioApp {
         let Some((_, rx)) = &self.dialog else {
             return;
         };
-        let answer = match rx.try_recv() {
+        let reply = match rx.try_recv() {
             Ok(a) => a,
             Err(mpsc::TryRecvError::Empty) => return,
-            Err(mpsc::TryRecvError::Disconnected) => None,
+            Err(mpsc::TryRecvError::Disconnected) => DialogReply::Answer(None),
         };
         let Some((purpose, _)) = self.dialog.take() else {
             return;
         };
+        match reply {
+            DialogReply::NotShown => self.open_in_app_dialog(
+                purpose,
+                "the system's file dialog could not be shown (no XDG desktop portal answered)"
+                    .to_owned(),
+            ),
+            DialogReply::Answer(answer) => self.dialog_answer(purpose, answer),
+        }
+    }
+
+    /// Carries out what a dialog was for with its answer (`None`: cancelled).
+    pub(crate) fn dialog_answer(&mut self, purpose: DialogPurpose, answer: Option<PathBuf>) {
         let Some(path) = answer else {
             return; // cancelled
         };

@@ -89,6 +89,7 @@ impl eframe::App for StudioApp {
             .frame(egui::Frame::NONE)
             .show(ui, |ui| self.viewport_ui(ui));
         self.windows_ui(ui.ctx());
+        self.in_app_dialog_ui(ui.ctx());
         self.flush_actions();
         if self.busy() {
             ui.ctx().request_repaint();

@@ -124,6 +124,8 @@ pub enum Action {
     DoubleClick(DVec2),
     /// Cancel the restart or refinement in progress.
     Cancel,
+    /// Fit the bounding box to the domain (tree box or search) and restart.
+    FitBox,
 }
 
 /// What an open file dialog is for.
@@ -193,6 +195,10 @@ pub struct StudioApp {
     pub refine_levels: usize,
     layer: Arc<MeshLayer>,
     layer_key: (u64, u32),
+    /// Typed fields: applied this long after the last keystroke (`None`: on Enter only).
+    pub apply_after: Option<f64>,
+    pub(crate) typed_at: Option<(bool, f64)>,
+    pub(crate) bbox_draft: Option<([f64; 4], [f64; 4])>,
     ctx_waker_set: Option<()>,
     auto_fit: bool,
     fitted_size: egui::Vec2,
@@ -210,7 +216,9 @@ pub struct StudioApp {
     viewport_rect: egui::Rect,
     drag: Option<FixedDrag>,
     dialogs: Arc<dyn FileDialogs>,
-    dialog: Option<(DialogPurpose, mpsc::Receiver<Option<PathBuf>>)>,
+    dialog: Option<(DialogPurpose, mpsc::Receiver<file_ops::DialogReply>)>,
+    in_app: Option<file_dialog::InAppDialog>,
+    last_dir: Option<PathBuf>,
     ctx: Option<egui::Context>,
     scene_path: Option<PathBuf>,
     recent: Vec<PathBuf>,
@@ -299,6 +307,9 @@ impl StudioApp {
             refine_levels: 1,
             layer: Arc::new(MeshLayer::default()),
             layer_key: (u64::MAX, 0),
+            apply_after: None,
+            typed_at: None,
+            bbox_draft: None,
             ctx_waker_set: None,
             auto_fit: true,
             fitted_size: egui::Vec2::ZERO,
@@ -314,6 +325,8 @@ impl StudioApp {
             drag: None,
             dialogs: Arc::new(files::QueuedPaths::default()),
             dialog: None,
+            in_app: None,
+            last_dir: None,
             ctx: None,
             scene_path: None,
             recent: Vec::new(),
@@ -408,11 +421,13 @@ impl StudioApp {
 
 mod actions;
 mod clock;
+mod file_dialog;
 mod file_ops;
 mod frame;
 mod script;
 mod viewport;
 
 pub use clock::{FrameClock, frame_summary};
+pub use file_dialog::InAppDialog;
 pub use script::ScriptOutcome;
 use script::{ScriptPhase, ScriptRunner};

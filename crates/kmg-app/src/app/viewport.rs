@@ -246,16 +246,18 @@ impl StudioApp {
                 Some(Hover::Triangle { index: k, q })
             });
         }
+        let w = self.view.world_from_screen(pos);
+        let at = format!("(x, y) = ({:.4}, {:.4})", w.x, w.y);
         let text = match self.hover {
-            Some(Hover::Node { index, fixed: true }) => format!("fixed point, node {index}"),
-            Some(Hover::Node { index, .. }) => format!("node {index}"),
-            Some(Hover::Triangle { index, q }) => format!("triangle {index}: q = {q:.3}"),
-            None => return,
+            Some(Hover::Node { index, fixed: true }) => format!("fixed point, node {index}\n{at}"),
+            Some(Hover::Node { index, .. }) => format!("node {index}\n{at}"),
+            Some(Hover::Triangle { index, q }) => format!("triangle {index}: q = {q:.3}\n{at}"),
+            None => at,
         };
         let font = egui::FontId::proportional(13.0);
         let galley = ui
             .painter()
-            .layout_no_wrap(text, font, egui::Color32::WHITE);
+            .layout(text, font, egui::Color32::WHITE, f32::INFINITY);
         let at = pos + egui::vec2(14.0, 10.0);
         let bg = egui::Rect::from_min_size(at, galley.size()).expand(4.0);
         painter.rect_filled(bg, 3.0, egui::Color32::from_black_alpha(200));

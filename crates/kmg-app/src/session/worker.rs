@@ -306,6 +306,9 @@ struct State {
     changed: bool,
     was_idle: bool,
     build_outcome: Option<(u64, Result<(), SessionError>)>,
+    /// The progress record goes once the snapshot with the result is out (so that a waiter
+    /// that sees no progress finds the result).
+    clear_progress: bool,
 }
 
 impl State {
@@ -333,6 +336,7 @@ impl State {
             changed: false,
             was_idle: false,
             build_outcome: None,
+            clear_progress: false,
         }
     }
 
@@ -489,7 +493,7 @@ impl State {
                     return; // cancelled or superseded
                 }
                 self.building = None;
-                self.shared.set_progress(None);
+                self.clear_progress = true;
                 match result {
                     Ok(m) => {
                         self.mesher = Some(m);
@@ -555,7 +559,7 @@ impl State {
                     return;
                 }
                 self.refining = None;
-                self.shared.set_progress(None);
+                self.clear_progress = true;
                 match result {
                     Ok(r) => self.refined = Some(r),
                     Err(e) => self.error = Some(e),
@@ -863,6 +867,9 @@ impl State {
                 history = h;
             }
             *slot = Some(Snapshot { history, ..snap });
+        }
+        if std::mem::take(&mut self.clear_progress) {
+            self.shared.set_progress(None);
         }
         self.shared.wake();
     }
