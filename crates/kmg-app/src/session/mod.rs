@@ -356,15 +356,24 @@ struct Meta {
     bbox: BBox,
     h0: f64,
     epsp: f64,
+    /// Where the domain runs out of the box (checked once per scene, 200 samples a side).
+    leaves_box: Option<DVec2>,
 }
 
 impl Meta {
     fn of(scene: &Scene) -> Self {
+        let leaves_box = domain_box::touches_box(
+            &*scene.geometry,
+            scene.bbox,
+            200,
+            1e-9 * scene.bbox.diameter(),
+        );
         Self {
             geometry: scene.geometry.clone(),
             bbox: scene.bbox,
             h0: scene.h0,
             epsp: scene.params.epsp,
+            leaves_box,
         }
     }
 }
@@ -1087,8 +1096,7 @@ impl Session {
     /// Where the domain runs out of its bounding box (a point on the box's side with d < 0),
     /// if it does: the mesh is then cut off at the box.
     pub fn domain_leaves_box(&self) -> Option<DVec2> {
-        let meta = self.meta.as_ref()?;
-        domain_box::touches_box(&*meta.geometry, meta.bbox, 200, 1e-9 * meta.bbox.diameter())
+        self.meta.as_ref()?.leaves_box
     }
 
     /// The current settings (those of the restart in progress, if one is).
@@ -1252,5 +1260,169 @@ pub fn describe(event: StepEvent) -> String {
         ),
         StepEvent::Converged => "converged: every triangle has q ≥ q_min".to_owned(),
         StepEvent::IterationLimit => "stopped at the iteration limit (not converged)".to_owned(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WAIT: Duration = Duration::from_secs(120);
+
+    fn disc() -> Session {
+        let mut s = Session::for_example("disc").unwrap();
+        assert!(s.wait_idle(WAIT));
+        assert!(s.has_mesh(), "{:?}", s.error());
+        s
+    }
+
+    #[test]
+    fn steps_and_live_edits_reach_the_worker_and_come_back_in_snapshots() {
+        let mut s = disc();
+        assert_eq!(s.iteration(), 0);
+        s.add_steps(5);
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.iteration(), 5);
+        let its: Vec<usize> = s.history().iter().map(|h| h.iteration).collect();
+        assert_eq!(its, vec![1, 2, 3, 4, 5]);
+        let restarts = s.restarts();
+        s.apply(Command::SetQMin(0.6)).unwrap();
+        assert!(s.sync(WAIT));
+        assert_eq!(s.with_mesher(|m| m.scene().params.q_min).unwrap(), 0.6);
+        assert_eq!(s.restarts(), restarts, "q_min restarted");
+        assert_eq!(s.undo_label(), Some("q_min"));
+        // The snapshot is the mesher's state: same nodes.
+        let pts = s.with_mesher(|m| m.points().to_vec()).unwrap();
+        assert_eq!(s.shown().unwrap().points, &pts[..]);
+        // A fixed point outside is refused on the UI side, with the mesher's words.
+        let e = s
+            .apply(Command::AddFixed(DVec2::new(5.0, 0.0)))
+            .unwrap_err();
+        assert!(matches!(e, SessionError::FixedOutside { .. }), "{e:?}");
+        let mut fixed = s.fixed_points();
+        s.apply(Command::AddFixed(DVec2::new(0.1, 0.2))).unwrap();
+        assert!(s.sync(WAIT));
+        fixed.push(DVec2::new(0.1, 0.2));
+        assert_eq!(s.with_mesher(|m| m.scene().fixed.clone()).unwrap(), fixed);
+        assert_eq!(s.fixed_points(), fixed);
+        s.set_run(Run::Full);
+        assert!(s.wait_idle(WAIT));
+        assert!(s.converged());
+        let mesh = s.mesh().unwrap();
+        mesh.validate().unwrap();
+        assert!(mesh.points.contains(&DVec2::new(0.1, 0.2)));
+    }
+
+    #[test]
+    fn a_failed_restart_keeps_the_last_mesh_and_its_settings() {
+        let mut s = disc();
+        let before = s.settings().clone();
+        let nodes = s.node_count();
+        // Refused before the worker sees it.
+        let e = s.apply(Command::SetH0(1e-5)).unwrap_err();
+        assert!(matches!(e, SessionError::TooFine { .. }), "{e:?}");
+        assert_eq!(s.settings(), &before);
+        // Refused by the mesher on its helper: a box that holds none of the disc.
+        let far = BBox::new([10.0, 10.0], [11.0, 11.0]);
+        s.apply(Command::SetBBox(Some(far))).unwrap();
+        assert!(s.wait_idle(WAIT));
+        assert!(
+            matches!(s.error(), Some(SessionError::Mesh(_))),
+            "{:?}",
+            s.error()
+        );
+        assert_eq!(s.settings(), &before, "the failed box was kept");
+        assert_eq!(s.undo_label(), None, "the failed edit is in the undo stack");
+        assert_eq!(s.node_count(), nodes);
+        assert_eq!(s.bbox(), Some(before.bbox()));
+    }
+
+    #[test]
+    fn cancel_keeps_the_running_mesh() {
+        let mut s = disc();
+        let before = s.settings().clone();
+        let nodes = s.node_count();
+        s.apply(Command::SetH0(0.01)).unwrap();
+        assert!(s.building());
+        s.cancel();
+        assert!(s.wait_idle(WAIT));
+        assert!(
+            matches!(s.error(), Some(SessionError::Cancelled(_))),
+            "{:?}",
+            s.error()
+        );
+        assert_eq!(s.settings(), &before);
+        assert_eq!(s.node_count(), nodes);
+        // And it goes on from there.
+        s.add_steps(3);
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.iteration(), 3);
+    }
+
+    #[test]
+    fn a_domain_switch_is_undone_and_redone() {
+        let mut s = disc();
+        let n0 = s.fixed_points().len();
+        s.apply(Command::SetExample("lshape".to_owned())).unwrap();
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.settings().example, "lshape");
+        assert_eq!(s.with_mesher(|m| m.n_fixed()).unwrap(), 6);
+        assert_eq!(s.undo(), Some("domain"));
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.settings().example, "disc");
+        assert_eq!(s.with_mesher(|m| m.n_fixed()).unwrap(), n0);
+        assert_eq!(s.redo(), Some("domain"));
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.settings().example, "lshape");
+    }
+
+    #[test]
+    fn refinement_runs_on_a_helper_and_a_live_edit_drops_it() {
+        let mut s = disc();
+        s.set_run(Run::Full);
+        assert!(s.wait_idle(WAIT));
+        let base = s.mesh().unwrap();
+        s.apply(Command::Refine(2)).unwrap();
+        assert!(s.wait_idle(WAIT));
+        let r = s.refined().expect("refined");
+        assert_eq!(r.levels, 2);
+        r.mesh.validate().unwrap();
+        assert_eq!(r.mesh.triangles.len(), 16 * base.triangles.len());
+        assert_eq!(s.qualities().len(), r.mesh.triangles.len());
+        assert_eq!(s.layer().triangles.len(), 3 * r.mesh.triangles.len());
+        s.apply(Command::SetQMin(0.55)).unwrap();
+        assert!(s.wait_idle(WAIT));
+        assert!(s.refined().is_none());
+        let e = s.apply(Command::Refine(12)).unwrap_err();
+        assert!(matches!(e, SessionError::TooManyTriangles { .. }), "{e:?}");
+    }
+
+    #[test]
+    fn a_typed_domain_gets_its_own_box_and_drops_the_fixed_points() {
+        let mut s = Session::for_example("lshape").unwrap();
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.fixed_points().len(), 6);
+        // A disc of radius 3 about (5, 5): far outside the L-shape's box.
+        s.apply(Command::SetDistance(
+            "sqrt((x-5)^2 + (y-5)^2) - 3".to_owned(),
+        ))
+        .unwrap();
+        assert!(s.wait_idle(WAIT));
+        let b = s.bbox().unwrap();
+        assert!(
+            b.min[0] < 2.0 && b.max[0] > 8.0 && b.min[1] < 2.0 && b.max[1] > 8.0,
+            "{b:?}"
+        );
+        assert!(s.fixed_points().is_empty());
+        assert_eq!(s.domain_leaves_box(), None);
+        // Back to the scene's own: its box and (after undo) its fixed points.
+        s.undo();
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.bbox().unwrap().min, [-1.0, -2.0]);
+        assert_eq!(s.fixed_points().len(), 6);
+        // An unbounded typed domain is refused with the search's words.
+        let e = s.apply(Command::SetDistance("y".to_owned())).unwrap_err();
+        assert!(matches!(e, SessionError::Domain(_)), "{e:?}");
+        assert!(e.to_string().contains("no bounding box"), "{e}");
     }
 }
