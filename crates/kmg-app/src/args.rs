@@ -1,5 +1,6 @@
-//! The command line of `kmg-studio`: `[--example NAME | --scene FILE] [--h0 X] [--seed N] [--medial-axis]
-//! [--steps N | --run] [--refine LEVELS] [--screenshot PATH] [--pan-zoom FRAMES] [--report] [--no-vsync]`.
+//! The command line of `kmg-studio`: `[--example NAME | --scene FILE] [--distance EXPR] [--h0 X]
+//! [--seed N] [--medial-axis] [--steps N | --run] [--refine LEVELS] [--screenshot PATH]
+//! [--pan-zoom FRAMES] [--report] [--file-dialog] [--no-vsync]`.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -30,6 +31,8 @@ pub struct Script {
     pub pan_zoom_frames: usize,
     /// Print frame-rate and upload figures to stdout at the end.
     pub report: bool,
+    /// Open the in-app file dialog (Save scene as) before the screenshot.
+    pub file_dialog: bool,
 }
 
 /// Everything the command line chose.
@@ -49,6 +52,9 @@ pub struct AppConfig {
     pub script: Option<Script>,
     /// A scene file to open instead of the example (`--scene FILE`).
     pub scene: Option<PathBuf>,
+    /// A typed distance function applied at the start, as if typed into the d(x, y) field
+    /// (`--distance EXPR`).
+    pub distance: Option<String>,
     /// Open the scene of the last session (eframe persistence) when no example, scene or
     /// script was given on the command line.
     pub restore: bool,
@@ -64,6 +70,7 @@ impl Default for AppConfig {
             no_vsync: false,
             script: None,
             scene: None,
+            distance: None,
             restore: false,
         }
     }
@@ -95,8 +102,8 @@ pub enum ArgsError {
 
 /// The usage text.
 pub const USAGE: &str = "usage: kmg-studio [--example NAME] [--h0 X] [--seed N] [--medial-axis] \
-[--scene FILE] [--steps N | --run] [--refine LEVELS] [--screenshot PATH] [--pan-zoom FRAMES] [--report] \
-[--no-vsync]";
+[--scene FILE] [--distance EXPR] [--steps N | --run] [--refine LEVELS] [--screenshot PATH] \
+[--pan-zoom FRAMES] [--report] [--file-dialog] [--no-vsync]";
 
 impl fmt::Display for ArgsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -132,6 +139,7 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
     let mut pan_zoom_frames = 0;
     let mut refine = 0;
     let mut report = false;
+    let mut file_dialog = false;
     let mut scripted = false;
     let mut chosen = false;
     let mut it = args.into_iter();
@@ -233,6 +241,14 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
                 report = true;
                 scripted = true;
             }
+            "--distance" => {
+                config.distance = Some(value("--distance")?);
+                chosen = true;
+            }
+            "--file-dialog" => {
+                file_dialog = true;
+                scripted = true;
+            }
             other => return Err(ArgsError::Unknown(other.to_owned())),
         }
     }
@@ -243,6 +259,7 @@ pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<AppConfig, ArgsE
             refine,
             pan_zoom_frames,
             report,
+            file_dialog,
         });
     }
     config.restore = !chosen && config.script.is_none();
@@ -272,6 +289,14 @@ mod tests {
         let s = c.script.unwrap();
         assert_eq!(s.steps, ScriptSteps::Count(40));
         assert_eq!(s.screenshot, Some(PathBuf::from("a.png")));
+        let c = p(&["--distance", "x^2 + y^2 - 1", "--file-dialog"]).unwrap();
+        assert_eq!(c.distance.as_deref(), Some("x^2 + y^2 - 1"));
+        assert!(c.script.unwrap().file_dialog);
+        assert!(!c.restore);
+        assert_eq!(
+            p(&["--distance"]),
+            Err(ArgsError::MissingValue("--distance"))
+        );
         let c = p(&["--run", "--h0", "0.02"]).unwrap();
         assert_eq!(c.h0, Some(0.02));
         assert_eq!(c.script.unwrap().steps, ScriptSteps::ToEnd);

@@ -219,6 +219,7 @@ pub struct StudioApp {
     dialog: Option<(DialogPurpose, mpsc::Receiver<file_ops::DialogReply>)>,
     in_app: Option<file_dialog::InAppDialog>,
     last_dir: Option<PathBuf>,
+    distance_failure: Option<String>,
     ctx: Option<egui::Context>,
     scene_path: Option<PathBuf>,
     recent: Vec<PathBuf>,
@@ -327,6 +328,7 @@ impl StudioApp {
             dialog: None,
             in_app: None,
             last_dir: None,
+            distance_failure: None,
             ctx: None,
             scene_path: None,
             recent: Vec::new(),
@@ -348,6 +350,13 @@ impl StudioApp {
         };
         if let Some(path) = config.scene.clone() {
             app.open_path(&path);
+        }
+        if let Some(d) = config.distance.clone() {
+            app.d_text = d.clone();
+            if let Err(e) = app.command(Command::SetDistance(d), false) {
+                app.fail(format!("--distance: {e}"));
+                app.distance_failure = Some(e.to_string());
+            }
         }
         if let Some(script) = config.script {
             match script.steps {

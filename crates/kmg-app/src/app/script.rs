@@ -49,6 +49,9 @@ impl StudioApp {
             return;
         };
         ctx.request_repaint();
+        if let Some(e) = self.distance_failure.take() {
+            run.fail(format!("--distance: {e}"));
+        }
         match run.phase {
             ScriptPhase::Stepping => {
                 if let Some(e) = self.session.error() {
@@ -90,8 +93,16 @@ impl StudioApp {
                             }
                         }
                     }
-                    run.phase = ScriptPhase::Settling(3);
+                    run.phase = ScriptPhase::Settling(if run.script.file_dialog { 8 } else { 3 });
                     self.needs_fit = true;
+                    if run.script.file_dialog {
+                        self.dialogs = Arc::new(crate::files::NoDialogs(
+                            "--file-dialog: the studio's own dialog, as in a session without an \
+                             XDG desktop portal"
+                                .to_owned(),
+                        ));
+                        self.actions.push(Action::SaveSceneAs);
+                    }
                 } else {
                     run.started.get_or_insert_with(Instant::now);
                 }
