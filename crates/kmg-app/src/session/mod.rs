@@ -82,7 +82,11 @@ pub struct Settings {
 impl Settings {
     /// The paper's settings for the named example; `None` for an unknown name.
     pub fn for_example(name: &str) -> Option<Self> {
-        SceneFile::from_example(name).map(|f| Self::from_file(name, f))
+        SceneFile::from_example(name).map(|f| Self {
+            // The paper's size function, whatever kind it is.
+            size: SizeChoice::Example,
+            ..Self::from_file(name, f)
+        })
     }
 
     /// Settings that reproduce a scene file exactly ([`Settings::scene_file`] gives it back);
@@ -100,10 +104,16 @@ impl Settings {
             SizeSpec::Expr(e) => Some(e.clone()),
             _ => None,
         };
+        // The panel shows the file's own size choice.
+        let size = match file.size {
+            SizeSpec::Uniform => SizeChoice::Uniform,
+            SizeSpec::Geometric { .. } => SizeChoice::Geometric,
+            _ => SizeChoice::Example,
+        };
         Self {
             example: name.to_owned(),
             h0: file.h0,
-            size: SizeChoice::Example,
+            size,
             alpha,
             q_min: file.params.q_min,
             force: file.params.force,
