@@ -11,8 +11,10 @@ pub struct FrameClock {
     /// Every frame interval recorded since the last [`FrameClock::mark`], in seconds.
     pub recorded: Vec<f64>,
     work_start: Option<Instant>,
-    /// The app's own time (logic + ui) of every frame since the last mark, in seconds.
+    /// The app's own time (logic + ui) of every frame since the last mark, in seconds (the
+    /// first frame of all is in [`FrameClock::first_frame`]).
     pub work: Vec<f64>,
+    first_frame: Option<f64>,
 }
 
 impl FrameClock {
@@ -31,8 +33,18 @@ impl FrameClock {
     }
     pub(crate) fn end_work(&mut self) {
         if let Some(t) = self.work_start.take() {
-            self.work.push(t.elapsed().as_secs_f64());
+            let w = t.elapsed().as_secs_f64();
+            // The very first frame is egui's start-up (fonts, atlas): kept apart.
+            if self.first_frame.is_none() {
+                self.first_frame = Some(w);
+            } else {
+                self.work.push(w);
+            }
         }
+    }
+    /// The app time of the very first frame (egui's start-up), in seconds.
+    pub fn first_frame(&self) -> Option<f64> {
+        self.first_frame
     }
     /// Frames per second over the last 60 frames (0 before two frames).
     pub fn fps(&self) -> f64 {

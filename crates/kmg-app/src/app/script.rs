@@ -64,11 +64,13 @@ impl StudioApp {
                             let summary = frame_summary(&self.clock.mark());
                             run.line(format!(
                                 "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, \
-                                 time to the end of the run {:.0} ms (converged: {}), {summary}",
+                                 time to the end of the run {:.0} ms (converged: {}), {summary} \
+                                 (first frame, egui's start-up, apart: {:.0} ms)",
                                 self.session.iteration(),
                                 self.session.step_ms(),
                                 started.elapsed().as_secs_f64() * 1e3,
-                                self.session.converged()
+                                self.session.converged(),
+                                1e3 * self.clock.first_frame().unwrap_or(0.0)
                             ));
                             if run.script.refine > 0 {
                                 let levels = run.script.refine;
