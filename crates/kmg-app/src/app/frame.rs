@@ -47,7 +47,7 @@ impl eframe::App for StudioApp {
         self.advance();
         self.script_logic(ctx);
         if self.busy() {
-            ctx.request_repaint();
+            self.request_frame(ctx);
         }
     }
 
@@ -92,8 +92,24 @@ impl eframe::App for StudioApp {
         self.in_app_dialog_ui(ui.ctx());
         self.flush_actions();
         if self.busy() {
-            ui.ctx().request_repaint();
+            self.request_frame(ui.ctx());
         }
         self.clock.end_work();
+    }
+}
+
+impl StudioApp {
+    /// The next frame while busy: at once, or after [`FLAT_OUT_FRAME`] while the mesher runs
+    /// flat out with no edit in progress (the worker wakes the window for edits and the end).
+    fn request_frame(&self, ctx: &egui::Context) {
+        let flat_out = (self.run_mode == RunMode::ToConvergence
+            || (self.run_mode == RunMode::Playing && self.max_speed))
+            && self.drag.is_none()
+            && self.session.progress().is_none();
+        if flat_out {
+            ctx.request_repaint_after(FLAT_OUT_FRAME);
+        } else {
+            ctx.request_repaint();
+        }
     }
 }

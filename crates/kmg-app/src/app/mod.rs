@@ -61,6 +61,10 @@ const KEY_SCENE: &str = "kmg.last_scene";
 const KEY_NAME: &str = "kmg.last_scene_name";
 const KEY_PATH: &str = "kmg.last_scene_path";
 
+/// How often the window repaints while the mesher runs flat out (Run to convergence, Play at
+/// max): the view follows ten times a second and the rasterizer leaves the cores to the mesher.
+pub const FLAT_OUT_FRAME: std::time::Duration = std::time::Duration::from_millis(100);
+
 /// How the mesher advances between frames.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RunMode {

@@ -4,6 +4,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::*;
+use crate::app::FLAT_OUT_FRAME;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum ScriptPhase {
@@ -48,7 +49,12 @@ impl StudioApp {
         let Some(run) = &mut self.script else {
             return;
         };
-        ctx.request_repaint();
+        if run.phase == ScriptPhase::Stepping {
+            // The mesher runs flat out on its thread; the window looks ten times a second.
+            ctx.request_repaint_after(FLAT_OUT_FRAME);
+        } else {
+            ctx.request_repaint();
+        }
         if let Some(e) = self.distance_failure.take() {
             run.fail(format!("--distance: {e}"));
         }
@@ -64,10 +70,12 @@ impl StudioApp {
                             let summary = frame_summary(&self.clock.mark());
                             run.line(format!(
                                 "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, \
-                                 time to the end of the run {:.0} ms (converged: {}), {summary} \
+                                 the worker's time from Step 0 to the end {:.0} ms, seen by the \
+                                 window after {:.0} ms (converged: {}), {summary} \
                                  (first frame, egui's start-up, apart: {:.0} ms)",
                                 self.session.iteration(),
                                 self.session.step_ms(),
+                                self.session.run_ms().unwrap_or(f64::NAN),
                                 started.elapsed().as_secs_f64() * 1e3,
                                 self.session.converged(),
                                 1e3 * self.clock.first_frame().unwrap_or(0.0)

@@ -1227,6 +1227,11 @@ impl Session {
     pub fn node_count(&self) -> usize {
         self.snap.as_ref().map_or(0, |s| s.points.len())
     }
+    /// Milliseconds the worker took from the restart (Step 0) to the end of the run, once it
+    /// ended (what `kmg mesh` reports as its time).
+    pub fn run_ms(&self) -> Option<f64> {
+        self.snap.as_ref().and_then(|s| s.run_ms)
+    }
     /// Whether the run converged.
     pub fn converged(&self) -> bool {
         self.snap.as_ref().is_some_and(|s| s.converged)

@@ -172,6 +172,8 @@ pub struct Snapshot {
     pub refined: Option<Arc<Refined>>,
     /// The GPU-ready buffers of what is shown.
     pub layer: Arc<MeshLayer>,
+    /// Milliseconds from the restart (Step 0) to the end of the run, once it ended.
+    pub run_ms: Option<f64>,
     /// How the last restart ended: its generation and whether the mesher was built (an
     /// error or a cancel leaves the previous mesher running).
     pub build_outcome: Option<(u64, Result<(), SessionError>)>,
@@ -309,6 +311,12 @@ struct State {
     /// The progress record goes once the snapshot with the result is out (so that a waiter
     /// that sees no progress finds the result).
     clear_progress: bool,
+    build_started: Instant,
+    run_started: Instant,
+    run_ms: Option<f64>,
+    /// Whether the next publication must wake the UI (an edit, a result, the end of a run);
+    /// plain steps wait for the UI's own next frame.
+    urgent: bool,
 }
 
 impl State {
@@ -337,6 +345,10 @@ impl State {
             was_idle: false,
             build_outcome: None,
             clear_progress: false,
+            build_started: Instant::now(),
+            run_started: Instant::now(),
+            run_ms: None,
+            urgent: false,
         }
     }
 
@@ -400,6 +412,7 @@ impl State {
                 got = true;
             }
             let idle = self.idle();
+            self.urgent = self.changed || (idle && !self.was_idle);
             let force = (got && self.changed_needs_show()) || (idle && !self.was_idle);
             self.was_idle = idle;
             if force || (got && self.slot_empty()) {
@@ -460,6 +473,7 @@ impl State {
             Msg::Quit => {}
             Msg::Start { generation, scene } => {
                 self.building = Some(generation);
+                self.build_started = Instant::now();
                 self.pending = 0;
                 let cancel = self.fresh_cancel();
                 let tx = self.tx.clone();
@@ -497,6 +511,8 @@ impl State {
                 match result {
                     Ok(m) => {
                         self.mesher = Some(m);
+                        self.run_started = self.build_started;
+                        self.run_ms = None;
                         self.generation = generation;
                         self.build_outcome = Some((generation, Ok(())));
                         self.history.clear();
@@ -770,6 +786,9 @@ impl State {
         }
         if self.mesher.as_ref().is_some_and(|m| m.finished()) {
             self.pending = 0;
+            if self.run_ms.is_none() {
+                self.run_ms = Some(self.run_started.elapsed().as_secs_f64() * 1e3);
+            }
         }
     }
 
@@ -826,6 +845,7 @@ impl State {
                     refined: self.refined.clone(),
                     layer,
                     build_outcome: self.build_outcome.clone(),
+                    run_ms: self.run_ms,
                 }
             }
             None => Snapshot {
@@ -855,6 +875,7 @@ impl State {
                     ..MeshLayer::default()
                 }),
                 build_outcome: self.build_outcome.clone(),
+                run_ms: None,
             },
         };
         if let Ok(mut slot) = self.shared.slot.lock() {
@@ -871,6 +892,8 @@ impl State {
         if std::mem::take(&mut self.clear_progress) {
             self.shared.set_progress(None);
         }
-        self.shared.wake();
+        if std::mem::take(&mut self.urgent) {
+            self.shared.wake();
+        }
     }
 }
