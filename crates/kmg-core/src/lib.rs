@@ -15,6 +15,7 @@
 
 pub mod delaunay;
 pub mod distance;
+pub mod domain_box;
 pub mod drawing;
 pub mod error;
 pub mod examples;
