@@ -1240,11 +1240,20 @@ impl Session {
     pub fn finished(&self) -> bool {
         self.snap.as_ref().is_none_or(|s| s.finished) || self.error().is_some()
     }
-    /// The event of the last step, in words.
+    /// The event of the last step, in words, with the stage of the run (coarse levels,
+    /// smoothing, quality polish) after it.
     pub fn last_event_text(&self) -> String {
-        match self.snap.as_ref().and_then(|s| s.last_event) {
+        let Some(snap) = self.snap.as_ref() else {
+            return "Step 0: initial nodes, not yet triangulated".to_owned();
+        };
+        let event = match snap.last_event {
             None => "Step 0: initial nodes, not yet triangulated".to_owned(),
             Some(e) => describe(e),
+        };
+        if snap.stage.is_empty() {
+            event
+        } else {
+            format!("{event} — {}", snap.stage)
         }
     }
 }

@@ -156,6 +156,9 @@ pub struct Snapshot {
     pub finished: bool,
     /// The last step's event.
     pub last_event: Option<StepEvent>,
+    /// The stage of the run in words (coarse levels, smoothing, polish sweep, done):
+    /// `Mesher::stage`.
+    pub stage: String,
     /// Retriangulations so far.
     pub retriangulations: usize,
     /// History points since the previous snapshot.
@@ -836,6 +839,7 @@ impl State {
                     converged: m.converged(),
                     finished: m.finished(),
                     last_event: m.last_event(),
+                    stage: m.stage(),
                     retriangulations: m.stats().retriangulations,
                     history: Vec::new(),
                     step_ms: self.step_ms,
@@ -863,6 +867,7 @@ impl State {
                 converged: false,
                 finished: true,
                 last_event: None,
+                stage: String::new(),
                 retriangulations: 0,
                 history: Vec::new(),
                 step_ms: 0.0,

@@ -37,13 +37,28 @@ impl Mesher {
             ((&'a [[u32; 2]], &'a mut [DVec2]), &'a mut [f64]),
             &'a mut [f64],
         );
+        // Typed size expressions (and callables of the bindings) are evaluated a chunk of
+        // midpoints at a time: the same bits as point by point, a fraction of the cost.
+        let batched = matches!(size, super::start::Size::Custom(..));
         let work = |(((bars, vec), len), hh): Chunk<'_>| {
             let (mut l2, mut h2) = (0.0, 0.0);
+            let mut sizes = Vec::new();
+            if batched {
+                let mids: Vec<DVec2> = bars
+                    .iter()
+                    .map(|b| (p[b[0] as usize] + p[b[1] as usize]) * 0.5)
+                    .collect();
+                size.at_many(&mids, &mut sizes);
+            }
             for i in 0..bars.len() {
                 let (pa, pb) = (p[bars[i][0] as usize], p[bars[i][1] as usize]);
                 let v = pa - pb;
                 let l = v.length();
-                let h = size.at((pa + pb) * 0.5);
+                let h = if batched {
+                    sizes[i]
+                } else {
+                    size.at((pa + pb) * 0.5)
+                };
                 vec[i] = v;
                 len[i] = l;
                 hh[i] = h;
