@@ -44,6 +44,15 @@ pub trait Distance: Send + Sync {
         (d, g)
     }
 
+    /// [`Distance::distance_gradient`] at every point of `ps`, into `out`. The default asks
+    /// point by point; a geometry whose calls are costly (a callable of the Python bindings)
+    /// overrides it to evaluate all the points in one call, with the same arithmetic, so the
+    /// bits are those of the point-by-point form.
+    fn distance_gradient_many(&self, ps: &[DVec2], h: f64, out: &mut Vec<(f64, DVec2)>) {
+        out.clear();
+        out.extend(ps.iter().map(|&p| self.distance_gradient(p, h)));
+    }
+
     /// The boundary piece active at `p`: an index into [`Distance::tag_names`].
     /// A geometry with a single piece returns 0.
     fn boundary_tag(&self, _p: DVec2) -> u32 {

@@ -27,6 +27,46 @@ pub fn newton(g: &dyn Distance, mut p: DVec2, fd_step: f64, tol: f64, max_iter: 
     p
 }
 
+/// [`newton`] for every point of `ps` at once, in place: each point follows exactly the
+/// iteration [`newton`] gives it (the same bits), but the distances and gradients of all
+/// points still moving are asked for in one [`Distance::distance_gradient_many`] call per
+/// iteration, so a geometry with costly calls is called `max_iter + 1` times, not once per
+/// point and iteration.
+pub fn newton_many(g: &dyn Distance, ps: &mut [DVec2], fd_step: f64, tol: f64, max_iter: usize) {
+    let mut dg = Vec::with_capacity(ps.len());
+    g.distance_gradient_many(ps, fd_step, &mut dg);
+    // The points still iterating, with their latest d and gradient.
+    let mut moving: Vec<(usize, f64, DVec2)> = dg
+        .iter()
+        .enumerate()
+        .map(|(k, &(d, grad))| (k, d, grad))
+        .collect();
+    let mut asked = Vec::with_capacity(ps.len());
+    for _ in 0..max_iter {
+        moving.retain(|&(k, d, grad)| {
+            if !(d.abs() > tol) {
+                return false;
+            }
+            let q = ps[k] - newton_step(grad, d);
+            if !q.is_finite() {
+                return false;
+            }
+            ps[k] = q;
+            true
+        });
+        if moving.is_empty() {
+            return;
+        }
+        asked.clear();
+        asked.extend(moving.iter().map(|&(k, _, _)| ps[k]));
+        g.distance_gradient_many(&asked, fd_step, &mut dg);
+        for (m, &(d, grad)) in moving.iter_mut().zip(&dg) {
+            m.1 = d;
+            m.2 = grad;
+        }
+    }
+}
+
 /// The Newton step `d ∇d / |∇d|²`, exactly `∇d · d` where `|∇d|² = 1 ± 1e-12`; zero where
 /// the gradient vanishes or is not finite.
 #[inline]

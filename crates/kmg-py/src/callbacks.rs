@@ -298,6 +298,21 @@ impl Distance for PyDistance {
     fn gradient(&self, p: DVec2, h: f64) -> DVec2 {
         self.distance_gradient(p, h).1
     }
+
+    /// The same forward differences at every point, all `3 n` points in one call: the
+    /// boundary projection asks for this once per Newton iteration.
+    fn distance_gradient_many(&self, ps: &[DVec2], h: f64, out: &mut Vec<(f64, DVec2)>) {
+        let mut asked = Vec::with_capacity(3 * ps.len());
+        for &p in ps {
+            asked.extend([p, p + DVec2::new(h, 0.0), p + DVec2::new(0.0, h)]);
+        }
+        let v = self.0.some(&asked);
+        out.clear();
+        out.extend(v.chunks_exact(3).map(|v| {
+            let d = v[0];
+            (d, DVec2::new((v[1] - d) / h, (v[2] - d) / h))
+        }));
+    }
 }
 
 /// A Python `fh` as the relative size function.

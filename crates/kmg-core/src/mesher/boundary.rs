@@ -8,13 +8,21 @@ use crate::projection;
 
 impl Mesher {
     /// Step 3: every free boundary node projected onto the boundary (Newton, 10 iterations).
+    /// All of them in one batch ([`projection::newton_many`]: the same bits as one by one, the
+    /// geometry asked once per Newton iteration).
     pub(super) fn project_boundary(&mut self) {
         let tol = 1000.0 * self.deps;
-        for k in 0..self.topo.boundary.len() {
-            let i = self.topo.boundary[k] as usize;
-            if i >= self.nodes.n_fixed {
-                self.nodes.p[i] = self.project(self.nodes.p[i], tol, 10);
-            }
+        let free: Vec<usize> = self
+            .topo
+            .boundary
+            .iter()
+            .map(|&i| i as usize)
+            .filter(|&i| i >= self.nodes.n_fixed)
+            .collect();
+        let mut ps: Vec<DVec2> = free.iter().map(|&i| self.nodes.p[i]).collect();
+        projection::newton_many(&*self.scene.geometry, &mut ps, self.deps, tol, 10);
+        for (&i, p) in free.iter().zip(ps) {
+            self.nodes.p[i] = p;
         }
     }
 
