@@ -3,9 +3,9 @@
 
 use std::sync::Arc;
 
-use kmg_core::expr::ExprSize;
 use kmg_core::geometry::Distance;
 use kmg_core::scene_file::{self, SceneFile};
+use kmg_core::size::ExprSize;
 use kmg_core::{BBox, DVec2, Expression, Scene, SizeFunction, examples};
 use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
