@@ -14,11 +14,14 @@
 //! ```
 
 pub mod delaunay;
+pub mod distance;
 pub mod domain_box;
+pub mod drawing;
 pub mod error;
 pub mod examples;
 pub mod expr;
 pub mod geometry;
+pub mod import;
 pub mod io;
 pub mod kdtree;
 pub mod mesh;
