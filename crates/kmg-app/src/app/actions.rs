@@ -92,6 +92,7 @@ impl StudioApp {
                     self.needs_fit = true;
                 }
             }
+            Action::Draw(a) => self.draw_act(a),
             Action::Cancel => self.session.cancel(),
             Action::FitBox => match self.session.fitted_bbox() {
                 Ok(b) => {

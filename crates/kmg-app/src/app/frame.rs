@@ -72,7 +72,16 @@ impl eframe::App for StudioApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         egui::Panel::top("menu bar").show(ui, |ui| self.menu_ui(ui));
         egui::Panel::top("run controls").show(ui, |ui| self.controls_ui(ui));
+        egui::Panel::top("draw toolbar").show(ui, |ui| self.draw_toolbar_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
+        if self.drawing.mode != draw_mode::Mode::Mesh {
+            egui::Panel::left("drawing")
+                .resizable(true)
+                .default_size(230.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| self.drawing_panel_ui(ui));
+                });
+        }
         egui::Panel::left("settings")
             .resizable(true)
             .default_size(240.0)

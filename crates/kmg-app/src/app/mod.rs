@@ -126,6 +126,8 @@ pub enum Action {
     Cancel,
     /// Fit the bounding box to the domain (tree box or search) and restart.
     FitBox,
+    /// A Draw / Boundary mode edit (`draw_mode`).
+    Draw(DrawAction),
 }
 
 /// What an open file dialog is for.
@@ -241,6 +243,7 @@ pub struct StudioApp {
     outline: (u64, Vec<[DVec2; 2]>),
     bundled: Vec<PathBuf>,
     pub(crate) file_menu_rect: egui::Rect,
+    pub(crate) drawing: DrawState,
 }
 
 impl StudioApp {
@@ -347,6 +350,7 @@ impl StudioApp {
             outline: (u64::MAX, Vec::new()),
             bundled: files::bundled_scenes(),
             file_menu_rect: egui::Rect::NOTHING,
+            drawing: DrawState::default(),
         };
         if let Some(path) = config.scene.clone() {
             app.open_path(&path);
@@ -430,6 +434,7 @@ impl StudioApp {
 
 mod actions;
 mod clock;
+pub mod draw_mode;
 mod file_dialog;
 mod file_ops;
 mod frame;
@@ -437,6 +442,7 @@ mod script;
 mod viewport;
 
 pub use clock::{FrameClock, frame_summary};
+pub use draw_mode::{DrawAction, DrawState, Mode, Tool};
 pub use file_dialog::InAppDialog;
 pub use script::ScriptOutcome;
 use script::{ScriptPhase, ScriptRunner};

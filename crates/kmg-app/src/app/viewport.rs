@@ -50,7 +50,11 @@ impl StudioApp {
             self.auto_fit = true;
             self.fitted_size = rect.size();
         }
-        self.edit_ui(ui, &response);
+        if self.drawing.mode == draw_mode::Mode::Mesh {
+            self.edit_ui(ui, &response);
+        } else {
+            self.draw_input_ui(ui, &response);
+        }
         if response.hovered() {
             let (scroll, zoom, pointer) = ui.input(|i| {
                 (
@@ -112,6 +116,7 @@ impl StudioApp {
             );
         }
         self.outline_ui(&painter);
+        self.draw_overlay_ui(&painter);
         crate::legend::draw(
             &painter,
             rect,

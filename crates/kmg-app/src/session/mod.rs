@@ -14,6 +14,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use kmg_core::domain_box::{self, DomainBoxError};
+use kmg_core::drawing::Drawing;
+use kmg_core::scene_file::SceneError;
 use kmg_core::{
     BBox, DVec2, Distance, Expression, ForceLaw, Histogram, Mesh, QualityStats, Scene, SceneFile,
     Shape, SizeSpec, StepEvent,
@@ -188,6 +190,11 @@ impl Settings {
         Ok(file.to_scene()?)
     }
 
+    /// Whether the scene is a drawing (and no typed d replaces it).
+    pub fn is_drawing(&self) -> bool {
+        self.file.drawing.is_some() && self.distance.is_none()
+    }
+
     /// Whether the size function in use is geometry-based (so α applies).
     pub fn is_geometric(&self) -> bool {
         matches!(self.scene_file().size, SizeSpec::Geometric { .. })
@@ -248,6 +255,13 @@ pub enum Command {
     /// four, boundary midpoints projected); 0 shows the mesher's mesh again. Any step or other
     /// edit also goes back to the mesher's mesh.
     Refine(usize),
+    /// Replace the drawing (primitives, set formula, boundary names) and restart; a scene
+    /// that was no drawing gets the drawing's own box, uniform size, an h0 from its size and
+    /// no fixed points.
+    SetDrawing(Box<Drawing>),
+    /// Replace the drawing while a handle is dragged: live through `Mesher::set_geometry`
+    /// when the running scene is already a drawing (a restart otherwise).
+    DragDrawing(Box<Drawing>),
 }
 
 /// The most triangles a refinement may make in the studio.
@@ -305,6 +319,7 @@ impl Command {
                 | Command::Open(_)
                 | Command::Restore(_)
                 | Command::SetBBox(_)
+                | Command::SetDrawing(_)
         )
     }
 
@@ -329,6 +344,8 @@ impl Command {
             Command::Refine(_) => "refine",
             Command::SetBBox(_) => "bounding box",
             Command::SetKeepFixed(_) => "keep fixed points",
+            Command::SetDrawing(_) => "drawing",
+            Command::DragDrawing(_) => "drag",
         }
     }
 }
@@ -792,6 +809,17 @@ impl Session {
                 from: *to,
                 to: *from,
             },
+            Command::SetDrawing(_) | Command::DragDrawing(_) if s.is_drawing() => {
+                Command::SetDrawing(Box::new(
+                    s.file
+                        .drawing
+                        .clone()
+                        .unwrap_or_else(|| Drawing::new(Vec::new())),
+                ))
+            }
+            Command::SetDrawing(_) | Command::DragDrawing(_) => {
+                Command::Restore(Box::new(s.clone()))
+            }
             Command::AddFixed(p) => Command::RemoveFixed(*p),
             Command::RemoveFixed(p) => Command::AddFixed(*p),
             Command::SetExample(_)
@@ -1093,8 +1121,54 @@ impl Session {
                 self.restart(c)?;
             }
             Command::Open(settings) | Command::Restore(settings) => self.restart(*settings)?,
+            Command::SetDrawing(drawing) => self.set_drawing(*drawing, false)?,
+            Command::DragDrawing(drawing) => self.set_drawing(*drawing, true)?,
         }
         Ok(())
+    }
+
+    /// [`Command::SetDrawing`] and [`Command::DragDrawing`] (`live`: through
+    /// `Mesher::set_geometry` when the running scene is a drawing).
+    fn set_drawing(&mut self, drawing: Drawing, live: bool) -> Result<(), SessionError> {
+        let live =
+            live && self.settings.is_drawing() && self.meta.is_some() && self.building.is_none();
+        let mut c = self.settings.clone();
+        if !c.is_drawing() {
+            // A new drawing replaces the scene: its own size, no typed functions.
+            c.distance = None;
+            c.size_expr = None;
+            c.bbox = None;
+            c.size = SizeChoice::Uniform;
+            c.file.size = SizeSpec::Uniform;
+            c.file.fixed.clear();
+            let b = drawing.bbox().map_err(|e| {
+                SessionError::Scene(SceneError::Invalid {
+                    path: "drawing".into(),
+                    message: e.to_string(),
+                    position: None,
+                })
+            })?;
+            let s = b.size();
+            c.h0 = (s.x.min(s.y) / 10.0).max(s.x.max(s.y) / 40.0);
+            c.file.h0 = c.h0;
+            c.example = "drawing".into();
+        }
+        c.file.h0 = c.h0;
+        c.file.set_drawing(drawing)?;
+        let shape = c.file.geometry.clone();
+        c.file
+            .fixed
+            .retain(|p| shape.distance(DVec2::new(p[0], p[1])) <= 0.0);
+        if live {
+            let scene = c.scene()?;
+            let meta = Meta::of(&scene);
+            self.send(Msg::SetGeometry(Box::new(scene)))?;
+            self.meta = Some(meta);
+            self.settings = c;
+            Ok(())
+        } else {
+            self.restart(c)
+        }
     }
 
     /// The box the domain fits in, for the panel's "Fit box to domain": from the geometry

@@ -90,6 +90,8 @@ pub enum Msg {
     AddFixed(DVec2),
     /// Remove fixed point `index`.
     RemoveFixed(usize),
+    /// Swap the domain between steps (`Mesher::set_geometry`: a drawing edited live).
+    SetGeometry(Box<Scene>),
     /// Refine the current mesh this many times on a helper thread (0: show the mesher's).
     Refine(usize),
     /// The helper's answer to [`Msg::Refine`].
@@ -552,6 +554,9 @@ impl State {
             }
             Msg::RemoveFixed(i) => {
                 self.live(|m| m.remove_fixed_point(i));
+            }
+            Msg::SetGeometry(scene) => {
+                self.live(|m| m.set_geometry(*scene));
             }
             Msg::Refine(levels) => self.start_refine(levels),
             Msg::Refined { token, result } => {

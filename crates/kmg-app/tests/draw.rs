@@ -1,0 +1,351 @@
+//! Issue 12 in the studio, driven through its UI with egui_kittest (no display, no GPU): a
+//! rectangle minus two circles drawn with the mouse, the set formula, the top edge named
+//! "inlet" in Boundary mode, a circle dragged while the mesher runs, undo, save, reopen and
+//! export — the `.msh` read back with a physical group "inlet" holding exactly the top edge.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use egui::{Modifiers, PointerButton, Pos2};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use kmg_app::app::draw_mode::{DrawAction, Mode, Tool};
+use kmg_app::files::QueuedPaths;
+use kmg_app::{Action, StudioApp, args::AppConfig};
+use kmg_core::drawing::PrimitiveShape;
+use kmg_core::{DVec2, Format, scene_file};
+
+fn harness(example: &str) -> Harness<'static, StudioApp> {
+    let config = AppConfig {
+        example: example.to_owned(),
+        ..AppConfig::default()
+    };
+    Harness::builder()
+        .with_size([1400.0, 900.0])
+        .with_step_dt(1.0 / 60.0)
+        .build_eframe(move |cc| StudioApp::new(cc, config))
+}
+
+fn sync(h: &mut Harness<'static, StudioApp>) {
+    assert!(
+        h.state_mut()
+            .session_mut()
+            .sync(std::time::Duration::from_secs(120)),
+        "the mesher's worker did not answer"
+    );
+}
+
+fn step(h: &mut Harness<'static, StudioApp>) {
+    h.step();
+    sync(h);
+    h.step();
+    sync(h);
+}
+
+fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
+    step(h);
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    for _ in 0..limit.max(1) * 100 {
+        if !h.state().busy() && !h.state().dialog_pending() {
+            break;
+        }
+        assert!(std::time::Instant::now() < end, "still busy after 120 s");
+        step(h);
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    step(h);
+    assert!(!h.state().busy(), "still stepping after {limit} frames");
+}
+
+fn screen(h: &Harness<'static, StudioApp>, p: DVec2) -> Pos2 {
+    h.state().view().screen_from_world(p)
+}
+
+/// A mouse drag from `a` to `b` (world coordinates) in `n` moves, a frame each.
+fn mouse_drag(h: &mut Harness<'static, StudioApp>, a: DVec2, b: DVec2, n: usize) {
+    let (sa, sb) = (screen(h, a), screen(h, b));
+    h.hover_at(sa);
+    step(h);
+    h.drag_at(sa);
+    step(h);
+    for k in 1..=n {
+        h.hover_at(sa + (sb - sa) * (k as f32 / n as f32));
+        step(h);
+    }
+    h.drop_at(sb);
+    step(h);
+}
+
+fn click_at(h: &mut Harness<'static, StudioApp>, p: DVec2, modifiers: Modifiers) {
+    let pos = screen(h, p);
+    h.hover_at(pos);
+    step(h);
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: PointerButton::Primary,
+            pressed,
+            modifiers,
+        });
+    }
+    step(h);
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kmg-draw-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn circle_centre(h: &Harness<'static, StudioApp>, label: &str) -> [f64; 2] {
+    let d = h.state().drawing().expect("a drawing");
+    match &d.primitive(label).expect(label).shape {
+        PrimitiveShape::Circle { center, .. } => *center,
+        other => panic!("{label} is {other:?}"),
+    }
+}
+
+#[test]
+fn a_rectangle_minus_two_circles_drawn_named_dragged_saved_and_exported() {
+    let dir = temp_dir("full");
+    let dialogs = Arc::new(QueuedPaths::default());
+    let mut h = harness("disc");
+    h.state_mut().set_dialogs(dialogs.clone());
+    settle(&mut h, 50);
+
+    // Draw mode, Rectangle tool (from the toolbar), a rectangle from corner to corner.
+    h.get_by_label("Draw mode").click();
+    step(&mut h);
+    assert_eq!(h.state().draw_state().mode, Mode::Draw);
+    h.get_by_label("Rectangle").click();
+    step(&mut h);
+    // Slightly off the grid: snapping puts the corners on it.
+    mouse_drag(
+        &mut h,
+        DVec2::new(-0.803, -0.398),
+        DVec2::new(0.801, 0.402),
+        5,
+    );
+    settle(&mut h, 50);
+    let d = h
+        .state()
+        .drawing()
+        .expect("the rectangle made a drawing")
+        .clone();
+    assert_eq!(d.primitives.len(), 1);
+    assert_eq!(d.primitives[0].label, "R1");
+    match d.primitives[0].shape {
+        PrimitiveShape::Rectangle { min, max } => {
+            for (a, b) in min.iter().chain(&max).zip([-0.8, -0.4, 0.8, 0.4]) {
+                assert!((a - b).abs() < 1e-12, "{min:?} {max:?}");
+            }
+        }
+        ref s => panic!("{s:?}"),
+    }
+    // Two circles, dragged from their centres.
+    h.get_by_label("Circle").click();
+    step(&mut h);
+    mouse_drag(&mut h, DVec2::new(-0.4, 0.0), DVec2::new(-0.2, 0.0), 4);
+    mouse_drag(&mut h, DVec2::new(0.4, 0.0), DVec2::new(0.4, 0.2), 4);
+    settle(&mut h, 50);
+    let d = h.state().drawing().unwrap().clone();
+    let labels: Vec<&str> = d.labels();
+    assert_eq!(labels, ["R1", "C1", "C2"], "{:?}", h.state().message());
+
+    // A wrong formula: refused, with its column under the field; the drawing is unchanged.
+    h.state_mut()
+        .act(Action::Draw(DrawAction::SetFormula("R1 - (C1 + C3".into())));
+    step(&mut h);
+    let e = h
+        .state()
+        .draw_state()
+        .formula_error
+        .clone()
+        .expect("an error");
+    assert!(e.contains("column"), "{e}");
+    assert_eq!(h.state().drawing().unwrap().formula, "");
+    // The real one, typed into the field and applied with its button.
+    h.state_mut().draw_state_mut().formula_text = "R1 - C1 - C2".into();
+    h.get_by_label("Apply formula").click();
+    step(&mut h);
+    settle(&mut h, 50);
+    assert_eq!(h.state().draw_state().formula_error, None);
+    assert_eq!(h.state().drawing().unwrap().formula, "R1 - C1 - C2");
+    // Mesh a little, then the domain has holes: a point in C1 is outside.
+    h.state_mut().act(Action::Step(20));
+    settle(&mut h, 200);
+    let g = h.state().session().geometry().unwrap();
+    assert!(g.distance(DVec2::new(-0.4, 0.0)) > 0.0);
+    assert!(g.distance(DVec2::new(0.0, 0.0)) < 0.0);
+
+    // Boundary mode: click the top edge, Shift-click nothing else, name it "inlet".
+    h.get_by_label("Boundary mode").click();
+    step(&mut h);
+    click_at(&mut h, DVec2::new(0.05, 0.4), Modifiers::NONE);
+    assert_eq!(
+        h.state().draw_state().segments,
+        vec![("R1".to_owned(), Some(2))]
+    );
+    // Shift-click on C1 adds it, a second Shift-click takes it away again.
+    click_at(&mut h, DVec2::new(-0.4, 0.2), Modifiers::SHIFT);
+    assert_eq!(h.state().draw_state().segments.len(), 2);
+    click_at(&mut h, DVec2::new(-0.4, 0.2), Modifiers::SHIFT);
+    assert_eq!(h.state().draw_state().segments.len(), 1);
+    h.state_mut().draw_state_mut().name_text = "inlet".into();
+    h.get_by_label("Name").click();
+    step(&mut h);
+    let d = h.state().drawing().unwrap().clone();
+    assert_eq!(
+        d.primitive("R1").unwrap().sides.get(&2).map(String::as_str),
+        Some("inlet")
+    );
+    assert!(
+        h.state()
+            .boundary_legend()
+            .iter()
+            .any(|(n, _)| n == "inlet")
+    );
+
+    // Draw mode, Select tool: drag C1 while the mesher runs; the mesh keeps smoothing.
+    h.get_by_label("Draw mode").click();
+    step(&mut h);
+    h.get_by_label("Select").click();
+    step(&mut h);
+    assert_eq!(h.state().draw_state().tool, Tool::Select);
+    let undo_before = h.state().session().undo_label();
+    h.state_mut().act(Action::TogglePlay);
+    let from = DVec2::new(-0.4, 0.0);
+    let to = DVec2::new(-0.3, 0.1);
+    let (sa, sb) = (screen(&h, from), screen(&h, to));
+    h.hover_at(sa);
+    step(&mut h);
+    h.drag_at(sa);
+    step(&mut h);
+    let it = h.state().session().iteration();
+    for k in 1..=6 {
+        h.hover_at(sa + (sb - sa) * (k as f32 / 6.0));
+        step(&mut h);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        step(&mut h);
+    }
+    assert!(
+        h.state().session().iteration() > it,
+        "no smoothing while dragging"
+    );
+    let moved = circle_centre(&h, "C1");
+    assert!(
+        (moved[0] + 0.3).abs() < 1e-12 && (moved[1] - 0.1).abs() < 1e-12,
+        "{moved:?}"
+    );
+    // The running mesher has the moved circle.
+    let g = h.state().session().geometry().unwrap();
+    assert!(g.distance(DVec2::new(-0.3, 0.1)) > 0.0);
+    assert!(g.distance(DVec2::new(-0.5, -0.1)) < 0.0);
+    h.drop_at(sb);
+    step(&mut h);
+    h.state_mut().act(Action::TogglePlay);
+    settle(&mut h, 200);
+    // The mesh after the live drag is a valid mesh of the moved domain.
+    h.state_mut().act(Action::Step(40));
+    settle(&mut h, 400);
+    {
+        let s = h.state().session().settings().scene().unwrap();
+        let mesh = h.state().session().mesh().unwrap();
+        mesh.validate_on(&*s.geometry, &s.fixed, false).unwrap();
+        assert!(mesh.points.len() > 100, "{} nodes", mesh.points.len());
+    }
+    assert_eq!(h.state().session().undo_label(), Some("drawing"));
+    assert_ne!(h.state().session().undo_label(), None);
+    let _ = undo_before;
+    // One undo step takes the whole drag back.
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    step(&mut h);
+    settle(&mut h, 50);
+    assert_eq!(circle_centre(&h, "C1"), [-0.4, 0.0]);
+    assert_eq!(
+        h.state()
+            .drawing()
+            .unwrap()
+            .primitive("R1")
+            .unwrap()
+            .sides
+            .get(&2)
+            .map(String::as_str),
+        Some("inlet"),
+        "the undo took back more than the drag"
+    );
+    h.state_mut().act(Action::Step(30));
+    settle(&mut h, 300);
+    let wanted = h.state().session().scene_file();
+
+    // Save, reopen: the same drawing, names included.
+    let scene = dir.join("drawn.ron");
+    dialogs.push_save(&scene);
+    h.state_mut().act(Action::SaveSceneAs);
+    settle(&mut h, 100);
+    assert!(!h.state().session().dirty(), "{:?}", h.state().message());
+    let saved = scene_file::load(&scene).unwrap();
+    assert_eq!(saved.drawing, wanted.drawing);
+    h.state_mut().act(Action::New("disc".into()));
+    settle(&mut h, 50);
+    assert!(h.state().drawing().is_none());
+    h.state_mut().act(Action::OpenPath(scene.clone()));
+    settle(&mut h, 50);
+    assert_eq!(h.state().drawing(), wanted.drawing.as_ref());
+    h.state_mut().act(Action::RunToConvergence);
+    settle(&mut h, 5000);
+
+    // Export .msh: the physical group "inlet" is exactly the top edge's segments.
+    let msh = dir.join("drawn.msh");
+    h.state_mut().export.format = Format::Msh41;
+    h.state_mut().export.refine = 0;
+    h.state_mut().export.order = 1;
+    dialogs.push_save(&msh);
+    h.state_mut().act(Action::ExportMesh);
+    settle(&mut h, 200);
+    let (msg, err) = h.state().message().unwrap();
+    assert!(!err, "{msg}");
+    let mesh = kmg_core::read_mesh(&msh, Format::Msh41).unwrap();
+    let file = scene_file::load(&scene).unwrap();
+    let s = file.to_scene().unwrap();
+    // A mesh file keeps no fixed points: the session's mesh is checked with them.
+    mesh.validate_on(&*s.geometry, &[], false).unwrap();
+    let live = h.state().session().mesh().unwrap();
+    live.validate_on(&*s.geometry, &s.fixed, false).unwrap();
+    assert_eq!(live.points, mesh.points);
+    let inlet = mesh
+        .tag_names
+        .iter()
+        .position(|n| n == "inlet")
+        .expect("a physical group \"inlet\"") as u32;
+    let on_top = |e: &[u32; 2]| {
+        e.iter().all(|&v| {
+            let p = mesh.points[v as usize];
+            (p.y - 0.4).abs() < 1e-9 && p.x >= -0.8 - 1e-9 && p.x <= 0.8 + 1e-9
+        })
+    };
+    let mut tagged = 0;
+    let mut top = 0;
+    for (e, &t) in mesh.boundary_edges.iter().zip(&mesh.boundary_tags) {
+        if t == inlet {
+            tagged += 1;
+            assert!(on_top(e), "an inlet segment off the top edge: {e:?}");
+        }
+        if on_top(e) {
+            top += 1;
+            assert_eq!(t, inlet, "a top segment not in \"inlet\": {e:?}");
+        }
+    }
+    assert!(tagged >= 5, "only {tagged} inlet segments");
+    assert_eq!(tagged, top);
+    // Their lengths add up to the top edge's.
+    let length: f64 = mesh
+        .boundary_edges
+        .iter()
+        .zip(&mesh.boundary_tags)
+        .filter(|(_, t)| **t == inlet)
+        .map(|(e, _)| (mesh.points[e[0] as usize] - mesh.points[e[1] as usize]).length())
+        .sum();
+    assert!((length - 1.6).abs() < 1e-9, "{length}");
+}
