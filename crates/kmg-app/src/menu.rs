@@ -38,6 +38,10 @@ impl StudioApp {
                     self.push(Action::OpenScene);
                     ui.close();
                 }
+                if item(ui, "Import outline…", "SVG, DXF") {
+                    self.push(Action::ImportOutline);
+                    ui.close();
+                }
                 if item(ui, "Save scene", "Ctrl+S") {
                     self.push(Action::SaveScene);
                     ui.close();

@@ -314,6 +314,17 @@ fn a_rectangle_minus_two_circles_drawn_named_dragged_saved_and_exported() {
     let live = h.state().session().mesh().unwrap();
     live.validate_on(&*s.geometry, &s.fixed, false).unwrap();
     assert_eq!(live.points, mesh.points);
+    // What `kmg mesh drawn.ron` does (load, to_scene, step to convergence): the same mesh.
+    let mut m = kmg_core::Mesher::new(file.to_scene().unwrap()).unwrap();
+    for _ in 0..20_000 {
+        match m.step().unwrap() {
+            kmg_core::StepEvent::Converged | kmg_core::StepEvent::IterationLimit => break,
+            _ => {}
+        }
+    }
+    let alone = m.mesh().unwrap();
+    assert_eq!(alone.points, live.points);
+    assert_eq!(alone.triangles, live.triangles);
     let inlet = mesh
         .tag_names
         .iter()
@@ -348,4 +359,61 @@ fn a_rectangle_minus_two_circles_drawn_named_dragged_saved_and_exported() {
         .map(|(e, _)| (mesh.points[e[0] as usize] - mesh.points[e[1] as usize]).length())
         .sum();
     assert!((length - 1.6).abs() < 1e-9, "{length}");
+}
+
+#[test]
+fn file_import_outline_makes_a_drawing_and_a_bad_outline_is_refused() {
+    let dir = temp_dir("import");
+    let dialogs = Arc::new(QueuedPaths::default());
+    let mut h = harness("disc");
+    h.state_mut().set_dialogs(dialogs.clone());
+    settle(&mut h, 50);
+    // An open path cannot bound a domain: refused with a message, the disc stays.
+    let open = dir.join("open.svg");
+    std::fs::write(
+        &open,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path d="M 0 0 L 10 0 L 10 10" fill="none" stroke="black"/></svg>"#,
+    )
+    .unwrap();
+    dialogs.push_open(&open);
+    h.get_by_label("File").click();
+    step(&mut h);
+    h.get_by_label_contains("Import outline").click();
+    settle(&mut h, 100);
+    let (msg, err) = h.state().message().unwrap();
+    assert!(err && msg.contains("open.svg"), "{msg}");
+    assert!(h.state().drawing().is_none());
+    // The plate: 40 × 20 mm with a round hole of radius 4 and a 6 × 4 slot.
+    let plate = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/drawings/plate.svg");
+    dialogs.push_open(&plate);
+    h.get_by_label("File").click();
+    step(&mut h);
+    h.get_by_label_contains("Import outline").click();
+    settle(&mut h, 100);
+    let (msg, err) = h.state().message().unwrap();
+    assert!(!err, "{msg}");
+    assert_eq!(h.state().draw_state().mode, Mode::Draw);
+    let d = h.state().drawing().expect("a drawing").clone();
+    assert_eq!(d.primitives.len(), 3, "{d:?}");
+    h.state_mut().act(Action::RunToConvergence);
+    settle(&mut h, 5000);
+    let mesh = h.state().session().mesh().unwrap();
+    let s = h.state().session().settings().scene().unwrap();
+    mesh.validate_on(&*s.geometry, &s.fixed, false).unwrap();
+    let area: f64 = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| mesh.points[v as usize]);
+            0.5 * (b - a).perp_dot(c - a)
+        })
+        .sum();
+    let exact = 800.0 - 16.0 * std::f64::consts::PI - 24.0;
+    // Chords inside the round hole add a little area: within 1 %.
+    assert!((area - exact).abs() < 0.01 * exact, "{area} vs {exact}");
+    // Undo goes back to the disc.
+    h.state_mut().act(Action::Undo);
+    settle(&mut h, 50);
+    assert!(h.state().drawing().is_none());
+    assert_eq!(h.state().session().settings().example, "disc");
 }

@@ -93,6 +93,8 @@ impl StudioApp {
                 }
             }
             Action::Draw(a) => self.draw_act(a),
+            Action::ImportOutline => self.start_dialog(DialogPurpose::ImportOutline),
+            Action::ImportPath(path) => self.import_outline(&path),
             Action::Cancel => self.session.cancel(),
             Action::FitBox => match self.session.fitted_bbox() {
                 Ok(b) => {

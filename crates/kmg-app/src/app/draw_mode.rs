@@ -523,6 +523,31 @@ impl StudioApp {
         }
     }
 
+    /// File ▸ Import outline: the SVG or DXF outline, in millimetres, becomes the drawing (one
+    /// undo step);
+    /// what cannot be used (an open path, a self-crossing outline) is said in the status line.
+    pub(crate) fn import_outline(&mut self, path: &std::path::Path) {
+        // Millimetres: an SVG's own units are CSS pixels.
+        let options = kmg_core::import::ImportOptions::default()
+            .with_unit(kmg_core::import::Unit::Millimetre);
+        match kmg_core::import::load(path, &options) {
+            Ok(d) => {
+                let n = d.primitives.len();
+                // A fresh drawing: the old one's size choices are not the outline's.
+                if self.commit_drawing(d) {
+                    self.needs_fit = true;
+                    self.drawing.selected = None;
+                    self.drawing.segments.clear();
+                    if self.drawing.mode == Mode::Mesh {
+                        self.drawing.mode = Mode::Draw;
+                    }
+                    self.note(format!("imported {n} outline(s) from {}", path.display()));
+                }
+            }
+            Err(e) => self.fail(format!("cannot import {}: {e}", path.display())),
+        }
+    }
+
     /// Handles one [`DrawAction`] (from [`StudioApp::act`]).
     pub(crate) fn draw_act(&mut self, a: DrawAction) {
         let grab = f64::from(GRAB_RADIUS) / self.view.scale.max(1e-300);

@@ -106,6 +106,12 @@ impl StudioApp {
                 format!("{name}.svg"),
                 vec!["svg".into()],
             ),
+            DialogPurpose::ImportOutline => (
+                "Import outline (SVG, DXF)",
+                false,
+                String::new(),
+                vec!["svg".into(), "dxf".into()],
+            ),
         };
         (title.to_owned(), save, file, exts)
     }
@@ -142,6 +148,9 @@ impl StudioApp {
                 }
                 DialogPurpose::ExportPng => vec![files::FileFilter::new("PNG", &["png"])],
                 DialogPurpose::ExportSvg => vec![files::FileFilter::new("SVG", &["svg"])],
+                DialogPurpose::ImportOutline => {
+                    vec![files::FileFilter::new("Outlines", &["svg", "dxf"])]
+                }
             };
             let answer = if save {
                 dialogs.save(&title, &file, &filters)
@@ -191,6 +200,7 @@ impl StudioApp {
         };
         match purpose {
             DialogPurpose::Open => self.open_path(&path),
+            DialogPurpose::ImportOutline => self.import_outline(&path),
             DialogPurpose::SaveAs(then) => {
                 let path = files::with_default_extension(path, "ron");
                 if self.save_to(&path)

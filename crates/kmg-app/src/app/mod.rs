@@ -128,6 +128,10 @@ pub enum Action {
     FitBox,
     /// A Draw / Boundary mode edit (`draw_mode`).
     Draw(DrawAction),
+    /// File ▸ Import outline…: the dialog, then the outline replaces the drawing.
+    ImportOutline,
+    /// Import this outline file (SVG or DXF) as the drawing.
+    ImportPath(PathBuf),
 }
 
 /// What an open file dialog is for.
@@ -143,6 +147,8 @@ pub enum DialogPurpose {
     ExportPng,
     /// An SVG of the mesh.
     ExportSvg,
+    /// File ▸ Import outline (SVG, DXF) as a drawing.
+    ImportOutline,
 }
 
 /// A fixed point being dragged.
