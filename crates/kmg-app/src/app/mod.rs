@@ -46,6 +46,24 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("right-click a fixed point", "remove it"),
     ("drag elsewhere", "pan"),
     ("wheel", "zoom about the cursor"),
+    (
+        "Draw mode: drag",
+        "draw the chosen shape (snapped to the grid and to vertices)",
+    ),
+    (
+        "Draw mode, Polygon: click",
+        "add a vertex; click the first to close; Backspace removes the last; Escape drops it",
+    ),
+    (
+        "Draw mode, Select: drag",
+        "move a primitive, or resize / rotate it by its handles (the mesh follows)",
+    ),
+    ("Draw mode: Delete", "delete the selected primitive"),
+    (
+        "Boundary mode: click / Shift-click",
+        "select boundary segments / add to the selection",
+    ),
+    ("right or middle drag (Draw, Boundary)", "pan"),
 ];
 
 /// Where a requested screenshot arrives.
