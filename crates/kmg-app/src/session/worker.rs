@@ -556,7 +556,23 @@ impl State {
                 self.live(|m| m.remove_fixed_point(i));
             }
             Msg::SetGeometry(scene) => {
-                self.live(|m| m.set_geometry(*scene));
+                if self.live(|m| m.set_geometry(*scene)).is_some() {
+                    // The new domain has no triangulation until the next step (and a resize
+                    // takes a few): step until there is one, so that every snapshot of a drag
+                    // shows a mesh. These steps leave counted steps and the rate alone.
+                    let (pending, credit) = (self.pending, self.credit);
+                    for _ in 0..12 {
+                        if self
+                            .mesher
+                            .as_ref()
+                            .is_none_or(|m| !m.triangles().is_empty())
+                        {
+                            break;
+                        }
+                        self.step();
+                    }
+                    (self.pending, self.credit) = (pending, credit);
+                }
             }
             Msg::Refine(levels) => self.start_refine(levels),
             Msg::Refined { token, result } => {
