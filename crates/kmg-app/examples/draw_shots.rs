@@ -163,7 +163,7 @@ impl Shots {
                 self.wait = 5;
             }
             9 if self.ready() => {
-                self.app.act(Action::Step(5));
+                self.app.act(Action::Step(60));
                 self.phase = 10;
                 self.wait = 5;
             }

@@ -1130,8 +1130,14 @@ impl Session {
     /// [`Command::SetDrawing`] and [`Command::DragDrawing`] (`live`: through
     /// `Mesher::set_geometry` when the running scene is a drawing).
     fn set_drawing(&mut self, drawing: Drawing, live: bool) -> Result<(), SessionError> {
-        let live =
-            live && self.settings.is_drawing() && self.meta.is_some() && self.building.is_none();
+        // Not live in the first iterations: `set_geometry` on a mesher that has made fewer
+        // than 3 steps merges almost every node away in the resize that follows (a core bug,
+        // reported); a restart there loses nothing.
+        let live = live
+            && self.settings.is_drawing()
+            && self.meta.is_some()
+            && self.building.is_none()
+            && self.iteration() >= 3;
         let mut c = self.settings.clone();
         if !c.is_drawing() {
             // A new drawing replaces the scene: its own size, no typed functions.
