@@ -174,6 +174,8 @@ impl Shots {
             11 if self.pending.is_empty() => {
                 self.report();
                 self.done = true;
+                // Nothing to save: no unsaved-changes question holds the window open.
+                self.app.session_mut().mark_saved();
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             }
             _ => {}
