@@ -46,6 +46,24 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("right-click a fixed point", "remove it"),
     ("drag elsewhere", "pan"),
     ("wheel", "zoom about the cursor"),
+    (
+        "Draw mode: drag",
+        "draw the chosen shape (snapped to the grid and to vertices)",
+    ),
+    (
+        "Draw mode, Polygon: click",
+        "add a vertex; click the first to close; Backspace removes the last; Escape drops it",
+    ),
+    (
+        "Draw mode, Select: drag",
+        "move a primitive, or resize / rotate it by its handles (the mesh follows)",
+    ),
+    ("Draw mode: Delete", "delete the selected primitive"),
+    (
+        "Boundary mode: click / Shift-click",
+        "select boundary segments / add to the selection",
+    ),
+    ("right or middle drag (Draw, Boundary)", "pan"),
 ];
 
 /// Where a requested screenshot arrives.
@@ -130,6 +148,12 @@ pub enum Action {
     Cancel,
     /// Fit the bounding box to the domain (tree box or search) and restart.
     FitBox,
+    /// A Draw / Boundary mode edit (`draw_mode`).
+    Draw(DrawAction),
+    /// File ▸ Import outline…: the dialog, then the outline replaces the drawing.
+    ImportOutline,
+    /// Import this outline file (SVG or DXF) as the drawing.
+    ImportPath(PathBuf),
 }
 
 /// What an open file dialog is for.
@@ -145,6 +169,8 @@ pub enum DialogPurpose {
     ExportPng,
     /// An SVG of the mesh.
     ExportSvg,
+    /// File ▸ Import outline (SVG, DXF) as a drawing.
+    ImportOutline,
 }
 
 /// A fixed point being dragged.
@@ -245,6 +271,7 @@ pub struct StudioApp {
     outline: (u64, Vec<[DVec2; 2]>),
     bundled: Vec<PathBuf>,
     pub(crate) file_menu_rect: egui::Rect,
+    pub(crate) drawing: DrawState,
 }
 
 impl StudioApp {
@@ -351,6 +378,7 @@ impl StudioApp {
             outline: (u64::MAX, Vec::new()),
             bundled: files::bundled_scenes(),
             file_menu_rect: egui::Rect::NOTHING,
+            drawing: DrawState::default(),
         };
         if let Some(path) = config.scene.clone() {
             app.open_path(&path);
@@ -434,6 +462,7 @@ impl StudioApp {
 
 mod actions;
 mod clock;
+pub mod draw_mode;
 mod file_dialog;
 mod file_ops;
 mod frame;
@@ -441,6 +470,7 @@ mod script;
 mod viewport;
 
 pub use clock::{FrameClock, frame_summary};
+pub use draw_mode::{DrawAction, DrawState, Mode, Tool};
 pub use file_dialog::InAppDialog;
 pub use script::ScriptOutcome;
 use script::{ScriptPhase, ScriptRunner};

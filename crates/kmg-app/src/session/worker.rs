@@ -90,6 +90,8 @@ pub enum Msg {
     AddFixed(DVec2),
     /// Remove fixed point `index`.
     RemoveFixed(usize),
+    /// Swap the domain between steps (`Mesher::set_geometry`: a drawing edited live).
+    SetGeometry(Box<Scene>),
     /// Refine the current mesh this many times on a helper thread (0: show the mesher's).
     Refine(usize),
     /// The helper's answer to [`Msg::Refine`].
@@ -571,6 +573,25 @@ impl State {
             }
             Msg::RemoveFixed(i) => {
                 self.live(|m| m.remove_fixed_point(i));
+            }
+            Msg::SetGeometry(scene) => {
+                if self.live(|m| m.set_geometry(*scene)).is_some() {
+                    // The new domain has no triangulation until the next step (and a resize
+                    // takes a few): step until there is one, so that every snapshot of a drag
+                    // shows a mesh. These steps leave counted steps and the rate alone.
+                    let (pending, credit) = (self.pending, self.credit);
+                    for _ in 0..12 {
+                        if self
+                            .mesher
+                            .as_ref()
+                            .is_none_or(|m| !m.triangles().is_empty())
+                        {
+                            break;
+                        }
+                        self.step();
+                    }
+                    (self.pending, self.credit) = (pending, credit);
+                }
             }
             Msg::Refine(levels) => self.start_refine(levels),
             Msg::Refined { token, result } => {
