@@ -32,12 +32,34 @@ impl Mesher {
         projection::newton(&*self.scene.geometry, p, self.deps, tol, max_iter)
     }
 
-    /// A node outside the domain (beyond geps) projected back onto the boundary.
-    pub(super) fn bring_inside(&self, p: DVec2) -> DVec2 {
-        if self.scene.geometry.distance(p) > self.geps {
-            self.project(p, 1000.0 * self.deps, 10)
-        } else {
-            p
+    /// Nodes outside the domain (beyond geps) projected back onto the boundary, every point
+    /// of `ps` in place, with one batched distance call and one batched projection
+    /// ([`projection::newton_many`]): the same bits as one by one.
+    pub(super) fn bring_inside_many(&self, ps: &mut [DVec2]) {
+        let g = &*self.scene.geometry;
+        let mut d = Vec::with_capacity(ps.len());
+        g.distance_many(ps, &mut d);
+        let out: Vec<usize> = (0..ps.len()).filter(|&k| d[k] > self.geps).collect();
+        if out.is_empty() {
+            return;
         }
+        let mut q: Vec<DVec2> = out.iter().map(|&k| ps[k]).collect();
+        projection::newton_many(g, &mut q, self.deps, 1000.0 * self.deps, 10);
+        for (&k, p) in out.iter().zip(q) {
+            ps[k] = p;
+        }
+    }
+
+    /// The indices `from..ps.len()` of the points of `ps` outside the domain (beyond geps),
+    /// from one batched distance call.
+    pub(super) fn outside_from(&self, ps: &[DVec2], from: usize) -> Vec<usize> {
+        let mut d = Vec::with_capacity(ps.len() - from.min(ps.len()));
+        self.scene
+            .geometry
+            .distance_many(&ps[from.min(ps.len())..], &mut d);
+        (0..d.len())
+            .filter(|&k| d[k] > self.geps)
+            .map(|k| k + from)
+            .collect()
     }
 }

@@ -19,10 +19,10 @@ impl Mesher {
     /// boundary nodes inverts a triangle even after retriangulating).
     pub fn mesh(&self) -> Result<Mesh, MeshError> {
         let geometry = &*self.scene.geometry;
-        let all_inside = (self.nodes.n_fixed..self.nodes.p.len()).all(|i| {
-            self.nodes.role.get(i) == Some(&Role::Unused)
-                || geometry.distance(self.nodes.p[i]) <= self.geps
-        });
+        let all_inside = self
+            .outside_from(&self.nodes.p, self.nodes.n_fixed)
+            .iter()
+            .all(|&i| self.nodes.role.get(i) == Some(&Role::Unused));
         let mut pts = self.nodes.p.clone();
         let mut tris = (self.triangulation_current() && all_inside).then(|| self.topo.t.clone());
         for _attempt in 0..6 {
@@ -30,14 +30,9 @@ impl Mesher {
                 Some(t) => t,
                 None => {
                     // Nodes were added or removed, or a triangle is inverted: triangulate anew.
-                    for q in &mut pts[self.nodes.n_fixed..] {
-                        *q = self.bring_inside(*q);
-                    }
+                    self.bring_inside_many(&mut pts[self.nodes.n_fixed..]);
                     let mut dead = dead_nodes(&pts, self.nodes.n_fixed, self.geps, true);
-                    dead.extend(
-                        (self.nodes.n_fixed..pts.len())
-                            .filter(|&i| geometry.distance(pts[i]) > self.geps),
-                    );
+                    dead.extend(self.outside_from(&pts, self.nodes.n_fixed));
                     dead.sort_unstable();
                     dead.dedup();
                     let mut k = 0;

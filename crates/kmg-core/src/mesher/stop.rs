@@ -48,9 +48,7 @@ impl Mesher {
 
     /// Nodes that drifted outside between rebuilds: brought back by the next rebuild.
     pub(super) fn nodes_outside(&mut self) -> Option<StepEvent> {
-        let outside = (self.nodes.n_fixed..self.nodes.len())
-            .filter(|&i| self.scene.geometry.distance(self.nodes.p[i]) > self.geps)
-            .count();
+        let outside = self.outside_from(&self.nodes.p, self.nodes.n_fixed).len();
         if outside > 0 {
             self.need_retri = Retri::Full;
             return Some(StepEvent::NodesOutside { count: outside });

@@ -327,11 +327,18 @@ pub(crate) fn delaunay_inside(
     let (all, nbr_all) = crate::delaunay::delaunay_with_neighbours(p)?;
     let mut new_index = vec![u32::MAX; all.len()];
     let mut t = Vec::with_capacity(all.len());
+    // The centroids' distances in one batched call.
+    let centroids: Vec<DVec2> = all
+        .iter()
+        .map(|tri| (p[tri[0] as usize] + p[tri[1] as usize] + p[tri[2] as usize]) / 3.0)
+        .collect();
+    let mut dc = Vec::with_capacity(all.len());
+    g.distance_many(&centroids, &mut dc);
     for (k, tri) in all.iter().enumerate() {
         let (a, b, c) = (p[tri[0] as usize], p[tri[1] as usize], p[tri[2] as usize]);
         // spade's faces are counter-clockwise by its exact predicates; a sliver whose
         // area rounds to zero or below is dropped like one outside.
-        if g.distance((a + b + c) / 3.0) < -geps && signed_area(a, b, c) > 0.0 {
+        if dc[k] < -geps && signed_area(a, b, c) > 0.0 {
             new_index[k] = t.len() as u32;
             t.push(*tri);
         }

@@ -29,17 +29,14 @@ impl Mesher {
         self.flips_since_full = 0;
         self.stats.rebuilds += 1;
         // Nodes that drifted outside without being boundary nodes are brought back first.
-        for i in self.nodes.n_fixed..self.nodes.p.len() {
-            self.nodes.p[i] = self.bring_inside(self.nodes.p[i]);
-        }
+        let mut free = self.nodes.p.split_off(self.nodes.n_fixed);
+        self.bring_inside_many(&mut free);
+        self.nodes.p.append(&mut free);
         let mut dead = dead_nodes(&self.nodes.p, self.nodes.n_fixed, self.geps, false);
         // Free nodes the projection could not bring back (e.g. at a very sharp corner) go.
         let geometry = self.scene.geometry.clone();
         let g = &*geometry;
-        dead.extend(
-            (self.nodes.n_fixed..self.nodes.p.len())
-                .filter(|&i| g.distance(self.nodes.p[i]) > self.geps),
-        );
+        dead.extend(self.outside_from(&self.nodes.p, self.nodes.n_fixed));
         dead.sort_unstable();
         dead.dedup();
         if !dead.is_empty() {
