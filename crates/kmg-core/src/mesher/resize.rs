@@ -7,11 +7,29 @@ use glam::DVec2;
 use super::nodes::Role;
 use super::{Mesher, Retri, StepEvent};
 
+/// How far the measured scale of the desired lengths may exceed the one the node count
+/// implies before the resize stops trusting it ([`Mesher::resize_if_asked`]). Settled meshes
+/// (the paper cases and live edits of the tests) measure 0.99–1.17; a triangulation of Step
+/// 0's nodes, whose corners are joined by bars as long as a side, 1.7–1.9.
+const SCALE_SLACK: f64 = 1.25;
+
 impl Mesher {
     /// A pending resize: one round of merges and splits (the next step retriangulates and
     /// does another, until nothing changes or 8 rounds).
+    ///
+    /// `scale` is the force step's `Fscale · sqrt(Σ L² / Σ h²)` of the current triangulation.
+    /// The resize measures bars against it only as far as it agrees with the node count: it
+    /// is capped at [`SCALE_SLACK`] times the scale that the current count implies for the
+    /// Step 0 spacing ([`Mesher::count_scale`]). On a settled mesh the two agree within a
+    /// few tens of percent and the cap does nothing; on a triangulation of nodes that have not
+    /// reached the boundary yet (Step 0's nodes, or one or two steps after: the grid's last
+    /// row sits up to a row spacing inside the domain, so the corners are joined to it by
+    /// bars as long as a whole side) those few bars dominate `Σ L²`, every ordinary bar would
+    /// read as under half its desired length and be merged, and each round would repeat that
+    /// on a coarser mesh, down to a handful of nodes.
     pub(super) fn resize_if_asked(&mut self, scale: f64) -> Option<StepEvent> {
         let target = self.resize_to.take()?;
+        let scale = scale.min(SCALE_SLACK * self.count_scale(target));
         let (added, removed) = self.resize(target, scale);
         if added + removed == 0 {
             return None;
@@ -32,6 +50,19 @@ impl Mesher {
         let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
         let kept: f64 = h.iter().map(|&x| (h_min / x) * (h_min / x)).sum();
         self.nodes.n_fixed + kept.round() as usize
+    }
+
+    /// The scale of the desired lengths that a mesh of the current node count would have if
+    /// `target` nodes make Step 0's spacing (`h0` where the size function is smallest, `h0 ·
+    /// h / h_min` elsewhere): `Fscale · h0 / h_min · sqrt(target / n)`.
+    fn count_scale(&self, target: usize) -> f64 {
+        let h_min = self
+            .grid_inside
+            .iter()
+            .map(|&p| self.size.at(p))
+            .fold(f64::INFINITY, f64::min);
+        let n = self.nodes.p.len().max(1) as f64;
+        self.scene.params.fscale * self.scene.h0 / h_min * (target as f64 / n).sqrt()
     }
 
     /// Moves the node count towards `target`: splits the longest interior edges (relative to
