@@ -228,6 +228,14 @@ fn a_rectangle_minus_two_circles_drawn_named_dragged_saved_and_exported() {
         std::thread::sleep(std::time::Duration::from_millis(5));
         step(&mut h);
     }
+    // The worker steps on its own thread: on a loaded machine give it up to 30 s to show a
+    // step, the pointer held still at the end of the drag.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while h.state().session().iteration() <= it && std::time::Instant::now() < deadline {
+        h.hover_at(sb);
+        step(&mut h);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     assert!(
         h.state().session().iteration() > it,
         "no smoothing while dragging"

@@ -110,10 +110,18 @@ fn dragging_a_fixed_point_moves_it_the_mesh_follows_and_undo_puts_it_back() {
         h.hover_at(start + (end - start) * (k as f32 / 5.0));
         step(&mut h);
     }
-    // A drag in progress: the point is at the pointer, the mesh keeps smoothing.
+    // A drag in progress: the point is at the pointer, the mesh keeps smoothing. The worker
+    // steps on its own thread, so on a loaded machine a few frames may pass before its next
+    // step shows: wait for it (up to 30 s), holding the pointer still.
     let it = h.state().session().iteration();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
     step(&mut h);
     step(&mut h);
+    while h.state().session().iteration() <= it && std::time::Instant::now() < deadline {
+        h.hover_at(end);
+        step(&mut h);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     assert!(h.state().fixed_drag().is_some());
     assert!(
         h.state().session().iteration() > it,

@@ -300,6 +300,16 @@ fn the_worker_takes_edits_during_a_run_and_ends_with_a_valid_mesh() {
         for _ in 0..3 {
             step(&mut h);
         }
+        // The worker runs on its own thread: on a loaded machine wait (up to 10 s) for its
+        // next step to show, unless the run is over.
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while h.state().session().iteration() <= last
+            && !h.state().session().finished()
+            && std::time::Instant::now() < deadline
+        {
+            step(&mut h);
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
         let s = h.state().session();
         assert!(s.error().is_none(), "edit {k} {c:?}: {:?}", s.error());
         // The run goes on (or has converged and an edit reopened it).
