@@ -145,35 +145,7 @@ impl Mesher {
             SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
         };
         // The new Step 0 grid, inside the new domain.
-        let dy = h0 * 3f64.sqrt() / 2.0;
-        let mut grid = crate::geometry_grid::try_vec("the start grid", nx * ny)?;
-        for j in 0..ny {
-            let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
-            for i in 0..nx {
-                grid.push(DVec2::new(
-                    bb.min[0] + i as f64 * h0 + shift,
-                    bb.min[1] + j as f64 * dy,
-                ));
-            }
-        }
-        let mut d = Vec::new();
-        geometry.distance_many(&grid, &mut d);
-        if let Some(k) = d.iter().position(|x| x.is_nan()) {
-            return Err(MeshError::BadDistance {
-                value: d[k],
-                x: grid[k].x,
-                y: grid[k].y,
-            });
-        }
-        let inside: Vec<DVec2> = grid
-            .iter()
-            .zip(&d)
-            .filter(|(_, d)| **d < geps)
-            .map(|(p, _)| *p)
-            .collect();
-        if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
-            return Err(MeshError::EmptyDomain { h0 });
-        }
+        let inside = super::start::hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
         let mut h = Vec::with_capacity(inside.len());
         for &p in &inside {
             let v = compiled.at(p);

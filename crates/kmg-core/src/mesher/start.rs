@@ -204,35 +204,7 @@ impl Mesher {
             SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
         };
         // Step 0: the hexagonal grid.
-        let dy = h0 * 3f64.sqrt() / 2.0;
-        let mut grid = crate::geometry_grid::try_vec("the start grid", grid_len)?;
-        for j in 0..ny {
-            let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
-            for i in 0..nx {
-                grid.push(DVec2::new(
-                    bb.min[0] + i as f64 * h0 + shift,
-                    bb.min[1] + j as f64 * dy,
-                ));
-            }
-        }
-        let mut d = Vec::new();
-        geometry.distance_many(&grid, &mut d);
-        if let Some(k) = d.iter().position(|x| x.is_nan()) {
-            return Err(MeshError::BadDistance {
-                value: d[k],
-                x: grid[k].x,
-                y: grid[k].y,
-            });
-        }
-        let inside: Vec<DVec2> = grid
-            .iter()
-            .zip(&d)
-            .filter(|(_, d)| **d < geps)
-            .map(|(p, _)| *p)
-            .collect();
-        if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
-            return Err(MeshError::EmptyDomain { h0 });
-        }
+        let inside = hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
         let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
         compiled.at_many(&inside, &mut hs);
         if let Some(k) = hs.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
@@ -385,4 +357,47 @@ impl Mesher {
 /// A uniform number in `[0, 1)` from the top 53 bits of a 64-bit draw (portable).
 fn uniform(rng: &mut Pcg64Mcg) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Step 0's hexagonal grid of spacing `h0` over `bb` (`nx × ny` points, counted by
+/// `geometry_grid::grid_points`), kept where `d < geps`: the start of [`Mesher::new`] and of
+/// the grown part in `set_geometry`. A NaN distance and a grid with no point inside are errors.
+pub(super) fn hex_grid_inside(
+    geometry: &dyn crate::geometry::Distance,
+    bb: crate::geometry::BBox,
+    h0: f64,
+    nx: usize,
+    ny: usize,
+    geps: f64,
+) -> Result<Vec<DVec2>, MeshError> {
+    let dy = h0 * 3f64.sqrt() / 2.0;
+    let mut grid = crate::geometry_grid::try_vec("the start grid", nx * ny)?;
+    for j in 0..ny {
+        let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
+        for i in 0..nx {
+            grid.push(DVec2::new(
+                bb.min[0] + i as f64 * h0 + shift,
+                bb.min[1] + j as f64 * dy,
+            ));
+        }
+    }
+    let mut d = Vec::new();
+    geometry.distance_many(&grid, &mut d);
+    if let Some(k) = d.iter().position(|x| x.is_nan()) {
+        return Err(MeshError::BadDistance {
+            value: d[k],
+            x: grid[k].x,
+            y: grid[k].y,
+        });
+    }
+    let inside: Vec<DVec2> = grid
+        .iter()
+        .zip(&d)
+        .filter(|(_, d)| **d < geps)
+        .map(|(p, _)| *p)
+        .collect();
+    if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
+        return Err(MeshError::EmptyDomain { h0 });
+    }
+    Ok(inside)
 }
