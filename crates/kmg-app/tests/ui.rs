@@ -258,14 +258,25 @@ fn play_and_pause_with_the_space_key() {
     let mut h = harness("disc");
     h.state_mut().speed = 2.0;
     step(&mut h);
+    let t0 = std::time::Instant::now();
     h.key_press(egui::Key::Space);
     step(&mut h);
     assert_eq!(h.state().run_mode(), RunMode::Playing);
+    // The worker paces itself in real time (2 steps a second): frames until it has stepped
+    // (at most 10 s), then the count must match the pace, not a flat-out run.
     for _ in 0..30 {
         step(&mut h);
     }
+    while h.state().session().iteration() == 0 && t0.elapsed().as_secs_f64() < 10.0 {
+        step(&mut h);
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
     let it = h.state().session().iteration();
-    assert!(it > 0 && it < 20, "{it}");
+    let secs = t0.elapsed().as_secs_f64();
+    assert!(
+        it > 0 && (it as f64) <= 2.0 * secs + 3.0,
+        "{it} steps in {secs:.2} s at 2 steps/s"
+    );
     h.get_by_label("Pause").click();
     step(&mut h);
     step(&mut h);
