@@ -15,7 +15,6 @@ use super::topology::Topology;
 use super::{Mesher, Retri, Scene, State};
 use crate::error::MeshError;
 use crate::projection;
-use crate::size::{GeometricSize, SizeFunction};
 
 /// Upper bound on the number of points of the new grid (as Step 0's).
 const MAX_GRID_POINTS: u64 = 60_000_000;
@@ -122,28 +121,7 @@ impl Mesher {
             }
         }
         let params = &self.scene.params;
-        let compiled = match &scene.size {
-            SizeFunction::Uniform => Size::Uniform,
-            SizeFunction::Geometric { alpha } => {
-                if !(alpha.is_finite() && *alpha > 0.0) {
-                    return Err(MeshError::BadParameter {
-                        name: "alpha",
-                        value: *alpha,
-                        why: "must be > 0",
-                    });
-                }
-                Size::Geometric(Box::new(GeometricSize::new(
-                    geometry.clone(),
-                    bb,
-                    h0,
-                    *alpha,
-                    params.ma_threshold,
-                    &scene.fixed,
-                    params.size_eval,
-                )?))
-            }
-            SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
-        };
+        let compiled = Size::compile(&scene.size, &geometry, bb, h0, params, &scene.fixed)?;
         // The new Step 0 grid, inside the new domain.
         let inside = super::start::hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
         let mut h = Vec::with_capacity(inside.len());

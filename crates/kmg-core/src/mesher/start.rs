@@ -25,6 +25,40 @@ pub(super) enum Size {
 }
 
 impl Size {
+    /// The size function of a scene compiled for `geometry`, its box and `h0` (the
+    /// geometry-based one builds its medial axis here); `Custom` starts unscaled.
+    pub(super) fn compile(
+        size: &SizeFunction,
+        geometry: &Arc<dyn crate::geometry::Distance>,
+        bb: crate::geometry::BBox,
+        h0: f64,
+        params: &super::Params,
+        fixed: &[DVec2],
+    ) -> Result<Size, MeshError> {
+        Ok(match size {
+            SizeFunction::Uniform => Size::Uniform,
+            SizeFunction::Geometric { alpha } => {
+                if !(alpha.is_finite() && *alpha > 0.0) {
+                    return Err(MeshError::BadParameter {
+                        name: "alpha",
+                        value: *alpha,
+                        why: "must be > 0",
+                    });
+                }
+                Size::Geometric(Box::new(GeometricSize::new(
+                    geometry.clone(),
+                    bb,
+                    h0,
+                    *alpha,
+                    params.ma_threshold,
+                    fixed,
+                    params.size_eval,
+                )?))
+            }
+            SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
+        })
+    }
+
     /// The size at every point of `ps` into `out`: bit for bit [`Size::at`] point by point,
     /// typed size expressions evaluated a batch at a time.
     pub(super) fn at_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
@@ -181,28 +215,8 @@ impl Mesher {
                 });
             }
         }
-        let mut compiled = match &scene.size {
-            SizeFunction::Uniform => Size::Uniform,
-            SizeFunction::Geometric { alpha } => {
-                if !(alpha.is_finite() && *alpha > 0.0) {
-                    return Err(MeshError::BadParameter {
-                        name: "alpha",
-                        value: *alpha,
-                        why: "must be > 0",
-                    });
-                }
-                Size::Geometric(Box::new(GeometricSize::new(
-                    geometry.clone(),
-                    bb,
-                    h0,
-                    *alpha,
-                    scene.params.ma_threshold,
-                    &scene.fixed,
-                    scene.params.size_eval,
-                )?))
-            }
-            SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
-        };
+        let mut compiled =
+            Size::compile(&scene.size, &geometry, bb, h0, &scene.params, &scene.fixed)?;
         // Step 0: the hexagonal grid.
         let inside = hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
         let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
