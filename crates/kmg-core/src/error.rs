@@ -29,18 +29,6 @@ pub enum MeshError {
         /// Upper-right corner as given.
         max: [f64; 2],
     },
-    /// h0 is so small against the bbox that the initial grid would be unreasonably large.
-    #[error(
-        "h0 = {h0} gives {points} initial grid points (limit {limit}); use a larger h0 and refine"
-    )]
-    TooManyPoints {
-        /// The h0 asked for.
-        h0: f64,
-        /// Grid points it would need.
-        points: u64,
-        /// The limit.
-        limit: u64,
-    },
     /// A grid over the bounding box would have too many points (or its count overflows).
     #[error(
         "the {what} (spacing {spacing:e} over a {w:e} × {h:e} bounding box) would have {points:e} points (limit {limit}); use a larger h0 or a smaller bounding box",

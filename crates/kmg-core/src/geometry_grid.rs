@@ -2,9 +2,47 @@
 //! needs: one [`grid_points`] for every grid (the mesher's start grid, the size function's
 //! `h0/2` grid), an estimate compared with the memory this process may use
 //! ([`memory_limit`], [`check_memory`]), and fallible reservation of the large buffers
-//! ([`try_vec`]), so a request too large is refused with a message instead of aborting.
+//! ([`try_vec`]), so a request too large is refused with a message instead of aborting; and
+//! Step 0's hexagonal grid itself ([`start_grid_size`], [`hex_grid`]).
+
+use glam::DVec2;
 
 use crate::error::MeshError;
+use crate::geometry::BBox;
+
+/// The most points of the mesher's start grid (Step 0).
+pub const START_GRID_LIMIT: u64 = 60_000_000;
+
+/// The `(nx, ny)` of Step 0's hexagonal grid of spacing `h0` over `bbox` (rows `h0·√3/2`
+/// apart), counted by [`grid_points`] as "the start grid", at most [`START_GRID_LIMIT`].
+pub fn start_grid_size(bbox: BBox, h0: f64) -> Result<(usize, usize), MeshError> {
+    let s = bbox.size();
+    grid_points(
+        "start grid",
+        [s.x, s.y],
+        h0,
+        h0 * 3f64.sqrt() / 2.0,
+        START_GRID_LIMIT,
+    )
+}
+
+/// Step 0's hexagonal grid (the paper's Step 0): `nx × ny` points (from
+/// [`start_grid_size`]), row `j` at `min.y + j·h0·√3/2`, point `i` of it at
+/// `min.x + i·h0`, odd rows shifted by `h0/2`; row by row. Reserved fallibly.
+pub fn hex_grid(bbox: BBox, h0: f64, nx: usize, ny: usize) -> Result<Vec<DVec2>, MeshError> {
+    let dy = h0 * 3f64.sqrt() / 2.0;
+    let mut grid = try_vec("the start grid", nx.saturating_mul(ny))?;
+    for j in 0..ny {
+        let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
+        for i in 0..nx {
+            grid.push(DVec2::new(
+                bbox.min[0] + i as f64 * h0 + shift,
+                bbox.min[1] + j as f64 * dy,
+            ));
+        }
+    }
+    Ok(grid)
+}
 
 /// The number of points `nx × ny` of a grid of spacings `dx`, `dy` over a box of `extent`
 /// (`floor(extent / spacing + 1e-9) + 1` per axis), counted in floating point so that no
@@ -20,7 +58,9 @@ pub fn grid_points(
     let count = |e: f64, s: f64| (e / s + 1e-9).floor() + 1.0;
     let (nx, ny) = (count(extent[0], dx), count(extent[1], dy));
     let points = nx * ny;
-    let fits = points.is_finite() && points >= 1.0 && points <= limit as f64;
+    // Each axis has at least one point (a negative spacing gives negative counts, whose
+    // product could look fine).
+    let fits = points.is_finite() && nx >= 1.0 && ny >= 1.0 && points <= limit as f64;
     if !(extent[0].is_finite() && extent[1].is_finite() && fits) {
         return Err(MeshError::GridTooLarge {
             what,
@@ -82,6 +122,29 @@ mod tests {
             grid_points("grid", [2e300, 2e300], 1e299, 1e299, 1000),
             Ok((21, 21))
         );
+    }
+
+    #[test]
+    fn the_start_grid_is_hexagonal_over_the_box() {
+        let bb = BBox::new([-1.0, 0.0], [1.0, 1.0]);
+        let (nx, ny) = start_grid_size(bb, 0.5).unwrap();
+        // 2 / 0.5 + 1 = 5 columns; rows 0.433 apart: floor(1 / 0.433) + 1 = 3.
+        assert_eq!((nx, ny), (5, 3));
+        let g = hex_grid(bb, 0.5, nx, ny).unwrap();
+        assert_eq!(g.len(), 15);
+        let dy = 0.25 * 3f64.sqrt();
+        assert_eq!(g[0], DVec2::new(-1.0, 0.0));
+        assert_eq!(g[4], DVec2::new(1.0, 0.0));
+        // The second row is shifted by h0/2.
+        assert_eq!(g[5], DVec2::new(-0.75, dy));
+        assert_eq!(g[14], DVec2::new(1.0, 2.0 * dy));
+        // Every neighbour in a row is h0 away, and across rows too (equilateral).
+        assert!(((g[5] - g[0]).length() - 0.5).abs() < 1e-15);
+        assert!(((g[6] - g[5]).length() - 0.5).abs() < 1e-15);
+        // The count is checked: a tiny h0 and a bad one are refused, not wrapped.
+        assert!(start_grid_size(bb, 1e-20).is_err());
+        assert!(start_grid_size(bb, -0.5).is_err());
+        assert!(start_grid_size(bb, f64::NAN).is_err());
     }
 
     #[test]

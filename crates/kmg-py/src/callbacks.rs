@@ -335,25 +335,9 @@ pub fn take_errors(fns: &[std::sync::Arc<PyFn>]) -> Option<PyErr> {
     first
 }
 
-/// Step 0's hexagonal grid over the bbox (the points `Mesher::new` evaluates the size at), as
-/// kmg-core computes it; used only to prefetch `fh`, so a difference would cost calls, not bits.
+/// Step 0's hexagonal grid over the bbox (the points `Mesher::new` evaluates the size at):
+/// kmg-core's own ([`kmg_core::geometry_grid::hex_grid`]), used only to prefetch `fh`.
 pub fn hex_grid(bbox: &kmg_core::BBox, h0: f64) -> Result<Vec<DVec2>, MeshError> {
-    let size = bbox.size();
-    let nx = (size.x / h0 + 1e-9).floor() as u64 + 1;
-    let ny = (size.y / (h0 * 3f64.sqrt() / 2.0) + 1e-9).floor() as u64 + 1;
-    if !(h0 > 0.0) || nx.saturating_mul(ny) > 60_000_000 {
-        return Ok(Vec::new());
-    }
-    let dy = h0 * 3f64.sqrt() / 2.0;
-    let mut grid = Vec::with_capacity((nx * ny) as usize);
-    for j in 0..ny {
-        let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
-        for i in 0..nx {
-            grid.push(DVec2::new(
-                bbox.min[0] + i as f64 * h0 + shift,
-                bbox.min[1] + j as f64 * dy,
-            ));
-        }
-    }
-    Ok(grid)
+    let (nx, ny) = kmg_core::geometry_grid::start_grid_size(*bbox, h0)?;
+    kmg_core::geometry_grid::hex_grid(*bbox, h0, nx, ny)
 }
