@@ -135,8 +135,6 @@ fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8)> {
         (Some(path), None) => {
             let file = kmg_core::scene_file::load(path)
                 .with_context(|| format!("cannot read the scene file {}", path.display()))?;
-            file.check_bbox()
-                .with_context(|| format!("invalid scene file {}", path.display()))?;
             let scene = file
                 .to_scene()
                 .with_context(|| format!("invalid scene file {}", path.display()))?;

@@ -254,6 +254,14 @@ pub const GRID_OVERFLOW_GUARD: f64 = 1e15;
 /// Points per side of the bbox at which the domain must not be inside (d < 0).
 pub const BBOX_SAMPLES: usize = 1024;
 
+/// How far outside the domain a fixed point of a scene over `bbox` may lie: d ≤ 1e-9 of the
+/// box's diagonal. The scene check ([`SceneFile::check`]) and the studio's check of a dragged
+/// or added fixed point both use it, so a point the studio accepts is saved into a file that
+/// loads.
+pub fn fixed_point_tolerance(bbox: BBox) -> f64 {
+    1e-9 * bbox.diameter()
+}
+
 impl SceneFile {
     /// A scene file with uniform size and default everything else.
     pub fn new(geometry: Shape, h0: f64, bbox: BBox) -> Self {
@@ -446,15 +454,15 @@ impl SceneFile {
             ));
         }
         self.check_expressions()?;
-        self.check_placement()
+        self.check_placement()?;
+        self.bbox_problem()
     }
 
-    /// The fixed points inside the domain (d at most a relative 1e-9 of the bbox's
-    /// diagonal; the mesher's own tolerance, 0.001·h0, would let a point just outside through
-    /// to fail later with a vaguer message).
+    /// The fixed points inside the domain (d at most [`fixed_point_tolerance`]; the mesher's
+    /// own tolerance, 0.001·h0, would let a point just outside through to fail later with a
+    /// vaguer message).
     fn check_placement(&self) -> Result<(), Problem> {
-        let bb = self.bbox;
-        let tol = 1e-9 * bb.size().length();
+        let tol = fixed_point_tolerance(self.bbox);
         for (i, p) in self.fixed.iter().enumerate() {
             let d = self.geometry.distance(DVec2::new(p[0], p[1]));
             if !(d <= tol) {
@@ -471,14 +479,10 @@ impl SceneFile {
     }
 
     /// Whether the bbox holds the whole domain: d ≥ 0 (to a relative 1e-9 of its diagonal) at
-    /// [`BBOX_SAMPLES`] points along each side. A bbox that cuts the domain meshes only the
-    /// part inside it; [`SceneFile::check`] lets such a file through (a scene may crop on
-    /// purpose), and `kmg mesh` refuses it with this error, which names the deepest point of
-    /// the domain on the box's sides and d there.
-    pub fn check_bbox(&self) -> Result<(), SceneError> {
-        self.bbox_problem().map_err(|p| p.into_error(None))
-    }
-
+    /// [`BBOX_SAMPLES`] points along each side. A bbox that cuts the domain would mesh only
+    /// the part inside it: [`SceneFile::check`] (and so [`parse`] and [`load`], for `kmg mesh`
+    /// and the studio alike) refuses it, naming the deepest point of the domain on the box's
+    /// sides and d there.
     fn bbox_problem(&self) -> Result<(), Problem> {
         let bb = self.bbox;
         let tol = 1e-9 * bb.size().length();

@@ -88,10 +88,10 @@ fn the_three_examples_of_the_issue() {
 #[test]
 fn a_bbox_that_cuts_the_domain_and_a_fixed_point_outside_are_reported() {
     let disc = "geometry: Circle(center: (0, 0), radius: 1), h0: 0.2";
-    // The unit disc in (-1, -1)–(0, 1) would be meshed as a half disc: the file parses (a
-    // scene may crop on purpose) and check_bbox, which `kmg mesh` calls, says so.
-    let cut = scene_file::parse(&format!("({disc}, bbox: (min: (-1, -1), max: (0, 1)))")).unwrap();
-    let e = cut.check_bbox().unwrap_err();
+    // The unit disc in (-1, -1)–(0, 1) would be meshed as a half disc: the scene check
+    // refuses it (parse, load, `kmg mesh` and the studio alike).
+    let e =
+        scene_file::parse(&format!("({disc}, bbox: (min: (-1, -1), max: (0, 1)))")).unwrap_err();
     match &e {
         SceneError::Invalid { path, message, .. } => {
             assert_eq!(path, "bbox");
@@ -111,7 +111,7 @@ fn a_bbox_that_cuts_the_domain_and_a_fixed_point_outside_are_reported() {
     ] {
         scene_file::parse(&format!("({disc}, bbox: {bb})"))
             .unwrap()
-            .check_bbox()
+            .check()
             .unwrap();
     }
     // fixed: [(1.0001, 0)] on the unit disc: outside, with its position and d.

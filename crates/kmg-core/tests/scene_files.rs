@@ -460,3 +460,34 @@ fn the_typed_hook_is_the_native_hook() {
     assert_eq!(ma.points, mc.points);
     assert_eq!(ma.triangles, mc.triangles);
 }
+
+#[test]
+fn a_fixed_point_the_studio_accepts_is_one_the_scene_file_accepts() {
+    // The studio's edit check is `d <= fixed_point_tolerance(bbox)`; the scene check must
+    // answer the same on either side of it, so a point dragged just outside the unit disc is
+    // refused by both (the studio's old 0.001·h0 let d = 0.0005·h0 through, into a file that
+    // no longer loaded).
+    let h0 = 0.2;
+    let bbox = kmg_core::BBox::new([-1.1, -1.1], [1.1, 1.1]);
+    let tol = scene_file::fixed_point_tolerance(bbox);
+    assert!(tol > 0.0 && tol < 1e-8, "{tol}");
+    let disc = kmg_core::Shape::circle([0.0, 0.0], 1.0);
+    let scene_accepts = |x: f64| {
+        scene_file::parse(&format!(
+            "(geometry: Circle(center: (0, 0), radius: 1), h0: {h0}, \
+             bbox: (min: (-1.1, -1.1), max: (1.1, 1.1)), fixed: [({x:?}, 0)])"
+        ))
+        .is_ok()
+    };
+    let mut both = [0, 0];
+    for k in -8..=8 {
+        let x = 1.0 + f64::from(k) * tol / 4.0;
+        let edit_accepts = disc.distance(DVec2::new(x, 0.0)) <= tol;
+        assert_eq!(edit_accepts, scene_accepts(x), "x = 1 + {k}·tol/4");
+        both[usize::from(edit_accepts)] += 1;
+    }
+    // Both sides of the tolerance were tried.
+    assert!(both[0] >= 3 && both[1] >= 3, "{both:?}");
+    let x = 1.0 + 0.0005 * h0;
+    assert!(disc.distance(DVec2::new(x, 0.0)) > tol && !scene_accepts(x));
+}

@@ -3,9 +3,10 @@
 
 use std::path::Path;
 
+use kmg_core::domain_box;
 use kmg_core::expr::{ExprKind, Expression};
 use kmg_core::scene_file::{self, SceneFile};
-use kmg_core::{DVec2, Mesher};
+use kmg_core::{BBox, DVec2, Mesher, Shape};
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
@@ -187,6 +188,14 @@ fn shape(r: &mut R, depth: usize) -> String {
     }
 }
 
+/// The box of the domain of a geometry text ([`domain_box::domain_box`]: exact from the tree
+/// where it knows, else searched), if it parses and is bounded.
+fn honest_box(geometry: &str) -> Option<BBox> {
+    let shape: Shape = ron::from_str(geometry).ok()?;
+    shape.check().ok()?;
+    domain_box::domain_box(&shape, BBox::new([-1.5, -1.5], [1.5, 1.5])).ok()
+}
+
 fn scene_text(r: &mut R) -> String {
     let size = match r.u(5) {
         0 => "Uniform".to_owned(),
@@ -198,10 +207,16 @@ fn scene_text(r: &mut R) -> String {
             format!("0.2 + abs(d) + {}", expression(r, 2, ExprKind::Size))
         ),
     };
-    let bbox = if r.chance(0.9) {
-        "(min: (-1.5, -1.5), max: (1.5, 1.5))".to_owned()
-    } else {
-        format!("(min: {}, max: {})", point(r), point(r))
+    let geometry = shape(r, 3);
+    // An honest box (one that holds the domain: a box that cuts it is refused) where the
+    // domain has one; now and then a random one, mostly refused.
+    let bbox = match honest_box(&geometry) {
+        Some(b) if r.chance(0.9) => format!(
+            "(min: ({:?}, {:?}), max: ({:?}, {:?}))",
+            b.min[0], b.min[1], b.max[0], b.max[1]
+        ),
+        _ if r.chance(0.5) => "(min: (-1.5, -1.5), max: (1.5, 1.5))".to_owned(),
+        _ => format!("(min: {}, max: {})", point(r), point(r)),
     };
     let fixed = if r.chance(0.3) {
         format!("fixed: [{}],", point(r))
@@ -209,8 +224,7 @@ fn scene_text(r: &mut R) -> String {
         String::new()
     };
     format!(
-        "(geometry: {}, size: {size}, h0: {}, bbox: {bbox}, {fixed} params: (seed: {}, iter_max: {}))",
-        shape(r, 3),
+        "(geometry: {geometry}, size: {size}, h0: {}, bbox: {bbox}, {fixed} params: (seed: {}, iter_max: {}))",
         if r.chance(0.9) { pos(r) } else { num(r) },
         r.u(100),
         r.u(80)
@@ -328,6 +342,65 @@ fn mutated_asset_files_end_in_a_mesh_or_an_error() {
 }
 
 #[test]
+fn boxes_that_cut_the_domain_are_refused() {
+    // Honest boxes of random bounded geometries, shrunk on one side past the domain: every one
+    // refused, naming the bbox; the honest box itself passes.
+    let mut r = R::new(0xb0c5);
+    let (mut refused, mut tried) = (0, 0);
+    for _ in 0..5000 {
+        if tried == 150 {
+            break;
+        }
+        let geometry = shape(&mut r, 2);
+        let Some(b) = honest_box(&geometry) else {
+            continue;
+        };
+        let text = |b: BBox| {
+            format!(
+                "(geometry: {geometry}, h0: 10, bbox: (min: ({:?}, {:?}), max: ({:?}, {:?})))",
+                b.min[0], b.min[1], b.max[0], b.max[1]
+            )
+        };
+        let Ok(file) = scene_file::parse(&text(b)) else {
+            // Refused for another reason (h0 against an expression, …).
+            continue;
+        };
+        tried += 1;
+        // Cut at the middle of the domain's own box (tightened from the honest one).
+        let inner = kmg_core::domain_box::shape_bbox(&file.geometry).unwrap_or(b);
+        let mut cut = b;
+        let side = r.u(4);
+        let mid = [
+            0.5 * (inner.min[0] + inner.max[0]),
+            0.5 * (inner.min[1] + inner.max[1]),
+        ];
+        match side {
+            0 => cut.min[0] = mid[0],
+            1 => cut.max[0] = mid[0],
+            2 => cut.min[1] = mid[1],
+            _ => cut.max[1] = mid[1],
+        }
+        // A line through the box's middle need not cross the domain (a ring, two far
+        // pieces): only a cut whose side has d < 0 somewhere must be refused.
+        let crosses = (0..=256).any(|i| {
+            let t = f64::from(i) / 256.0;
+            let p = match side {
+                0 | 1 => DVec2::new(mid[0], cut.min[1] + t * (cut.max[1] - cut.min[1])),
+                _ => DVec2::new(cut.min[0] + t * (cut.max[0] - cut.min[0]), mid[1]),
+            };
+            kmg_core::Distance::distance(&file.geometry, p) < -1e-6 * b.diameter()
+        });
+        if !crosses {
+            continue;
+        }
+        let e = scene_file::parse(&text(cut)).unwrap_err().to_string();
+        assert!(e.contains("bbox") && e.contains("cuts the domain"), "{e}");
+        refused += 1;
+    }
+    assert!(refused > 50, "{refused} of {tried}");
+}
+
+#[test]
 fn random_expressions_compile_or_fail_with_a_column() {
     let mut r = R::new(0xe4b7);
     let disc = kmg_core::Shape::circle([0.0, 0.0], 1.0);
@@ -380,8 +453,11 @@ fn frozen_mesher_finding() {
     let text = "(geometry: Union([Scale(factor: 1.396, shape: Rotate(angle: 0.093, shape: \
         Rectangle(min: (-1.094, 0.348), max: (0.573, 1.166)))), Rectangle(min: (-0.736, -0.051), \
         max: (0.477, 0.682))]), size: Radial(a: 0.264, b: 1.220), h0: 0.773, \
-        bbox: (min: (-1.5, -1.5), max: (1.5, 1.5)), params: (seed: 3, iter_max: 50))";
-    let scene = scene_file::parse(text).unwrap().to_scene().unwrap();
+        bbox: (min: (-2, -2), max: (2, 2)), params: (seed: 3, iter_max: 50))";
+    // The finding's box, (-1.5, -1.5)–(1.5, 1.5), cuts the scaled rectangle (a scene file
+    // refuses it now); the mesher itself still takes it, as the finding had it.
+    let mut scene = scene_file::parse(text).unwrap().to_scene().unwrap();
+    scene.bbox = BBox::new([-1.5, -1.5], [1.5, 1.5]);
     if let Ok(r) = Mesher::new(scene).and_then(|mut m| m.run()) {
         r.mesh.validate().unwrap();
     }

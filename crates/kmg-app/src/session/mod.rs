@@ -931,8 +931,9 @@ impl Session {
         self.meta.as_ref().map_or(0.005, |m| m.epsp)
     }
 
-    /// The same checks as the mesher's: inside the domain (d ≤ geps) and on no other fixed
-    /// point.
+    /// Inside the domain as a scene file checks it (d ≤ the scene's fixed-point tolerance, so
+    /// the point saves into a file that loads) and, as the mesher checks, on no other fixed
+    /// point (closer than 0.001·h0).
     fn check_fixed(&self, p: DVec2, skip: Option<usize>) -> Result<(), SessionError> {
         if self.building.is_some() {
             return Err(SessionError::Cancelled(
@@ -944,7 +945,7 @@ impl Session {
         };
         let geps = 0.001 * meta.h0;
         let d = meta.geometry.distance(p);
-        if !p.is_finite() || !(d <= geps) {
+        if !p.is_finite() || !(d <= kmg_core::scene_file::fixed_point_tolerance(meta.bbox)) {
             return Err(SessionError::FixedOutside { x: p.x, y: p.y, d });
         }
         let clash = self
