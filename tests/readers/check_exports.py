@@ -153,8 +153,12 @@ def check_meshio_vtk(path, m, fmt):
     tags = np.concatenate([t for b, t in zip(mesh.cells, mesh.cell_data["boundary_tag"]) if b.type == line])
     per_tag = [int((tags == i + 1).sum()) for i in range(len(m["tag_names"]))]
     check(per_tag == m["edges_per_tag"], f"{name}: lines per tag {per_tag}")
-    if fmt == "vtu":
-        names = {n: int(np.asarray(v).ravel()[0]) for n, v in mesh.field_data.items()}
+    if fmt in ("vtu", "vtk"):
+        # The legacy file encodes the array names as VTK does (%20 for a space).
+        from urllib.parse import unquote
+
+        decode = unquote if fmt == "vtk" else (lambda n: n)
+        names = {decode(n): int(np.asarray(v).ravel()[0]) for n, v in mesh.field_data.items()}
         want = {n: i + 1 for i, n in enumerate(m["tag_names"])}
         check(names == want, f"{name}: field data {names}, expected {want}")
 

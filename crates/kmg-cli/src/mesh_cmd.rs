@@ -110,7 +110,8 @@ pub fn generate(
     let mut quadratic_seconds = 0.0;
     if order == 2 {
         let t = Instant::now();
-        mesh = kmg_core::to_quadratic(&mesh, &*geometry, curved);
+        mesh = kmg_core::refine::try_to_quadratic(&mesh, &*geometry, curved, limit.clone())
+            .context("--order 2")?;
         quadratic_seconds = t.elapsed().as_secs_f64();
     }
     progress.finish();

@@ -117,6 +117,63 @@ fn refinement_past_the_memory_limit_is_refused_with_estimate_and_limit() {
 }
 
 #[test]
+fn the_6_node_conversion_and_big_writes_short_of_memory_fail_cleanly() {
+    let dir = temp_dir("vlimit-order2");
+    let run = |limit: &str, refine: &str, out: &str| {
+        std::fs::write(dir.join(out), "old mesh").unwrap();
+        let args = [
+            "mesh",
+            "--example",
+            "disc",
+            "-q",
+            "--refine",
+            refine,
+            "--order",
+            "2",
+            "-o",
+            out,
+        ];
+        kmg_limited(limit, &args, &dir)
+    };
+    // 500 MB of address space: the refinement fits, its 6-node mesh (about 262 MiB) not
+    // (it aborted in `to_quadratic`).
+    let o = run("ulimit -v 500000", "6", "out.msh");
+    refused(&o, &["--order 2", "6-node mesh", "needs about", "MiB"]);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("out.msh")).unwrap(),
+        "old mesh"
+    );
+    no_temp_left(&dir);
+    // One level less, a file of about 100 MB, under several limits: each format either writes
+    // its whole file or fails with a message, the old file intact; never a signal (the MATLAB
+    // writer aborted past its first 64 MiB, leaving its temporary file).
+    for limit in ["ulimit -v 300000", "ulimit -v 450000", "ulimit -v 700000"] {
+        for out in ["out.m", "out.json", "out.vtk", "out.msh", "out.svg"] {
+            let o = run(limit, "5", out);
+            let err = stderr(&o);
+            assert!(!err.contains("panicked"), "{limit} {out}: {err}");
+            match o.status.code() {
+                Some(0) => {
+                    let len = std::fs::metadata(dir.join(out)).unwrap().len();
+                    assert!(len > 10 << 20, "{limit} {out}: only {len} bytes");
+                }
+                Some(1) => {
+                    assert!(err.contains("memory"), "{limit} {out}: {err}");
+                    assert_eq!(
+                        std::fs::read_to_string(dir.join(out)).unwrap(),
+                        "old mesh",
+                        "{limit} {out}"
+                    );
+                }
+                code => panic!("{limit} {out}: exit {code:?} ({:?}): {err}", o.status),
+            }
+            no_temp_left(&dir);
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn special_files_as_output_are_written_into() {
     let dir = temp_dir("special");
     if Path::new("/dev/null").exists() {

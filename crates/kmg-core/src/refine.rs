@@ -520,42 +520,143 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
 /// 3–1; `edge_midpoints[e]` is edge `e`'s node; the boundary nodes include the midpoints of
 /// boundary edges. Boundary midpoints stay on the straight edge unless `curved`, which projects
 /// them onto the boundary of `geometry`. A 6-node input is rebuilt from its corners.
+///
+/// Panics when its memory cannot be had; [`try_to_quadratic`] answers an error instead.
 pub fn to_quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Mesh {
+    match quadratic(mesh, geometry, curved) {
+        Ok(m) => m,
+        Err(bytes) => panic!(
+            "out of memory: the 6-node mesh could not reserve {}",
+            crate::error::mib(bytes)
+        ),
+    }
+}
+
+/// The bytes of the 6-node mesh of `mesh` (a 3-node one of its counts, plus a node, a point
+/// and an `edge_midpoints` entry per edge, a `mid_nodes` triple per triangle and a boundary
+/// node per boundary edge): what [`to_quadratic`] allocates.
+pub fn quadratic_memory(mesh: &Mesh) -> u64 {
+    let c = Counts {
+        n: mesh.corner_count() as u64,
+        e: mesh.edges.len() as u64,
+        t: mesh.triangles.len() as u64,
+        b: mesh.boundary_edges.len() as u64,
+    };
+    c.bytes()
+        .saturating_add(20u64.saturating_mul(c.e))
+        .saturating_add(12u64.saturating_mul(c.t))
+        .saturating_add(4u64.saturating_mul(c.b))
+}
+
+/// [`to_quadratic`] that first compares the memory it needs ([`quadratic_memory`]) with
+/// `limit` (by default [`memory_limit`]) and reserves every buffer of the 6-node mesh
+/// fallibly, so a run short of memory gets a [`MemoryError`](crate::error::MemoryError)
+/// naming the estimate and the limit instead of an abort. The mesh is the same as
+/// [`to_quadratic`]'s, bit for bit.
+pub fn try_to_quadratic(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    curved: bool,
+    limit: Option<(u64, String)>,
+) -> Result<Mesh, crate::error::MemoryError> {
+    let what = format!(
+        "the 6-node mesh of {} triangles ({} edges)",
+        mesh.triangles.len(),
+        mesh.edges.len()
+    );
+    let advice = "use fewer refinements or a larger h0, or order 1".to_owned();
+    let needed = quadratic_memory(mesh);
+    let limit = limit.or_else(memory_limit);
+    if let Some((bytes, name)) = &limit
+        && needed > *bytes
+    {
+        return Err(crate::error::MemoryError {
+            what,
+            needed,
+            limit: *bytes,
+            limit_name: name.clone(),
+            advice,
+        });
+    }
+    quadratic(mesh, geometry, curved).map_err(|bytes| crate::error::MemoryError {
+        what,
+        needed,
+        limit: limit.as_ref().map_or(bytes, |l| l.0),
+        limit_name: format!(
+            "what could be reserved (a reservation of {} failed)",
+            crate::error::mib(bytes)
+        ),
+        advice,
+    })
+}
+
+/// A copy of `v` with room for `extra` more, reserved fallibly (the bytes asked for on error).
+fn try_copy<T: Clone>(v: &[T], extra: usize) -> Result<Vec<T>, u64> {
+    let n = v.len().saturating_add(extra);
+    let mut out = Vec::new();
+    out.try_reserve_exact(n)
+        .map_err(|_| (n as u64).saturating_mul(std::mem::size_of::<T>() as u64))?;
+    out.extend_from_slice(v);
+    Ok(out)
+}
+
+/// The items of `items`, reserved fallibly (the bytes asked for on error).
+fn try_collect<T>(items: impl ExactSizeIterator<Item = T>) -> Result<Vec<T>, u64> {
+    let mut out = Vec::new();
+    out.try_reserve_exact(items.len())
+        .map_err(|_| (items.len() as u64).saturating_mul(std::mem::size_of::<T>() as u64))?;
+    out.extend(items);
+    Ok(out)
+}
+
+/// [`to_quadratic`]'s work, every buffer of the result reserved fallibly; `Err` holds the
+/// bytes of the reservation that failed.
+fn quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Result<Mesh, u64> {
     let mut base = linear(mesh, geometry, Parallelism::Rayon);
     if !matches_triangles(&base) {
         base = Cow::Owned(rebuilt(&base, geometry));
     }
     let n = base.points.len();
     let ne = base.edges.len();
-    let mut m = base.into_owned();
-    m.points.reserve_exact(ne);
-    for &[a, b] in &m.edges {
-        let p = (m.points[a as usize] + m.points[b as usize]) * 0.5;
-        m.points.push(p);
+    let nb = base.boundary_edge_ids.len();
+    let b: &Mesh = &base;
+    let mut points = try_copy(&b.points, ne)?;
+    for &[a, c] in &b.edges {
+        points.push((points[a as usize] + points[c as usize]) * 0.5);
     }
     if curved {
-        let tol = PROJECT_REL_TOL * m.extent().max(f64::MIN_POSITIVE);
+        let tol = PROJECT_REL_TOL * b.extent().max(f64::MIN_POSITIVE);
         project_midpoints(
-            &mut m.points,
-            &m.edges,
-            &m.boundary_edge_ids,
+            &mut points,
+            &b.edges,
+            &b.boundary_edge_ids,
             n,
             geometry,
             tol,
         );
     }
     let nu = n as u32;
-    m.mid_nodes = Some(
-        m.triangle_edges
-            .iter()
-            .map(|te| te.map(|e| nu + e))
-            .collect(),
-    );
-    m.edge_midpoints = Some((0..ne as u32).map(|e| nu + e).collect());
-    let mut mids: Vec<u32> = m.boundary_edge_ids.iter().map(|&e| nu + e).collect();
+    let mid_nodes = try_collect(b.triangle_edges.iter().map(|te| te.map(|e| nu + e)))?;
+    let edge_midpoints = try_collect((0..ne as u32).map(|e| nu + e))?;
+    let mut mids = try_collect(b.boundary_edge_ids.iter().map(|&e| nu + e))?;
     mids.sort_unstable();
-    m.boundary_nodes.extend(mids);
-    m
+    let mut boundary_nodes = try_copy(&b.boundary_nodes, nb)?;
+    boundary_nodes.extend(mids);
+    Ok(Mesh {
+        points,
+        triangles: try_copy(&b.triangles, 0)?,
+        mid_nodes: Some(mid_nodes),
+        edges: try_copy(&b.edges, 0)?,
+        edge_midpoints: Some(edge_midpoints),
+        triangle_edges: try_copy(&b.triangle_edges, 0)?,
+        neighbours: try_copy(&b.neighbours, 0)?,
+        boundary_edge_ids: try_copy(&b.boundary_edge_ids, 0)?,
+        boundary_edges: try_copy(&b.boundary_edges, 0)?,
+        boundary_tags: try_copy(&b.boundary_tags, 0)?,
+        tag_names: b.tag_names.clone(),
+        boundary_nodes,
+        n_fixed: b.n_fixed,
+    })
 }
 
 #[cfg(test)]

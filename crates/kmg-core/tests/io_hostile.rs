@@ -251,16 +251,6 @@ fn expected_name(format: Format, name: &str) -> String {
         }
         Format::Triangle => one_line(name).trim().to_owned(),
         Format::Matlab => one_line(name),
-        Format::Vtk => name
-            .chars()
-            .map(|c| {
-                if c.is_whitespace() || c.is_control() || c == '"' || c == '\'' || c == ',' {
-                    '_'
-                } else {
-                    c
-                }
-            })
-            .collect(),
         _ => name.to_owned(),
     }
 }
@@ -290,6 +280,32 @@ fn names_with_line_breaks_and_quotes_read_back_in_every_format() {
             }
         }
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn legacy_vtk_keeps_names_of_any_length_exactly() {
+    let dir = temp_dir("vtk-long-names");
+    // 1 000 bytes (far past the 255-byte title line), with spaces, a comma, a percent sign,
+    // quotes, a line break and non-ASCII letters; and a short one after it.
+    let long: String = "wall, 100% \"ok\"\nñ é "
+        .chars()
+        .cycle()
+        .scan(0usize, |len, c| {
+            *len += c.len_utf8();
+            (*len <= 1000).then_some(c)
+        })
+        .collect();
+    assert!(long.len() > 990 && long.len() <= 1000, "{}", long.len());
+    let mesh = square([long.as_str(), "outlet"]);
+    let path = dir.join("m.vtk");
+    write_mesh(&path, &mesh, Format::Vtk).unwrap();
+    let back = read_valid(&path, Format::Vtk);
+    assert_eq!(back.tag_names, [long.as_str(), "outlet"]);
+    assert_eq!(back.boundary_tags, mesh.boundary_tags);
+    // The title line stays within VTK's 256 bytes.
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.lines().nth(1).unwrap().len() <= 255);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

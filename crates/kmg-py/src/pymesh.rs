@@ -165,8 +165,12 @@ impl PyMesh {
                 "the mesh has 6-node triangles already",
             ));
         }
-        let mesh = py.detach(|| kmg_core::to_quadratic(&self.mesh, &*self.geometry, curved));
+        // Short of memory: Python's MemoryError naming the estimate and the limit, no abort.
+        let mesh = py.detach(|| {
+            kmg_core::refine::try_to_quadratic(&self.mesh, &*self.geometry, curved, None)
+        });
         self.check_errors()?;
+        let mesh = mesh.map_err(|e| pyo3::exceptions::PyMemoryError::new_err(e.to_string()))?;
         Ok(self.derived(mesh, curved))
     }
 
@@ -319,7 +323,8 @@ impl PyMesh {
         self.refine_levels(py, levels)
     }
     /// The 6-node mesh: a midpoint node on every edge; with `curved`, boundary midpoints are
-    /// projected onto the curved boundary.
+    /// projected onto the curved boundary. Raises `MemoryError` (the estimate and the limit)
+    /// where its memory cannot be had.
     #[pyo3(signature = (curved=false))]
     fn to_quadratic(&self, py: Python<'_>, curved: bool) -> PyResult<Self> {
         self.quadratic(py, curved)

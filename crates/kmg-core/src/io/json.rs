@@ -23,19 +23,20 @@ use crate::mesh::{Mesh, NO_NEIGHBOUR};
 /// The name in the `format` field.
 const FORMAT: &str = "kmg-mesh";
 
-fn list<W: Write, T>(
+/// `"key": [ … ]` with item `i` of `n` on a line of its own, written by `item`.
+fn list<W: Write>(
     w: &mut W,
     key: &str,
-    items: &[T],
+    n: usize,
     last: bool,
-    mut item: impl FnMut(&mut W, &T) -> io::Result<()>,
+    mut item: impl FnMut(&mut W, usize) -> io::Result<()>,
 ) -> io::Result<()> {
     write!(w, "  \"{key}\": [")?;
-    for (i, x) in items.iter().enumerate() {
+    for i in 0..n {
         w.write_all(if i == 0 { b"\n    " } else { b",\n    " })?;
-        item(w, x)?;
+        item(w, i)?;
     }
-    if items.is_empty() {
+    if n == 0 {
         write!(w, "]")?;
     } else {
         write!(w, "\n  ]")?;
@@ -55,69 +56,72 @@ fn ints<W: Write>(w: &mut W, v: &[u32]) -> io::Result<()> {
 }
 
 pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
-    let q = mesh.qualities();
-    let bmid = super::boundary_midpoints(mesh);
     writeln!(w, "{{")?;
     writeln!(w, "  \"format\": \"{FORMAT}\",")?;
     writeln!(w, "  \"version\": 1,")?;
     writeln!(w, "  \"order\": {},", mesh.order())?;
     writeln!(w, "  \"n_fixed\": {},", mesh.n_fixed)?;
-    list(w, "points", &mesh.points, false, |w, p| {
+    list(w, "points", mesh.points.len(), false, |w, i| {
+        let p = mesh.points[i];
         write!(w, "[{:?}, {:?}]", p.x, p.y)
     })?;
-    let nodes: Vec<Vec<u32>> = (0..mesh.triangles.len())
-        .map(|t| mesh.element_nodes(t))
-        .collect();
-    list(w, "triangles", &nodes, false, |w, t| ints(w, t))?;
-    list(w, "edges", &mesh.edges, false, |w, e| ints(w, e))?;
+    list(w, "triangles", mesh.triangles.len(), false, |w, t| {
+        let (v, n) = super::triangle_nodes(mesh, t);
+        ints(w, &v[..n])
+    })?;
+    list(w, "edges", mesh.edges.len(), false, |w, e| {
+        ints(w, &mesh.edges[e])
+    })?;
     if let Some(em) = &mesh.edge_midpoints {
         write!(w, "  \"edge_midpoints\": ")?;
         ints(w, em)?;
         writeln!(w, ",")?;
     }
-    list(w, "triangle_edges", &mesh.triangle_edges, false, |w, e| {
-        ints(w, e)
-    })?;
-    list(w, "neighbours", &mesh.neighbours, false, |w, n| {
-        let v: Vec<i64> = n
-            .iter()
-            .map(|&x| if x == NO_NEIGHBOUR { -1 } else { i64::from(x) })
-            .collect();
+    list(
+        w,
+        "triangle_edges",
+        mesh.triangle_edges.len(),
+        false,
+        |w, t| ints(w, &mesh.triangle_edges[t]),
+    )?;
+    list(w, "neighbours", mesh.neighbours.len(), false, |w, t| {
+        let v = mesh.neighbours[t].map(|x| if x == NO_NEIGHBOUR { -1 } else { i64::from(x) });
         write!(w, "[{}, {}, {}]", v[0], v[1], v[2])
     })?;
-    let be: Vec<Vec<u32>> = mesh
-        .boundary_edges
-        .iter()
-        .enumerate()
-        .map(|(i, e)| {
-            let mut v = e.to_vec();
-            if let Some(m) = &bmid {
-                v.push(m[i]);
-            }
-            v
-        })
-        .collect();
-    list(w, "boundary_edges", &be, false, |w, e| ints(w, e))?;
+    list(
+        w,
+        "boundary_edges",
+        mesh.boundary_edges.len(),
+        false,
+        |w, i| {
+            let (v, n) = super::boundary_line(mesh, i);
+            ints(w, &v[..n])
+        },
+    )?;
     write!(w, "  \"boundary_edge_ids\": ")?;
     ints(w, &mesh.boundary_edge_ids)?;
     writeln!(w, ",")?;
     write!(w, "  \"boundary_tags\": ")?;
     ints(w, &mesh.boundary_tags)?;
     writeln!(w, ",")?;
-    let names: Vec<String> = mesh
-        .tag_names
-        .iter()
-        .map(|n| serde_json::to_string(n).unwrap_or_else(|_| "\"?\"".into()))
-        .collect();
-    writeln!(w, "  \"tag_names\": [{}],", names.join(", "))?;
+    write!(w, "  \"tag_names\": [")?;
+    for (i, n) in mesh.tag_names.iter().enumerate() {
+        let sep = if i == 0 { "" } else { ", " };
+        let name = serde_json::to_string(n).unwrap_or_else(|_| "\"?\"".into());
+        write!(w, "{sep}{name}")?;
+    }
+    writeln!(w, "],")?;
     write!(w, "  \"boundary_nodes\": ")?;
     ints(w, &mesh.boundary_nodes)?;
     writeln!(w, ",")?;
     write!(w, "  \"quality\": [")?;
-    for (i, x) in q.iter().enumerate() {
+    let p = &mesh.points;
+    for (i, t) in mesh.triangles.iter().enumerate() {
         if i > 0 {
             w.write_all(b", ")?;
         }
+        let x =
+            crate::quality::triangle_quality(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
         write!(w, "{x:?}")?;
     }
     writeln!(w, "]")?;

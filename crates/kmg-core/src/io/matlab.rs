@@ -12,24 +12,31 @@ use glam::DVec2;
 use super::{IoError, RawMesh};
 use crate::mesh::Mesh;
 
-fn matrix<W: Write, R: AsRef<[String]>>(
+/// `name = [ … ];` with one row a line, each row written by `row` (no list built first).
+fn matrix<W: Write>(
     w: &mut W,
     name: &str,
     cols: usize,
-    rows: &[R],
+    rows: usize,
+    mut row: impl FnMut(&mut W, usize) -> io::Result<()>,
 ) -> io::Result<()> {
-    if rows.is_empty() {
+    if rows == 0 {
         return writeln!(w, "{name} = zeros(0, {cols});");
     }
     writeln!(w, "{name} = [")?;
-    for r in rows {
-        writeln!(w, "{}", r.as_ref().join(" "))?;
+    for r in 0..rows {
+        row(w, r)?;
+        writeln!(w)?;
     }
     writeln!(w, "];")
 }
 
-fn one_based(v: &[u32]) -> Vec<String> {
-    v.iter().map(|&x| (x + 1).to_string()).collect()
+/// The 1-based indices `v`, separated by spaces.
+fn one_based<W: Write>(w: &mut W, v: &[u32]) -> io::Result<()> {
+    for (i, &x) in v.iter().enumerate() {
+        write!(w, "{}{}", if i == 0 { "" } else { " " }, u64::from(x) + 1)?;
+    }
+    Ok(())
 }
 
 pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
@@ -65,53 +72,33 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         w,
         "% pde_p, pde_e, pde_t: the same mesh in the PDE Toolbox layout (p', 7 x NB edges, 4 x NT)."
     )?;
-    let p: Vec<Vec<String>> = mesh
-        .points
-        .iter()
-        .map(|p| vec![format!("{:?}", p.x), format!("{:?}", p.y)])
-        .collect();
-    matrix(w, "p", 2, &p)?;
-    let t: Vec<Vec<String>> = (0..nt).map(|t| one_based(&mesh.element_nodes(t))).collect();
-    matrix(w, "t", 3 * usize::from(order), &t)?;
-    let bmid = super::boundary_midpoints(mesh);
-    let be: Vec<Vec<String>> = mesh
-        .boundary_edges
-        .iter()
-        .enumerate()
-        .map(|(i, e)| {
-            let mut v = e.to_vec();
-            if let Some(m) = &bmid {
-                v.push(m[i]);
-            }
-            one_based(&v)
-        })
-        .collect();
-    matrix(w, "be", 2 + usize::from(order == 2), &be)?;
-    let bt: Vec<Vec<String>> = mesh
-        .boundary_tags
-        .iter()
-        .map(|&k| one_based(&[k]))
-        .collect();
-    matrix(w, "bt", 1, &bt)?;
-    let bn: Vec<Vec<String>> = mesh
-        .boundary_nodes
-        .iter()
-        .map(|&v| one_based(&[v]))
-        .collect();
-    matrix(w, "bn", 1, &bn)?;
-    let names: Vec<String> = mesh
-        .tag_names
-        .iter()
-        .map(|n| format!("'{}'", super::one_line(n).replace('\'', "''")))
-        .collect();
-    writeln!(w, "tag_names = {{{}}};", names.join(", "))?;
+    matrix(w, "p", 2, np, |w, i| {
+        let p = mesh.points[i];
+        write!(w, "{:?} {:?}", p.x, p.y)
+    })?;
+    matrix(w, "t", 3 * usize::from(order), nt, |w, t| {
+        let (v, n) = super::triangle_nodes(mesh, t);
+        one_based(w, &v[..n])
+    })?;
+    matrix(w, "be", 2 + usize::from(order == 2), nb, |w, i| {
+        let (v, n) = super::boundary_line(mesh, i);
+        one_based(w, &v[..n])
+    })?;
+    matrix(w, "bt", 1, nb, |w, i| {
+        one_based(w, &[mesh.boundary_tags[i]])
+    })?;
+    matrix(w, "bn", 1, mesh.boundary_nodes.len(), |w, i| {
+        one_based(w, &[mesh.boundary_nodes[i]])
+    })?;
+    write!(w, "tag_names = {{")?;
+    for (i, n) in mesh.tag_names.iter().enumerate() {
+        let sep = if i == 0 { "" } else { ", " };
+        write!(w, "{sep}'{}'", super::one_line(n).replace('\'', "''"))?;
+    }
+    writeln!(w, "}};")?;
     writeln!(w, "nfix = {};", mesh.n_fixed)?;
-    let q: Vec<Vec<String>> = mesh
-        .qualities()
-        .iter()
-        .map(|q| vec![format!("{q:?}")])
-        .collect();
-    matrix(w, "q", 1, &q)?;
+    let q = super::try_qualities(mesh)?;
+    matrix(w, "q", 1, nt, |w, t| write!(w, "{:?}", q[t]))?;
     writeln!(
         w,
         "% PDE Toolbox layout: subdomain 1 on the left of every boundary edge."

@@ -11,9 +11,9 @@
 //! hold, are linear in their input, refuse devices, and answer an [`IoError`] naming the file
 //! (and line or byte) for any malformed input — never a panic.
 //!
-//! Tag names: JSON and `.vtu` keep any name; Gmsh files write a `"` as `'` and a control
-//! character (a line break) as a space, Triangle comments and MATLAB scripts the control
-//! characters as spaces, the legacy `.vtk` title white space, quotes and commas as `_`.
+//! Tag names: JSON, `.vtu` and the legacy `.vtk` (in a `FIELD`) keep any name; Gmsh files
+//! write a `"` as `'` and a control character (a line break) as a space, Triangle comments and
+//! MATLAB scripts the control characters as spaces.
 //!
 //! Tag numbers in files: boundary tag `i` (an index into [`Mesh::tag_names`]) is written as
 //! `i + 1`, so every tag is at least 1; the domain (the triangles) is group `tag_names.len() + 1`
@@ -405,14 +405,72 @@ fn check_indices(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
         .map_err(|e| IoError::invalid(path, format!("cannot write the mesh: {}", e.0)))
 }
 
-/// The midpoint node of each boundary edge of a 6-node mesh.
-pub(crate) fn boundary_midpoints(mesh: &Mesh) -> Option<Vec<u32>> {
+/// The midpoint node of boundary edge `i` of a 6-node mesh (`None` for 3 nodes).
+pub(crate) fn boundary_midpoint(mesh: &Mesh, i: usize) -> Option<u32> {
     let em = mesh.edge_midpoints.as_ref()?;
-    Some(
-        mesh.boundary_edge_ids
-            .iter()
-            .map(|&e| em[e as usize])
-            .collect(),
+    Some(em[mesh.boundary_edge_ids[i] as usize])
+}
+
+/// The nodes of boundary edge `i` as a line element: its two ends, then for 6-node meshes
+/// its midpoint; the array and how many of it are used. No allocation.
+pub(crate) fn boundary_line(mesh: &Mesh, i: usize) -> ([u32; 3], usize) {
+    let [a, b] = mesh.boundary_edges[i];
+    match boundary_midpoint(mesh, i) {
+        Some(m) => ([a, b, m], 3),
+        None => ([a, b, 0], 2),
+    }
+}
+
+/// The nodes of triangle `t` (3 corners, then for order 2 the 3 midpoints) without the
+/// allocation of [`Mesh::element_nodes`]: the array and how many of it are used.
+pub(crate) fn triangle_nodes(mesh: &Mesh, t: usize) -> ([u32; 6], usize) {
+    let [a, b, c] = mesh.triangles[t];
+    match &mesh.mid_nodes {
+        Some(m) => {
+            let [d, e, f] = m[t];
+            ([a, b, c, d, e, f], 6)
+        }
+        None => ([a, b, c, 0, 0, 0], 3),
+    }
+}
+
+/// The error of a writer whose buffer of `bytes` could not be reserved.
+pub(crate) fn no_memory(what: &str, bytes: usize) -> std::io::Error {
+    std::io::Error::new(
+        std::io::ErrorKind::OutOfMemory,
+        format!(
+            "out of memory: {what} ({}) could not be reserved",
+            crate::error::mib(bytes as u64)
+        ),
+    )
+}
+
+/// The items of `items` in a vector reserved fallibly: a writer's large buffers come from
+/// here, so that a write short of memory fails with an error instead of aborting.
+pub(crate) fn try_collect<T>(
+    what: &str,
+    items: impl ExactSizeIterator<Item = T>,
+) -> std::io::Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(items.len())
+        .map_err(|_| no_memory(what, items.len().saturating_mul(std::mem::size_of::<T>())))?;
+    v.extend(items);
+    Ok(v)
+}
+
+/// `n` copies of `value` in a vector reserved fallibly (see [`try_collect`]).
+pub(crate) fn try_filled<T: Clone>(what: &str, n: usize, value: T) -> std::io::Result<Vec<T>> {
+    try_collect(what, std::iter::repeat_n(value, n))
+}
+
+/// The quality of every triangle, in a vector reserved fallibly.
+pub(crate) fn try_qualities(mesh: &Mesh) -> std::io::Result<Vec<f64>> {
+    let p = &mesh.points;
+    try_collect(
+        "the triangle qualities",
+        mesh.triangles.iter().map(|t| {
+            quality::triangle_quality(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize])
+        }),
     )
 }
 

@@ -12,26 +12,26 @@ use std::path::Path;
 
 use glam::DVec2;
 
-use super::IoError;
 use super::msh_common::{
-    Groups, Parsed, bbox, build, lines_by_tag, nodes_of_type, write_physical_names,
+    Groups, LinesByTag, Parsed, bbox, build, nodes_of_type, write_physical_names,
 };
 use super::text::Tokens;
+use super::{IoError, boundary_line, triangle_nodes};
 use crate::mesh::Mesh;
 
 pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let k = mesh.tag_names.len();
     let np = mesh.points.len();
     let nt = mesh.triangles.len();
-    let by_tag = lines_by_tag(mesh);
+    let by_tag = LinesByTag::of(mesh)?;
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
     let groups = Groups::of(mesh);
     writeln!(w, "$MeshFormat\n4.1 0 8\n$EndMeshFormat")?;
     write_physical_names(w, &groups)?;
     writeln!(w, "$Entities")?;
     writeln!(w, "0 {k} 1 0")?;
-    for (i, lines) in by_tag.iter().enumerate() {
-        let [x0, y0, x1, y1] = bbox(mesh, lines.iter().flatten().copied());
+    for i in 0..k {
+        let [x0, y0, x1, y1] = bbox(mesh, by_tag.nodes(mesh, i));
         writeln!(
             w,
             "{} {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} 0",
@@ -40,14 +40,14 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         )?;
     }
     let [x0, y0, x1, y1] = bbox(mesh, 0..np as u32);
-    let used: Vec<usize> = (0..k).filter(|&i| !by_tag[i].is_empty()).collect();
+    let used = || (0..k).filter(|&i| !by_tag.edges(i).is_empty());
     write!(
         w,
         "1 {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} {}",
         groups.domain,
-        used.len()
+        used().count()
     )?;
-    for i in &used {
+    for i in used() {
         write!(w, " {}", i + 1)?;
     }
     writeln!(w, "\n$EndEntities")?;
@@ -64,14 +64,15 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     writeln!(w, "$EndNodes")?;
     let nb = mesh.boundary_edges.len();
     writeln!(w, "$Elements")?;
-    writeln!(w, "{} {} 1 {}", used.len() + 1, nb + nt, nb + nt)?;
+    writeln!(w, "{} {} 1 {}", used().count() + 1, nb + nt, nb + nt)?;
     let mut id = 0usize;
-    for &i in &used {
-        writeln!(w, "1 {} {line_type} {}", i + 1, by_tag[i].len())?;
-        for l in &by_tag[i] {
+    for i in used() {
+        writeln!(w, "1 {} {line_type} {}", i + 1, by_tag.edges(i).len())?;
+        for &b in by_tag.edges(i) {
             id += 1;
             write!(w, "{id}")?;
-            for v in l {
+            let (l, n) = boundary_line(mesh, b as usize);
+            for v in &l[..n] {
                 write!(w, " {}", v + 1)?;
             }
             writeln!(w)?;
@@ -81,7 +82,8 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     for t in 0..nt {
         id += 1;
         write!(w, "{id}")?;
-        for v in mesh.element_nodes(t) {
+        let (nodes, n) = triangle_nodes(mesh, t);
+        for v in &nodes[..n] {
             write!(w, " {}", v + 1)?;
         }
         writeln!(w)?;
@@ -92,7 +94,7 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
 pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let np = mesh.points.len();
     let nt = mesh.triangles.len();
-    let by_tag = lines_by_tag(mesh);
+    let by_tag = LinesByTag::of(mesh)?;
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
     let groups = Groups::of(mesh);
     writeln!(w, "$MeshFormat\n2.2 0 8\n$EndMeshFormat")?;
@@ -104,11 +106,12 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     writeln!(w, "$EndNodes")?;
     writeln!(w, "$Elements\n{}", mesh.boundary_edges.len() + nt)?;
     let mut id = 0usize;
-    for (i, lines) in by_tag.iter().enumerate() {
-        for l in lines {
+    for i in 0..mesh.tag_names.len() {
+        for &b in by_tag.edges(i) {
             id += 1;
             write!(w, "{id} {line_type} 2 {} {}", groups.of_tag[i], i + 1)?;
-            for v in l {
+            let (l, n) = boundary_line(mesh, b as usize);
+            for v in &l[..n] {
                 write!(w, " {}", v + 1)?;
             }
             writeln!(w)?;
@@ -117,7 +120,8 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     for t in 0..nt {
         id += 1;
         write!(w, "{id} {tri_type} 2 {} 1", groups.domain)?;
-        for v in mesh.element_nodes(t) {
+        let (nodes, n) = triangle_nodes(mesh, t);
+        for v in &nodes[..n] {
             write!(w, " {}", v + 1)?;
         }
         writeln!(w)?;

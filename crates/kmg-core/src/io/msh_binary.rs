@@ -6,11 +6,11 @@ use std::path::Path;
 
 use glam::DVec2;
 
-use super::IoError;
 use super::msh_common::{
-    Groups, Parsed, bbox, build, lines_by_tag, nodes_of_type, write_physical_names,
+    Groups, LinesByTag, Parsed, bbox, build, nodes_of_type, write_physical_names,
 };
 use super::text::Tokens;
+use super::{IoError, boundary_line, triangle_nodes};
 use crate::mesh::Mesh;
 
 fn int<W: Write>(w: &mut W, v: i32) -> io::Result<()> {
@@ -40,7 +40,7 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let k = mesh.tag_names.len();
     let np = mesh.points.len();
     let nt = mesh.triangles.len();
-    let by_tag = lines_by_tag(mesh);
+    let by_tag = LinesByTag::of(mesh)?;
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
     let groups = Groups::of(mesh);
     header(w, "4.1")?;
@@ -49,8 +49,8 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     for n in [0, k, 1, 0] {
         size(w, n)?;
     }
-    for (t, lines) in by_tag.iter().enumerate() {
-        let [x0, y0, x1, y1] = bbox(mesh, lines.iter().flatten().copied());
+    for t in 0..k {
+        let [x0, y0, x1, y1] = bbox(mesh, by_tag.nodes(mesh, t));
         int(w, i(t + 1)?)?;
         for v in [x0, y0, 0.0, x1, y1, 0.0] {
             float(w, v)?;
@@ -60,15 +60,15 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         size(w, 0)?;
     }
     let [x0, y0, x1, y1] = bbox(mesh, 0..np as u32);
-    let used: Vec<usize> = (0..k).filter(|&t| !by_tag[t].is_empty()).collect();
+    let used = || (0..k).filter(|&t| !by_tag.edges(t).is_empty());
     int(w, 1)?;
     for v in [x0, y0, 0.0, x1, y1, 0.0] {
         float(w, v)?;
     }
     size(w, 1)?;
     int(w, i(groups.domain)?)?;
-    size(w, used.len())?;
-    for &t in &used {
+    size(w, used().count())?;
+    for t in used() {
         int(w, i(t + 1)?)?;
     }
     writeln!(w, "\n$EndEntities")?;
@@ -91,19 +91,20 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     writeln!(w, "\n$EndNodes")?;
     let nb = mesh.boundary_edges.len();
     writeln!(w, "$Elements")?;
-    for n in [used.len() + 1, nb + nt, 1, nb + nt] {
+    for n in [used().count() + 1, nb + nt, 1, nb + nt] {
         size(w, n)?;
     }
     let mut id = 0usize;
-    for &t in &used {
+    for t in used() {
         int(w, 1)?;
         int(w, i(t + 1)?)?;
         int(w, line_type)?;
-        size(w, by_tag[t].len())?;
-        for l in &by_tag[t] {
+        size(w, by_tag.edges(t).len())?;
+        for &b in by_tag.edges(t) {
             id += 1;
             size(w, id)?;
-            for &v in l {
+            let (l, n) = boundary_line(mesh, b as usize);
+            for &v in &l[..n] {
                 size(w, v as usize + 1)?;
             }
         }
@@ -115,7 +116,8 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     for t in 0..nt {
         id += 1;
         size(w, id)?;
-        for v in mesh.element_nodes(t) {
+        let (nodes, n) = triangle_nodes(mesh, t);
+        for &v in &nodes[..n] {
             size(w, v as usize + 1)?;
         }
     }
@@ -125,7 +127,7 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
 pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let np = mesh.points.len();
     let nt = mesh.triangles.len();
-    let by_tag = lines_by_tag(mesh);
+    let by_tag = LinesByTag::of(mesh)?;
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
     let groups = Groups::of(mesh);
     header(w, "2.2")?;
@@ -140,19 +142,21 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     writeln!(w, "\n$EndNodes")?;
     writeln!(w, "$Elements\n{}", mesh.boundary_edges.len() + nt)?;
     let mut id = 0usize;
-    for (t, lines) in by_tag.iter().enumerate() {
+    for t in 0..mesh.tag_names.len() {
+        let lines = by_tag.edges(t);
         if lines.is_empty() {
             continue;
         }
         int(w, line_type)?;
         int(w, i(lines.len())?)?;
         int(w, 2)?;
-        for l in lines {
+        for &b in lines {
             id += 1;
             int(w, i(id)?)?;
             int(w, i(groups.of_tag[t])?)?;
             int(w, i(t + 1)?)?;
-            for &v in l {
+            let (l, n) = boundary_line(mesh, b as usize);
+            for &v in &l[..n] {
                 int(w, i(v as usize + 1)?)?;
             }
         }
@@ -165,7 +169,8 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         int(w, i(id)?)?;
         int(w, i(groups.domain)?)?;
         int(w, 1)?;
-        for v in mesh.element_nodes(t) {
+        let (nodes, n) = triangle_nodes(mesh, t);
+        for &v in &nodes[..n] {
             int(w, i(v as usize + 1)?)?;
         }
     }

@@ -71,23 +71,45 @@ pub(crate) fn write_physical_names<W: Write>(w: &mut W, groups: &Groups) -> io::
     writeln!(w, "$EndPhysicalNames")
 }
 
-/// Boundary edges of each tag, with their midpoints for 6-node meshes.
-pub(crate) fn lines_by_tag(mesh: &Mesh) -> Vec<Vec<Vec<u32>>> {
-    let bmid = super::boundary_midpoints(mesh);
-    let mut by_tag = vec![Vec::new(); mesh.tag_names.len()];
-    for (i, (e, &tag)) in mesh
-        .boundary_edges
-        .iter()
-        .zip(&mesh.boundary_tags)
-        .enumerate()
-    {
-        let mut v = e.to_vec();
-        if let Some(m) = &bmid {
-            v.push(m[i]);
+/// The boundary edges of each tag, in order (a counting sort into buffers reserved
+/// fallibly; each edge's nodes come from [`super::boundary_line`]).
+pub(crate) struct LinesByTag {
+    /// Edges of tag `k` are `order[start[k]..start[k + 1]]`.
+    start: Vec<usize>,
+    order: Vec<u32>,
+}
+
+impl LinesByTag {
+    pub fn of(mesh: &Mesh) -> io::Result<Self> {
+        let k = mesh.tag_names.len();
+        let mut start = super::try_filled("the boundary edges by tag", k + 1, 0usize)?;
+        for &tag in &mesh.boundary_tags {
+            start[tag as usize + 1] += 1;
         }
-        by_tag[tag as usize].push(v);
+        for i in 0..k {
+            start[i + 1] += start[i];
+        }
+        let mut next = super::try_collect("the boundary edges by tag", start[..k].iter().copied())?;
+        let mut order = super::try_filled("the boundary edges by tag", start[k], 0u32)?;
+        for (i, &tag) in mesh.boundary_tags.iter().enumerate() {
+            order[next[tag as usize]] = i as u32;
+            next[tag as usize] += 1;
+        }
+        Ok(LinesByTag { start, order })
     }
-    by_tag
+
+    /// The boundary edges (indices into `mesh.boundary_edges`) of tag `k`.
+    pub fn edges(&self, k: usize) -> &[u32] {
+        &self.order[self.start[k]..self.start[k + 1]]
+    }
+
+    /// The nodes of the boundary edges of tag `k`, ends and midpoints.
+    pub fn nodes<'a>(&'a self, mesh: &'a Mesh, k: usize) -> impl Iterator<Item = u32> + 'a {
+        self.edges(k).iter().flat_map(move |&i| {
+            let (l, n) = super::boundary_line(mesh, i as usize);
+            l.into_iter().take(n)
+        })
+    }
 }
 
 pub(crate) fn bbox(mesh: &Mesh, nodes: impl Iterator<Item = u32>) -> [f64; 4] {

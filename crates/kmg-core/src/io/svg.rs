@@ -2,7 +2,6 @@
 //! map (dark purple for the lowest q, yellow for q = 1), thin dark edges, the boundary in
 //! black, and a legend with the colour bar and the mesh's counts.
 
-use std::fmt::Write as _;
 use std::io::{self, Write};
 
 use glam::DVec2;
@@ -50,8 +49,14 @@ fn scale_low(q_min: f64) -> f64 {
 /// The SVG picture of `mesh` (see the module documentation), as a string.
 pub fn svg_string(mesh: &Mesh) -> String {
     let mut s = String::new();
-    let q = mesh.qualities();
-    let stats = mesh.quality_stats();
+    // Writing into a string cannot fail.
+    let _ = render(&mut s, mesh, &mesh.qualities());
+    s
+}
+
+/// Writes the picture of `mesh`, whose triangle qualities are `q`, into `s`.
+fn render(s: &mut impl std::fmt::Write, mesh: &Mesh, q: &[f64]) -> std::fmt::Result {
+    let stats = crate::quality::QualityStats::of(q);
     let lo = scale_low(stats.q_min);
     let mut min = DVec2::splat(f64::INFINITY);
     let mut max = DVec2::splat(f64::NEG_INFINITY);
@@ -73,96 +78,95 @@ pub fn svg_string(mesh: &Mesh) -> String {
             margin + (max.y - p.y) * scale,
         )
     };
-    let _ = writeln!(
+    writeln!(
         s,
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{total_w:.0}\" height=\"{total_h:.0}\" viewBox=\"0 0 {total_w:.0} {total_h:.0}\">"
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         s,
         "<title>KMG mesh: {} nodes, {} triangles, q_min {:.3}</title>",
         mesh.points.len(),
         mesh.triangles.len(),
         stats.q_min
-    );
-    let _ = writeln!(s, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
+    )?;
+    writeln!(s, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>")?;
     // Edge width: thinner for finer meshes.
     let mean_edge = (w * h / mesh.triangles.len().max(1) as f64).sqrt();
     let stroke = (mean_edge / 25.0).clamp(0.05, 0.8);
-    let _ = writeln!(
+    writeln!(
         s,
         "<g id=\"triangles\" stroke=\"#303030\" stroke-width=\"{stroke:.3}\" stroke-linejoin=\"round\">"
-    );
+    )?;
     for (t, tri) in mesh.triangles.iter().enumerate() {
         let colour = viridis((q[t] - lo) / (1.0 - lo));
-        let _ = write!(s, "<polygon points=\"");
+        write!(s, "<polygon points=\"")?;
         for (k, &v) in tri.iter().enumerate() {
             let p = screen_from_world(mesh.points[v as usize]);
             let sep = if k == 0 { "" } else { " " };
-            let _ = write!(s, "{sep}{:.2},{:.2}", p.x, p.y);
+            write!(s, "{sep}{:.2},{:.2}", p.x, p.y)?;
         }
-        let _ = writeln!(s, "\" fill=\"{colour}\"/>");
+        writeln!(s, "\" fill=\"{colour}\"/>")?;
     }
-    let _ = writeln!(s, "</g>");
+    writeln!(s, "</g>")?;
     // The boundary: through its midpoints for 6-node meshes (a quadratic curve).
-    let bmid = super::boundary_midpoints(mesh);
-    let _ = write!(
+    write!(
         s,
         "<path id=\"boundary\" fill=\"none\" stroke=\"black\" stroke-width=\"{:.2}\" stroke-linecap=\"round\" d=\"",
         (3.0 * stroke).clamp(0.8, 2.0)
-    );
+    )?;
     for (i, e) in mesh.boundary_edges.iter().enumerate() {
         let a = screen_from_world(mesh.points[e[0] as usize]);
         let b = screen_from_world(mesh.points[e[1] as usize]);
-        let _ = write!(s, "M{:.2} {:.2}", a.x, a.y);
-        match &bmid {
+        write!(s, "M{:.2} {:.2}", a.x, a.y)?;
+        match super::boundary_midpoint(mesh, i) {
             Some(m) => {
-                let mid = screen_from_world(mesh.points[m[i] as usize]);
+                let mid = screen_from_world(mesh.points[m as usize]);
                 let c = mid * 2.0 - (a + b) * 0.5;
-                let _ = write!(s, "Q{:.2} {:.2} {:.2} {:.2}", c.x, c.y, b.x, b.y);
+                write!(s, "Q{:.2} {:.2} {:.2} {:.2}", c.x, c.y, b.x, b.y)?;
             }
             None => {
-                let _ = write!(s, "L{:.2} {:.2}", b.x, b.y);
+                write!(s, "L{:.2} {:.2}", b.x, b.y)?;
             }
         }
     }
-    let _ = writeln!(s, "\"/>");
+    writeln!(s, "\"/>")?;
     // Legend: colour bar from lo (bottom) to 1 (top), ticks every 0.1, the counts below.
     let lx = w + 2.0 * margin + 10.0;
     let (bar_top, bar_h, bar_w) = (margin + 24.0, 240.0, 22.0);
-    let _ = writeln!(
+    writeln!(
         s,
         "<defs><linearGradient id=\"viridis\" x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">"
-    );
+    )?;
     for i in 0..=20 {
         let f = f64::from(i) / 20.0;
-        let _ = writeln!(s, "<stop offset=\"{f:.2}\" stop-color=\"{}\"/>", viridis(f));
+        writeln!(s, "<stop offset=\"{f:.2}\" stop-color=\"{}\"/>", viridis(f))?;
     }
-    let _ = writeln!(s, "</linearGradient></defs>");
-    let _ = writeln!(
+    writeln!(s, "</linearGradient></defs>")?;
+    writeln!(
         s,
         "<g id=\"legend\" font-family=\"sans-serif\" font-size=\"13\" fill=\"black\">"
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         s,
         "<text x=\"{lx:.1}\" y=\"{:.1}\" font-weight=\"bold\">quality q</text>",
         margin + 12.0
-    );
-    let _ = writeln!(
+    )?;
+    writeln!(
         s,
         "<rect x=\"{lx:.1}\" y=\"{bar_top:.1}\" width=\"{bar_w}\" height=\"{bar_h}\" fill=\"url(#viridis)\" stroke=\"black\" stroke-width=\"0.5\"/>"
-    );
+    )?;
     let ticks = ((1.0 - lo) * 10.0).round() as u32;
     for i in 0..=ticks {
         let v = lo + f64::from(i) / 10.0;
         let y = bar_top + bar_h * (1.0 - (v - lo) / (1.0 - lo));
-        let _ = writeln!(
+        writeln!(
             s,
             "<line x1=\"{:.1}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"black\"/><text x=\"{:.1}\" y=\"{:.1}\">{v:.1}</text>",
             lx + bar_w,
             lx + bar_w + 5.0,
             lx + bar_w + 8.0,
             y + 4.5
-        );
+        )?;
     }
     let info = [
         format!("{} nodes", mesh.points.len()),
@@ -176,17 +180,36 @@ pub fn svg_string(mesh: &Mesh) -> String {
         format!("q mean {:.3}", stats.q_mean),
     ];
     for (i, line) in info.iter().enumerate() {
-        let _ = writeln!(
+        writeln!(
             s,
             "<text x=\"{lx:.1}\" y=\"{:.1}\">{line}</text>",
             bar_top + bar_h + 28.0 + 18.0 * i as f64
-        );
+        )?;
     }
-    let _ = writeln!(s, "</g>");
-    let _ = writeln!(s, "</svg>");
-    s
+    writeln!(s, "</g>")?;
+    writeln!(s, "</svg>")
 }
 
+/// Writes the picture into `w` as it is made (no whole picture in memory).
 pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
-    w.write_all(svg_string(mesh).as_bytes())
+    /// `fmt::Write` over an `io::Write`, keeping the first error.
+    struct Adapter<'a, W> {
+        w: &'a mut W,
+        error: Option<io::Error>,
+    }
+    impl<W: Write> std::fmt::Write for Adapter<'_, W> {
+        fn write_str(&mut self, text: &str) -> std::fmt::Result {
+            self.w.write_all(text.as_bytes()).map_err(|e| {
+                self.error.get_or_insert(e);
+                std::fmt::Error
+            })
+        }
+    }
+    let q = super::try_qualities(mesh)?;
+    let mut a = Adapter { w, error: None };
+    render(&mut a, mesh, &q).map_err(|_| {
+        a.error
+            .take()
+            .unwrap_or_else(|| io::Error::other("cannot format the picture"))
+    })
 }

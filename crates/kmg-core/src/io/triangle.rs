@@ -73,8 +73,7 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
     let nt = mesh.triangles.len();
     match part {
         Part::Node => {
-            let mut marker = vec![0u32; np];
-            let bmid = super::boundary_midpoints(mesh);
+            let mut marker = super::try_filled("the node markers", np, 0u32)?;
             for (i, (e, &tag)) in mesh
                 .boundary_edges
                 .iter()
@@ -82,8 +81,8 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
                 .enumerate()
             {
                 marker[e[0] as usize] = tag + 1;
-                if let Some(m) = &bmid {
-                    marker[m[i] as usize] = tag + 1;
+                if let Some(m) = super::boundary_midpoint(mesh, i) {
+                    marker[m as usize] = tag + 1;
                 }
             }
             writeln!(
@@ -117,7 +116,7 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
             }
         }
         Part::Edge => {
-            let mut marker = vec![0u32; mesh.edges.len()];
+            let mut marker = super::try_filled("the edge markers", mesh.edges.len(), 0u32)?;
             for (&e, &tag) in mesh.boundary_edge_ids.iter().zip(&mesh.boundary_tags) {
                 marker[e as usize] = tag + 1;
             }
@@ -162,7 +161,7 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
             {
                 writeln!(w, "{} {} {} {}", i + 1, e[0] + 1, e[1] + 1, tag + 1)?;
             }
-            let holes = hole_points(mesh);
+            let holes = hole_points(mesh)?;
             writeln!(w, "{}", holes.len())?;
             for (i, h) in holes.iter().enumerate() {
                 writeln!(w, "{} {:?} {:?}", i + 1, h.x, h.y)?;
@@ -173,13 +172,13 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
 }
 
 /// The boundary loops, each as its node sequence.
-fn loops(mesh: &Mesh) -> Vec<Vec<u32>> {
+fn loops(mesh: &Mesh) -> io::Result<Vec<Vec<u32>>> {
     let np = mesh.points.len();
-    let mut next = vec![u32::MAX; np];
+    let mut next = super::try_filled("the boundary loops", np, u32::MAX)?;
     for e in &mesh.boundary_edges {
         next[e[0] as usize] = e[1];
     }
-    let mut seen = vec![false; np];
+    let mut seen = super::try_filled("the boundary loops", np, false)?;
     let mut out = Vec::new();
     for e in &mesh.boundary_edges {
         let start = e[0];
@@ -195,7 +194,7 @@ fn loops(mesh: &Mesh) -> Vec<Vec<u32>> {
         }
         out.push(lp);
     }
-    out
+    Ok(out)
 }
 
 fn winding(poly: &[DVec2], p: DVec2) -> i32 {
@@ -215,9 +214,9 @@ fn winding(poly: &[DVec2], p: DVec2) -> i32 {
 
 /// A point inside each hole: each clockwise boundary loop gets a point just to the right
 /// (outside the domain) of its longest edge, inside the loop.
-pub(crate) fn hole_points(mesh: &Mesh) -> Vec<DVec2> {
+pub(crate) fn hole_points(mesh: &Mesh) -> io::Result<Vec<DVec2>> {
     let mut out = Vec::new();
-    for lp in loops(mesh) {
+    for lp in loops(mesh)? {
         let poly: Vec<DVec2> = lp.iter().map(|&v| mesh.points[v as usize]).collect();
         if poly.len() < 3 || super::super::geometry::polygon_area(&poly) >= 0.0 {
             continue;
@@ -243,7 +242,7 @@ pub(crate) fn hole_points(mesh: &Mesh) -> Vec<DVec2> {
             s *= 0.5;
         }
     }
-    out
+    Ok(out)
 }
 
 /// Tag names and `n_fixed` from the comments of a Triangle file.

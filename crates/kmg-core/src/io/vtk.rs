@@ -6,7 +6,9 @@
 //! their midpoint). Cell data: `quality` (q of the triangle; for a boundary line, q of the
 //! triangle it bounds) and `boundary_tag` (0 for triangles, tag + 1 for boundary lines). The
 //! tag names: in `.vtu`, field data with one integer array per tag, named after it, holding its
-//! `boundary_tag` value; in `.vtk`, the title line (`… boundary tags: 1 outer.bottom, …`).
+//! `boundary_tag` value; in `.vtk` the same arrays as dataset field data after `CELL_TYPES`, their
+//! names encoded as VTK encodes them (`%20` for a space), and as many as fit on the title
+//! line (`… boundary tags: 1 outer.bottom, …`), which older files have alone.
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -17,49 +19,77 @@ use super::text::Tokens;
 use super::{IoError, RawMesh, safe_name};
 use crate::mesh::Mesh;
 
-struct Cells {
-    /// Node lists, triangles first then boundary lines.
-    nodes: Vec<Vec<u32>>,
-    types: Vec<u8>,
-    quality: Vec<f64>,
-    tag: Vec<u32>,
+/// The cells of a mesh as both VTK writers list them, triangles first, then the boundary
+/// lines: computed as they are written (no per-cell lists), from two buffers reserved
+/// fallibly.
+struct Cells<'m> {
+    mesh: &'m Mesh,
+    /// q of each triangle.
+    q: Vec<f64>,
+    /// A triangle of each edge (a boundary line gets its triangle's q).
+    tri_of_edge: Vec<u32>,
 }
 
-fn cells(mesh: &Mesh) -> Cells {
-    let q = mesh.qualities();
-    let quad = mesh.order() == 2;
-    let bmid = super::boundary_midpoints(mesh);
-    let mut c = Cells {
-        nodes: Vec::new(),
-        types: Vec::new(),
-        quality: Vec::new(),
-        tag: Vec::new(),
-    };
-    for (t, &qt) in q.iter().enumerate() {
-        c.nodes.push(mesh.element_nodes(t));
-        c.types.push(if quad { 22 } else { 5 });
-        c.quality.push(qt);
-        c.tag.push(0);
+impl<'m> Cells<'m> {
+    fn of(mesh: &'m Mesh) -> io::Result<Self> {
+        let q = super::try_qualities(mesh)?;
+        let mut tri_of_edge =
+            super::try_filled("the triangle of each edge", mesh.edges.len(), 0u32)?;
+        for (t, te) in mesh.triangle_edges.iter().enumerate() {
+            for &e in te {
+                tri_of_edge[e as usize] = t as u32;
+            }
+        }
+        Ok(Cells {
+            mesh,
+            q,
+            tri_of_edge,
+        })
     }
-    // The triangle of each edge, to give a boundary line its triangle's q.
-    let mut tri_of_edge = vec![0u32; mesh.edges.len()];
-    for (t, te) in mesh.triangle_edges.iter().enumerate() {
-        for &e in te {
-            tri_of_edge[e as usize] = t as u32;
+
+    fn len(&self) -> usize {
+        self.mesh.triangles.len() + self.mesh.boundary_edges.len()
+    }
+
+    /// The nodes of cell `i` (the array and how many of it are used).
+    fn nodes(&self, i: usize) -> ([u32; 6], usize) {
+        let nt = self.mesh.triangles.len();
+        if i < nt {
+            super::triangle_nodes(self.mesh, i)
+        } else {
+            let (l, n) = super::boundary_line(self.mesh, i - nt);
+            ([l[0], l[1], l[2], 0, 0, 0], n)
         }
     }
-    for (i, e) in mesh.boundary_edges.iter().enumerate() {
-        let mut v = e.to_vec();
-        if let Some(m) = &bmid {
-            v.push(m[i]);
+
+    fn kind(&self, i: usize) -> u8 {
+        let quad = self.mesh.order() == 2;
+        match (i < self.mesh.triangles.len(), quad) {
+            (true, false) => 5,
+            (true, true) => 22,
+            (false, false) => 3,
+            (false, true) => 21,
         }
-        c.nodes.push(v);
-        c.types.push(if quad { 21 } else { 3 });
-        c.quality
-            .push(q[tri_of_edge[mesh.boundary_edge_ids[i] as usize] as usize]);
-        c.tag.push(mesh.boundary_tags[i] + 1);
     }
-    c
+
+    fn quality(&self, i: usize) -> f64 {
+        let nt = self.mesh.triangles.len();
+        if i < nt {
+            self.q[i]
+        } else {
+            let e = self.mesh.boundary_edge_ids[i - nt] as usize;
+            self.q[self.tri_of_edge[e] as usize]
+        }
+    }
+
+    fn tag(&self, i: usize) -> u32 {
+        let nt = self.mesh.triangles.len();
+        if i < nt {
+            0
+        } else {
+            self.mesh.boundary_tags[i - nt] + 1
+        }
+    }
 }
 
 /// Text for an XML attribute value: markup characters as entities, tab, line feed and
@@ -95,7 +125,7 @@ fn xml_unescape(s: &str) -> String {
 }
 
 pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
-    let c = cells(mesh);
+    let c = Cells::of(mesh)?;
     writeln!(w, "<?xml version=\"1.0\"?>")?;
     writeln!(
         w,
@@ -116,7 +146,7 @@ pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         w,
         "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
         mesh.points.len(),
-        c.nodes.len()
+        c.len()
     )?;
     writeln!(w, "      <Points>")?;
     writeln!(
@@ -133,9 +163,12 @@ pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         w,
         "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
     )?;
-    for n in &c.nodes {
-        let s: Vec<String> = n.iter().map(u32::to_string).collect();
-        writeln!(w, "{}", s.join(" "))?;
+    for i in 0..c.len() {
+        let (v, n) = c.nodes(i);
+        for (k, x) in v[..n].iter().enumerate() {
+            write!(w, "{}{x}", if k == 0 { "" } else { " " })?;
+        }
+        writeln!(w)?;
     }
     writeln!(w, "        </DataArray>")?;
     writeln!(
@@ -143,8 +176,8 @@ pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
     )?;
     let mut off = 0;
-    for n in &c.nodes {
-        off += n.len();
+    for i in 0..c.len() {
+        off += c.nodes(i).1;
         writeln!(w, "{off}")?;
     }
     writeln!(w, "        </DataArray>")?;
@@ -152,8 +185,8 @@ pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         w,
         "        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">"
     )?;
-    for t in &c.types {
-        writeln!(w, "{t}")?;
+    for i in 0..c.len() {
+        writeln!(w, "{}", c.kind(i))?;
     }
     writeln!(w, "        </DataArray>")?;
     writeln!(w, "      </Cells>")?;
@@ -162,16 +195,16 @@ pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         w,
         "        <DataArray type=\"Float64\" Name=\"quality\" format=\"ascii\">"
     )?;
-    for q in &c.quality {
-        writeln!(w, "{q:?}")?;
+    for i in 0..c.len() {
+        writeln!(w, "{:?}", c.quality(i))?;
     }
     writeln!(w, "        </DataArray>")?;
     writeln!(
         w,
         "        <DataArray type=\"Int32\" Name=\"boundary_tag\" format=\"ascii\">"
     )?;
-    for t in &c.tag {
-        writeln!(w, "{t}")?;
+    for i in 0..c.len() {
+        writeln!(w, "{}", c.tag(i))?;
     }
     writeln!(w, "        </DataArray>")?;
     writeln!(w, "      </CellData>")?;
@@ -181,8 +214,8 @@ pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
 }
 
 pub(crate) fn write_legacy<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
-    let c = cells(mesh);
-    let n = c.nodes.len();
+    let c = Cells::of(mesh)?;
+    let n = c.len();
     writeln!(w, "# vtk DataFile Version 4.2")?;
     writeln!(w, "{}", legacy_title(mesh))?;
     writeln!(w, "ASCII")?;
@@ -191,34 +224,93 @@ pub(crate) fn write_legacy<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     for p in &mesh.points {
         writeln!(w, "{:?} {:?} 0", p.x, p.y)?;
     }
-    let size: usize = c.nodes.iter().map(|v| v.len() + 1).sum();
+    let size: usize = (0..n).map(|i| c.nodes(i).1 + 1).sum();
     writeln!(w, "CELLS {n} {size}")?;
-    for v in &c.nodes {
-        write!(w, "{}", v.len())?;
-        for x in v {
+    for i in 0..n {
+        let (v, k) = c.nodes(i);
+        write!(w, "{k}")?;
+        for x in &v[..k] {
             write!(w, " {x}")?;
         }
         writeln!(w)?;
     }
     writeln!(w, "CELL_TYPES {n}")?;
-    for t in &c.types {
-        writeln!(w, "{t}")?;
+    for i in 0..c.len() {
+        writeln!(w, "{}", c.kind(i))?;
+    }
+    // The tag names, whole, as dataset field data after the cells (where Gmsh has stopped
+    // reading and VTK and meshio read it): one integer array per tag, named after it (encoded
+    // as VTK encodes array names), holding its `boundary_tag` value, as in `.vtu`.
+    if !mesh.tag_names.is_empty() {
+        writeln!(w, "FIELD FieldData {}", mesh.tag_names.len())?;
+        for (i, name) in mesh.tag_names.iter().enumerate() {
+            writeln!(w, "{} 1 1 int\n{}", encode_name(name), i + 1)?;
+        }
     }
     writeln!(w, "CELL_DATA {n}")?;
     writeln!(w, "SCALARS quality double 1\nLOOKUP_TABLE default")?;
-    for q in &c.quality {
-        writeln!(w, "{q:?}")?;
+    for i in 0..c.len() {
+        writeln!(w, "{:?}", c.quality(i))?;
     }
     writeln!(w, "SCALARS boundary_tag int 1\nLOOKUP_TABLE default")?;
-    for t in &c.tag {
-        writeln!(w, "{t}")?;
+    for i in 0..c.len() {
+        writeln!(w, "{}", c.tag(i))?;
     }
     Ok(())
 }
 
+/// An array name as VTK's legacy writer encodes it: every byte that is not printable ASCII,
+/// and `%` and `"`, as `%XX` (hexadecimal), so the name is one token that VTK decodes back;
+/// an empty name as `%00`... (see [`decode_name`]), which none is in practice.
+fn encode_name(name: &str) -> String {
+    use std::fmt::Write as _;
+    if name.is_empty() {
+        return "%00".to_owned();
+    }
+    let mut out = String::with_capacity(name.len());
+    for &b in name.as_bytes() {
+        if (33..=126).contains(&b) && b != b'%' && b != b'"' {
+            out.push(char::from(b));
+        } else {
+            let _ = write!(out, "%{b:02X}");
+        }
+    }
+    out
+}
+
+/// The name [`encode_name`] encoded (`%XX` decoded, `%00` alone the empty name); a name
+/// that is not valid UTF-8 once decoded, or a `%` without two hexadecimal digits, is kept as
+/// it is.
+fn decode_name(token: &str) -> String {
+    if token == "%00" {
+        return String::new();
+    }
+    let bytes = token.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = bytes
+            .get(i + 1..i + 3)
+            .filter(|h| h.iter().all(u8::is_ascii_hexdigit))
+            .and_then(|h| u8::from_str_radix(std::str::from_utf8(h).ok()?, 16).ok());
+        match (bytes[i], hex) {
+            (b'%', Some(b)) => {
+                out.push(b);
+                i += 3;
+            }
+            (b, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8(out).unwrap_or_else(|_| token.to_owned())
+}
+
 /// The title line: counts, then the tag names as `boundary tags: 1 name, 2 name, …`, as many
-/// as fit VTK's 256-byte header line (Gmsh stops reading at any section before `POINTS`, so
-/// the names cannot go in a `FIELD`).
+/// as fit VTK's 256-byte header line, for a human reader and for files written before the
+/// names went in a `FIELD` (Gmsh stops reading at any section before `POINTS`, so that one
+/// comes after the cells).
 fn legacy_title(mesh: &Mesh) -> String {
     let mut title = format!(
         "KMG mesh: {} nodes, {} triangles of order {}; boundary tags:",
@@ -373,10 +465,9 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
     if !kind.eq_ignore_ascii_case("ASCII") {
         return Err(tk.error(format!("only ASCII legacy VTK is read, not {kind:?}")));
     }
-    let mut g = Grid {
-        names: names_from_title(title),
-        ..Grid::default()
-    };
+    let mut g = Grid::default();
+    // The names of the title, unless a `FIELD` gives them whole.
+    let title_names = names_from_title(title);
     let mut cell_count = 0usize;
     let mut in_cell_data = false;
     let mut data_n = 0usize;
@@ -410,7 +501,7 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
                     if in_cell_data && name == "boundary_tag" && values.len() == data_n {
                         g.boundary_tag = Some(values.iter().map(|&v| v as i64).collect());
                     } else if !in_cell_data && count == 1 && ty.contains("int") {
-                        g.names.push((values[0] as i64, name));
+                        g.names.push((values[0] as i64, decode_name(&name)));
                     }
                 }
             }
@@ -511,6 +602,9 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
         ));
     }
     g.cells = types.into_iter().zip(cells).collect();
+    if g.names.is_empty() {
+        g.names = title_names;
+    }
     g.build(path)
 }
 

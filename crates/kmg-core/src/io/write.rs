@@ -4,8 +4,10 @@
 //! never renamed over; a symbolic link is followed (the file it names is replaced, the link
 //! kept). Nothing is left behind on an error:
 //!
-//! - the first [`SPILL_AT`] bytes are built in memory with fallible reservation before any
-//!   file exists, so an allocation failure early in a writer leaves no temporary file;
+//! - the writers stream into the temporary file through a 64 KiB buffer (no whole-file buffer
+//!   in memory), and reserve every buffer they need fallibly (`super::try_collect`), so a
+//!   write short of memory fails with "out of memory" and removes its temporary file instead
+//!   of aborting and leaving it;
 //! - the process's file-size limit (`ulimit -f`, read from `/proc/self/limits`) is checked
 //!   before each write, so a write that would pass it fails with "file too large" (EFBIG)
 //!   instead of raising SIGXFSZ, which would kill the process and leave the temporary file;
@@ -19,9 +21,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::IoError;
-
-/// Bytes built in memory before the temporary file is created.
-pub(crate) const SPILL_AT: usize = 64 << 20;
 
 /// The soft limit of `Max <what>` in `/proc/self/limits`, in its unit; `None` when unlimited
 /// or unknown.
@@ -79,10 +78,9 @@ fn too_large(limit: u64) -> io::Error {
     )
 }
 
-/// The writer behind every format: memory first (fallible), then the file; the file-size
+/// The writer behind every format: the file (created at the first write), the file-size
 /// limit checked before each write.
 pub(crate) struct Sink {
-    buf: Vec<u8>,
     file: Option<BufWriter<File>>,
     /// Where the file goes: a fresh temporary file, or the special file itself.
     dest: PathBuf,
@@ -103,10 +101,7 @@ impl Sink {
             } else {
                 OpenOptions::new().write(true).open(&self.dest)?
             };
-            let mut w = BufWriter::with_capacity(1 << 16, f);
-            w.write_all(&self.buf)?;
-            self.buf = Vec::new();
-            self.file = Some(w);
+            self.file = Some(BufWriter::with_capacity(1 << 16, f));
         }
         Ok(self.file.as_mut().expect("opened above"))
     }
@@ -129,14 +124,7 @@ impl Write for Sink {
         {
             return Err(too_large(limit));
         }
-        if self.file.is_none() && self.buf.len() + data.len() <= SPILL_AT {
-            self.buf.try_reserve(data.len()).map_err(|_| {
-                io::Error::new(io::ErrorKind::OutOfMemory, "out of memory while writing")
-            })?;
-            self.buf.extend_from_slice(data);
-        } else {
-            self.open()?.write_all(data)?;
-        }
+        self.open()?.write_all(data)?;
         self.written += data.len() as u64;
         Ok(data.len())
     }
@@ -204,7 +192,6 @@ pub(crate) fn stage(
         Existing::None => (sibling(&real, "tmp"), true, None),
     };
     let mut sink = Sink {
-        buf: Vec::new(),
         file: None,
         dest: dest.clone(),
         temporary,

@@ -142,7 +142,8 @@ class Mesh:
     def refine(self, levels: int = 1) -> "Mesh":
         """`levels` regular 1 -> 4 refinements."""
     def to_quadratic(self, curved: bool = False) -> "Mesh":
-        """The 6-node mesh (boundary midpoints on the curved boundary with `curved`)."""
+        """The 6-node mesh (boundary midpoints on the curved boundary with `curved`); raises
+        `MemoryError` (the estimate and the limit) where its memory cannot be had."""
     def write(
         self, path: Union[str, os.PathLike[str]], format: Optional[str] = None
     ) -> list[str]:
