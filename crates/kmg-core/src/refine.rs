@@ -681,6 +681,31 @@ mod tests {
     }
 
     #[test]
+    fn try_to_quadratic_refuses_past_the_limit_and_otherwise_equals_to_quadratic() {
+        let m = refine(&square(), &square_d(), 2, Parallelism::Sequential);
+        for curved in [false, true] {
+            let q = try_to_quadratic(&m, &square_d(), curved, None).unwrap();
+            assert_eq!(q, to_quadratic(&m, &square_d(), curved));
+            q.validate().unwrap();
+        }
+        // The estimate covers what the 6-node mesh holds.
+        let q = to_quadratic(&m, &square_d(), false);
+        let held = 16 * q.points.len()
+            + 4 * q.boundary_nodes.len()
+            + 12 * 4 * q.triangles.len()
+            + 12 * q.edges.len()
+            + 16 * q.boundary_edges.len();
+        assert!(quadratic_memory(&m) as usize >= held, "{held}");
+        let e = try_to_quadratic(&m, &square_d(), false, Some((1000, "a test limit".into())))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("6-node mesh of 64 triangles") && e.contains("a test limit"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn one_level_of_a_square() {
         let m = square();
         let r = refine(&m, &square_d(), 1, Parallelism::Sequential);

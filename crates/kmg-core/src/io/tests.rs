@@ -601,3 +601,12 @@ fn reading_svg_is_refused() {
     let err = read_mesh(std::path::Path::new("x.svg"), Format::Svg).unwrap_err();
     assert!(matches!(err, IoError::Unsupported { .. }));
 }
+
+#[test]
+fn writer_buffers_are_reserved_fallibly() {
+    // A buffer no machine has: an out-of-memory error naming it, not an abort.
+    let e = super::try_filled("the edge markers", usize::MAX / 16, 0u64).unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::OutOfMemory);
+    assert!(e.to_string().contains("the edge markers"), "{e}");
+    assert_eq!(super::try_filled("a few", 3, 7u8).unwrap(), [7, 7, 7]);
+}
