@@ -122,7 +122,7 @@ fn an_edit_during_the_polish_restarts_the_smoothing() {
     let s = m.scene();
     r.mesh.validate_on(&*s.geometry, &s.fixed, false).unwrap();
     assert_eq!(r.mesh.points[0], target);
-    assert!(m.stage().starts_with("polished"), "{}", m.stage());
+    assert!(m.stage().starts_with("done: polished"), "{}", m.stage());
 }
 
 /// Each polish sweep is one step: the run's events after convergence of the smoothing are

@@ -235,8 +235,8 @@ fn mesh_scene(py: Python<'_>, scene: &PyScene) -> PyResult<PyMesh> {
 }
 
 /// A step event as a dict: `kind` ("moved", "edges_split", "negative_area", "resized",
-/// "nodes_outside", "quality_fix", "converged", "iteration_limit"), `iteration`, and the
-/// event's numbers.
+/// "nodes_outside", "quality_fix", "level_refined", "converged", "iteration_limit"),
+/// `iteration`, and the event's numbers.
 fn event_dict<'py>(py: Python<'py>, it: usize, e: &StepEvent) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("iteration", it)?;
@@ -270,6 +270,12 @@ fn event_dict<'py>(py: Python<'py>, it: usize, e: &StepEvent) -> PyResult<Bound<
             d.set_item("triangles", triangles)?;
             d.set_item("worst_q", worst_q)?;
             "quality_fix"
+        }
+        StepEvent::LevelRefined { level, of, nodes } => {
+            d.set_item("level", level)?;
+            d.set_item("of", of)?;
+            d.set_item("nodes", nodes)?;
+            "level_refined"
         }
         StepEvent::Converged => "converged",
         StepEvent::IterationLimit => "iteration_limit",

@@ -1362,6 +1362,10 @@ pub fn describe(event: StepEvent) -> String {
             "quality fix: {triangles} triangles below q_min (worst q = {worst_q:.3}) collapsed to \
              their centres; smoothing again"
         ),
+        StepEvent::LevelRefined { level, of, nodes } => format!(
+            "refined 1 → 4 into level {level} of {of}: {nodes} nodes (the coarse nodes and edge \
+             midpoints)"
+        ),
         StepEvent::Converged => "converged: every triangle has q ≥ q_min".to_owned(),
         StepEvent::IterationLimit => "stopped at the iteration limit (not converged)".to_owned(),
     }

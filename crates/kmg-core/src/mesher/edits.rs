@@ -18,6 +18,15 @@ impl Mesher {
                 why: "must be > 0",
             });
         }
+        // During a coarse level: that level resizes; this one only takes the new size.
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.set_alpha(alpha)?;
+            if let Size::Geometric(g) = &mut self.size {
+                g.set_alpha(alpha);
+                self.scene.size = SizeFunction::Geometric { alpha };
+            }
+            return Ok(());
+        }
         match &mut self.size {
             Size::Geometric(g) => {
                 g.set_alpha(alpha);
@@ -40,6 +49,9 @@ impl Mesher {
         let mut params = self.scene.params.clone();
         params.q_min = q_min;
         params.check()?;
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.set_q_min(q_min)?;
+        }
         self.scene.params = params;
         self.reopen();
         Ok(())
@@ -47,12 +59,18 @@ impl Mesher {
 
     /// Changes the force law.
     pub fn set_force(&mut self, force: ForceLaw) {
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.set_force(force);
+        }
         self.scene.params.force = force;
         self.reopen();
     }
 
     /// Changes the iteration limit.
     pub fn set_iter_max(&mut self, iter_max: usize) {
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.set_iter_max(iter_max);
+        }
         self.scene.params.iter_max = iter_max;
         if self.state == State::Limit && self.stats.iterations < iter_max {
             self.state = State::Running;
@@ -92,6 +110,10 @@ impl Mesher {
             });
         }
         self.check_inside(index, p)?;
+        // During a coarse level: moved there too (this level's nodes are the fixed points).
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.move_fixed_point(index, p)?;
+        }
         self.nodes.p[index] = p;
         self.scene.fixed[index] = p;
         // Free nodes that the point ran over are removed so that no two nodes coincide.
@@ -110,6 +132,9 @@ impl Mesher {
     /// Adds a fixed point at `p` (it becomes fixed point number `n_fixed`); returns its index.
     pub fn add_fixed_point(&mut self, p: DVec2) -> Result<usize, MeshError> {
         self.check_inside(usize::MAX, p)?;
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.add_fixed_point(p)?;
+        }
         let idx = self.nodes.n_fixed;
         // Remove free nodes too close to it, then insert at `idx` and shift the others.
         let geps = self.geps;
@@ -137,6 +162,9 @@ impl Mesher {
                 index,
                 count: self.nodes.n_fixed,
             });
+        }
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.remove_fixed_point(index)?;
         }
         let n = self.nodes.p.len();
         let mut order: Vec<u32> = (0..n as u32).filter(|&i| i as usize != index).collect();

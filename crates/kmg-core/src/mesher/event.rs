@@ -50,6 +50,17 @@ pub enum StepEvent {
         /// The worst quality found.
         worst_q: f64,
     },
+    /// A level of the multilevel start was over: its mesh was refined 1 → 4 (its nodes and
+    /// its edge midpoints, boundary midpoints projected onto the boundary) into the start of
+    /// level `level` of `of`, and triangulated; the next steps smooth that level.
+    LevelRefined {
+        /// The level now started (1 = the coarsest; `of` is the finest).
+        level: usize,
+        /// The number of levels.
+        of: usize,
+        /// Its node count.
+        nodes: usize,
+    },
     /// Converged with every triangle at `q >= q_min`: the mesh is final.
     Converged,
     /// The iteration limit was reached: the mesh is returned as it is, `converged: false`.
@@ -77,7 +88,8 @@ pub struct MeshResult {
 /// Counters of a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunStats {
-    /// Iterations performed.
+    /// Iterations performed on the finest level (the polish sweeps included; the coarse
+    /// levels' are `coarse_iterations`).
     pub iterations: usize,
     /// Retriangulations (full Delaunay rebuilds and edge-flip passes).
     pub retriangulations: usize,
@@ -101,4 +113,8 @@ pub struct RunStats {
     pub polish_undone: bool,
     /// Coarse levels of the multilevel start.
     pub coarse_levels: usize,
+    /// Iterations of each coarse level of the multilevel start, the coarsest first (the
+    /// finest level's are `iterations`).
+    #[serde(default)]
+    pub level_iterations: Vec<usize>,
 }

@@ -18,6 +18,9 @@ impl Mesher {
     /// thinner than h0 somewhere, or nodes still so far from settled that projecting the
     /// boundary nodes inverts a triangle even after retriangulating).
     pub fn mesh(&self) -> Result<Mesh, MeshError> {
+        if let Some(c) = &self.coarse {
+            return c.mesh();
+        }
         let geometry = &*self.scene.geometry;
         let all_inside = self
             .outside_from(&self.nodes.p, self.nodes.n_fixed)

@@ -98,6 +98,14 @@ pub struct Mesher {
     polish: Option<polish::Polish>,
     /// Whether the polish ran since the last edit.
     polished: bool,
+    /// The coarser level being smoothed before this one starts (a multilevel start): each
+    /// step goes to it until it is over, then one step refines it 1 → 4 into this level's
+    /// start. This level's size function and grid are ready; its nodes are only the fixed
+    /// points meanwhile.
+    coarse: Option<Box<Mesher>>,
+    /// This level's number (1 = the coarsest) and the number of levels.
+    level: usize,
+    levels: usize,
 }
 
 impl Mesher {
@@ -107,27 +115,40 @@ impl Mesher {
     }
     /// Current node positions (fixed points first). Before the first step: the Step 0 nodes.
     pub fn points(&self) -> &[DVec2] {
-        &self.nodes.p
+        &self.current().nodes.p
     }
     /// The triangles of the current triangulation (empty before the first step).
     pub fn triangles(&self) -> &[[u32; 3]] {
-        &self.topo.t
+        &self.current().topo.t
     }
     /// The unique edges of the current triangulation.
     pub fn edges(&self) -> &[[u32; 2]] {
-        &self.topo.bars
+        &self.current().topo.bars
     }
     /// The boundary nodes of the current triangulation.
     pub fn boundary_nodes(&self) -> &[u32] {
-        &self.topo.boundary
+        &self.current().topo.boundary
     }
     /// Number of fixed points (the first nodes).
     pub fn n_fixed(&self) -> usize {
         self.nodes.n_fixed
     }
-    /// Iterations performed so far.
+    /// Iterations performed so far, the coarse levels' included.
     pub fn iteration(&self) -> usize {
-        self.stats.iterations
+        self.stats.iterations + self.stats.coarse_iterations
+    }
+    /// The level being smoothed (1 = the coarsest) and the number of levels (1 unless the
+    /// start is multilevel).
+    pub fn level(&self) -> (usize, usize) {
+        (self.current().level, self.levels)
+    }
+    /// The level whose mesh is current: the coarsest level still running, or this one.
+    fn current(&self) -> &Mesher {
+        let mut m = self;
+        while let Some(c) = &m.coarse {
+            m = c;
+        }
+        m
     }
     /// Counters of the run so far.
     pub fn stats(&self) -> &RunStats {
@@ -143,7 +164,7 @@ impl Mesher {
     }
     /// The tolp of the last move.
     pub fn last_tolp(&self) -> f64 {
-        self.last_tolp
+        self.current().last_tolp
     }
     /// The event of the last step.
     pub fn last_event(&self) -> Option<StepEvent> {
@@ -162,38 +183,54 @@ impl Mesher {
     }
     /// The quality of every current triangle.
     pub fn qualities(&self) -> Vec<f64> {
-        self.topo
+        let m = self.current();
+        m.topo
             .t
             .iter()
             .map(|t| {
                 triangle_quality(
-                    self.nodes.p[t[0] as usize],
-                    self.nodes.p[t[1] as usize],
-                    self.nodes.p[t[2] as usize],
+                    m.nodes.p[t[0] as usize],
+                    m.nodes.p[t[1] as usize],
+                    m.nodes.p[t[2] as usize],
                 )
             })
             .collect()
     }
 
-    /// The stage the run is in, in words, for a live view: the multilevel start's coarse
-    /// levels (already meshed by [`Mesher::new`]), the smoothing, a sweep of the quality
-    /// polish of [`Schedule::Multilevel`], or the end.
+    /// The stage the run is in, in words, for a live view: "coarse level k of L" (a level
+    /// of the multilevel start being smoothed), "refining to level k of L" (just refined 1 → 4),
+    /// "smoothing", "quality polish: sweep k of n" ([`Schedule::Multilevel`]) or the end.
     pub fn stage(&self) -> String {
-        let start = if self.stats.coarse_levels > 0 {
-            format!(
-                "started from {} coarse level(s) ({} iterations), refined 1 → 4; ",
-                self.stats.coarse_levels, self.stats.coarse_iterations
-            )
+        let m = self.current();
+        let nodes = m.nodes.len();
+        if m.level < self.levels {
+            let what = match m.last_event {
+                Some(StepEvent::LevelRefined { .. }) => "refined 1 → 4, smoothing next",
+                _ => "smoothing",
+            };
+            return format!(
+                "coarse level {} of {}: {what} ({nodes} nodes)",
+                m.level, self.levels
+            );
+        }
+        if matches!(self.last_event, Some(StepEvent::LevelRefined { .. })) {
+            return format!(
+                "refining to level {} of {}: {nodes} nodes (the coarse nodes and edge midpoints)",
+                self.level, self.levels
+            );
+        }
+        let of = if self.levels > 1 {
+            format!("level {} of {}, ", self.level, self.levels)
         } else {
             String::new()
         };
-        let now = match (&self.polish, self.state) {
+        match (&self.polish, self.state) {
             (Some(p), _) => format!(
                 "quality polish: sweep {} of {}",
                 p.done, self.scene.params.polish_sweeps
             ),
             (None, State::Converged) if self.stats.polish_sweeps > 0 => format!(
-                "polished ({} sweeps, {} moves{}), done",
+                "done: polished ({} sweeps, {} moves{})",
                 self.stats.polish_sweeps,
                 self.stats.polish_moves,
                 if self.stats.polish_undone {
@@ -202,11 +239,10 @@ impl Mesher {
                     ""
                 }
             ),
-            (None, State::Converged) => "converged, done".to_owned(),
-            (None, State::Limit) => "stopped at the iteration limit".to_owned(),
-            (None, State::Running) => "smoothing (Steps 1–5)".to_owned(),
-        };
-        start + &now
+            (None, State::Converged) => "done: converged".to_owned(),
+            (None, State::Limit) => "done: stopped at the iteration limit".to_owned(),
+            (None, State::Running) => format!("smoothing ({of}Steps 1–5, {nodes} nodes)"),
+        }
     }
 
     /// Performs one iteration of Algorithm 1 and says what happened. After the run is over it
@@ -214,7 +250,9 @@ impl Mesher {
     pub fn step(&mut self) -> Result<StepEvent, MeshError> {
         let event = self.step_inner()?;
         #[cfg(debug_assertions)]
-        self.sanity_check();
+        if self.coarse.is_none() {
+            self.sanity_check();
+        }
         self.last_event = Some(event);
         Ok(event)
     }
@@ -222,6 +260,20 @@ impl Mesher {
     /// The paper's Steps 1–5, each in its own module; a step that changes the node set
     /// (resize, split, repair) ends the iteration early.
     fn step_inner(&mut self) -> Result<StepEvent, MeshError> {
+        // A coarse level first (multilevel start): its steps until it is over, then the
+        // refinement 1 → 4 into this level.
+        if let Some(c) = self.coarse.as_deref_mut() {
+            let event = c.step()?;
+            self.stats.coarse_iterations = c.stats.iterations + c.stats.coarse_iterations;
+            self.stats
+                .level_iterations
+                .clone_from(&c.stats.level_iterations);
+            self.stats.level_iterations.push(c.stats.iterations);
+            if !event.is_final() {
+                return Ok(event);
+            }
+            return self.refine_level();
+        }
         if let Some(event) = self.check_finished()? {
             return Ok(event);
         }

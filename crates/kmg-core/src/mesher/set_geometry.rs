@@ -120,6 +120,14 @@ impl Mesher {
                 });
             }
         }
+        // During a coarse level: the new domain goes to that level (at its own h0); this
+        // level takes the new size function and grid, and starts from the coarse level's
+        // mesh as before.
+        if let Some(c) = self.coarse.as_deref_mut() {
+            let mut coarse = scene.clone();
+            coarse.h0 = h0 * (c.scene.h0 / self.scene.h0);
+            c.set_geometry(coarse)?;
+        }
         let params = &self.scene.params;
         let compiled = Size::compile(&scene.size, &geometry, bb, h0, params, &scene.fixed)?;
         // The new Step 0 grid, inside the new domain.
@@ -207,6 +215,10 @@ impl Mesher {
             self.state = State::Running;
         }
         self.split_base = self.stats.iterations;
+        if self.coarse.is_some() {
+            self.nodes = Nodes::new(self.scene.fixed.clone(), n_fixed);
+            self.resize_to = None;
+        }
         Ok(())
     }
 }

@@ -11,7 +11,7 @@ use rand_pcg::Pcg64Mcg;
 use super::forces::BarData;
 use super::nodes::Nodes;
 use super::topology::Topology;
-use super::{MULTILEVEL_COARSEST, Mesher, Retri, RunStats, Scene, Schedule, State};
+use super::{MULTILEVEL_COARSEST, Mesher, Retri, RunStats, Scene, Schedule, State, StepEvent};
 use crate::error::MeshError;
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
@@ -255,7 +255,6 @@ impl Mesher {
         let r_max = r0.iter().copied().fold(0.0, f64::max);
         let mut rng = Pcg64Mcg::seed_from_u64(scene.params.seed);
         let mut p: Vec<DVec2> = scene.fixed.clone();
-        let mut coarse_stats = None;
         // De-duplicate the fixed points themselves (within geps), keeping the first.
         let mut n_fixed = 0;
         let mut fixed_unique: Vec<DVec2> = Vec::new();
@@ -286,9 +285,10 @@ impl Mesher {
                 k
             }
         };
-        if levels > 0 {
-            // A better start: mesh at 2·h0, then put a node at every edge midpoint (boundary
-            // midpoints projected onto the boundary), as one regular refinement would.
+        // A multilevel start: the level at 2·h0 first (itself multilevel when more levels
+        // are asked for), smoothed by the next steps; this level starts from its nodes and
+        // edge midpoints (`refine_level`).
+        let coarse = if levels > 0 {
             let mut coarse = scene.clone();
             coarse.h0 = 2.0 * h0;
             coarse.params.coarse_levels = levels - 1;
@@ -296,42 +296,7 @@ impl Mesher {
                 coarse.params.schedule = Schedule::Paper;
                 coarse.params.epsp = scene.params.multilevel_epsp;
             }
-            let mut m = Mesher::new(coarse)?;
-            while !m.step()?.is_final() {}
-            let mut st = m.stats.clone();
-            st.iterations += st.coarse_iterations;
-            st.coarse_levels = levels;
-            coarse_stats = Some(st);
-            p.extend_from_slice(&m.nodes.p[m.nodes.n_fixed..]);
-            let tol = 1000.0 * deps;
-            for (ti, (t, nb)) in m.topo.t.iter().zip(&m.topo.nbr).enumerate() {
-                for k in 0..3 {
-                    if nb[k] == u32::MAX || (nb[k] as usize) > ti {
-                        let mid =
-                            (m.nodes.p[t[k] as usize] + m.nodes.p[t[(k + 1) % 3] as usize]) * 0.5;
-                        p.push(if nb[k] == u32::MAX {
-                            m.project(mid, tol, 20)
-                        } else {
-                            mid
-                        });
-                    }
-                }
-            }
-            // Coarse nodes that are in no triangle are not kept.
-            let mut used = vec![false; m.nodes.p.len()];
-            for t in &m.topo.t {
-                for &v in t {
-                    used[v as usize] = true;
-                }
-            }
-            let keep: Vec<bool> = (0..p.len())
-                .map(|i| i < n_fixed || i >= m.nodes.p.len() || used[i])
-                .collect();
-            let mut i = 0;
-            p.retain(|_| {
-                i += 1;
-                keep[i - 1]
-            });
+            Some(Box::new(Mesher::new(coarse)?))
         } else {
             for (q, r) in inside.iter().zip(&r0) {
                 let u = uniform(&mut rng);
@@ -339,8 +304,9 @@ impl Mesher {
                     p.push(*q);
                 }
             }
-        }
-        Ok(Self {
+            None
+        };
+        let mut m = Self {
             size: compiled,
             geps,
             deps,
@@ -354,8 +320,7 @@ impl Mesher {
             flips_since_full: 0,
             state: State::Running,
             stats: RunStats {
-                coarse_iterations: coarse_stats.as_ref().map_or(0, |s| s.iterations),
-                coarse_levels: coarse_stats.map_or(0, |s| s.coarse_levels),
+                coarse_levels: levels,
                 ..RunStats::default()
             },
             split_base: 0,
@@ -363,11 +328,81 @@ impl Mesher {
             last_event: None,
             polish: None,
             polished: false,
+            coarse,
+            level: levels + 1,
+            levels: levels + 1,
             scene,
+        };
+        m.number_levels(levels + 1);
+        Ok(m)
+    }
+
+    /// Sets the number of levels on this level and every coarser one.
+    fn number_levels(&mut self, levels: usize) {
+        self.levels = levels;
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.number_levels(levels);
+        }
+    }
+
+    /// The step after the coarse level is over: its nodes plus a node at every edge midpoint
+    /// (boundary midpoints projected onto the boundary), as one regular refinement 1 → 4
+    /// would give, start this level; they are triangulated at once so that the new level's
+    /// mesh is what the caller sees.
+    pub(super) fn refine_level(&mut self) -> Result<StepEvent, MeshError> {
+        let m = self.coarse.take().expect("a coarse level");
+        let n_fixed = self.scene.fixed.len();
+        debug_assert_eq!(m.nodes.n_fixed, n_fixed);
+        let mut p: Vec<DVec2> = self.scene.fixed.clone();
+        p.extend_from_slice(&m.nodes.p[m.nodes.n_fixed..]);
+        let tol = 1000.0 * self.deps;
+        for (ti, (t, nb)) in m.topo.t.iter().zip(&m.topo.nbr).enumerate() {
+            for k in 0..3 {
+                if nb[k] == u32::MAX || (nb[k] as usize) > ti {
+                    let mid = (m.nodes.p[t[k] as usize] + m.nodes.p[t[(k + 1) % 3] as usize]) * 0.5;
+                    p.push(if nb[k] == u32::MAX {
+                        m.project(mid, tol, 20)
+                    } else {
+                        mid
+                    });
+                }
+            }
+        }
+        // Coarse nodes that are in no triangle are not kept.
+        let mut used = vec![false; m.nodes.p.len()];
+        for t in &m.topo.t {
+            for &v in t {
+                used[v as usize] = true;
+            }
+        }
+        let keep: Vec<bool> = (0..p.len())
+            .map(|i| i < n_fixed || i >= m.nodes.p.len() || used[i])
+            .collect();
+        let mut i = 0;
+        p.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+        self.stats.coarse_iterations = m.stats.iterations + m.stats.coarse_iterations;
+        self.stats
+            .level_iterations
+            .clone_from(&m.stats.level_iterations);
+        self.stats.level_iterations.push(m.stats.iterations);
+        self.nodes = Nodes::new(p, n_fixed);
+        self.topo = Topology::default();
+        self.need_retri = Retri::Full;
+        self.resize_to = None;
+        self.resize_rounds = 0;
+        self.flips_since_full = 0;
+        self.last_tolp = f64::INFINITY;
+        self.retriangulate()?;
+        Ok(StepEvent::LevelRefined {
+            level: self.level,
+            of: self.levels,
+            nodes: self.nodes.len(),
         })
     }
 }
-
 /// A uniform number in `[0, 1)` from the top 53 bits of a 64-bit draw (portable).
 fn uniform(rng: &mut Pcg64Mcg) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
