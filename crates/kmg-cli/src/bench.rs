@@ -99,6 +99,14 @@ fn mesh(scene: Scene, label: &str, progress: &mut Progress) -> anyhow::Result<Ru
     generate(scene, 0, 1, false, Parallelism::Rayon, progress, label)
 }
 
+/// An example scene on the paper's schedule (the default is the multilevel one): the tables
+/// reproduce the paper's Algorithm 1.
+fn paper_scene(name: &str) -> anyhow::Result<Scene> {
+    let mut scene = example_scene(name)?;
+    scene.params.schedule = Schedule::Paper;
+    Ok(scene)
+}
+
 /// `kmg bench`.
 pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
     if args.peers {
@@ -117,7 +125,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
         out!("\nTable 5: unit disc, h = 1, h0 = 0.1 (the caption says 0.05; N = 364 is h0 = 0.1)");
         header("run");
         for seed in 1..=10u64 {
-            let mut scene = example_scene("disc")?;
+            let mut scene = paper_scene("disc")?;
             scene.params.seed = seed;
             let r = mesh(scene, "table 5", &mut progress)?;
             row(&seed.to_string(), &r, &TABLE5);
@@ -127,7 +135,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
         out!("\nTable 6: unit disc, h = 1 + r, h0 = 0.05, ten seeds");
         header("run");
         for (i, p) in TABLE6.iter().enumerate() {
-            let mut scene = example_scene("disc-graded")?;
+            let mut scene = paper_scene("disc-graded")?;
             scene.params.seed = i as u64 + 1;
             let r = mesh(scene, "table 6", &mut progress)?;
             row(&(i + 1).to_string(), &r, p);
@@ -145,7 +153,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
         );
         header("h0");
         for (k, p) in TABLE8.iter().enumerate().take(last + 1) {
-            let scene = example_scene("lshape")?;
+            let scene = paper_scene("lshape")?;
             let h0 = scene.h0 / f64::from(1u32 << k);
             let r = mesh(scene.with_h0(h0), "table 8", &mut progress)?;
             let label = if k == 0 {
@@ -169,7 +177,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
             "1 thread",
             "q_min (paper)"
         );
-        let scene = example_scene("disc-graded")?.with_h0(0.025);
+        let scene = paper_scene("disc-graded")?.with_h0(0.025);
         let geometry = scene.geometry.clone();
         let base = mesh(scene, "table 9", &mut progress)?;
         let mut m = base.mesh;
@@ -215,7 +223,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<Outcome> {
         );
         header("case");
         for (name, n, iter, q) in GEOMETRY {
-            let scene = example_scene(name)?;
+            let scene = paper_scene(name)?;
             let r = mesh(scene, name, &mut progress)?;
             row(
                 name,

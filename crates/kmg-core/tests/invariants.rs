@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use kmg_core::geometry::from_fn;
 use kmg_core::{
-    BBox, DVec2, Distance, ForceLaw, MeshError, Mesher, Params, Scene, Shape, SizeFunction,
-    StepEvent, examples, generate,
+    BBox, DVec2, Distance, ForceLaw, MeshError, Mesher, Params, Scene, Schedule, Shape,
+    SizeFunction, StepEvent, examples, generate,
 };
 use proptest::prelude::*;
 
@@ -222,13 +222,28 @@ fn mesh_area_matches_the_domain() {
         area < std::f64::consts::PI && area > std::f64::consts::PI - 0.02,
         "{area}"
     );
-    // Holes: 4 - 4 * pi * 0.25^2 minus the chord error.
+    // Holes: 4 - 4 * pi * 0.25^2, plus the circular segment each boundary chord on a hole
+    // cuts off the hole (r²/2 (θ - sin θ), θ = 2 asin(L / 2r)); the square's sides are exact.
     let scene = examples::scene("holes").unwrap();
     let r = generate(scene).unwrap();
     assert_eq!(r.mesh.boundary_loops(), 5);
     let exact = 4.0 - 4.0 * std::f64::consts::PI * 0.0625;
+    let p = &r.mesh.points;
+    let on_square = |q: DVec2| (q.x.abs() - 1.0).abs() < 1e-9 || (q.y.abs() - 1.0).abs() < 1e-9;
+    let mut segments = 0.0;
+    for e in &r.mesh.boundary_edges {
+        let (a, b) = (p[e[0] as usize], p[e[1] as usize]);
+        if on_square(a) && on_square(b) {
+            continue;
+        }
+        let theta = 2.0 * ((a - b).length() / 0.5).asin();
+        segments += 0.0625 / 2.0 * (theta - theta.sin());
+    }
     let area: f64 = r.mesh.areas().iter().sum();
-    assert!((area - exact).abs() < 0.01, "{area} vs {exact}");
+    assert!(
+        (area - exact - segments).abs() < 1e-6,
+        "{area} vs {exact} + segments {segments}"
+    );
 }
 
 #[test]
@@ -330,7 +345,11 @@ fn iteration_limit_is_not_an_error() {
 
 #[test]
 fn steps_report_what_happened() {
-    let mut m = Mesher::new(examples::scene("disc-graded").unwrap()).unwrap();
+    // The paper's schedule: its stop is `tolp < epsp` (the multilevel stepping is checked in
+    // tests/multilevel.rs).
+    let mut scene = examples::scene("disc-graded").unwrap();
+    scene.params.schedule = Schedule::Paper;
+    let mut m = Mesher::new(scene).unwrap();
     assert!(
         m.triangles().is_empty() && !m.points().is_empty(),
         "Step 0 nodes before the first step"
@@ -436,8 +455,13 @@ fn frozen_finding_iteration_limit_right_after_an_edge_split_still_gives_a_valid_
         0.549841,
     ];
     let poly = star_polygon(&radii, 0.0);
+    // The paper's schedule: the finding is about its trajectory.
     let scene = Scene::new(Shape::polygon(&poly), 0.057249, bbox_of(&poly, 0.0))
-        .with_params(Params::default().with_iter_max(1500))
+        .with_params(
+            Params::default()
+                .with_iter_max(1500)
+                .with_schedule(Schedule::Paper),
+        )
         .with_fixed(&poly);
     let r = generate(scene.clone()).unwrap();
     r.mesh
@@ -484,8 +508,10 @@ fn a_hole_smaller_than_h0_gives_a_valid_mesh_or_a_typed_error() {
 
 #[test]
 fn multilevel_start_gives_a_valid_mesh_of_the_same_size() {
-    let direct = generate(examples::scene("lshape").unwrap().with_h0(0.025)).unwrap();
+    // `coarse_levels` of the paper's schedule (the multilevel schedule picks its own).
     let mut scene = examples::scene("lshape").unwrap().with_h0(0.025);
+    scene.params.schedule = Schedule::Paper;
+    let direct = generate(scene.clone()).unwrap();
     scene.params.coarse_levels = 1;
     let r = generate(scene.clone()).unwrap();
     r.mesh

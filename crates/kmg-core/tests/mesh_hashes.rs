@@ -4,7 +4,7 @@
 //! this test proves the split changed nothing. A deliberate change of the algorithm's output
 //! must update them (and say so in its commit).
 
-use kmg_core::{DVec2, Mesh, Mesher, RunStats, Scene, examples};
+use kmg_core::{DVec2, Mesh, Mesher, RunStats, Scene, Schedule, examples};
 
 /// FNV-1a, 64 bit, over a stream of u64 words.
 struct Fnv(u64);
@@ -50,7 +50,9 @@ fn mesh_hash(mesh: &Mesh, stats: &RunStats) -> u64 {
 }
 
 /// The mesh of `scene`, validated, and its hash.
-fn run(label: &str, scene: Scene) -> u64 {
+fn run(label: &str, mut scene: Scene) -> u64 {
+    // The hashes pin the paper's schedule (the default is the multilevel one).
+    scene.params.schedule = Schedule::Paper;
     let mut m = Mesher::new(scene.clone()).unwrap_or_else(|e| panic!("{label}: {e}"));
     let r = m.run().unwrap_or_else(|e| panic!("{label}: {e}"));
     r.mesh
@@ -139,7 +141,8 @@ fn option_paths_are_unchanged() {
 /// Live edits between steps: fixed points moved, added and removed, α and q_min changed.
 #[test]
 fn live_edits_are_unchanged() {
-    let scene = examples::scene("hook").unwrap();
+    let mut scene = examples::scene("hook").unwrap();
+    scene.params.schedule = Schedule::Paper;
     let mut m = Mesher::new(scene.clone()).unwrap();
     for _ in 0..30 {
         m.step().unwrap();

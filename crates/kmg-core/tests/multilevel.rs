@@ -34,6 +34,7 @@ fn every_paper_case_meshes_valid_and_better_on_average() {
         for seed in 0..2 {
             let mut paper = examples::scene(name).unwrap();
             paper.params.seed = seed;
+            paper.params.schedule = Schedule::Paper;
             let ml = multilevel(paper.clone());
             let r = generate(ml.clone()).unwrap_or_else(|e| panic!("{name}/{seed}: {e}"));
             r.mesh
@@ -147,6 +148,245 @@ fn the_polish_sweeps_are_steps_with_their_stage() {
     assert!(!sweeps.is_empty());
     assert_eq!(sweeps[0], "quality polish: sweep 1 of 10");
     assert_eq!(m.stats().polish_sweeps, sweeps.len() + 1);
+}
+
+/// The default schedule is the multilevel one.
+#[test]
+fn multilevel_is_the_default() {
+    assert_eq!(Params::default().schedule, Schedule::Multilevel);
+    assert_eq!(
+        examples::scene("lshape").unwrap().params.schedule,
+        Schedule::Multilevel
+    );
+}
+
+/// A uniform disc of about 11 000 nodes has two coarse levels (coarsest about 700 nodes).
+fn three_level_disc() -> Scene {
+    examples::scene("disc").unwrap().with_h0(0.018)
+}
+
+/// Steps a run to its end, checking at every step that the current level's mesh is the one
+/// shown, and collects (event, stage, level, node count, triangle count) of every step.
+fn step_to_end(m: &mut Mesher) -> Vec<(StepEvent, String, (usize, usize), usize, usize)> {
+    let mut log = Vec::new();
+    for _ in 0..20_000 {
+        let e = m.step().unwrap();
+        let entry = (
+            e,
+            m.stage(),
+            m.level(),
+            m.points().len(),
+            m.triangles().len(),
+        );
+        log.push(entry);
+        if e.is_final() {
+            return log;
+        }
+    }
+    panic!("no end in 20 000 steps: {}", m.stage());
+}
+
+/// Stepping shows every level: the coarse levels' steps say "coarse level k of 3", each
+/// refinement is one `LevelRefined` step whose node count is the new level's (about four
+/// times the level before, and triangulated at once), then "smoothing", the polish sweeps
+/// and "done"; the stats count each level's iterations; the mesh is valid at every level.
+#[test]
+fn stepping_shows_every_level_and_each_stage_is_valid() {
+    let scene = three_level_disc();
+    let mut m = Mesher::new(scene.clone()).unwrap();
+    assert_eq!(m.level(), (1, 3));
+    assert!(m.triangles().is_empty());
+    let before_first = m.points().len();
+    assert!(
+        (300..1500).contains(&before_first),
+        "the coarsest level's Step 0: {before_first} nodes"
+    );
+    assert!(
+        m.stage().starts_with("coarse level 1 of 3"),
+        "{}",
+        m.stage()
+    );
+    let mut refined = Vec::new();
+    let mut last_nodes = 0;
+    let mut levels_seen = Vec::new();
+    let mut steps = 0;
+    loop {
+        let e = m.step().unwrap();
+        steps += 1;
+        let stage = m.stage();
+        let level = m.level();
+        if levels_seen.last() != Some(&level) {
+            levels_seen.push(level);
+        }
+        match e {
+            StepEvent::LevelRefined {
+                level: k,
+                of,
+                nodes,
+            } => {
+                assert_eq!(of, 3);
+                assert_eq!(m.level(), (k, 3));
+                assert_eq!(nodes, m.points().len());
+                assert!(
+                    !m.triangles().is_empty(),
+                    "the refined level is triangulated"
+                );
+                // Nodes plus edge midpoints: about 4× (V + E ≈ 4V on a triangulation).
+                let ratio = nodes as f64 / last_nodes as f64;
+                assert!((3.3..4.2).contains(&ratio), "level {k}: ×{ratio}");
+                assert!(stage.starts_with("refining to level"), "{stage}");
+                assert!(stage.contains(&format!("level {k} of 3")), "{stage}");
+                // The refined start is a valid mesh of the domain.
+                m.mesh()
+                    .unwrap()
+                    .validate_on(&*scene.geometry, &scene.fixed, false)
+                    .unwrap_or_else(|e| panic!("level {k} start: {e}"));
+                refined.push(k);
+            }
+            _ if level.0 < 3 => {
+                assert!(
+                    stage.starts_with(&format!("coarse level {} of 3", level.0)),
+                    "{stage}"
+                );
+            }
+            _ => {}
+        }
+        // Just before a refinement the coarse level's own mesh is what is shown: valid too.
+        if level.0 < 3 && steps % 25 == 0 {
+            m.mesh()
+                .unwrap()
+                .validate_on(&*scene.geometry, &scene.fixed, false)
+                .unwrap_or_else(|e| panic!("level {}: {e}", level.0));
+        }
+        last_nodes = m.points().len();
+        if e.is_final() {
+            assert_eq!(e, StepEvent::Converged);
+            break;
+        }
+        assert!(steps < 20_000);
+    }
+    assert_eq!(refined, vec![2, 3]);
+    assert_eq!(levels_seen, vec![(1, 3), (2, 3), (3, 3)]);
+    assert!(m.stage().starts_with("done"), "{}", m.stage());
+    let st = m.stats();
+    assert_eq!(st.coarse_levels, 2);
+    assert_eq!(st.level_iterations.len(), 2);
+    assert!(st.level_iterations.iter().all(|&k| k > 0), "{st:?}");
+    assert_eq!(
+        st.coarse_iterations,
+        st.level_iterations.iter().sum::<usize>()
+    );
+    assert_eq!(m.iteration(), st.iterations + st.coarse_iterations);
+    let r = m.result().unwrap();
+    r.mesh
+        .validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+    assert!(r.mesh.quality_stats().q_min >= scene.params.q_min);
+}
+
+/// The same run stepped one by one and run at once, and with rayon: the same mesh, bit for
+/// bit, and the same event sequence twice.
+#[test]
+fn stepping_does_not_change_the_multilevel_mesh() {
+    let scene = three_level_disc();
+    let mut a = Mesher::new(scene.clone()).unwrap();
+    let log_a = step_to_end(&mut a);
+    let mut b = Mesher::new(scene.clone()).unwrap();
+    let log_b = step_to_end(&mut b);
+    assert_eq!(log_a, log_b);
+    let ra = a.result().unwrap();
+    let rb = generate(scene.clone()).unwrap();
+    let mut par = scene.clone();
+    par.params.parallel = true;
+    let rc = generate(par).unwrap();
+    assert_eq!(ra.mesh, rb.mesh);
+    assert_eq!(ra.mesh, rc.mesh);
+    assert_eq!(ra.stats, rb.stats);
+    let bits = |m: &kmg_core::Mesh| {
+        m.points
+            .iter()
+            .map(|p| (p.x.to_bits(), p.y.to_bits()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&ra.mesh), bits(&rc.mesh));
+}
+
+/// Live edits during a coarse level go to that level and stay for the finer ones: a fixed
+/// point added, then moved, q_min raised; the end is valid with the point where it was moved
+/// and every `q >= ` the new q_min.
+#[test]
+fn edits_during_a_coarse_level_hold_at_every_level() {
+    let scene = three_level_disc();
+    let mut m = Mesher::new(scene.clone()).unwrap();
+    for _ in 0..5 {
+        m.step().unwrap();
+    }
+    assert_eq!(m.level(), (1, 3));
+    let n0 = m.n_fixed();
+    let idx = m.add_fixed_point(DVec2::new(0.3, 0.2)).unwrap();
+    assert_eq!((idx, m.n_fixed()), (n0, n0 + 1));
+    assert_eq!(m.points()[idx], DVec2::new(0.3, 0.2));
+    for _ in 0..5 {
+        m.step().unwrap();
+    }
+    let target = DVec2::new(-0.25, 0.4);
+    m.move_fixed_point(idx, target).unwrap();
+    assert_eq!(m.points()[idx], target, "the coarse level shows the move");
+    m.set_q_min(0.6).unwrap();
+    // An edit outside the domain is refused at any level.
+    assert!(m.move_fixed_point(idx, DVec2::new(3.0, 0.0)).is_err());
+    let log = step_to_end(&mut m);
+    assert!(
+        log.iter()
+            .filter(|l| matches!(l.0, StepEvent::LevelRefined { .. }))
+            .count()
+            == 2
+    );
+    let r = m.result().unwrap();
+    assert!(r.converged);
+    let mut fixed = scene.fixed.clone();
+    fixed.push(target);
+    assert_eq!(m.scene().fixed, fixed);
+    r.mesh.validate_on(&*scene.geometry, &fixed, false).unwrap();
+    assert_eq!(r.mesh.points[idx], target);
+    assert!(r.mesh.quality_stats().q_min >= 0.6);
+    // The same edits at the same steps give the same mesh.
+    let mut again = Mesher::new(scene).unwrap();
+    for _ in 0..5 {
+        again.step().unwrap();
+    }
+    again.add_fixed_point(DVec2::new(0.3, 0.2)).unwrap();
+    for _ in 0..5 {
+        again.step().unwrap();
+    }
+    again.move_fixed_point(idx, target).unwrap();
+    again.set_q_min(0.6).unwrap();
+    assert_eq!(again.run().unwrap().mesh, r.mesh);
+}
+
+/// A new domain during a coarse level: the run goes on on the new domain at every level.
+#[test]
+fn a_new_geometry_during_a_coarse_level_is_meshed() {
+    let scene = three_level_disc();
+    let mut m = Mesher::new(scene.clone()).unwrap();
+    for _ in 0..8 {
+        m.step().unwrap();
+    }
+    assert_eq!(m.level(), (1, 3));
+    let square = Scene::new(
+        Shape::rectangle(-0.9, 0.9, -0.9, 0.9),
+        scene.h0,
+        BBox::new([-1.0, -1.0], [1.0, 1.0]),
+    )
+    .with_fixed(&[[-0.9, -0.9], [0.9, -0.9], [0.9, 0.9], [-0.9, 0.9]]);
+    m.set_geometry(square.clone()).unwrap();
+    let r = m.run().unwrap();
+    assert!(r.converged);
+    r.mesh
+        .validate_on(&*square.geometry, &square.fixed, false)
+        .unwrap();
+    let area: f64 = r.mesh.areas().iter().sum();
+    assert!((area - 3.24).abs() < 1e-9, "{area}");
 }
 
 /// Bad multilevel parameters are refused with their name.

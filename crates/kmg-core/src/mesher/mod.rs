@@ -203,20 +203,16 @@ impl Mesher {
     pub fn stage(&self) -> String {
         let m = self.current();
         let nodes = m.nodes.len();
-        if m.level < self.levels {
-            let what = match m.last_event {
-                Some(StepEvent::LevelRefined { .. }) => "refined 1 → 4, smoothing next",
-                _ => "smoothing",
-            };
+        if matches!(m.last_event, Some(StepEvent::LevelRefined { .. })) {
             return format!(
-                "coarse level {} of {}: {what} ({nodes} nodes)",
+                "refining to level {} of {}: {nodes} nodes (the coarse nodes and edge midpoints)",
                 m.level, self.levels
             );
         }
-        if matches!(self.last_event, Some(StepEvent::LevelRefined { .. })) {
+        if m.level < self.levels {
             return format!(
-                "refining to level {} of {}: {nodes} nodes (the coarse nodes and edge midpoints)",
-                self.level, self.levels
+                "coarse level {} of {}: smoothing ({nodes} nodes)",
+                m.level, self.levels
             );
         }
         let of = if self.levels > 1 {

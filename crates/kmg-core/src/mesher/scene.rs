@@ -39,7 +39,6 @@ pub enum Schedule {
     /// The paper's Algorithm 1: Step 0's random nodes (or [`Params::coarse_levels`] coarse
     /// levels, as set), smoothed until converged with every `q >= q_min`. Reproduces the
     /// paper's Tables 5–8.
-    #[default]
     Paper,
     /// A multilevel start with as many coarse levels as the node count asks for (the coarsest
     /// with about [`MULTILEVEL_COARSEST`] nodes, each level's nodes plus its edge midpoints
@@ -47,7 +46,8 @@ pub enum Schedule {
     /// sweeps of local moves of the free nodes towards the mean of the ideal (equilateral)
     /// apexes their triangles offer, each kept only where the star's mean quality rises and
     /// its worst stays above `min(worst before, 0.9)` and `q_min`, with Lawson flips between
-    /// sweeps. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`.
+    /// sweeps. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`. The default.
+    #[default]
     Multilevel,
 }
 
@@ -109,7 +109,8 @@ pub struct Params {
     /// node count and guaranteed q_min). `false` is the paper's `max |Δp| / h0 < epsp`; both are
     /// the same for a uniform size function.
     pub relative_stop: bool,
-    /// The schedule: the paper's, or the multilevel start with a quality polish.
+    /// The schedule: the multilevel start with a quality polish (the default), or the paper's
+    /// Algorithm 1 ([`Schedule::Paper`], for its Tables 5–8).
     pub schedule: Schedule,
     /// Sweeps of the quality polish of [`Schedule::Multilevel`] (10; 0: none).
     pub polish_sweeps: usize,
@@ -140,7 +141,7 @@ impl Default for Params {
             coarse_levels: 0,
             parallel: false,
             relative_stop: true,
-            schedule: Schedule::Paper,
+            schedule: Schedule::Multilevel,
             polish_sweeps: 10,
             multilevel_epsp: 0.02,
         }
