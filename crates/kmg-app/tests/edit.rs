@@ -268,13 +268,14 @@ fn the_alpha_slider_changes_the_hook_and_its_node_count_live() {
     // Step 0 would give the new size function.
     let live = now.len();
     assert!(live > nodes, "α = 1.5 live: {live} nodes, α = 0.4: {nodes}");
-    // And from Step 0 (R) it is about the same.
+    // And from Step 0 (R) it is about the same: the node count Step 0 gives the finest level
+    // (the multilevel start shows its coarsest level first).
     h.key_press(egui::Key::R);
     step(&mut h);
     let after = h
         .state()
         .session()
-        .with_mesher(|m| m.points().len())
+        .with_mesher(|m| m.expected_nodes())
         .unwrap();
     assert_ne!(after, nodes, "α = 1.5 kept {nodes} nodes");
     assert!(

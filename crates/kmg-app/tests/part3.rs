@@ -19,8 +19,13 @@ const PLATE: &str =
     "max(drectangle(x,y,-1,1,-0.5,0.5), -dcircle(x,y,-0.4,0,0.2), -dcircle(x,y,0.4,0,0.2))";
 
 fn harness(example: &str) -> Harness<'static, StudioApp> {
+    harness_h0(example, None)
+}
+
+fn harness_h0(example: &str, h0: Option<f64>) -> Harness<'static, StudioApp> {
     let config = AppConfig {
         example: example.to_owned(),
+        h0,
         ..AppConfig::default()
     };
     Harness::builder()
@@ -277,7 +282,9 @@ fn switching_domain_asks_about_unsaved_changes_and_is_undoable() {
 
 #[test]
 fn the_worker_takes_edits_during_a_run_and_ends_with_a_valid_mesh() {
-    let mut h = harness("hook");
+    // The hook at h0 / 2.5 (some 10 000 nodes): the multilevel schedule ends the example's
+    // own run before the edits are done.
+    let mut h = harness_h0("hook", Some(0.005));
     settle(&mut h);
     h.state_mut().act(Action::TogglePlay);
     h.state_mut().max_speed = true;

@@ -129,10 +129,12 @@ fn run_to_convergence_ends_converged_above_q_min() {
     assert_eq!(mesh.triangles.len(), q.len());
     // The statistics panel shows the result.
     h.get_by_label("yes");
-    // The convergence history ends below epsp.
-    let epsp = s.with_mesher(|m| m.scene().params.epsp).unwrap();
-    let last_tolp = s.history().iter().rev().find_map(|p| p.tolp).unwrap();
-    assert!(last_tolp < epsp);
+    // The convergence history reaches below the stopping tolerance (`multilevel_epsp` on the
+    // multilevel schedule; the polish sweeps after it are plotted too).
+    let tol = s
+        .with_mesher(|m| m.scene().params.stop_tolerance())
+        .unwrap();
+    assert!(s.history().iter().any(|p| p.tolp.is_some_and(|t| t < tol)));
     assert!(s.history().iter().any(|p| p.retriangulated));
 }
 

@@ -146,7 +146,13 @@ fn the_polish_sweeps_are_steps_with_their_stage() {
         }
     }
     assert!(!sweeps.is_empty());
-    assert_eq!(sweeps[0], "quality polish: sweep 1 of 10");
+    assert_eq!(
+        sweeps[0],
+        format!(
+            "quality polish: sweep 1 of {}",
+            Params::default().polish_sweeps
+        )
+    );
     assert_eq!(m.stats().polish_sweeps, sweeps.len() + 1);
 }
 
@@ -167,7 +173,10 @@ fn three_level_disc() -> Scene {
 
 /// Steps a run to its end, checking at every step that the current level's mesh is the one
 /// shown, and collects (event, stage, level, node count, triangle count) of every step.
-fn step_to_end(m: &mut Mesher) -> Vec<(StepEvent, String, (usize, usize), usize, usize)> {
+/// One step as seen from outside: event, stage, level, node count, triangle count.
+type Seen = (StepEvent, String, (usize, usize), usize, usize);
+
+fn step_to_end(m: &mut Mesher) -> Vec<Seen> {
     let mut log = Vec::new();
     for _ in 0..20_000 {
         let e = m.step().unwrap();
@@ -213,6 +222,7 @@ fn stepping_shows_every_level_and_each_stage_is_valid() {
     loop {
         let e = m.step().unwrap();
         steps += 1;
+        assert_eq!(m.iteration(), steps, "one step, one count");
         let stage = m.stage();
         let level = m.level();
         if levels_seen.last() != Some(&level) {
@@ -276,7 +286,9 @@ fn stepping_shows_every_level_and_each_stage_is_valid() {
         st.coarse_iterations,
         st.level_iterations.iter().sum::<usize>()
     );
+    // Each step counted once (a refinement is the step that ends the coarser level).
     assert_eq!(m.iteration(), st.iterations + st.coarse_iterations);
+    assert_eq!(m.iteration(), steps);
     let r = m.result().unwrap();
     r.mesh
         .validate_on(&*scene.geometry, &scene.fixed, false)

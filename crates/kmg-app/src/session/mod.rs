@@ -1363,8 +1363,8 @@ pub fn describe(event: StepEvent) -> String {
              their centres; smoothing again"
         ),
         StepEvent::LevelRefined { level, of, nodes } => format!(
-            "refined 1 → 4 into level {level} of {of}: {nodes} nodes (the coarse nodes and edge \
-             midpoints)"
+            "refined each triangle into 4: level {level} of {of} starts from {nodes} nodes (the \
+             coarse nodes and edge midpoints)"
         ),
         StepEvent::Converged => "converged: every triangle has q ≥ q_min".to_owned(),
         StepEvent::IterationLimit => "stopped at the iteration limit (not converged)".to_owned(),

@@ -106,6 +106,12 @@ pub struct Mesher {
     /// This level's number (1 = the coarsest) and the number of levels.
     level: usize,
     levels: usize,
+    /// Smoothing iterations in a row after which this level counts as settled
+    /// ([`Params::multilevel_max_iterations`] under [`Schedule::Multilevel`]; 0: no limit).
+    level_cap: usize,
+    /// `Moved` steps of the smoothing since the level started, the node set changed, a
+    /// repair or an edit.
+    moves_in_a_row: usize,
 }
 
 impl Mesher {
@@ -133,7 +139,8 @@ impl Mesher {
     pub fn n_fixed(&self) -> usize {
         self.nodes.n_fixed
     }
-    /// Iterations performed so far, the coarse levels' included.
+    /// Iterations performed so far, the coarse levels' included: each step that does work
+    /// counts one (a refinement into the next level is the step that ends the coarser one).
     pub fn iteration(&self) -> usize {
         self.stats.iterations + self.stats.coarse_iterations
     }
@@ -245,6 +252,19 @@ impl Mesher {
     /// returns the final event again without doing anything.
     pub fn step(&mut self) -> Result<StepEvent, MeshError> {
         let event = self.step_inner()?;
+        match event {
+            StepEvent::Moved { .. } => {}
+            // Nodes brought back inside or a retriangulation: a few more moves, not a new
+            // count, before the capped level is checked again.
+            StepEvent::NodesOutside { .. } | StepEvent::NegativeArea { .. } => {
+                self.moves_in_a_row = self.moves_in_a_row.min(self.level_cap.saturating_sub(5));
+            }
+            // A few repaired triangles: their neighbourhoods settle in a few moves.
+            StepEvent::QualityFix { .. } => {
+                self.moves_in_a_row = self.moves_in_a_row.min(self.level_cap.saturating_sub(10));
+            }
+            _ => self.moves_in_a_row = 0,
+        }
         #[cfg(debug_assertions)]
         if self.coarse.is_none() {
             self.sanity_check();
@@ -296,7 +316,9 @@ impl Mesher {
         self.project_boundary();
         // Step 4: termination (tolp) and retriangulation (tolr) criteria.
         let tolp = self.termination_measure();
-        if tolp >= self.scene.params.stop_tolerance() {
+        let capped = self.level_cap > 0 && self.moves_in_a_row + 1 >= self.level_cap;
+        if tolp >= self.scene.params.stop_tolerance() && !capped {
+            self.moves_in_a_row += 1;
             return Ok(StepEvent::Moved {
                 tolp,
                 retriangulated,

@@ -112,11 +112,19 @@ pub struct Params {
     /// The schedule: the multilevel start with a quality polish (the default), or the paper's
     /// Algorithm 1 ([`Schedule::Paper`], for its Tables 5–8).
     pub schedule: Schedule,
-    /// Sweeps of the quality polish of [`Schedule::Multilevel`] (10; 0: none).
+    /// Sweeps of the quality polish of [`Schedule::Multilevel`] (25; 0: none); the polish
+    /// ends earlier when a sweep moves no node.
     pub polish_sweeps: usize,
     /// The stopping tolerance that replaces `epsp` on every level of
     /// [`Schedule::Multilevel`] (0.02): the start is close, and the polish does the fine work.
     pub multilevel_epsp: f64,
+    /// Smoothing iterations in a row after which a level of [`Schedule::Multilevel`] that
+    /// started from a refined coarser level (every level but the coarsest) counts as settled
+    /// even if its largest move is still above `multilevel_epsp`: Step 5 checks it
+    /// as usual (q_min is still guaranteed) and the next level, or the polish, goes on from
+    /// there. It keeps the iterations flat in N, where the largest of ever more moves settles
+    /// ever later (0: no limit).
+    pub multilevel_max_iterations: usize,
 }
 
 impl Default for Params {
@@ -142,8 +150,9 @@ impl Default for Params {
             parallel: false,
             relative_stop: true,
             schedule: Schedule::Multilevel,
-            polish_sweeps: 10,
+            polish_sweeps: 25,
             multilevel_epsp: 0.02,
+            multilevel_max_iterations: 20,
         }
     }
 }

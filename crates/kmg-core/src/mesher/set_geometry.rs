@@ -215,6 +215,7 @@ impl Mesher {
             self.state = State::Running;
         }
         self.split_base = self.stats.iterations;
+        self.moves_in_a_row = 0;
         if self.coarse.is_some() {
             self.nodes = Nodes::new(self.scene.fixed.clone(), n_fixed);
             self.resize_to = None;

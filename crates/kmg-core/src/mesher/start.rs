@@ -331,17 +331,26 @@ impl Mesher {
             coarse,
             level: levels + 1,
             levels: levels + 1,
+            level_cap: 0,
+            moves_in_a_row: 0,
             scene,
         };
-        m.number_levels(levels + 1);
+        let cap = match m.scene.params.schedule {
+            Schedule::Multilevel => m.scene.params.multilevel_max_iterations,
+            Schedule::Paper => 0,
+        };
+        m.number_levels(levels + 1, cap);
         Ok(m)
     }
 
-    /// Sets the number of levels on this level and every coarser one.
-    fn number_levels(&mut self, levels: usize) {
+    /// Sets the number of levels, and the iteration cap of the levels that start from a
+    /// refined coarser one (the coarsest starts from Step 0's random nodes and settles in
+    /// full), on this level and every coarser one.
+    fn number_levels(&mut self, levels: usize, cap: usize) {
         self.levels = levels;
+        self.level_cap = if self.level > 1 { cap } else { 0 };
         if let Some(c) = self.coarse.as_deref_mut() {
-            c.number_levels(levels);
+            c.number_levels(levels, cap);
         }
     }
 
