@@ -386,11 +386,13 @@ fn a_named_node_over_several_circles_is_one_physical_group() {
     let scene_path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/plate-slot-holes.ron");
     let out = dir.join("p.msh");
+    // h0 = 0.07: at 0.08 the default (multilevel) schedule refuses the mesh with a typed
+    // error (it pinches at (2, -0.32): too thin for h0); the paper's converges there.
     let o = kmg(&[
         "mesh",
         scene_path.to_str().unwrap(),
         "--h0",
-        "0.08",
+        "0.07",
         "-q",
         "-o",
         out.to_str().unwrap(),
