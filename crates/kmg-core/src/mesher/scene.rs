@@ -39,7 +39,6 @@ pub enum Schedule {
     /// The paper's Algorithm 1: Step 0's random nodes (or [`Params::coarse_levels`] coarse
     /// levels, as set), smoothed until converged with every `q >= q_min`. Reproduces the
     /// paper's Tables 5–8.
-    #[default]
     Paper,
     /// A multilevel start with as many coarse levels as the node count asks for (the coarsest
     /// with about [`MULTILEVEL_COARSEST`] nodes, each level's nodes plus its edge midpoints
@@ -47,7 +46,8 @@ pub enum Schedule {
     /// sweeps of local moves of the free nodes towards the mean of the ideal (equilateral)
     /// apexes their triangles offer, each kept only where the star's mean quality rises and
     /// its worst stays above `min(worst before, 0.9)` and `q_min`, with Lawson flips between
-    /// sweeps. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`.
+    /// sweeps. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`. The default.
+    #[default]
     Multilevel,
 }
 
@@ -109,13 +109,22 @@ pub struct Params {
     /// node count and guaranteed q_min). `false` is the paper's `max |Δp| / h0 < epsp`; both are
     /// the same for a uniform size function.
     pub relative_stop: bool,
-    /// The schedule: the paper's, or the multilevel start with a quality polish.
+    /// The schedule: the multilevel start with a quality polish (the default), or the paper's
+    /// Algorithm 1 ([`Schedule::Paper`], for its Tables 5–8).
     pub schedule: Schedule,
-    /// Sweeps of the quality polish of [`Schedule::Multilevel`] (10; 0: none).
+    /// Sweeps of the quality polish of [`Schedule::Multilevel`] (25; 0: none); the polish
+    /// ends earlier when a sweep moves no node.
     pub polish_sweeps: usize,
     /// The stopping tolerance that replaces `epsp` on every level of
     /// [`Schedule::Multilevel`] (0.02): the start is close, and the polish does the fine work.
     pub multilevel_epsp: f64,
+    /// Smoothing iterations in a row after which a level of [`Schedule::Multilevel`] that
+    /// started from a refined coarser level (every level but the coarsest) counts as settled
+    /// even if its largest move is still above `multilevel_epsp`: Step 5 checks it
+    /// as usual (q_min is still guaranteed) and the next level, or the polish, goes on from
+    /// there. It keeps the iterations flat in N, where the largest of ever more moves settles
+    /// ever later (0: no limit).
+    pub multilevel_max_iterations: usize,
 }
 
 impl Default for Params {
@@ -140,9 +149,10 @@ impl Default for Params {
             coarse_levels: 0,
             parallel: false,
             relative_stop: true,
-            schedule: Schedule::Paper,
-            polish_sweeps: 10,
+            schedule: Schedule::Multilevel,
+            polish_sweeps: 25,
             multilevel_epsp: 0.02,
+            multilevel_max_iterations: 20,
         }
     }
 }
