@@ -71,6 +71,15 @@ enum Force {
     PerssonStrang,
 }
 
+/// The mesher's schedule, as named on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ScheduleArg {
+    /// Coarse levels refined 1 -> 4, each smoothed, then a quality polish (the default).
+    Multilevel,
+    /// The paper's Algorithm 1 from Step 0 at h0 (what `kmg bench` uses for Tables 5-8).
+    Paper,
+}
+
 /// Arguments of `kmg mesh`.
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
@@ -116,6 +125,9 @@ struct MeshArgs {
     /// The force law.
     #[arg(long, value_enum, value_name = "LAW")]
     force: Option<Force>,
+    /// The schedule [default: the scene file's, or multilevel].
+    #[arg(long, value_enum, value_name = "S")]
+    schedule: Option<ScheduleArg>,
     /// The iteration limit (the mesh is returned, not converged, when it is reached).
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     iter_max: Option<usize>,

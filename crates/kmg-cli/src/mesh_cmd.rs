@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use kmg_core::io::{Format, write_mesh};
-use kmg_core::{ForceLaw, Mesh, Mesher, Parallelism, RunStats, Scene, SizeFunction, StepEvent};
+use kmg_core::{
+    ForceLaw, Mesh, Mesher, Parallelism, RunStats, Scene, Schedule, SizeFunction, StepEvent,
+};
 
 use crate::progress::Progress;
 use crate::{MeshArgs, Outcome, example_scene, pick_format};
@@ -178,6 +180,12 @@ fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8)> {
         scene.params.force = match force {
             crate::Force::BossenHeckbert => ForceLaw::BossenHeckbert,
             crate::Force::PerssonStrang => ForceLaw::PerssonStrang,
+        };
+    }
+    if let Some(schedule) = args.schedule {
+        scene.params.schedule = match schedule {
+            crate::ScheduleArg::Multilevel => Schedule::Multilevel,
+            crate::ScheduleArg::Paper => Schedule::Paper,
         };
     }
     if let Some(n) = args.iter_max {
