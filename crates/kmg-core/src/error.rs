@@ -211,6 +211,12 @@ pub enum MeshError {
         /// The h0 used.
         h0: f64,
     },
+    /// The caller cancelled the work ([`crate::Mesher::new_cancellable`]).
+    #[error("cancelled during {during}")]
+    Cancelled {
+        /// The phase that was about to start, e.g. `the start grid`.
+        during: &'static str,
+    },
 }
 
 /// An invariant of a mesh that does not hold (from [`crate::Mesh::validate`]).

@@ -47,7 +47,7 @@ pub use mesher::{
 };
 pub use par::Parallelism;
 pub use quality::{Histogram, QualityStats};
-pub use refine::{refine, to_quadratic};
+pub use refine::{refine, refine_with, to_quadratic};
 pub use scene_file::{SceneError, SceneFile, SizeSpec};
 pub use size::{SizeEval, SizeField, SizeFunction};
 

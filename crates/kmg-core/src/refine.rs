@@ -139,6 +139,55 @@ pub fn refine(mesh: &Mesh, geometry: &dyn Distance, levels: usize, par: Parallel
     current
 }
 
+/// [`refine`] that reports progress and can be stopped: `progress` is called with the fraction
+/// of the whole work done (from 0 to 1; level `k` counts `4^k`, as its size; between the
+/// phases of a level and every 32 768 parent triangles inside it, from the worker threads of
+/// `par` too, so calls may come slightly out of order) and returns whether to go on. `None`
+/// when it said stop; otherwise the mesh is [`refine`]'s, bit for bit.
+pub fn refine_with(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    levels: usize,
+    par: Parallelism,
+    progress: &(dyn Fn(f64) -> bool + Sync),
+) -> Option<Mesh> {
+    if !progress(0.0) {
+        return None;
+    }
+    if levels == 0 {
+        return Some(mesh.clone());
+    }
+    let weight = |k: usize| 4f64.powi(k.min(60) as i32);
+    let total: f64 = (1..=levels).map(weight).sum();
+    let base = linear(mesh, geometry, par);
+    let tol = PROJECT_REL_TOL * base.extent().max(f64::MIN_POSITIVE);
+    let mut done = 0.0;
+    let mut current: Option<Mesh> = None;
+    for k in 1..=levels {
+        let w = weight(k);
+        let hook = |f: f64| progress((done + w * f.clamp(0.0, 1.0)) / total);
+        let parent = current.as_ref().unwrap_or(&*base);
+        let child = match refine_once_with(parent, geometry, tol, par, &hook) {
+            Ok(child) => child,
+            Err(Stopped::Cancelled) => return None,
+            Err(Stopped::Inconsistent) => {
+                let fresh = rebuilt(parent, geometry);
+                match refine_once_with(&fresh, geometry, tol, par, &hook) {
+                    Ok(child) => child,
+                    Err(Stopped::Cancelled) => return None,
+                    Err(Stopped::Inconsistent) => fresh,
+                }
+            }
+        };
+        current = Some(child);
+        done += w;
+        if !progress(done / total) {
+            return None;
+        }
+    }
+    current
+}
+
 /// Node, edge, triangle and boundary-edge counts of a mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Counts {
@@ -321,6 +370,39 @@ fn project_midpoints(
 /// One level of refinement of a 3-node mesh whose lists are [`in_range`]; `None` if its
 /// triangle edges or neighbours do not match its triangles.
 fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) -> Option<Mesh> {
+    refine_once_with(m, geometry, tol, par, &|_| true).ok()
+}
+
+/// Why [`refine_once_with`] gave no mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stopped {
+    /// The triangle edges or neighbours do not match the triangles.
+    Inconsistent,
+    /// The hook said stop.
+    Cancelled,
+}
+
+/// How many parent triangles between two calls of the hook inside a level.
+const HOOK_EVERY: usize = 1 << 15;
+
+/// [`refine_once`] that calls `hook` with the fraction of the level done (between its phases
+/// and every [`HOOK_EVERY`] parent triangles; calls from several threads may come out of
+/// order) and stops when it returns `false`. The mesh is [`refine_once`]'s, bit for bit.
+fn refine_once_with(
+    m: &Mesh,
+    geometry: &dyn Distance,
+    tol: f64,
+    par: Parallelism,
+    hook: &(dyn Fn(f64) -> bool + Sync),
+) -> Result<Mesh, Stopped> {
+    let go_on = |f: f64| {
+        if hook(f) {
+            Ok(())
+        } else {
+            Err(Stopped::Cancelled)
+        }
+    };
+    go_on(0.0)?;
     let n = m.points.len();
     let ne = m.edges.len();
     let nt = m.triangles.len();
@@ -334,6 +416,7 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
             (p[a as usize] + p[b as usize]) * 0.5
         });
     }
+    go_on(0.1)?;
     project_midpoints(
         &mut points,
         &m.edges,
@@ -342,6 +425,7 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
         geometry,
         tol,
     );
+    go_on(0.2)?;
 
     // Edges, sorted by (min, max) as `Mesh::rebuild_topology` orders them. First the halves
     // [v, n + e] of the parent edges (v < n), grouped by v and, within a group, by e.
@@ -382,12 +466,14 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
     for e in 0..ne {
         start[e + 1] += start[e];
     }
+    go_on(0.3)?;
 
     // Children, their edges and neighbours, four per parent triangle.
     // The index of the half [v, n + e] of parent edge e = [a, b] (a < b) at its end v.
     let half_at =
         |e: u32, v: u32, other: u32| -> u32 { halves[e as usize][usize::from(v > other)] };
     let inconsistent = AtomicBool::new(false);
+    let cancelled = AtomicBool::new(false);
     let mut triangles = vec![[0u32; 3]; 4 * nt];
     let mut triangle_edges = vec![[0u32; 3]; 4 * nt];
     let mut neighbours = vec![[0u32; 3]; 4 * nt];
@@ -397,6 +483,15 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
         &mut neighbours,
         4,
         |t, ct, ce, cn| {
+            if t % HOOK_EVERY == 0
+                && !cancelled.load(Ordering::Relaxed)
+                && !hook(0.3 + 0.6 * t as f64 / nt.max(1) as f64)
+            {
+                cancelled.store(true, Ordering::Relaxed);
+            }
+            if cancelled.load(Ordering::Relaxed) {
+                return;
+            }
             let tri = m.triangles[t];
             let te = m.triangle_edges[t];
             let nb = m.neighbours[t];
@@ -471,9 +566,13 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
         },
     );
     drop(start);
-    if inconsistent.into_inner() {
-        return None;
+    if cancelled.into_inner() {
+        return Err(Stopped::Cancelled);
     }
+    if inconsistent.into_inner() {
+        return Err(Stopped::Inconsistent);
+    }
+    go_on(0.9)?;
     // The interior edges themselves; the centre child's edges are the interior edges.
     for (t, te) in m.triangle_edges.iter().enumerate() {
         let i = triangle_edges[4 * t + 3];
@@ -498,7 +597,7 @@ fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) ->
     mids.sort_unstable();
     boundary_nodes.extend(mids);
 
-    Some(Mesh {
+    Ok(Mesh {
         points,
         triangles,
         mid_nodes: None,

@@ -11,6 +11,7 @@
 //! - `nodes` — positions, roles (`Role`), frozen flags and forces (`Nodes`);
 //! - `topology` — triangles, neighbours, bars, incidence, Lawson's `legalize` and the
 //!   `sanity_check` run after every step in debug and test builds (`Topology`);
+//! - [`cancel`] — Step 0 that can be cancelled, with progress ([`Mesher::new_cancellable`]);
 //! - `start` — Step 0 (hexagonal grid, rejection) and the multilevel start ([`Mesher::new`]);
 //! - `triangulate` — Step 1: Delaunay rebuilds with spade, or edge flips in between;
 //! - `forces` — Step 2: bar lengths, the force kernel, the move, edge splitting;
@@ -28,6 +29,7 @@ use crate::error::MeshError;
 use crate::quality::triangle_quality;
 
 mod boundary;
+pub mod cancel;
 mod edits;
 pub mod event;
 mod finish;

@@ -215,11 +215,14 @@ impl Mesher {
                 });
             }
         }
+        super::cancel::check(super::cancel::Phase::SizeFunction)?;
         let mut compiled =
             Size::compile(&scene.size, &geometry, bb, h0, &scene.params, &scene.fixed)?;
         // Step 0: the hexagonal grid.
+        super::cancel::check(super::cancel::Phase::Grid)?;
         let inside = hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
         let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
+        super::cancel::check(super::cancel::Phase::Sizes)?;
         compiled.at_many(&inside, &mut hs);
         if let Some(k) = hs.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
             return Err(MeshError::BadSize {
@@ -273,6 +276,7 @@ impl Mesher {
             });
         }
         p.truncate(n_fixed);
+        super::cancel::check(super::cancel::Phase::Rejection)?;
         let levels = match scene.params.schedule {
             Schedule::Paper => scene.params.coarse_levels,
             Schedule::Multilevel => {
@@ -297,7 +301,9 @@ impl Mesher {
                 coarse.params.epsp = scene.params.multilevel_epsp;
             }
             let mut m = Mesher::new(coarse)?;
-            while !m.step()?.is_final() {}
+            while !m.step()?.is_final() {
+                super::cancel::check(super::cancel::Phase::CoarseStep)?;
+            }
             let mut st = m.stats.clone();
             st.iterations += st.coarse_iterations;
             st.coarse_levels = levels;
