@@ -88,8 +88,11 @@ impl StudioApp {
     pub(crate) fn settings_ui(&mut self, ui: &mut egui::Ui) {
         let settings = self.session().settings().clone();
         ui.heading("Domain");
+        // A typed d(x, y) or a drawing replaces the example's domain: no entry is then the
+        // domain meshed.
+        let own_domain = settings.distance.is_some() || settings.is_drawing();
         for ex in examples::EXAMPLES {
-            let selected = settings.example == ex.name;
+            let selected = settings.example == ex.name && !own_domain;
             if ui
                 .selectable_label(selected, ex.name)
                 .on_hover_text(format!("{}\npaper: {}", ex.description, ex.paper))
@@ -150,9 +153,12 @@ impl StudioApp {
             SizeChoice::Uniform,
             SizeChoice::Geometric,
         ] {
-            if ui.radio(settings.size == choice, choice.label()).clicked()
-                && settings.size != choice
-            {
+            let label = if choice == SizeChoice::Uniform && settings.has_local_sizes() {
+                "the drawing's local sizes"
+            } else {
+                choice.label()
+            };
+            if ui.radio(settings.size == choice, label).clicked() && settings.size != choice {
                 self.push(Action::Session(Command::SetSize(choice)));
             }
         }

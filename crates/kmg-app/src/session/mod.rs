@@ -195,6 +195,17 @@ impl Settings {
         self.file.drawing.is_some() && self.distance.is_none()
     }
 
+    /// Whether the domain is a drawing with local sizes on some primitive (the "uniform"
+    /// size is then graded by them).
+    pub fn has_local_sizes(&self) -> bool {
+        self.is_drawing()
+            && self
+                .file
+                .drawing
+                .as_ref()
+                .is_some_and(|d| d.primitives.iter().any(|p| p.h.is_some()))
+    }
+
     /// Whether the size function in use is geometry-based (so α applies).
     pub fn is_geometric(&self) -> bool {
         matches!(self.scene_file().size, SizeSpec::Geometric { .. })
@@ -1130,14 +1141,10 @@ impl Session {
     /// [`Command::SetDrawing`] and [`Command::DragDrawing`] (`live`: through
     /// `Mesher::set_geometry` when the running scene is a drawing).
     fn set_drawing(&mut self, drawing: Drawing, live: bool) -> Result<(), SessionError> {
-        // Not live in the first iterations: `set_geometry` on a mesher that has made fewer
-        // than 3 steps merges almost every node away in the resize that follows (a core bug,
-        // reported); a restart there loses nothing.
-        let live = live
-            && self.settings.is_drawing()
-            && self.meta.is_some()
-            && self.building.is_none()
-            && self.iteration() >= 3;
+        // Live from the first iteration on (`set_geometry` keeps the nodes of a mesher that
+        // has made no step yet: issue 12).
+        let live =
+            live && self.settings.is_drawing() && self.meta.is_some() && self.building.is_none();
         let mut c = self.settings.clone();
         if !c.is_drawing() {
             // A new drawing replaces the scene: its own size, no typed functions.
@@ -1528,5 +1535,158 @@ mod tests {
         let e = s.apply(Command::SetDistance("y".to_owned())).unwrap_err();
         assert!(matches!(e, SessionError::Domain(_)), "{e:?}");
         assert!(e.to_string().contains("no bounding box"), "{e}");
+    }
+
+    /// Polls `s` until `done` says so, collecting the progress records seen; at most `WAIT`.
+    fn watch(s: &mut Session, mut done: impl FnMut(&Session) -> bool) -> Vec<Progress> {
+        let end = Instant::now() + WAIT;
+        let mut seen: Vec<Progress> = Vec::new();
+        while Instant::now() < end {
+            s.poll();
+            if let Some(p) = s.progress()
+                && seen.last() != Some(&p)
+            {
+                seen.push(p);
+            }
+            if done(s) {
+                break;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        seen
+    }
+
+    #[test]
+    fn refinement_reports_its_progress_and_is_cancelled_inside_a_level() {
+        let mut s = disc();
+        s.add_steps(3);
+        assert!(s.wait_idle(WAIT));
+        // To the end: fractions from 0 to 1, never going down, level by level.
+        s.apply(Command::Refine(3)).unwrap();
+        let seen = watch(&mut s, |s| !s.busy());
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.refined().map(|r| r.levels), Some(3));
+        let fractions: Vec<f32> = seen.iter().filter_map(|p| p.fraction).collect();
+        assert!(!fractions.is_empty(), "{seen:?}");
+        assert!(
+            fractions.iter().all(|f| (0.0..=1.0).contains(f)),
+            "{fractions:?}"
+        );
+        assert!(fractions.windows(2).all(|w| w[0] <= w[1]), "{fractions:?}");
+        assert!(seen.iter().all(|p| !p.what.is_empty()));
+        // Cancelled once it is past the first levels: no refined mesh, the mesher's shown,
+        // and the helper's records do not come back after the cancel.
+        s.apply(Command::Refine(6)).unwrap();
+        let seen = watch(&mut s, |s| {
+            s.progress()
+                .and_then(|p| p.fraction)
+                .is_some_and(|f| f > 0.05)
+        });
+        assert!(s.progress().is_some(), "{seen:?}");
+        s.cancel();
+        assert!(s.wait_idle(WAIT));
+        assert!(
+            matches!(s.error(), Some(SessionError::Cancelled("refinement"))),
+            "{:?}",
+            s.error()
+        );
+        assert!(s.refined().is_none());
+        let tris = s.with_mesher(|m| m.triangles().to_vec()).unwrap();
+        assert_eq!(s.shown().unwrap().triangles, &tris[..]);
+        std::thread::sleep(Duration::from_millis(300));
+        s.poll();
+        assert!(s.progress().is_none(), "{:?}", s.progress());
+        s.mesh().unwrap().validate().unwrap();
+    }
+
+    #[test]
+    fn a_restart_reports_step_0_phases_and_is_cancelled_between_them() {
+        let mut s = disc();
+        let nodes = s.node_count();
+        // A fine grid (about 400 000 points): Step 0 takes a while in a test build.
+        s.apply(Command::SetH0(0.003)).unwrap();
+        let seen = watch(&mut s, |s| {
+            s.progress()
+                .and_then(|p| p.fraction)
+                .is_some_and(|f| f >= 0.25)
+        });
+        assert!(
+            seen.iter()
+                .any(|p| p.what.starts_with("Step 0") && p.fraction.is_some()),
+            "{seen:?}"
+        );
+        s.cancel();
+        assert!(s.wait_idle(WAIT));
+        assert!(
+            matches!(s.error(), Some(SessionError::Cancelled(_))),
+            "{:?}",
+            s.error()
+        );
+        assert_eq!(s.node_count(), nodes);
+        std::thread::sleep(Duration::from_millis(300));
+        s.poll();
+        assert!(s.progress().is_none(), "{:?}", s.progress());
+        // A restart after it builds and steps.
+        s.apply(Command::SetH0(0.15)).unwrap();
+        assert!(s.wait_idle(WAIT));
+        assert!(s.error().is_none(), "{:?}", s.error());
+        s.add_steps(3);
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.iteration(), 3);
+    }
+
+    #[test]
+    fn a_drawing_drag_is_live_from_the_first_iteration() {
+        use kmg_core::drawing::{Primitive, PrimitiveShape};
+        let rect = Primitive::new(
+            "R1",
+            PrimitiveShape::Rectangle {
+                min: [0.0, 0.0],
+                max: [2.0, 1.0],
+            },
+        );
+        let hole = |x: f64| {
+            Primitive::new(
+                "C1",
+                PrimitiveShape::Circle {
+                    center: [x, 0.5],
+                    radius: 0.2,
+                },
+            )
+        };
+        let drawing = |x: f64| {
+            let mut d = Drawing::new(vec![rect.clone(), hole(x)]);
+            d.formula = "R1 - C1".to_owned();
+            d
+        };
+        let mut s = disc();
+        s.apply(Command::SetDrawing(Box::new(drawing(0.8))))
+            .unwrap();
+        assert!(s.wait_idle(WAIT));
+        assert!(s.settings().is_drawing());
+        assert_eq!(s.iteration(), 0);
+        let nodes = s.node_count();
+        let restarts = s.restarts();
+        // Dragged before any step: through set_geometry, no restart.
+        s.apply(Command::DragDrawing(Box::new(drawing(1.0))))
+            .unwrap();
+        assert!(s.sync(WAIT));
+        assert_eq!(s.restarts(), restarts, "the drag restarted");
+        s.add_steps(40);
+        assert!(s.wait_idle(WAIT));
+        let m = s.mesh().unwrap();
+        let (g, fixed) = s
+            .with_mesher(|m| (m.scene().geometry.clone(), m.scene().fixed.clone()))
+            .unwrap();
+        m.validate_on(&*g, &fixed, false).unwrap();
+        // The nodes are kept (not merged away): about as many as before the drag.
+        assert!(
+            m.points.len() * 2 > nodes && m.points.len() < nodes * 2,
+            "{} nodes after the drag, {nodes} before",
+            m.points.len()
+        );
+        // The hole moved: (1.0, 0.5) is outside the domain now, (0.6, 0.5) inside.
+        assert!(g.distance(DVec2::new(1.0, 0.5)) > 0.0);
+        assert!(g.distance(DVec2::new(0.6, 0.5)) < 0.0);
     }
 }

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use kmg_core::{
     DVec2, ForceLaw, Format, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene, StepEvent,
-    refine, write_mesh,
+    refine_with, write_mesh,
 };
 
 use super::error::SessionError;
@@ -184,6 +184,26 @@ pub struct Snapshot {
     pub build_outcome: Option<(u64, Result<(), SessionError>)>,
 }
 
+/// The share of the refinement progress bar the levels take (the check, the qualities and the
+/// GPU buffers take the rest).
+const REFINE_SHARE: f64 = 0.7;
+
+/// The refinement's progress in words, `f` the fraction of the levels' work done (level `k`
+/// weighs `4^k`).
+fn refine_what(levels: usize, estimate: usize, f: f64) -> String {
+    let total: f64 = (1..=levels).map(|k| 4f64.powi(k as i32)).sum();
+    let mut done = 0.0;
+    let mut level = levels;
+    for k in 1..=levels {
+        done += 4f64.powi(k as i32);
+        if f * total < done - 1e-9 {
+            level = k;
+            break;
+        }
+    }
+    format!("refining {levels}× to {estimate} triangles: level {level} of {levels}")
+}
+
 /// The shared state between the session and its worker.
 pub struct Shared {
     /// The newest snapshot not yet taken.
@@ -209,6 +229,17 @@ impl Shared {
     fn set_progress(&self, p: Option<Progress>) {
         if let Ok(mut s) = self.progress.lock() {
             *s = p;
+        }
+        self.wake();
+    }
+    /// A helper's progress, unless it was cancelled (checked under the lock, so that a
+    /// cancelled helper cannot put back a record the worker just cleared).
+    fn helper_progress(&self, cancel: &AtomicBool, p: Progress) {
+        if let Ok(mut s) = self.progress.lock() {
+            if cancel.load(Ordering::SeqCst) {
+                return;
+            }
+            *s = Some(p);
         }
         self.wake();
     }
@@ -306,6 +337,10 @@ struct State {
     error: Option<SessionError>,
     building: Option<u64>,
     refining: Option<u64>,
+    /// The cancel flags of the build and the refinement at work (set when superseded or
+    /// cancelled).
+    build_cancel: Arc<AtomicBool>,
+    refine_cancel: Arc<AtomicBool>,
     token: u64,
     refined: Option<Arc<Refined>>,
     medial: Arc<Vec<DVec2>>,
@@ -342,6 +377,8 @@ impl State {
             error: None,
             building: None,
             refining: None,
+            build_cancel: Arc::new(AtomicBool::new(false)),
+            refine_cancel: Arc::new(AtomicBool::new(false)),
             token: 0,
             refined: None,
             medial: Arc::new(Vec::new()),
@@ -480,22 +517,40 @@ impl State {
                 self.building = Some(generation);
                 self.build_started = Instant::now();
                 self.pending = 0;
+                // A build still at work is superseded: it stops at its next check.
+                self.build_cancel.store(true, Ordering::SeqCst);
                 let cancel = self.fresh_cancel();
+                self.build_cancel = cancel.clone();
                 let tx = self.tx.clone();
                 let shared = self.shared.clone();
                 let nodes_hint = {
                     let s = scene.bbox.size();
                     (s.x * s.y / (scene.h0 * scene.h0 * 0.866)).max(0.0) as u64
                 };
+                let started = Instant::now();
+                let what = move |phase: &str| {
+                    format!("Step 0 ({nodes_hint} grid points at most): {phase}")
+                };
                 shared.set_progress(Some(Progress {
-                    what: format!("Step 0: placing up to {nodes_hint} grid points"),
-                    fraction: None,
-                    started: Instant::now(),
+                    what: what("starting"),
+                    fraction: Some(0.0),
+                    started,
                 }));
                 let spawned = std::thread::Builder::new()
                     .name("kmg-build".to_owned())
                     .spawn(move || {
-                        let result = Mesher::new(*scene)
+                        let (c2, s2) = (cancel.clone(), shared.clone());
+                        let result =
+                            Mesher::new_cancellable(*scene, cancel.clone(), move |ph, f| {
+                                s2.helper_progress(
+                                    &c2,
+                                    Progress {
+                                        what: what(ph.what()),
+                                        fraction: Some(f as f32),
+                                        started,
+                                    },
+                                );
+                            })
                             .map(Box::new)
                             .map_err(SessionError::Mesh);
                         if !cancel.load(Ordering::SeqCst) {
@@ -606,6 +661,8 @@ impl State {
                 }
             }
             Msg::Cancel => {
+                self.build_cancel.store(true, Ordering::SeqCst);
+                self.refine_cancel.store(true, Ordering::SeqCst);
                 if let Some(generation) = self.building.take() {
                     let e = SessionError::Cancelled("building the new mesh");
                     self.build_outcome = Some((generation, Err(e)));
@@ -692,46 +749,54 @@ impl State {
         let bbox = m.scene().bbox;
         let h0 = m.scene().h0;
         let medial = self.medial.clone();
+        self.refine_cancel.store(true, Ordering::SeqCst);
         let cancel = self.fresh_cancel();
+        self.refine_cancel = cancel.clone();
         let tx = self.tx.clone();
         let shared = self.shared.clone();
         let ppp = self.ppp.clone();
         let started = Instant::now();
-        let what = move |done: usize| {
-            format!(
-                "refining {levels}× to {estimate} triangles: level {} of {levels}",
-                (done + 1).min(levels)
-            )
-        };
         shared.set_progress(Some(Progress {
-            what: what(0),
+            what: refine_what(levels, estimate, 0.0),
             fraction: Some(0.0),
             started,
         }));
         let spawned = std::thread::Builder::new()
             .name("kmg-refine".to_owned())
             .spawn(move || {
-                let mut mesh = base;
-                // Each level makes four times the triangles of the one before: the work of
-                // level k is 4^k of the first's.
-                let total: f64 = (1..=levels).map(|k| 4f64.powi(k as i32)).sum();
-                let mut done = 0.0;
-                for k in 1..=levels {
-                    if cancel.load(Ordering::SeqCst) {
-                        return;
+                // The levels take the first REFINE_SHARE of the bar, the check, the
+                // qualities and the GPU buffers the rest.
+                let shown_percent = AtomicU32::new(0);
+                let report = |f: f64, what: &dyn Fn() -> String| {
+                    let percent = (100.0 * f).floor().clamp(0.0, 100.0) as u32;
+                    // At most one record per percent (the hook runs every 32 768 triangles,
+                    // from several threads).
+                    if shown_percent.fetch_max(percent + 1, Ordering::Relaxed) <= percent {
+                        shared.helper_progress(
+                            &cancel,
+                            Progress {
+                                what: what(),
+                                fraction: Some(f as f32),
+                                started,
+                            },
+                        );
                     }
-                    mesh = refine(&mesh, &*geometry, 1, Parallelism::Rayon);
-                    done += 4f64.powi(k as i32);
-                    shared.set_progress(Some(Progress {
-                        what: what(k),
-                        fraction: Some((done / total) as f32),
-                        started,
-                    }));
-                }
-                if cancel.load(Ordering::SeqCst) {
+                    !cancel.load(Ordering::Relaxed)
+                };
+                let Some(mesh) = refine_with(&base, &*geometry, levels, Parallelism::Rayon, &|f| {
+                    report(REFINE_SHARE * f, &|| refine_what(levels, estimate, f))
+                }) else {
+                    return;
+                };
+                drop(base);
+                if !report(REFINE_SHARE, &|| "checking the refined mesh".to_owned()) {
                     return;
                 }
+                // One check of the final mesh (the levels are not checked one by one).
                 let result = mesh.validate().map_err(SessionError::Invalid);
+                if !report(REFINE_SHARE + 0.1, &|| "building the picture".to_owned()) {
+                    return;
+                }
                 let result = result.map(|()| {
                     let qualities = mesh.qualities();
                     let shown = Shown {
