@@ -1,0 +1,109 @@
+//! The settings panel tells what is meshed (issue 11): the Domain list highlights no example
+//! once a typed d(x, y) replaces the domain (and the example again after undo), and a drawing
+//! with local sizes shows them as its size function instead of "uniform".
+
+use std::time::{Duration, Instant};
+
+use egui::accesskit::Toggled;
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT, Queryable};
+use kmg_app::session::Command;
+use kmg_app::{StudioApp, args::AppConfig};
+use kmg_core::drawing::{Drawing, Primitive, PrimitiveShape};
+
+fn harness(example: &str) -> Harness<'static, StudioApp> {
+    let config = AppConfig {
+        example: example.to_owned(),
+        ..AppConfig::default()
+    };
+    Harness::builder()
+        .with_size([1400.0, 900.0])
+        .with_step_dt(1.0 / 60.0)
+        .build_eframe(move |cc| StudioApp::new(cc, config))
+}
+
+fn settle(h: &mut Harness<'static, StudioApp>) {
+    let end = Instant::now() + Duration::from_secs(300);
+    loop {
+        assert!(
+            h.state_mut().session_mut().sync(Duration::from_secs(120)),
+            "the mesher's worker did not answer"
+        );
+        h.step();
+        if !h.state().busy() {
+            break;
+        }
+        assert!(Instant::now() < end, "still busy after 300 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    h.step();
+    h.step();
+}
+
+fn toggled(h: &Harness<'static, StudioApp>, label: &str) -> Option<Toggled> {
+    h.get_by_label(label).accesskit_node().toggled()
+}
+
+#[test]
+fn the_domain_list_shows_no_example_for_a_typed_domain() {
+    let mut h = harness("hook");
+    settle(&mut h);
+    assert_eq!(toggled(&h, "hook"), Some(Toggled::True));
+    assert_eq!(toggled(&h, "disc"), Some(Toggled::False));
+    h.state_mut()
+        .session_mut()
+        .apply(Command::SetDistance("sqrt(x^2 + y^2) - 1".to_owned()))
+        .unwrap();
+    settle(&mut h);
+    assert!(h.state().session().settings().distance.is_some());
+    assert_eq!(toggled(&h, "hook"), Some(Toggled::False));
+    assert_eq!(toggled(&h, "disc"), Some(Toggled::False));
+    assert_eq!(h.state_mut().session_mut().undo(), Some("d(x, y)"));
+    settle(&mut h);
+    assert_eq!(toggled(&h, "hook"), Some(Toggled::True));
+}
+
+#[test]
+fn a_drawing_with_local_sizes_says_so_instead_of_uniform() {
+    let mut h = harness("disc");
+    settle(&mut h);
+    assert!(h.query_by_label("uniform").is_some());
+    assert!(h.query_by_label("the drawing's local sizes").is_none());
+    let rect = Primitive::new(
+        "R1",
+        PrimitiveShape::Rectangle {
+            min: [0.0, 0.0],
+            max: [2.0, 1.0],
+        },
+    );
+    let hole = Primitive::new(
+        "C1",
+        PrimitiveShape::Circle {
+            center: [1.0, 0.5],
+            radius: 0.2,
+        },
+    )
+    .with_h(0.02);
+    let mut d = Drawing::new(vec![rect.clone(), hole]);
+    d.formula = "R1 - C1".to_owned();
+    h.state_mut()
+        .session_mut()
+        .apply(Command::SetDrawing(Box::new(d)))
+        .unwrap();
+    settle(&mut h);
+    assert!(h.state().session().settings().has_local_sizes());
+    assert!(h.query_by_label("the drawing's local sizes").is_some());
+    assert!(h.query_by_label("uniform").is_none());
+    // Without local sizes the drawing's size is uniform, and says so.
+    let mut plain = Drawing::new(vec![rect]);
+    plain.formula = "R1".to_owned();
+    h.state_mut()
+        .session_mut()
+        .apply(Command::SetDrawing(Box::new(plain)))
+        .unwrap();
+    settle(&mut h);
+    assert!(!h.state().session().settings().has_local_sizes());
+    assert!(h.query_by_label("uniform").is_some());
+    // No example is highlighted for a drawing either.
+    assert_eq!(toggled(&h, "disc"), Some(Toggled::False));
+}
