@@ -68,6 +68,11 @@ impl StudioApp {
                     match run.refine_started {
                         None => {
                             let summary = frame_summary(&self.clock.mark());
+                            let w = self.session.worker_times();
+                            run.line(format!(
+                                "worker: {} steps in {:.0} ms, {} snapshots in {:.0} ms",
+                                w.steps, w.step_ms, w.snapshots, w.snapshot_ms
+                            ));
                             run.line(format!(
                                 "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, \
                                  the worker's time from Step 0 to the end {:.0} ms, seen by the \

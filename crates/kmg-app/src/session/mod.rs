@@ -1302,6 +1302,13 @@ impl Session {
     pub fn step_ms(&self) -> f64 {
         self.snap.as_ref().map_or(0.0, |s| s.step_ms)
     }
+    /// Where the worker's time went since the running mesher was built (as of the last
+    /// snapshot: the snapshot being made is not in it).
+    pub fn worker_times(&self) -> worker::WorkerTimes {
+        self.snap
+            .as_ref()
+            .map_or_else(Default::default, |s| s.times)
+    }
     /// Iterations so far (0 before the first step or without a mesher).
     pub fn iteration(&self) -> usize {
         self.snap.as_ref().map_or(0, |s| s.iteration)

@@ -127,6 +127,20 @@ pub struct Progress {
     pub started: Instant,
 }
 
+/// Where the worker's time went since the running mesher was built: its own steps against
+/// the snapshots it made for the UI (copies, qualities, the GPU-ready buffers).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WorkerTimes {
+    /// Steps made.
+    pub steps: usize,
+    /// Milliseconds in `Mesher::step`.
+    pub step_ms: f64,
+    /// Snapshots made.
+    pub snapshots: usize,
+    /// Milliseconds making them.
+    pub snapshot_ms: f64,
+}
+
 /// What the worker hands the UI.
 #[derive(Clone)]
 pub struct Snapshot {
@@ -167,6 +181,8 @@ pub struct Snapshot {
     pub history: Vec<HistoryPoint>,
     /// Running mean of the milliseconds per step.
     pub step_ms: f64,
+    /// The worker's time, steps against snapshots.
+    pub times: WorkerTimes,
     /// A failed step or refused live edit.
     pub error: Option<SessionError>,
     /// Nothing to do: paused with no steps left, or finished, and no helper at work.
@@ -334,6 +350,7 @@ struct State {
     history: Vec<HistoryPoint>,
     step_ms: f64,
     steps_this_gen: usize,
+    times: WorkerTimes,
     error: Option<SessionError>,
     building: Option<u64>,
     refining: Option<u64>,
@@ -374,6 +391,7 @@ impl State {
             history: Vec::new(),
             step_ms: 0.0,
             steps_this_gen: 0,
+            times: WorkerTimes::default(),
             error: None,
             building: None,
             refining: None,
@@ -578,6 +596,7 @@ impl State {
                         self.history.clear();
                         self.steps_this_gen = 0;
                         self.step_ms = 0.0;
+                        self.times = WorkerTimes::default();
                         self.error = None;
                         self.credit = 0.0;
                         self.unrefine();
@@ -843,6 +862,8 @@ impl State {
         match m.step() {
             Ok(event) => {
                 let ms = t.elapsed().as_secs_f64() * 1e3;
+                self.times.steps += 1;
+                self.times.step_ms += ms;
                 self.step_ms = if self.steps_this_gen == 0 {
                     ms
                 } else {
@@ -882,6 +903,7 @@ impl State {
     }
 
     fn publish(&mut self) {
+        let t = Instant::now();
         self.changed = false;
         let idle = self.idle();
         let ppp = f32::from_bits(self.ppp.load(Ordering::Relaxed));
@@ -929,6 +951,7 @@ impl State {
                     retriangulations: m.stats().retriangulations,
                     history: Vec::new(),
                     step_ms: self.step_ms,
+                    times: self.times,
                     error: self.error.clone(),
                     idle,
                     pending_steps: self.pending,
@@ -957,6 +980,7 @@ impl State {
                 retriangulations: 0,
                 history: Vec::new(),
                 step_ms: 0.0,
+                times: self.times,
                 error: self.error.clone(),
                 idle,
                 pending_steps: self.pending,
@@ -980,6 +1004,8 @@ impl State {
             }
             *slot = Some(Snapshot { history, ..snap });
         }
+        self.times.snapshots += 1;
+        self.times.snapshot_ms += t.elapsed().as_secs_f64() * 1e3;
         if std::mem::take(&mut self.clear_progress) {
             self.shared.set_progress(None);
         }
