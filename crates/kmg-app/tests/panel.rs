@@ -107,3 +107,17 @@ fn a_drawing_with_local_sizes_says_so_instead_of_uniform() {
     // No example is highlighted for a drawing either.
     assert_eq!(toggled(&h, "disc"), Some(Toggled::False));
 }
+
+#[test]
+fn a_flat_out_run_repaints_less_often_on_few_cores() {
+    use kmg_app::app::{FLAT_OUT_FRAME, FLAT_OUT_FRAME_FEW_CORES, flat_out_frame_for};
+    assert_eq!(flat_out_frame_for(1), FLAT_OUT_FRAME_FEW_CORES);
+    assert_eq!(flat_out_frame_for(2), FLAT_OUT_FRAME_FEW_CORES);
+    assert_eq!(flat_out_frame_for(4), FLAT_OUT_FRAME);
+    assert_eq!(flat_out_frame_for(64), FLAT_OUT_FRAME);
+    // Never faster than 10 Hz, never slower than 2 Hz.
+    for n in 1..=64 {
+        let f = flat_out_frame_for(n).as_secs_f64();
+        assert!((0.1..=0.5).contains(&f), "{n} cores: {f} s");
+    }
+}

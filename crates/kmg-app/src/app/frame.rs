@@ -108,7 +108,7 @@ impl eframe::App for StudioApp {
 }
 
 impl StudioApp {
-    /// The next frame while busy: at once, or after [`FLAT_OUT_FRAME`] while the mesher runs
+    /// The next frame while busy: at once, or after [`flat_out_frame`] while the mesher runs
     /// flat out with no edit in progress (the worker wakes the window for edits and the end).
     fn request_frame(&self, ctx: &egui::Context) {
         let flat_out = (self.run_mode == RunMode::ToConvergence
@@ -116,7 +116,7 @@ impl StudioApp {
             && self.drag.is_none()
             && self.session.progress().is_none();
         if flat_out {
-            ctx.request_repaint_after(FLAT_OUT_FRAME);
+            ctx.request_repaint_after(flat_out_frame());
         } else {
             ctx.request_repaint();
         }

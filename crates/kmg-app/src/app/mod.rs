@@ -80,8 +80,33 @@ const KEY_NAME: &str = "kmg.last_scene_name";
 const KEY_PATH: &str = "kmg.last_scene_path";
 
 /// How often the window repaints while the mesher runs flat out (Run to convergence, Play at
-/// max): the view follows ten times a second and the rasterizer leaves the cores to the mesher.
+/// max) on a machine with four cores or more: the view follows ten times a second and the
+/// rasterizer leaves the cores to the mesher.
 pub const FLAT_OUT_FRAME: std::time::Duration = std::time::Duration::from_millis(100);
+
+/// The repaint interval while the mesher runs flat out on a machine with fewer than four
+/// cores: a software rasterizer (llvmpipe) spends about 90 ms of CPU on a 1600 × 1000 frame
+/// of the L-shape at 7 400 nodes (measured, issue 11), so ten frames a second would take
+/// most of two cores from the mesher.
+pub const FLAT_OUT_FRAME_FEW_CORES: std::time::Duration = std::time::Duration::from_millis(400);
+
+/// The repaint interval while the mesher runs flat out on `cores` cores: [`FLAT_OUT_FRAME`],
+/// or [`FLAT_OUT_FRAME_FEW_CORES`] below four.
+pub fn flat_out_frame_for(cores: usize) -> std::time::Duration {
+    if cores >= 4 {
+        FLAT_OUT_FRAME
+    } else {
+        FLAT_OUT_FRAME_FEW_CORES
+    }
+}
+
+/// [`flat_out_frame_for`] this machine's cores.
+pub fn flat_out_frame() -> std::time::Duration {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    flat_out_frame_for(
+        *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+    )
+}
 
 /// How the mesher advances between frames.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -4,7 +4,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::*;
-use crate::app::FLAT_OUT_FRAME;
+use crate::app::flat_out_frame;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum ScriptPhase {
@@ -51,7 +51,7 @@ impl StudioApp {
         };
         if run.phase == ScriptPhase::Stepping {
             // The mesher runs flat out on its thread; the window looks ten times a second.
-            ctx.request_repaint_after(FLAT_OUT_FRAME);
+            ctx.request_repaint_after(flat_out_frame());
         } else {
             ctx.request_repaint();
         }
