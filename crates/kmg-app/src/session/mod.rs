@@ -1460,7 +1460,8 @@ mod tests {
         let mut s = disc();
         let before = s.settings().clone();
         let nodes = s.node_count();
-        s.apply(Command::SetH0(0.01)).unwrap();
+        // A grid of about 400 000 points: Step 0 is still at work when the cancel comes.
+        s.apply(Command::SetH0(0.003)).unwrap();
         assert!(s.building());
         s.cancel();
         assert!(s.wait_idle(WAIT));
