@@ -52,8 +52,8 @@ fn main() {
         h0: scene.h0,
         qualities: &q,
     };
-    let layer = MeshLayer::build(shown, next_version(), 1.0);
-    split("MeshLayer::build");
+    let layer = MeshLayer::build_with_boundary(shown, &mesh.boundary_edges, next_version(), 1.0);
+    split("MeshLayer::build_with_boundary");
     println!(
         "q_min {:.4}, layer {} triangle vertices",
         stats.q_min,

@@ -103,6 +103,18 @@ impl MeshLayer {
     /// Builds the buffers from what the session shows (the mesher's current state or a
     /// refined mesh); sizes are in physical pixels.
     pub fn build(shown: Shown<'_>, version: u64, pixels_per_point: f32) -> Self {
+        let boundary = boundary_edges(shown.triangles);
+        Self::build_with_boundary(shown, &boundary, version, pixels_per_point)
+    }
+
+    /// [`MeshLayer::build`] with the boundary edges known (a refined mesh's
+    /// `boundary_edges`): no search over every triangle edge for them.
+    pub fn build_with_boundary(
+        shown: Shown<'_>,
+        boundary: &[[u32; 2]],
+        version: u64,
+        pixels_per_point: f32,
+    ) -> Self {
         let bb = shown.bbox;
         let origin = DVec2::new(0.5 * (bb.min[0] + bb.max[0]), 0.5 * (bb.min[1] + bb.max[1]));
         let rel = |p: DVec2| [(p.x - origin.x) as f32, (p.y - origin.y) as f32];
@@ -134,9 +146,9 @@ impl MeshLayer {
         } else {
             sum / shown.edges.len() as f64
         };
-        let boundary = boundary_edges(t)
-            .into_iter()
-            .map(|[a, b]| SegmentInstance {
+        let boundary = boundary
+            .iter()
+            .map(|&[a, b]| SegmentInstance {
                 a: rel(p[a as usize]),
                 b: rel(p[b as usize]),
                 width_px: BOUNDARY_WIDTH * ppp,

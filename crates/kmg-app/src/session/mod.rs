@@ -1509,6 +1509,21 @@ mod tests {
         assert_eq!(r.mesh.triangles.len(), 16 * base.triangles.len());
         assert_eq!(s.qualities().len(), r.mesh.triangles.len());
         assert_eq!(s.layer().triangles.len(), 3 * r.mesh.triangles.len());
+        // The boundary drawn is the mesh's own: the edges of one triangle only.
+        let mut drawn: Vec<[u32; 2]> = crate::draw::boundary_edges(&r.mesh.triangles)
+            .into_iter()
+            .map(|[a, b]| [a.min(b), a.max(b)])
+            .collect();
+        let mut known: Vec<[u32; 2]> = r
+            .mesh
+            .boundary_edges
+            .iter()
+            .map(|&[a, b]| [a.min(b), a.max(b)])
+            .collect();
+        drawn.sort_unstable();
+        known.sort_unstable();
+        assert_eq!(drawn, known);
+        assert_eq!(s.layer().boundary.len(), known.len());
         s.apply(Command::SetQMin(0.55)).unwrap();
         assert!(s.wait_idle(WAIT));
         assert!(s.refined().is_none());

@@ -808,31 +808,28 @@ impl State {
                     return;
                 };
                 drop(base);
-                if !report(REFINE_SHARE, &|| "checking the refined mesh".to_owned()) {
+                if !report(REFINE_SHARE, &|| {
+                    "checking the refined mesh, building the picture".to_owned()
+                }) {
                     return;
                 }
-                // One check of the final mesh (the levels are not checked one by one).
-                let result = mesh.validate().map_err(SessionError::Invalid);
-                if !report(REFINE_SHARE + 0.1, &|| "building the picture".to_owned()) {
+                // One check of the final mesh (the levels are not checked one by one), on
+                // a thread of its own while the qualities and the GPU buffers are built.
+                let (valid, built) = std::thread::scope(|scope| {
+                    let check = scope.spawn(|| mesh.validate());
+                    let built = Self::build_refined(&mesh, &medial, bbox, h0, &ppp);
+                    let valid = check.join().unwrap_or_else(|_| {
+                        Err(kmg_core::InvalidMesh(
+                            "the check of the refined mesh panicked".into(),
+                        ))
+                    });
+                    (valid, built)
+                });
+                if !report(1.0, &|| "done".to_owned()) {
                     return;
                 }
-                let result = result.map(|()| {
-                    let qualities = mesh.qualities();
-                    let shown = Shown {
-                        points: &mesh.points,
-                        triangles: &mesh.triangles,
-                        edges: &mesh.edges,
-                        n_fixed: mesh.n_fixed,
-                        medial_axis: &medial,
-                        bbox,
-                        h0,
-                        qualities: &qualities,
-                    };
-                    let layer = MeshLayer::build(
-                        shown,
-                        next_version(),
-                        f32::from_bits(ppp.load(Ordering::Relaxed)),
-                    );
+                let result = valid.map_err(SessionError::Invalid).map(|()| {
+                    let (qualities, layer) = built;
                     Arc::new(Refined {
                         levels,
                         stats: QualityStats::of(&qualities),
@@ -850,6 +847,34 @@ impl State {
             self.refining = None;
             self.error = Some(SessionError::WorkerGone);
         }
+    }
+
+    /// The qualities and the GPU-ready buffers of a refined mesh.
+    fn build_refined(
+        mesh: &Mesh,
+        medial: &[DVec2],
+        bbox: kmg_core::BBox,
+        h0: f64,
+        ppp: &AtomicU32,
+    ) -> (Vec<f64>, MeshLayer) {
+        let qualities = mesh.qualities();
+        let shown = Shown {
+            points: &mesh.points,
+            triangles: &mesh.triangles,
+            edges: &mesh.edges,
+            n_fixed: mesh.n_fixed,
+            medial_axis: medial,
+            bbox,
+            h0,
+            qualities: &qualities,
+        };
+        let layer = MeshLayer::build_with_boundary(
+            shown,
+            &mesh.boundary_edges,
+            next_version(),
+            f32::from_bits(ppp.load(Ordering::Relaxed)),
+        );
+        (qualities, layer)
     }
 
     fn step(&mut self) {
