@@ -1,6 +1,6 @@
 //! Step 0 that can be cancelled and reports how far it got ([`Mesher::new_cancellable`]).
 //!
-//! [`Mesher::new`] calls [`check`] between its phases (the size function, the start grid, the
+//! [`Mesher::new`] calls `check` between its phases (the size function, the start grid, the
 //! sizes at the grid points, the rejection or the coarse levels, the end before the first
 //! triangulation). Outside [`Mesher::new_cancellable`] a check does nothing; inside it, the
 //! caller's hook on this thread is told the phase and a fraction, and a `false` from it stops
@@ -17,7 +17,7 @@ use super::Mesher;
 use super::scene::Scene;
 use crate::error::MeshError;
 
-/// A phase of Step 0, as [`check`] names it before it starts.
+/// A phase of Step 0, as Step 0's `check` names it before it starts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     /// The size function (the medial axis for the geometry-based one).
