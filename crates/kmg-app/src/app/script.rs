@@ -4,7 +4,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::*;
-use crate::app::FLAT_OUT_FRAME;
+use crate::app::flat_out_frame;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum ScriptPhase {
@@ -51,7 +51,7 @@ impl StudioApp {
         };
         if run.phase == ScriptPhase::Stepping {
             // The mesher runs flat out on its thread; the window looks ten times a second.
-            ctx.request_repaint_after(FLAT_OUT_FRAME);
+            ctx.request_repaint_after(flat_out_frame());
         } else {
             ctx.request_repaint();
         }
@@ -68,6 +68,11 @@ impl StudioApp {
                     match run.refine_started {
                         None => {
                             let summary = frame_summary(&self.clock.mark());
+                            let w = self.session.worker_times();
+                            run.line(format!(
+                                "worker: {} steps in {:.0} ms, {} snapshots in {:.0} ms",
+                                w.steps, w.step_ms, w.snapshots, w.snapshot_ms
+                            ));
                             run.line(format!(
                                 "smoothing: {} iterations, {nodes} nodes, {:.2} ms per step, \
                                  the worker's time from Step 0 to the end {:.0} ms, seen by the \

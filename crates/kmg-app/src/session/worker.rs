@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use kmg_core::{
     DVec2, ForceLaw, Format, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene, StepEvent,
-    refine, write_mesh,
+    refine_with, write_mesh,
 };
 
 use super::error::SessionError;
@@ -127,6 +127,20 @@ pub struct Progress {
     pub started: Instant,
 }
 
+/// Where the worker's time went since the running mesher was built: its own steps against
+/// the snapshots it made for the UI (copies, qualities, the GPU-ready buffers).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WorkerTimes {
+    /// Steps made.
+    pub steps: usize,
+    /// Milliseconds in `Mesher::step`.
+    pub step_ms: f64,
+    /// Snapshots made.
+    pub snapshots: usize,
+    /// Milliseconds making them.
+    pub snapshot_ms: f64,
+}
+
 /// What the worker hands the UI.
 #[derive(Clone)]
 pub struct Snapshot {
@@ -167,6 +181,8 @@ pub struct Snapshot {
     pub history: Vec<HistoryPoint>,
     /// Running mean of the milliseconds per step.
     pub step_ms: f64,
+    /// The worker's time, steps against snapshots.
+    pub times: WorkerTimes,
     /// A failed step or refused live edit.
     pub error: Option<SessionError>,
     /// Nothing to do: paused with no steps left, or finished, and no helper at work.
@@ -182,6 +198,26 @@ pub struct Snapshot {
     /// How the last restart ended: its generation and whether the mesher was built (an
     /// error or a cancel leaves the previous mesher running).
     pub build_outcome: Option<(u64, Result<(), SessionError>)>,
+}
+
+/// The share of the refinement progress bar the levels take (the check, the qualities and the
+/// GPU buffers take the rest).
+const REFINE_SHARE: f64 = 0.7;
+
+/// The refinement's progress in words, `f` the fraction of the levels' work done (level `k`
+/// weighs `4^k`).
+fn refine_what(levels: usize, estimate: usize, f: f64) -> String {
+    let total: f64 = (1..=levels).map(|k| 4f64.powi(k as i32)).sum();
+    let mut done = 0.0;
+    let mut level = levels;
+    for k in 1..=levels {
+        done += 4f64.powi(k as i32);
+        if f * total < done - 1e-9 {
+            level = k;
+            break;
+        }
+    }
+    format!("refining {levels}× to {estimate} triangles: level {level} of {levels}")
 }
 
 /// The shared state between the session and its worker.
@@ -209,6 +245,17 @@ impl Shared {
     fn set_progress(&self, p: Option<Progress>) {
         if let Ok(mut s) = self.progress.lock() {
             *s = p;
+        }
+        self.wake();
+    }
+    /// A helper's progress, unless it was cancelled (checked under the lock, so that a
+    /// cancelled helper cannot put back a record the worker just cleared).
+    fn helper_progress(&self, cancel: &AtomicBool, p: Progress) {
+        if let Ok(mut s) = self.progress.lock() {
+            if cancel.load(Ordering::SeqCst) {
+                return;
+            }
+            *s = Some(p);
         }
         self.wake();
     }
@@ -303,9 +350,14 @@ struct State {
     history: Vec<HistoryPoint>,
     step_ms: f64,
     steps_this_gen: usize,
+    times: WorkerTimes,
     error: Option<SessionError>,
     building: Option<u64>,
     refining: Option<u64>,
+    /// The cancel flags of the build and the refinement at work (set when superseded or
+    /// cancelled).
+    build_cancel: Arc<AtomicBool>,
+    refine_cancel: Arc<AtomicBool>,
     token: u64,
     refined: Option<Arc<Refined>>,
     medial: Arc<Vec<DVec2>>,
@@ -339,9 +391,12 @@ impl State {
             history: Vec::new(),
             step_ms: 0.0,
             steps_this_gen: 0,
+            times: WorkerTimes::default(),
             error: None,
             building: None,
             refining: None,
+            build_cancel: Arc::new(AtomicBool::new(false)),
+            refine_cancel: Arc::new(AtomicBool::new(false)),
             token: 0,
             refined: None,
             medial: Arc::new(Vec::new()),
@@ -480,22 +535,40 @@ impl State {
                 self.building = Some(generation);
                 self.build_started = Instant::now();
                 self.pending = 0;
+                // A build still at work is superseded: it stops at its next check.
+                self.build_cancel.store(true, Ordering::SeqCst);
                 let cancel = self.fresh_cancel();
+                self.build_cancel = cancel.clone();
                 let tx = self.tx.clone();
                 let shared = self.shared.clone();
                 let nodes_hint = {
                     let s = scene.bbox.size();
                     (s.x * s.y / (scene.h0 * scene.h0 * 0.866)).max(0.0) as u64
                 };
+                let started = Instant::now();
+                let what = move |phase: &str| {
+                    format!("Step 0 ({nodes_hint} grid points at most): {phase}")
+                };
                 shared.set_progress(Some(Progress {
-                    what: format!("Step 0: placing up to {nodes_hint} grid points"),
-                    fraction: None,
-                    started: Instant::now(),
+                    what: what("starting"),
+                    fraction: Some(0.0),
+                    started,
                 }));
                 let spawned = std::thread::Builder::new()
                     .name("kmg-build".to_owned())
                     .spawn(move || {
-                        let result = Mesher::new(*scene)
+                        let (c2, s2) = (cancel.clone(), shared.clone());
+                        let result =
+                            Mesher::new_cancellable(*scene, cancel.clone(), move |ph, f| {
+                                s2.helper_progress(
+                                    &c2,
+                                    Progress {
+                                        what: what(ph.what()),
+                                        fraction: Some(f as f32),
+                                        started,
+                                    },
+                                );
+                            })
                             .map(Box::new)
                             .map_err(SessionError::Mesh);
                         if !cancel.load(Ordering::SeqCst) {
@@ -523,6 +596,7 @@ impl State {
                         self.history.clear();
                         self.steps_this_gen = 0;
                         self.step_ms = 0.0;
+                        self.times = WorkerTimes::default();
                         self.error = None;
                         self.credit = 0.0;
                         self.unrefine();
@@ -606,6 +680,8 @@ impl State {
                 }
             }
             Msg::Cancel => {
+                self.build_cancel.store(true, Ordering::SeqCst);
+                self.refine_cancel.store(true, Ordering::SeqCst);
                 if let Some(generation) = self.building.take() {
                     let e = SessionError::Cancelled("building the new mesh");
                     self.build_outcome = Some((generation, Err(e)));
@@ -692,63 +768,68 @@ impl State {
         let bbox = m.scene().bbox;
         let h0 = m.scene().h0;
         let medial = self.medial.clone();
+        self.refine_cancel.store(true, Ordering::SeqCst);
         let cancel = self.fresh_cancel();
+        self.refine_cancel = cancel.clone();
         let tx = self.tx.clone();
         let shared = self.shared.clone();
         let ppp = self.ppp.clone();
         let started = Instant::now();
-        let what = move |done: usize| {
-            format!(
-                "refining {levels}× to {estimate} triangles: level {} of {levels}",
-                (done + 1).min(levels)
-            )
-        };
         shared.set_progress(Some(Progress {
-            what: what(0),
+            what: refine_what(levels, estimate, 0.0),
             fraction: Some(0.0),
             started,
         }));
         let spawned = std::thread::Builder::new()
             .name("kmg-refine".to_owned())
             .spawn(move || {
-                let mut mesh = base;
-                // Each level makes four times the triangles of the one before: the work of
-                // level k is 4^k of the first's.
-                let total: f64 = (1..=levels).map(|k| 4f64.powi(k as i32)).sum();
-                let mut done = 0.0;
-                for k in 1..=levels {
-                    if cancel.load(Ordering::SeqCst) {
-                        return;
+                // The levels take the first REFINE_SHARE of the bar, the check, the
+                // qualities and the GPU buffers the rest.
+                let shown_percent = AtomicU32::new(0);
+                let report = |f: f64, what: &dyn Fn() -> String| {
+                    let percent = (100.0 * f).floor().clamp(0.0, 100.0) as u32;
+                    // At most one record per percent (the hook runs every 32 768 triangles,
+                    // from several threads).
+                    if shown_percent.fetch_max(percent + 1, Ordering::Relaxed) <= percent {
+                        shared.helper_progress(
+                            &cancel,
+                            Progress {
+                                what: what(),
+                                fraction: Some(f as f32),
+                                started,
+                            },
+                        );
                     }
-                    mesh = refine(&mesh, &*geometry, 1, Parallelism::Rayon);
-                    done += 4f64.powi(k as i32);
-                    shared.set_progress(Some(Progress {
-                        what: what(k),
-                        fraction: Some((done / total) as f32),
-                        started,
-                    }));
-                }
-                if cancel.load(Ordering::SeqCst) {
+                    !cancel.load(Ordering::Relaxed)
+                };
+                let Some(mesh) = refine_with(&base, &*geometry, levels, Parallelism::Rayon, &|f| {
+                    report(REFINE_SHARE * f, &|| refine_what(levels, estimate, f))
+                }) else {
+                    return;
+                };
+                drop(base);
+                if !report(REFINE_SHARE, &|| {
+                    "checking the refined mesh, building the picture".to_owned()
+                }) {
                     return;
                 }
-                let result = mesh.validate().map_err(SessionError::Invalid);
-                let result = result.map(|()| {
-                    let qualities = mesh.qualities();
-                    let shown = Shown {
-                        points: &mesh.points,
-                        triangles: &mesh.triangles,
-                        edges: &mesh.edges,
-                        n_fixed: mesh.n_fixed,
-                        medial_axis: &medial,
-                        bbox,
-                        h0,
-                        qualities: &qualities,
-                    };
-                    let layer = MeshLayer::build(
-                        shown,
-                        next_version(),
-                        f32::from_bits(ppp.load(Ordering::Relaxed)),
-                    );
+                // One check of the final mesh (the levels are not checked one by one), on
+                // a thread of its own while the qualities and the GPU buffers are built.
+                let (valid, built) = std::thread::scope(|scope| {
+                    let check = scope.spawn(|| mesh.validate());
+                    let built = Self::build_refined(&mesh, &medial, bbox, h0, &ppp);
+                    let valid = check.join().unwrap_or_else(|_| {
+                        Err(kmg_core::InvalidMesh(
+                            "the check of the refined mesh panicked".into(),
+                        ))
+                    });
+                    (valid, built)
+                });
+                if !report(1.0, &|| "done".to_owned()) {
+                    return;
+                }
+                let result = valid.map_err(SessionError::Invalid).map(|()| {
+                    let (qualities, layer) = built;
                     Arc::new(Refined {
                         levels,
                         stats: QualityStats::of(&qualities),
@@ -768,6 +849,34 @@ impl State {
         }
     }
 
+    /// The qualities and the GPU-ready buffers of a refined mesh.
+    fn build_refined(
+        mesh: &Mesh,
+        medial: &[DVec2],
+        bbox: kmg_core::BBox,
+        h0: f64,
+        ppp: &AtomicU32,
+    ) -> (Vec<f64>, MeshLayer) {
+        let qualities = mesh.qualities();
+        let shown = Shown {
+            points: &mesh.points,
+            triangles: &mesh.triangles,
+            edges: &mesh.edges,
+            n_fixed: mesh.n_fixed,
+            medial_axis: medial,
+            bbox,
+            h0,
+            qualities: &qualities,
+        };
+        let layer = MeshLayer::build_with_boundary(
+            shown,
+            &mesh.boundary_edges,
+            next_version(),
+            f32::from_bits(ppp.load(Ordering::Relaxed)),
+        );
+        (qualities, layer)
+    }
+
     fn step(&mut self) {
         let Some(m) = &mut self.mesher else {
             return;
@@ -778,6 +887,8 @@ impl State {
         match m.step() {
             Ok(event) => {
                 let ms = t.elapsed().as_secs_f64() * 1e3;
+                self.times.steps += 1;
+                self.times.step_ms += ms;
                 self.step_ms = if self.steps_this_gen == 0 {
                     ms
                 } else {
@@ -817,6 +928,7 @@ impl State {
     }
 
     fn publish(&mut self) {
+        let t = Instant::now();
         self.changed = false;
         let idle = self.idle();
         let ppp = f32::from_bits(self.ppp.load(Ordering::Relaxed));
@@ -864,6 +976,7 @@ impl State {
                     retriangulations: m.stats().retriangulations,
                     history: Vec::new(),
                     step_ms: self.step_ms,
+                    times: self.times,
                     error: self.error.clone(),
                     idle,
                     pending_steps: self.pending,
@@ -892,6 +1005,7 @@ impl State {
                 retriangulations: 0,
                 history: Vec::new(),
                 step_ms: 0.0,
+                times: self.times,
                 error: self.error.clone(),
                 idle,
                 pending_steps: self.pending,
@@ -915,6 +1029,8 @@ impl State {
             }
             *slot = Some(Snapshot { history, ..snap });
         }
+        self.times.snapshots += 1;
+        self.times.snapshot_ms += t.elapsed().as_secs_f64() * 1e3;
         if std::mem::take(&mut self.clear_progress) {
             self.shared.set_progress(None);
         }
