@@ -16,8 +16,6 @@ use super::{Mesher, Retri, Scene, State};
 use crate::error::MeshError;
 use crate::projection;
 
-/// Upper bound on the number of points of the new grid (as Step 0's).
-const MAX_GRID_POINTS: u64 = 60_000_000;
 
 /// Buckets of points on a square grid, for "is any kept node within r?" queries.
 struct Buckets {
@@ -87,14 +85,7 @@ impl Mesher {
                 max: bb.max,
             });
         }
-        let size = bb.size();
-        let (nx, ny) = crate::geometry_grid::grid_points(
-            "start grid",
-            [size.x, size.y],
-            h0,
-            h0 * 3f64.sqrt() / 2.0,
-            MAX_GRID_POINTS,
-        )?;
+        let (nx, ny) = crate::geometry_grid::start_grid_size(bb, h0)?;
         crate::geometry_grid::check_memory("the mesh at this h0", (nx * ny) as f64 * 250.0)?;
         let geps = 0.001 * h0;
         let deps = f64::EPSILON.sqrt() * h0;

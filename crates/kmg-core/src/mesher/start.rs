@@ -112,8 +112,6 @@ impl SizeField for FeatureSize {
     }
 }
 
-/// Upper bound on the number of points of the initial grid.
-const MAX_GRID_POINTS: u64 = 60_000_000;
 
 impl Mesher {
     /// Checks the scene and performs Step 0: the hexagonal grid, the rejection method and the
@@ -189,13 +187,7 @@ impl Mesher {
             }));
             return Mesher::new(refined);
         }
-        let (nx, ny) = crate::geometry_grid::grid_points(
-            "start grid",
-            [bb.max[0] - bb.min[0], bb.max[1] - bb.min[1]],
-            h0,
-            h0 * 3f64.sqrt() / 2.0,
-            MAX_GRID_POINTS,
-        )?;
+        let (nx, ny) = crate::geometry_grid::start_grid_size(bb, h0)?;
         let grid_len = nx * ny;
         // The start grid with its distances (48 bytes a point), and the nodes, triangles,
         // bars and incidence of a mesh on at most that many nodes (about 200 bytes a node);
@@ -432,17 +424,7 @@ pub(super) fn hex_grid_inside(
     ny: usize,
     geps: f64,
 ) -> Result<Vec<DVec2>, MeshError> {
-    let dy = h0 * 3f64.sqrt() / 2.0;
-    let mut grid = crate::geometry_grid::try_vec("the start grid", nx * ny)?;
-    for j in 0..ny {
-        let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
-        for i in 0..nx {
-            grid.push(DVec2::new(
-                bb.min[0] + i as f64 * h0 + shift,
-                bb.min[1] + j as f64 * dy,
-            ));
-        }
-    }
+    let grid = crate::geometry_grid::hex_grid(bb, h0, nx, ny)?;
     let mut d = Vec::new();
     geometry.distance_many(&grid, &mut d);
     if let Some(k) = d.iter().position(|x| x.is_nan()) {
