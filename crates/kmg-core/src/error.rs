@@ -89,6 +89,16 @@ pub enum MeshError {
         /// The h0 asked for.
         h0: f64,
     },
+    /// A named boundary part has no edge on the final mesh's boundary.
+    #[error(
+        "the boundary part {name:?} has no edge on the boundary of the mesh (h0 = {h0}): it lies outside the domain, inside another part, or is too small for this h0; remove it from the geometry, or use a smaller h0"
+    )]
+    PartLost {
+        /// The part's boundary name.
+        name: String,
+        /// The h0 used.
+        h0: f64,
+    },
     /// No grid point lies inside the domain.
     #[error(
         "the domain is empty: no point of the initial grid (h0 = {h0}) lies inside d < 0 in the bounding box"

@@ -28,6 +28,14 @@ pub trait SizeField: Send + Sync {
         out.clear();
         out.extend(ps.iter().map(|&p| self.size(p)));
     }
+
+    /// For the mesher's own size graded towards sharp corners: the size it grades, the h0 it
+    /// was asked for and the graded h0 (so that `Mesher::new` grades a coarser level anew
+    /// and does not grade twice); `None` for every other field.
+    #[doc(hidden)]
+    fn sharp_corner_grading(&self) -> Option<(&SizeFunction, f64, f64)> {
+        None
+    }
 }
 
 /// A closure `Fn(DVec2) -> f64` as a size function.

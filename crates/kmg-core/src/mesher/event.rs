@@ -101,4 +101,15 @@ pub struct RunStats {
     pub polish_undone: bool,
     /// Coarse levels of the multilevel start.
     pub coarse_levels: usize,
+    /// The fixed corners too sharp for q_min: meshed graded towards them, the triangles
+    /// touching them accepted from their bound's fraction (see [`corner_bound`](super::corner_bound)).
+    #[serde(default)]
+    pub sharp_corners: Vec<super::corner_bound::SharpCorner>,
+}
+
+impl MeshResult {
+    /// The fixed corners too sharp for q_min, each with its angle and quality bound.
+    pub fn sharp_corners(&self) -> &[super::corner_bound::SharpCorner] {
+        &self.stats.sharp_corners
+    }
 }

@@ -20,7 +20,8 @@
 //! - `resize` — node count changes after α changed;
 //! - `edits` — live edits between steps (fixed points, α, q_min, force law);
 //! - `set_geometry` — a new domain between steps ([`Mesher::set_geometry`]);
-//! - `finish` — [`Mesher::mesh`]: the final, always valid, mesh.
+//! - `finish` — [`Mesher::mesh`]: the final, always valid, mesh;
+//! - [`corner_bound`] — sharp fixed corners (graded, accepted, reported) and lost parts.
 
 use glam::DVec2;
 
@@ -28,6 +29,7 @@ use crate::error::MeshError;
 use crate::quality::triangle_quality;
 
 mod boundary;
+pub mod corner_bound;
 mod edits;
 pub mod event;
 mod finish;
@@ -43,6 +45,7 @@ mod stop;
 mod topology;
 mod triangulate;
 
+pub use corner_bound::SharpCorner;
 pub use event::{MeshResult, RunStats, StepEvent};
 pub use forces::exp_neg;
 pub use scene::{ForceLaw, MULTILEVEL_COARSEST, Params, QualityFix, Scene, Schedule};
@@ -317,8 +320,10 @@ impl Mesher {
 
     /// The mesh and the counters of the run so far.
     pub fn result(&self) -> Result<MeshResult, MeshError> {
+        let mesh = self.mesh()?;
+        corner_bound::check_named_parts(&mesh, &*self.scene.geometry, self.scene.h0)?;
         Ok(MeshResult {
-            mesh: self.mesh()?,
+            mesh,
             converged: self.converged(),
             stats: self.stats.clone(),
         })

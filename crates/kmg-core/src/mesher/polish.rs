@@ -159,7 +159,8 @@ impl Mesher {
         let p = &self.nodes.p;
         let good = self.topo.t.iter().all(|t| {
             let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
-            signed_area(a, b, c) > 0.0 && triangle_quality(a, b, c) >= q_floor
+            let q = triangle_quality(a, b, c);
+            signed_area(a, b, c) > 0.0 && (q >= q_floor || self.accepted_at_corner(*t, q))
         });
         let polish = self.polish.take().expect("polishing");
         if !good {

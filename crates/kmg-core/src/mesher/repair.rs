@@ -1,7 +1,10 @@
 //! Step 5: the quality check once the smoothing converged. Inverted triangles send the run
 //! back to Step 1; triangles below q_min are repaired ([`QualityFix`]): a flat triangle whose
 //! wide free corner faces a boundary edge has that corner moved onto the boundary, any other
-//! bad triangle is collapsed to its centre of mass; then the smoothing restarts.
+//! bad triangle is collapsed to its centre of mass; then the smoothing restarts. At a sharp
+//! fixed corner ([`corner_bound`](super::corner_bound)) the triangles touching it are
+//! accepted from the corner's bound, and the nodes of an accepted one are never collapsed
+//! or moved.
 
 use glam::DVec2;
 
@@ -17,6 +20,15 @@ impl Mesher {
         let n = self.nodes.len();
         let mut negative = 0;
         let mut bad: Vec<(f64, usize)> = Vec::new();
+        // The nodes of the triangles accepted at sharp corners: kept as they are.
+        let mut kept = vec![
+            false;
+            if self.stats.sharp_corners.is_empty() {
+                0
+            } else {
+                n
+            }
+        ];
         for (k, t) in self.topo.t.iter().enumerate() {
             let (a, b, c) = (
                 self.nodes.p[t[0] as usize],
@@ -27,7 +39,11 @@ impl Mesher {
                 negative += 1;
             } else {
                 let q = triangle_quality(a, b, c);
-                if q < params.q_min {
+                if !kept.is_empty() && self.accepted_at_corner(*t, q) {
+                    for &v in t {
+                        kept[v as usize] = true;
+                    }
+                } else if q < params.q_min {
                     bad.push((q, k));
                 }
             }
@@ -61,7 +77,10 @@ impl Mesher {
             let free: Vec<u32> = t
                 .iter()
                 .copied()
-                .filter(|&v| v as usize >= self.nodes.n_fixed)
+                .filter(|&v| {
+                    v as usize >= self.nodes.n_fixed
+                        && !kept.get(v as usize).copied().unwrap_or(false)
+                })
                 .collect();
             if free.is_empty() {
                 continue;
@@ -70,8 +89,16 @@ impl Mesher {
                 taken[v as usize] = true;
             }
             repaired += 1;
+            if !kept.is_empty()
+                && let Some(corner) = self.sharp_corner_of(t)
+            {
+                // No room for a centre of mass in a sharp wedge: nodes go, none comes.
+                dead.extend(self.corner_victims(corner, &free));
+                continue;
+            }
             if params.quality_fix == QualityFix::Repair
                 && let Some((apex, target)) = self.cap_against_boundary(t)
+                && !kept.get(apex).copied().unwrap_or(false)
             {
                 snapped.push((apex, target));
                 continue;

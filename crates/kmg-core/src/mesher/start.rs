@@ -113,7 +113,7 @@ impl SizeField for FeatureSize {
 }
 
 /// Upper bound on the number of points of the initial grid.
-const MAX_GRID_POINTS: u64 = 60_000_000;
+pub(super) const MAX_GRID_POINTS: u64 = 60_000_000;
 
 impl Mesher {
     /// Checks the scene and performs Step 0: the hexagonal grid, the rejection method and the
@@ -188,6 +188,16 @@ impl Mesher {
                 base_min,
             }));
             return Mesher::new(refined);
+        }
+        // Fixed corners sharper than q_min allows (issue 13): meshed graded towards them.
+        let sharp_corners = super::corner_bound::sharp_corners(
+            &*scene.geometry,
+            &scene.fixed,
+            bb,
+            scene.params.q_min,
+        );
+        if let Some(graded) = super::corner_bound::graded_scene(&scene, &sharp_corners)? {
+            return Mesher::new(graded);
         }
         let (nx, ny) = crate::geometry_grid::grid_points(
             "start grid",
@@ -275,6 +285,8 @@ impl Mesher {
         p.truncate(n_fixed);
         let levels = match scene.params.schedule {
             Schedule::Paper => scene.params.coarse_levels,
+            // A coarser level cannot carry the graded strips of sharp corners.
+            Schedule::Multilevel if !sharp_corners.is_empty() => 0,
             Schedule::Multilevel => {
                 // Step 0's expected node count, divided by 4 per level down to the coarsest.
                 let mut expected = n_fixed as f64 + r0.iter().map(|r| r / r_max).sum::<f64>();
@@ -356,6 +368,7 @@ impl Mesher {
             stats: RunStats {
                 coarse_iterations: coarse_stats.as_ref().map_or(0, |s| s.iterations),
                 coarse_levels: coarse_stats.map_or(0, |s| s.coarse_levels),
+                sharp_corners,
                 ..RunStats::default()
             },
             split_base: 0,
