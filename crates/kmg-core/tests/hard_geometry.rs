@@ -1,6 +1,7 @@
 //! Issue 13's hard and large geometries: level sets that are not distances, large polygons
 //! and unions meshed with the spatial index (the same mesh as without it), grids that
-//! overflow, domains far from unit scale.
+//! overflow, domains far from unit scale, fixed corners sharper than q_min allows (the
+//! crescent), named parts the mesh would lose.
 
 use kmg_core::{BBox, DVec2, Distance, Expression, MeshError, Mesher, Scene, Shape, generate};
 
@@ -248,4 +249,283 @@ fn a_hole_smaller_than_h0_is_kept_by_refining_near_it() {
     let e = Mesher::new(scene).err().unwrap();
     assert!(matches!(e, MeshError::FeatureLost { .. }), "{e}");
     assert!(e.to_string().contains("\"hole\""), "{e}");
+}
+
+// ---- Sharp corners ----
+
+use kmg_core::mesher::corner_bound::{
+    ACCEPT_FRACTION, corner_quality_bound, interior_angle, isosceles_quality,
+};
+use kmg_core::quality::triangle_quality;
+use kmg_core::{Params, Schedule};
+
+/// The triangle with apex `theta` at the origin and legs `l1`, `l2`.
+fn wedge_triangle(theta: f64, l1: f64, l2: f64) -> [DVec2; 3] {
+    [
+        DVec2::ZERO,
+        DVec2::new(l1, 0.0),
+        DVec2::new(l2 * theta.cos(), l2 * theta.sin()),
+    ]
+}
+
+#[test]
+fn the_corner_bound_is_the_isosceles_triangles_quality() {
+    for deg in [1.0f64, 5.0, 10.0, 14.0, 20.0, 30.0, 45.0, 59.0, 60.0] {
+        let theta = deg.to_radians();
+        let [a, b, c] = wedge_triangle(theta, 1.0, 1.0);
+        let q = triangle_quality(a, b, c);
+        assert!((isosceles_quality(theta) - q).abs() < 1e-12, "{deg}°");
+        assert!((corner_quality_bound(theta) - q).abs() < 1e-12, "{deg}°");
+        // No other triangle with that angle does better.
+        for l2 in [0.3, 0.7, 0.9, 0.99, 1.01, 1.5, 3.0] {
+            let [a, b, c] = wedge_triangle(theta, 1.0, l2);
+            assert!(
+                triangle_quality(a, b, c) <= q + 1e-12,
+                "{deg}° legs 1, {l2}"
+            );
+        }
+    }
+    // 14°: about 0.428, below the default q_min 0.5; 60°: the equilateral triangle.
+    let b14 = corner_quality_bound(14f64.to_radians());
+    assert!((b14 - 0.4281).abs() < 1e-3, "{b14}");
+    assert!((corner_quality_bound(60f64.to_radians()) - 1.0).abs() < 1e-12);
+    // A 90° corner holds two triangles of 45° each.
+    let b90 = corner_quality_bound(90f64.to_radians());
+    assert!((b90 - isosceles_quality(45f64.to_radians())).abs() < 1e-12);
+}
+
+#[test]
+fn the_interior_angle_is_measured_from_the_distance() {
+    let rho = 1e-4;
+    let square = Shape::rectangle(0.0, 1.0, 0.0, 1.0);
+    let a = interior_angle(&square, DVec2::new(1.0, 1.0), rho).unwrap();
+    assert!((a.to_degrees() - 90.0).abs() < 1e-6, "{}", a.to_degrees());
+    // A 25° polygon vertex.
+    let t = 25f64.to_radians();
+    let tri = Shape::polygon(&[[0.0, 0.0], [1.0, 0.0], [t.cos(), t.sin()]]);
+    let a = interior_angle(&tri, DVec2::ZERO, rho).unwrap();
+    assert!((a.to_degrees() - 25.0).abs() < 1e-6, "{}", a.to_degrees());
+    // A typed level set (|∇d| != 1): the same angle.
+    let d = Expression::distance("max(-y, y - x*tan(25*pi/180))").unwrap();
+    let a = interior_angle(&Shape::Expr(d), DVec2::ZERO, rho).unwrap();
+    assert!((a.to_degrees() - 25.0).abs() < 1e-6, "{}", a.to_degrees());
+    // On a smooth boundary: 180°; inside or outside: none.
+    let disc = Shape::circle([0.0, 0.0], 1.0);
+    let a = interior_angle(&disc, DVec2::new(1.0, 0.0), rho).unwrap();
+    assert!((a.to_degrees() - 180.0).abs() < 0.01, "{}", a.to_degrees());
+    assert!(interior_angle(&disc, DVec2::ZERO, rho).is_none());
+    assert!(interior_angle(&disc, DVec2::new(2.0, 0.0), rho).is_none());
+}
+
+/// The crescent: the unit disc minus the disc of radius 0.8 centred at (a, 0), with `a`
+/// chosen for horn tips of `deg` degrees; its shape, tips and exact area.
+struct Crescent {
+    shape: Shape,
+    a: f64,
+    tip: DVec2,
+    area: f64,
+}
+
+fn crescent(deg: f64) -> Crescent {
+    let (r, theta) = (0.8f64, deg.to_radians());
+    // At a tip the two radii meet at the crescent's angle: a² = 1 + r² - 2r cos θ.
+    let a = (1.0 + r * r - 2.0 * r * theta.cos()).sqrt();
+    let x = (1.0 - r * r + a * a) / (2.0 * a);
+    let tip = DVec2::new(x, (1.0 - x * x).sqrt());
+    // The lens both discs share: the unit disc's cap beyond x plus the small disc short of it.
+    let cap = |rr: f64, h: f64| rr * rr * (h / rr).acos() - h * (rr * rr - h * h).sqrt();
+    let lens = cap(1.0, x) + std::f64::consts::PI * r * r - cap(r, x - a);
+    Crescent {
+        shape: Shape::circle([0.0, 0.0], 1.0).minus(Shape::circle([a, 0.0], r)),
+        a,
+        tip,
+        area: std::f64::consts::PI - lens,
+    }
+}
+
+/// The area of `{x > x0}` ∩ the triangle.
+fn clipped_area(tri: [DVec2; 3], x0: f64) -> f64 {
+    let mut poly: Vec<DVec2> = Vec::new();
+    for k in 0..3 {
+        let (p, q) = (tri[k], tri[(k + 1) % 3]);
+        if p.x > x0 {
+            poly.push(p);
+        }
+        if (p.x > x0) != (q.x > x0) {
+            let s = (x0 - p.x) / (q.x - p.x);
+            poly.push(p + (q - p) * s);
+        }
+    }
+    let n = poly.len();
+    (0..n)
+        .map(|i| poly[i].perp_dot(poly[(i + 1) % n]))
+        .sum::<f64>()
+        / 2.0
+}
+
+fn mesh_crescent(deg: f64, h0: f64, schedule: Schedule) {
+    let c = crescent(deg);
+    let fixed = [[c.tip.x, c.tip.y], [c.tip.x, -c.tip.y]];
+    let scene = Scene::new(c.shape.clone(), h0, BBox::new([-1.0, -1.0], [1.0, 1.0]))
+        .with_fixed(&fixed)
+        .with_params(Params::default().with_schedule(schedule));
+    let q_min = scene.params.q_min;
+    let r = generate(scene).unwrap();
+    let fixed_pts = [DVec2::from(fixed[0]), DVec2::from(fixed[1])];
+    r.mesh.validate_on(&c.shape, &fixed_pts, false).unwrap();
+    assert!(r.converged, "{:?}", r.stats);
+    // Both tips reported, with their angle and bound.
+    let bound = {
+        let [a, b, t] = wedge_triangle(deg.to_radians(), 1.0, 1.0);
+        triangle_quality(a, b, t)
+    };
+    let corners = r.sharp_corners();
+    assert_eq!(corners.len(), 2, "{corners:?}");
+    for (k, s) in corners.iter().enumerate() {
+        assert_eq!(s.index, k);
+        assert_eq!(DVec2::new(s.x, s.y), fixed_pts[k]);
+        assert!((s.angle_deg - deg).abs() < 0.05, "{s:?}");
+        assert!((s.bound - bound).abs() < 2e-3, "{s:?} vs {bound}");
+    }
+    // The quality: the tips' triangles from a fraction of the bound, every other from q_min.
+    let q = r.mesh.qualities();
+    let floor = q_min.min(ACCEPT_FRACTION * bound) - 1e-3;
+    for (t, &qt) in r.mesh.triangles.iter().zip(&q) {
+        if t.iter().any(|&v| v < 2) {
+            assert!(qt >= floor, "tip triangle q {qt} < {floor}");
+        } else {
+            assert!(qt >= q_min, "triangle {t:?} off the tips: q {qt}");
+        }
+    }
+    assert!(r.mesh.quality_stats().q_min >= floor);
+    // Both horns keep their area: the mesh right of x0, upper and lower, against the exact
+    // area between the two circles there.
+    let x0 = 0.5;
+    let thickness = |x: f64| (1.0 - x * x).sqrt() - (0.64 - (x - c.a) * (x - c.a)).max(0.0).sqrt();
+    let n = 20_000;
+    let dx = (c.tip.x - x0) / n as f64;
+    let horn: f64 = (0..n)
+        .map(|i| thickness(x0 + (i as f64 + 0.5) * dx).max(0.0) * dx)
+        .sum();
+    let (mut upper, mut lower, mut total) = (0.0, 0.0, 0.0);
+    for t in &r.mesh.triangles {
+        let tri = t.map(|v| r.mesh.points[v as usize]);
+        total += (tri[1] - tri[0]).perp_dot(tri[2] - tri[0]) / 2.0;
+        let a = clipped_area(tri, x0);
+        if tri.iter().map(|p| p.y).sum::<f64>() > 0.0 {
+            upper += a;
+        } else {
+            lower += a;
+        }
+    }
+    for (name, got) in [("upper", upper), ("lower", lower)] {
+        assert!(
+            (got - horn).abs() < 0.03 * horn,
+            "{name} horn: area {got} vs {horn}"
+        );
+    }
+    assert!(
+        (total - c.area).abs() < 0.01 * c.area,
+        "area {total} vs {}",
+        c.area
+    );
+}
+
+#[test]
+fn a_crescent_with_14_degree_tips_converges_with_the_paper_schedule() {
+    mesh_crescent(14.0, 0.05, Schedule::Paper);
+}
+
+#[test]
+fn a_crescent_with_14_degree_tips_converges_with_the_multilevel_schedule() {
+    mesh_crescent(14.0, 0.05, Schedule::Multilevel);
+}
+
+#[test]
+fn crescents_from_10_to_20_degrees_converge() {
+    for (deg, h0) in [(10.0, 0.05), (14.0, 0.1), (14.0, 0.03), (20.0, 0.05)] {
+        mesh_crescent(deg, h0, Schedule::Paper);
+    }
+}
+
+#[test]
+fn corners_of_60_degrees_and_more_are_not_reported() {
+    let t = 60f64.to_radians();
+    let tri = [[0.0, 0.0], [1.0, 0.0], [t.cos(), t.sin()]];
+    let shape = Shape::polygon(&tri);
+    let r = generate(
+        Scene::new(shape.clone(), 0.1, BBox::new([0.0, 0.0], [1.0, 1.0])).with_fixed(&tri),
+    )
+    .unwrap();
+    assert!(r.converged);
+    assert!(r.sharp_corners().is_empty(), "{:?}", r.sharp_corners());
+    let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let r = generate(
+        Scene::new(
+            Shape::rectangle(0.0, 1.0, 0.0, 1.0),
+            0.1,
+            BBox::new([0.0, 0.0], [1.0, 1.0]),
+        )
+        .with_fixed(&square),
+    )
+    .unwrap();
+    assert!(r.sharp_corners().is_empty());
+    // The paper's examples have none either.
+    for e in kmg_core::examples::EXAMPLES {
+        let scene = kmg_core::examples::scene(e.name).unwrap();
+        let s = kmg_core::mesher::corner_bound::sharp_corners(
+            &*scene.geometry,
+            &scene.fixed,
+            scene.bbox,
+            scene.params.q_min,
+        );
+        assert!(s.is_empty(), "{}: {s:?}", e.name);
+    }
+}
+
+// ---- Named parts lost ----
+
+#[test]
+fn a_named_part_outside_an_intersection_is_an_error_naming_it() {
+    // The disc contains the square: its boundary is nowhere on the domain's.
+    let shape = Shape::Intersection(vec![
+        Shape::rectangle(0.0, 1.0, 0.0, 1.0).named("box"),
+        Shape::circle([0.5, 0.5], 2.0).named("cap"),
+    ]);
+    let bbox = BBox::new([0.0, 0.0], [1.0, 1.0]);
+    let e = generate(Scene::new(shape, 0.1, bbox)).err().unwrap();
+    assert!(
+        matches!(&e, MeshError::PartLost { name, .. } if name == "cap"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("\"cap\""), "{e}");
+    // Unnamed, the same domain meshes: automatic names are no parts.
+    let shape = Shape::Intersection(vec![
+        Shape::rectangle(0.0, 1.0, 0.0, 1.0),
+        Shape::circle([0.5, 0.5], 2.0),
+    ]);
+    let r = generate(Scene::new(shape.clone(), 0.1, bbox)).unwrap();
+    r.mesh.validate_on(&shape, &[], false).unwrap();
+    // A named part that is swallowed by a union: lost, named.
+    let shape = Shape::Union(vec![
+        Shape::rectangle(0.0, 1.0, 0.0, 1.0).named("plate"),
+        Shape::circle([0.5, 0.5], 0.2).named("boss"),
+    ]);
+    let e = generate(Scene::new(shape, 0.1, bbox)).err().unwrap();
+    assert!(
+        matches!(&e, MeshError::PartLost { name, .. } if name == "boss"),
+        "{e}"
+    );
+}
+
+#[test]
+fn every_example_still_meshes_with_its_parts() {
+    for e in kmg_core::examples::EXAMPLES {
+        let mut scene = kmg_core::examples::scene(e.name).unwrap();
+        scene.h0 = scene.h0.max(0.05);
+        let r = generate(scene.clone()).unwrap_or_else(|err| panic!("{}: {err}", e.name));
+        r.mesh
+            .validate_on(&*scene.geometry, &scene.fixed, false)
+            .unwrap_or_else(|err| panic!("{}: {err}", e.name));
+    }
 }
