@@ -303,6 +303,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             "curved": curved && mesh.order() == 2,
             "format": format.map(|f| f.name()),
             "files": files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "sharp_corners": run.stats.sharp_corners,
         });
         let text = serde_json::to_string_pretty(&stats).context("cannot format statistics")?;
         kmg_core::io::write_bytes(path, format!("{text}\n").as_bytes())
@@ -342,6 +343,22 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
                 String::new()
             },
             run.seconds(),
+        );
+    }
+    if !run.stats.sharp_corners.is_empty() {
+        err!(
+            "note: {} fixed corner(s) sharper than q_min allows, their triangles accepted from {} of the best: {}",
+            run.stats.sharp_corners.len(),
+            kmg_core::mesher::corner_bound::ACCEPT_FRACTION,
+            run.stats
+                .sharp_corners
+                .iter()
+                .map(|c| format!(
+                    "({}, {}) at {:.2}° allows q <= {:.3}",
+                    c.x, c.y, c.angle_deg, c.bound
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
         );
     }
     if run.converged {

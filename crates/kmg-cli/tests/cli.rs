@@ -487,3 +487,56 @@ fn help_examples_and_bench() {
     assert_eq!(table.matches("(364)").count(), 10);
     assert!(!table.contains("Table 6"));
 }
+
+#[test]
+fn sharp_corners_are_noted_and_lost_parts_exit_1_naming_them() {
+    let dir = temp_dir("corners");
+    // The crescent: horn tips of 14°, fixed.
+    let (r, theta) = (0.8f64, 14f64.to_radians());
+    let a = (1.0 + r * r - 2.0 * r * theta.cos()).sqrt();
+    let x = (1.0 - r * r + a * a) / (2.0 * a);
+    let y = (1.0 - x * x).sqrt();
+    let scene = dir.join("crescent.ron");
+    std::fs::write(
+        &scene,
+        format!(
+            "(geometry: Difference(Circle(center: (0, 0), radius: 1), Circle(center: ({a:?}, 0), radius: 0.8)),\n \
+             h0: 0.05, bbox: (min: (-1, -1), max: (1, 1)), fixed: [({x:?}, {y:?}), ({x:?}, {:?})])\n",
+            -y
+        ),
+    )
+    .unwrap();
+    let stats = dir.join("s.json");
+    let out = kmg(&[
+        "mesh",
+        scene.to_str().unwrap(),
+        "--stats-json",
+        stats.to_str().unwrap(),
+    ]);
+    no_panic(&out);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let note = text(&out.stderr);
+    assert!(note.contains("2 fixed corner(s) sharper than q_min"), "{note}");
+    assert_eq!(note.lines().filter(|l| l.starts_with("note:")).count(), 1);
+    let s = read_json(&stats);
+    let corners = s["sharp_corners"].as_array().unwrap();
+    assert_eq!(corners.len(), 2);
+    for c in corners {
+        assert!((c["angle_deg"].as_f64().unwrap() - 14.0).abs() < 0.05, "{c}");
+        assert!((c["bound"].as_f64().unwrap() - 0.428).abs() < 1e-3, "{c}");
+    }
+    assert!(s["converged"].as_bool().unwrap());
+    // A named part the domain does not keep: exit 1, named.
+    let lost = dir.join("lost.ron");
+    std::fs::write(
+        &lost,
+        "(geometry: Intersection([Named(name: \"box\", shape: Rectangle(min: (0, 0), max: (1, 1))), \
+         Named(name: \"cap\", shape: Circle(center: (0.5, 0.5), radius: 2))]),\n \
+         h0: 0.1, bbox: (min: (0, 0), max: (1, 1)))\n",
+    )
+    .unwrap();
+    let out = kmg(&["mesh", lost.to_str().unwrap()]);
+    no_panic(&out);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("\"cap\""), "{}", text(&out.stderr));
+}
