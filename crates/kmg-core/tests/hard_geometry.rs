@@ -364,10 +364,15 @@ fn clipped_area(tri: [DVec2; 3], x0: f64) -> f64 {
 }
 
 fn mesh_crescent(deg: f64, h0: f64, schedule: Schedule) {
+    mesh_crescent_sized(deg, h0, schedule, kmg_core::SizeFunction::Uniform);
+}
+
+fn mesh_crescent_sized(deg: f64, h0: f64, schedule: Schedule, size: kmg_core::SizeFunction) {
     let c = crescent(deg);
     let fixed = [[c.tip.x, c.tip.y], [c.tip.x, -c.tip.y]];
     let scene = Scene::new(c.shape.clone(), h0, BBox::new([-1.0, -1.0], [1.0, 1.0]))
         .with_fixed(&fixed)
+        .with_size(size)
         .with_params(Params::default().with_schedule(schedule));
     let q_min = scene.params.q_min;
     let r = generate(scene).unwrap();
@@ -446,6 +451,22 @@ fn crescents_from_10_to_20_degrees_converge() {
     for (deg, h0) in [(10.0, 0.05), (14.0, 0.1), (14.0, 0.03), (20.0, 0.05)] {
         mesh_crescent(deg, h0, Schedule::Paper);
     }
+}
+
+#[test]
+fn a_crescent_with_a_graded_or_geometry_based_size_converges() {
+    mesh_crescent_sized(
+        14.0,
+        0.05,
+        Schedule::Paper,
+        kmg_core::SizeFunction::from_fn(|p: DVec2| 1.0 + 0.5 * (p.x + 1.0)),
+    );
+    mesh_crescent_sized(
+        14.0,
+        0.05,
+        Schedule::Paper,
+        kmg_core::SizeFunction::Geometric { alpha: 0.5 },
+    );
 }
 
 #[test]
