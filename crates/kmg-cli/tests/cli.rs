@@ -516,13 +516,19 @@ fn sharp_corners_are_noted_and_lost_parts_exit_1_naming_them() {
     no_panic(&out);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let note = text(&out.stderr);
-    assert!(note.contains("2 fixed corner(s) sharper than q_min"), "{note}");
+    assert!(
+        note.contains("2 fixed corner(s) sharper than q_min"),
+        "{note}"
+    );
     assert_eq!(note.lines().filter(|l| l.starts_with("note:")).count(), 1);
     let s = read_json(&stats);
     let corners = s["sharp_corners"].as_array().unwrap();
     assert_eq!(corners.len(), 2);
     for c in corners {
-        assert!((c["angle_deg"].as_f64().unwrap() - 14.0).abs() < 0.05, "{c}");
+        assert!(
+            (c["angle_deg"].as_f64().unwrap() - 14.0).abs() < 0.05,
+            "{c}"
+        );
         assert!((c["bound"].as_f64().unwrap() - 0.428).abs() < 1e-3, "{c}");
     }
     assert!(s["converged"].as_bool().unwrap());
@@ -538,5 +544,9 @@ fn sharp_corners_are_noted_and_lost_parts_exit_1_naming_them() {
     let out = kmg(&["mesh", lost.to_str().unwrap()]);
     no_panic(&out);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
-    assert!(text(&out.stderr).contains("\"cap\""), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("\"cap\""),
+        "{}",
+        text(&out.stderr)
+    );
 }
