@@ -254,7 +254,7 @@ fn a_hole_smaller_than_h0_is_kept_by_refining_near_it() {
 // ---- Sharp corners ----
 
 use kmg_core::mesher::corner_bound::{
-    ACCEPT_FRACTION, corner_quality_bound, interior_angle, isosceles_quality,
+    ACCEPT_FRACTION, below_60_degrees, chord_angle, corner_bound, corner_directions,
 };
 use kmg_core::quality::triangle_quality;
 use kmg_core::{Params, Schedule};
@@ -268,14 +268,36 @@ fn wedge_triangle(theta: f64, l1: f64, l2: f64) -> [DVec2; 3] {
     ]
 }
 
+/// The closed formula of the isosceles triangle's quality with apex `theta`:
+/// `8 sin(A/2) sin(B/2) sin(C/2)` with `B = C = (π − θ)/2`.
+fn isosceles_formula(theta: f64) -> f64 {
+    let s = ((std::f64::consts::PI - theta) / 4.0).sin();
+    8.0 * (theta / 2.0).sin() * s * s
+}
+
+/// The ccw angle from `u` to `v` in `[0, 2π)` (the test may use trigonometry).
+fn ccw_angle(u: DVec2, v: DVec2) -> f64 {
+    let a = u.perp_dot(v).atan2(u.dot(v));
+    if a < 0.0 {
+        a + std::f64::consts::TAU
+    } else {
+        a
+    }
+}
+
 #[test]
 fn the_corner_bound_is_the_isosceles_triangles_quality() {
     for deg in [1.0f64, 5.0, 10.0, 14.0, 20.0, 30.0, 45.0, 59.0, 60.0] {
         let theta = deg.to_radians();
-        let [a, b, c] = wedge_triangle(theta, 1.0, 1.0);
-        let q = triangle_quality(a, b, c);
-        assert!((isosceles_quality(theta) - q).abs() < 1e-12, "{deg}°");
-        assert!((corner_quality_bound(theta) - q).abs() < 1e-12, "{deg}°");
+        let (u, v) = (DVec2::X, DVec2::new(theta.cos(), theta.sin()));
+        let q = isosceles_formula(theta);
+        assert!((corner_bound(u, v) - q).abs() < 1e-12, "{deg}°");
+        // The chord gives the angle back.
+        assert!((chord_angle(u, v) - theta).abs() < 1e-5, "{deg}°");
+        if deg < 60.0 {
+            assert!(below_60_degrees(u, v), "{deg}°");
+        }
+        assert!(!below_60_degrees(v, u), "{deg}° clockwise");
         // No other triangle with that angle does better.
         for l2 in [0.3, 0.7, 0.9, 0.99, 1.01, 1.5, 3.0] {
             let [a, b, c] = wedge_triangle(theta, 1.0, l2);
@@ -286,35 +308,56 @@ fn the_corner_bound_is_the_isosceles_triangles_quality() {
         }
     }
     // 14°: about 0.428, below the default q_min 0.5; 60°: the equilateral triangle.
-    let b14 = corner_quality_bound(14f64.to_radians());
+    let t = 14f64.to_radians();
+    let b14 = corner_bound(DVec2::X, DVec2::new(t.cos(), t.sin()));
     assert!((b14 - 0.4281).abs() < 1e-3, "{b14}");
-    assert!((corner_quality_bound(60f64.to_radians()) - 1.0).abs() < 1e-12);
-    // A 90° corner holds two triangles of 45° each.
-    let b90 = corner_quality_bound(90f64.to_radians());
-    assert!((b90 - isosceles_quality(45f64.to_radians())).abs() < 1e-12);
+    // Past 60° the dot product says so.
+    let t = 61f64.to_radians();
+    assert!(!below_60_degrees(DVec2::X, DVec2::new(t.cos(), t.sin())));
 }
 
 #[test]
 fn the_interior_angle_is_measured_from_the_distance() {
     let rho = 1e-4;
+    let angle = |d: &dyn Distance, p: DVec2| {
+        let (u, v) = corner_directions(d, p, rho).unwrap();
+        assert!((u.length() - 1.0).abs() < 1e-14 && (v.length() - 1.0).abs() < 1e-14);
+        ccw_angle(u, v).to_degrees()
+    };
     let square = Shape::rectangle(0.0, 1.0, 0.0, 1.0);
-    let a = interior_angle(&square, DVec2::new(1.0, 1.0), rho).unwrap();
-    assert!((a.to_degrees() - 90.0).abs() < 1e-6, "{}", a.to_degrees());
-    // A 25° polygon vertex.
+    let a = angle(&square, DVec2::new(1.0, 1.0));
+    assert!((a - 90.0).abs() < 1e-6, "{a}");
+    // A 25° polygon vertex; the chord's angle is the same.
     let t = 25f64.to_radians();
     let tri = Shape::polygon(&[[0.0, 0.0], [1.0, 0.0], [t.cos(), t.sin()]]);
-    let a = interior_angle(&tri, DVec2::ZERO, rho).unwrap();
-    assert!((a.to_degrees() - 25.0).abs() < 1e-6, "{}", a.to_degrees());
+    let a = angle(&tri, DVec2::ZERO);
+    assert!((a - 25.0).abs() < 1e-6, "{a}");
+    let (u, v) = corner_directions(&tri, DVec2::ZERO, rho).unwrap();
+    assert!((chord_angle(u, v).to_degrees() - 25.0).abs() < 1e-4);
+    assert!(below_60_degrees(u, v));
     // A typed level set (|∇d| != 1): the same angle.
     let d = Expression::distance("max(-y, y - x*tan(25*pi/180))").unwrap();
-    let a = interior_angle(&Shape::Expr(d), DVec2::ZERO, rho).unwrap();
-    assert!((a.to_degrees() - 25.0).abs() < 1e-6, "{}", a.to_degrees());
+    let a = angle(&Shape::Expr(d), DVec2::ZERO);
+    assert!((a - 25.0).abs() < 1e-6, "{a}");
+    // A reflex corner (an L's inner corner): 270°, not below 60°.
+    let l = Shape::polygon(&[
+        [0.0, 0.0],
+        [2.0, 0.0],
+        [2.0, 1.0],
+        [1.0, 1.0],
+        [1.0, 2.0],
+        [0.0, 2.0],
+    ]);
+    let a = angle(&l, DVec2::new(1.0, 1.0));
+    assert!((a - 270.0).abs() < 1e-6, "{a}");
+    let (u, v) = corner_directions(&l, DVec2::new(1.0, 1.0), rho).unwrap();
+    assert!(!below_60_degrees(u, v));
     // On a smooth boundary: 180°; inside or outside: none.
     let disc = Shape::circle([0.0, 0.0], 1.0);
-    let a = interior_angle(&disc, DVec2::new(1.0, 0.0), rho).unwrap();
-    assert!((a.to_degrees() - 180.0).abs() < 0.01, "{}", a.to_degrees());
-    assert!(interior_angle(&disc, DVec2::ZERO, rho).is_none());
-    assert!(interior_angle(&disc, DVec2::new(2.0, 0.0), rho).is_none());
+    let a = angle(&disc, DVec2::new(1.0, 0.0));
+    assert!((a - 180.0).abs() < 0.01, "{a}");
+    assert!(corner_directions(&disc, DVec2::ZERO, rho).is_none());
+    assert!(corner_directions(&disc, DVec2::new(2.0, 0.0), rho).is_none());
 }
 
 /// The crescent: the unit disc minus the disc of radius 0.8 centred at (a, 0), with `a`

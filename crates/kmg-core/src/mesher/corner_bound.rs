@@ -2,20 +2,25 @@
 //! that the final mesh lost.
 //!
 //! **Sharp corners.** A triangle with an angle θ has at best the quality of the isosceles
-//! triangle with apex θ ([`corner_quality_bound`]); a fixed point where the boundary turns by
-//! an interior angle θ ([`interior_angle`], measured from the distance function on a small
-//! circle around it) carries such a triangle. Where that bound is below `q_min /
-//! ACCEPT_FRACTION` the corner is *sharp* ([`sharp_corners`]): the size is reduced towards it
-//! so that the wedge is meshed as a graded strip (`h(r) ≈ c·θ·r`, blended by `min` with the
-//! scene's size, [`Mesher::new`] meshes the graded scene), the triangles touching it are
-//! accepted from `ACCEPT_FRACTION · bound` and never collapsed by the repair, and the corner
-//! is reported in [`RunStats::sharp_corners`](super::RunStats::sharp_corners).
+//! triangle with apex θ ([`corner_bound`]); a fixed point where the boundary turns by an
+//! interior angle θ (its two boundary directions [`corner_directions`], measured from the
+//! distance function on a small circle around it) carries such a triangle. Where that bound
+//! is below `q_min / ACCEPT_FRACTION` the corner is *sharp* ([`sharp_corners`]): the size is
+//! reduced towards it so that the wedge is meshed as a graded strip (`h(r) ≈ c·θ·r`, θ from
+//! the chord [`chord_angle`], blended by `min` with the scene's size, [`Mesher::new`] meshes
+//! the graded scene), the triangles touching it are accepted from `ACCEPT_FRACTION · bound`
+//! and never collapsed by the repair, and the corner is reported in
+//! [`RunStats::sharp_corners`](super::RunStats::sharp_corners).
+//!
+//! Every decision here is portable arithmetic (the same bits on every machine): the circle's
+//! directions from a rational parametrisation, the bound a [`triangle_quality`], "below 60°"
+//! a dot product, θ an arcsine series of the chord, the grading's exponent in quarters by
+//! square roots; no sin/cos/atan/hypot/powf/log.
 //!
 //! **Lost parts.** [`check_named_parts`]: every boundary name the geometry declares (bar the
 //! automatic names of unnamed primitives) owns at least one boundary edge of the final mesh,
 //! or the run fails with [`MeshError::PartLost`] naming it.
 
-use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
 use glam::DVec2;
@@ -25,6 +30,7 @@ use super::{Mesher, Scene};
 use crate::error::MeshError;
 use crate::geometry::{BBox, Distance};
 use crate::mesh::Mesh;
+use crate::quality::triangle_quality;
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
 /// The fraction of a sharp corner's bound from which the triangles touching it are accepted.
@@ -34,43 +40,81 @@ pub const ACCEPT_FRACTION: f64 = 0.8;
 /// triangles a little longer than wide, measured best on crescents of 10°–20°).
 const GRADE: f64 = 1.2;
 
-/// The quality `q = 2 r_in / r_out = 8 sin(A/2) sin(B/2) sin(C/2)` of the isosceles triangle
-/// with apex angle `theta` (radians): the best of any triangle with an angle `theta`.
-pub fn isosceles_quality(theta: f64) -> f64 {
-    let s = ((PI - theta) / 4.0).sin();
-    (8.0 * (theta / 2.0).sin() * s * s).clamp(0.0, 1.0)
+/// The best quality a triangle at a corner between the unit directions `u` and `v` can have
+/// (the interior angle θ from `u` to `v` below 60°): the quality of the isosceles triangle
+/// `(0, u, v)` with apex θ, `8 sin(θ/2) sin²((π−θ)/4)` in closed form, evaluated by
+/// [`triangle_quality`] (square roots only: the same bits on every machine).
+pub fn corner_bound(u: DVec2, v: DVec2) -> f64 {
+    triangle_quality(DVec2::ZERO, u, v)
 }
 
-/// The best quality of the triangles that fill a corner of interior angle `theta` (radians):
-/// the best over `k` triangles of `θ/k` each of [`isosceles_quality`]`(θ/k)`. Below 60° one
-/// triangle of apex θ (the best, 1 at 60°); 0 for a non-positive or NaN angle.
-pub fn corner_quality_bound(theta: f64) -> f64 {
-    if !(theta > 0.0) {
-        return 0.0;
+/// The interior angle (radians) of a corner between the unit directions `u` and `v` below
+/// 60°, from the chord `|u − v| = 2 sin(θ/2)`: `θ = 2 asin(|u − v| / 2)`, the arcsine as its
+/// Taylor series to `x¹³` (within 1e-5 rad below 60°; no libm, the same bits everywhere).
+pub fn chord_angle(u: DVec2, v: DVec2) -> f64 {
+    let x = 0.5 * (u - v).length();
+    let x2 = x * x;
+    // asin x = x (1 + x²/6 + 3x⁴/40 + 5x⁶/112 + 35x⁸/1152 + 63x¹⁰/2816 + 231x¹²/13312 …)
+    let c = [
+        1.0,
+        1.0 / 6.0,
+        3.0 / 40.0,
+        5.0 / 112.0,
+        35.0 / 1152.0,
+        63.0 / 2816.0,
+        231.0 / 13312.0,
+    ];
+    2.0 * x * c.iter().rev().fold(0.0, |acc, &k| acc * x2 + k)
+}
+
+/// Whether the ccw angle from `u` to `v` is below 60°: `u × v > 0` and `u · v > 1/2`.
+pub fn below_60_degrees(u: DVec2, v: DVec2) -> bool {
+    u.perp_dot(v) > 0.0 && u.dot(v) > 0.5 * u.length() * v.length()
+}
+
+/// A monotone stand-in for the ccw angle from `u` to `v` in `[0, 2π)` (unit vectors): in
+/// `[0, 4)`, `1 − u·v` over the first half turn, `3 + u·v` over the second.
+fn pseudo_angle(u: DVec2, v: DVec2) -> f64 {
+    if u.perp_dot(v) >= 0.0 {
+        1.0 - u.dot(v)
+    } else {
+        3.0 + u.dot(v)
     }
-    let k_max = ((theta / (PI / 3.0)).ceil() as usize + 1).min(16);
-    (1..=k_max)
-        .map(|k| isosceles_quality(theta / k as f64))
-        .fold(0.0, f64::max)
 }
 
-/// The interior angle (radians) of the domain `d < 0` at `p`: the angular extent of `d < 0` on
-/// the circle of radius `rho` around `p` (360 samples, each end bisected), the smallest arc
-/// where there are several. `None` where the circle lies wholly inside or wholly outside.
-pub fn interior_angle(d: &dyn Distance, p: DVec2, rho: f64) -> Option<f64> {
+/// The unit direction at the parameter `s` (`[0, 4)` once around, ccw, `s = 0` along +x):
+/// quarter `⌊s⌋` of the rational parametrisation `((1−t²)/(1+t²), 2t/(1+t²))`, `t = s − ⌊s⌋`,
+/// turned by exact quarter turns. Arithmetic only: the same bits on every machine.
+fn direction(s: f64) -> DVec2 {
+    let q = s.floor();
+    let t = s - q;
+    let w = 1.0 + t * t;
+    let mut d = DVec2::new((1.0 - t * t) / w, 2.0 * t / w);
+    for _ in 0..(q as i64).rem_euclid(4) {
+        d = d.perp();
+    }
+    d
+}
+
+/// The two boundary directions `(u, v)` of the domain `d < 0` at `p`: on the circle of radius
+/// `rho` around `p` (360 samples of [`direction`], each end bisected), `d < 0` from `u` ccw to
+/// `v`; the narrowest such arc where there are several. `None` where the circle lies wholly
+/// inside or wholly outside.
+pub fn corner_directions(d: &dyn Distance, p: DVec2, rho: f64) -> Option<(DVec2, DVec2)> {
     const N: usize = 360;
-    let at = |a: f64| p + rho * DVec2::new(a.cos(), a.sin());
-    let angle = |k: usize| k as f64 * TAU / N as f64;
-    let pts: Vec<DVec2> = (0..N).map(|k| at(angle(k))).collect();
+    const PER_QUARTER: f64 = (N / 4) as f64;
+    let at = |s: f64| p + rho * direction(s);
+    let param = |k: usize| k as f64 / PER_QUARTER;
+    let pts: Vec<DVec2> = (0..N).map(|k| at(param(k))).collect();
     let mut ds = Vec::with_capacity(N);
     d.distance_many(&pts, &mut ds);
     let inside: Vec<bool> = ds.iter().map(|&x| x < 0.0).collect();
     if inside.iter().all(|&b| b) || !inside.iter().any(|&b| b) {
         return None;
     }
-    // The angle between samples k and k + 1 where d < 0 starts or ends.
+    // The direction between samples k and k + 1 where d < 0 starts or ends.
     let edge = |k: usize| {
-        let (mut lo, mut hi) = (angle(k), angle(k + 1));
+        let (mut lo, mut hi) = (param(k), param(k + 1));
         let want = inside[k];
         for _ in 0..40 {
             let mid = 0.5 * (lo + hi);
@@ -80,26 +124,26 @@ pub fn interior_angle(d: &dyn Distance, p: DVec2, rho: f64) -> Option<f64> {
                 hi = mid;
             }
         }
-        0.5 * (lo + hi)
+        direction(0.5 * (lo + hi))
     };
     // Walk once around from the start of an arc.
     let first = (0..N).find(|&k| !inside[k] && inside[(k + 1) % N])?;
-    let mut best = f64::INFINITY;
+    let mut best: Option<(f64, DVec2, DVec2)> = None;
     let mut start = edge(first);
     for step in 1..=N {
         let k = (first + step) % N;
         let next = (k + 1) % N;
         if inside[k] && !inside[next] {
-            let mut end = edge(k);
-            if end < start {
-                end += TAU;
+            let end = edge(k);
+            let a = pseudo_angle(start, end);
+            if best.is_none_or(|(b, _, _)| a < b) {
+                best = Some((a, start, end));
             }
-            best = best.min(end - start);
         } else if !inside[k] && inside[next] {
             start = edge(k);
         }
     }
-    best.is_finite().then_some(best)
+    best.map(|(_, u, v)| (u, v))
 }
 
 /// A fixed corner whose angle bounds the quality of the triangles at it below
@@ -112,9 +156,9 @@ pub struct SharpCorner {
     pub x: f64,
     /// Where.
     pub y: f64,
-    /// The interior angle, in degrees.
+    /// The interior angle, in degrees ([`chord_angle`]).
     pub angle_deg: f64,
-    /// The best quality a triangle at this corner can have ([`corner_quality_bound`]).
+    /// The best quality a triangle at this corner can have ([`corner_bound`]).
     pub bound: f64,
     /// The quality from which the triangles touching it are accepted
     /// (`ACCEPT_FRACTION · bound`).
@@ -128,7 +172,9 @@ fn probe_radius(bbox: BBox) -> f64 {
 }
 
 /// The fixed points of `fixed` that are sharp corners of `d < 0` for `q_min`: an interior
-/// angle below 60° whose [`corner_quality_bound`] is below `q_min / ACCEPT_FRACTION`.
+/// angle below 60° ([`below_60_degrees`] of its [`corner_directions`]) whose [`corner_bound`]
+/// is below `q_min / ACCEPT_FRACTION`. No trigonometry decides: the same corners, bounds and
+/// angles ([`chord_angle`]) on every machine.
 pub fn sharp_corners(
     d: &dyn Distance,
     fixed: &[DVec2],
@@ -144,13 +190,13 @@ pub fn sharp_corners(
         .enumerate()
         .filter(|(_, f)| f.is_finite())
         .filter_map(|(index, &f)| {
-            let theta = interior_angle(d, f, rho)?;
-            let bound = corner_quality_bound(theta);
-            (theta < PI / 3.0 && bound < q_min / ACCEPT_FRACTION).then(|| SharpCorner {
+            let (u, v) = corner_directions(d, f, rho)?;
+            let bound = corner_bound(u, v);
+            (below_60_degrees(u, v) && bound < q_min / ACCEPT_FRACTION).then(|| SharpCorner {
                 index,
                 x: f.x,
                 y: f.y,
-                angle_deg: theta.to_degrees(),
+                angle_deg: chord_angle(u, v).to_degrees(),
                 bound,
                 accept: ACCEPT_FRACTION * bound,
             })
@@ -166,7 +212,32 @@ struct Grade {
     /// Inside this radius (the original h0) the size grows again towards the tip, so that
     /// the tip triangle's long legs are not split.
     r_f: f64,
-    bump: f64,
+    /// The exponent of that growth, `(r_f / r)^(bump_quarters / 4)`.
+    bump_quarters: u32,
+}
+
+/// `z^(n/4)` by square roots and products (no `powf`: the same bits on every machine).
+fn quarter_power(z: f64, n: u32) -> f64 {
+    let whole = (0..n / 4).fold(1.0, |acc, _| acc * z);
+    match n % 4 {
+        0 => whole,
+        1 => whole * z.sqrt().sqrt(),
+        2 => whole * z.sqrt(),
+        _ => whole * z.sqrt() * z.sqrt().sqrt(),
+    }
+}
+
+/// `max(4, round(4·log2(x)) + 3)`, i.e. `log2(x) + 0.75` at least 1 in quarters, by
+/// comparisons with powers of `2^(1/4)` (no `log2`: the same on every machine).
+fn bump_quarters(x: f64) -> u32 {
+    let q = 2f64.sqrt().sqrt();
+    let mut y = x * q.sqrt(); // rounds to the nearest quarter
+    let mut m = 0u32;
+    while y >= q && m < 4096 {
+        y /= q;
+        m += 1;
+    }
+    (m + 3).max(4)
 }
 
 /// The scene's size (`base`, scaled so that its smallest value is the original h0) with
@@ -187,7 +258,7 @@ impl CornerSize {
             let s = if r >= g.r_f {
                 g.slope * r
             } else {
-                g.slope * g.r_f * (g.r_f / r.max(1e-300)).powf(g.bump)
+                g.slope * g.r_f * quarter_power(g.r_f / r.max(1e-300), g.bump_quarters)
             };
             h.min(s)
         })
@@ -296,7 +367,7 @@ pub(super) fn graded_scene(
                 slope: slope / fine,
                 r_f: floor / slope,
                 // At half the legs' length the size is about the legs' length.
-                bump: ((1.0 / slope).log2() + 0.75).max(1.0),
+                bump_quarters: bump_quarters(1.0 / slope),
             }
         })
         .collect();
@@ -421,6 +492,38 @@ pub fn check_named_parts(mesh: &Mesh, geometry: &dyn Distance, h0: f64) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_grading_exponent_is_powf_and_log2_in_quarters() {
+        for x in [0.5f64, 0.79, 1.0, 1.3, 2.0, 4.77, 10.0, 57.3] {
+            let want = (4.0 * (x.log2() + 0.75)).round().max(4.0);
+            assert_eq!(bump_quarters(x) as f64, want, "{x}");
+        }
+        for z in [1.0f64, 1.5, 3.0, 1e3, 1e30] {
+            for n in 0..30 {
+                let want = z.powf(n as f64 / 4.0);
+                let got = quarter_power(z, n);
+                assert!(
+                    (got / want - 1.0).abs() < 1e-13,
+                    "{z}^({n}/4): {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_circles_directions_are_unit_and_ccw() {
+        let mut last = direction(0.0);
+        assert_eq!(last, DVec2::X);
+        for k in 1..=400 {
+            let d = direction(k as f64 / 100.0);
+            assert!((d.length() - 1.0).abs() < 1e-15, "{k}");
+            assert!(last.perp_dot(d) > 0.0, "{k}");
+            last = d;
+        }
+        assert_eq!(direction(1.0), DVec2::Y);
+        assert_eq!(direction(4.0), DVec2::X);
+    }
 
     #[test]
     fn automatic_names_belong_to_no_part() {
