@@ -79,6 +79,13 @@ pub trait Distance: Send + Sync {
     fn tag_names(&self) -> Vec<String> {
         vec!["boundary".to_owned()]
     }
+
+    /// The names of [`Distance::tag_names`] that a user gave (not made up from a drawing's
+    /// labels): those a mesh must keep ([`crate::mesher::corner_bound::check_named_parts`]).
+    /// The default: all of them.
+    fn user_names(&self) -> Vec<String> {
+        self.tag_names()
+    }
 }
 
 /// A closure `Fn(DVec2) -> f64` used as a signed distance function.

@@ -593,3 +593,56 @@ fn every_example_still_meshes_with_its_parts() {
             .unwrap_or_else(|err| panic!("{}: {err}", e.name));
     }
 }
+
+#[test]
+fn a_drawings_labels_are_no_parts_but_its_users_names_are() {
+    use kmg_core::drawing::{Drawing, Primitive, PrimitiveShape};
+    let rect = Primitive::new(
+        "R1",
+        PrimitiveShape::Rectangle {
+            min: [0.0, 0.0],
+            max: [1.0, 1.0],
+        },
+    );
+    let circle = |center: [f64; 2]| {
+        Primitive::new(
+            "C1",
+            PrimitiveShape::Circle {
+                center,
+                radius: 0.2,
+            },
+        )
+    };
+    let bbox = BBox::new([0.0, 0.0], [1.0, 1.0]);
+    // R1 + C1 with C1 inside R1 (mid-edit in the studio): C1's boundary is nowhere on the
+    // domain's, but "C1" is only a label: the square meshes.
+    let d = Drawing::new(vec![rect.clone(), circle([0.5, 0.5])]);
+    let g = d.geometry().unwrap();
+    assert!(g.tag_names().contains(&"C1".to_owned()));
+    assert!(g.user_names().is_empty(), "{:?}", g.user_names());
+    let r = generate(Scene::new(g.clone(), 0.1, bbox)).unwrap();
+    r.mesh.validate_on(&g, &[], false).unwrap();
+    // R1 − C1 with C1 outside R1: the same unnamed, meshes …
+    let mut d = Drawing::new(vec![rect.clone(), circle([2.0, 0.5])]);
+    d.formula = "R1 - C1".into();
+    let g = d.geometry().unwrap();
+    let r = generate(Scene::new(g.clone(), 0.1, bbox)).unwrap();
+    r.mesh.validate_on(&g, &[], false).unwrap();
+    // … but named "hole" by the user, the lost hole is an error naming it.
+    d.primitives[1].name = "hole".into();
+    let g = d.geometry().unwrap();
+    assert_eq!(g.user_names(), vec!["hole".to_owned()]);
+    let e = generate(Scene::new(g, 0.1, bbox)).err().unwrap();
+    assert!(
+        matches!(&e, MeshError::PartLost { name, .. } if name == "hole"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("\"hole\""), "{e}");
+    // A side the user named counts too; the other sides (R1.bottom …) do not.
+    let mut d = Drawing::new(vec![rect.with_side_name(2, "lid"), circle([0.5, 0.5])]);
+    d.formula = "R1 + C1".into();
+    let g = d.geometry().unwrap();
+    assert_eq!(g.user_names(), vec!["lid".to_owned()]);
+    let r = generate(Scene::new(g.clone(), 0.1, bbox)).unwrap();
+    r.mesh.validate_on(&g, &[], false).unwrap();
+}

@@ -232,17 +232,26 @@ impl Primitive {
 
     /// The boundary name of each leaf of [`Primitive::to_shape`], in the tree's leaf order.
     pub fn leaf_names(&self) -> Vec<String> {
+        self.leaf_names_given()
+            .into_iter()
+            .map(|(n, _)| n)
+            .collect()
+    }
+
+    /// [`Primitive::leaf_names`], each with whether the user gave it ([`Primitive::name`],
+    /// [`Primitive::sides`]) rather than it being made up from the label.
+    pub fn leaf_names_given(&self) -> Vec<(String, bool)> {
         let whole = |default: String| {
             if self.name.is_empty() {
-                default
+                (default, false)
             } else {
-                self.name.clone()
+                (self.name.clone(), true)
             }
         };
         let side = |i: usize, default: String| {
             self.sides
                 .get(&(i as u32))
-                .cloned()
+                .map(|n| (n.clone(), true))
                 .unwrap_or_else(|| whole(default))
         };
         match &self.shape {
@@ -520,11 +529,11 @@ impl Drawing {
         }
     }
 
-    fn names_of(&self, f: &Formula, out: &mut Vec<String>) {
+    fn names_of(&self, f: &Formula, out: &mut Vec<(String, bool)>) {
         match f {
             Formula::Label(l) => {
                 if let Some(p) = self.primitive(l) {
-                    out.extend(p.leaf_names());
+                    out.extend(p.leaf_names_given());
                 }
             }
             Formula::Union(v) | Formula::Intersection(v) => {
@@ -540,12 +549,23 @@ impl Drawing {
     /// The domain as a geometry whose boundary tags carry the names: each side named in
     /// [`Primitive::sides`], each primitive's [`Primitive::name`], the label-based name
     /// otherwise; pieces with the same name share one tag (one physical group in exports).
+    /// Only the names the user gave are [`Distance::user_names`]: a primitive wholly covered
+    /// by another (mid-edit) loses its label-based names without failing the mesh.
     pub fn geometry(&self) -> Result<NamedBoundary, DrawingError> {
         let shape = self.to_shape()?;
         let f = self.parsed_formula()?;
         let mut leaf = Vec::new();
         self.names_of(&f, &mut leaf);
-        Ok(NamedBoundary::new(shape, &leaf))
+        let names: Vec<String> = leaf.iter().map(|(n, _)| n.clone()).collect();
+        let mut given: Vec<String> = Vec::new();
+        for (n, g) in leaf {
+            if g && !given.contains(&n) {
+                given.push(n);
+            }
+        }
+        let mut named = NamedBoundary::new(shape, &names);
+        named.user_names = Some(given);
+        Ok(named)
     }
 
     /// The bounding box of the domain: the box of the formula evaluated on the primitives'
@@ -614,6 +634,8 @@ pub struct NamedBoundary {
     shape: Shape,
     leaf_tag: Vec<u32>,
     names: Vec<String>,
+    /// The names the user gave ([`Distance::user_names`]); `None`: all of `names`.
+    user_names: Option<Vec<String>>,
 }
 
 impl NamedBoundary {
@@ -638,6 +660,7 @@ impl NamedBoundary {
             shape,
             leaf_tag,
             names,
+            user_names: None,
         }
     }
 
@@ -666,6 +689,11 @@ impl Distance for NamedBoundary {
     }
     fn tag_names(&self) -> Vec<String> {
         self.names.clone()
+    }
+    fn user_names(&self) -> Vec<String> {
+        self.user_names
+            .clone()
+            .unwrap_or_else(|| self.names.clone())
     }
 }
 

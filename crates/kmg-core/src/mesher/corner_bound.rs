@@ -17,8 +17,9 @@
 //! a dot product, θ an arcsine series of the chord, the grading's exponent in quarters by
 //! square roots; no sin/cos/atan/hypot/powf/log.
 //!
-//! **Lost parts.** [`check_named_parts`]: every boundary name the geometry declares (bar the
-//! automatic names of unnamed primitives) owns at least one boundary edge of the final mesh,
+//! **Lost parts.** [`check_named_parts`]: every boundary name a user gave
+//! ([`Distance::user_names`]: not a drawing's label-based names, nor the automatic names of a
+//! scene's unnamed primitives) owns at least one boundary edge of the final mesh,
 //! or the run fails with [`MeshError::PartLost`] naming it.
 
 use std::sync::Arc;
@@ -459,10 +460,10 @@ fn part_of(name: &str) -> Option<&str> {
     (!automatic).then_some(head)
 }
 
-/// Checks that every named boundary part of `geometry` owns at least one boundary edge of
+/// Checks that every boundary part a user named in `geometry` ([`Distance::user_names`]) owns at least one boundary edge of
 /// `mesh` (tags assigned): otherwise [`MeshError::PartLost`] naming the first part lost.
 pub fn check_named_parts(mesh: &Mesh, geometry: &dyn Distance, h0: f64) -> Result<(), MeshError> {
-    let declared = geometry.tag_names();
+    let declared = geometry.user_names();
     let mut owned = vec![false; mesh.tag_names.len()];
     for &t in &mesh.boundary_tags {
         if let Some(o) = owned.get_mut(t as usize) {
