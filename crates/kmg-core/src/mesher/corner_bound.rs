@@ -98,9 +98,9 @@ fn direction(s: f64) -> DVec2 {
 }
 
 /// The two boundary directions `(u, v)` of the domain `d < 0` at `p`: on the circle of radius
-/// `rho` around `p` (360 samples of [`direction`], each end bisected), `d < 0` from `u` ccw to
-/// `v`; the narrowest such arc where there are several. `None` where the circle lies wholly
-/// inside or wholly outside.
+/// `rho` around `p` (360 directions of a rational parametrisation, each end bisected),
+/// `d < 0` from `u` ccw to `v`; the narrowest such arc where there are several. `None` where
+/// the circle lies wholly inside or wholly outside.
 pub fn corner_directions(d: &dyn Distance, p: DVec2, rho: f64) -> Option<(DVec2, DVec2)> {
     const N: usize = 360;
     const PER_QUARTER: f64 = (N / 4) as f64;
