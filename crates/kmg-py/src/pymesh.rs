@@ -282,6 +282,18 @@ impl PyMesh {
         let q = self.mesh.quality_stats();
         d.set_item("q_min", q.q_min)?;
         d.set_item("q_mean", q.q_mean)?;
+        // Fixed corners sharper than q_min allows (issue 13): where, their interior angle in
+        // degrees and the best quality a triangle there can have.
+        let corners = PyList::empty(py);
+        for c in &s.sharp_corners {
+            let cd = PyDict::new(py);
+            cd.set_item("x", c.x)?;
+            cd.set_item("y", c.y)?;
+            cd.set_item("angle", c.angle_deg)?;
+            cd.set_item("bound", c.bound)?;
+            corners.append(cd)?;
+        }
+        d.set_item("sharp_corners", corners)?;
         if let Some((calls, points)) = self.counts[0] {
             d.set_item("fd_calls", calls)?;
             d.set_item("fd_points", points)?;

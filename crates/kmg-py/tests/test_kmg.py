@@ -328,3 +328,40 @@ def test_poisson_rates_with_scikit_fem():
     assert l2 >= 1.9, rows
     assert h1 >= 0.95, rows
     assert all(r[0] > 1.7 and r[1] > 0.9 for r in rates), rates
+
+
+def test_sharp_corners_are_in_the_stats_and_lost_parts_raise():
+    # The crescent: the unit disc minus a disc of radius 0.8, horn tips of 14°, fixed.
+    r, theta = 0.8, float(np.radians(14.0))
+    a = float(np.sqrt(1 + r * r - 2 * r * np.cos(theta)))
+    x = (1 - r * r + a * a) / (2 * a)
+    y = float(np.sqrt(1 - x * x))
+    ron = (
+        f"(geometry: Difference(Circle(center: (0, 0), radius: 1), "
+        f"Circle(center: ({a!r}, 0), radius: 0.8)),\n"
+        f" h0: 0.05, bbox: (min: (-1, -1), max: (1, 1)), fixed: [({x!r}, {y!r}), ({x!r}, {-y!r})])\n"
+    )
+    m = kmg.mesh(ron)
+    m.validate()
+    assert m.converged
+    corners = m.stats["sharp_corners"]
+    assert len(corners) == 2
+    # The isosceles triangle with apex 14°: 8 sin(7°) sin²(41.5°).
+    bound = 8 * np.sin(np.radians(7.0)) * np.sin(np.radians(41.5)) ** 2
+    for c, sign in zip(corners, (1, -1)):
+        assert set(c) == {"x", "y", "angle", "bound"}
+        assert abs(c["x"] - x) < 1e-12 and abs(c["y"] - sign * y) < 1e-12
+        assert abs(c["angle"] - 14.0) < 0.05
+        assert abs(c["bound"] - bound) < 2e-3
+    # The tips' triangles from 0.8 of the bound, the others from q_min.
+    assert m.quality.min() >= 0.8 * bound - 1e-3
+    # No sharp corner: an empty list.
+    assert kmg.example("disc", h0=0.2).stats["sharp_corners"] == []
+    # A named part the domain does not keep: kmg.MeshError naming it.
+    lost = (
+        '(geometry: Intersection([Named(name: "box", shape: Rectangle(min: (0, 0), max: (1, 1))), '
+        'Named(name: "cap", shape: Circle(center: (0.5, 0.5), radius: 2))]),\n'
+        " h0: 0.1, bbox: (min: (0, 0), max: (1, 1)))\n"
+    )
+    with pytest.raises(kmg.MeshError, match='"cap"'):
+        kmg.mesh(lost)
