@@ -1,6 +1,7 @@
 //! Issue 13's hard and large geometries: level sets that are not distances, large polygons
 //! and unions meshed with the spatial index (the same mesh as without it), grids that
-//! overflow, domains far from unit scale.
+//! overflow, domains far from unit scale, fixed corners sharper than q_min allows (the
+//! crescent), named parts the mesh would lose.
 
 use kmg_core::{BBox, DVec2, Distance, Expression, MeshError, Mesher, Scene, Shape, generate};
 
@@ -248,4 +249,400 @@ fn a_hole_smaller_than_h0_is_kept_by_refining_near_it() {
     let e = Mesher::new(scene).err().unwrap();
     assert!(matches!(e, MeshError::FeatureLost { .. }), "{e}");
     assert!(e.to_string().contains("\"hole\""), "{e}");
+}
+
+// ---- Sharp corners ----
+
+use kmg_core::mesher::corner_bound::{
+    ACCEPT_FRACTION, below_60_degrees, chord_angle, corner_bound, corner_directions,
+};
+use kmg_core::quality::triangle_quality;
+use kmg_core::{Params, Schedule};
+
+/// The triangle with apex `theta` at the origin and legs `l1`, `l2`.
+fn wedge_triangle(theta: f64, l1: f64, l2: f64) -> [DVec2; 3] {
+    [
+        DVec2::ZERO,
+        DVec2::new(l1, 0.0),
+        DVec2::new(l2 * theta.cos(), l2 * theta.sin()),
+    ]
+}
+
+/// The closed formula of the isosceles triangle's quality with apex `theta`:
+/// `8 sin(A/2) sin(B/2) sin(C/2)` with `B = C = (π − θ)/2`.
+fn isosceles_formula(theta: f64) -> f64 {
+    let s = ((std::f64::consts::PI - theta) / 4.0).sin();
+    8.0 * (theta / 2.0).sin() * s * s
+}
+
+/// The ccw angle from `u` to `v` in `[0, 2π)` (the test may use trigonometry).
+fn ccw_angle(u: DVec2, v: DVec2) -> f64 {
+    let a = u.perp_dot(v).atan2(u.dot(v));
+    if a < 0.0 {
+        a + std::f64::consts::TAU
+    } else {
+        a
+    }
+}
+
+#[test]
+fn the_corner_bound_is_the_isosceles_triangles_quality() {
+    for deg in [1.0f64, 5.0, 10.0, 14.0, 20.0, 30.0, 45.0, 59.0, 60.0] {
+        let theta = deg.to_radians();
+        let (u, v) = (DVec2::X, DVec2::new(theta.cos(), theta.sin()));
+        let q = isosceles_formula(theta);
+        assert!((corner_bound(u, v) - q).abs() < 1e-12, "{deg}°");
+        // The chord gives the angle back.
+        assert!((chord_angle(u, v) - theta).abs() < 1e-5, "{deg}°");
+        if deg < 60.0 {
+            assert!(below_60_degrees(u, v), "{deg}°");
+        }
+        assert!(!below_60_degrees(v, u), "{deg}° clockwise");
+        // No other triangle with that angle does better.
+        for l2 in [0.3, 0.7, 0.9, 0.99, 1.01, 1.5, 3.0] {
+            let [a, b, c] = wedge_triangle(theta, 1.0, l2);
+            assert!(
+                triangle_quality(a, b, c) <= q + 1e-12,
+                "{deg}° legs 1, {l2}"
+            );
+        }
+    }
+    // 14°: about 0.428, below the default q_min 0.5; 60°: the equilateral triangle.
+    let t = 14f64.to_radians();
+    let b14 = corner_bound(DVec2::X, DVec2::new(t.cos(), t.sin()));
+    assert!((b14 - 0.4281).abs() < 1e-3, "{b14}");
+    // Past 60° the dot product says so.
+    let t = 61f64.to_radians();
+    assert!(!below_60_degrees(DVec2::X, DVec2::new(t.cos(), t.sin())));
+}
+
+#[test]
+fn the_interior_angle_is_measured_from_the_distance() {
+    let rho = 1e-4;
+    let angle = |d: &dyn Distance, p: DVec2| {
+        let (u, v) = corner_directions(d, p, rho).unwrap();
+        assert!((u.length() - 1.0).abs() < 1e-14 && (v.length() - 1.0).abs() < 1e-14);
+        ccw_angle(u, v).to_degrees()
+    };
+    let square = Shape::rectangle(0.0, 1.0, 0.0, 1.0);
+    let a = angle(&square, DVec2::new(1.0, 1.0));
+    assert!((a - 90.0).abs() < 1e-6, "{a}");
+    // A 25° polygon vertex; the chord's angle is the same.
+    let t = 25f64.to_radians();
+    let tri = Shape::polygon(&[[0.0, 0.0], [1.0, 0.0], [t.cos(), t.sin()]]);
+    let a = angle(&tri, DVec2::ZERO);
+    assert!((a - 25.0).abs() < 1e-6, "{a}");
+    let (u, v) = corner_directions(&tri, DVec2::ZERO, rho).unwrap();
+    assert!((chord_angle(u, v).to_degrees() - 25.0).abs() < 1e-4);
+    assert!(below_60_degrees(u, v));
+    // A typed level set (|∇d| != 1): the same angle.
+    let d = Expression::distance("max(-y, y - x*tan(25*pi/180))").unwrap();
+    let a = angle(&Shape::Expr(d), DVec2::ZERO);
+    assert!((a - 25.0).abs() < 1e-6, "{a}");
+    // A reflex corner (an L's inner corner): 270°, not below 60°.
+    let l = Shape::polygon(&[
+        [0.0, 0.0],
+        [2.0, 0.0],
+        [2.0, 1.0],
+        [1.0, 1.0],
+        [1.0, 2.0],
+        [0.0, 2.0],
+    ]);
+    let a = angle(&l, DVec2::new(1.0, 1.0));
+    assert!((a - 270.0).abs() < 1e-6, "{a}");
+    let (u, v) = corner_directions(&l, DVec2::new(1.0, 1.0), rho).unwrap();
+    assert!(!below_60_degrees(u, v));
+    // On a smooth boundary: 180°; inside or outside: none.
+    let disc = Shape::circle([0.0, 0.0], 1.0);
+    let a = angle(&disc, DVec2::new(1.0, 0.0));
+    assert!((a - 180.0).abs() < 0.01, "{a}");
+    assert!(corner_directions(&disc, DVec2::ZERO, rho).is_none());
+    assert!(corner_directions(&disc, DVec2::new(2.0, 0.0), rho).is_none());
+}
+
+/// The crescent: the unit disc minus the disc of radius 0.8 centred at (a, 0), with `a`
+/// chosen for horn tips of `deg` degrees; its shape, tips and exact area.
+struct Crescent {
+    shape: Shape,
+    a: f64,
+    tip: DVec2,
+    area: f64,
+}
+
+fn crescent(deg: f64) -> Crescent {
+    let (r, theta) = (0.8f64, deg.to_radians());
+    // At a tip the two radii meet at the crescent's angle: a² = 1 + r² - 2r cos θ.
+    let a = (1.0 + r * r - 2.0 * r * theta.cos()).sqrt();
+    let x = (1.0 - r * r + a * a) / (2.0 * a);
+    let tip = DVec2::new(x, (1.0 - x * x).sqrt());
+    // The lens both discs share: the unit disc's cap beyond x plus the small disc short of it.
+    let cap = |rr: f64, h: f64| rr * rr * (h / rr).acos() - h * (rr * rr - h * h).sqrt();
+    let lens = cap(1.0, x) + std::f64::consts::PI * r * r - cap(r, x - a);
+    Crescent {
+        shape: Shape::circle([0.0, 0.0], 1.0).minus(Shape::circle([a, 0.0], r)),
+        a,
+        tip,
+        area: std::f64::consts::PI - lens,
+    }
+}
+
+/// The area of `{x > x0}` ∩ the triangle.
+fn clipped_area(tri: [DVec2; 3], x0: f64) -> f64 {
+    let mut poly: Vec<DVec2> = Vec::new();
+    for k in 0..3 {
+        let (p, q) = (tri[k], tri[(k + 1) % 3]);
+        if p.x > x0 {
+            poly.push(p);
+        }
+        if (p.x > x0) != (q.x > x0) {
+            let s = (x0 - p.x) / (q.x - p.x);
+            poly.push(p + (q - p) * s);
+        }
+    }
+    let n = poly.len();
+    (0..n)
+        .map(|i| poly[i].perp_dot(poly[(i + 1) % n]))
+        .sum::<f64>()
+        / 2.0
+}
+
+fn mesh_crescent(deg: f64, h0: f64, schedule: Schedule) {
+    mesh_crescent_sized(deg, h0, schedule, kmg_core::SizeFunction::Uniform);
+}
+
+fn mesh_crescent_sized(deg: f64, h0: f64, schedule: Schedule, size: kmg_core::SizeFunction) {
+    let c = crescent(deg);
+    let fixed = [[c.tip.x, c.tip.y], [c.tip.x, -c.tip.y]];
+    let scene = Scene::new(c.shape.clone(), h0, BBox::new([-1.0, -1.0], [1.0, 1.0]))
+        .with_fixed(&fixed)
+        .with_size(size)
+        .with_params(Params::default().with_schedule(schedule));
+    let q_min = scene.params.q_min;
+    let r = generate(scene).unwrap();
+    let fixed_pts = [DVec2::from(fixed[0]), DVec2::from(fixed[1])];
+    r.mesh.validate_on(&c.shape, &fixed_pts, false).unwrap();
+    assert!(r.converged, "{:?}", r.stats);
+    // Both tips reported, with their angle and bound.
+    let bound = {
+        let [a, b, t] = wedge_triangle(deg.to_radians(), 1.0, 1.0);
+        triangle_quality(a, b, t)
+    };
+    let corners = r.sharp_corners();
+    assert_eq!(corners.len(), 2, "{corners:?}");
+    for (k, s) in corners.iter().enumerate() {
+        assert_eq!(s.index, k);
+        assert_eq!(DVec2::new(s.x, s.y), fixed_pts[k]);
+        assert!((s.angle_deg - deg).abs() < 0.05, "{s:?}");
+        assert!((s.bound - bound).abs() < 2e-3, "{s:?} vs {bound}");
+    }
+    // The quality: the tips' triangles from a fraction of the bound, every other from q_min.
+    let q = r.mesh.qualities();
+    let floor = q_min.min(ACCEPT_FRACTION * bound) - 1e-3;
+    for (t, &qt) in r.mesh.triangles.iter().zip(&q) {
+        if t.iter().any(|&v| v < 2) {
+            assert!(qt >= floor, "tip triangle q {qt} < {floor}");
+        } else {
+            assert!(qt >= q_min, "triangle {t:?} off the tips: q {qt}");
+        }
+    }
+    assert!(r.mesh.quality_stats().q_min >= floor);
+    // Both horns keep their area: the mesh right of x0, upper and lower, against the exact
+    // area between the two circles there.
+    let x0 = 0.5;
+    let thickness = |x: f64| (1.0 - x * x).sqrt() - (0.64 - (x - c.a) * (x - c.a)).max(0.0).sqrt();
+    let n = 20_000;
+    let dx = (c.tip.x - x0) / n as f64;
+    let horn: f64 = (0..n)
+        .map(|i| thickness(x0 + (i as f64 + 0.5) * dx).max(0.0) * dx)
+        .sum();
+    let (mut upper, mut lower, mut total) = (0.0, 0.0, 0.0);
+    for t in &r.mesh.triangles {
+        let tri = t.map(|v| r.mesh.points[v as usize]);
+        total += (tri[1] - tri[0]).perp_dot(tri[2] - tri[0]) / 2.0;
+        let a = clipped_area(tri, x0);
+        if tri.iter().map(|p| p.y).sum::<f64>() > 0.0 {
+            upper += a;
+        } else {
+            lower += a;
+        }
+    }
+    for (name, got) in [("upper", upper), ("lower", lower)] {
+        assert!(
+            (got - horn).abs() < 0.03 * horn,
+            "{name} horn: area {got} vs {horn}"
+        );
+    }
+    assert!(
+        (total - c.area).abs() < 0.01 * c.area,
+        "area {total} vs {}",
+        c.area
+    );
+}
+
+#[test]
+fn a_crescent_with_14_degree_tips_converges_with_the_paper_schedule() {
+    mesh_crescent(14.0, 0.05, Schedule::Paper);
+}
+
+#[test]
+fn a_crescent_with_14_degree_tips_converges_with_the_multilevel_schedule() {
+    mesh_crescent(14.0, 0.05, Schedule::Multilevel);
+}
+
+#[test]
+fn crescents_from_10_to_20_degrees_converge() {
+    for (deg, h0) in [(10.0, 0.05), (14.0, 0.1), (14.0, 0.03), (20.0, 0.05)] {
+        mesh_crescent(deg, h0, Schedule::Paper);
+    }
+}
+
+#[test]
+fn a_crescent_with_a_graded_or_geometry_based_size_converges() {
+    mesh_crescent_sized(
+        14.0,
+        0.05,
+        Schedule::Paper,
+        kmg_core::SizeFunction::from_fn(|p: DVec2| 1.0 + 0.5 * (p.x + 1.0)),
+    );
+    mesh_crescent_sized(
+        14.0,
+        0.05,
+        Schedule::Paper,
+        kmg_core::SizeFunction::Geometric { alpha: 0.5 },
+    );
+}
+
+#[test]
+fn corners_of_60_degrees_and_more_are_not_reported() {
+    let t = 60f64.to_radians();
+    let tri = [[0.0, 0.0], [1.0, 0.0], [t.cos(), t.sin()]];
+    let shape = Shape::polygon(&tri);
+    let r = generate(
+        Scene::new(shape.clone(), 0.1, BBox::new([0.0, 0.0], [1.0, 1.0])).with_fixed(&tri),
+    )
+    .unwrap();
+    assert!(r.converged);
+    assert!(r.sharp_corners().is_empty(), "{:?}", r.sharp_corners());
+    let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let r = generate(
+        Scene::new(
+            Shape::rectangle(0.0, 1.0, 0.0, 1.0),
+            0.1,
+            BBox::new([0.0, 0.0], [1.0, 1.0]),
+        )
+        .with_fixed(&square),
+    )
+    .unwrap();
+    assert!(r.sharp_corners().is_empty());
+    // The paper's examples have none either.
+    for e in kmg_core::examples::EXAMPLES {
+        let scene = kmg_core::examples::scene(e.name).unwrap();
+        let s = kmg_core::mesher::corner_bound::sharp_corners(
+            &*scene.geometry,
+            &scene.fixed,
+            scene.bbox,
+            scene.params.q_min,
+        );
+        assert!(s.is_empty(), "{}: {s:?}", e.name);
+    }
+}
+
+// ---- Named parts lost ----
+
+#[test]
+fn a_named_part_outside_an_intersection_is_an_error_naming_it() {
+    // The disc contains the square: its boundary is nowhere on the domain's.
+    let shape = Shape::Intersection(vec![
+        Shape::rectangle(0.0, 1.0, 0.0, 1.0).named("box"),
+        Shape::circle([0.5, 0.5], 2.0).named("cap"),
+    ]);
+    let bbox = BBox::new([0.0, 0.0], [1.0, 1.0]);
+    let e = generate(Scene::new(shape, 0.1, bbox)).err().unwrap();
+    assert!(
+        matches!(&e, MeshError::PartLost { name, .. } if name == "cap"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("\"cap\""), "{e}");
+    // Unnamed, the same domain meshes: automatic names are no parts.
+    let shape = Shape::Intersection(vec![
+        Shape::rectangle(0.0, 1.0, 0.0, 1.0),
+        Shape::circle([0.5, 0.5], 2.0),
+    ]);
+    let r = generate(Scene::new(shape.clone(), 0.1, bbox)).unwrap();
+    r.mesh.validate_on(&shape, &[], false).unwrap();
+    // A named part that is swallowed by a union: lost, named.
+    let shape = Shape::Union(vec![
+        Shape::rectangle(0.0, 1.0, 0.0, 1.0).named("plate"),
+        Shape::circle([0.5, 0.5], 0.2).named("boss"),
+    ]);
+    let e = generate(Scene::new(shape, 0.1, bbox)).err().unwrap();
+    assert!(
+        matches!(&e, MeshError::PartLost { name, .. } if name == "boss"),
+        "{e}"
+    );
+}
+
+#[test]
+fn every_example_still_meshes_with_its_parts() {
+    for e in kmg_core::examples::EXAMPLES {
+        let mut scene = kmg_core::examples::scene(e.name).unwrap();
+        scene.h0 = scene.h0.max(0.05);
+        let r = generate(scene.clone()).unwrap_or_else(|err| panic!("{}: {err}", e.name));
+        r.mesh
+            .validate_on(&*scene.geometry, &scene.fixed, false)
+            .unwrap_or_else(|err| panic!("{}: {err}", e.name));
+    }
+}
+
+#[test]
+fn a_drawings_labels_are_no_parts_but_its_users_names_are() {
+    use kmg_core::drawing::{Drawing, Primitive, PrimitiveShape};
+    let rect = Primitive::new(
+        "R1",
+        PrimitiveShape::Rectangle {
+            min: [0.0, 0.0],
+            max: [1.0, 1.0],
+        },
+    );
+    let circle = |center: [f64; 2]| {
+        Primitive::new(
+            "C1",
+            PrimitiveShape::Circle {
+                center,
+                radius: 0.2,
+            },
+        )
+    };
+    let bbox = BBox::new([0.0, 0.0], [1.0, 1.0]);
+    // R1 + C1 with C1 inside R1 (mid-edit in the studio): C1's boundary is nowhere on the
+    // domain's, but "C1" is only a label: the square meshes.
+    let d = Drawing::new(vec![rect.clone(), circle([0.5, 0.5])]);
+    let g = d.geometry().unwrap();
+    assert!(g.tag_names().contains(&"C1".to_owned()));
+    assert!(g.user_names().is_empty(), "{:?}", g.user_names());
+    let r = generate(Scene::new(g.clone(), 0.1, bbox)).unwrap();
+    r.mesh.validate_on(&g, &[], false).unwrap();
+    // R1 − C1 with C1 outside R1: the same unnamed, meshes …
+    let mut d = Drawing::new(vec![rect.clone(), circle([2.0, 0.5])]);
+    d.formula = "R1 - C1".into();
+    let g = d.geometry().unwrap();
+    let r = generate(Scene::new(g.clone(), 0.1, bbox)).unwrap();
+    r.mesh.validate_on(&g, &[], false).unwrap();
+    // … but named "hole" by the user, the lost hole is an error naming it.
+    d.primitives[1].name = "hole".into();
+    let g = d.geometry().unwrap();
+    assert_eq!(g.user_names(), vec!["hole".to_owned()]);
+    let e = generate(Scene::new(g, 0.1, bbox)).err().unwrap();
+    assert!(
+        matches!(&e, MeshError::PartLost { name, .. } if name == "hole"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("\"hole\""), "{e}");
+    // A side the user named counts too; the other sides (R1.bottom …) do not.
+    let mut d = Drawing::new(vec![rect.with_side_name(2, "lid"), circle([0.5, 0.5])]);
+    d.formula = "R1 + C1".into();
+    let g = d.geometry().unwrap();
+    assert_eq!(g.user_names(), vec!["lid".to_owned()]);
+    let r = generate(Scene::new(g.clone(), 0.1, bbox)).unwrap();
+    r.mesh.validate_on(&g, &[], false).unwrap();
 }

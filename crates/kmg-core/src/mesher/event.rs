@@ -117,4 +117,15 @@ pub struct RunStats {
     /// finest level's are `iterations`).
     #[serde(default)]
     pub level_iterations: Vec<usize>,
+    /// The fixed corners too sharp for q_min: meshed graded towards them, the triangles
+    /// touching them accepted from their bound's fraction (see [`corner_bound`](super::corner_bound)).
+    #[serde(default)]
+    pub sharp_corners: Vec<super::corner_bound::SharpCorner>,
+}
+
+impl MeshResult {
+    /// The fixed corners too sharp for q_min, each with its angle and quality bound.
+    pub fn sharp_corners(&self) -> &[super::corner_bound::SharpCorner] {
+        &self.stats.sharp_corners
+    }
 }

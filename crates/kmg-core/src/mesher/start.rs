@@ -187,7 +187,6 @@ impl Mesher {
             }));
             return Mesher::new(refined);
         }
-        let (nx, ny) = crate::geometry_grid::start_grid_size(bb, h0)?;
         let grid_len = nx * ny;
         // The start grid with its distances (48 bytes a point), and the nodes, triangles,
         // bars and incidence of a mesh on at most that many nodes (about 200 bytes a node);
@@ -270,6 +269,8 @@ impl Mesher {
         super::cancel::check(super::cancel::Phase::Rejection)?;
         let levels = match scene.params.schedule {
             Schedule::Paper => scene.params.coarse_levels,
+            // A coarser level cannot carry the graded strips of sharp corners.
+            Schedule::Multilevel if !sharp_corners.is_empty() => 0,
             Schedule::Multilevel => {
                 // Step 0's expected node count, divided by 4 per level down to the coarsest.
                 let mut expected = n_fixed as f64 + r0.iter().map(|r| r / r_max).sum::<f64>();
@@ -317,6 +318,7 @@ impl Mesher {
             state: State::Running,
             stats: RunStats {
                 coarse_levels: levels,
+                sharp_corners,
                 ..RunStats::default()
             },
             split_base: 0,
