@@ -335,13 +335,7 @@ pub(super) fn graded_scene(
         None => 1.0,
         Some(f) => {
             let bb = scene.bbox;
-            let (nx, ny) = crate::geometry_grid::grid_points(
-                "start grid",
-                [bb.max[0] - bb.min[0], bb.max[1] - bb.min[1]],
-                h0,
-                h0 * 3f64.sqrt() / 2.0,
-                super::start::MAX_GRID_POINTS,
-            )?;
+            let (nx, ny) = crate::geometry_grid::start_grid_size(bb, h0)?;
             let inside =
                 super::start::hex_grid_inside(&*scene.geometry, bb, h0, nx, ny, 0.001 * h0)?;
             let mut hs = Vec::new();

@@ -16,7 +16,6 @@ use super::{Mesher, Retri, Scene, State};
 use crate::error::MeshError;
 use crate::projection;
 
-
 /// Buckets of points on a square grid, for "is any kept node within r?" queries.
 struct Buckets {
     cell: f64,

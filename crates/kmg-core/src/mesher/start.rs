@@ -112,7 +112,6 @@ impl SizeField for FeatureSize {
     }
 }
 
-
 impl Mesher {
     /// Checks the scene and performs Step 0: the hexagonal grid, the rejection method and the
     /// fixed points. No triangulation yet: the first [`Mesher::step`] does it.
@@ -187,6 +186,17 @@ impl Mesher {
             }));
             return Mesher::new(refined);
         }
+        // Fixed corners sharper than q_min allows (issue 13): meshed graded towards them.
+        let sharp_corners = super::corner_bound::sharp_corners(
+            &*scene.geometry,
+            &scene.fixed,
+            bb,
+            scene.params.q_min,
+        );
+        if let Some(graded) = super::corner_bound::graded_scene(&scene, &sharp_corners)? {
+            return Mesher::new(graded);
+        }
+        let (nx, ny) = crate::geometry_grid::start_grid_size(bb, h0)?;
         let grid_len = nx * ny;
         // The start grid with its distances (48 bytes a point), and the nodes, triangles,
         // bars and incidence of a mesh on at most that many nodes (about 200 bytes a node);
