@@ -646,3 +646,23 @@ fn a_drawings_labels_are_no_parts_but_its_users_names_are() {
     let r = generate(Scene::new(g.clone(), 0.1, bbox)).unwrap();
     r.mesh.validate_on(&g, &[], false).unwrap();
 }
+
+#[test]
+fn two_nodes_on_one_point_get_no_force_instead_of_nan() {
+    // Found by a sweep of h0 × seed over the examples: at h0 = 0.025·3 (not 0.075 exactly)
+    // with seed 2, two nodes of the holes meet between rebuilds; their bar of length 0 gave
+    // the force 0·∞ = NaN, and the next rebuild failed with "triangulation failed: NAN".
+    for schedule in [kmg_core::Schedule::Paper, kmg_core::Schedule::Multilevel] {
+        let mut scene = kmg_core::examples::scene("holes")
+            .unwrap()
+            .with_h0(0.025 * 3.0);
+        scene.params.seed = 2;
+        scene.params.schedule = schedule;
+        let geometry = scene.geometry.clone();
+        let fixed = scene.fixed.clone();
+        let r = generate(scene).unwrap_or_else(|e| panic!("{schedule:?}: {e}"));
+        assert!(r.converged, "{schedule:?}: {:?}", r.stats);
+        assert!(r.mesh.points.iter().all(|p| p.is_finite()));
+        r.mesh.validate_on(&*geometry, &fixed, false).unwrap();
+    }
+}

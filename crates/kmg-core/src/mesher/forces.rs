@@ -146,6 +146,11 @@ impl Mesher {
         self.bar.force.resize(nb, DVec2::ZERO);
         let bar_fn = |(v, l, h): (&DVec2, &f64, &f64)| {
             let ln = l / (h * scale);
+            if !(ln > 0.0) {
+                // Two nodes on one point (moved together since the last rebuild, which drops
+                // one of them): no direction, no force, rather than 0·∞ = NaN.
+                return DVec2::ZERO;
+            }
             let f = match law {
                 ForceLaw::BossenHeckbert => {
                     let l4 = (ln * ln) * (ln * ln);
