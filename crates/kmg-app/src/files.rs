@@ -6,7 +6,8 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use kmg_core::{Format, Mesher, Parallelism, refine, to_quadratic, write_mesh};
+use kmg_core::refine::{try_refine, try_to_quadratic};
+use kmg_core::{Format, Mesher, Parallelism, write_mesh};
 
 /// One entry of a dialog's file-type list.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -205,11 +206,20 @@ pub fn export_mesh(
         .mesh()
         .map_err(|e| format!("no mesh to export: {e}"))?;
     let geometry = mesher.scene().geometry.as_ref();
+    // Refused with the estimate and the limit, never an abort, when memory is short.
+    let limit = kmg_core::refine::memory_limit();
     if opts.refine > 0 {
-        mesh = refine(&mesh, geometry, opts.refine as usize, Parallelism::Rayon);
+        mesh = try_refine(
+            &mesh,
+            geometry,
+            opts.refine as usize,
+            Parallelism::Rayon,
+            limit.clone(),
+        )
+        .map_err(|e| e.to_string())?;
     }
     if opts.order == 2 {
-        mesh = to_quadratic(&mesh, geometry, opts.curved);
+        mesh = try_to_quadratic(&mesh, geometry, opts.curved, limit).map_err(|e| e.to_string())?;
     }
     let format = format_for(path, opts.format);
     write_mesh(path, &mesh, format).map_err(|e| e.to_string())
