@@ -400,11 +400,7 @@ impl Mesher {
             i += 1;
             keep[i - 1]
         });
-        self.stats.coarse_iterations = m.stats.iterations + m.stats.coarse_iterations;
-        self.stats
-            .level_iterations
-            .clone_from(&m.stats.level_iterations);
-        self.stats.level_iterations.push(m.stats.iterations);
+        // The coarse level's counters were taken by the step that ended it (`step_inner`).
         self.nodes = Nodes::new(p, n_fixed);
         self.topo = Topology::default();
         self.need_retri = Retri::Full;
