@@ -11,29 +11,12 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use kmg_app::app::draw_mode::{DrawAction, Mode, Tool};
 use kmg_app::files::QueuedPaths;
-use kmg_app::{Action, StudioApp, args::AppConfig};
+use kmg_app::{Action, StudioApp};
 use kmg_core::drawing::PrimitiveShape;
 use kmg_core::{DVec2, Format, scene_file};
 
-fn harness(example: &str) -> Harness<'static, StudioApp> {
-    let config = AppConfig {
-        example: example.to_owned(),
-        ..AppConfig::default()
-    };
-    Harness::builder()
-        .with_size([1400.0, 900.0])
-        .with_step_dt(1.0 / 60.0)
-        .build_eframe(move |cc| StudioApp::new(cc, config))
-}
-
-fn sync(h: &mut Harness<'static, StudioApp>) {
-    assert!(
-        h.state_mut()
-            .session_mut()
-            .sync(std::time::Duration::from_secs(120)),
-        "the mesher's worker did not answer"
-    );
-}
+mod common;
+use common::{harness, sync};
 
 fn step(h: &mut Harness<'static, StudioApp>) {
     h.step();

@@ -7,20 +7,12 @@ use std::time::{Duration, Instant};
 use egui::accesskit::Toggled;
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
+use kmg_app::StudioApp;
 use kmg_app::session::Command;
-use kmg_app::{StudioApp, args::AppConfig};
 use kmg_core::drawing::{Drawing, Primitive, PrimitiveShape};
 
-fn harness(example: &str) -> Harness<'static, StudioApp> {
-    let config = AppConfig {
-        example: example.to_owned(),
-        ..AppConfig::default()
-    };
-    Harness::builder()
-        .with_size([1400.0, 900.0])
-        .with_step_dt(1.0 / 60.0)
-        .build_eframe(move |cc| StudioApp::new(cc, config))
-}
+mod common;
+use common::harness;
 
 fn settle(h: &mut Harness<'static, StudioApp>) {
     let end = Instant::now() + Duration::from_secs(300);

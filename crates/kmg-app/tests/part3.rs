@@ -12,27 +12,14 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use kmg_app::files::NoDialogs;
 use kmg_app::session::Command;
-use kmg_app::{Action, StudioApp, args::AppConfig};
+use kmg_app::{Action, StudioApp};
 use kmg_core::{DVec2, Distance, Expression, scene_file};
+
+mod common;
+use common::{harness, harness_h0};
 
 const PLATE: &str =
     "max(drectangle(x,y,-1,1,-0.5,0.5), -dcircle(x,y,-0.4,0,0.2), -dcircle(x,y,0.4,0,0.2))";
-
-fn harness(example: &str) -> Harness<'static, StudioApp> {
-    harness_h0(example, None)
-}
-
-fn harness_h0(example: &str, h0: Option<f64>) -> Harness<'static, StudioApp> {
-    let config = AppConfig {
-        example: example.to_owned(),
-        h0,
-        ..AppConfig::default()
-    };
-    Harness::builder()
-        .with_size([1400.0, 900.0])
-        .with_step_dt(1.0 / 60.0)
-        .build_eframe(move |cc| StudioApp::new(cc, config))
-}
 
 fn sync(h: &mut Harness<'static, StudioApp>) {
     assert!(

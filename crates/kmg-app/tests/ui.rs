@@ -7,6 +7,9 @@ use kmg_app::session::Command;
 use kmg_app::{Action, HISTOGRAM_BINS, RunMode, StudioApp};
 use kmg_core::Histogram;
 
+mod common;
+use common::sync;
+
 fn harness(example: &str) -> Harness<'static, StudioApp> {
     let config = AppConfig {
         example: example.to_owned(),
@@ -15,16 +18,6 @@ fn harness(example: &str) -> Harness<'static, StudioApp> {
     Harness::builder()
         .with_size([1400.0, 900.0])
         .build_eframe(move |cc| StudioApp::new(cc, config))
-}
-
-/// Runs frames until the app has nothing left to step (or `limit` frames).
-fn sync(h: &mut Harness<'static, StudioApp>) {
-    assert!(
-        h.state_mut()
-            .session_mut()
-            .sync(std::time::Duration::from_secs(120)),
-        "the mesher's worker did not answer"
-    );
 }
 
 /// One frame, then the worker's answer to what it sent, then a frame that shows it.
