@@ -376,20 +376,30 @@ fn edt_1d(f: &[f64], out: &mut Vec<f64>) {
     }
 }
 
-impl SizeField for GeometricSize {
+impl GeometricSize {
+    /// The field at `p` with `alpha` in place of its own α: bit for bit [`SizeField::size`]
+    /// when `alpha` is [`GeometricSize::alpha`]. The mesher's levels share one compiled field
+    /// and keep α beside it (a live α edit changes no shared state).
     #[inline]
-    fn size(&self, p: DVec2) -> f64 {
+    pub fn size_at_alpha(&self, p: DVec2, alpha: f64) -> f64 {
         let base = match self.eval {
             SizeEval::Grid => self.grid_base(p),
             SizeEval::KdTree => self.exact_base(p),
         };
         // Sizes are relative: beyond 2^60, α + base rounds to α (base ≤ 2) and 1/h² would
         // underflow; (α + base)/α is the same field, at unit scale.
-        if self.alpha > HUGE_ALPHA {
-            1.0 + base / self.alpha
+        if alpha > HUGE_ALPHA {
+            1.0 + base / alpha
         } else {
-            self.alpha + base
+            alpha + base
         }
+    }
+}
+
+impl SizeField for GeometricSize {
+    #[inline]
+    fn size(&self, p: DVec2) -> f64 {
+        self.size_at_alpha(p, self.alpha)
     }
 }
 

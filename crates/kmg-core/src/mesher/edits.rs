@@ -21,15 +21,15 @@ impl Mesher {
         // During a coarse level: that level resizes; this one only takes the new size.
         if let Some(c) = self.coarse.as_deref_mut() {
             c.set_alpha(alpha)?;
-            if let Size::Geometric(g) = &mut self.size {
-                g.set_alpha(alpha);
+            if let Size::Geometric(_, a) = &mut self.size {
+                *a = alpha;
                 self.scene.size = SizeFunction::Geometric { alpha };
             }
             return Ok(());
         }
         match &mut self.size {
-            Size::Geometric(g) => {
-                g.set_alpha(alpha);
+            Size::Geometric(_, a) => {
+                *a = alpha;
                 self.scene.size = SizeFunction::Geometric { alpha };
                 self.resize_to = Some(self.expected_nodes());
                 self.resize_rounds = 0;

@@ -185,7 +185,7 @@ impl Mesher {
     /// The approximate medial axis (empty unless the size function is geometry-based).
     pub fn medial_axis(&self) -> &[DVec2] {
         match &self.size {
-            Size::Geometric(g) => g.medial_axis(),
+            Size::Geometric(g, _) => g.medial_axis(),
             _ => &[],
         }
     }

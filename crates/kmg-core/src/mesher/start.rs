@@ -15,10 +15,15 @@ use super::{MULTILEVEL_COARSEST, Mesher, Retri, RunStats, Scene, Schedule, State
 use crate::error::MeshError;
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
-/// The compiled size function.
+/// The compiled size function. Cloning shares the compiled field: under
+/// [`Schedule::Multilevel`] every level uses the finest level's (the coarse levels' sizes are
+/// the same relative field at their own h0).
+#[derive(Clone)]
 pub(super) enum Size {
     Uniform,
-    Geometric(Box<GeometricSize>),
+    /// The compiled geometry-based field and the α it is evaluated with (a live α edit
+    /// changes this α only, the shared field stays).
+    Geometric(Arc<GeometricSize>, f64),
     /// A size field and the power of two it is multiplied by (1 unless its values lie
     /// beyond 2^±100, where `1/h²` would over- or underflow: sizes are relative).
     Custom(Arc<dyn SizeField>, f64),
@@ -45,15 +50,18 @@ impl Size {
                         why: "must be > 0",
                     });
                 }
-                Size::Geometric(Box::new(GeometricSize::new(
+                Size::Geometric(
+                    Arc::new(GeometricSize::new(
                     geometry.clone(),
                     bb,
                     h0,
                     *alpha,
                     params.ma_threshold,
                     fixed,
-                    params.size_eval,
-                )?))
+                        params.size_eval,
+                    )?),
+                    *alpha,
+                )
             }
             SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
         })
@@ -67,7 +75,10 @@ impl Size {
                 out.clear();
                 out.resize(ps.len(), 1.0);
             }
-            Size::Geometric(g) => g.size_many(ps, out),
+            Size::Geometric(g, alpha) => {
+                out.clear();
+                out.extend(ps.iter().map(|&p| g.size_at_alpha(p, *alpha)));
+            }
             Size::Custom(f, scale) => {
                 f.size_many(ps, out);
                 for h in out.iter_mut() {
@@ -81,7 +92,7 @@ impl Size {
     pub(super) fn at(&self, p: DVec2) -> f64 {
         match self {
             Size::Uniform => 1.0,
-            Size::Geometric(g) => g.size(p),
+            Size::Geometric(g, alpha) => g.size_at_alpha(p, *alpha),
             Size::Custom(f, scale) => f.size(p) * scale,
         }
     }
@@ -196,6 +207,29 @@ impl Mesher {
         if let Some(graded) = super::corner_bound::graded_scene(&scene, &sharp_corners)? {
             return Mesher::new(graded);
         }
+        Mesher::level_of(scene, sharp_corners, None)
+    }
+
+    /// Step 0 of one level of a checked scene (its small features refined and its sharp
+    /// corners graded by [`Mesher::new`]): the size function compiled, unless `shared` gives
+    /// the finest level's (a coarse level of [`Schedule::Multilevel`]: the same relative
+    /// field, the index, features and corners of the finest, and no progress reported), the
+    /// grid, the rejection or the coarser levels.
+    fn level_of(
+        scene: Scene,
+        sharp_corners: Vec<super::SharpCorner>,
+        shared: Option<Size>,
+    ) -> Result<Self, MeshError> {
+        let h0 = scene.h0;
+        let bb = scene.bbox;
+        // Progress and cancellation: once, by the finest level.
+        let check = |phase| {
+            if shared.is_none() {
+                super::cancel::check(phase)
+            } else {
+                Ok(())
+            }
+        };
         let (nx, ny) = crate::geometry_grid::start_grid_size(bb, h0)?;
         let grid_len = nx * ny;
         // The start grid with its distances (48 bytes a point), and the nodes, triangles,
@@ -216,14 +250,16 @@ impl Mesher {
                 });
             }
         }
-        super::cancel::check(super::cancel::Phase::SizeFunction)?;
-        let mut compiled =
-            Size::compile(&scene.size, &geometry, bb, h0, &scene.params, &scene.fixed)?;
+        check(super::cancel::Phase::SizeFunction)?;
+        let mut compiled = match &shared {
+            Some(size) => size.clone(),
+            None => Size::compile(&scene.size, &geometry, bb, h0, &scene.params, &scene.fixed)?,
+        };
         // Step 0: the hexagonal grid.
-        super::cancel::check(super::cancel::Phase::Grid)?;
+        check(super::cancel::Phase::Grid)?;
         let inside = hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
         let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
-        super::cancel::check(super::cancel::Phase::Sizes)?;
+        check(super::cancel::Phase::Sizes)?;
         compiled.at_many(&inside, &mut hs);
         if let Some(k) = hs.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
             return Err(MeshError::BadSize {
@@ -276,7 +312,7 @@ impl Mesher {
             });
         }
         p.truncate(n_fixed);
-        super::cancel::check(super::cancel::Phase::Rejection)?;
+        check(super::cancel::Phase::Rejection)?;
         let levels = match scene.params.schedule {
             Schedule::Paper => scene.params.coarse_levels,
             // A coarser level cannot carry the graded strips of sharp corners.
@@ -285,7 +321,8 @@ impl Mesher {
                 // Step 0's expected node count, divided by 4 per level down to the coarsest.
                 let mut expected = n_fixed as f64 + r0.iter().map(|r| r / r_max).sum::<f64>();
                 let mut k = 0;
-                while expected > 4.0 * MULTILEVEL_COARSEST && k < 10 {
+                let coarsest: f64 = std::env::var("KMG_COARSEST").ok().and_then(|s| s.parse().ok()).unwrap_or(MULTILEVEL_COARSEST);
+                while expected > 4.0 * coarsest && k < 10 {
                     expected /= 4.0;
                     k += 1;
                 }
@@ -303,7 +340,14 @@ impl Mesher {
                 coarse.params.schedule = Schedule::Paper;
                 coarse.params.epsp = scene.params.multilevel_epsp;
             }
-            Some(Box::new(Mesher::new(coarse)?))
+            // Multilevel (and a Paper level below it): the finest level's size shared; the
+            // paper's own coarse levels compile theirs (its pinned bits).
+            let share = scene.params.schedule == Schedule::Multilevel || shared.is_some();
+            Some(Box::new(if share {
+                Mesher::level_of(coarse, Vec::new(), Some(compiled.clone()))?
+            } else {
+                Mesher::new(coarse)?
+            }))
         } else {
             for (q, r) in inside.iter().zip(&r0) {
                 let u = uniform(&mut rng);
