@@ -127,6 +127,36 @@ fn new_cancellable_builds_the_same_mesher_and_reports_its_phases() {
     }
 }
 
+/// A multilevel start (the graded L-shape at 4 levels, the geometry-based cavity at 2) reports
+/// each of Step 0's phases exactly once, in order, from 0 to 1: the coarse levels share the
+/// finest level's size function and report nothing of their own.
+#[test]
+fn a_multilevel_start_reports_each_phase_once_in_order() {
+    for (name, h0) in [("lshape", 0.05 / 16.0), ("cavity", 0.0)] {
+        let mut scene = examples::scene(name).unwrap();
+        if h0 > 0.0 {
+            scene.h0 = h0;
+        }
+        assert_eq!(scene.params.schedule, kmg_core::Schedule::Multilevel);
+        let phases = Arc::new(Mutex::new(Vec::new()));
+        let p2 = phases.clone();
+        let m = Mesher::new_cancellable(scene, Arc::new(AtomicBool::new(false)), move |ph, f| {
+            p2.lock().unwrap().push((ph, f));
+        })
+        .unwrap();
+        assert!(m.level().1 >= 2, "{name}: {:?} levels", m.level());
+        let phases = phases.lock().unwrap().clone();
+        let expected = [
+            (Phase::SizeFunction, 0.0),
+            (Phase::Grid, Phase::Grid.fraction()),
+            (Phase::Sizes, Phase::Sizes.fraction()),
+            (Phase::Rejection, Phase::Rejection.fraction()),
+            (Phase::Done, 1.0),
+        ];
+        assert_eq!(phases, expected, "{name}");
+    }
+}
+
 #[test]
 fn new_cancellable_stops_at_the_phase_where_the_flag_is_set() {
     let scene = examples::scene("lshape").unwrap();

@@ -189,6 +189,23 @@ impl Mesher {
             _ => &[],
         }
     }
+    /// The address of each level's compiled size field, this level first, then the coarse
+    /// levels not yet meshed (0 for a uniform size): equal addresses are one field compiled
+    /// once and shared. For tests.
+    #[doc(hidden)]
+    pub fn size_field_ids(&self) -> Vec<usize> {
+        let mut ids = Vec::new();
+        let mut m = Some(self);
+        while let Some(l) = m {
+            ids.push(match &l.size {
+                Size::Uniform => 0,
+                Size::Geometric(g, _) => std::sync::Arc::as_ptr(g) as *const () as usize,
+                Size::Custom(f, _) => std::sync::Arc::as_ptr(f) as *const () as usize,
+            });
+            m = l.coarse.as_deref();
+        }
+        ids
+    }
     /// The size function at `p`.
     pub fn size_at(&self, p: DVec2) -> f64 {
         self.size.at(p)
@@ -264,9 +281,13 @@ impl Mesher {
             StepEvent::NodesOutside { .. } | StepEvent::NegativeArea { .. } => {
                 self.moves_in_a_row = self.moves_in_a_row.min(self.level_cap.saturating_sub(5));
             }
-            // A few repaired triangles: their neighbourhoods settle in a few moves.
+            // A few repaired triangles at a capped level: one move (the retriangulation
+            // around them) and the check again. More moves of the whole level let other
+            // boundary triangles, slowly flattened by the smoothing, fall below q_min in
+            // turn: 10 moves gave 54 / 92 iterations at the L-shape's 29k / 116k nodes, one
+            // move 46 / 46.
             StepEvent::QualityFix { .. } => {
-                self.moves_in_a_row = self.moves_in_a_row.min(self.level_cap.saturating_sub(10));
+                self.moves_in_a_row = self.moves_in_a_row.min(self.level_cap.saturating_sub(1));
             }
             _ => self.moves_in_a_row = 0,
         }

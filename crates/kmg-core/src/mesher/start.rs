@@ -321,10 +321,14 @@ impl Mesher {
                 // Step 0's expected node count, divided by 4 per level down to the coarsest.
                 let mut expected = n_fixed as f64 + r0.iter().map(|r| r / r_max).sum::<f64>();
                 let mut k = 0;
-                let coarsest: f64 = std::env::var("KMG_COARSEST").ok().and_then(|s| s.parse().ok()).unwrap_or(MULTILEVEL_COARSEST);
-                while expected > 4.0 * coarsest && k < 10 {
+                while expected > 4.0 * MULTILEVEL_COARSEST && k < 10 {
                     expected /= 4.0;
                     k += 1;
+                }
+                // A small mesh still starts from one coarse level of at least
+                // `MULTILEVEL_SMALLEST` nodes: a quarter of the random start's iterations.
+                if k == 0 && expected > 4.0 * MULTILEVEL_SMALLEST {
+                    k = 1;
                 }
                 k
             }
@@ -460,6 +464,13 @@ impl Mesher {
         })
     }
 }
+/// The fewest nodes of the coarse level that a mesh of fewer than `4 ·`
+/// [`MULTILEVEL_COARSEST`] nodes starts from under [`Schedule::Multilevel`] (measured: the
+/// geometry-based hook and holes of Section 8.3 in 28 + 97 and 33 + 68 iterations instead of
+/// 83 and 106 from Step 0's random nodes, at the same q_min; a graded size needs the
+/// finer coarsest level of `MULTILEVEL_COARSEST` at larger N to keep its q_mean).
+const MULTILEVEL_SMALLEST: f64 = 150.0;
+
 /// A uniform number in `[0, 1)` from the top 53 bits of a 64-bit draw (portable).
 fn uniform(rng: &mut Pcg64Mcg) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
