@@ -466,3 +466,144 @@ proptest! {
         }
     }
 }
+
+/// The size function is compiled once, by the finest level, and shared by every coarse level
+/// (the same field at their own h0), for the geometry-based, a custom and the uniform size;
+/// the paper's own coarse levels ([`Params::coarse_levels`]) still compile theirs.
+#[test]
+fn the_levels_share_one_compiled_size_function() {
+    for (name, h0) in [("cavity", 0.0), ("lshape", 0.05 / 16.0), ("disc", 0.018)] {
+        let mut scene = multilevel(examples::scene(name).unwrap());
+        if h0 > 0.0 {
+            scene.h0 = h0;
+        }
+        let m = Mesher::new(scene.clone()).unwrap();
+        let ids = m.size_field_ids();
+        assert!(ids.len() >= 2, "{name}: {} levels", ids.len());
+        assert_eq!(ids.len(), m.level().1, "{name}");
+        assert!(ids.iter().all(|&id| id == ids[0]), "{name}: {ids:?}");
+        assert_eq!(ids[0] == 0, name == "disc", "{name}: {ids:?}");
+    }
+    let mut paper = examples::scene("cavity").unwrap();
+    paper.params.schedule = Schedule::Paper;
+    paper.params.coarse_levels = 1;
+    let ids = Mesher::new(paper).unwrap().size_field_ids();
+    assert_eq!(ids.len(), 2);
+    assert_ne!(
+        ids[0], ids[1],
+        "the paper's coarse level compiles its own size"
+    );
+}
+
+/// The geometry-based cases start from a coarse level now that the size is shared, and every
+/// level's start mesh is valid; the result is the same, bit for bit, run twice and on threads.
+#[test]
+fn geometry_based_cases_mesh_every_level_valid_and_deterministic() {
+    for name in ["hook", "holes", "cavity"] {
+        let scene = multilevel(examples::scene(name).unwrap());
+        let mut m = Mesher::new(scene.clone()).unwrap();
+        assert!(m.level().1 >= 2, "{name}: {:?}", m.level());
+        let mut refined = 0;
+        loop {
+            let e = m.step().unwrap();
+            if let StepEvent::LevelRefined { level, .. } = e {
+                refined += 1;
+                let mesh = m.mesh().unwrap();
+                mesh.validate_on(&*scene.geometry, &scene.fixed, false)
+                    .unwrap_or_else(|err| panic!("{name}: level {level}'s start: {err}"));
+            }
+            if e.is_final() {
+                break;
+            }
+        }
+        assert_eq!(refined, m.level().1 - 1, "{name}");
+        let a = m.mesh().unwrap();
+        a.validate_on(&*scene.geometry, &scene.fixed, false)
+            .unwrap();
+        assert!(
+            a.quality_stats().q_min >= 0.7,
+            "{name}: {:?}",
+            a.quality_stats()
+        );
+        let b = generate(scene.clone()).unwrap().mesh;
+        let mut par = scene;
+        par.params.parallel = true;
+        let c = generate(par).unwrap().mesh;
+        let bits = |m: &kmg_core::Mesh| {
+            m.points
+                .iter()
+                .map(|p| (p.x.to_bits(), p.y.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&a), bits(&b), "{name}: stepping and run() differ");
+        assert_eq!(bits(&a), bits(&c), "{name}: threads change the mesh");
+        assert_eq!(a.triangles, c.triangles, "{name}");
+    }
+}
+
+/// The finest level's iterations do not grow with N: on the uniform disc at 4× the nodes
+/// they differ by at most 10. Its smoothing is capped at `multilevel_max_iterations` moves
+/// and the polish at `polish_sweeps` sweeps whatever N; only the repairs of a capped level
+/// add iterations (two each: the repair and one move), so 10 allows five more repair rounds
+/// at the larger N (the growth this replaces was 10 moves a round, 37 → 92 iterations on the
+/// graded L-shape from 7k to 116k nodes).
+#[test]
+fn the_finest_levels_iterations_are_flat_in_n() {
+    let run = |h0: f64| {
+        let scene = multilevel(examples::scene("disc").unwrap().with_h0(h0));
+        let r = generate(scene.clone()).unwrap();
+        r.mesh
+            .validate_on(&*scene.geometry, &scene.fixed, false)
+            .unwrap();
+        assert!(r.converged);
+        (
+            r.mesh.points.len(),
+            r.stats.iterations,
+            r.stats.coarse_levels,
+        )
+    };
+    let (n1, it1, l1) = run(0.04);
+    let (n2, it2, l2) = run(0.02);
+    let ratio = n2 as f64 / n1 as f64;
+    assert!((3.5..4.5).contains(&ratio), "{n1} → {n2} nodes");
+    assert!(l1 >= 1 && l2 >= l1, "coarse levels {l1}, {l2}");
+    let p = Params::default();
+    let bound = p.multilevel_max_iterations + p.polish_sweeps + 10;
+    assert!(it1 <= bound && it2 <= bound, "{it1}, {it2} > {bound}");
+    assert!(
+        it1.abs_diff(it2) <= 10,
+        "{n1} nodes: {it1}, {n2} nodes: {it2}"
+    );
+}
+
+/// A coarse level too coarse for a thin part of the domain (the plate's slot at twice its
+/// h0 pinches) does not fail the run: the finer level starts from Step 0's random nodes
+/// instead, converges, and its mesh is valid with every `q >= q_min`.
+#[test]
+fn a_coarse_level_too_coarse_for_a_thin_part_falls_back_to_step_0() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/scenes/plate-slot-holes.ron");
+    let mut scene = kmg_core::scene_file::load(&path)
+        .unwrap()
+        .to_scene()
+        .unwrap();
+    scene.params.seed = 1;
+    assert_eq!(scene.params.schedule, Schedule::Multilevel);
+    let mut m = Mesher::new(scene.clone()).unwrap();
+    assert_eq!(m.level(), (1, 2));
+    let mut refined = false;
+    loop {
+        let e = m.step().unwrap();
+        refined |= matches!(e, StepEvent::LevelRefined { .. });
+        if e.is_final() {
+            break;
+        }
+    }
+    assert!(!refined, "the pinched coarse level was refined");
+    assert!(m.converged(), "{:?}", m.stats());
+    assert!(m.stats().coarse_iterations > 0, "{:?}", m.stats());
+    let mesh = m.mesh().unwrap();
+    mesh.validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+    assert!(mesh.quality_stats().q_min >= scene.params.q_min);
+}

@@ -305,7 +305,18 @@ impl Mesher {
         // A coarse level first (multilevel start): its steps until it is over, then the
         // refinement 1 → 4 into this level.
         if let Some(c) = self.coarse.as_deref_mut() {
-            let event = c.step()?;
+            let event = match c.step() {
+                Ok(event) => event,
+                Err(MeshError::Cancelled { during }) => {
+                    return Err(MeshError::Cancelled { during });
+                }
+                // A coarse level too coarse for the domain: this level from Step 0 instead.
+                Err(_) => {
+                    self.stats.coarse_iterations = c.stats.iterations + c.stats.coarse_iterations;
+                    self.start_without_coarse_levels()?;
+                    return self.step_inner();
+                }
+            };
             self.stats.coarse_iterations = c.stats.iterations + c.stats.coarse_iterations;
             self.stats
                 .level_iterations

@@ -52,12 +52,12 @@ impl Size {
                 }
                 Size::Geometric(
                     Arc::new(GeometricSize::new(
-                    geometry.clone(),
-                    bb,
-                    h0,
-                    *alpha,
-                    params.ma_threshold,
-                    fixed,
+                        geometry.clone(),
+                        bb,
+                        h0,
+                        *alpha,
+                        params.ma_threshold,
+                        fixed,
                         params.size_eval,
                     )?),
                     *alpha,
@@ -353,12 +353,7 @@ impl Mesher {
                 Mesher::new(coarse)?
             }))
         } else {
-            for (q, r) in inside.iter().zip(&r0) {
-                let u = uniform(&mut rng);
-                if u < r / r_max && scene.fixed.iter().all(|&f| (f - *q).length() > geps) {
-                    p.push(*q);
-                }
-            }
+            rejection(&mut rng, &inside, &r0, r_max, &scene.fixed, geps, &mut p);
             None
         };
         let mut m = Self {
@@ -415,6 +410,12 @@ impl Mesher {
     /// would give, start this level; they are triangulated at once so that the new level's
     /// mesh is what the caller sees.
     pub(super) fn refine_level(&mut self) -> Result<StepEvent, MeshError> {
+        if self.coarse.as_deref().is_some_and(Mesher::too_coarse) {
+            // The coarse level is too coarse for a thin part of the domain: this level
+            // starts from Step 0 instead (its first iteration is this step).
+            self.start_without_coarse_levels()?;
+            return self.step_inner();
+        }
         let m = self.coarse.take().expect("a coarse level");
         let n_fixed = self.scene.fixed.len();
         debug_assert_eq!(m.nodes.n_fixed, n_fixed);
@@ -470,6 +471,81 @@ impl Mesher {
 /// 83 and 106 from Step 0's random nodes, at the same q_min; a graded size needs the
 /// finer coarsest level of `MULTILEVEL_COARSEST` at larger N to keep its q_mean).
 const MULTILEVEL_SMALLEST: f64 = 150.0;
+
+/// Step 0's rejection method: each grid point of `inside` kept with probability
+/// `r / r_max` (its `1/h²` over the largest), unless on a fixed point; appended to `p`.
+fn rejection(
+    rng: &mut Pcg64Mcg,
+    inside: &[DVec2],
+    r0: &[f64],
+    r_max: f64,
+    fixed: &[DVec2],
+    geps: f64,
+    p: &mut Vec<DVec2>,
+) {
+    for (q, r) in inside.iter().zip(r0) {
+        let u = uniform(rng);
+        if u < r / r_max && fixed.iter().all(|&f| (f - *q).length() > geps) {
+            p.push(*q);
+        }
+    }
+}
+
+impl Mesher {
+    /// Whether this (coarse) level's final triangulation cannot start a finer level: a fixed
+    /// point in no triangle, or two boundary loops touching at a node (a pinch, where the
+    /// domain is thinner than this level's h0), which the finer level would inherit.
+    fn too_coarse(&self) -> bool {
+        let n = self.nodes.len();
+        let mut used = vec![false; n];
+        let mut out = vec![0u8; n];
+        for (t, nb) in self.topo.t.iter().zip(&self.topo.nbr) {
+            for k in 0..3 {
+                used[t[k] as usize] = true;
+                if nb[k] == u32::MAX {
+                    let d = &mut out[t[k] as usize];
+                    *d = d.saturating_add(1);
+                }
+            }
+        }
+        self.topo.t.is_empty()
+            || self.topo.nbr.len() != self.topo.t.len()
+            || used[..self.nodes.n_fixed].contains(&false)
+            || out.iter().any(|&d| d > 1)
+    }
+
+    /// A coarse level failed (too coarse for a thin part of the domain: a pinch, a fixed
+    /// point in no triangle): this level starts from Step 0's random nodes instead, as it
+    /// would without coarse levels (the same rejection, seed and sizes), and settles in full.
+    pub(super) fn start_without_coarse_levels(&mut self) -> Result<(), MeshError> {
+        self.coarse = None;
+        let mut hs = Vec::new();
+        self.size.at_many(&self.grid_inside, &mut hs);
+        let r0: Vec<f64> = hs.iter().map(|&h| 1.0 / (h * h)).collect();
+        let r_max = r0.iter().copied().fold(0.0, f64::max);
+        let mut rng = Pcg64Mcg::seed_from_u64(self.scene.params.seed);
+        let mut p = self.scene.fixed.clone();
+        rejection(
+            &mut rng,
+            &self.grid_inside,
+            &r0,
+            r_max,
+            &self.scene.fixed,
+            self.geps,
+            &mut p,
+        );
+        self.nodes = Nodes::new(p, self.scene.fixed.len());
+        self.topo = Topology::default();
+        self.need_retri = Retri::Full;
+        self.resize_to = None;
+        self.resize_rounds = 0;
+        self.flips_since_full = 0;
+        self.last_tolp = f64::INFINITY;
+        self.level_cap = 0;
+        self.moves_in_a_row = 0;
+        Ok(())
+    }
+}
 
 /// A uniform number in `[0, 1)` from the top 53 bits of a 64-bit draw (portable).
 fn uniform(rng: &mut Pcg64Mcg) -> f64 {
