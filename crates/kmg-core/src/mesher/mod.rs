@@ -86,8 +86,9 @@ pub struct Mesher {
     /// Per-bar scratch of the force step.
     bar: BarData,
     need_retri: Retri,
-    /// Step 0's grid points inside the domain (for the node count a new size function asks for).
-    grid_inside: Vec<DVec2>,
+    /// Step 0's grid points inside the domain (for the node count a new size function asks
+    /// for); computed when first asked for on a level that starts from a coarser one.
+    grid_inside: std::sync::OnceLock<Vec<DVec2>>,
     /// A node count to move to, after the size function changed.
     resize_to: Option<usize>,
     resize_rounds: usize,
@@ -153,6 +154,18 @@ impl Mesher {
     /// start is multilevel).
     pub fn level(&self) -> (usize, usize) {
         (self.current().level, self.levels)
+    }
+    /// Step 0's grid points inside the domain, at this level's h0 (computed on first use
+    /// where Step 0 did not need them: a level that starts from a coarser one).
+    fn grid_inside(&self) -> &[DVec2] {
+        self.grid_inside.get_or_init(|| {
+            let s = &self.scene;
+            crate::geometry_grid::start_grid_size(s.bbox, s.h0)
+                .and_then(|(nx, ny)| {
+                    start::hex_grid_inside(&*s.geometry, s.bbox, s.h0, nx, ny, self.geps)
+                })
+                .unwrap_or_default()
+        })
     }
     /// The level whose mesh is current: the coarsest level still running, or this one.
     fn current(&self) -> &Mesher {

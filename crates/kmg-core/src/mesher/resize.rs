@@ -46,7 +46,11 @@ impl Mesher {
     /// The node count Step 0 gives the current size function on average: the fixed points
     /// plus, for each inside grid point, its keep probability `(h_min / h)²`.
     pub fn expected_nodes(&self) -> usize {
-        let h: Vec<f64> = self.grid_inside.iter().map(|&p| self.size.at(p)).collect();
+        let h: Vec<f64> = self
+            .grid_inside()
+            .iter()
+            .map(|&p| self.size.at(p))
+            .collect();
         let h_min = h.iter().copied().fold(f64::INFINITY, f64::min);
         let kept: f64 = h.iter().map(|&x| (h_min / x) * (h_min / x)).sum();
         self.nodes.n_fixed + kept.round() as usize
@@ -57,7 +61,7 @@ impl Mesher {
     /// h / h_min` elsewhere): `Fscale · h0 / h_min · sqrt(target / n)`.
     fn count_scale(&self, target: usize) -> f64 {
         let h_min = self
-            .grid_inside
+            .grid_inside()
             .iter()
             .map(|&p| self.size.at(p))
             .fold(f64::INFINITY, f64::min);

@@ -191,7 +191,7 @@ impl Mesher {
         self.size = compiled;
         self.geps = geps;
         self.deps = deps;
-        self.grid_inside = inside;
+        self.grid_inside = std::sync::OnceLock::from(inside);
         self.nodes = Nodes::new(p, n_fixed);
         self.topo = Topology::default();
         self.need_retri = Retri::Full;

@@ -255,39 +255,33 @@ impl Mesher {
             Some(size) => size.clone(),
             None => Size::compile(&scene.size, &geometry, bb, h0, &scene.params, &scene.fixed)?,
         };
-        // Step 0: the hexagonal grid.
+        // Step 0: the hexagonal grid. A level of a multilevel start needs it only where it
+        // draws Step 0's random nodes (the coarsest); the finest level counts its nodes on
+        // the grid at 4·h0 (a sixteenth of the points; the count only sets the number of
+        // levels) and an intermediate level none. Their grids at h0 follow on demand.
         check(super::cancel::Phase::Grid)?;
-        let inside = hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
-        let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
-        check(super::cancel::Phase::Sizes)?;
-        compiled.at_many(&inside, &mut hs);
-        if let Some(k) = hs.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
-            return Err(MeshError::BadSize {
-                value: hs[k],
-                x: inside[k].x,
-                y: inside[k].y,
-            });
-        }
-        let h_min = hs.iter().copied().fold(f64::INFINITY, f64::min);
-        let h_max = hs.iter().copied().fold(0.0, f64::max);
-        if !(h_max / h_min <= 1e150) {
-            return Err(MeshError::BadParameter {
-                name: "size function",
-                value: h_max / h_min,
-                why: "varies by more than a factor 1e150 over the domain (its largest value over its smallest)",
-            });
-        }
-        // Sizes are relative: a size field far from 1 (1e300, 1e-300) is multiplied by a
-        // power of two, which leaves every ratio of sizes, hence the mesh, as it would be.
-        if let Size::Custom(_, scale) = &mut compiled
-            && !(h_max <= 2f64.powi(100) && h_min >= 2f64.powi(-100))
-        {
-            let k = (-(h_max.log2().floor()) as i64).clamp(-1000, 1000);
-            *scale = f64::from_bits(((1023 + k) as u64) << 52);
-            for h in &mut hs {
-                *h *= *scale;
+        let intermediate = shared.is_some() && scene.params.coarse_levels > 0;
+        let estimate = scene.params.schedule == Schedule::Multilevel
+            && shared.is_none()
+            && sharp_corners.is_empty();
+        let mut factor = 1.0;
+        let mut inside = Vec::new();
+        if estimate {
+            let h = 4.0 * h0;
+            let sparse = crate::geometry_grid::start_grid_size(bb, h)
+                .and_then(|(cx, cy)| hex_grid_inside(&*geometry, bb, h, cx, cy, geps));
+            if let Ok(g) = sparse
+                && g.len() >= 1000
+            {
+                inside = g;
+                factor = 16.0;
             }
         }
+        if factor == 1.0 && !intermediate {
+            inside = hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
+        }
+        check(super::cancel::Phase::Sizes)?;
+        let hs = start_sizes(&mut compiled, &inside)?;
         let mut r0 = Vec::with_capacity(inside.len());
         for &h in &hs {
             r0.push(1.0 / (h * h));
@@ -319,7 +313,8 @@ impl Mesher {
             Schedule::Multilevel if !sharp_corners.is_empty() => 0,
             Schedule::Multilevel => {
                 // Step 0's expected node count, divided by 4 per level down to the coarsest.
-                let mut expected = n_fixed as f64 + r0.iter().map(|r| r / r_max).sum::<f64>();
+                let mut expected =
+                    n_fixed as f64 + factor * r0.iter().map(|r| r / r_max).sum::<f64>();
                 let mut k = 0;
                 while expected > 4.0 * MULTILEVEL_COARSEST && k < 10 {
                     expected /= 4.0;
@@ -353,8 +348,21 @@ impl Mesher {
                 Mesher::new(coarse)?
             }))
         } else {
+            if factor != 1.0 || intermediate {
+                // Counted on the sparse grid, but Step 0 draws from the grid at h0.
+                inside = hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
+                let hs = start_sizes(&mut compiled, &inside)?;
+                r0 = hs.iter().map(|&h| 1.0 / (h * h)).collect();
+                factor = 1.0;
+            }
+            let r_max = r0.iter().copied().fold(0.0, f64::max);
             rejection(&mut rng, &inside, &r0, r_max, &scene.fixed, geps, &mut p);
             None
+        };
+        let grid_inside = if factor == 1.0 && !(intermediate && levels > 0) {
+            std::sync::OnceLock::from(inside)
+        } else {
+            std::sync::OnceLock::new()
         };
         let mut m = Self {
             size: compiled,
@@ -364,7 +372,7 @@ impl Mesher {
             topo: Topology::default(),
             bar: BarData::default(),
             need_retri: Retri::Full,
-            grid_inside: inside,
+            grid_inside,
             resize_to: None,
             resize_rounds: 0,
             flips_since_full: 0,
@@ -472,6 +480,44 @@ impl Mesher {
 /// finer coarsest level of `MULTILEVEL_COARSEST` at larger N to keep its q_mean).
 const MULTILEVEL_SMALLEST: f64 = 150.0;
 
+/// The sizes at Step 0's grid points `inside`, checked (positive, finite, within a factor
+/// 1e150 of each other); a custom size field far from 1 (1e300, 1e-300) gets a power of two
+/// in `compiled`, which leaves every ratio of sizes, hence the mesh, as it would be (set
+/// once: a size scaled already is in range).
+fn start_sizes(compiled: &mut Size, inside: &[DVec2]) -> Result<Vec<f64>, MeshError> {
+    let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
+    compiled.at_many(inside, &mut hs);
+    if let Some(k) = hs.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
+        return Err(MeshError::BadSize {
+            value: hs[k],
+            x: inside[k].x,
+            y: inside[k].y,
+        });
+    }
+    if hs.is_empty() {
+        return Ok(hs);
+    }
+    let h_min = hs.iter().copied().fold(f64::INFINITY, f64::min);
+    let h_max = hs.iter().copied().fold(0.0, f64::max);
+    if !(h_max / h_min <= 1e150) {
+        return Err(MeshError::BadParameter {
+            name: "size function",
+            value: h_max / h_min,
+            why: "varies by more than a factor 1e150 over the domain (its largest value over its smallest)",
+        });
+    }
+    if let Size::Custom(_, scale) = compiled
+        && !(h_max <= 2f64.powi(100) && h_min >= 2f64.powi(-100))
+    {
+        let k = (-(h_max.log2().floor()) as i64).clamp(-1000, 1000);
+        *scale = f64::from_bits(((1023 + k) as u64) << 52);
+        for h in &mut hs {
+            *h *= *scale;
+        }
+    }
+    Ok(hs)
+}
+
 /// Step 0's rejection method: each grid point of `inside` kept with probability
 /// `r / r_max` (its `1/h²` over the largest), unless on a fixed point; appended to `p`.
 fn rejection(
@@ -519,15 +565,16 @@ impl Mesher {
     /// would without coarse levels (the same rejection, seed and sizes), and settles in full.
     pub(super) fn start_without_coarse_levels(&mut self) -> Result<(), MeshError> {
         self.coarse = None;
+        let inside = self.grid_inside().to_vec();
         let mut hs = Vec::new();
-        self.size.at_many(&self.grid_inside, &mut hs);
+        self.size.at_many(&inside, &mut hs);
         let r0: Vec<f64> = hs.iter().map(|&h| 1.0 / (h * h)).collect();
         let r_max = r0.iter().copied().fold(0.0, f64::max);
         let mut rng = Pcg64Mcg::seed_from_u64(self.scene.params.seed);
         let mut p = self.scene.fixed.clone();
         rejection(
             &mut rng,
-            &self.grid_inside,
+            &inside,
             &r0,
             r_max,
             &self.scene.fixed,
