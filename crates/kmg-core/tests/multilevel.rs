@@ -495,14 +495,19 @@ fn the_levels_share_one_compiled_size_function() {
     );
 }
 
-/// The geometry-based cases start from a coarse level now that the size is shared, and every
-/// level's start mesh is valid; the result is the same, bit for bit, run twice and on threads.
+/// The geometry-based cases with the shared size (the cavity with a coarse level): every
+/// level's start mesh is valid, q_min >= 0.7, and the result is the same, bit for bit,
+/// stepped, run and on threads.
 #[test]
 fn geometry_based_cases_mesh_every_level_valid_and_deterministic() {
     for name in ["hook", "holes", "cavity"] {
         let scene = multilevel(examples::scene(name).unwrap());
         let mut m = Mesher::new(scene.clone()).unwrap();
-        assert!(m.level().1 >= 2, "{name}: {:?}", m.level());
+        assert!(
+            name != "cavity" || m.level().1 >= 2,
+            "{name}: {:?}",
+            m.level()
+        );
         let mut refined = 0;
         loop {
             let e = m.step().unwrap();
@@ -562,8 +567,8 @@ fn the_finest_levels_iterations_are_flat_in_n() {
             r.stats.coarse_levels,
         )
     };
-    let (n1, it1, l1) = run(0.04);
-    let (n2, it2, l2) = run(0.02);
+    let (n1, it1, l1) = run(0.02);
+    let (n2, it2, l2) = run(0.01);
     let ratio = n2 as f64 / n1 as f64;
     assert!((3.5..4.5).contains(&ratio), "{n1} → {n2} nodes");
     assert!(l1 >= 1 && l2 >= l1, "coarse levels {l1}, {l2}");
@@ -578,7 +583,8 @@ fn the_finest_levels_iterations_are_flat_in_n() {
 
 /// A coarse level too coarse for a thin part of the domain (the plate's slot at twice its
 /// h0 pinches) does not fail the run: the finer level starts from Step 0's random nodes
-/// instead, converges, and its mesh is valid with every `q >= q_min`.
+/// instead, converges, and its mesh is valid with every `q >= q_min`. (The multilevel
+/// schedule asks for no coarse level at this node count; the paper's `coarse_levels` does.)
 #[test]
 fn a_coarse_level_too_coarse_for_a_thin_part_falls_back_to_step_0() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -588,7 +594,8 @@ fn a_coarse_level_too_coarse_for_a_thin_part_falls_back_to_step_0() {
         .to_scene()
         .unwrap();
     scene.params.seed = 1;
-    assert_eq!(scene.params.schedule, Schedule::Multilevel);
+    scene.params.schedule = Schedule::Paper;
+    scene.params.coarse_levels = 1;
     let mut m = Mesher::new(scene.clone()).unwrap();
     assert_eq!(m.level(), (1, 2));
     let mut refined = false;

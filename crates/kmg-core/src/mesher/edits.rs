@@ -200,5 +200,6 @@ impl Mesher {
         self.polished = false;
         self.split_base = self.stats.iterations;
         self.moves_in_a_row = 0;
+        self.quick_repairs = 0;
     }
 }

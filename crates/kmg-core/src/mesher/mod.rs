@@ -57,6 +57,13 @@ use nodes::Nodes;
 use start::Size;
 use topology::Topology;
 
+/// At most this many triangles repaired at once by a capped level's check count as a few:
+/// one move, not ten, before the next check ([`Mesher::step`]).
+const FEW_REPAIRS: usize = 8;
+
+/// Repair rounds of a level (since its start or the last edit) followed by one move only.
+const QUICK_REPAIRS: usize = 3;
+
 /// What the next retriangulation must do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 enum Retri {
@@ -118,6 +125,8 @@ pub struct Mesher {
     /// `Moved` steps of the smoothing since the level started, the node set changed, a
     /// repair or an edit.
     moves_in_a_row: usize,
+    /// Repair rounds followed by one move only, since the level started or the last edit.
+    quick_repairs: usize,
 }
 
 impl Mesher {
@@ -298,9 +307,16 @@ impl Mesher {
             // around them) and the check again. More moves of the whole level let other
             // boundary triangles, slowly flattened by the smoothing, fall below q_min in
             // turn: 10 moves gave 54 / 92 iterations at the L-shape's 29k / 116k nodes, one
-            // move 46 / 46.
-            StepEvent::QualityFix { .. } => {
-                self.moves_in_a_row = self.moves_in_a_row.min(self.level_cap.saturating_sub(1));
+            // move 46 / 46. Many repairs at once, or repairs again and again (a raised q_min),
+            // reshape whole regions: those settle in 10 moves before the next check, or the
+            // repairs erode the mesh (the hook at q_min 0.7 went down to 6 nodes).
+            StepEvent::QualityFix { triangles, .. } => {
+                let quick = triangles <= FEW_REPAIRS && self.quick_repairs < QUICK_REPAIRS;
+                let settle = if quick { 1 } else { 10 };
+                self.quick_repairs += usize::from(quick);
+                self.moves_in_a_row = self
+                    .moves_in_a_row
+                    .min(self.level_cap.saturating_sub(settle));
             }
             _ => self.moves_in_a_row = 0,
         }

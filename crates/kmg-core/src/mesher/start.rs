@@ -320,11 +320,6 @@ impl Mesher {
                     expected /= 4.0;
                     k += 1;
                 }
-                // A small mesh still starts from one coarse level of at least
-                // `MULTILEVEL_SMALLEST` nodes: a quarter of the random start's iterations.
-                if k == 0 && expected > 4.0 * MULTILEVEL_SMALLEST {
-                    k = 1;
-                }
                 k
             }
         };
@@ -392,6 +387,7 @@ impl Mesher {
             levels: levels + 1,
             level_cap: 0,
             moves_in_a_row: 0,
+            quick_repairs: 0,
             scene,
         };
         let cap = match m.scene.params.schedule {
@@ -473,13 +469,6 @@ impl Mesher {
         })
     }
 }
-/// The fewest nodes of the coarse level that a mesh of fewer than `4 ·`
-/// [`MULTILEVEL_COARSEST`] nodes starts from under [`Schedule::Multilevel`] (measured: the
-/// geometry-based hook and holes of Section 8.3 in 28 + 97 and 33 + 68 iterations instead of
-/// 83 and 106 from Step 0's random nodes, at the same q_min; a graded size needs the
-/// finer coarsest level of `MULTILEVEL_COARSEST` at larger N to keep its q_mean).
-const MULTILEVEL_SMALLEST: f64 = 150.0;
-
 /// The sizes at Step 0's grid points `inside`, checked (positive, finite, within a factor
 /// 1e150 of each other); a custom size field far from 1 (1e300, 1e-300) gets a power of two
 /// in `compiled`, which leaves every ratio of sizes, hence the mesh, as it would be (set
@@ -590,6 +579,7 @@ impl Mesher {
         self.last_tolp = f64::INFINITY;
         self.level_cap = 0;
         self.moves_in_a_row = 0;
+        self.quick_repairs = 0;
         Ok(())
     }
 }
