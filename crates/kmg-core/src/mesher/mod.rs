@@ -296,7 +296,10 @@ impl Mesher {
     /// returns the final event again without doing anything.
     pub fn step(&mut self) -> Result<StepEvent, MeshError> {
         let event = self.step_inner()?;
+        // A coarse level's step counts for that level only (it keeps its own counts).
+        let own = self.coarse.is_none();
         match event {
+            _ if !own => {}
             StepEvent::Moved { .. } => {}
             // Nodes brought back inside or a retriangulation: a few more moves, not a new
             // count, before the capped level is checked again.
