@@ -3,10 +3,14 @@
 //! version changes, plus the per-frame [`FrameDraw`] counts that tests read.
 
 use bytemuck::{Pod, Zeroable};
+use rayon::prelude::*;
 use egui::Color32;
 use kmg_core::DVec2;
 
 use crate::session::Shown;
+
+/// Triangles (or edges) a task of the parallel buffer fill takes.
+const FILL_CHUNK: usize = 16_384;
 
 /// One corner of a filled triangle (`shaders/triangles.wgsl`).
 #[repr(C)]
@@ -124,23 +128,40 @@ impl MeshLayer {
         let n_fixed = shown.n_fixed.min(p.len());
         let ppp = pixels_per_point.max(0.1);
 
-        let mut triangles = Vec::with_capacity(3 * t.len());
-        for (tri, &qk) in t.iter().zip(q) {
-            for &v in tri {
-                triangles.push(TriVertex {
-                    pos: rel(p[v as usize]),
-                    q: qk as f32,
-                });
-            }
-        }
-        let mut edges = Vec::with_capacity(2 * shown.edges.len());
-        let mut sum = 0.0;
-        for e in shown.edges {
-            let (a, b) = (p[e[0] as usize], p[e[1] as usize]);
-            sum += (a - b).length();
-            edges.push(rel(a));
-            edges.push(rel(b));
-        }
+        // Each triangle's and edge's vertices have their own slots: filled in parallel
+        // chunks, the same buffers as one loop.
+        let nt = t.len().min(q.len());
+        let mut triangles = vec![TriVertex::zeroed(); 3 * nt];
+        triangles
+            .par_chunks_mut(3 * FILL_CHUNK)
+            .zip(t[..nt].par_chunks(FILL_CHUNK))
+            .zip(q[..nt].par_chunks(FILL_CHUNK))
+            .for_each(|((out, tris), qs)| {
+                for ((slot, tri), &qk) in out.chunks_exact_mut(3).zip(tris).zip(qs) {
+                    for (s, &v) in slot.iter_mut().zip(tri) {
+                        *s = TriVertex {
+                            pos: rel(p[v as usize]),
+                            q: qk as f32,
+                        };
+                    }
+                }
+            });
+        let mut edges = vec![[0.0f32; 2]; 2 * shown.edges.len()];
+        edges
+            .par_chunks_mut(2 * FILL_CHUNK)
+            .zip(shown.edges.par_chunks(FILL_CHUNK))
+            .for_each(|(out, es)| {
+                for (slot, e) in out.chunks_exact_mut(2).zip(es) {
+                    slot[0] = rel(p[e[0] as usize]);
+                    slot[1] = rel(p[e[1] as usize]);
+                }
+            });
+        // The mean edge length in one sequential sum (the same bits as before).
+        let sum: f64 = shown
+            .edges
+            .iter()
+            .map(|e| (p[e[0] as usize] - p[e[1] as usize]).length())
+            .sum();
         let mean_edge = if shown.edges.is_empty() {
             shown.h0
         } else {

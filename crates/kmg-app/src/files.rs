@@ -202,9 +202,11 @@ pub fn export_mesh(
     if !matches!(opts.order, 1 | 2) {
         return Err(format!("element order {}: 1 or 2", opts.order));
     }
+    // The mesh as `kmg mesh` writes it: refused when a named boundary part is lost.
     let mut mesh = mesher
-        .mesh()
-        .map_err(|e| format!("no mesh to export: {e}"))?;
+        .result()
+        .map_err(|e| format!("no mesh to export: {e}"))?
+        .mesh;
     let geometry = mesher.scene().geometry.as_ref();
     // Refused with the estimate and the limit, never an abort, when memory is short.
     let limit = kmg_core::refine::memory_limit();

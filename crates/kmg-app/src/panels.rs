@@ -56,8 +56,8 @@ impl StudioApp {
                 if ui.button("Cancel").clicked() {
                     self.push(Action::Cancel);
                 }
-                ui.ctx()
-                    .request_repaint_after(std::time::Duration::from_millis(100));
+                // The bar moves at the busy frame rate (`busy_frame_delay`), not faster.
+                ui.ctx().request_repaint_after(crate::app::flat_out_frame());
             }
         });
     }

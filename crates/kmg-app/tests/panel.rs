@@ -113,3 +113,62 @@ fn a_flat_out_run_repaints_less_often_on_few_cores() {
         assert!((0.1..=0.5).contains(&f), "{n} cores: {f} s");
     }
 }
+
+#[test]
+fn busy_frames_wait_while_flat_out_or_showing_progress_but_not_during_a_drag() {
+    use kmg_app::app::{busy_frame_delay, flat_out_frame_for};
+    use std::time::Duration;
+    for cores in [1, 2, 3, 4, 16] {
+        let slow = flat_out_frame_for(cores);
+        assert!(slow >= Duration::from_millis(100), "{cores} cores");
+        // (flat out, progress bar shown, drag in progress)
+        assert_eq!(busy_frame_delay(true, false, false, cores), slow);
+        assert_eq!(busy_frame_delay(false, true, false, cores), slow);
+        assert_eq!(busy_frame_delay(true, true, false, cores), slow);
+        // A drag follows the pointer; Play at a chosen rate is paced by the worker.
+        assert_eq!(busy_frame_delay(true, false, true, cores), Duration::ZERO);
+        assert_eq!(busy_frame_delay(false, true, true, cores), Duration::ZERO);
+        assert_eq!(busy_frame_delay(false, false, true, cores), Duration::ZERO);
+        assert_eq!(busy_frame_delay(false, false, false, cores), Duration::ZERO);
+    }
+}
+
+#[test]
+fn a_run_to_convergence_asks_for_no_frame_at_once_while_flat_out() {
+    use kmg_app::{Action, RunMode};
+    // The L-shape at h0 = 0.003 (33 000 nodes, 150 iterations): long enough to look at a
+    // few frames in the middle of its run.
+    let mut h = common::harness_h0("lshape", Some(0.003));
+    common::sync(&mut h);
+    h.state_mut().act(Action::RunToConvergence);
+    let running = |h: &Harness<'static, StudioApp>| {
+        let app = h.state();
+        app.run_mode() == RunMode::ToConvergence
+            && app.session().progress().is_none()
+            && !app.session().finished()
+    };
+    // (running after the pass, the delay the pass asked for)
+    let mut passes = Vec::new();
+    let end = Instant::now() + Duration::from_secs(120);
+    while passes.len() < 12 && Instant::now() < end {
+        h.step();
+        let delay = h.output().viewport_output[&egui::ViewportId::ROOT].repaint_delay;
+        passes.push((running(&h), delay));
+        if !running(&h) && passes.len() > 4 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // The first passes take the Run command's wake-up; a pass whose next pass still saw the
+    // run going had no finish in it: none of those asks for a frame at once.
+    let checked: Vec<Duration> = passes
+        .windows(2)
+        .skip(3)
+        .filter(|w| w[0].0 && w[1].0)
+        .map(|w| w[0].1)
+        .collect();
+    assert!(!checked.is_empty(), "the run ended too soon: {passes:?}");
+    for d in &checked {
+        assert!(*d >= Duration::from_millis(100), "{passes:?}");
+    }
+}

@@ -16,6 +16,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::InvalidMesh;
 use crate::geometry::Distance;
 use crate::quality::{self, QualityStats};
+use rayon::prelude::*;
+
+/// Items a rayon task takes at least in the checks of [`Mesh::validate`].
+const PAR_MIN: usize = 4096;
 
 /// Marks "no triangle" in [`Mesh::neighbours`].
 pub const NO_NEIGHBOUR: u32 = u32::MAX;
@@ -400,49 +404,42 @@ impl Mesh {
                 self.n_fixed
             ));
         }
-        if let Some(i) = self.points.iter().position(|p| !p.is_finite()) {
+        if let Some(i) = self.points.par_iter().position_first(|p| !p.is_finite()) {
             return err(format!("node {i} is not finite: {:?}", self.points[i]));
         }
-        // Indices, degenerate triangles and positive areas.
-        let mut used = vec![false; np];
-        for (t, tri) in self.triangles.iter().enumerate() {
-            for &v in tri {
-                if v as usize >= nc {
-                    return err(format!(
-                        "triangle {t} refers to node {v}, past the {nc} corner nodes"
-                    ));
-                }
-                used[v as usize] = true;
+        // Indices, degenerate triangles and positive areas: the first bad triangle, found in
+        // parallel and described in the order the checks are listed.
+        let bad_triangle = |tri: &[u32; 3]| {
+            tri.iter().any(|&v| v as usize >= nc)
+                || tri[0] == tri[1]
+                || tri[1] == tri[2]
+                || tri[2] == tri[0]
+                || !(self.signed_area_of(tri) > 0.0)
+        };
+        if let Some(t) = self
+            .triangles
+            .par_iter()
+            .with_min_len(PAR_MIN)
+            .position_first(bad_triangle)
+        {
+            let tri = self.triangles[t];
+            if let Some(&v) = tri.iter().find(|&&v| v as usize >= nc) {
+                return err(format!(
+                    "triangle {t} refers to node {v}, past the {nc} corner nodes"
+                ));
             }
             if tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0] {
                 return err(format!("triangle {t} repeats a node: {tri:?}"));
             }
-            let a = quality::signed_area(
-                self.points[tri[0] as usize],
-                self.points[tri[1] as usize],
-                self.points[tri[2] as usize],
-            );
-            if !(a > 0.0) {
-                return err(format!("triangle {t} {tri:?} has non-positive area {a:e}"));
-            }
+            let a = self.signed_area_of(&tri);
+            return err(format!("triangle {t} {tri:?} has non-positive area {a:e}"));
         }
-        // Topology lists consistent with the triangles.
-        let mut fresh = self.clone();
-        fresh.rebuild_topology();
-        if fresh.edges != self.edges
-            || fresh.triangle_edges != self.triangle_edges
-            || fresh.neighbours != self.neighbours
-        {
-            return err("edges, triangle edges or neighbours do not match the triangles".into());
+        let mut used = vec![false; np];
+        for &v in self.triangles.iter().flatten() {
+            used[v as usize] = true;
         }
-        if fresh.boundary_edges != self.boundary_edges
-            || fresh.boundary_edge_ids != self.boundary_edge_ids
-        {
-            return err("boundary edges do not match the triangles".into());
-        }
-        if fresh.boundary_nodes != self.boundary_nodes {
-            return err("boundary nodes are not the end points of the boundary edges".into());
-        }
+        // Topology lists: exactly what `rebuild_topology` makes of the triangles.
+        self.check_topology()?;
         if self.boundary_tags.len() != self.boundary_edges.len() {
             return err("one boundary tag per boundary edge expected".into());
         }
@@ -453,28 +450,26 @@ impl Mesh {
         {
             return err(format!("boundary tag {t} has no name"));
         }
-        // Each edge used by one or two triangles.
-        let mut uses = vec![0u8; self.edges.len()];
-        for te in &self.triangle_edges {
-            for &e in te {
-                uses[e as usize] = uses[e as usize].saturating_add(1);
-            }
-        }
-        if let Some(e) = uses.iter().position(|&u| u > 2) {
-            return err(format!(
-                "edge {:?} is shared by more than two triangles",
-                self.edges[e]
-            ));
-        }
         // Neighbour symmetry.
-        for (t, ns) in self.neighbours.iter().enumerate() {
-            for &n in ns {
-                if n != NO_NEIGHBOUR && !self.neighbours[n as usize].contains(&(t as u32)) {
-                    return err(format!(
-                        "triangle {t} lists {n} as neighbour but not the other way"
-                    ));
-                }
-            }
+        if let Some(t) = self
+            .neighbours
+            .par_iter()
+            .with_min_len(PAR_MIN)
+            .enumerate()
+            .position_first(|(t, ns)| {
+                ns.iter().any(|&n| {
+                    n != NO_NEIGHBOUR && !self.neighbours[n as usize].contains(&(t as u32))
+                })
+            })
+        {
+            let n = self.neighbours[t]
+                .iter()
+                .copied()
+                .find(|&n| n != NO_NEIGHBOUR && !self.neighbours[n as usize].contains(&(t as u32)))
+                .unwrap_or(NO_NEIGHBOUR);
+            return err(format!(
+                "triangle {t} lists {n} as neighbour but not the other way"
+            ));
         }
         // Boundary: exactly one edge out and one in at each boundary corner.
         let mut out_deg = vec![0u32; np];
@@ -498,25 +493,11 @@ impl Mesh {
         if let Some(v) = (0..nc).find(|&v| !used[v]) {
             return err(format!("node {v} {:?} is in no triangle", self.points[v]));
         }
-        let scale = self.extent().max(f64::MIN_POSITIVE);
-        let mut order: Vec<u32> = (0..np as u32).collect();
-        order.sort_unstable_by(|&a, &b| {
-            self.points[a as usize]
-                .x
-                .total_cmp(&self.points[b as usize].x)
-        });
-        let tol = 1e-12 * scale;
-        for i in 0..order.len() {
-            let p = self.points[order[i] as usize];
-            for &j in &order[i + 1..] {
-                let q = self.points[j as usize];
-                if q.x - p.x > tol {
-                    break;
-                }
-                if (q - p).length() <= tol {
-                    return err(format!("nodes {} and {j} coincide at {p:?}", order[i]));
-                }
-            }
+        if let Some((a, b)) = self.coinciding_nodes() {
+            return err(format!(
+                "nodes {a} and {b} coincide at {:?}",
+                self.points[a as usize]
+            ));
         }
         // Euler characteristic.
         let chi = nc as i64 - self.edges.len() as i64 + self.triangles.len() as i64;
@@ -557,6 +538,160 @@ impl Mesh {
             }
         }
         Ok(())
+    }
+
+    fn signed_area_of(&self, tri: &[u32; 3]) -> f64 {
+        quality::signed_area(
+            self.points[tri[0] as usize],
+            self.points[tri[1] as usize],
+            self.points[tri[2] as usize],
+        )
+    }
+
+    /// Checks that `edges`, `triangle_edges`, `neighbours`, `boundary_edges`,
+    /// `boundary_edge_ids` and `boundary_nodes` are exactly what [`Mesh::rebuild_topology`]
+    /// makes of the triangles, without building them again: the edges strictly sorted with
+    /// `a < b`, every local edge pointing at its own edge, every edge used once or twice,
+    /// the neighbour across each local edge the other user of its edge, and the boundary
+    /// the edges used once, in edge order, oriented as in their triangle. Called by
+    /// [`Mesh::validate`] after the index and triangle checks.
+    fn check_topology(&self) -> Result<(), InvalidMesh> {
+        let mismatch =
+            || Err(InvalidMesh("edges, triangle edges or neighbours do not match the triangles".into()));
+        let key = |e: &[u32; 2]| (u64::from(e[0]) << 32) | u64::from(e[1]);
+        let ne = self.edges.len();
+        if self.edges.par_iter().any(|e| e[0] >= e[1])
+            || self
+                .edges
+                .par_windows(2)
+                .with_min_len(PAR_MIN)
+                .any(|w| key(&w[0]) >= key(&w[1]))
+        {
+            return mismatch();
+        }
+        let own_edges = |(tri, te): (&[u32; 3], &[u32; 3])| {
+            (0..3).all(|k| {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                self.edges[te[k] as usize] == [a.min(b), a.max(b)]
+            })
+        };
+        if !self
+            .triangles
+            .par_iter()
+            .with_min_len(PAR_MIN)
+            .zip(self.triangle_edges.par_iter())
+            .all(own_edges)
+        {
+            return mismatch();
+        }
+        // The users of each edge, as half-edge indices 3t + k.
+        let mut uses = vec![0u8; ne];
+        let mut first = vec![u32::MAX; ne];
+        let mut second = vec![u32::MAX; ne];
+        for (h, &e) in self.triangle_edges.iter().flatten().enumerate() {
+            let e = e as usize;
+            match uses[e] {
+                0 => first[e] = h as u32,
+                1 => second[e] = h as u32,
+                _ => {}
+            }
+            uses[e] = uses[e].saturating_add(1);
+        }
+        if let Some(e) = uses.iter().position(|&u| u > 2) {
+            return Err(InvalidMesh(format!(
+                "edge {:?} is shared by more than two triangles",
+                self.edges[e]
+            )));
+        }
+        if uses.contains(&0) {
+            return mismatch();
+        }
+        let neighbours_right = |(t, ns): (usize, &[u32; 3])| {
+            (0..3).all(|k| {
+                let e = self.triangle_edges[t][k] as usize;
+                let h = (3 * t + k) as u32;
+                let expect = if uses[e] == 2 {
+                    let other = if first[e] == h { second[e] } else { first[e] };
+                    other / 3
+                } else {
+                    NO_NEIGHBOUR
+                };
+                ns[k] == expect
+            })
+        };
+        if !self
+            .neighbours
+            .par_iter()
+            .with_min_len(PAR_MIN)
+            .enumerate()
+            .all(neighbours_right)
+        {
+            return mismatch();
+        }
+        // The boundary: the edges used once, in edge order.
+        let boundary_wrong = || Err(InvalidMesh("boundary edges do not match the triangles".into()));
+        let mut i = 0;
+        for e in 0..ne {
+            if uses[e] != 1 {
+                continue;
+            }
+            let h = first[e] as usize;
+            let tri = self.triangles[h / 3];
+            let k = h % 3;
+            if self.boundary_edges.get(i) != Some(&[tri[k], tri[(k + 1) % 3]])
+                || self.boundary_edge_ids.get(i) != Some(&(e as u32))
+            {
+                return boundary_wrong();
+            }
+            i += 1;
+        }
+        if i != self.boundary_edges.len() || i != self.boundary_edge_ids.len() {
+            return boundary_wrong();
+        }
+        let mut bn: Vec<u32> = self.boundary_edges.iter().flatten().copied().collect();
+        if let (Some(mid), true) = (&self.edge_midpoints, self.mid_nodes.is_some())
+            && mid.len() == ne
+        {
+            bn.extend(self.boundary_edge_ids.iter().map(|&e| mid[e as usize]));
+        }
+        bn.sort_unstable();
+        bn.dedup();
+        if bn != self.boundary_nodes {
+            return Err(InvalidMesh(
+                "boundary nodes are not the end points of the boundary edges".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Two nodes closer than `1e-12` times the extent, if any (the pair with the smallest
+    /// x first, as a sweep in x finds it).
+    fn coinciding_nodes(&self) -> Option<(u32, u32)> {
+        let scale = self.extent().max(f64::MIN_POSITIVE);
+        let tol = 1e-12 * scale;
+        let mut order: Vec<(f64, u32)> = self
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.x, i as u32))
+            .collect();
+        order.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let n = order.len();
+        let hit = (0..n)
+            .into_par_iter()
+            .with_min_len(PAR_MIN)
+            .find_first(|&i| {
+                let p = self.points[order[i].1 as usize];
+                order[i + 1..]
+                    .iter()
+                    .take_while(|q| q.0 - p.x <= tol)
+                    .any(|q| (self.points[q.1 as usize] - p).length() <= tol)
+            })?;
+        let p = self.points[order[hit].1 as usize];
+        let j = order[hit + 1..]
+            .iter()
+            .find(|q| (self.points[q.1 as usize] - p).length() <= tol)?;
+        Some((order[hit].1, j.1))
     }
 
     /// [`Mesh::validate`] plus the invariants that need the geometry: every boundary node on
@@ -630,6 +765,184 @@ impl Mesh {
 mod tests {
     use super::*;
 
+    /// The sequential check `validate` was before it was made parallel and stopped cloning
+    /// the mesh (issue 11): the verdicts of both are compared on broken meshes.
+    fn validate_reference(m: &Mesh) -> Result<(), InvalidMesh> {
+        let this = m;
+        let err = |s: String| Err(InvalidMesh(s));
+        this.check_indices()?;
+        let np = this.points.len();
+        let nc = this.corner_count();
+        if this.triangles.is_empty() {
+            return err("the mesh has no triangle".into());
+        }
+        if this.n_fixed > nc {
+            return err(format!(
+                "n_fixed = {} exceeds the {nc} corner nodes",
+                this.n_fixed
+            ));
+        }
+        if let Some(i) = this.points.iter().position(|p| !p.is_finite()) {
+            return err(format!("node {i} is not finite: {:?}", this.points[i]));
+        }
+        // Indices, degenerate triangles and positive areas.
+        let mut used = vec![false; np];
+        for (t, tri) in this.triangles.iter().enumerate() {
+            for &v in tri {
+                if v as usize >= nc {
+                    return err(format!(
+                        "triangle {t} refers to node {v}, past the {nc} corner nodes"
+                    ));
+                }
+                used[v as usize] = true;
+            }
+            if tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0] {
+                return err(format!("triangle {t} repeats a node: {tri:?}"));
+            }
+            let a = quality::signed_area(
+                this.points[tri[0] as usize],
+                this.points[tri[1] as usize],
+                this.points[tri[2] as usize],
+            );
+            if !(a > 0.0) {
+                return err(format!("triangle {t} {tri:?} has non-positive area {a:e}"));
+            }
+        }
+        // Topology lists consistent with the triangles.
+        let mut fresh = this.clone();
+        fresh.rebuild_topology();
+        if fresh.edges != this.edges
+            || fresh.triangle_edges != this.triangle_edges
+            || fresh.neighbours != this.neighbours
+        {
+            return err("edges, triangle edges or neighbours do not match the triangles".into());
+        }
+        if fresh.boundary_edges != this.boundary_edges
+            || fresh.boundary_edge_ids != this.boundary_edge_ids
+        {
+            return err("boundary edges do not match the triangles".into());
+        }
+        if fresh.boundary_nodes != this.boundary_nodes {
+            return err("boundary nodes are not the end points of the boundary edges".into());
+        }
+        if this.boundary_tags.len() != this.boundary_edges.len() {
+            return err("one boundary tag per boundary edge expected".into());
+        }
+        if let Some(t) = this
+            .boundary_tags
+            .iter()
+            .find(|&&t| t as usize >= this.tag_names.len())
+        {
+            return err(format!("boundary tag {t} has no name"));
+        }
+        // Each edge used by one or two triangles.
+        let mut uses = vec![0u8; this.edges.len()];
+        for te in &this.triangle_edges {
+            for &e in te {
+                uses[e as usize] = uses[e as usize].saturating_add(1);
+            }
+        }
+        if let Some(e) = uses.iter().position(|&u| u > 2) {
+            return err(format!(
+                "edge {:?} is shared by more than two triangles",
+                this.edges[e]
+            ));
+        }
+        // Neighbour symmetry.
+        for (t, ns) in this.neighbours.iter().enumerate() {
+            for &n in ns {
+                if n != NO_NEIGHBOUR && !this.neighbours[n as usize].contains(&(t as u32)) {
+                    return err(format!(
+                        "triangle {t} lists {n} as neighbour but not the other way"
+                    ));
+                }
+            }
+        }
+        // Boundary: exactly one edge out and one in at each boundary corner.
+        let mut out_deg = vec![0u32; np];
+        let mut in_deg = vec![0u32; np];
+        for e in &this.boundary_edges {
+            out_deg[e[0] as usize] += 1;
+            in_deg[e[1] as usize] += 1;
+        }
+        for v in 0..nc {
+            if out_deg[v] != in_deg[v] {
+                return err(format!("boundary edges do not close at node {v}"));
+            }
+            if out_deg[v] > 1 {
+                return err(format!(
+                    "boundary touches itself at node {v} ({} loops pass through it)",
+                    out_deg[v]
+                ));
+            }
+        }
+        // Unused and duplicate nodes.
+        if let Some(v) = (0..nc).find(|&v| !used[v]) {
+            return err(format!("node {v} {:?} is in no triangle", this.points[v]));
+        }
+        let scale = this.extent().max(f64::MIN_POSITIVE);
+        let mut order: Vec<u32> = (0..np as u32).collect();
+        order.sort_unstable_by(|&a, &b| {
+            this.points[a as usize]
+                .x
+                .total_cmp(&this.points[b as usize].x)
+        });
+        let tol = 1e-12 * scale;
+        for i in 0..order.len() {
+            let p = this.points[order[i] as usize];
+            for &j in &order[i + 1..] {
+                let q = this.points[j as usize];
+                if q.x - p.x > tol {
+                    break;
+                }
+                if (q - p).length() <= tol {
+                    return err(format!("nodes {} and {j} coincide at {p:?}", order[i]));
+                }
+            }
+        }
+        // Euler characteristic.
+        let chi = nc as i64 - this.edges.len() as i64 + this.triangles.len() as i64;
+        let expect = 2 * this.components() as i64 - this.boundary_loops() as i64;
+        if chi != expect {
+            return err(format!(
+                "Euler characteristic V - E + F = {chi} but 2·components - boundary loops = {expect}: the mesh overlaps itself"
+            ));
+        }
+        // Quadratic elements.
+        if let Some(mid) = &this.mid_nodes {
+            let Some(em) = &this.edge_midpoints else {
+                return err("6-node mesh without edge midpoints".into());
+            };
+            if mid.len() != this.triangles.len() || em.len() != this.edges.len() {
+                return err("6-node lists have the wrong length".into());
+            }
+            if np != nc + em.len() {
+                return err("a 6-node mesh has one node per corner and one per edge".into());
+            }
+            let mut seen = vec![false; np];
+            for (e, &m) in em.iter().enumerate() {
+                if (m as usize) < nc || m as usize >= np || seen[m as usize] {
+                    return err(format!(
+                        "edge {e} has an invalid or repeated midpoint node {m}"
+                    ));
+                }
+                seen[m as usize] = true;
+            }
+            for (t, m) in mid.iter().enumerate() {
+                for k in 0..3 {
+                    if m[k] != em[this.triangle_edges[t][k] as usize] {
+                        return err(format!(
+                            "triangle {t} midpoint {k} is not the node of its edge"
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+
+
     fn square() -> Mesh {
         let p = vec![
             DVec2::new(0.0, 0.0),
@@ -656,6 +969,220 @@ mod tests {
         assert_eq!(m.edges[m.triangle_edges[0][1] as usize], [1, 4]);
         // Boundary edges have the domain on the left: counter-clockwise around the square.
         assert!(m.boundary_edges.contains(&[0, 1]));
+    }
+
+    /// A structured `n × n` square of `2n²` triangles (more than the parallel chunk size
+    /// for n ≥ 46), its diagonals alternating.
+    fn grid(n: u32) -> Mesh {
+        let mut p = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                p.push(DVec2::new(f64::from(i), f64::from(j)) / f64::from(n));
+            }
+        }
+        let id = |i: u32, j: u32| j * (n + 1) + i;
+        let mut t = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                if (i + j) % 2 == 0 {
+                    t.push([a, b, c]);
+                    t.push([a, c, d]);
+                } else {
+                    t.push([a, b, d]);
+                    t.push([b, c, d]);
+                }
+            }
+        }
+        Mesh::from_triangles(p, t, 0)
+    }
+
+    /// The 6-node version of `m` (straight midpoints), built by hand.
+    fn quadratic(m: &Mesh) -> Mesh {
+        let mut q = m.clone();
+        let nc = q.points.len() as u32;
+        let em: Vec<u32> = (0..q.edges.len() as u32).map(|e| nc + e).collect();
+        for e in &q.edges {
+            q.points
+                .push(0.5 * (m.points[e[0] as usize] + m.points[e[1] as usize]));
+        }
+        q.mid_nodes = Some(
+            q.triangle_edges
+                .iter()
+                .map(|te| [em[te[0] as usize], em[te[1] as usize], em[te[2] as usize]])
+                .collect(),
+        );
+        q.edge_midpoints = Some(em);
+        q.rebuild_topology();
+        q
+    }
+
+    /// Each way of breaking one invariant, applied to `base` (which must be valid); the
+    /// names say what breaks.
+    fn broken(base: &Mesh) -> Vec<(&'static str, Mesh)> {
+        let mut out: Vec<(&'static str, Mesh)> = Vec::new();
+        let nt = base.triangles.len();
+        let mid = nt / 2;
+        let interior = (0..nt)
+            .find(|&t| base.neighbours[t].iter().all(|&n| n != NO_NEIGHBOUR))
+            .expect("an interior triangle");
+        let mut add = |name, f: &dyn Fn(&mut Mesh)| {
+            let mut m = base.clone();
+            f(&mut m);
+            out.push((name, m));
+        };
+        add("a node at infinity", &|m| m.points[1].x = f64::INFINITY);
+        add("a NaN node", &|m| {
+            let last = m.points.len() - 1;
+            m.points[last].y = f64::NAN;
+        });
+        add("a clockwise triangle", &|m| {
+            m.triangles[mid].swap(0, 1);
+            m.rebuild_topology();
+        });
+        add("a triangle repeating a node", &|m| {
+            m.triangles[mid][1] = m.triangles[mid][0];
+        });
+        add("a flat triangle", &|m| {
+            let [a, b, c] = m.triangles[interior];
+            m.points[c as usize] = 0.5 * (m.points[a as usize] + m.points[b as usize]);
+        });
+        add("n_fixed past the corners", &|m| m.n_fixed = m.corner_count() + 1);
+        add("two edges swapped", &|m| m.edges.swap(3, 4));
+        add("an edge backwards", &|m| m.edges[5].swap(0, 1));
+        add("a duplicated edge", &|m| {
+            let e = m.edges[6];
+            m.edges[7] = e;
+        });
+        add("a local edge pointing at another edge", &|m| {
+            m.triangle_edges[mid].swap(0, 1);
+        });
+        add("a wrong neighbour", &|m| {
+            m.neighbours[interior][0] = m.neighbours[interior][1];
+        });
+        add("a lost neighbour", &|m| m.neighbours[interior][2] = NO_NEIGHBOUR);
+        add("a neighbour on the boundary", &|m| {
+            let (t, k) = (0..m.triangles.len())
+                .flat_map(|t| (0..3).map(move |k| (t, k)))
+                .find(|&(t, k)| m.neighbours[t][k] == NO_NEIGHBOUR)
+                .unwrap();
+            m.neighbours[t][k] = if t == 0 { 1 } else { 0 };
+        });
+        add("a boundary edge reversed", &|m| m.boundary_edges[2].swap(0, 1));
+        add("boundary edges out of order", &|m| {
+            m.boundary_edges.swap(0, 1);
+            m.boundary_edge_ids.swap(0, 1);
+        });
+        add("a wrong boundary edge id", &|m| {
+            m.boundary_edge_ids[1] = m.boundary_edge_ids[0];
+        });
+        add("a boundary edge missing", &|m| {
+            m.boundary_edges.pop();
+            m.boundary_edge_ids.pop();
+            m.boundary_tags.pop();
+        });
+        add("an extra boundary edge", &|m| {
+            let e = m.triangle_edges[interior][0];
+            m.boundary_edges.push(m.edges[e as usize]);
+            m.boundary_edge_ids.push(e);
+            m.boundary_tags.push(0);
+        });
+        add("a boundary node missing", &|m| {
+            m.boundary_nodes.remove(1);
+        });
+        add("an interior node on the boundary list", &|m| {
+            let v = m.triangles[interior]
+                .into_iter()
+                .find(|v| m.boundary_nodes.binary_search(v).is_err())
+                .unwrap_or(0);
+            m.boundary_nodes.push(v);
+            m.boundary_nodes.sort_unstable();
+        });
+        add("a boundary tag without a name", &|m| m.boundary_tags[0] = 7);
+        add("an edge of three triangles", &|m| {
+            let [a, b, _] = m.triangles[interior];
+            let far = m.triangles[(interior + nt / 3) % nt][2];
+            let mut tri = [a, b, far];
+            if m.signed_area_of(&tri) < 0.0 {
+                tri = [b, a, far];
+            }
+            m.triangles.push(tri);
+            if let Some(mid) = m.mid_nodes.as_mut() {
+                let r = mid[interior];
+                mid.push(r);
+            }
+            m.rebuild_topology();
+        });
+        add("an unused node", &|m| {
+            if m.mid_nodes.is_none() {
+                m.points.push(DVec2::new(3.0, 3.0));
+                m.rebuild_topology();
+            } else {
+                m.edge_midpoints.as_mut().unwrap()[0] = 0;
+            }
+        });
+        add("two coinciding nodes", &|m| {
+            // A second copy of the mesh beside it, touching it at one corner with a node of
+            // its own there.
+            let nc = m.corner_count() as u32;
+            let (x1, x0) = (
+                m.points.iter().map(|p| p.x).fold(f64::MIN, f64::max),
+                m.points.iter().map(|p| p.x).fold(f64::MAX, f64::min),
+            );
+            let shift = DVec2::new(x1 - x0, 0.0);
+            let mut c = Mesh::from_triangles(
+                m.points[..nc as usize].iter().map(|&p| p + shift).collect(),
+                m.triangles.clone(),
+                0,
+            );
+            let mut p = m.points[..nc as usize].to_vec();
+            p.append(&mut c.points);
+            let mut t = m.triangles.clone();
+            t.extend(c.triangles.drain(..).map(|t| t.map(|v| v + nc)));
+            *m = Mesh::from_triangles(p, t, 0);
+        });
+        add("6-node lists on a 3-node mesh", &|m| {
+            if m.mid_nodes.is_none() {
+                m.mid_nodes = Some(vec![[0, 1, 2]; m.triangles.len()]);
+            } else {
+                m.edge_midpoints = None;
+            }
+        });
+        add("a midpoint of the wrong edge", &|m| {
+            if let Some(mid) = m.mid_nodes.as_mut() {
+                mid[interior].swap(0, 1);
+            } else {
+                m.triangles.truncate(0);
+                m.rebuild_topology();
+            }
+        });
+        out
+    }
+
+    #[test]
+    fn validate_refuses_each_broken_invariant_as_the_sequential_check_did() {
+        for (label, base) in [
+            ("a 4 × 4 grid", grid(4)),
+            ("a 60 × 60 grid", grid(60)),
+            ("a 6-node 4 × 4 grid", quadratic(&grid(4))),
+            ("a 6-node 50 × 50 grid", quadratic(&grid(50))),
+        ] {
+            assert_eq!(base.validate(), Ok(()), "{label}");
+            assert_eq!(validate_reference(&base), Ok(()), "{label}");
+            for (what, m) in broken(&base) {
+                let new = m.validate();
+                let old = validate_reference(&m);
+                assert!(new.is_err(), "{label}, {what}: accepted");
+                assert!(old.is_err(), "{label}, {what}: the old check accepted it");
+                // The same words, except which pair of coinciding nodes is named (the
+                // sort in x breaks ties differently).
+                if what == "two coinciding nodes" {
+                    assert!(new.unwrap_err().0.contains("coincide at"), "{label}");
+                } else {
+                    assert_eq!(new, old, "{label}, {what}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -228,11 +228,30 @@ impl Counts {
 /// the parent, the child and the level's work lists (12 bytes an edge, 4 a node); the largest
 /// over the levels (`u64::MAX` when it overflows).
 pub fn refine_memory(mesh: &Mesh, levels: usize) -> u64 {
+    refine_memory_of_counts(
+        mesh.corner_count() as u64,
+        mesh.edges.len() as u64,
+        mesh.triangles.len() as u64,
+        mesh.boundary_edges.len() as u64,
+        levels,
+    )
+}
+
+/// [`refine_memory`] from the counts of a 3-node mesh alone: `nodes` corner nodes, `edges`,
+/// `triangles` and `boundary_edges` (for a caller that holds the mesher's arrays, not a
+/// [`Mesh`]: the studio's Refine button).
+pub fn refine_memory_of_counts(
+    nodes: u64,
+    edges: u64,
+    triangles: u64,
+    boundary_edges: u64,
+    levels: usize,
+) -> u64 {
     let mut c = Counts {
-        n: mesh.corner_count() as u64,
-        e: mesh.edges.len() as u64,
-        t: mesh.triangles.len() as u64,
-        b: mesh.boundary_edges.len() as u64,
+        n: nodes,
+        e: edges,
+        t: triangles,
+        b: boundary_edges,
     };
     let mut peak = 0u64;
     for _ in 0..levels {

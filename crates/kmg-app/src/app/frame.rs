@@ -103,22 +103,31 @@ impl eframe::App for StudioApp {
         if self.busy() {
             self.request_frame(ui.ctx());
         }
+        // A held mesher starts once the window has shown its first frames: egui's start-up
+        // pass (fonts) and the pass after it, which egui asks for at once.
+        if self.session.held() {
+            if ui.ctx().cumulative_pass_nr() >= 1 {
+                self.session.release();
+            } else {
+                ui.ctx().request_repaint();
+            }
+        }
         self.clock.end_work();
     }
 }
 
 impl StudioApp {
-    /// The next frame while busy: at once, or after [`flat_out_frame`] while the mesher runs
-    /// flat out with no edit in progress (the worker wakes the window for edits and the end).
+    /// The next frame while busy, after [`busy_frame_delay`] (the worker wakes the window
+    /// for edits, the first progress record and the end).
     fn request_frame(&self, ctx: &egui::Context) {
-        let flat_out = (self.run_mode == RunMode::ToConvergence
-            || (self.run_mode == RunMode::Playing && self.max_speed))
-            && self.drag.is_none()
-            && self.session.progress().is_none();
-        if flat_out {
-            ctx.request_repaint_after(flat_out_frame());
-        } else {
-            ctx.request_repaint();
-        }
+        let flat_out = self.run_mode == RunMode::ToConvergence
+            || (self.run_mode == RunMode::Playing && self.max_speed);
+        let delay = busy_frame_delay(
+            flat_out,
+            self.session.progress().is_some(),
+            self.drag.is_some(),
+            super::cores(),
+        );
+        ctx.request_repaint_after(delay);
     }
 }

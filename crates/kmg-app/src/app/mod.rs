@@ -102,10 +102,29 @@ pub fn flat_out_frame_for(cores: usize) -> std::time::Duration {
 
 /// [`flat_out_frame_for`] this machine's cores.
 pub fn flat_out_frame() -> std::time::Duration {
+    flat_out_frame_for(cores())
+}
+
+/// How long the window waits for its next frame while the studio is busy (zero: at once).
+///
+/// While the mesher runs flat out (`flat_out`: Run to convergence, Play at max) or long work
+/// shows its progress bar (`progress`: Step 0, a refinement), and no drag is in progress, the
+/// window looks every [`flat_out_frame_for`] `cores`: a frame at once after every frame would
+/// let the rasterizer (llvmpipe on a machine without a GPU) take the cores from the mesher.
+/// A drag, or Play at a chosen rate, repaints at once (the worker paces the steps and the
+/// edit must follow the pointer).
+pub fn busy_frame_delay(flat_out: bool, progress: bool, dragging: bool, cores: usize) -> Duration {
+    if !dragging && (flat_out || progress) {
+        flat_out_frame_for(cores)
+    } else {
+        Duration::ZERO
+    }
+}
+
+/// The number of cores [`flat_out_frame`] counts.
+pub fn cores() -> usize {
     static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-    flat_out_frame_for(
-        *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-    )
+    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 /// How the mesher advances between frames.
@@ -310,7 +329,9 @@ impl StudioApp {
             false
         };
         let restore = config.restore && config.script.is_none();
-        let mut app = Self::headless(config);
+        // In a real window the mesher waits for the first frames (egui's start-up and the
+        // first rasterizing would otherwise share the cores with Step 0).
+        let mut app = Self::build(config, has_gpu);
         app.has_gpu = has_gpu;
         app.dialogs = Arc::new(NativeDialogs);
         if restore && let Some(storage) = cc.storage {
@@ -326,6 +347,10 @@ impl StudioApp {
 
     /// The app without a GPU (what tests drive).
     pub fn headless(config: AppConfig) -> Self {
+        Self::build(config, false)
+    }
+
+    fn build(config: AppConfig, held: bool) -> Self {
         let mut settings = Settings::for_example(&config.example)
             .or_else(|| Settings::for_example("hook"))
             .unwrap_or_else(|| {
@@ -343,7 +368,11 @@ impl StudioApp {
         if let Some(seed) = config.seed {
             settings.seed = seed;
         }
-        let session = Session::new(settings);
+        let session = if held {
+            Session::new_held(settings)
+        } else {
+            Session::new(settings)
+        };
         let layers = Layers {
             medial_axis: config.medial_axis,
             ..Layers::default()
@@ -429,6 +458,7 @@ impl StudioApp {
                 uploads_before: 0,
                 started: None,
                 refine_started: None,
+                causes: Default::default(),
             });
         }
         app

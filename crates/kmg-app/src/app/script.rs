@@ -36,6 +36,9 @@ pub(crate) struct ScriptRunner {
     pub(crate) started: Option<Instant>,
     /// When the scripted refinement was asked for.
     pub(crate) refine_started: Option<Instant>,
+    /// What asked for each frame while stepping: `file:line reason` → passes (egui's
+    /// `repaint_causes` of the pass before), for the report.
+    pub(crate) causes: std::collections::BTreeMap<String, usize>,
 }
 
 impl StudioApp {
@@ -50,6 +53,12 @@ impl StudioApp {
             return;
         };
         if run.phase == ScriptPhase::Stepping {
+            for c in ctx.repaint_causes() {
+                let file = c.file.rsplit(['/', '\\']).next().unwrap_or(c.file);
+                *run.causes
+                    .entry(format!("{file}:{} {}", c.line, c.reason).trim().to_owned())
+                    .or_default() += 1;
+            }
             // The mesher runs flat out on its thread; the window looks ten times a second.
             ctx.request_repaint_after(flat_out_frame());
         } else {
@@ -69,6 +78,14 @@ impl StudioApp {
                         None => {
                             let summary = frame_summary(&self.clock.mark());
                             let w = self.session.worker_times();
+                            let causes: Vec<String> = std::mem::take(&mut run.causes)
+                                .into_iter()
+                                .map(|(c, n)| format!("{c} ×{n}"))
+                                .collect();
+                            run.line(format!(
+                                "repaints asked for while stepping: {}",
+                                causes.join("; ")
+                            ));
                             run.line(format!(
                                 "worker: {} steps in {:.0} ms, {} snapshots in {:.0} ms",
                                 w.steps, w.step_ms, w.snapshots, w.snapshot_ms

@@ -86,6 +86,9 @@ pub enum SessionError {
         /// The limit.
         limit: usize,
     },
+    /// A refinement that needs more memory than the process may use (the estimate and the
+    /// limit named, as the export refuses).
+    Memory(kmg_core::error::MemoryError),
     /// A bounding box that is not one (corners not finite or min ≥ max).
     BadBox([f64; 4]),
     /// The work was cancelled.
@@ -140,6 +143,7 @@ impl fmt::Display for SessionError {
                 f,
                 "[{x1}, {x2}] × [{y1}, {y2}] is not a box (finite corners, x1 < x2, y1 < y2)"
             ),
+            SessionError::Memory(e) => write!(f, "{e}"),
             SessionError::Cancelled(what) => write!(f, "{what} cancelled"),
             SessionError::WorkerGone => write!(f, "the mesher's thread stopped unexpectedly"),
         }

@@ -278,6 +278,26 @@ pub enum Command {
 /// The most triangles a refinement may make in the studio.
 pub const MAX_REFINED_TRIANGLES: usize = 8_000_000;
 
+/// Bytes the studio holds per triangle of a refined mesh on top of the mesh itself: its
+/// quality (8) and the picture's triangle and edge vertices (about 1.5 edges a triangle),
+/// twice (the buffers built on the worker and their copy in the GPU's memory, which is the
+/// machine's own under a software renderer).
+pub const STUDIO_BYTES_PER_REFINED_TRIANGLE: u64 = 8
+    + 2 * (3 * std::mem::size_of::<crate::draw::TriVertex>() as u64
+        + 3 * std::mem::size_of::<[f32; 2]>() as u64);
+
+/// The peak memory of a studio refinement, in bytes, of a 3-node mesh with `nodes` nodes,
+/// `edges` edges and `triangles` triangles, `levels` times: the core's estimate
+/// ([`kmg_core::refine::refine_memory_of_counts`], the boundary edges counted as
+/// `2E - 3T`) plus [`STUDIO_BYTES_PER_REFINED_TRIANGLE`] per refined triangle.
+pub fn refine_memory(nodes: usize, edges: usize, triangles: usize, levels: usize) -> u64 {
+    let (n, e, t) = (nodes as u64, edges as u64, triangles as u64);
+    let boundary = (2 * e).saturating_sub(3 * t);
+    let core = kmg_core::refine::refine_memory_of_counts(n, e, t, boundary, levels);
+    let refined = t.saturating_mul(4u64.saturating_pow(levels.min(31) as u32));
+    core.saturating_add(refined.saturating_mul(STUDIO_BYTES_PER_REFINED_TRIANGLE))
+}
+
 /// A refined copy of the mesher's mesh, shown instead of it (made on a helper thread).
 pub struct Refined {
     /// How many refinement levels.
@@ -447,15 +467,49 @@ pub struct Session {
     ppp: f32,
     empty: Arc<MeshLayer>,
     no_points: Arc<Vec<DVec2>>,
+    /// Holds the worker back until the window's first frames ([`Session::new_held`]).
+    gate: Option<std::sync::mpsc::Sender<()>>,
+    /// The memory limit for refinements, when a test sets one.
+    memory_limit: Option<(u64, String)>,
 }
 
 impl Session {
     /// A session on the given settings: the worker thread starts and builds the first mesher
     /// (a failure is kept as [`Session::error`], not returned).
     pub fn new(settings: Settings) -> Self {
+        Self::with_worker(settings, Worker::spawn(), None)
+    }
+
+    /// A session whose worker takes nothing (not even the first Step 0) until
+    /// [`Session::release`]: the window shows its first frames before the mesher starts, so
+    /// that egui's start-up and the first rasterizing do not share the cores with Step 0.
+    pub fn new_held(settings: Settings) -> Self {
+        let (tx, rx) = std::sync::mpsc::channel();
+        Self::with_worker(settings, Worker::spawn_gated(Some(rx)), Some(tx))
+    }
+
+    /// Lets a held worker start (nothing when it is not held).
+    pub fn release(&mut self) {
+        if let Some(gate) = self.gate.take() {
+            let _ = gate.send(());
+        }
+    }
+
+    /// Whether the worker is still held back ([`Session::new_held`]).
+    pub fn held(&self) -> bool {
+        self.gate.is_some()
+    }
+
+    fn with_worker(
+        settings: Settings,
+        worker: Worker,
+        gate: Option<std::sync::mpsc::Sender<()>>,
+    ) -> Self {
         let mut s = Self {
             settings: settings.clone(),
-            worker: Worker::spawn(),
+            worker,
+            gate,
+            memory_limit: None,
             generation: 0,
             building: None,
             meta: None,
@@ -569,6 +623,7 @@ impl Session {
     /// Waits (polling) until the worker has nothing left to do, at most `timeout`; returns
     /// whether it got there. For tests and scripts, not for a frame.
     pub fn wait_idle(&mut self, timeout: Duration) -> bool {
+        self.release();
         let end = Instant::now() + timeout;
         loop {
             self.poll();
@@ -586,6 +641,7 @@ impl Session {
     /// restart or refinement is in progress (a run may go on), at most `timeout`; returns
     /// whether it got there. For tests and scripts.
     pub fn sync(&mut self, timeout: Duration) -> bool {
+        self.release();
         let end = Instant::now() + timeout;
         loop {
             self.poll();
@@ -970,6 +1026,47 @@ impl Session {
         Ok(())
     }
 
+    /// Refuses a refinement whose [`refine_memory`] is above the memory this process may
+    /// still use ([`kmg_core::refine::memory_limit`], or [`Session::set_memory_limit`]).
+    fn check_refine_memory(
+        &self,
+        nodes: usize,
+        edges: usize,
+        triangles: usize,
+        levels: usize,
+    ) -> Result<(), SessionError> {
+        let needed = refine_memory(nodes, edges, triangles, levels);
+        let limit = match &self.memory_limit {
+            Some(l) => Some(l.clone()),
+            None => kmg_core::refine::memory_limit(),
+        };
+        match limit {
+            Some((limit, limit_name)) if needed > limit => {
+                let refined = (triangles as u64).saturating_mul(4u64.saturating_pow(levels as u32));
+                Err(SessionError::Memory(kmg_core::error::MemoryError {
+                    what: format!(
+                        "refining {triangles} triangles {levels} time{} (to about {refined} \
+                         triangles) in the studio",
+                        if levels == 1 { "" } else { "s" }
+                    ),
+                    needed,
+                    limit,
+                    limit_name,
+                    advice: "use fewer refinements or a larger h0 (or export the refined mesh, \
+                             which holds no picture of it)"
+                        .to_owned(),
+                }))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Replaces the memory limit refinements are checked against (`None`: the machine's,
+    /// [`kmg_core::refine::memory_limit`]); for tests.
+    pub fn set_memory_limit(&mut self, limit: Option<(u64, String)>) {
+        self.memory_limit = limit;
+    }
+
     fn send(&mut self, msg: Msg) -> Result<(), SessionError> {
         self.worker.send(msg).map(|_| ())
     }
@@ -989,6 +1086,14 @@ impl Session {
                             estimate,
                             limit: MAX_REFINED_TRIANGLES,
                         });
+                    }
+                    if let Some(snap) = &self.snap {
+                        self.check_refine_memory(
+                            snap.points.len(),
+                            snap.edges.len(),
+                            n,
+                            levels,
+                        )?;
                     }
                 }
                 self.send(Msg::Refine(levels))?;
@@ -1716,5 +1821,110 @@ mod tests {
         // The hole moved: (1.0, 0.5) is outside the domain now, (0.6, 0.5) inside.
         assert!(g.distance(DVec2::new(1.0, 0.5)) > 0.0);
         assert!(g.distance(DVec2::new(0.6, 0.5)) < 0.0);
+    }
+    #[test]
+    fn a_refinement_past_the_memory_limit_is_refused_with_the_estimate() {
+        let mut s = disc();
+        s.set_run(Run::Full);
+        assert!(s.wait_idle(WAIT));
+        let mesh = s.mesh().unwrap();
+        // The studio's estimate from the snapshot's counts: the core's, computed on the
+        // mesh itself, plus the picture; the boundary counted as 2E - 3T is the mesh's.
+        assert_eq!(
+            2 * mesh.edges.len() - 3 * mesh.triangles.len(),
+            mesh.boundary_edges.len()
+        );
+        let (n, e, t) = (mesh.points.len(), mesh.edges.len(), mesh.triangles.len());
+        let needed = refine_memory(n, e, t, 3);
+        let extra = (t as u64) * 64 * STUDIO_BYTES_PER_REFINED_TRIANGLE;
+        assert_eq!(needed, kmg_core::refine::refine_memory(&mesh, 3) + extra);
+        // One byte short of the estimate: refused, naming the estimate and the limit.
+        s.set_memory_limit(Some((needed - 1, "a test limit".to_owned())));
+        let err = s.apply(Command::Refine(3)).unwrap_err();
+        match &err {
+            SessionError::Memory(m) => {
+                assert_eq!(m.needed, needed);
+                assert_eq!(m.limit, needed - 1);
+            }
+            other => panic!("{other}"),
+        }
+        let text = err.to_string();
+        assert!(text.contains("needs about") && text.contains("a test limit"), "{text}");
+        assert!(text.contains(&format!("{t} triangles 3 times")), "{text}");
+        assert!(s.wait_idle(WAIT));
+        assert!(s.refined().is_none());
+        // At the estimate: accepted, and the refinement is made.
+        s.set_memory_limit(Some((needed, "a test limit".to_owned())));
+        s.apply(Command::Refine(3)).unwrap();
+        assert!(s.wait_idle(WAIT));
+        assert_eq!(s.refined().expect("refined").mesh.triangles.len(), 64 * t);
+    }
+
+    #[test]
+    fn a_lost_named_part_stops_the_run_with_its_name_and_refuses_the_export() {
+        use kmg_core::Shape;
+        // The boss lies inside the plate: its boundary is nowhere on the domain's.
+        let shape = Shape::Union(vec![
+            Shape::rectangle(0.0, 1.0, 0.0, 1.0).named("plate"),
+            Shape::circle([0.5, 0.5], 0.2).named("boss"),
+        ]);
+        let file = SceneFile::new(shape, 0.1, BBox::new([0.0, 0.0], [1.0, 1.0]));
+        let mut s = Session::new(Settings::from_file("plate", file));
+        assert!(s.wait_idle(WAIT));
+        s.set_run(Run::Full);
+        assert!(s.wait_idle(WAIT));
+        match s.error() {
+            Some(SessionError::Mesh(kmg_core::MeshError::PartLost { name, .. })) => {
+                assert_eq!(name, "boss");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(s.error().unwrap().to_string().contains("\"boss\""));
+        let dir = std::env::temp_dir().join(format!("kmg-lost-part-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("plate.msh");
+        s.export(path.clone(), ExportKind::Mesh(crate::files::ExportOptions::default()))
+            .unwrap();
+        let end = Instant::now() + WAIT;
+        let report = loop {
+            s.poll();
+            if let Some(r) = s.take_exports().pop() {
+                break r;
+            }
+            assert!(Instant::now() < end, "no export report");
+            std::thread::sleep(Duration::from_millis(2));
+        };
+        let e = report.result.unwrap_err();
+        assert!(e.contains("\"boss\""), "{e}");
+        assert!(!path.exists());
+        let _ = std::fs::remove_dir_all(&dir);
+        // Unnamed, the same domain meshes and exports.
+        let shape = Shape::Union(vec![
+            Shape::rectangle(0.0, 1.0, 0.0, 1.0),
+            Shape::circle([0.5, 0.5], 0.2),
+        ]);
+        let file = SceneFile::new(shape, 0.1, BBox::new([0.0, 0.0], [1.0, 1.0]));
+        let mut s = Session::new(Settings::from_file("plate", file));
+        assert!(s.wait_idle(WAIT));
+        s.set_run(Run::Full);
+        assert!(s.wait_idle(WAIT));
+        assert!(s.error().is_none(), "{:?}", s.error());
+        s.mesh().unwrap().validate().unwrap();
+    }
+
+    #[test]
+    fn a_held_session_takes_nothing_until_released() {
+        let mut s = Session::new_held(Settings::for_example("disc").unwrap());
+        assert!(s.held());
+        std::thread::sleep(Duration::from_millis(100));
+        s.poll();
+        assert!(!s.has_mesh());
+        assert_eq!(s.iteration(), 0);
+        assert!(s.worker.shared.progress.lock().unwrap().is_none());
+        s.release();
+        assert!(!s.held());
+        assert!(s.wait_idle(WAIT));
+        assert!(s.has_mesh(), "{:?}", s.error());
+        s.mesh().unwrap().validate().unwrap();
     }
 }

@@ -235,6 +235,16 @@ pub struct Shared {
 }
 
 impl Shared {
+    fn new() -> Self {
+        Shared {
+            slot: Mutex::new(None),
+            progress: Mutex::new(None),
+            exports: Mutex::new(Vec::new()),
+            waker: Mutex::new(None),
+            cancel: Mutex::new(Arc::new(AtomicBool::new(false))),
+        }
+    }
+
     fn wake(&self) {
         if let Ok(w) = self.waker.lock()
             && let Some(w) = w.as_ref()
@@ -250,14 +260,23 @@ impl Shared {
     }
     /// A helper's progress, unless it was cancelled (checked under the lock, so that a
     /// cancelled helper cannot put back a record the worker just cleared).
+    ///
+    /// Only the first record wakes the window (the bar appears at once); later ones are read
+    /// at the window's next frame, which comes every [`crate::app::busy_frame_delay`] while
+    /// a bar is shown: a wake per record would repaint at full rate and take the cores from
+    /// the work whose progress it shows.
     fn helper_progress(&self, cancel: &AtomicBool, p: Progress) {
+        let mut first = false;
         if let Ok(mut s) = self.progress.lock() {
             if cancel.load(Ordering::SeqCst) {
                 return;
             }
+            first = s.is_none();
             *s = Some(p);
         }
-        self.wake();
+        if first {
+            self.wake();
+        }
     }
 }
 
@@ -273,19 +292,24 @@ pub struct Worker {
 impl Worker {
     /// Starts the thread.
     pub fn spawn() -> Self {
+        Self::spawn_gated(None)
+    }
+
+    /// Starts the thread; with a `gate`, the thread takes no message (they queue, in order)
+    /// until something is sent on the gate or its sender is dropped.
+    pub fn spawn_gated(gate: Option<Receiver<()>>) -> Self {
         let (tx, rx) = mpsc::channel();
-        let shared = Arc::new(Shared {
-            slot: Mutex::new(None),
-            progress: Mutex::new(None),
-            exports: Mutex::new(Vec::new()),
-            waker: Mutex::new(None),
-            cancel: Mutex::new(Arc::new(AtomicBool::new(false))),
-        });
+        let shared = Arc::new(Shared::new());
         let s2 = shared.clone();
         let helper_tx = tx.clone();
         let thread = std::thread::Builder::new()
             .name("kmg-mesher".to_owned())
-            .spawn(move || State::new(s2, helper_tx).run(rx))
+            .spawn(move || {
+                if let Some(gate) = gate {
+                    let _ = gate.recv();
+                }
+                State::new(s2, helper_tx).run(rx)
+            })
             .ok();
         Self {
             tx,
@@ -699,10 +723,10 @@ impl State {
                     Some(m) => match kind {
                         ExportKind::Mesh(opts) => export_mesh(m, &path, &opts),
                         ExportKind::Svg => m
-                            .mesh()
-                            .map_err(|e| format!("no mesh yet: {e}"))
-                            .and_then(|mesh| {
-                                write_mesh(&path, &mesh, Format::Svg).map_err(|e| e.to_string())
+                            .result()
+                            .map_err(|e| format!("no mesh to export: {e}"))
+                            .and_then(|r| {
+                                write_mesh(&path, &r.mesh, Format::Svg).map_err(|e| e.to_string())
                             }),
                     },
                 };
@@ -742,8 +766,9 @@ impl State {
             self.error = Some(SessionError::NoMesh);
             return;
         };
-        let base = match m.mesh() {
-            Ok(b) => b,
+        // The mesh as `kmg mesh` returns it: refused when a named part is lost.
+        let base = match m.result() {
+            Ok(r) => r.mesh,
             Err(e) => {
                 self.error = Some(SessionError::Mesh(e));
                 return;
@@ -857,7 +882,22 @@ impl State {
         h0: f64,
         ppp: &AtomicU32,
     ) -> (Vec<f64>, MeshLayer) {
-        let qualities = mesh.qualities();
+        // `Mesh::qualities` in parallel (each triangle its own slot: the same values).
+        let qualities: Vec<f64> = {
+            use rayon::prelude::*;
+            let p = &mesh.points;
+            mesh.triangles
+                .par_iter()
+                .with_min_len(4096)
+                .map(|t| {
+                    kmg_core::quality::triangle_quality(
+                        p[t[0] as usize],
+                        p[t[1] as usize],
+                        p[t[2] as usize],
+                    )
+                })
+                .collect()
+        };
         let shown = Shown {
             points: &mesh.points,
             triangles: &mesh.triangles,
@@ -919,8 +959,15 @@ impl State {
         if let Run::Rate(_) = self.run {
             self.credit = (self.credit - 1.0).max(0.0);
         }
-        if self.mesher.as_ref().is_some_and(|m| m.finished()) {
+        if let Some(m) = self.mesher.as_ref().filter(|m| m.finished()) {
             self.pending = 0;
+            // The run is over: the named-part check of `Mesher::result` (what `kmg mesh`
+            // reports and refuses), once; a lost part stops the run with its error.
+            if self.error.is_none()
+                && let Err(e) = m.result()
+            {
+                self.error = Some(SessionError::Mesh(e));
+            }
             if self.run_ms.is_none() {
                 self.run_ms = Some(self.run_started.elapsed().as_secs_f64() * 1e3);
             }
@@ -1037,5 +1084,45 @@ impl State {
         if std::mem::take(&mut self.urgent) {
             self.shared.wake();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicUsize;
+
+    #[test]
+    fn only_the_first_progress_record_of_a_helper_wakes_the_window() {
+        let shared = Shared::new();
+        let wakes = Arc::new(AtomicUsize::new(0));
+        let w = wakes.clone();
+        *shared.waker.lock().unwrap() = Some(Box::new(move || {
+            w.fetch_add(1, Ordering::SeqCst);
+        }));
+        let cancel = AtomicBool::new(false);
+        let record = |i: usize| Progress {
+            what: format!("record {i}"),
+            fraction: Some(i as f32 / 100.0),
+            started: Instant::now(),
+        };
+        for i in 0..100 {
+            shared.helper_progress(&cancel, record(i));
+        }
+        assert_eq!(wakes.load(Ordering::SeqCst), 1);
+        // The newest record is the one shown.
+        assert_eq!(shared.progress.lock().unwrap().as_ref().unwrap().what, "record 99");
+        // The end wakes; the next job's first record wakes again.
+        shared.set_progress(None);
+        assert_eq!(wakes.load(Ordering::SeqCst), 2);
+        shared.helper_progress(&cancel, record(0));
+        shared.helper_progress(&cancel, record(1));
+        assert_eq!(wakes.load(Ordering::SeqCst), 3);
+        // A cancelled helper puts nothing back and wakes nobody.
+        shared.set_progress(None);
+        cancel.store(true, Ordering::SeqCst);
+        shared.helper_progress(&cancel, record(2));
+        assert!(shared.progress.lock().unwrap().is_none());
+        assert_eq!(wakes.load(Ordering::SeqCst), 4);
     }
 }
