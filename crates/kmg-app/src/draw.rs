@@ -3,9 +3,9 @@
 //! version changes, plus the per-frame [`FrameDraw`] counts that tests read.
 
 use bytemuck::{Pod, Zeroable};
-use rayon::prelude::*;
 use egui::Color32;
 use kmg_core::DVec2;
+use rayon::prelude::*;
 
 use crate::session::Shown;
 

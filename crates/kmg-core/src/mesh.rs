@@ -556,8 +556,11 @@ impl Mesh {
     /// the edges used once, in edge order, oriented as in their triangle. Called by
     /// [`Mesh::validate`] after the index and triangle checks.
     fn check_topology(&self) -> Result<(), InvalidMesh> {
-        let mismatch =
-            || Err(InvalidMesh("edges, triangle edges or neighbours do not match the triangles".into()));
+        let mismatch = || {
+            Err(InvalidMesh(
+                "edges, triangle edges or neighbours do not match the triangles".into(),
+            ))
+        };
         let key = |e: &[u32; 2]| (u64::from(e[0]) << 32) | u64::from(e[1]);
         let ne = self.edges.len();
         if self.edges.par_iter().any(|e| e[0] >= e[1])
@@ -629,7 +632,11 @@ impl Mesh {
             return mismatch();
         }
         // The boundary: the edges used once, in edge order.
-        let boundary_wrong = || Err(InvalidMesh("boundary edges do not match the triangles".into()));
+        let boundary_wrong = || {
+            Err(InvalidMesh(
+                "boundary edges do not match the triangles".into(),
+            ))
+        };
         let mut i = 0;
         for e in 0..ne {
             if uses[e] != 1 {
@@ -941,8 +948,6 @@ mod tests {
         Ok(())
     }
 
-
-
     fn square() -> Mesh {
         let p = vec![
             DVec2::new(0.0, 0.0),
@@ -1047,7 +1052,9 @@ mod tests {
             let [a, b, c] = m.triangles[interior];
             m.points[c as usize] = 0.5 * (m.points[a as usize] + m.points[b as usize]);
         });
-        add("n_fixed past the corners", &|m| m.n_fixed = m.corner_count() + 1);
+        add("n_fixed past the corners", &|m| {
+            m.n_fixed = m.corner_count() + 1
+        });
         add("two edges swapped", &|m| m.edges.swap(3, 4));
         add("an edge backwards", &|m| m.edges[5].swap(0, 1));
         add("a duplicated edge", &|m| {
@@ -1060,7 +1067,9 @@ mod tests {
         add("a wrong neighbour", &|m| {
             m.neighbours[interior][0] = m.neighbours[interior][1];
         });
-        add("a lost neighbour", &|m| m.neighbours[interior][2] = NO_NEIGHBOUR);
+        add("a lost neighbour", &|m| {
+            m.neighbours[interior][2] = NO_NEIGHBOUR
+        });
         add("a neighbour on the boundary", &|m| {
             let (t, k) = (0..m.triangles.len())
                 .flat_map(|t| (0..3).map(move |k| (t, k)))
@@ -1068,7 +1077,9 @@ mod tests {
                 .unwrap();
             m.neighbours[t][k] = if t == 0 { 1 } else { 0 };
         });
-        add("a boundary edge reversed", &|m| m.boundary_edges[2].swap(0, 1));
+        add("a boundary edge reversed", &|m| {
+            m.boundary_edges[2].swap(0, 1)
+        });
         add("boundary edges out of order", &|m| {
             m.boundary_edges.swap(0, 1);
             m.boundary_edge_ids.swap(0, 1);

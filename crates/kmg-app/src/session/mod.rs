@@ -282,8 +282,8 @@ pub const MAX_REFINED_TRIANGLES: usize = 8_000_000;
 /// quality (8) and the picture's triangle and edge vertices (about 1.5 edges a triangle),
 /// twice (the buffers built on the worker and their copy in the GPU's memory, which is the
 /// machine's own under a software renderer).
-pub const STUDIO_BYTES_PER_REFINED_TRIANGLE: u64 = 8
-    + 2 * (3 * std::mem::size_of::<crate::draw::TriVertex>() as u64
+pub const STUDIO_BYTES_PER_REFINED_TRIANGLE: u64 = 8 + 2
+    * (3 * std::mem::size_of::<crate::draw::TriVertex>() as u64
         + 3 * std::mem::size_of::<[f32; 2]>() as u64);
 
 /// The peak memory of a studio refinement, in bytes, of a 3-node mesh with `nodes` nodes,
@@ -1088,12 +1088,7 @@ impl Session {
                         });
                     }
                     if let Some(snap) = &self.snap {
-                        self.check_refine_memory(
-                            snap.points.len(),
-                            snap.edges.len(),
-                            n,
-                            levels,
-                        )?;
+                        self.check_refine_memory(snap.points.len(), snap.edges.len(), n, levels)?;
                     }
                 }
                 self.send(Msg::Refine(levels))?;
@@ -1849,7 +1844,10 @@ mod tests {
             other => panic!("{other}"),
         }
         let text = err.to_string();
-        assert!(text.contains("needs about") && text.contains("a test limit"), "{text}");
+        assert!(
+            text.contains("needs about") && text.contains("a test limit"),
+            "{text}"
+        );
         assert!(text.contains(&format!("{t} triangles 3 times")), "{text}");
         assert!(s.wait_idle(WAIT));
         assert!(s.refined().is_none());
@@ -1883,8 +1881,11 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("kmg-lost-part-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("plate.msh");
-        s.export(path.clone(), ExportKind::Mesh(crate::files::ExportOptions::default()))
-            .unwrap();
+        s.export(
+            path.clone(),
+            ExportKind::Mesh(crate::files::ExportOptions::default()),
+        )
+        .unwrap();
         let end = Instant::now() + WAIT;
         let report = loop {
             s.poll();

@@ -1111,7 +1111,10 @@ mod tests {
         }
         assert_eq!(wakes.load(Ordering::SeqCst), 1);
         // The newest record is the one shown.
-        assert_eq!(shared.progress.lock().unwrap().as_ref().unwrap().what, "record 99");
+        assert_eq!(
+            shared.progress.lock().unwrap().as_ref().unwrap().what,
+            "record 99"
+        );
         // The end wakes; the next job's first record wakes again.
         shared.set_progress(None);
         assert_eq!(wakes.load(Ordering::SeqCst), 2);
