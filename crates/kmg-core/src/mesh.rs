@@ -362,20 +362,20 @@ impl Mesh {
     /// Number of connected pieces (triangles connected through shared edges).
     pub fn components(&self) -> usize {
         let nt = self.triangles.len();
-        let mut comp = vec![usize::MAX; nt];
+        let mut seen = vec![false; nt];
         let mut count = 0;
-        let mut stack = Vec::new();
+        let mut stack: Vec<u32> = Vec::new();
         for s in 0..nt {
-            if comp[s] != usize::MAX {
+            if seen[s] {
                 continue;
             }
-            comp[s] = count;
-            stack.push(s);
+            seen[s] = true;
+            stack.push(s as u32);
             while let Some(t) = stack.pop() {
-                for &n in &self.neighbours[t] {
-                    if n != NO_NEIGHBOUR && comp[n as usize] == usize::MAX {
-                        comp[n as usize] = count;
-                        stack.push(n as usize);
+                for &n in &self.neighbours[t as usize] {
+                    if n != NO_NEIGHBOUR && !seen[n as usize] {
+                        seen[n as usize] = true;
+                        stack.push(n);
                     }
                 }
             }
@@ -472,11 +472,12 @@ impl Mesh {
             ));
         }
         // Boundary: exactly one edge out and one in at each boundary corner.
-        let mut out_deg = vec![0u32; np];
-        let mut in_deg = vec![0u32; np];
+        // (Saturating counts: a count past 255 is past 1, refused either way.)
+        let mut out_deg = vec![0u8; np];
+        let mut in_deg = vec![0u8; np];
         for e in &self.boundary_edges {
-            out_deg[e[0] as usize] += 1;
-            in_deg[e[1] as usize] += 1;
+            out_deg[e[0] as usize] = out_deg[e[0] as usize].saturating_add(1);
+            in_deg[e[1] as usize] = in_deg[e[1] as usize].saturating_add(1);
         }
         for v in 0..nc {
             if out_deg[v] != in_deg[v] {
@@ -587,18 +588,10 @@ impl Mesh {
         {
             return mismatch();
         }
-        // The users of each edge, as half-edge indices 3t + k.
+        // How many local edges use each edge.
         let mut uses = vec![0u8; ne];
-        let mut first = vec![u32::MAX; ne];
-        let mut second = vec![u32::MAX; ne];
-        for (h, &e) in self.triangle_edges.iter().flatten().enumerate() {
-            let e = e as usize;
-            match uses[e] {
-                0 => first[e] = h as u32,
-                1 => second[e] = h as u32,
-                _ => {}
-            }
-            uses[e] = uses[e].saturating_add(1);
+        for &e in self.triangle_edges.iter().flatten() {
+            uses[e as usize] = uses[e as usize].saturating_add(1);
         }
         if let Some(e) = uses.iter().position(|&u| u > 2) {
             return Err(InvalidMesh(format!(
@@ -609,17 +602,20 @@ impl Mesh {
         if uses.contains(&0) {
             return mismatch();
         }
+        // Across an edge used twice, the neighbour is another triangle with that edge that
+        // names this one back across it: with two users only, the other user. Across an
+        // edge used once, none.
         let neighbours_right = |(t, ns): (usize, &[u32; 3])| {
             (0..3).all(|k| {
-                let e = self.triangle_edges[t][k] as usize;
-                let h = (3 * t + k) as u32;
-                let expect = if uses[e] == 2 {
-                    let other = if first[e] == h { second[e] } else { first[e] };
-                    other / 3
-                } else {
-                    NO_NEIGHBOUR
-                };
-                ns[k] == expect
+                let e = self.triangle_edges[t][k];
+                match (uses[e as usize], ns[k]) {
+                    (1, NO_NEIGHBOUR) => true,
+                    (2, n) if n != NO_NEIGHBOUR && n as usize != t => {
+                        let back = &self.triangle_edges[n as usize];
+                        (0..3).any(|j| back[j] == e && self.neighbours[n as usize][j] == t as u32)
+                    }
+                    _ => false,
+                }
             })
         };
         if !self
@@ -631,28 +627,33 @@ impl Mesh {
         {
             return mismatch();
         }
-        // The boundary: the edges used once, in edge order.
+        // The boundary: the local edges with no neighbour (the edges used once), oriented
+        // as in their triangle, in edge order.
         let boundary_wrong = || {
             Err(InvalidMesh(
                 "boundary edges do not match the triangles".into(),
             ))
         };
-        let mut i = 0;
-        for e in 0..ne {
-            if uses[e] != 1 {
-                continue;
-            }
-            let h = first[e] as usize;
-            let tri = self.triangles[h / 3];
-            let k = h % 3;
-            if self.boundary_edges.get(i) != Some(&[tri[k], tri[(k + 1) % 3]])
-                || self.boundary_edge_ids.get(i) != Some(&(e as u32))
-            {
-                return boundary_wrong();
-            }
-            i += 1;
-        }
-        if i != self.boundary_edges.len() || i != self.boundary_edge_ids.len() {
+        let mut boundary: Vec<(u32, [u32; 2])> = self
+            .neighbours
+            .par_iter()
+            .with_min_len(PAR_MIN)
+            .enumerate()
+            .flat_map_iter(|(t, ns)| {
+                let tri = self.triangles[t];
+                (0..3)
+                    .filter(move |&k| ns[k] == NO_NEIGHBOUR)
+                    .map(move |k| (self.triangle_edges[t][k], [tri[k], tri[(k + 1) % 3]]))
+            })
+            .collect();
+        boundary.sort_unstable_by_key(|b| b.0);
+        if boundary.len() != self.boundary_edges.len()
+            || boundary.len() != self.boundary_edge_ids.len()
+            || boundary
+                .iter()
+                .zip(self.boundary_edges.iter().zip(&self.boundary_edge_ids))
+                .any(|((e, be), (b, id))| e != id || be != b)
+        {
             return boundary_wrong();
         }
         let mut bn: Vec<u32> = self.boundary_edges.iter().flatten().copied().collect();

@@ -120,8 +120,13 @@ impl StudioApp {
                                 t.elapsed().as_secs_f64() * 1e3,
                                 self.session.qualities().len()
                             ));
-                            if self.session.refined().is_none() {
-                                run.fail("the refined mesh is not shown".to_owned());
+                            match self.session.refined() {
+                                None => run.fail("the refined mesh is not shown".to_owned()),
+                                Some(r) => run.line(format!(
+                                    "refinement helper: refine {:.0} ms, then the check {:.0} ms \
+                                     beside the qualities and buffers {:.0} ms",
+                                    r.times_ms[0], r.times_ms[1], r.times_ms[2]
+                                )),
                             }
                         }
                     }

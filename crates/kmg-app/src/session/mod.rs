@@ -312,6 +312,9 @@ pub struct Refined {
     pub histogram: Histogram,
     /// The GPU-ready buffers.
     pub layer: Arc<MeshLayer>,
+    /// Milliseconds on the helper: the refinement, the check (`validate`) and the qualities
+    /// with the buffers (the last two side by side).
+    pub times_ms: [f64; 3],
 }
 
 /// What the viewport shows: the mesher's live state or a refined mesh.

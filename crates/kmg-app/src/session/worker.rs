@@ -827,6 +827,7 @@ impl State {
                     }
                     !cancel.load(Ordering::Relaxed)
                 };
+                let t_refine = Instant::now();
                 let Some(mesh) = refine_with(&base, &*geometry, levels, Parallelism::Rayon, &|f| {
                     report(REFINE_SHARE * f, &|| refine_what(levels, estimate, f))
                 }) else {
@@ -838,17 +839,22 @@ impl State {
                 }) {
                     return;
                 }
+                let refine_ms = t_refine.elapsed().as_secs_f64() * 1e3;
                 // One check of the final mesh (the levels are not checked one by one), on
                 // a thread of its own while the qualities and the GPU buffers are built.
-                let (valid, built) = std::thread::scope(|scope| {
-                    let check = scope.spawn(|| mesh.validate());
-                    let built = Self::build_refined(&mesh, &medial, bbox, h0, &ppp);
-                    let valid = check.join().unwrap_or_else(|_| {
-                        Err(kmg_core::InvalidMesh(
-                            "the check of the refined mesh panicked".into(),
-                        ))
+                let (valid, built, check_ms, build_ms) = std::thread::scope(|scope| {
+                    let check = scope.spawn(|| {
+                        let t = Instant::now();
+                        (mesh.validate(), t.elapsed().as_secs_f64() * 1e3)
                     });
-                    (valid, built)
+                    let t = Instant::now();
+                    let built = Self::build_refined(&mesh, &medial, bbox, h0, &ppp);
+                    let build_ms = t.elapsed().as_secs_f64() * 1e3;
+                    let (valid, check_ms) = check.join().unwrap_or_else(|_| {
+                        let e = "the check of the refined mesh panicked";
+                        (Err(kmg_core::InvalidMesh(e.into())), 0.0)
+                    });
+                    (valid, built, check_ms, build_ms)
                 });
                 if !report(1.0, &|| "done".to_owned()) {
                     return;
@@ -862,6 +868,7 @@ impl State {
                         mesh,
                         qualities,
                         layer: Arc::new(layer),
+                        times_ms: [refine_ms, check_ms, build_ms],
                     })
                 });
                 if !cancel.load(Ordering::SeqCst) {
