@@ -57,7 +57,8 @@ impl StudioApp {
                     self.push(Action::Cancel);
                 }
                 // The bar moves at the busy frame rate (`busy_frame_delay`), not faster.
-                ui.ctx().request_repaint_after(crate::app::flat_out_frame());
+                ui.ctx()
+                    .request_repaint_after(crate::app::progress_frame_for(crate::app::cores()));
             }
         });
     }

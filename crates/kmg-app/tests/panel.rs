@@ -116,15 +116,21 @@ fn a_flat_out_run_repaints_less_often_on_few_cores() {
 
 #[test]
 fn busy_frames_wait_while_flat_out_or_showing_progress_but_not_during_a_drag() {
-    use kmg_app::app::{busy_frame_delay, flat_out_frame_for};
+    use kmg_app::app::{busy_frame_delay, flat_out_frame_for, progress_frame_for};
     use std::time::Duration;
     for cores in [1, 2, 3, 4, 16] {
         let slow = flat_out_frame_for(cores);
+        let bar = progress_frame_for(cores);
         assert!(slow >= Duration::from_millis(100), "{cores} cores");
+        // The bar moves at least once a second, never more often than the flat-out view.
+        assert!(
+            bar >= slow && bar <= Duration::from_secs(1),
+            "{cores} cores"
+        );
         // (flat out, progress bar shown, drag in progress)
         assert_eq!(busy_frame_delay(true, false, false, cores), slow);
-        assert_eq!(busy_frame_delay(false, true, false, cores), slow);
-        assert_eq!(busy_frame_delay(true, true, false, cores), slow);
+        assert_eq!(busy_frame_delay(false, true, false, cores), bar);
+        assert_eq!(busy_frame_delay(true, true, false, cores), bar);
         // A drag follows the pointer; Play at a chosen rate is paced by the worker.
         assert_eq!(busy_frame_delay(true, false, true, cores), Duration::ZERO);
         assert_eq!(busy_frame_delay(false, true, true, cores), Duration::ZERO);

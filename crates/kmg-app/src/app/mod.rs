@@ -107,17 +107,38 @@ pub fn flat_out_frame() -> std::time::Duration {
 
 /// How long the window waits for its next frame while the studio is busy (zero: at once).
 ///
-/// While the mesher runs flat out (`flat_out`: Run to convergence, Play at max) or long work
-/// shows its progress bar (`progress`: Step 0, a refinement), and no drag is in progress, the
-/// window looks every [`flat_out_frame_for`] `cores`: a frame at once after every frame would
-/// let the rasterizer (llvmpipe on a machine without a GPU) take the cores from the mesher.
+/// While long work shows its progress bar (`progress`: Step 0, a refinement) the window looks
+/// every [`progress_frame_for`] `cores`, while the mesher runs flat out (`flat_out`: Run to
+/// convergence, Play at max) every [`flat_out_frame_for`] `cores`, when no drag is in
+/// progress: a frame at once after every frame would let the rasterizer (llvmpipe on a
+/// machine without a GPU) take the cores from the work.
 /// A drag, or Play at a chosen rate, repaints at once (the worker paces the steps and the
 /// edit must follow the pointer).
 pub fn busy_frame_delay(flat_out: bool, progress: bool, dragging: bool, cores: usize) -> Duration {
-    if !dragging && (flat_out || progress) {
+    if dragging {
+        Duration::ZERO
+    } else if progress {
+        progress_frame_for(cores)
+    } else if flat_out {
         flat_out_frame_for(cores)
     } else {
         Duration::ZERO
+    }
+}
+
+/// The repaint interval while a progress bar shows (Step 0, a refinement) on a machine with
+/// fewer than four cores: the view does not change, and a frame of the software rasterizer
+/// costs about as much CPU as 0.1–0.2 s of the work whose progress it shows (measured at
+/// 1.1 M triangles, issue 11).
+pub const PROGRESS_FRAME_FEW_CORES: Duration = Duration::from_millis(1000);
+
+/// The repaint interval while a progress bar shows: [`FLAT_OUT_FRAME`] on four cores or
+/// more, [`PROGRESS_FRAME_FEW_CORES`] below.
+pub fn progress_frame_for(cores: usize) -> Duration {
+    if cores >= 4 {
+        FLAT_OUT_FRAME
+    } else {
+        PROGRESS_FRAME_FEW_CORES
     }
 }
 

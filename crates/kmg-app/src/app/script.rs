@@ -4,7 +4,6 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::*;
-use crate::app::flat_out_frame;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum ScriptPhase {
@@ -59,8 +58,15 @@ impl StudioApp {
                     .entry(format!("{file}:{} {}", c.line, c.reason).trim().to_owned())
                     .or_default() += 1;
             }
-            // The mesher runs flat out on its thread; the window looks ten times a second.
-            ctx.request_repaint_after(flat_out_frame());
+            // The mesher runs flat out on its thread (or a helper refines): the window
+            // looks as `busy_frame_delay` says.
+            let progress = self.session.progress().is_some();
+            ctx.request_repaint_after(crate::app::busy_frame_delay(
+                true,
+                progress,
+                false,
+                crate::app::cores(),
+            ));
         } else {
             ctx.request_repaint();
         }
