@@ -56,8 +56,9 @@ impl StudioApp {
                 if ui.button("Cancel").clicked() {
                     self.push(Action::Cancel);
                 }
+                // The bar moves at the busy frame rate (`busy_frame_delay`), not faster.
                 ui.ctx()
-                    .request_repaint_after(std::time::Duration::from_millis(100));
+                    .request_repaint_after(crate::app::progress_frame_for(crate::app::cores()));
             }
         });
     }

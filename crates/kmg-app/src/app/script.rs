@@ -4,7 +4,6 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::*;
-use crate::app::flat_out_frame;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum ScriptPhase {
@@ -36,6 +35,9 @@ pub(crate) struct ScriptRunner {
     pub(crate) started: Option<Instant>,
     /// When the scripted refinement was asked for.
     pub(crate) refine_started: Option<Instant>,
+    /// What asked for each frame while stepping: `file:line reason` → passes (egui's
+    /// `repaint_causes` of the pass before), for the report.
+    pub(crate) causes: std::collections::BTreeMap<String, usize>,
 }
 
 impl StudioApp {
@@ -50,8 +52,21 @@ impl StudioApp {
             return;
         };
         if run.phase == ScriptPhase::Stepping {
-            // The mesher runs flat out on its thread; the window looks ten times a second.
-            ctx.request_repaint_after(flat_out_frame());
+            for c in ctx.repaint_causes() {
+                let file = c.file.rsplit(['/', '\\']).next().unwrap_or(c.file);
+                *run.causes
+                    .entry(format!("{file}:{} {}", c.line, c.reason).trim().to_owned())
+                    .or_default() += 1;
+            }
+            // The mesher runs flat out on its thread (or a helper refines): the window
+            // looks as `busy_frame_delay` says.
+            let progress = self.session.progress().is_some();
+            ctx.request_repaint_after(crate::app::busy_frame_delay(
+                true,
+                progress,
+                false,
+                crate::app::cores(),
+            ));
         } else {
             ctx.request_repaint();
         }
@@ -69,6 +84,14 @@ impl StudioApp {
                         None => {
                             let summary = frame_summary(&self.clock.mark());
                             let w = self.session.worker_times();
+                            let causes: Vec<String> = std::mem::take(&mut run.causes)
+                                .into_iter()
+                                .map(|(c, n)| format!("{c} ×{n}"))
+                                .collect();
+                            run.line(format!(
+                                "repaints asked for while stepping: {}",
+                                causes.join("; ")
+                            ));
                             run.line(format!(
                                 "worker: {} steps in {:.0} ms, {} snapshots in {:.0} ms",
                                 w.steps, w.step_ms, w.snapshots, w.snapshot_ms
@@ -103,8 +126,13 @@ impl StudioApp {
                                 t.elapsed().as_secs_f64() * 1e3,
                                 self.session.qualities().len()
                             ));
-                            if self.session.refined().is_none() {
-                                run.fail("the refined mesh is not shown".to_owned());
+                            match self.session.refined() {
+                                None => run.fail("the refined mesh is not shown".to_owned()),
+                                Some(r) => run.line(format!(
+                                    "refinement helper: refine {:.0} ms, then the check {:.0} ms \
+                                     beside the qualities and buffers {:.0} ms",
+                                    r.times_ms[0], r.times_ms[1], r.times_ms[2]
+                                )),
                             }
                         }
                     }
