@@ -1502,6 +1502,17 @@ mod tests {
         s
     }
 
+    /// The disc on the paper's schedule, whose Step 0 builds the whole grid at h0 (the
+    /// multilevel start builds only its coarsest level's, too quickly to be caught running).
+    fn disc_paper() -> Session {
+        let mut settings = Settings::for_example("disc").unwrap();
+        settings.file.params.schedule = kmg_core::mesher::Schedule::Paper;
+        let mut s = Session::new(settings);
+        assert!(s.wait_idle(WAIT));
+        assert!(s.has_mesh(), "{:?}", s.error());
+        s
+    }
+
     #[test]
     fn steps_and_live_edits_reach_the_worker_and_come_back_in_snapshots() {
         let mut s = disc();
@@ -1565,7 +1576,7 @@ mod tests {
 
     #[test]
     fn cancel_keeps_the_running_mesh() {
-        let mut s = disc();
+        let mut s = disc_paper();
         let before = s.settings().clone();
         let nodes = s.node_count();
         // A grid of about 400 000 points: Step 0 is still at work when the cancel comes.
@@ -1732,7 +1743,7 @@ mod tests {
 
     #[test]
     fn a_restart_reports_step_0_phases_and_is_cancelled_between_them() {
-        let mut s = disc();
+        let mut s = disc_paper();
         let nodes = s.node_count();
         // A fine grid (about 400 000 points): Step 0 takes a while in a test build.
         s.apply(Command::SetH0(0.003)).unwrap();
