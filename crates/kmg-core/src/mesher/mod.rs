@@ -35,6 +35,7 @@ pub mod corner_bound;
 mod edits;
 pub mod event;
 mod finish;
+mod flips;
 mod forces;
 mod nodes;
 mod polish;

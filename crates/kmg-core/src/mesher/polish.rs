@@ -11,11 +11,12 @@
 
 use glam::DVec2;
 
+use super::flips::{FlipMesh, Mobility, flip_pass, ideal_boundary_triangles};
 use super::nodes::Role;
 use super::{Mesher, State, StepEvent};
 use crate::quality::{signed_area, triangle_quality};
 
-/// What the polish keeps to undo itself.
+/// What the polish keeps between sweeps, and to undo itself.
 #[derive(Clone, Debug)]
 pub(super) struct Polish {
     /// Sweeps done.
@@ -24,16 +25,145 @@ pub(super) struct Polish {
     saved_p: Vec<DVec2>,
     saved_t: Vec<[u32; 3]>,
     saved_nbr: Vec<[u32; 3]>,
+    /// The ideal number of triangles at each node (6 inside; at a boundary node, from the
+    /// domain's angle there).
+    ideal: Vec<i32>,
+    /// The weight of each node's valence deviation: a boundary node's counts more (its
+    /// defect makes right angles, an interior one only a 5–7 pair).
+    weight: Vec<u8>,
+    /// Each node's length scale for the reported move: Step 4's (`h0` times its desired edge
+    /// length relative to the finest), so the convergence plot goes on smoothly.
+    scale: Vec<f64>,
+    /// The nodes the next sweep visits: those whose star changed in the last sweep.
+    active: Vec<bool>,
+    /// The worst quality before the polish: no flip makes a triangle below it.
+    q_start: f64,
+    /// The first sweep's mean quality gain per triangle (for the stopping rule).
+    first_gain: f64,
 }
 
 impl Polish {
     pub fn new(m: &Mesher) -> Self {
+        let n = m.nodes.len();
+        let p = &m.nodes.p;
+        let mut ideal = vec![6; n];
+        let mut weight = vec![1u8; n];
+        // The boundary edges a -> b (domain on the left): each node's neighbours on them.
+        let mut prev = vec![u32::MAX; n];
+        let mut next = vec![u32::MAX; n];
+        for (t, nb) in m.topo.t.iter().zip(&m.topo.nbr) {
+            for k in 0..3 {
+                if nb[k] == u32::MAX {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    next[a as usize] = b;
+                    prev[b as usize] = a;
+                }
+            }
+        }
+        for i in 0..n {
+            if prev[i] != u32::MAX && next[i] != u32::MAX {
+                ideal[i] = ideal_boundary_triangles(p[prev[i] as usize], p[i], p[next[i] as usize]);
+                weight[i] = BOUNDARY_WEIGHT;
+            }
+        }
+        let h0 = m.scene.h0;
+        let mut scale = vec![h0; n];
+        let bh = &m.bar.h;
+        if bh.len() == m.topo.bars.len() && m.topo.inc_start.len() == n + 1 {
+            let h_min = bh.iter().copied().fold(f64::INFINITY, f64::min);
+            if h_min > 0.0 && h_min.is_finite() {
+                for (i, s) in scale.iter_mut().enumerate() {
+                    let range = m.topo.inc_start[i] as usize..m.topo.inc_start[i + 1] as usize;
+                    let h = m.topo.inc[range]
+                        .iter()
+                        .map(|&(k, _)| bh[k as usize])
+                        .fold(h_min, f64::max);
+                    *s = h0 * h / h_min;
+                }
+            }
+        }
+        let q_start = m
+            .topo
+            .t
+            .iter()
+            .map(|t| triangle_quality(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]))
+            .fold(1.0, f64::min);
         Self {
             done: 0,
             saved_p: m.nodes.p.clone(),
             saved_t: m.topo.t.clone(),
             saved_nbr: m.topo.nbr.clone(),
+            ideal,
+            weight,
+            scale,
+            active: vec![true; n],
+            q_start,
+            first_gain: 0.0,
         }
+    }
+}
+
+/// The weight of a boundary node's valence deviation against an interior node's 1.
+const BOUNDARY_WEIGHT: u8 = 3;
+/// No valence flip leaves a triangle below this (nor below q_min or the worst quality before
+/// the polish); the sweeps after it lift what it leaves between this and 0.8.
+const VALENCE_FLOOR: f64 = 0.55;
+/// The polish goes on at least this many sweeps.
+const MIN_SWEEPS: usize = 4;
+/// Then it stops once a sweep's mean quality gain falls below this fraction of the first
+/// sweep's (and no poor star's worst triangle rose).
+const STOP_FRACTION: f64 = 0.015;
+/// A move this small against the node's length scale does not wake its neighbours for the
+/// next sweep.
+const WAKE: f64 = 1e-3;
+
+/// The quality `q = (b+c-a)(c+a-b)(a+b-c) / (abc)` of a triangle from its side lengths.
+#[inline]
+fn q_of_sides(a: f64, b: f64, c: f64) -> f64 {
+    let abc = a * b * c;
+    if abc <= 0.0 {
+        return 0.0;
+    }
+    ((b + c - a) * (c + a - b) * (a + b - c) / abc).max(0.0)
+}
+
+/// One node's star during a sweep: its neighbours (each once) and, per triangle, the local
+/// indices of its other two corners (counter-clockwise) and the length of the opposite side.
+#[derive(Default)]
+struct Star {
+    nb: Vec<u32>,
+    pos: Vec<DVec2>,
+    spoke: Vec<f64>,
+    tri: Vec<(usize, usize, f64)>,
+}
+
+impl Star {
+    fn local(&mut self, v: u32, p: DVec2) -> usize {
+        if let Some(k) = self.nb.iter().position(|&u| u == v) {
+            return k;
+        }
+        self.nb.push(v);
+        self.pos.push(p);
+        self.nb.len() - 1
+    }
+    /// The worst and the summed quality of the star with its centre at `y`, or `None` if a
+    /// triangle is not positive.
+    fn quality_at(&mut self, y: DVec2) -> Option<(f64, f64)> {
+        for &(b, c, _) in &self.tri {
+            if signed_area(y, self.pos[b], self.pos[c]) <= 0.0 {
+                return None;
+            }
+        }
+        self.spoke.clear();
+        self.spoke
+            .extend(self.pos.iter().map(|&q| (q - y).length()));
+        let (mut worst, mut sum) = (f64::INFINITY, 0.0);
+        for &(b, c, opp) in &self.tri {
+            let q = q_of_sides(opp, self.spoke[c], self.spoke[b]);
+            worst = worst.min(q);
+            sum += q;
+        }
+        Some((worst, sum))
     }
 }
 
@@ -42,6 +172,7 @@ impl Mesher {
     pub(super) fn polish_step(&mut self) -> StepEvent {
         let q_floor = self.scene.params.q_min;
         let n = self.nodes.len();
+        let nt = self.topo.t.len();
         // Node-to-triangle incidence (CSR).
         let mut start = vec![0u32; n + 1];
         for t in &self.topo.t {
@@ -53,103 +184,140 @@ impl Mesher {
             start[i + 1] += start[i];
         }
         let mut fill = start.clone();
-        let mut star = vec![0u32; 3 * self.topo.t.len()];
+        let mut star_of = vec![0u32; 3 * nt];
         for (k, t) in self.topo.t.iter().enumerate() {
             for &v in t {
-                star[fill[v as usize] as usize] = k as u32;
+                star_of[fill[v as usize] as usize] = k as u32;
                 fill[v as usize] += 1;
             }
         }
+        let mut polish = self.polish.take().expect("polishing");
+        let mut next_active = vec![false; n];
         let mut moved = 0usize;
         let mut largest: f64 = 0.0;
-        let h0 = self.scene.h0;
-        let mut corners: Vec<(DVec2, DVec2)> = Vec::with_capacity(12);
+        let mut gain = 0.0;
+        let mut star = Star::default();
         let tol = 1000.0 * self.deps;
+        let act = WAKE;
+        let mut poor = 0usize;
         for i in self.nodes.n_fixed..n {
             let on_boundary = match self.nodes.role[i] {
                 Role::Interior => false,
                 Role::Boundary => true,
                 Role::Unused => continue,
             };
-            let x = self.nodes.p[i];
-            corners.clear();
-            let (mut old_min, mut old_sum) = (f64::INFINITY, 0.0);
-            let (mut wsum, mut csum) = (0.0, DVec2::ZERO);
-            let mut worst_apex = x;
-            for &k in &star[start[i] as usize..start[i + 1] as usize] {
-                let t = self.topo.t[k as usize];
-                let j = t.iter().position(|&v| v as usize == i).unwrap_or(0);
-                let (b, c) = (
-                    self.nodes.p[t[(j + 1) % 3] as usize],
-                    self.nodes.p[t[(j + 2) % 3] as usize],
-                );
-                corners.push((b, c));
-                let q = triangle_quality(x, b, c);
-                // The apex of the equilateral triangle on the opposite side.
-                let e = c - b;
-                let apex = (b + c) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
-                if q < old_min {
-                    old_min = q;
-                    worst_apex = apex;
-                }
-                old_sum += q;
-                wsum += 1.0;
-                csum += apex;
-            }
-            if corners.is_empty() || !(wsum > 0.0) {
+            if !polish.active[i] {
                 continue;
             }
+            let x = self.nodes.p[i];
+            star.nb.clear();
+            star.pos.clear();
+            star.tri.clear();
+            let (mut wsum, mut csum) = (0.0, DVec2::ZERO);
+            let my_star = &star_of[start[i] as usize..start[i + 1] as usize];
+            for &k in my_star {
+                let t = self.topo.t[k as usize];
+                let j = t.iter().position(|&v| v as usize == i).unwrap_or(0);
+                let (vb, vc) = (t[(j + 1) % 3], t[(j + 2) % 3]);
+                let (b, c) = (self.nodes.p[vb as usize], self.nodes.p[vc as usize]);
+                let (lb, lc) = (star.local(vb, b), star.local(vc, c));
+                let e = c - b;
+                star.tri.push((lb, lc, e.length()));
+                // The apex of the equilateral triangle on the opposite side.
+                csum += (b + c) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
+                wsum += 1.0;
+            }
+            if star.tri.is_empty() {
+                continue;
+            }
+            let Some((old_min, old_sum)) = star.quality_at(x) else {
+                continue;
+            };
             let target = csum / wsum;
             let floor = old_min.min(0.9).max(q_floor);
             // The mean of the apexes, half-way, then (for a poor star) towards its worst
             // triangle's own apex.
-            let candidates = [
-                (target, 1.0),
-                (target, 0.5),
-                (worst_apex, 0.5),
-                (worst_apex, 0.25),
-            ];
-            let tries = if old_min < 0.9 { 4 } else { 2 };
+            let mut candidates = [(target, 1.0), (target, 0.5), (x, 0.5), (x, 0.25)];
+            let tries = if old_min < 0.9 {
+                let (mut worst, mut apex) = (f64::INFINITY, x);
+                for &(b, c, opp) in &star.tri {
+                    let q = q_of_sides(opp, star.spoke[c], star.spoke[b]);
+                    if q < worst {
+                        let (pb, pc) = (star.pos[b], star.pos[c]);
+                        let e = pc - pb;
+                        worst = q;
+                        apex = (pb + pc) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
+                    }
+                }
+                candidates[2].0 = apex;
+                candidates[3].0 = apex;
+                4
+            } else {
+                2
+            };
             for &(goal, omega) in &candidates[..tries] {
                 let mut y = x + (goal - x) * omega;
                 if on_boundary {
                     // Slide along the boundary: the move projected back onto it.
                     y = self.project(y, tol, 10);
                 }
-                let (mut new_min, mut new_sum) = (f64::INFINITY, 0.0);
-                let mut ok = true;
-                for &(b, c) in &corners {
-                    if signed_area(y, b, c) <= 0.0 {
-                        ok = false;
-                        break;
-                    }
-                    let q = triangle_quality(y, b, c);
-                    new_min = new_min.min(q);
-                    new_sum += q;
-                }
+                let Some((new_min, new_sum)) = star.quality_at(y) else {
+                    continue;
+                };
                 // A better star on average, or a better worst triangle where it is poor.
                 let better_mean = new_min >= floor && new_sum > old_sum;
                 let better_worst = old_min < 0.9 && new_min > old_min && new_min >= q_floor;
-                if ok && (better_mean || better_worst) {
+                if better_mean || better_worst {
+                    if old_min < 0.8 && new_min > old_min + 1e-3 {
+                        poor += 1;
+                    }
                     self.nodes.p[i] = y;
                     moved += 1;
-                    largest = largest.max((y - x).length() / h0);
+                    gain += new_sum - old_sum;
+                    let rel = (y - x).length() / polish.scale[i];
+                    largest = largest.max(rel);
+                    if rel >= act {
+                        next_active[i] = true;
+                        for &v in &star.nb {
+                            next_active[v as usize] = true;
+                        }
+                    }
                     break;
                 }
             }
         }
-        self.stats.flips += self.topo.legalize(&self.nodes.p);
-        let polish = self.polish.as_mut().expect("polishing");
+        // Valence and quality flips after the first sweep (measured: later sweeps found
+        // none to make).
+        let flips = if polish.done == 0 {
+            self.polish_flips(&polish, tol, &mut next_active, &mut gain)
+        } else {
+            0
+        };
+        self.stats.flips += flips;
         polish.done += 1;
+        polish.active = next_active;
         self.stats.polish_sweeps += 1;
         self.stats.polish_moves += moved;
         self.last_tolp = largest;
-        if polish.done < self.scene.params.polish_sweeps && moved > 0 {
+        let mean_gain = gain / nt.max(1) as f64;
+        if polish.done == 1 {
+            polish.first_gain = mean_gain;
+        }
+        // The stopping rule: at least MIN_SWEEPS, at most `polish_sweeps`; in between, on
+        // while a poor star's worst triangle still rises or the mean quality still gains
+        // STOP_FRACTION of what the first sweep gained.
+        let more = polish.done < self.scene.params.polish_sweeps
+            && (moved > 0 || flips > 0)
+            && (polish.done < MIN_SWEEPS
+                || poor > 0
+                || mean_gain >= STOP_FRACTION * polish.first_gain);
+        if more {
             // The bars and the incidence follow the flips only after the last sweep (the
             // sweeps use the triangles alone); the sanity check sees them stale meanwhile.
             self.topo.inc_start.clear();
             self.topo.inc.clear();
             self.topo.bars.clear();
+            self.polish = Some(polish);
             return StepEvent::Moved {
                 tolp: largest,
                 retriangulated: false,
@@ -162,7 +330,6 @@ impl Mesher {
             let q = triangle_quality(a, b, c);
             signed_area(a, b, c) > 0.0 && (q >= q_floor || self.accepted_at_corner(*t, q))
         });
-        let polish = self.polish.take().expect("polishing");
         if !good {
             self.nodes.p = polish.saved_p;
             self.topo.t = polish.saved_t;
@@ -173,5 +340,53 @@ impl Mesher {
         self.topo.bars_from_adjacency(n);
         self.state = State::Converged;
         StepEvent::Converged
+    }
+
+    /// The flip pass of the polish ([`flip_pass`]): valence flips with their relaxation
+    /// (no triangle below `max(VALENCE_FLOOR, q_min, the worst before the polish)`) and
+    /// quality flips. Returns the number of flips.
+    fn polish_flips(
+        &mut self,
+        polish: &Polish,
+        tol: f64,
+        touched: &mut [bool],
+        gain: &mut f64,
+    ) -> usize {
+        let n = self.nodes.len();
+        let mut count = vec![0i32; n];
+        let mut at = vec![u32::MAX; n];
+        for (k, t) in self.topo.t.iter().enumerate() {
+            for &v in t {
+                count[v as usize] += 1;
+                at[v as usize] = k as u32;
+            }
+        }
+        let n_fixed = self.nodes.n_fixed;
+        let mobility: Vec<Mobility> = (0..n)
+            .map(|i| match self.nodes.role[i] {
+                _ if i < n_fixed || at[i] == u32::MAX => Mobility::Fixed,
+                Role::Boundary => Mobility::Boundary,
+                _ => Mobility::Interior,
+            })
+            .collect();
+        let geometry = self.scene.geometry.clone();
+        let deps = self.deps;
+        let project = move |y: DVec2| crate::projection::newton(&*geometry, y, deps, tol, 10);
+        let floor = VALENCE_FLOOR
+            .max(self.scene.params.q_min)
+            .max(polish.q_start);
+        let mut fm = FlipMesh {
+            t: &mut self.topo.t,
+            nbr: &mut self.topo.nbr,
+            p: &mut self.nodes.p,
+            count: &mut count,
+            ideal: &polish.ideal,
+            weight: &polish.weight,
+            mobility: &mobility,
+            at: &mut at,
+        };
+        let o = flip_pass(&mut fm, floor, &project, touched);
+        *gain += o.gain;
+        o.flips
     }
 }

@@ -1,0 +1,375 @@
+//! Edge flips of the quality polish, in place of Lawson's Delaunay flips:
+//! - a **valence flip** where the flip brings the valences of the edge's four nodes closer to
+//!   the ideal (6 triangles at an interior node; at a boundary node one per 60° of the
+//!   domain's angle there, its deviation weighted more): the flip is tried together with a
+//!   few relaxation moves of its four nodes and their neighbours, and kept only if every
+//!   triangle around them stays positive and above a floor;
+//! - a **quality flip** where the valences stay as good and the worse of the two triangles
+//!   gets better.
+//!
+//! Valence defects keep a smoothed mesh from the regular lattice: a boundary node with two
+//! triangles (two right angles) is the usual worst triangle of a small uniform mesh.
+//! Sequential, in triangle order: the same bits on any thread count.
+
+use glam::DVec2;
+
+use crate::quality::{signed_area, triangle_quality};
+
+/// cos 30°.
+const COS_30: f64 = 0.866_025_403_784_438_6;
+
+/// The ideal number of triangles at a boundary node whose boundary neighbours are `prev`
+/// (the edge `prev → x` on the boundary) and `next` (`x → next`), the domain on the left of
+/// both: the domain's angle at `x` in 60° steps, rounded, at least 1. No trigonometry (the
+/// same bits everywhere): the angle is compared with 90°, 150°, … through its cosine and the
+/// sign of its sine.
+pub(super) fn ideal_boundary_triangles(prev: DVec2, x: DVec2, next: DVec2) -> i32 {
+    // The domain's angle at x runs counter-clockwise from (next - x) to (prev - x).
+    let (u, w) = (next - x, prev - x);
+    let norm = u.length() * w.length();
+    if !(norm > 0.0) {
+        return 3;
+    }
+    let c = u.dot(w) / norm;
+    if u.perp_dot(w) >= 0.0 {
+        // The angle in [0°, 180°].
+        if c > 0.0 {
+            1
+        } else if c > -COS_30 {
+            2
+        } else {
+            3
+        }
+    } else if c < -COS_30 {
+        // The angle in (180°, 360°).
+        3
+    } else if c < 0.0 {
+        4
+    } else if c < COS_30 {
+        5
+    } else {
+        6
+    }
+}
+
+/// How a node may move during a valence flip's relaxation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Mobility {
+    /// A fixed point, or a node in no triangle.
+    Fixed,
+    /// Free, inside.
+    Interior,
+    /// Free, on the boundary: each move projected back onto it.
+    Boundary,
+}
+
+/// The triangulation and node data a flip pass works on.
+pub(super) struct FlipMesh<'a> {
+    pub t: &'a mut [[u32; 3]],
+    /// Neighbours across each local edge (kept mutual).
+    pub nbr: &'a mut [[u32; 3]],
+    pub p: &'a mut [DVec2],
+    /// Triangles at each node (kept current).
+    pub count: &'a mut [i32],
+    /// The ideal number of triangles at each node.
+    pub ideal: &'a [i32],
+    /// The weight of each node's deviation from its ideal.
+    pub weight: &'a [u8],
+    pub mobility: &'a [Mobility],
+    /// A triangle at each node (kept current), to walk its star from.
+    pub at: &'a mut [u32],
+}
+
+/// What a flip pass did.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct FlipOutcome {
+    pub flips: usize,
+    /// The change of the sum of the qualities of the triangles.
+    pub gain: f64,
+}
+
+/// The triangles around node `v` (its star), from `m.at[v]`, walking across the neighbours
+/// both ways; appended to `out`.
+fn star_of(t: &[[u32; 3]], nbr: &[[u32; 3]], at: u32, v: u32, out: &mut Vec<u32>) {
+    let start = out.len();
+    let local = |ti: u32| t[ti as usize].iter().position(|&x| x == v);
+    let mut ti = at;
+    // Counter-clockwise: across the edge (t[j+2], v), local edge j+2.
+    loop {
+        out.push(ti);
+        let Some(j) = local(ti) else { return };
+        let u = nbr[ti as usize][(j + 2) % 3];
+        if u == u32::MAX {
+            break;
+        }
+        if u == at || out.len() - start > 64 {
+            return;
+        }
+        ti = u;
+    }
+    // Clockwise from `at`: across the edge (v, t[j+1]), local edge j.
+    let mut ti = at;
+    loop {
+        let Some(j) = local(ti) else { return };
+        let u = nbr[ti as usize][j];
+        if u == u32::MAX || out.len() - start > 64 {
+            return;
+        }
+        out.push(u);
+        ti = u;
+    }
+}
+
+/// The worst quality and the quality sum of the triangles `tris`, and whether all are positive.
+fn quality_of(t: &[[u32; 3]], p: &[DVec2], tris: &[u32]) -> (f64, f64, bool) {
+    let (mut worst, mut sum, mut positive) = (f64::INFINITY, 0.0, true);
+    for &k in tris {
+        let [a, b, c] = t[k as usize].map(|v| p[v as usize]);
+        positive &= signed_area(a, b, c) > 0.0;
+        let q = triangle_quality(a, b, c);
+        worst = worst.min(q);
+        sum += q;
+    }
+    (worst, sum, positive)
+}
+
+/// The relaxation of a valence flip: each movable node of `nodes`, a few times in turn,
+/// moved to the mean of the equilateral apexes over its star's opposite edges (projected
+/// onto the boundary for a boundary node), where its star stays positive.
+fn relax(m: &mut FlipMesh<'_>, nodes: &[u32], project: &dyn Fn(DVec2) -> DVec2) {
+    let mut star = Vec::with_capacity(16);
+    for _round in 0..3 {
+        for &v in nodes {
+            let mob = m.mobility[v as usize];
+            if mob == Mobility::Fixed {
+                continue;
+            }
+            star.clear();
+            star_of(m.t, m.nbr, m.at[v as usize], v, &mut star);
+            let mut sum = DVec2::ZERO;
+            for &k in &star {
+                let t = m.t[k as usize];
+                let j = t.iter().position(|&x| x == v).unwrap_or(0);
+                let (b, c) = (m.p[t[(j + 1) % 3] as usize], m.p[t[(j + 2) % 3] as usize]);
+                let e = c - b;
+                sum += (b + c) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
+            }
+            let mut y = sum / star.len() as f64;
+            if mob == Mobility::Boundary {
+                y = project(y);
+            }
+            let ok = star.iter().all(|&k| {
+                let t = m.t[k as usize];
+                let j = t.iter().position(|&x| x == v).unwrap_or(0);
+                signed_area(
+                    y,
+                    m.p[t[(j + 1) % 3] as usize],
+                    m.p[t[(j + 2) % 3] as usize],
+                ) > 0.0
+            });
+            if ok {
+                m.p[v as usize] = y;
+            }
+        }
+    }
+}
+
+/// Flips the edge `k` of triangle `ti` (opposite `tu`'s local edge `j`): the triangles
+/// become `[c, a, d]` and `[d, b, c]`, the neighbours follow.
+fn flip(m: &mut FlipMesh<'_>, ti: usize, k: usize, u: usize, j: usize) {
+    let tt = m.t[ti];
+    let (a, b, c) = (tt[k], tt[(k + 1) % 3], tt[(k + 2) % 3]);
+    let d = m.t[u][(j + 2) % 3];
+    let n_bc = m.nbr[ti][(k + 1) % 3];
+    let n_ca = m.nbr[ti][(k + 2) % 3];
+    let n_ad = m.nbr[u][(j + 1) % 3];
+    let n_db = m.nbr[u][(j + 2) % 3];
+    m.t[ti] = [c, a, d];
+    m.nbr[ti] = [n_ca, n_ad, u as u32];
+    m.t[u] = [d, b, c];
+    m.nbr[u] = [n_db, n_bc, ti as u32];
+    if n_ad != u32::MAX {
+        for x in &mut m.nbr[n_ad as usize] {
+            if *x == u as u32 {
+                *x = ti as u32;
+            }
+        }
+    }
+    if n_bc != u32::MAX {
+        for x in &mut m.nbr[n_bc as usize] {
+            if *x == ti as u32 {
+                *x = u as u32;
+            }
+        }
+    }
+    m.count[a as usize] -= 1;
+    m.count[b as usize] -= 1;
+    m.count[c as usize] += 1;
+    m.count[d as usize] += 1;
+    m.at[a as usize] = ti as u32;
+    m.at[b as usize] = u as u32;
+    m.at[c as usize] = ti as u32;
+    m.at[d as usize] = ti as u32;
+}
+
+/// One pass of flips over the interior edges, in triangle order (see the module's text).
+/// No flip leaves a triangle below `floor`; valence flips only with `valence`.
+/// `touched[v]` is set for the nodes of every flip (and those a relaxation moved).
+pub(super) fn flip_pass(
+    m: &mut FlipMesh<'_>,
+    floor: f64,
+    project: &dyn Fn(DVec2) -> DVec2,
+    touched: &mut [bool],
+) -> FlipOutcome {
+    let mut out = FlipOutcome::default();
+    // A bound on the work (each flip lowers the deviation or raises a worst quality, so
+    // cycles cannot last, but the bound makes that plain).
+    let limit = 2 * m.t.len() + 16;
+    let mut region = Vec::with_capacity(64);
+    let mut saved: Vec<(DVec2, u32)> = Vec::with_capacity(32);
+    let mut movers: Vec<u32> = Vec::with_capacity(32);
+    for ti in 0..m.t.len() {
+        let mut k = 0;
+        while k < 3 && out.flips < limit {
+            let u = m.nbr[ti][k];
+            if u == u32::MAX || (u as usize) < ti {
+                k += 1;
+                continue;
+            }
+            let u = u as usize;
+            let tt = m.t[ti];
+            let (a, b, c) = (tt[k], tt[(k + 1) % 3], tt[(k + 2) % 3]);
+            let tu = m.t[u];
+            let Some(j) = (0..3).find(|&j| tu[j] == b && tu[(j + 1) % 3] == a) else {
+                k += 1;
+                continue;
+            };
+            let d = tu[(j + 2) % 3];
+            let dev = |v: u32| m.count[v as usize] - m.ideal[v as usize];
+            let w = |v: u32| i32::from(m.weight[v as usize]);
+            // Σ w dev² after minus before: a and b lose a triangle, c and d gain one.
+            let d_energy = w(a) * (1 - 2 * dev(a))
+                + w(b) * (1 - 2 * dev(b))
+                + w(c) * (1 + 2 * dev(c))
+                + w(d) * (1 + 2 * dev(d));
+            if d_energy > 0 {
+                k += 1;
+                continue;
+            }
+            let (pa, pb, pc, pd) = (
+                m.p[a as usize],
+                m.p[b as usize],
+                m.p[c as usize],
+                m.p[d as usize],
+            );
+            if signed_area(pc, pa, pd) <= 0.0 || signed_area(pd, pb, pc) <= 0.0 {
+                k += 1;
+                continue;
+            }
+            let (q1, q2) = (triangle_quality(pa, pb, pc), triangle_quality(pb, pa, pd));
+            if d_energy == 0 {
+                let (q3, q4) = (triangle_quality(pc, pa, pd), triangle_quality(pd, pb, pc));
+                if q3.min(q4) > q1.min(q2) + 1e-3 && q3.min(q4) >= floor {
+                    flip(m, ti, k, u, j);
+                    out.flips += 1;
+                    out.gain += (q3 + q4) - (q1 + q2);
+                    for v in [a, b, c, d] {
+                        touched[v as usize] = true;
+                    }
+                    k = 0;
+                } else {
+                    k += 1;
+                }
+                continue;
+            }
+            // A valence flip, tried with the relaxation of its four nodes and their
+            // neighbours, judged on the triangles around those.
+            movers.clear();
+            movers.extend([a, b, c, d]);
+            region.clear();
+            for v in [a, b, c, d] {
+                star_of(m.t, m.nbr, m.at[v as usize], v, &mut region);
+            }
+            for &k in &region {
+                movers.extend(m.t[k as usize]);
+            }
+            movers.sort_unstable();
+            movers.dedup();
+            // The flip's own four first, then the ring (sorted: the same order every time).
+            movers.retain(|&v| ![a, b, c, d].contains(&v));
+            movers.splice(0..0, [a, b, c, d]);
+            region.clear();
+            for &v in &movers {
+                if m.at[v as usize] != u32::MAX {
+                    star_of(m.t, m.nbr, m.at[v as usize], v, &mut region);
+                }
+            }
+            region.sort_unstable();
+            region.dedup();
+            let (_, sum_before, _) = quality_of(m.t, m.p, &region);
+            saved.clear();
+            saved.extend(movers.iter().map(|&v| (m.p[v as usize], m.at[v as usize])));
+            let (old_ti, old_u, old_nti, old_nu) = (m.t[ti], m.t[u], m.nbr[ti], m.nbr[u]);
+            flip(m, ti, k, u, j);
+            relax(m, &movers, project);
+            // The same triangles (two of them replaced by the flip) cover the region.
+            let (worst_after, sum_after, positive) = quality_of(m.t, m.p, &region);
+            if positive && worst_after >= floor {
+                out.flips += 1;
+                out.gain += sum_after - sum_before;
+                for &v in &movers {
+                    touched[v as usize] = true;
+                }
+                k = 0;
+                continue;
+            }
+            // Undo: the two triangles, their neighbours' back-pointers, the counts, the nodes.
+            flip_back(m, ti, u, old_ti, old_u, old_nti, old_nu);
+            for (i, &v) in movers.iter().enumerate() {
+                (m.p[v as usize], m.at[v as usize]) = saved[i];
+            }
+            k += 1;
+        }
+    }
+    out
+}
+
+/// Undoes [`flip`]: triangles `ti` and `u` back to `old_ti` and `old_u` with their
+/// neighbours, the outer neighbours' back-pointers and the counts restored.
+fn flip_back(
+    m: &mut FlipMesh<'_>,
+    ti: usize,
+    u: usize,
+    old_ti: [u32; 3],
+    old_u: [u32; 3],
+    old_nti: [u32; 3],
+    old_nu: [u32; 3],
+) {
+    // After the flip, n_ad (now nbr[ti][1]) points to ti and n_bc (now nbr[u][1]) to u.
+    let n_ad = m.nbr[ti][1];
+    let n_bc = m.nbr[u][1];
+    let [c, a, d] = m.t[ti];
+    let b = m.t[u][1];
+    m.t[ti] = old_ti;
+    m.t[u] = old_u;
+    m.nbr[ti] = old_nti;
+    m.nbr[u] = old_nu;
+    if n_ad != u32::MAX {
+        for x in &mut m.nbr[n_ad as usize] {
+            if *x == ti as u32 {
+                *x = u as u32;
+            }
+        }
+    }
+    if n_bc != u32::MAX {
+        for x in &mut m.nbr[n_bc as usize] {
+            if *x == u as u32 {
+                *x = ti as u32;
+            }
+        }
+    }
+    m.count[a as usize] += 1;
+    m.count[b as usize] += 1;
+    m.count[c as usize] -= 1;
+    m.count[d as usize] -= 1;
+}
