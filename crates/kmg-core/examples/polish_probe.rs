@@ -9,13 +9,17 @@ use std::time::Instant;
 
 use kmg_core::{SizeFunction, examples, generate, quality::triangle_quality};
 
-const CASES: [(&str, &str, f64, bool); 6] = [
+const CASES: [(&str, &str, f64, bool); 9] = [
     ("L-shape 7k", "lshape", 0.05 / 8.0, false),
     ("disc 2k", "disc", 0.0407, true),
     ("disc 35k", "disc", 0.0102, true),
     ("holes 1k", "holes", 0.0556, true),
     ("holes 20k", "holes", 0.01362, true),
     ("L-shape 29k", "lshape", 0.05 / 16.0, false),
+    // The geometry-based cases at their own h0 (0: the example's).
+    ("hook", "hook", 0.0, false),
+    ("geo holes", "holes", 0.0, false),
+    ("cavity", "cavity", 0.0, false),
 ];
 
 fn main() {
@@ -31,7 +35,11 @@ fn main() {
         if !pick.is_empty() && !pick.split(',').any(|p| label.starts_with(p)) {
             continue;
         }
-        let mut scene = examples::scene(name).unwrap().with_h0(h0);
+        let mut scene = examples::scene(name).unwrap();
+        if h0 > 0.0 {
+            scene = scene.with_h0(h0);
+        }
+        let h0 = scene.h0;
         if uniform {
             scene = scene.with_size(SizeFunction::Uniform);
         }

@@ -3,7 +3,8 @@
 //!   the ideal (6 triangles at an interior node; at a boundary node one per 60° of the
 //!   domain's angle there, its deviation weighted more): the flip is tried together with a
 //!   few relaxation moves of its four nodes and their neighbours, and kept only if every
-//!   triangle around them stays positive and above a floor;
+//!   triangle around them stays positive and above a floor, and a region that was good
+//!   stays so ([`POOR`], [`GOOD`]);
 //! - a **quality flip** where the valences stay as good and the worse of the two triangles
 //!   gets better.
 //!
@@ -15,14 +16,24 @@ use glam::DVec2;
 
 use crate::quality::{signed_area, triangle_quality};
 
+/// A region whose worst triangle is below this before a valence flip may keep the flip with
+/// its worst anywhere above the floor (the sweeps after the flips lift it: measured on the
+/// small uniform cases, where such flips fix the boundary nodes with two right angles).
+const POOR: f64 = 0.76;
+/// Elsewhere the flip is kept only if the region's worst stays at least `min(before, GOOD)`
+/// (measured: at the graded holes' square corners, flips to the floor cost 0.04 of q_min).
+const GOOD: f64 = 0.75;
 /// cos 30°.
 const COS_30: f64 = 0.866_025_403_784_438_6;
+/// cos 85°: one triangle at a corner below 85°, two above (measured by q: at 90° two
+/// triangles of 45° give q 0.94, one right-angled 0.83).
+const COS_85: f64 = 0.087_155_742_747_658_17;
 
 /// The ideal number of triangles at a boundary node whose boundary neighbours are `prev`
 /// (the edge `prev → x` on the boundary) and `next` (`x → next`), the domain on the left of
-/// both: the domain's angle at `x` in 60° steps, rounded, at least 1. No trigonometry (the
-/// same bits everywhere): the angle is compared with 90°, 150°, … through its cosine and the
-/// sign of its sine.
+/// both: the domain's angle at `x` in 60° steps, rounded (the step from one to two at 85°),
+/// at least 1. No trigonometry (the same bits everywhere): the angle is compared with 85°,
+/// 150°, 210°, … through its cosine and the sign of its sine.
 pub(super) fn ideal_boundary_triangles(prev: DVec2, x: DVec2, next: DVec2) -> i32 {
     // The domain's angle at x runs counter-clockwise from (next - x) to (prev - x).
     let (u, w) = (next - x, prev - x);
@@ -33,7 +44,7 @@ pub(super) fn ideal_boundary_triangles(prev: DVec2, x: DVec2, next: DVec2) -> i3
     let c = u.dot(w) / norm;
     if u.perp_dot(w) >= 0.0 {
         // The angle in [0°, 180°].
-        if c > 0.0 {
+        if c > COS_85 {
             1
         } else if c > -COS_30 {
             2
@@ -306,7 +317,7 @@ pub(super) fn flip_pass(
             }
             region.sort_unstable();
             region.dedup();
-            let (_, sum_before, _) = quality_of(m.t, m.p, &region);
+            let (worst_before, sum_before, _) = quality_of(m.t, m.p, &region);
             saved.clear();
             saved.extend(movers.iter().map(|&v| (m.p[v as usize], m.at[v as usize])));
             let (old_ti, old_u, old_nti, old_nu) = (m.t[ti], m.t[u], m.nbr[ti], m.nbr[u]);
@@ -314,7 +325,9 @@ pub(super) fn flip_pass(
             relax(m, &movers, project);
             // The same triangles (two of them replaced by the flip) cover the region.
             let (worst_after, sum_after, positive) = quality_of(m.t, m.p, &region);
-            if positive && worst_after >= floor {
+            // A poor spot may get worse for a while (the sweeps lift it); a good one stays good.
+            let kept = worst_before < POOR || worst_after >= worst_before.min(GOOD);
+            if positive && worst_after >= floor && kept {
                 out.flips += 1;
                 out.gain += sum_after - sum_before;
                 for &v in &movers {
@@ -372,4 +385,97 @@ fn flip_back(
     m.count[b as usize] += 1;
     m.count[c as usize] -= 1;
     m.count[d as usize] -= 1;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ideal triangle count at a boundary node of the given domain angle (degrees): the
+    /// domain on the left of prev -> x -> next.
+    fn ideal_at(angle_deg: f64) -> i32 {
+        let a = angle_deg.to_radians();
+        // next along +x; prev at the angle, counter-clockwise from next through the domain.
+        let x = DVec2::new(0.3, -0.2);
+        let next = x + DVec2::new(1.0, 0.0);
+        let prev = x + 0.7 * DVec2::new(a.cos(), a.sin());
+        ideal_boundary_triangles(prev, x, next)
+    }
+
+    #[test]
+    fn ideal_counts_follow_the_domain_angle() {
+        for (angle, want) in [
+            (20.0, 1),
+            (60.0, 1),
+            (80.0, 1),
+            (90.0, 2),
+            (120.0, 2),
+            (170.0, 3),
+            (180.0, 3),
+            (190.0, 3),
+            (240.0, 4),
+            (300.0, 5),
+            (350.0, 6),
+        ] {
+            assert_eq!(ideal_at(angle), want, "at {angle} degrees");
+        }
+    }
+
+    /// Two flat triangles on a long edge: no flip while it would worsen the valences; with
+    /// ideal counts that ask for it, the flip to the short diagonal, both triangles better,
+    /// positive, and the neighbours mutual.
+    #[test]
+    fn a_valence_flip_keeps_the_neighbours_mutual() {
+        // A thin quad a, b with c above and d below: the edge a-b is long, c-d short.
+        let mut p = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(2.0, 0.0),
+            DVec2::new(1.0, 0.6),
+            DVec2::new(1.0, -0.6),
+        ];
+        let mut t = vec![[0u32, 1, 2], [1, 0, 3]];
+        let mut nbr = vec![[1u32, u32::MAX, u32::MAX], [0, u32::MAX, u32::MAX]];
+        let mut count = vec![2, 2, 1, 1];
+        let ideal = vec![2, 2, 1, 1];
+        let weight = vec![1u8; 4];
+        let mobility = vec![Mobility::Fixed; 4];
+        let mut at = vec![0, 0, 0, 1];
+        let mut touched = vec![false; 4];
+        let before = triangle_quality(p[0], p[1], p[2]).min(triangle_quality(p[1], p[0], p[3]));
+        let mut m = FlipMesh {
+            t: &mut t,
+            nbr: &mut nbr,
+            p: &mut p,
+            count: &mut count,
+            ideal: &ideal,
+            weight: &weight,
+            mobility: &mobility,
+            at: &mut at,
+        };
+        // The flip a-b -> c-d changes the counts by -1, -1, +1, +1: deviation 0 -> 4, so no
+        // flip; with the ideal counts of the flipped pair, deviation 4 -> 0.
+        let o = flip_pass(&mut m, 0.0, &|y| y, &mut touched);
+        assert_eq!(o.flips, 0, "a flip that worsens the valences");
+        let ideal = vec![1, 1, 2, 2];
+        m.ideal = &ideal;
+        let o = flip_pass(&mut m, 0.0, &|y| y, &mut touched);
+        assert_eq!(o.flips, 1);
+        let after = t
+            .iter()
+            .map(|t| triangle_quality(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]))
+            .fold(1.0, f64::min);
+        assert!(after > before, "{after} <= {before}");
+        for (k, tr) in t.iter().enumerate() {
+            assert!(signed_area(p[tr[0] as usize], p[tr[1] as usize], p[tr[2] as usize]) > 0.0);
+            for e in 0..3 {
+                let u = nbr[k][e];
+                if u != u32::MAX {
+                    assert!(nbr[u as usize].contains(&(k as u32)));
+                    let (a, b) = (tr[e], tr[(e + 1) % 3]);
+                    assert!(t[u as usize].contains(&a) && t[u as usize].contains(&b));
+                }
+            }
+        }
+        assert!(t.iter().all(|tr| tr.contains(&2) && tr.contains(&3)));
+    }
 }

@@ -18,6 +18,7 @@
 //! - `boundary` — Step 3: boundary nodes projected back onto the boundary;
 //! - `stop` — Step 4: the termination and retriangulation criteria;
 //! - `repair` — Step 5: the quality check and the repair of triangles below q_min;
+//! - `polish`, `flips` — the multilevel schedule's quality polish and its edge flips;
 //! - `resize` — node count changes after α changed;
 //! - `edits` — live edits between steps (fixed points, α, q_min, force law);
 //! - `set_geometry` — a new domain between steps ([`Mesher::set_geometry`]);

@@ -1,13 +1,27 @@
 //! The quality polish of [`Schedule::Multilevel`](super::Schedule::Multilevel), after the
-//! smoothing converged with every `q >= q_min`: sweeps over the free nodes, in index
-//! order (Gauss–Seidel, so the result does not depend on threads), each node moved towards the
-//! mean of the ideal positions its star offers (for each triangle of the star, the apex of the
+//! smoothing converged with every `q >= q_min`: sweeps over the free nodes, in index order
+//! (Gauss–Seidel, so the result does not depend on threads), each node moved towards the mean
+//! of the ideal positions its star offers (for each triangle of the star, the apex of the
 //! equilateral triangle on the opposite side: scale-free, so graded meshes need no size
-//! evaluation; a boundary node's move projected back onto the boundary), the move kept only if every triangle of the star
-//! stays positive with `q >= q_min` and either the star's mean quality rises with its worst
-//! kept above `min(worst before, 0.9)`, or its worst (below 0.9) rises. Lawson flips follow each sweep. If the
-//! polished mesh fails the quality check after all, the converged mesh before the polish is
-//! kept.
+//! evaluation; a boundary node's move projected back onto the boundary, so it slides along
+//! it), the move kept only if every triangle of the star stays positive with `q >= q_min` and
+//! either the star's mean quality rises with its worst kept above `min(worst before, 0.9)`, or
+//! its worst (below 0.9) rises.
+//!
+//! - After the first sweep, the [`flips`](super::flips) pass: valence flips (a boundary node
+//!   with two right-angled triangles is the usual worst triangle of a small uniform mesh) and
+//!   quality flips, in place of Lawson's Delaunay flips. No flip leaves a triangle below the
+//!   worst before the polish, so the polish never lowers the worst quality.
+//! - An active set: a sweep visits only the nodes whose star changed in the sweep before
+//!   (a move of at least [`WAKE`] of the node's length scale, or a flip).
+//! - The stopping rule: at least [`MIN_SWEEPS`], at most `polish_sweeps`; in between it goes
+//!   on while a poor star's worst triangle still rises or a sweep still gains
+//!   [`STOP_FRACTION`] of the first sweep's mean quality gain.
+//! - The reported move (`tolp`) is on Step 4's scale: the move against `h0` times the node's
+//!   desired edge length relative to the finest, so the convergence plot goes on smoothly.
+//!
+//! If the polished mesh fails the quality check after all, the converged mesh before the
+//! polish is kept.
 
 use glam::DVec2;
 

@@ -45,8 +45,8 @@ pub enum Schedule {
     /// starting the next), the paper's smoothing on the finest level, then a quality polish:
     /// sweeps of local moves of the free nodes towards the mean of the ideal (equilateral)
     /// apexes their triangles offer, each kept only where the star's mean quality rises and
-    /// its worst stays above `min(worst before, 0.9)` and `q_min`, with Lawson flips between
-    /// sweeps. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`. The default.
+    /// its worst stays above `min(worst before, 0.9)` and `q_min`, with valence and quality
+    /// flips after the first sweep. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`. The default.
     #[default]
     Multilevel,
 }
@@ -112,8 +112,8 @@ pub struct Params {
     /// The schedule: the multilevel start with a quality polish (the default), or the paper's
     /// Algorithm 1 ([`Schedule::Paper`], for its Tables 5–8).
     pub schedule: Schedule,
-    /// Sweeps of the quality polish of [`Schedule::Multilevel`] (25; 0: none); the polish
-    /// ends earlier when a sweep moves no node.
+    /// Sweeps of the quality polish of [`Schedule::Multilevel`] at most (25; 0: none); the
+    /// polish ends earlier when a sweep moves no node or, after 4, once the gains die out.
     pub polish_sweeps: usize,
     /// The stopping tolerance that replaces `epsp` on every level of
     /// [`Schedule::Multilevel`] (0.02): the start is close, and the polish does the fine work.
