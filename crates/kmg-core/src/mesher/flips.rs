@@ -84,7 +84,7 @@ pub(super) struct FlipMesh<'a> {
     pub count: &'a mut [i32],
     /// The ideal number of triangles at each node.
     pub ideal: &'a [i32],
-    /// The weight of each node's deviation from its ideal.
+    /// The weight of each node's deviation from its ideal; 0: no flip touches the node.
     pub weight: &'a [u8],
     pub mobility: &'a [Mobility],
     /// A triangle at each node (kept current), to walk its star from.
@@ -256,6 +256,10 @@ pub(super) fn flip_pass(
                 continue;
             };
             let d = tu[(j + 2) % 3];
+            if [a, b, c, d].iter().any(|&v| m.weight[v as usize] == 0) {
+                k += 1;
+                continue;
+            }
             let dev = |v: u32| m.count[v as usize] - m.ideal[v as usize];
             let w = |v: u32| i32::from(m.weight[v as usize]);
             // Σ w dev² after minus before: a and b lose a triangle, c and d gain one.
