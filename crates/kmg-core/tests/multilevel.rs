@@ -547,11 +547,12 @@ fn geometry_based_cases_mesh_every_level_valid_and_deterministic() {
 }
 
 /// The finest level's iterations do not grow with N: on the uniform disc at 4× the nodes
-/// they differ by at most 10. Its smoothing is capped at `multilevel_max_iterations` moves
-/// and the polish at `polish_sweeps` sweeps whatever N; only the repairs of a capped level
-/// add iterations (two each: the repair and one move), so 10 allows five more repair rounds
-/// at the larger N (the growth this replaces was 10 moves a round, 37 → 92 iterations on the
-/// graded L-shape from 7k to 116k nodes).
+/// its smoothing iterations (the polish's sweeps apart) differ by at most 10, and the polish
+/// takes at most `polish_sweeps` sweeps whatever N (its stopping rule may end it sooner on
+/// the smaller mesh). The smoothing is capped at `multilevel_max_iterations` moves; only the
+/// repairs of a capped level add iterations (two each: the repair and one move), so 10
+/// allows five more repair rounds at the larger N (the growth this replaces was 10 moves a
+/// round, 37 → 92 iterations on the graded L-shape from 7k to 116k nodes).
 #[test]
 fn the_finest_levels_iterations_are_flat_in_n() {
     let run = |h0: f64| {
@@ -561,9 +562,10 @@ fn the_finest_levels_iterations_are_flat_in_n() {
             .validate_on(&*scene.geometry, &scene.fixed, false)
             .unwrap();
         assert!(r.converged);
+        assert!(r.stats.polish_sweeps <= Params::default().polish_sweeps);
         (
             r.mesh.points.len(),
-            r.stats.iterations,
+            r.stats.iterations - r.stats.polish_sweeps,
             r.stats.coarse_levels,
         )
     };
@@ -573,7 +575,7 @@ fn the_finest_levels_iterations_are_flat_in_n() {
     assert!((3.5..4.5).contains(&ratio), "{n1} → {n2} nodes");
     assert!(l1 >= 1 && l2 >= l1, "coarse levels {l1}, {l2}");
     let p = Params::default();
-    let bound = p.multilevel_max_iterations + p.polish_sweeps + 10;
+    let bound = p.multilevel_max_iterations + 10;
     assert!(it1 <= bound && it2 <= bound, "{it1}, {it2} > {bound}");
     assert!(
         it1.abs_diff(it2) <= 10,
