@@ -153,9 +153,15 @@ fn a_run_to_convergence_asks_for_no_frame_at_once_while_flat_out() {
             && app.session().progress().is_none()
             && !app.session().finished()
     };
+    // The worker's wake-up for the Run command comes when it takes the command, which on a
+    // loaded machine may be a few passes late: start counting once it has stepped.
+    let end = Instant::now() + Duration::from_secs(120);
+    while h.state().session().iteration() == 0 && Instant::now() < end {
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
     // (running after the pass, the delay the pass asked for)
     let mut passes = Vec::new();
-    let end = Instant::now() + Duration::from_secs(120);
     while passes.len() < 12 && Instant::now() < end {
         h.step();
         let delay = h.output().viewport_output[&egui::ViewportId::ROOT].repaint_delay;
