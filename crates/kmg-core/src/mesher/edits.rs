@@ -201,5 +201,7 @@ impl Mesher {
         self.split_base = self.stats.iterations;
         self.moves_in_a_row = 0;
         self.quick_repairs = 0;
+        self.repair_loss = 0;
+        self.settling = false;
     }
 }

@@ -113,6 +113,11 @@ pub struct RunStats {
     pub polish_undone: bool,
     /// Coarse levels of the multilevel start.
     pub coarse_levels: usize,
+    /// Whether Step 5's repairs stopped short of q_min: they had removed a fifth of the
+    /// nodes, so the run ended (as at the iteration limit, `converged: false`) with the mesh
+    /// it had rather than erode it further. A coarse level's is not counted.
+    #[serde(default)]
+    pub q_min_not_reached: bool,
     /// Iterations of each coarse level of the multilevel start, the coarsest first (the
     /// finest level's are `iterations`).
     #[serde(default)]

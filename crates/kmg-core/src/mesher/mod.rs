@@ -127,6 +127,12 @@ pub struct Mesher {
     moves_in_a_row: usize,
     /// Repair rounds followed by one move only, since the level started or the last edit.
     quick_repairs: usize,
+    /// Nodes that Step 5's repairs removed (see `repair`), since the level started or the
+    /// last edit: past 1 % of the nodes (after loose checks) the level settles before a
+    /// repair; past 20 % the repairs stop and the run ends short of q_min.
+    repair_loss: usize,
+    /// Whether this level settles to `epsp`, uncapped, before Step 5 repairs (see `repair`).
+    settling: bool,
 }
 
 impl Mesher {
@@ -385,8 +391,9 @@ impl Mesher {
         self.project_boundary();
         // Step 4: termination (tolp) and retriangulation (tolr) criteria.
         let tolp = self.termination_measure();
-        let capped = self.level_cap > 0 && self.moves_in_a_row + 1 >= self.level_cap;
-        if tolp >= self.scene.params.stop_tolerance() && !capped {
+        let capped =
+            self.level_cap > 0 && !self.settling && self.moves_in_a_row + 1 >= self.level_cap;
+        if tolp >= self.stop_tolerance() && !capped {
             self.moves_in_a_row += 1;
             return Ok(StepEvent::Moved {
                 tolp,

@@ -13,6 +13,14 @@ use super::polish::Polish;
 use super::{Mesher, QualityFix, Retri, Schedule, State, StepEvent};
 use crate::quality::{signed_area, triangle_quality};
 
+/// Nodes (at least; 1 % of them on larger meshes) that the repairs after loose checks (tolp
+/// above the settled tolerance) of one level may remove before the level settles to that
+/// tolerance ahead of each further repair.
+const LOSS_BEFORE_SETTLING: usize = 4;
+
+/// The repairs of a level stop once they removed `1 / REPAIR_BUDGET_FRACTION` of its nodes.
+const REPAIR_BUDGET_FRACTION: usize = 5;
+
 impl Mesher {
     /// Step 5: converged with every `q >= q_min`, or the repairs done this time.
     pub(super) fn quality_check(&mut self) -> StepEvent {
@@ -61,6 +69,32 @@ impl Mesher {
             }
             self.state = State::Converged;
             return StepEvent::Converged;
+        }
+        // A loose check (the multilevel tolerance, or a capped level) sees triangles that are
+        // still moving. A few repairs there are cheap; repeated ones erode the mesh (each
+        // collapse takes two nodes, the sparser mesh is more strained, more triangles fall
+        // below q_min: the hook at q_min 0.7 lost half its nodes in 179 rounds). So after
+        // such rounds took 1 % of the nodes (`LOSS_BEFORE_SETTLING`) the level first settles
+        // to the paper's `epsp`, uncapped, as the paper's schedule does, and repairs only
+        // what is still bad then. The paper's own runs check at `epsp` already: unchanged.
+        let loose = self.last_tolp >= self.settled_tolerance();
+        if !self.settling && loose && self.repair_loss >= LOSS_BEFORE_SETTLING.max(n / 100) {
+            self.settling = true;
+            self.moves_in_a_row = 0;
+            return StepEvent::Moved {
+                tolp: self.last_tolp,
+                retriangulated: false,
+            };
+        }
+        // The repair budget: a mesh that lost a fifth of its nodes to repairs is not repaired
+        // further (each round would take more); the run ends with it, short of q_min. It holds
+        // under the multilevel schedule and on levels that settle (a coarse level of it); the
+        // paper's schedule repairs as the paper does.
+        let budgeted = self.settling || params.schedule == Schedule::Multilevel;
+        if budgeted && self.repair_loss >= (n / REPAIR_BUDGET_FRACTION).max(LOSS_BEFORE_SETTLING) {
+            self.state = State::Limit;
+            self.stats.q_min_not_reached = true;
+            return StepEvent::IterationLimit;
         }
         bad.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let worst_q = bad[0].0;
@@ -118,6 +152,7 @@ impl Mesher {
             self.state = State::Converged;
             return StepEvent::Converged;
         }
+        self.repair_loss += dead.len().saturating_sub(added.len());
         for (apex, target) in snapped {
             self.nodes.p[apex] = target;
         }

@@ -207,6 +207,8 @@ impl Mesher {
         self.split_base = self.stats.iterations;
         self.moves_in_a_row = 0;
         self.quick_repairs = 0;
+        self.repair_loss = 0;
+        self.settling = false;
         if self.coarse.is_some() {
             self.nodes = Nodes::new(self.scene.fixed.clone(), n_fixed);
             self.resize_to = None;

@@ -388,6 +388,8 @@ impl Mesher {
             level_cap: 0,
             moves_in_a_row: 0,
             quick_repairs: 0,
+            repair_loss: 0,
+            settling: false,
             scene,
         };
         let cap = match m.scene.params.schedule {
@@ -580,6 +582,8 @@ impl Mesher {
         self.level_cap = 0;
         self.moves_in_a_row = 0;
         self.quick_repairs = 0;
+        self.repair_loss = 0;
+        self.settling = false;
         Ok(())
     }
 }

@@ -6,6 +6,29 @@ use super::nodes::Role;
 use super::{Mesher, Retri, StepEvent};
 
 impl Mesher {
+    /// The tolerance on tolp that ends the smoothing: [`Params::stop_tolerance`], or the
+    /// [`settled_tolerance`](Self::settled_tolerance) while the level settles before a repair
+    /// (see `repair`).
+    ///
+    /// [`Params::stop_tolerance`]: super::Params::stop_tolerance
+    pub(super) fn stop_tolerance(&self) -> f64 {
+        let params = &self.scene.params;
+        if self.settling {
+            params.stop_tolerance().min(self.settled_tolerance())
+        } else {
+            params.stop_tolerance()
+        }
+    }
+
+    /// The tolerance of a settled mesh: the paper's `epsp`, or a quarter of
+    /// `multilevel_epsp` where that is tighter (a coarse level of the multilevel start runs
+    /// the paper's schedule at `epsp = multilevel_epsp`). A Step 5 check at a larger tolp is
+    /// a loose one (the mesh still moves).
+    pub(super) fn settled_tolerance(&self) -> f64 {
+        let params = &self.scene.params;
+        params.epsp.min(0.25 * params.multilevel_epsp)
+    }
+
     /// Step 4: returns tolp (also kept as [`Mesher::last_tolp`]) and asks for a flip pass
     /// when some node moved more than `flip_fraction · epsr · h0` since the last one.
     pub(super) fn termination_measure(&mut self) -> f64 {
