@@ -113,7 +113,7 @@ pub struct RunStats {
     pub polish_undone: bool,
     /// Coarse levels of the multilevel start.
     pub coarse_levels: usize,
-    /// Whether Step 5's repairs stopped short of q_min: they had removed a fifth of the
+    /// Whether Step 5's repairs stopped short of q_min: they had removed a seventh of the
     /// nodes, so the run ended (as at the iteration limit, `converged: false`) with the mesh
     /// it had rather than erode it further. A coarse level's is not counted.
     #[serde(default)]

@@ -129,7 +129,7 @@ pub struct Mesher {
     quick_repairs: usize,
     /// Nodes that Step 5's repairs removed (see `repair`), since the level started or the
     /// last edit: past 1 % of the nodes (after loose checks) the level settles before a
-    /// repair; past 20 % the repairs stop and the run ends short of q_min.
+    /// repair; past 1/7 of them the repairs stop and the run ends short of q_min.
     repair_loss: usize,
     /// Whether this level settles to `epsp`, uncapped, before Step 5 repairs (see `repair`).
     settling: bool,

@@ -18,8 +18,9 @@ use crate::quality::{signed_area, triangle_quality};
 /// tolerance ahead of each further repair.
 const LOSS_BEFORE_SETTLING: usize = 4;
 
-/// The repairs of a level stop once they removed `1 / REPAIR_BUDGET_FRACTION` of its nodes.
-const REPAIR_BUDGET_FRACTION: usize = 5;
+/// The repairs of a level stop once they removed `1 / REPAIR_BUDGET_FRACTION` of its nodes
+/// (of those it had before them).
+const REPAIR_BUDGET_FRACTION: usize = 7;
 
 impl Mesher {
     /// Step 5: converged with every `q >= q_min`, or the repairs done this time.
@@ -86,12 +87,15 @@ impl Mesher {
                 retriangulated: false,
             };
         }
-        // The repair budget: a mesh that lost a fifth of its nodes to repairs is not repaired
+        // The repair budget: a mesh that lost a seventh of its nodes to repairs is not repaired
         // further (each round would take more); the run ends with it, short of q_min. It holds
         // under the multilevel schedule and on levels that settle (a coarse level of it); the
         // paper's schedule repairs as the paper does.
         let budgeted = self.settling || params.schedule == Schedule::Multilevel;
-        if budgeted && self.repair_loss >= (n / REPAIR_BUDGET_FRACTION).max(LOSS_BEFORE_SETTLING) {
+        if budgeted
+            && self.repair_loss
+                >= ((n + self.repair_loss) / REPAIR_BUDGET_FRACTION).max(LOSS_BEFORE_SETTLING)
+        {
             self.state = State::Limit;
             self.stats.q_min_not_reached = true;
             return StepEvent::IterationLimit;
