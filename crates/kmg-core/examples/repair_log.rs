@@ -14,14 +14,32 @@ fn main() {
         _ => Schedule::Multilevel,
     };
     let mut scene = examples::scene(name).expect("an example");
-    scene.params.q_min = q_min;
     scene.params.schedule = schedule;
+    // With a fourth argument "edit": converge at the scene's q_min first, then raise it.
+    let edit = args.get(4).is_some_and(|a| a == "edit");
+    if !edit {
+        scene.params.q_min = q_min;
+    }
     let mut m = Mesher::new(scene).expect("a mesher");
+    if edit {
+        m.run().expect("a run");
+        println!(
+            "converged at the scene's q_min after {} iterations",
+            m.iteration()
+        );
+        m.set_q_min(q_min).expect("q_min");
+    }
     let mut since = 0;
     loop {
         let before = m.points().len();
         let q0 = m.qualities();
-        let e = m.step().expect("a step");
+        let e = match m.step() {
+            Ok(e) => e,
+            Err(err) => {
+                println!("error after {} iterations: {err}", m.iteration());
+                return;
+            }
+        };
         since += 1;
         if let StepEvent::QualityFix { triangles, worst_q } = e {
             let bad = q0.iter().filter(|&&x| x < q_min).count();
@@ -35,7 +53,7 @@ fn main() {
                 m.points().len()
             );
             since = 0;
-        } else if let StepEvent::LevelRefined { .. } = e {
+        } else if !matches!(e, StepEvent::Moved { .. }) {
             println!("it {:5} {e:?}", m.iteration());
             since = 0;
         }

@@ -20,7 +20,12 @@ pub fn delaunay(points: &[DVec2]) -> Result<Vec<[u32; 3]>, MeshError> {
 /// `k` to corner `k + 1`), or `u32::MAX` on the convex hull — read off spade's half-edges,
 /// so no sorting is needed.
 pub fn delaunay_with_neighbours(points: &[DVec2]) -> Result<TrianglesWithNeighbours, MeshError> {
-    let verts: Vec<Point2<f64>> = points.iter().map(|p| Point2::new(p.x, p.y)).collect();
+    // A coordinate below spade's smallest (≈ 1.8e-43, e.g. a node projected onto the line
+    // y = 0 of the hook) is rounded to zero, not an error (`TooSmall`).
+    let verts: Vec<Point2<f64>> = points
+        .iter()
+        .map(|p| spade::mitigate_underflow(Point2::new(p.x, p.y)))
+        .collect();
     let tri: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::bulk_load_stable(verts)
         .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
     if tri.num_vertices() != points.len() {

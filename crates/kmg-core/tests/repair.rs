@@ -62,6 +62,6 @@ fn raised_q_min_keeps_the_disc_and_the_l_shape() {
 #[test]
 fn raised_q_min_keeps_the_geometry_based_cases() {
     check("holes", &[0.7, 0.75]);
-    check("hook", &[0.7]);
+    check("hook", &[0.7, 0.75]);
     check("cavity", &[0.7, 0.75]);
 }

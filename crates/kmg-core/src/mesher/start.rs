@@ -333,6 +333,9 @@ impl Mesher {
             if scene.params.schedule == Schedule::Multilevel {
                 coarse.params.schedule = Schedule::Paper;
                 coarse.params.epsp = scene.params.multilevel_epsp;
+                // The finest level guarantees q_min; a coarse level only seeds it, and
+                // repairs to a raised q_min there take nodes the finer level needs.
+                coarse.params.q_min = coarse.params.q_min.min(COARSE_Q_MIN);
             }
             // Multilevel (and a Paper level below it): the finest level's size shared; the
             // paper's own coarse levels compile theirs (its pinned bits).
@@ -587,6 +590,11 @@ impl Mesher {
         Ok(())
     }
 }
+
+/// The highest q_min a coarse level of [`Schedule::Multilevel`] repairs to (the default
+/// q_min): at 0.7–0.75 the coarse levels of the hook, holes and cavity lost 10–25 % of their
+/// nodes to repairs.
+const COARSE_Q_MIN: f64 = 0.5;
 
 /// A uniform number in `[0, 1)` from the top 53 bits of a 64-bit draw (portable).
 fn uniform(rng: &mut Pcg64Mcg) -> f64 {
