@@ -19,8 +19,12 @@ use crate::quality::{signed_area, triangle_quality};
 const LOSS_BEFORE_SETTLING: usize = 4;
 
 /// The repairs of a level stop once they removed `1 / REPAIR_BUDGET_FRACTION` of its nodes
-/// (of those it had before them).
+/// (of those it had before them), and at least `REPAIR_BUDGET_MIN` nodes (a small mesh,
+/// e.g. the annulus scene at 3·h0 with 80 nodes, may need a dozen to reach q_min).
 const REPAIR_BUDGET_FRACTION: usize = 7;
+
+/// The fewest nodes the repairs of a level may remove before they stop.
+const REPAIR_BUDGET_MIN: usize = 16;
 
 impl Mesher {
     /// Step 5: converged with every `q >= q_min`, or the repairs done this time.
@@ -94,7 +98,7 @@ impl Mesher {
         let budgeted = self.settling || params.schedule == Schedule::Multilevel;
         if budgeted
             && self.repair_loss
-                >= ((n + self.repair_loss) / REPAIR_BUDGET_FRACTION).max(LOSS_BEFORE_SETTLING)
+                >= ((n + self.repair_loss) / REPAIR_BUDGET_FRACTION).max(REPAIR_BUDGET_MIN)
         {
             self.state = State::Limit;
             self.stats.q_min_not_reached = true;
