@@ -13,6 +13,19 @@ use super::polish::Polish;
 use super::{Mesher, QualityFix, Retri, Schedule, State, StepEvent};
 use crate::quality::{signed_area, triangle_quality};
 
+/// Nodes (at least; 1 % of them on larger meshes) that the repairs after loose checks (tolp
+/// above the settled tolerance) of one level may remove before the level settles to that
+/// tolerance ahead of each further repair.
+const LOSS_BEFORE_SETTLING: usize = 4;
+
+/// The repairs of a level stop once they removed `1 / REPAIR_BUDGET_FRACTION` of its nodes
+/// (of those it had before them), and at least `REPAIR_BUDGET_MIN` nodes (a small mesh,
+/// e.g. the annulus scene at 3·h0 with 80 nodes, may need a dozen to reach q_min).
+const REPAIR_BUDGET_FRACTION: usize = 7;
+
+/// The fewest nodes the repairs of a level may remove before they stop.
+const REPAIR_BUDGET_MIN: usize = 16;
+
 impl Mesher {
     /// Step 5: converged with every `q >= q_min`, or the repairs done this time.
     pub(super) fn quality_check(&mut self) -> StepEvent {
@@ -61,6 +74,35 @@ impl Mesher {
             }
             self.state = State::Converged;
             return StepEvent::Converged;
+        }
+        // A loose check (the multilevel tolerance, or a capped level) sees triangles that are
+        // still moving. A few repairs there are cheap; repeated ones erode the mesh (each
+        // collapse takes two nodes, the sparser mesh is more strained, more triangles fall
+        // below q_min: the hook at q_min 0.7 lost half its nodes in 179 rounds). So after
+        // such rounds took 1 % of the nodes (`LOSS_BEFORE_SETTLING`) the level first settles
+        // to the paper's `epsp`, uncapped, as the paper's schedule does, and repairs only
+        // what is still bad then. The paper's own runs check at `epsp` already: unchanged.
+        let loose = self.last_tolp >= self.settled_tolerance();
+        if !self.settling && loose && self.repair_loss >= LOSS_BEFORE_SETTLING.max(n / 100) {
+            self.settling = true;
+            self.moves_in_a_row = 0;
+            return StepEvent::Moved {
+                tolp: self.last_tolp,
+                retriangulated: false,
+            };
+        }
+        // The repair budget: a mesh that lost a seventh of its nodes to repairs is not repaired
+        // further (each round would take more); the run ends with it, short of q_min. It holds
+        // under the multilevel schedule and on levels that settle (a coarse level of it); the
+        // paper's schedule repairs as the paper does.
+        let budgeted = self.settling || params.schedule == Schedule::Multilevel;
+        if budgeted
+            && self.repair_loss
+                >= ((n + self.repair_loss) / REPAIR_BUDGET_FRACTION).max(REPAIR_BUDGET_MIN)
+        {
+            self.state = State::Limit;
+            self.stats.q_min_not_reached = true;
+            return StepEvent::IterationLimit;
         }
         bad.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let worst_q = bad[0].0;
@@ -118,6 +160,7 @@ impl Mesher {
             self.state = State::Converged;
             return StepEvent::Converged;
         }
+        self.repair_loss += dead.len().saturating_sub(added.len());
         for (apex, target) in snapped {
             self.nodes.p[apex] = target;
         }
