@@ -271,6 +271,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
     };
     let h0 = scene.h0;
     let seed = scene.params.seed;
+    let q_min_asked = scene.params.q_min;
     let curved = scene.params.curved_midpoints;
     let mut progress = Progress::new(args.quiet);
     let run = generate(scene, levels, order, curved, par, &mut progress, &label)?;
@@ -299,6 +300,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             "quality_fixes": run.stats.quality_fixes,
             "splits": run.stats.splits,
             "converged": run.converged,
+            "q_min_not_reached": run.stats.q_min_not_reached,
             "q_min": q.q_min,
             "q_mean": q.q_mean,
             "seconds": run.seconds(),
@@ -371,16 +373,25 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
     if run.converged {
         Ok(Outcome::Done)
     } else {
-        err!(
-            "warning: the mesh did not converge within {} iterations (q_min {:.3}); {}",
-            run.stats.iterations,
-            q.q_min,
-            if files.is_empty() {
-                "it is returned as it is"
-            } else {
-                "it was written as it is"
-            }
-        );
+        let kept = if files.is_empty() {
+            "it is returned as it is"
+        } else {
+            "it was written as it is"
+        };
+        if run.stats.q_min_not_reached {
+            err!(
+                "warning: q_min {} was not reached: Step 5's repairs stopped after removing a seventh of the nodes (q_min of the mesh {:.3}, {} iterations); {kept}",
+                q_min_asked,
+                q.q_min,
+                run.stats.iterations,
+            );
+        } else {
+            err!(
+                "warning: the mesh did not converge within {} iterations (q_min {:.3}); {kept}",
+                run.stats.iterations,
+                q.q_min,
+            );
+        }
         Ok(Outcome::NotConverged)
     }
 }

@@ -337,6 +337,49 @@ fn not_converged_exits_2_and_still_writes() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A q_min the repairs cannot reach on the hook (0.75) ends with the mesh as it is, exit 2,
+/// and a message that says q_min was not reached (not that the iterations ran out); the
+/// written mesh reads back valid and its worst triangle really is below the q_min asked.
+#[test]
+fn an_unreachable_q_min_exits_2_and_says_so() {
+    let dir = temp_dir("unreachable");
+    let file = dir.join("h.msh");
+    let stats = dir.join("s.json");
+    let out = kmg(&[
+        "mesh",
+        "--example",
+        "hook",
+        "--qmin",
+        "0.75",
+        "-o",
+        file.to_str().unwrap(),
+        "--stats-json",
+        stats.to_str().unwrap(),
+    ]);
+    no_panic(&out);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("q_min 0.75 was not reached"),
+        "{}",
+        text(&out.stderr)
+    );
+    let s = read_json(&stats);
+    assert_eq!(s["converged"], false);
+    assert_eq!(s["q_min_not_reached"], true);
+    let mesh = kmg_core::io::read_mesh(&file, kmg_core::io::Format::Msh41).unwrap();
+    mesh.validate().unwrap();
+    let worst = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| mesh.points[v as usize]);
+            kmg_core::quality::triangle_quality(a, b, c)
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(worst < 0.75, "{worst}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn bad_arguments_exit_1_with_a_message() {
     let dir = temp_dir("bad");

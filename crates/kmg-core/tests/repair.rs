@@ -65,3 +65,30 @@ fn raised_q_min_keeps_the_geometry_based_cases() {
     check("hook", &[0.7, 0.75]);
     check("cavity", &[0.7, 0.75]);
 }
+
+/// A run stopped by the repair budget (the hook at q_min 0.75) is flagged; an edit that lowers
+/// q_min reopens it and clears the flag, and the mesh it then ends with is valid. (It does not
+/// converge at q_min 0.5 from there within the iteration limit: the budget stop keeps the
+/// damaged mesh, noted in issue 10.)
+#[test]
+fn an_edit_after_the_repair_budget_reopens_the_run_and_clears_the_flag() {
+    let mut scene = examples::scene("hook").unwrap();
+    scene.params.schedule = Schedule::Multilevel;
+    scene.params.q_min = 0.75;
+    let mut m = Mesher::new(scene.clone()).unwrap();
+    while !m.finished() {
+        m.step().unwrap();
+    }
+    assert!(!m.converged());
+    assert!(m.stats().q_min_not_reached, "the budget was not spent");
+    let at_stop = m.iteration();
+    m.set_q_min(0.5).unwrap();
+    assert!(!m.finished());
+    assert!(!m.stats().q_min_not_reached, "the flag outlived the edit");
+    m.step().unwrap();
+    assert!(m.iteration() > at_stop, "the reopened run did not step");
+    let r = m.run().unwrap();
+    r.mesh
+        .validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+}

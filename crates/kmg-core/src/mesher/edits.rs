@@ -74,6 +74,7 @@ impl Mesher {
         self.scene.params.iter_max = iter_max;
         if self.state == State::Limit && self.stats.iterations < iter_max {
             self.state = State::Running;
+            self.stats.q_min_not_reached = false;
         }
     }
 
@@ -191,6 +192,7 @@ impl Mesher {
             || (self.state == State::Limit && self.stats.iterations < self.scene.params.iter_max)
         {
             self.state = State::Running;
+            self.stats.q_min_not_reached = false;
         }
         self.nodes.frozen.iter_mut().for_each(|f| *f = false);
         if self.polish.take().is_some() {
