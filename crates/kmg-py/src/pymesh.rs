@@ -280,6 +280,8 @@ impl PyMesh {
         d.set_item("quality_fixes", s.quality_fixes)?;
         d.set_item("repaired", s.repaired)?;
         d.set_item("converged", self.converged)?;
+        // Step 5's repair budget spent (issue 10): the run stopped short of q_min.
+        d.set_item("q_min_not_reached", s.q_min_not_reached)?;
         d.set_item("nodes", self.mesh.points.len())?;
         d.set_item("triangles", self.mesh.triangles.len())?;
         d.set_item("boundary_edges", self.mesh.boundary_edges.len())?;

@@ -287,7 +287,7 @@ def test_gil_is_released_while_meshing():
     out = {}
 
     def work():
-        out["m"] = kmg.example("hook", h0=0.006)
+        out["m"] = kmg.example("hook", h0=0.003)
         done.set()
 
     th = threading.Thread(target=work)
@@ -365,3 +365,14 @@ def test_sharp_corners_are_in_the_stats_and_lost_parts_raise():
     )
     with pytest.raises(kmg.MeshError, match='"cap"'):
         kmg.mesh(lost)
+
+
+def test_an_unreachable_q_min_is_reported_in_the_stats():
+    # The hook at q_min 0.75: Step 5's repairs stop once they took a seventh of the nodes and
+    # the mesh comes back as it is, flagged; the worst triangle really is below 0.75.
+    m = kmg.example("hook", q_min=0.75)
+    m.validate()
+    assert not m.converged
+    assert m.stats["q_min_not_reached"] is True
+    assert m.stats["q_min"] < 0.75
+    assert kmg.example("hook").stats["q_min_not_reached"] is False
