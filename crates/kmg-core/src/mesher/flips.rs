@@ -191,28 +191,7 @@ fn flip(m: &mut FlipMesh<'_>, ti: usize, k: usize, u: usize, j: usize) {
     let tt = m.t[ti];
     let (a, b, c) = (tt[k], tt[(k + 1) % 3], tt[(k + 2) % 3]);
     let d = m.t[u][(j + 2) % 3];
-    let n_bc = m.nbr[ti][(k + 1) % 3];
-    let n_ca = m.nbr[ti][(k + 2) % 3];
-    let n_ad = m.nbr[u][(j + 1) % 3];
-    let n_db = m.nbr[u][(j + 2) % 3];
-    m.t[ti] = [c, a, d];
-    m.nbr[ti] = [n_ca, n_ad, u as u32];
-    m.t[u] = [d, b, c];
-    m.nbr[u] = [n_db, n_bc, ti as u32];
-    if n_ad != u32::MAX {
-        for x in &mut m.nbr[n_ad as usize] {
-            if *x == u as u32 {
-                *x = ti as u32;
-            }
-        }
-    }
-    if n_bc != u32::MAX {
-        for x in &mut m.nbr[n_bc as usize] {
-            if *x == ti as u32 {
-                *x = u as u32;
-            }
-        }
-    }
+    super::topology::flip_edge(m.t, m.nbr, ti, k, u, j);
     m.count[a as usize] -= 1;
     m.count[b as usize] -= 1;
     m.count[c as usize] += 1;

@@ -179,29 +179,7 @@ impl Topology {
             if signed_area(pc, pa, pd) <= 0.0 || signed_area(pd, pb, pc) <= 0.0 {
                 continue;
             }
-            let n_bc = self.nbr[ti][(k + 1) % 3];
-            let n_ca = self.nbr[ti][(k + 2) % 3];
-            let n_ad = self.nbr[u][(j + 1) % 3];
-            let n_db = self.nbr[u][(j + 2) % 3];
-            self.t[ti] = [c, a, d];
-            self.nbr[ti] = [n_ca, n_ad, u as u32];
-            self.t[u] = [d, b, c];
-            self.nbr[u] = [n_db, n_bc, ti as u32];
-            // Back-pointers: n_ad pointed to u, now to ti; n_bc pointed to ti, now to u.
-            if n_ad != u32::MAX {
-                for x in &mut self.nbr[n_ad as usize] {
-                    if *x == u as u32 {
-                        *x = ti as u32;
-                    }
-                }
-            }
-            if n_bc != u32::MAX {
-                for x in &mut self.nbr[n_bc as usize] {
-                    if *x == ti as u32 {
-                        *x = u as u32;
-                    }
-                }
-            }
+            flip_edge(&mut self.t, &mut self.nbr, ti, k, u, j);
             flips += 1;
             stack.push((ti as u32, 0));
             stack.push((ti as u32, 1));
@@ -374,4 +352,43 @@ fn in_circle(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
     let det = la * bd.perp_dot(cd) - lb * ad.perp_dot(cd) + lc * ad.perp_dot(bd);
     let scale = la.max(lb).max(lc);
     det > 1e-10 * scale * scale
+}
+
+/// Flips the edge `k` of triangle `ti`, which is local edge `j` of its neighbour `u`: with
+/// `ti = [a, b, c]` (edge a-b) and `d` the apex of `u`, the triangles become `[c, a, d]` and
+/// `[d, b, c]`, and the neighbours (back-pointers included) follow.
+pub(super) fn flip_edge(
+    t: &mut [[u32; 3]],
+    nbr: &mut [[u32; 3]],
+    ti: usize,
+    k: usize,
+    u: usize,
+    j: usize,
+) {
+    let tt = t[ti];
+    let (a, b, c) = (tt[k], tt[(k + 1) % 3], tt[(k + 2) % 3]);
+    let d = t[u][(j + 2) % 3];
+    let n_bc = nbr[ti][(k + 1) % 3];
+    let n_ca = nbr[ti][(k + 2) % 3];
+    let n_ad = nbr[u][(j + 1) % 3];
+    let n_db = nbr[u][(j + 2) % 3];
+    t[ti] = [c, a, d];
+    nbr[ti] = [n_ca, n_ad, u as u32];
+    t[u] = [d, b, c];
+    nbr[u] = [n_db, n_bc, ti as u32];
+    // Back-pointers: n_ad pointed to u, now to ti; n_bc pointed to ti, now to u.
+    if n_ad != u32::MAX {
+        for x in &mut nbr[n_ad as usize] {
+            if *x == u as u32 {
+                *x = ti as u32;
+            }
+        }
+    }
+    if n_bc != u32::MAX {
+        for x in &mut nbr[n_bc as usize] {
+            if *x == ti as u32 {
+                *x = u as u32;
+            }
+        }
+    }
 }
