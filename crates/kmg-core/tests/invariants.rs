@@ -334,10 +334,10 @@ fn bad_input_gives_typed_errors() {
 #[test]
 fn iteration_limit_is_not_an_error() {
     let mut scene = examples::scene("lshape").unwrap();
-    scene.params.iter_max = 20;
+    scene.params.iter_max = 5;
     let r = generate(scene.clone()).unwrap();
     assert!(!r.converged);
-    assert_eq!(r.stats.iterations, 20);
+    assert_eq!(r.stats.iterations, 5);
     r.mesh
         .validate_on(&*scene.geometry, &scene.fixed, false)
         .unwrap();

@@ -200,6 +200,9 @@ impl Mesher {
             self.need_retri = Retri::Full;
         }
         self.polished = false;
+        self.first_aid_tries = 0;
+        self.skip_first_aid = false;
+        self.best = None;
         self.split_base = self.stats.iterations;
         self.moves_in_a_row = 0;
         self.quick_repairs = 0;

@@ -52,7 +52,9 @@ mod triangulate;
 pub use corner_bound::SharpCorner;
 pub use event::{MeshResult, RunStats, StepEvent};
 pub use forces::exp_neg;
-pub use scene::{ForceLaw, MULTILEVEL_COARSEST, Params, QualityFix, Scene, Schedule};
+pub use scene::{
+    ForceLaw, MULTILEVEL_COARSEST, MULTILEVEL_SMALLEST, Params, QualityFix, Scene, Schedule,
+};
 
 use forces::BarData;
 use nodes::Nodes;
@@ -113,6 +115,15 @@ pub struct Mesher {
     polish: Option<polish::Polish>,
     /// Whether the polish ran since the last edit.
     polished: bool,
+    /// Polishes begun with triangles below q_min since the last edit (at most
+    /// [`repair::FIRST_AID_TRIES`]), and whether the next check goes straight to the repair
+    /// (the polish just failed to lift them).
+    first_aid_tries: usize,
+    skip_first_aid: bool,
+    /// The best mesh a first aid left since the last edit (its worst quality, nodes and
+    /// triangulation): what a run stopped by the repair budget returns if the repairs
+    /// only made it worse.
+    best: Option<Box<(f64, nodes::Nodes, topology::Topology)>>,
     /// The coarser level being smoothed before this one starts (a multilevel start): each
     /// step goes to it until it is over, then one step refines it 1 → 4 into this level's
     /// start. This level's size function and grid are ready; its nodes are only the fixed

@@ -54,10 +54,18 @@ pub(super) struct Polish {
     q_start: f64,
     /// The first sweep's mean quality gain per triangle (for the stopping rule).
     first_gain: f64,
+    /// First aid: the polish began with triangles below q_min (a move may then raise a
+    /// star's worst without reaching q_min); if some are still below at the end, the
+    /// polished mesh (never worse) goes to Step 5's repair with Step 4's last move.
+    first_aid: bool,
+    saved_tolp: f64,
+    /// Each boundary node's neighbours along the boundary (`u32::MAX`: none).
+    prev: Vec<u32>,
+    next: Vec<u32>,
 }
 
 impl Polish {
-    pub fn new(m: &Mesher) -> Self {
+    pub fn new(m: &Mesher, first_aid: bool) -> Self {
         let n = m.nodes.len();
         let p = &m.nodes.p;
         let mut ideal = vec![6; n];
@@ -123,6 +131,10 @@ impl Polish {
             active: vec![true; n],
             q_start,
             first_gain: 0.0,
+            first_aid,
+            saved_tolp: m.last_tolp,
+            prev,
+            next,
         }
     }
 }
@@ -219,6 +231,12 @@ impl Mesher {
             }
         }
         let mut polish = self.polish.take().expect("polishing");
+        // Under first aid a poor star's worst may rise without reaching q_min.
+        let q_lift = if polish.first_aid {
+            q_floor.min(polish.q_start)
+        } else {
+            q_floor
+        };
         let mut next_active = vec![false; n];
         let mut moved = 0usize;
         let mut largest: f64 = 0.0;
@@ -261,7 +279,7 @@ impl Mesher {
                 continue;
             };
             let target = csum / wsum;
-            let floor = old_min.min(0.9).max(q_floor);
+            let floor = old_min.min(0.9).max(q_lift);
             // The mean of the apexes, half-way, then (for a poor star) towards its worst
             // triangle's own apex.
             let mut candidates = [(target, 1.0), (target, 0.5), (x, 0.5), (x, 0.25)];
@@ -287,13 +305,16 @@ impl Mesher {
                 if on_boundary {
                     // Slide along the boundary: the move projected back onto it.
                     y = self.project(y, tol, 10);
+                    if !self.stays_on_boundary(&polish, i, x, y) {
+                        continue;
+                    }
                 }
                 let Some((new_min, new_sum)) = star.quality_at(y) else {
                     continue;
                 };
                 // A better star on average, or a better worst triangle where it is poor.
                 let better_mean = new_min >= floor && new_sum > old_sum;
-                let better_worst = old_min < 0.9 && new_min > old_min && new_min >= q_floor;
+                let better_worst = old_min < 0.9 && new_min > old_min && new_min >= q_lift;
                 if better_mean || better_worst {
                     if old_min < 0.8 && new_min > old_min + 1e-3 {
                         poor += 1;
@@ -357,6 +378,18 @@ impl Mesher {
             let q = triangle_quality(a, b, c);
             signed_area(a, b, c) > 0.0 && (q >= q_floor || self.accepted_at_corner(*t, q))
         });
+        if !good && polish.first_aid {
+            self.nodes.p_tri.clone_from(&self.nodes.p);
+            self.topo.bars_from_adjacency(n);
+            let worst = self.worst_quality();
+            if self.best.as_ref().is_none_or(|b| worst > b.0) {
+                self.best = Some(Box::new((worst, self.nodes.clone(), self.topo.clone())));
+            }
+            self.polished = false;
+            self.skip_first_aid = true;
+            self.last_tolp = polish.saved_tolp;
+            return self.quality_check();
+        }
         if !good {
             self.nodes.p = polish.saved_p;
             self.topo.t = polish.saved_t;
@@ -367,6 +400,23 @@ impl Mesher {
         self.topo.bars_from_adjacency(n);
         self.state = State::Converged;
         StepEvent::Converged
+    }
+
+    /// Whether boundary node `i` may slide from `x` to `y`: its two boundary edges still
+    /// follow the boundary (each midpoint's distance to it at most twice what it was, plus
+    /// 1 % of the edge). A node at a corner that is no fixed point (the hook's, where its
+    /// bottom line meets the arc) would otherwise slide round it and cut it off.
+    fn stays_on_boundary(&self, polish: &Polish, i: usize, x: DVec2, y: DVec2) -> bool {
+        let g = &*self.scene.geometry;
+        [polish.prev[i], polish.next[i]]
+            .into_iter()
+            .filter(|&v| v != u32::MAX)
+            .all(|v| {
+                let q = self.nodes.p[v as usize];
+                let before = g.distance((x + q) * 0.5).abs();
+                let after = g.distance((y + q) * 0.5).abs();
+                after <= 2.0 * before + 0.01 * (y - q).length()
+            })
     }
 
     /// The flip pass of the polish ([`flip_pass`]): valence flips with their relaxation

@@ -23,10 +23,24 @@ const LOSS_BEFORE_SETTLING: usize = 4;
 /// e.g. the annulus scene at 3·h0 with 80 nodes, may need a dozen to reach q_min).
 const REPAIR_BUDGET_FRACTION: usize = 7;
 
+/// Polishes begun with triangles below q_min (first aid) per edit, before the repairs go on
+/// without.
+pub(super) const FIRST_AID_TRIES: usize = 3;
+
 /// The fewest nodes the repairs of a level may remove before they stop.
 const REPAIR_BUDGET_MIN: usize = 16;
 
 impl Mesher {
+    /// The worst triangle quality of the current triangulation (1 without triangles).
+    pub(super) fn worst_quality(&self) -> f64 {
+        let p = &self.nodes.p;
+        self.topo
+            .t
+            .iter()
+            .map(|t| triangle_quality(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]))
+            .fold(1.0, f64::min)
+    }
+
     /// Step 5: converged with every `q >= q_min`, or the repairs done this time.
     pub(super) fn quality_check(&mut self) -> StepEvent {
         let params = self.scene.params.clone();
@@ -65,13 +79,26 @@ impl Mesher {
             self.need_retri = Retri::Full;
             return StepEvent::NegativeArea { count: negative };
         }
+        // First aid (the multilevel schedule): triangles below q_min are polished before any
+        // is repaired. The polish reaches qualities the force equilibrium does not (the hook's
+        // worst triangle 0.58 at equilibrium, 0.82 polished), while each repair takes nodes
+        // and the next equilibrium has new bad triangles (a q_min raised to 0.75 on the
+        // converged hook eroded it from 1 506 to 1 303 nodes, q_min 0.31, in 2 500
+        // iterations).
+        let first_aid = !bad.is_empty()
+            && !std::mem::take(&mut self.skip_first_aid)
+            && self.first_aid_tries < FIRST_AID_TRIES;
+        if (bad.is_empty() || first_aid)
+            && params.schedule == Schedule::Multilevel
+            && params.polish_sweeps > 0
+            && !self.polished
+        {
+            self.first_aid_tries += usize::from(first_aid);
+            self.polish = Some(Polish::new(self, first_aid));
+            self.polished = true;
+            return self.polish_step();
+        }
         if bad.is_empty() {
-            if params.schedule == Schedule::Multilevel && params.polish_sweeps > 0 && !self.polished
-            {
-                self.polish = Some(Polish::new(self));
-                self.polished = true;
-                return self.polish_step();
-            }
             self.state = State::Converged;
             return StepEvent::Converged;
         }
@@ -102,6 +129,15 @@ impl Mesher {
         {
             self.state = State::Limit;
             self.stats.q_min_not_reached = true;
+            // The best mesh a first aid left, where the repairs since made it worse.
+            if let Some(best) = self.best.take()
+                && best.0 > self.worst_quality()
+            {
+                let (_, nodes, topo) = *best;
+                self.nodes = nodes;
+                self.topo = topo;
+                self.need_retri = Retri::No;
+            }
             return StepEvent::IterationLimit;
         }
         bad.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));

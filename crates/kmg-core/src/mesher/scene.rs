@@ -41,18 +41,26 @@ pub enum Schedule {
     /// paper's Tables 5–8.
     Paper,
     /// A multilevel start with as many coarse levels as the node count asks for (the coarsest
-    /// with about [`MULTILEVEL_COARSEST`] nodes, each level's nodes plus its edge midpoints
+    /// with about [`MULTILEVEL_COARSEST`] nodes, at least [`MULTILEVEL_SMALLEST`]; each
+    /// level's nodes plus its edge midpoints
     /// starting the next), the paper's smoothing on the finest level, then a quality polish:
     /// sweeps of local moves of the free nodes towards the mean of the ideal (equilateral)
     /// apexes their triangles offer, each kept only where the star's mean quality rises and
     /// its worst stays above `min(worst before, 0.9)` and `q_min`, with valence and quality
-    /// flips after the first sweep. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`. The default.
+    /// flips after the first sweep. Every level stops at [`Params::multilevel_epsp`] instead
+    /// of `epsp`. Triangles below `q_min` at convergence are polished first and repaired only
+    /// if still below. Between rebuilds, a node pressed onto a boundary edge joins the
+    /// boundary and a few inverted triangles are undone locally. The default.
     #[default]
     Multilevel,
 }
 
 /// The node count the coarsest level of [`Schedule::Multilevel`] aims at.
 pub const MULTILEVEL_COARSEST: f64 = 600.0;
+
+/// The fewest nodes a coarse level of [`Schedule::Multilevel`] has: a mesh of 600–2 400
+/// nodes (the paper's geometry-based hook and holes) starts from one level of 150–600.
+pub const MULTILEVEL_SMALLEST: f64 = 150.0;
 
 /// The parameters of Algorithm 1, with the original `kmg2d.m` defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

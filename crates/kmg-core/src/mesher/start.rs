@@ -11,7 +11,10 @@ use rand_pcg::Pcg64Mcg;
 use super::forces::BarData;
 use super::nodes::Nodes;
 use super::topology::Topology;
-use super::{MULTILEVEL_COARSEST, Mesher, Retri, RunStats, Scene, Schedule, State, StepEvent};
+use super::{
+    MULTILEVEL_COARSEST, MULTILEVEL_SMALLEST, Mesher, Retri, RunStats, Scene, Schedule, State,
+    StepEvent,
+};
 use crate::error::MeshError;
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
@@ -320,6 +323,10 @@ impl Mesher {
                     expected /= 4.0;
                     k += 1;
                 }
+                // A small mesh (600–2 400 nodes) still starts from one coarse level.
+                if k == 0 && expected > 4.0 * MULTILEVEL_SMALLEST {
+                    k = 1;
+                }
                 k
             }
         };
@@ -385,6 +392,9 @@ impl Mesher {
             last_event: None,
             polish: None,
             polished: false,
+            first_aid_tries: 0,
+            skip_first_aid: false,
+            best: None,
             coarse,
             level: levels + 1,
             levels: levels + 1,

@@ -3,28 +3,49 @@
 //! outside dropped, roles and bars rebuilt), or, between rebuilds, Lawson edge flips on the
 //! current triangulation.
 
+use glam::DVec2;
+
+use super::nodes::Role;
 use super::topology::delaunay_inside;
-use super::{Mesher, Retri};
+use super::{Mesher, Retri, Schedule};
 use crate::error::MeshError;
 use crate::mesher::finish::dead_nodes;
+use crate::quality::signed_area;
+
+/// How flat a boundary triangle is before its third node joins the boundary
+/// ([`Mesher::capture_boundary_nodes`]): its height against its boundary edge's length.
+const CAPTURE_HEIGHT: f64 = 0.1;
+
+/// Rounds of [`Mesher::revert_inverted`].
+const REVERT_ROUNDS: usize = 4;
 
 impl Mesher {
     /// Step 1: Delaunay, drop triangles whose centroid is outside, orient, edges, boundary.
     /// Between full rebuilds the Delaunay property is restored by Lawson edge flips instead.
     pub(super) fn retriangulate(&mut self) -> Result<(), MeshError> {
         let every = self.scene.params.rebuild_every.max(1);
-        if self.need_retri == Retri::Flip
+        let multilevel = self.scene.params.schedule == Schedule::Multilevel;
+        let flip = self.need_retri == Retri::Flip
             && self.flips_since_full + 1 < every
-            && !self.topo.t.is_empty()
-            && self.topo.no_inverted(&self.nodes.p)
+            && !self.topo.t.is_empty();
+        if flip && multilevel {
+            self.capture_boundary_nodes();
+        }
+        if flip && (self.topo.no_inverted(&self.nodes.p) || (multilevel && self.revert_inverted()))
         {
             self.stats.flips += self.topo.legalize(&self.nodes.p);
-            self.topo.bars_from_adjacency(self.nodes.len());
-            self.nodes.p_tri.clone_from(&self.nodes.p);
-            self.need_retri = Retri::No;
-            self.flips_since_full += 1;
-            self.stats.retriangulations += 1;
-            return Ok(());
+            // Under the multilevel schedule the flips stand in for more rebuilds, so they
+            // keep the rebuild's rule too: a triangle at the boundary whose centroid is not
+            // inside (spanning a notch, e.g. the cavity's concave corner after the 1 → 4
+            // refinement of a coarser level) sends the step to the full rebuild.
+            if !multilevel || self.boundary_triangles_inside() {
+                self.topo.bars_from_adjacency(self.nodes.len());
+                self.nodes.p_tri.clone_from(&self.nodes.p);
+                self.need_retri = Retri::No;
+                self.flips_since_full += 1;
+                self.stats.retriangulations += 1;
+                return Ok(());
+            }
         }
         self.flips_since_full = 0;
         self.stats.rebuilds += 1;
@@ -52,10 +73,145 @@ impl Mesher {
             other => other?,
         };
         self.topo.set(t, nbr, &mut self.nodes.role);
+        if multilevel {
+            self.capture_boundary_nodes();
+        }
         self.nodes.p_tri.clone_from(&self.nodes.p);
         self.need_retri = Retri::No;
         self.stats.retriangulations += 1;
         Ok(())
+    }
+
+    /// Boundary capture: a triangle with one boundary edge `a → b` whose third node `c` is an
+    /// interior node pressed flat against the edge (within [`CAPTURE_HEIGHT`] of its length,
+    /// above the edge) or past it is dropped, so `c` joins the boundary between `a` and `b`
+    /// and Step 3 projects it onto the boundary (only where that lands near the edge, not on
+    /// another part of a thin domain). Otherwise such a node sits at `d ≈ 0⁻`,
+    /// never projected, with a triangle of `q ≈ 0` that only Step 5's repair removes at the
+    /// end. At most one triangle goes at each node, so the boundary stays manifold.
+    fn capture_boundary_nodes(&mut self) {
+        let (p, role) = (&self.nodes.p, &self.nodes.role);
+        let (t, nbr) = (&self.topo.t, &self.topo.nbr);
+        let mut taken = vec![false; p.len()];
+        let mut drop = vec![false; t.len()];
+        let tol = 1000.0 * self.deps;
+        let mut any = false;
+        for (ti, (tri, nb)) in t.iter().zip(nbr).enumerate() {
+            let mut open = (0..3).filter(|&k| nb[k] == u32::MAX);
+            let (Some(k), None) = (open.next(), open.next()) else {
+                continue;
+            };
+            let (a, b, c) = (
+                tri[k] as usize,
+                tri[(k + 1) % 3] as usize,
+                tri[(k + 2) % 3] as usize,
+            );
+            if c < self.nodes.n_fixed || role[c] != Role::Interior || taken[c] {
+                continue;
+            }
+            let ab = p[b] - p[a];
+            let ac = p[c] - p[a];
+            let l2 = ab.length_squared();
+            let s = ac.dot(ab);
+            if !(s > 0.0 && s < l2) {
+                continue;
+            }
+            // The height of c above a → b (the triangle's side), relative to |ab|; and where
+            // it lands on the boundary near the edge (not on another part of a thin domain).
+            if ab.perp_dot(ac) < CAPTURE_HEIGHT * l2
+                && segment_distance(self.project(p[c], tol, 10), p[a], p[b])
+                    <= 0.5 * CAPTURE_HEIGHT * l2.sqrt()
+            {
+                drop[ti] = true;
+                taken[c] = true;
+                any = true;
+            }
+        }
+        if !any {
+            return;
+        }
+        let mut index = vec![u32::MAX; t.len()];
+        let mut kept_t = Vec::with_capacity(t.len());
+        let mut kept_nbr = Vec::with_capacity(t.len());
+        for ti in 0..t.len() {
+            if !drop[ti] {
+                index[ti] = kept_t.len() as u32;
+                kept_t.push(t[ti]);
+                kept_nbr.push(nbr[ti]);
+            }
+        }
+        for nb in &mut kept_nbr {
+            for u in nb.iter_mut() {
+                if *u != u32::MAX {
+                    *u = index[*u as usize];
+                }
+            }
+        }
+        self.topo.set(kept_t, kept_nbr, &mut self.nodes.role);
+    }
+
+    /// Whether every triangle with a boundary node has its centroid inside (`d < -geps`, the
+    /// rebuild's rule).
+    fn boundary_triangles_inside(&self) -> bool {
+        let p = &self.nodes.p;
+        let role = &self.nodes.role;
+        let centroids: Vec<DVec2> = self
+            .topo
+            .t
+            .iter()
+            .filter(|t| t.iter().any(|&v| role[v as usize] != Role::Interior))
+            .map(|t| (p[t[0] as usize] + p[t[1] as usize] + p[t[2] as usize]) / 3.0)
+            .collect();
+        let mut d = Vec::with_capacity(centroids.len());
+        self.scene.geometry.distance_many(&centroids, &mut d);
+        d.iter().all(|&d| d < -self.geps)
+    }
+
+    /// A few inverted triangles between rebuilds (typically a node next to the boundary that
+    /// crossed the chord of a boundary edge): their free nodes go back to where they were at
+    /// the last triangulation, where every triangle was positive, and so on for the triangles
+    /// this inverts in turn, at most [`REVERT_ROUNDS`] rounds and `max(8, N/64)` nodes; then
+    /// the edge flips go on instead of a full rebuild. Returns false, with every position as
+    /// it was, when that is not enough.
+    fn revert_inverted(&mut self) -> bool {
+        let (p, p_tri) = (&mut self.nodes.p, &self.nodes.p_tri);
+        let n_fixed = self.nodes.n_fixed;
+        let cap = (p.len() / 64).max(8);
+        let inverted = |p: &[DVec2]| -> Vec<usize> {
+            self.topo
+                .t
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| {
+                    signed_area(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]) <= 0.0
+                })
+                .map(|(i, _)| i)
+                .collect()
+        };
+        let mut undo: Vec<(usize, DVec2)> = Vec::new();
+        let mut bad = inverted(p);
+        for _ in 0..REVERT_ROUNDS {
+            for &ti in &bad {
+                for v in self.topo.t[ti] {
+                    let v = v as usize;
+                    if v >= n_fixed && p[v] != p_tri[v] {
+                        undo.push((v, p[v]));
+                        p[v] = p_tri[v];
+                    }
+                }
+            }
+            if undo.len() > cap {
+                break;
+            }
+            bad = inverted(p);
+            if bad.is_empty() {
+                return true;
+            }
+        }
+        for &(v, q) in undo.iter().rev() {
+            p[v] = q;
+        }
+        false
     }
 
     /// Whether `t` is a valid triangulation of the current nodes (no pending rebuild, no
@@ -65,4 +221,11 @@ impl Mesher {
             && !self.topo.t.is_empty()
             && self.topo.no_inverted(&self.nodes.p)
     }
+}
+
+/// The distance from `q` to the segment `a`–`b`.
+fn segment_distance(q: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let s = ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+    (q - (a + ab * s)).length()
 }
