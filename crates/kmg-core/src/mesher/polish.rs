@@ -8,9 +8,11 @@
 //! either the star's mean quality rises with its worst kept above `min(worst before, 0.9)`, or
 //! its worst (below 0.9) rises.
 //!
-//! - After the first sweep, the [`flips`](super::flips) pass: valence flips (a boundary node
-//!   with two right-angled triangles is the usual worst triangle of a small uniform mesh) and
-//!   quality flips, in place of Lawson's Delaunay flips. No flip leaves a triangle below the
+//! - The move tried first is over-relaxed (1.8 times the way to the mean of the apexes),
+//!   then ever shorter ones ([`OMEGAS`]); the first that the rule above keeps is made.
+//! - After the first sweep and every [`FLIP_EVERY`] after it, the [`flips`](super::flips)
+//!   pass: valence flips (a boundary node with two right-angled triangles is the usual worst
+//!   triangle of a small uniform mesh) and quality flips, in place of Lawson's Delaunay flips. No flip leaves a triangle below the
 //!   worst before the polish, so the polish never lowers the worst quality.
 //! - An active set: a sweep visits only the nodes whose star changed in the sweep before
 //!   (a move of at least [`WAKE`] of the node's length scale, or a flip).
@@ -140,6 +142,13 @@ const MIN_SWEEPS: usize = 4;
 /// Then it stops once a sweep's mean quality gain falls below this fraction of the first
 /// sweep's (and no poor star's worst triangle rose).
 const STOP_FRACTION: f64 = 0.015;
+/// The fractions of the way to the mean of the apexes a node's move tries, first to last:
+/// over-relaxed first (measured on the uniform holes at N ≈ 20 000: the strain the walls
+/// leave spreads over many rows, and Gauss–Seidel moves of 1 and ½ stopped at q_mean 0.9933,
+/// these at 0.9949 in fewer sweeps), then shorter ones where a longer step loses.
+const OMEGAS: [f64; 6] = [1.8, 1.2, 0.6, 0.3, 0.15, 0.07];
+/// The flip pass runs after the first sweep and then after every this many.
+const FLIP_EVERY: usize = 5;
 /// A move this small against the node's length scale does not wake its neighbours for the
 /// next sweep.
 const WAKE: f64 = 1e-3;
@@ -262,9 +271,13 @@ impl Mesher {
             };
             let target = csum / wsum;
             let floor = old_min.min(0.9).max(q_floor);
-            // The mean of the apexes, half-way, then (for a poor star) towards its worst
-            // triangle's own apex.
-            let mut candidates = [(target, 1.0), (target, 0.5), (x, 0.5), (x, 0.25)];
+            // The mean of the apexes, over-relaxed ([`OMEGAS`]) and then ever shorter, then
+            // (for a poor star) half and a quarter of the way to its worst triangle's own
+            // apex.
+            let mut candidates = [(target, 1.0); OMEGAS.len() + 2];
+            for (c, &omega) in candidates.iter_mut().zip(&OMEGAS) {
+                c.1 = omega;
+            }
             let tries = if old_min < 0.9 {
                 let (mut worst, mut apex) = (f64::INFINITY, x);
                 for &(b, c, opp) in &star.tri {
@@ -276,11 +289,11 @@ impl Mesher {
                         apex = (pb + pc) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
                     }
                 }
-                candidates[2].0 = apex;
-                candidates[3].0 = apex;
-                4
+                candidates[OMEGAS.len()] = (apex, 0.5);
+                candidates[OMEGAS.len() + 1] = (apex, 0.25);
+                OMEGAS.len() + 2
             } else {
-                2
+                OMEGAS.len()
             };
             for &(goal, omega) in &candidates[..tries] {
                 let mut y = x + (goal - x) * omega;
@@ -313,9 +326,9 @@ impl Mesher {
                 }
             }
         }
-        // Valence and quality flips after the first sweep (measured: later sweeps found
-        // none to make).
-        let flips = if polish.done == 0 {
+        // Valence and quality flips after the first sweep and every FLIP_EVERY sweeps after
+        // it (the over-relaxed sweeps leave a few more to make).
+        let flips = if polish.done.is_multiple_of(FLIP_EVERY) {
             self.polish_flips(&polish, tol, &mut next_active, &mut gain)
         } else {
             0

@@ -43,10 +43,10 @@ pub enum Schedule {
     /// A multilevel start with as many coarse levels as the node count asks for (the coarsest
     /// with about [`MULTILEVEL_COARSEST`] nodes, each level's nodes plus its edge midpoints
     /// starting the next), the paper's smoothing on the finest level, then a quality polish:
-    /// sweeps of local moves of the free nodes towards the mean of the ideal (equilateral)
+    /// sweeps of local (over-relaxed) moves of the free nodes towards the mean of the ideal (equilateral)
     /// apexes their triangles offer, each kept only where the star's mean quality rises and
     /// its worst stays above `min(worst before, 0.9)` and `q_min`, with valence and quality
-    /// flips after the first sweep. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`. The default.
+    /// flips after the first sweep and every fifth. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`. The default.
     #[default]
     Multilevel,
 }
