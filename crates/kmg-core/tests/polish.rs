@@ -161,6 +161,28 @@ fn small_uniform_meshes_reach_the_quality_floors() {
     }
 }
 
+/// The square with four holes of `kmg bench --peers` at N ≈ 19 000, uniform: q_min >= 0.80
+/// and the mean quality at least Gmsh's Frontal-Delaunay's on it (0.9951, from the bench),
+/// for two seeds (the over-relaxed moves and the strip along the walls as right-angled pairs,
+/// `WORST_KEPT` in the polish, take it from 0.9933).
+#[test]
+fn the_uniform_holes_at_20k_reach_gmsh_mean_quality() {
+    for seed in 0..2 {
+        let mut scene = examples::scene("holes")
+            .unwrap()
+            .with_h0(0.01362)
+            .with_size(SizeFunction::Uniform);
+        scene.params.seed = seed;
+        let r = generate(scene.clone()).unwrap();
+        r.mesh
+            .validate_on(&*scene.geometry, &scene.fixed, false)
+            .unwrap();
+        let (q, mean) = worst_and_mean(&r.mesh);
+        assert!(q >= 0.80, "{seed}: q_min {q}");
+        assert!(mean >= 0.9951, "{seed}: q_mean {mean}");
+    }
+}
+
 /// The polish stops by its rule before `polish_sweeps` where the gains die out, and its
 /// reported move is on Step 4's scale (a fraction of the local edge length, not of h0: the
 /// graded L-shape's coarse edges are 6 h0 long).

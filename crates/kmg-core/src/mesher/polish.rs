@@ -5,8 +5,8 @@
 //! equilateral triangle on the opposite side: scale-free, so graded meshes need no size
 //! evaluation; a boundary node's move projected back onto the boundary, so it slides along
 //! it), the move kept only if every triangle of the star stays positive with `q >= q_min` and
-//! either the star's mean quality rises with its worst kept above `min(worst before, 0.9)`, or
-//! its worst (below 0.9) rises.
+//! either the star's mean quality rises with its worst kept above `min(worst before,`
+//! [`WORST_KEPT`]`)`, or its worst (below 0.9) rises.
 //!
 //! - The move tried first is over-relaxed (1.8 times the way to the mean of the apexes),
 //!   then ever shorter ones ([`OMEGAS`]); the first that the rule above keeps is made.
@@ -147,6 +147,13 @@ const STOP_FRACTION: f64 = 0.015;
 /// leave spreads over many rows, and Gauss–Seidel moves of 1 and ½ stopped at q_mean 0.9933,
 /// these at 0.9949 in fewer sweeps), then shorter ones where a longer step loses.
 const OMEGAS: [f64; 6] = [1.8, 1.2, 0.6, 0.3, 0.15, 0.07];
+/// A move that raises its star's mean quality may lower the star's worst triangle down to
+/// this (or to the worst before, if lower). Just below the right triangle's q (0.828):
+/// where a hexagonal lattice's rows meet a wall at right angles, the strip along the wall is
+/// best as right-angled pairs (measured on the uniform holes at N ≈ 20 000: 0.9 kept
+/// q_mean at 0.9949, 0.83 at 0.9952, 0.82 gave 0.9959 with q_min unchanged at 0.815; 0.8
+/// took q_min to 0.801).
+const WORST_KEPT: f64 = 0.82;
 /// The flip pass runs after the first sweep and then after every this many.
 const FLIP_EVERY: usize = 5;
 /// A move this small against the node's length scale does not wake its neighbours for the
@@ -270,7 +277,7 @@ impl Mesher {
                 continue;
             };
             let target = csum / wsum;
-            let floor = old_min.min(0.9).max(q_floor);
+            let floor = old_min.min(WORST_KEPT).max(q_floor);
             // The mean of the apexes, over-relaxed ([`OMEGAS`]) and then ever shorter, then
             // (for a poor star) half and a quarter of the way to its worst triangle's own
             // apex.

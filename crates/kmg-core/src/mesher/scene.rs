@@ -45,7 +45,7 @@ pub enum Schedule {
     /// starting the next), the paper's smoothing on the finest level, then a quality polish:
     /// sweeps of local (over-relaxed) moves of the free nodes towards the mean of the ideal (equilateral)
     /// apexes their triangles offer, each kept only where the star's mean quality rises and
-    /// its worst stays above `min(worst before, 0.9)` and `q_min`, with valence and quality
+    /// its worst stays above `min(worst before, 0.82)` and `q_min`, with valence and quality
     /// flips after the first sweep and every fifth. Every level stops at [`Params::multilevel_epsp`] instead of `epsp`. The default.
     #[default]
     Multilevel,
