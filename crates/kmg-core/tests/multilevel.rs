@@ -616,3 +616,49 @@ fn a_coarse_level_too_coarse_for_a_thin_part_falls_back_to_step_0() {
         .unwrap();
     assert!(mesh.quality_stats().q_min >= scene.params.q_min);
 }
+
+/// A new geometry during the quality polish drops the polish of the old nodes: the run goes
+/// on from the new nodes and polishes them in turn (it used to finish the old polish on the
+/// new nodes and report a converged mesh without triangles).
+#[test]
+fn a_new_geometry_during_the_polish_polishes_the_new_mesh() {
+    let scene = examples::scene("hook").unwrap();
+    let mut m = Mesher::new(scene.clone()).unwrap();
+    while !m.stage().starts_with("quality polish") {
+        assert!(!m.step().unwrap().is_final(), "no polish");
+    }
+    let sweeps = m.stats().polish_sweeps;
+    m.set_geometry(scene.clone()).unwrap();
+    let r = m.run().unwrap();
+    assert!(r.converged);
+    assert!(!m.triangles().is_empty());
+    assert!(
+        r.stats.polish_sweeps > sweeps + 1,
+        "the new mesh was not polished"
+    );
+    r.mesh
+        .validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+}
+
+/// First aid: a q_min raised on a converged mesh to what the polish reaches (0.8 on the hook,
+/// whose force equilibrium has triangles near 0.6) is met by polishing, without repairs: no
+/// node is lost (a repair takes nodes, and repairs at 0.75 used to erode the hook to 1 300 of
+/// its 1 500 nodes without reaching it).
+#[test]
+fn a_raised_q_min_is_met_by_the_polish_without_repairs() {
+    for name in ["hook", "holes", "cavity"] {
+        let scene = examples::scene(name).unwrap();
+        let mut m = Mesher::new(scene.clone()).unwrap();
+        let before = m.run().unwrap();
+        m.set_q_min(0.8).unwrap();
+        let r = m.run().unwrap();
+        assert!(r.converged, "{name}");
+        assert_eq!(r.stats.repaired, before.stats.repaired, "{name}: repairs");
+        assert_eq!(r.mesh.points.len(), before.mesh.points.len(), "{name}");
+        assert!(r.mesh.quality_stats().q_min >= 0.8, "{name}");
+        r.mesh
+            .validate_on(&*scene.geometry, &scene.fixed, false)
+            .unwrap();
+    }
+}

@@ -2,7 +2,7 @@
 //! valid mesh that keeps most of its nodes, and say honestly whether q_min was reached.
 
 use kmg_core::quality::triangle_quality;
-use kmg_core::{Mesher, Schedule, examples};
+use kmg_core::{Mesher, Schedule, examples, generate};
 
 fn nodes_at(name: &str, q_min: f64) -> (usize, kmg_core::MeshResult) {
     let mut scene = examples::scene(name).unwrap();
@@ -66,21 +66,35 @@ fn raised_q_min_keeps_the_geometry_based_cases() {
     check("cavity", &[0.7, 0.75]);
 }
 
-/// A run stopped by the repair budget (the hook at q_min 0.75) is flagged; an edit that lowers
-/// q_min reopens it and clears the flag, and the mesh it then ends with is valid. (It does not
-/// converge at q_min 0.5 from there within the iteration limit: the budget stop keeps the
-/// damaged mesh, noted in issue 10.)
+/// A run stopped by the repair budget (the hook at q_min 0.9, out of its reach) is flagged
+/// and ends with the best mesh its first aid left (the polished mesh, not the one the repairs
+/// eroded after it); an edit that lowers q_min reopens it, clears the flag and converges.
 #[test]
 fn an_edit_after_the_repair_budget_reopens_the_run_and_clears_the_flag() {
     let mut scene = examples::scene("hook").unwrap();
     scene.params.schedule = Schedule::Multilevel;
-    scene.params.q_min = 0.75;
+    let converged = generate(scene.clone()).unwrap();
+    scene.params.q_min = 0.9;
     let mut m = Mesher::new(scene.clone()).unwrap();
     while !m.finished() {
         m.step().unwrap();
     }
     assert!(!m.converged());
     assert!(m.stats().q_min_not_reached, "the budget was not spent");
+    let kept = m.result().unwrap().mesh;
+    kept.validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+    let worst = kept.quality_stats().q_min;
+    assert!(
+        worst >= 0.75,
+        "the budget stop kept a mesh of q_min {worst}"
+    );
+    assert!(
+        kept.points.len() * 100 >= converged.mesh.points.len() * 95,
+        "the budget stop kept {} of {} nodes",
+        kept.points.len(),
+        converged.mesh.points.len()
+    );
     let at_stop = m.iteration();
     m.set_q_min(0.5).unwrap();
     assert!(!m.finished());
@@ -88,6 +102,10 @@ fn an_edit_after_the_repair_budget_reopens_the_run_and_clears_the_flag() {
     m.step().unwrap();
     assert!(m.iteration() > at_stop, "the reopened run did not step");
     let r = m.run().unwrap();
+    assert!(
+        r.converged,
+        "the reopened run did not converge at q_min 0.5"
+    );
     r.mesh
         .validate_on(&*scene.geometry, &scene.fixed, false)
         .unwrap();

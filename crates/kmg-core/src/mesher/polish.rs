@@ -67,6 +67,19 @@ pub(super) struct Polish {
 }
 
 impl Polish {
+    /// Whether the boundary turns by more than 20° at boundary node `i`: such a node stays
+    /// where it is in the sweeps and the flips' relaxation, which would otherwise slide a
+    /// corner node that is no fixed point (the hook's, where its bottom line meets the
+    /// arc) round the corner, a little each sweep, and cut the corner off.
+    fn turns(&self, p: &[DVec2], i: usize) -> bool {
+        let (a, b) = (self.prev[i], self.next[i]);
+        if a == u32::MAX || b == u32::MAX {
+            return true;
+        }
+        let (u, w) = (p[b as usize] - p[i], p[a as usize] - p[i]);
+        u.dot(w) > -COS_20 * u.length() * w.length()
+    }
+
     pub fn new(m: &Mesher, first_aid: bool) -> Self {
         let n = m.nodes.len();
         let p = &m.nodes.p;
@@ -264,6 +277,7 @@ impl Mesher {
         for i in self.nodes.n_fixed..n {
             let on_boundary = match self.nodes.role[i] {
                 Role::Interior => false,
+                Role::Boundary if polish.turns(&self.nodes.p, i) => continue,
                 Role::Boundary => true,
                 Role::Unused => continue,
             };
@@ -459,9 +473,12 @@ impl Mesher {
             }
         }
         let n_fixed = self.nodes.n_fixed;
+        let p = &self.nodes.p;
+        let turns = |i: usize| polish.turns(p, i);
         let mobility: Vec<Mobility> = (0..n)
             .map(|i| match self.nodes.role[i] {
                 _ if i < n_fixed || at[i] == u32::MAX => Mobility::Fixed,
+                Role::Boundary if turns(i) => Mobility::Fixed,
                 Role::Boundary => Mobility::Boundary,
                 _ => Mobility::Interior,
             })

@@ -441,15 +441,31 @@ impl Mesher {
         let mut p: Vec<DVec2> = self.scene.fixed.clone();
         p.extend_from_slice(&m.nodes.p[m.nodes.n_fixed..]);
         let tol = 1000.0 * self.deps;
+        // The paper's own coarse levels keep their pinned bits.
+        let sagitta = if self.scene.params.schedule == Schedule::Multilevel {
+            COARSE_SAGITTA
+        } else {
+            f64::INFINITY
+        };
         for (ti, (t, nb)) in m.topo.t.iter().zip(&m.topo.nbr).enumerate() {
             for k in 0..3 {
                 if nb[k] == u32::MAX || (nb[k] as usize) > ti {
-                    let mid = (m.nodes.p[t[k] as usize] + m.nodes.p[t[(k + 1) % 3] as usize]) * 0.5;
-                    p.push(if nb[k] == u32::MAX {
-                        m.project(mid, tol, 20)
-                    } else {
-                        mid
-                    });
+                    let (a, b) = (m.nodes.p[t[k] as usize], m.nodes.p[t[(k + 1) % 3] as usize]);
+                    let mid = (a + b) * 0.5;
+                    if nb[k] != u32::MAX {
+                        p.push(mid);
+                        continue;
+                    }
+                    let on = m.project(mid, tol, 20);
+                    p.push(on);
+                    // A boundary edge too long for the curve (the coarse level's edges on a
+                    // small hole of the geometry-based holes turn by 50°): its quarter points
+                    // too, so the halves do not carry the coarse level's sagitta into this
+                    // level (and into each 1 → 4 refinement of its mesh).
+                    if (on - mid).length() > sagitta * (b - a).length() {
+                        p.push(m.project((a + on) * 0.5, tol, 20));
+                        p.push(m.project((on + b) * 0.5, tol, 20));
+                    }
                 }
             }
         }
@@ -484,6 +500,11 @@ impl Mesher {
         })
     }
 }
+/// The sagitta of a coarse level's boundary edge, against its length, above which the finer
+/// level starts with its quarter points as well as its midpoint (0.06: the halves turn by
+/// more than about 14°).
+const COARSE_SAGITTA: f64 = 0.1;
+
 /// The sizes at Step 0's grid points `inside`, checked (positive, finite, within a factor
 /// 1e150 of each other); a custom size field far from 1 (1e300, 1e-300) gets a power of two
 /// in `compiled`, which leaves every ratio of sizes, hence the mesh, as it would be (set

@@ -118,7 +118,11 @@ impl Mesher {
             }
             // The height of c above a → b (the triangle's side), relative to |ab|; and where
             // it lands on the boundary near the edge (not on another part of a thin domain).
+            // The edge must be on the real boundary: outside just beyond it (a union's
+            // shared side, where min(d1, d2) = 0 inside the domain, is not).
+            let beyond = (p[a] + p[b]) * 0.5 + DVec2::new(ab.y, -ab.x) * CAPTURE_HEIGHT;
             if ab.perp_dot(ac) < CAPTURE_HEIGHT * l2
+                && self.scene.geometry.distance(beyond) > 0.0
                 && segment_distance(self.project(p[c], tol, 10), p[a], p[b])
                     <= 0.5 * CAPTURE_HEIGHT * l2.sqrt()
             {
