@@ -97,6 +97,10 @@ pub struct Mesher {
     /// Per-bar scratch of the force step.
     bar: BarData,
     need_retri: Retri,
+    /// The multilevel schedule's local fixes between rebuilds (boundary capture, inverted
+    /// triangles undone, the flips' centroid rule): on its finest level and on its coarse
+    /// levels (those that share its size), not under the paper's schedule (pinned bits).
+    local_fixes: bool,
     /// Step 0's grid points inside the domain (for the node count a new size function asks
     /// for); computed when first asked for on a level that starts from a coarser one.
     grid_inside: std::sync::OnceLock<Vec<DVec2>>,

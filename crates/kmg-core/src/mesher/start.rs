@@ -377,6 +377,7 @@ impl Mesher {
             topo: Topology::default(),
             bar: BarData::default(),
             need_retri: Retri::Full,
+            local_fixes: scene.params.schedule == Schedule::Multilevel || shared.is_some(),
             grid_inside,
             resize_to: None,
             resize_rounds: 0,

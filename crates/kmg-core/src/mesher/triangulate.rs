@@ -7,7 +7,7 @@ use glam::DVec2;
 
 use super::nodes::Role;
 use super::topology::delaunay_inside;
-use super::{Mesher, Retri, Schedule};
+use super::{Mesher, Retri};
 use crate::error::MeshError;
 use crate::mesher::finish::dead_nodes;
 use crate::quality::signed_area;
@@ -24,7 +24,7 @@ impl Mesher {
     /// Between full rebuilds the Delaunay property is restored by Lawson edge flips instead.
     pub(super) fn retriangulate(&mut self) -> Result<(), MeshError> {
         let every = self.scene.params.rebuild_every.max(1);
-        let multilevel = self.scene.params.schedule == Schedule::Multilevel;
+        let multilevel = self.local_fixes;
         let flip = self.need_retri == Retri::Flip
             && self.flips_since_full + 1 < every
             && !self.topo.t.is_empty();
