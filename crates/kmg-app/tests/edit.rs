@@ -215,7 +215,18 @@ fn double_click_adds_and_right_click_removes_a_fixed_point() {
 fn the_alpha_slider_changes_the_hook_and_its_node_count_live() {
     let mut h = harness("hook");
     step(&mut h);
+    // On the finest level (the multilevel start smooths the hook's coarse level first), a
+    // few iterations in.
     steps(&mut h, 60);
+    for _ in 0..200 {
+        let (level, of) = h.state().session().with_mesher(|m| m.level()).unwrap();
+        if level == of {
+            break;
+        }
+        steps(&mut h, 1);
+    }
+    steps(&mut h, 3);
+    let it0 = h.state().session().iteration();
     let restarts = h.state().session().restarts();
     let nodes = h
         .state()
@@ -243,7 +254,7 @@ fn the_alpha_slider_changes_the_hook_and_its_node_count_live() {
     let positions = s.with_mesher(|m| m.points().to_vec()).unwrap();
     steps(&mut h, 10);
     let s = h.state().session();
-    assert_eq!(s.iteration(), 70);
+    assert_eq!(s.iteration(), it0 + 10);
     let now = s.with_mesher(|m| m.points().to_vec()).unwrap();
     assert_ne!(now, positions);
     s.mesh().unwrap().validate().unwrap();

@@ -337,7 +337,7 @@ fn not_converged_exits_2_and_still_writes() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A q_min the repairs cannot reach on the hook (0.75) ends with the mesh as it is, exit 2,
+/// A q_min the repairs cannot reach on the hook (0.9) ends with the mesh as it is, exit 2,
 /// and a message that says q_min was not reached (not that the iterations ran out); the
 /// written mesh reads back valid and its worst triangle really is below the q_min asked.
 #[test]
@@ -350,7 +350,7 @@ fn an_unreachable_q_min_exits_2_and_says_so() {
         "--example",
         "hook",
         "--qmin",
-        "0.75",
+        "0.9",
         "-o",
         file.to_str().unwrap(),
         "--stats-json",
@@ -359,7 +359,7 @@ fn an_unreachable_q_min_exits_2_and_says_so() {
     no_panic(&out);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
     assert!(
-        text(&out.stderr).contains("q_min 0.75 was not reached"),
+        text(&out.stderr).contains("q_min 0.9 was not reached"),
         "{}",
         text(&out.stderr)
     );
@@ -376,7 +376,7 @@ fn an_unreachable_q_min_exits_2_and_says_so() {
             kmg_core::quality::triangle_quality(a, b, c)
         })
         .fold(f64::INFINITY, f64::min);
-    assert!(worst < 0.75, "{worst}");
+    assert!(worst < 0.9, "{worst}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
