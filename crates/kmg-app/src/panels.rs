@@ -427,7 +427,7 @@ impl StudioApp {
 
     fn convergence_ui(&mut self, ui: &mut egui::Ui) {
         let history = self.session().history();
-        let epsp = self.session().epsp();
+        let epsp = self.session().stop_tolerance();
         ui.heading("Convergence");
         ui.label("tolp per iteration (log scale); orange dots: retriangulations");
         let mut moved = Vec::new();
@@ -472,7 +472,7 @@ impl StudioApp {
                 p.hline(HLine::new("epsp", epsp.log10()).color(BAD_RED).width(1.5));
             });
         ui.label(format!(
-            "{n_retri} retriangulations shown; red line: epsp = {epsp}"
+            "{n_retri} retriangulations shown; red line: the stopping tolerance {epsp}"
         ));
     }
 

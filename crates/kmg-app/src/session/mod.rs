@@ -404,7 +404,8 @@ pub struct HistoryPoint {
     /// The event of the step.
     pub event: StepEvent,
     /// tolp of the step (the largest interior move over h0), for steps that moved nodes;
-    /// the converging step has it too (it is below epsp there).
+    /// the converging step has it too (below the stopping tolerance there, unless the polish
+    /// began in the same step).
     pub tolp: Option<f64>,
     /// Whether the step began with a Delaunay retriangulation.
     pub retriangulated: bool,
@@ -416,7 +417,7 @@ struct Meta {
     geometry: Arc<dyn Distance>,
     bbox: BBox,
     h0: f64,
-    epsp: f64,
+    stop_tolerance: f64,
     /// Where the domain runs out of the box (checked once per scene, 200 samples a side).
     leaves_box: Option<DVec2>,
 }
@@ -433,7 +434,7 @@ impl Meta {
             geometry: scene.geometry.clone(),
             bbox: scene.bbox,
             h0: scene.h0,
-            epsp: scene.params.epsp,
+            stop_tolerance: scene.params.stop_tolerance(),
             leaves_box,
         }
     }
@@ -996,9 +997,10 @@ impl Session {
         self.meta.as_ref().map(|m| m.geometry.clone())
     }
 
-    /// epsp of the running scene.
-    pub fn epsp(&self) -> f64 {
-        self.meta.as_ref().map_or(0.005, |m| m.epsp)
+    /// The running scene's stopping tolerance on tolp: `epsp` under the paper's schedule,
+    /// `multilevel_epsp` under the multilevel one.
+    pub fn stop_tolerance(&self) -> f64 {
+        self.meta.as_ref().map_or(0.005, |m| m.stop_tolerance)
     }
 
     /// Inside the domain as a scene file checks it (d ≤ the scene's fixed-point tolerance, so
