@@ -132,21 +132,27 @@ fn the_holes_edges_keep_their_parts() {
 /// the worst before the valence flips) and the mean quality above Gmsh's Frontal-Delaunay
 /// on the same case (0.9947 and 0.9751, from the bench), for two seeds; the same bits with
 /// `parallel` on.
+/// An example at `h0` with the uniform size and `seed`: the scene and its validated mesh.
+fn uniform_mesh(name: &str, h0: f64, seed: u64) -> (kmg_core::Scene, kmg_core::MeshResult) {
+    let mut scene = examples::scene(name)
+        .unwrap()
+        .with_h0(h0)
+        .with_size(SizeFunction::Uniform);
+    scene.params.seed = seed;
+    let r = generate(scene.clone()).unwrap();
+    r.mesh
+        .validate_on(&*scene.geometry, &scene.fixed, false)
+        .unwrap();
+    (scene, r)
+}
+
 #[test]
 fn small_uniform_meshes_reach_the_quality_floors() {
     for (name, h0, q_floor, mean_floor) in
         [("disc", 0.0407, 0.80, 0.995), ("holes", 0.0556, 0.80, 0.98)]
     {
         for seed in 0..2 {
-            let mut scene = examples::scene(name)
-                .unwrap()
-                .with_h0(h0)
-                .with_size(SizeFunction::Uniform);
-            scene.params.seed = seed;
-            let r = generate(scene.clone()).unwrap();
-            r.mesh
-                .validate_on(&*scene.geometry, &scene.fixed, false)
-                .unwrap();
+            let (scene, r) = uniform_mesh(name, h0, seed);
             let (q, mean) = worst_and_mean(&r.mesh);
             assert!(q >= q_floor, "{name}/{seed}: q_min {q}");
             assert!(mean >= mean_floor, "{name}/{seed}: q_mean {mean}");
@@ -168,15 +174,7 @@ fn small_uniform_meshes_reach_the_quality_floors() {
 #[test]
 fn the_uniform_holes_at_20k_reach_gmsh_mean_quality() {
     for seed in 0..2 {
-        let mut scene = examples::scene("holes")
-            .unwrap()
-            .with_h0(0.01362)
-            .with_size(SizeFunction::Uniform);
-        scene.params.seed = seed;
-        let r = generate(scene.clone()).unwrap();
-        r.mesh
-            .validate_on(&*scene.geometry, &scene.fixed, false)
-            .unwrap();
+        let (_, r) = uniform_mesh("holes", 0.01362, seed);
         let (q, mean) = worst_and_mean(&r.mesh);
         assert!(q >= 0.80, "{seed}: q_min {q}");
         assert!(mean >= 0.9951, "{seed}: q_mean {mean}");
