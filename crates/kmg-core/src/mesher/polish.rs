@@ -129,12 +129,7 @@ impl Polish {
                 }
             }
         }
-        let q_start = m
-            .topo
-            .t
-            .iter()
-            .map(|t| triangle_quality(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]))
-            .fold(1.0, f64::min);
+        let q_start = m.worst_quality();
         Self {
             done: 0,
             saved_p: m.nodes.p.clone(),
@@ -339,9 +334,6 @@ impl Mesher {
                 if on_boundary {
                     // Slide along the boundary: the move projected back onto it.
                     y = self.project(y, tol, 10);
-                    if !self.stays_on_boundary(&polish, i, x, y) {
-                        continue;
-                    }
                 }
                 let Some((new_min, new_sum)) = star.quality_at(y) else {
                     continue;
@@ -434,23 +426,6 @@ impl Mesher {
         self.topo.bars_from_adjacency(n);
         self.state = State::Converged;
         StepEvent::Converged
-    }
-
-    /// Whether boundary node `i` may slide from `x` to `y`: its two boundary edges still
-    /// follow the boundary (each midpoint's distance to it at most twice what it was, plus
-    /// 1 % of the edge). A node at a corner that is no fixed point (the hook's, where its
-    /// bottom line meets the arc) would otherwise slide round it and cut it off.
-    fn stays_on_boundary(&self, polish: &Polish, i: usize, x: DVec2, y: DVec2) -> bool {
-        let g = &*self.scene.geometry;
-        [polish.prev[i], polish.next[i]]
-            .into_iter()
-            .filter(|&v| v != u32::MAX)
-            .all(|v| {
-                let q = self.nodes.p[v as usize];
-                let before = g.distance((x + q) * 0.5).abs();
-                let after = g.distance((y + q) * 0.5).abs();
-                after <= 2.0 * before + 0.01 * (y - q).length()
-            })
     }
 
     /// The flip pass of the polish ([`flip_pass`]): valence flips with their relaxation

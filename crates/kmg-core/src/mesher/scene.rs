@@ -42,11 +42,9 @@ pub enum Schedule {
     Paper,
     /// A multilevel start with as many coarse levels as the node count asks for (the coarsest
     /// with about [`MULTILEVEL_COARSEST`] nodes, at least [`MULTILEVEL_SMALLEST`]; each
-    /// level's nodes plus its edge midpoints
-    /// starting the next), the paper's smoothing on the finest level, then a quality polish:
-    /// sweeps of local (over-relaxed) moves of the free nodes towards the mean of the ideal
-    /// (equilateral)
-    /// apexes their triangles offer, each kept only where the star's mean quality rises and
+    /// level's nodes plus its edge midpoints starting the next), the paper's smoothing on the
+    /// finest level, then a quality polish: sweeps of local (over-relaxed) moves of the free
+    /// nodes towards the mean of the ideal (equilateral) apexes their triangles offer, each kept only where the star's mean quality rises and
     /// its worst stays above `min(worst before, 0.82)` and `q_min`, with valence and quality
     /// flips after the first sweep and every fifth. Every level stops at
     /// [`Params::multilevel_epsp`] instead of `epsp`. Triangles below `q_min` at convergence

@@ -502,8 +502,8 @@ impl Mesher {
     }
 }
 /// The sagitta of a coarse level's boundary edge, against its length, above which the finer
-/// level starts with its quarter points as well as its midpoint (0.06: the halves turn by
-/// more than about 14°).
+/// level starts with its quarter points as well as its midpoint (sagitta / length ≈ turn / 8:
+/// the coarse edge turns by more than about 45°, its halves by more than about 23°).
 const COARSE_SAGITTA: f64 = 0.1;
 
 /// The sizes at Step 0's grid points `inside`, checked (positive, finite, within a factor

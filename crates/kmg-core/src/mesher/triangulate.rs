@@ -8,6 +8,7 @@ use glam::DVec2;
 use super::nodes::Role;
 use super::topology::delaunay_inside;
 use super::{Mesher, Retri};
+use crate::distance::segment_distance_sq;
 use crate::error::MeshError;
 use crate::mesher::finish::dead_nodes;
 use crate::quality::signed_area;
@@ -24,21 +25,20 @@ impl Mesher {
     /// Between full rebuilds the Delaunay property is restored by Lawson edge flips instead.
     pub(super) fn retriangulate(&mut self) -> Result<(), MeshError> {
         let every = self.scene.params.rebuild_every.max(1);
-        let multilevel = self.local_fixes;
+        let local = self.local_fixes;
         let flip = self.need_retri == Retri::Flip
             && self.flips_since_full + 1 < every
             && !self.topo.t.is_empty();
-        if flip && multilevel {
+        if flip && local {
             self.capture_boundary_nodes();
         }
-        if flip && (self.topo.no_inverted(&self.nodes.p) || (multilevel && self.revert_inverted()))
-        {
+        if flip && (self.topo.no_inverted(&self.nodes.p) || (local && self.revert_inverted())) {
             self.stats.flips += self.topo.legalize(&self.nodes.p);
-            // Under the multilevel schedule the flips stand in for more rebuilds, so they
-            // keep the rebuild's rule too: a triangle at the boundary whose centroid is not
+            // With the local fixes the flips stand in for more rebuilds, so they keep the
+            // rebuild's rule too: a triangle at the boundary whose centroid is not
             // inside (spanning a notch, e.g. the cavity's concave corner after the 1 → 4
             // refinement of a coarser level) sends the step to the full rebuild.
-            if !multilevel || self.boundary_triangles_inside() {
+            if !local || self.boundary_triangles_inside() {
                 self.topo.bars_from_adjacency(self.nodes.len());
                 self.nodes.p_tri.clone_from(&self.nodes.p);
                 self.need_retri = Retri::No;
@@ -73,7 +73,7 @@ impl Mesher {
             other => other?,
         };
         self.topo.set(t, nbr, &mut self.nodes.role);
-        if multilevel {
+        if local {
             self.capture_boundary_nodes();
         }
         self.nodes.p_tri.clone_from(&self.nodes.p);
@@ -116,14 +116,14 @@ impl Mesher {
             if !(s > 0.0 && s < l2) {
                 continue;
             }
-            // The height of c above a → b (the triangle's side), relative to |ab|; and where
-            // it lands on the boundary near the edge (not on another part of a thin domain).
-            // The edge must be on the real boundary: outside just beyond it (a union's
-            // shared side, where min(d1, d2) = 0 inside the domain, is not).
+            // c within CAPTURE_HEIGHT·|ab| above a → b (or past it); the edge on the real
+            // boundary, outside just beyond it (a union's shared side, where min(d1, d2) = 0
+            // inside the domain, is not); and c landing on the boundary near the edge (not on
+            // another part of a thin domain).
             let beyond = (p[a] + p[b]) * 0.5 + DVec2::new(ab.y, -ab.x) * CAPTURE_HEIGHT;
             if ab.perp_dot(ac) < CAPTURE_HEIGHT * l2
                 && self.scene.geometry.distance(beyond) > 0.0
-                && segment_distance(self.project(p[c], tol, 10), p[a], p[b])
+                && segment_distance_sq(self.project(p[c], tol, 10), p[a], p[b]).sqrt()
                     <= 0.5 * CAPTURE_HEIGHT * l2.sqrt()
             {
                 drop[ti] = true;
@@ -225,11 +225,4 @@ impl Mesher {
             && !self.topo.t.is_empty()
             && self.topo.no_inverted(&self.nodes.p)
     }
-}
-
-/// The distance from `q` to the segment `a`–`b`.
-fn segment_distance(q: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let ab = b - a;
-    let s = ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-    (q - (a + ab * s)).length()
 }
