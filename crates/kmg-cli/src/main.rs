@@ -179,6 +179,22 @@ struct BenchArgs {
     /// The Python that runs the Gmsh side (default: $KMG_PYTHON, else .venv/bin/python, else python3).
     #[arg(long, value_name = "PATH")]
     python: Option<String>,
+    /// Instead of the paper's tables: time and peak memory per stage and level of one run of
+    /// each case (the unit disc at about 1 M nodes and the uniform L-shape at 116 k).
+    #[arg(long)]
+    profile: bool,
+    /// Instead of the paper's tables: ours (one thread) beside Triangle -pq30 at the same node
+    /// count on the uniform L-shape (7k, 29k, 116k) and the unit disc at 1 M nodes, CPU time
+    /// and peak memory of each side, then the disc on 2 threads (needs Python with the
+    /// `triangle` package).
+    #[arg(long)]
+    triangle: bool,
+    /// With --profile: these cases instead, as EXAMPLE:H0 (uniform size; repeatable).
+    #[arg(long = "case", value_name = "EXAMPLE:H0")]
+    cases: Vec<String>,
+    /// With --profile and --triangle: mesh on this many threads (default 1).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    threads: usize,
 }
 
 fn main() -> ExitCode {

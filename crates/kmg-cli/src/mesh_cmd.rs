@@ -69,7 +69,7 @@ pub fn generate(
             break;
         }
     }
-    let result = mesher.result().context("meshing failed")?;
+    let result = mesher.into_result().context("meshing failed")?;
     let mesh_seconds = t0.elapsed().as_secs_f64();
     let base_nodes = result.mesh.points.len();
     // The memory all levels need, against what this process may use, before any level runs.

@@ -28,7 +28,7 @@ fn paper_cases(c: &mut Criterion) {
         });
         if k >= 8 {
             let mut par = scene.clone();
-            par.params.parallel = true;
+            par.params.parallelism = kmg_core::Parallelism::Rayon;
             g.bench_function(format!("lshape h0=0.05/{k} parallel"), |b| {
                 b.iter(|| generate(par.clone()).unwrap())
             });

@@ -32,7 +32,11 @@ fn main() {
             s.h0 = h;
         }
         s.params.seed = seed;
-        s.params.parallel = env("PAR").is_some();
+        s.params.parallelism = if env("PAR").is_some() {
+            kmg_core::Parallelism::Rayon
+        } else {
+            kmg_core::Parallelism::Sequential
+        };
         if env("ORIG").is_some() {
             s.params.quality_fix = QualityFix::Original;
         }

@@ -42,8 +42,8 @@ pub use geometry::{BBox, Distance, Shape};
 pub use io::{Format, IoError, read_mesh, write_mesh};
 pub use mesh::{Mesh, NO_NEIGHBOUR};
 pub use mesher::{
-    ForceLaw, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, Schedule, SharpCorner,
-    StepEvent, generate,
+    ForceLaw, LevelProfile, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, Schedule,
+    SharpCorner, StepEvent, generate,
 };
 pub use par::Parallelism;
 pub use quality::{Histogram, QualityStats};

@@ -117,7 +117,7 @@ fn same_seed_same_mesh_bit_for_bit_and_parallel_equals_sequential() {
         let a = generate(scene.clone()).unwrap().mesh;
         let b = generate(scene.clone()).unwrap().mesh;
         let mut par = scene.clone();
-        par.params.parallel = true;
+        par.params.parallelism = kmg_core::Parallelism::Rayon;
         let c = generate(par).unwrap().mesh;
         a.validate_on(&*scene.geometry, &scene.fixed, false)
             .unwrap();

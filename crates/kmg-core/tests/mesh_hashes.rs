@@ -118,7 +118,9 @@ fn option_paths_are_unchanged() {
     let variants: [Variant; 6] = [
         ("coarse1", |s| s.params.coarse_levels = 1),
         ("coarse2", |s| s.params.coarse_levels = 2),
-        ("parallel", |s| s.params.parallel = true),
+        ("parallel", |s| {
+            s.params.parallelism = kmg_core::Parallelism::Rayon
+        }),
         ("absolute-stop", |s| s.params.relative_stop = false),
         ("original-fix", |s| {
             s.params.quality_fix = kmg_core::QualityFix::Original;

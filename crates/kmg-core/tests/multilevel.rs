@@ -86,7 +86,7 @@ fn multilevel_is_deterministic_and_thread_independent() {
         let a = generate(scene.clone()).unwrap().mesh;
         let b = generate(scene.clone()).unwrap().mesh;
         let mut par = scene.clone();
-        par.params.parallel = true;
+        par.params.parallelism = kmg_core::Parallelism::Rayon;
         let c = generate(par).unwrap().mesh;
         assert_eq!(a, b, "{name}: two runs differ");
         assert_eq!(a, c, "{name}: threads change the mesh");
@@ -309,7 +309,7 @@ fn stepping_does_not_change_the_multilevel_mesh() {
     let ra = a.result().unwrap();
     let rb = generate(scene.clone()).unwrap();
     let mut par = scene.clone();
-    par.params.parallel = true;
+    par.params.parallelism = kmg_core::Parallelism::Rayon;
     let rc = generate(par).unwrap();
     assert_eq!(ra.mesh, rb.mesh);
     assert_eq!(ra.mesh, rc.mesh);
@@ -532,7 +532,7 @@ fn geometry_based_cases_mesh_every_level_valid_and_deterministic() {
         );
         let b = generate(scene.clone()).unwrap().mesh;
         let mut par = scene;
-        par.params.parallel = true;
+        par.params.parallelism = kmg_core::Parallelism::Rayon;
         let c = generate(par).unwrap().mesh;
         let bits = |m: &kmg_core::Mesh| {
             m.points

@@ -157,7 +157,7 @@ fn small_uniform_meshes_reach_the_quality_floors() {
             assert!(q >= q_floor, "{name}/{seed}: q_min {q}");
             assert!(mean >= mean_floor, "{name}/{seed}: q_mean {mean}");
             let mut par = scene.clone();
-            par.params.parallel = true;
+            par.params.parallelism = kmg_core::Parallelism::Rayon;
             assert_eq!(
                 generate(par).unwrap().mesh,
                 r.mesh,

@@ -199,14 +199,7 @@ impl Mesher {
             // Stopped between two sweeps: the bars are stale.
             self.need_retri = Retri::Full;
         }
-        self.polished = false;
-        self.first_aid_tries = 0;
-        self.skip_first_aid = false;
-        self.best = None;
         self.split_base = self.stats.iterations;
-        self.moves_in_a_row = 0;
-        self.quick_repairs = 0;
-        self.repair_loss = 0;
-        self.settling = false;
+        self.restart_repairs();
     }
 }

@@ -5,43 +5,46 @@
 use glam::DVec2;
 
 use super::nodes::Role;
+use super::topology::Sign;
 use super::{ForceLaw, Mesher, Retri, StepEvent};
 
-/// Per-bar scratch of the force step.
+/// Per-bar (and per-node) scratch of the force step, kept between steps and levels.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct BarData {
-    /// The bar's vector `p[a] - p[b]`.
-    pub vec: Vec<DVec2>,
-    /// Its length.
+    /// The bar's length.
     pub len: Vec<f64>,
     /// The size function at its midpoint.
     pub h: Vec<f64>,
     /// The bar force on its first node.
     pub force: Vec<DVec2>,
+    /// Each node's largest `h` over its bars (from the force gather; for the relative stop).
+    pub node_h: Vec<f64>,
+    /// The smallest `h` over all bars.
+    pub h_min: f64,
 }
+
+/// Bars (and nodes) a task of the parallel kernels takes; the partial sums are per chunk of
+/// this size and added in chunk order, so the thread count never changes a bit.
+pub(super) const CHUNK: usize = 2048;
 
 impl Mesher {
     /// Fills the bar scratch buffers and returns the scale of the desired lengths,
     /// `Fscale · sqrt(Σ L² / Σ h²)`, the sums taken per fixed-size chunk and then over chunks
     /// in order, so the parallel and sequential paths agree bit for bit.
     pub(super) fn measure_bars(&mut self) -> f64 {
-        const CHUNK: usize = 2048;
         let nb = self.topo.bars.len();
-        self.bar.vec.resize(nb, DVec2::ZERO);
         self.bar.len.resize(nb, 0.0);
         self.bar.h.resize(nb, 0.0);
         let p = &self.nodes.p;
         let size = &self.size;
         let bars = &self.topo.bars;
-        type Chunk<'a> = (
-            ((&'a [[u32; 2]], &'a mut [DVec2]), &'a mut [f64]),
-            &'a mut [f64],
-        );
+        type Chunk<'a> = ((&'a [[u32; 2]], &'a mut [f64]), &'a mut [f64]);
         // Typed size expressions (and callables of the bindings) are evaluated a chunk of
         // midpoints at a time: the same bits as point by point, a fraction of the cost.
         let batched = matches!(size, super::start::Size::Custom(..));
-        let work = |(((bars, vec), len), hh): Chunk<'_>| {
-            let (mut l2, mut h2) = (0.0, 0.0);
+        let uniform = matches!(size, super::start::Size::Uniform);
+        let work = |((bars, len), hh): Chunk<'_>| {
+            let (mut l2, mut h2, mut h_min) = (0.0, 0.0, f64::INFINITY);
             let mut sizes = Vec::new();
             if batched {
                 let mids: Vec<DVec2> = bars
@@ -52,32 +55,31 @@ impl Mesher {
             }
             for i in 0..bars.len() {
                 let (pa, pb) = (p[bars[i][0] as usize], p[bars[i][1] as usize]);
-                let v = pa - pb;
-                let l = v.length();
+                let l = (pa - pb).length();
                 let h = if batched {
                     sizes[i]
+                } else if uniform {
+                    1.0
                 } else {
                     size.at((pa + pb) * 0.5)
                 };
-                vec[i] = v;
                 len[i] = l;
                 hh[i] = h;
                 l2 += l * l;
                 h2 += h * h;
+                h_min = h_min.min(h);
             }
-            (l2, h2)
+            (l2, h2, h_min)
         };
-        let partials: Vec<(f64, f64)> = if self.scene.params.parallel {
+        let partials: Vec<(f64, f64, f64)> = if self.scene.params.parallelism.is_parallel() {
             use rayon::prelude::*;
             bars.par_chunks(CHUNK)
-                .zip(self.bar.vec.par_chunks_mut(CHUNK))
                 .zip(self.bar.len.par_chunks_mut(CHUNK))
                 .zip(self.bar.h.par_chunks_mut(CHUNK))
                 .map(work)
                 .collect()
         } else {
             bars.chunks(CHUNK)
-                .zip(self.bar.vec.chunks_mut(CHUNK))
                 .zip(self.bar.len.chunks_mut(CHUNK))
                 .zip(self.bar.h.chunks_mut(CHUNK))
                 .map(work)
@@ -86,6 +88,7 @@ impl Mesher {
         let (sum_l2, sum_h2) = partials
             .iter()
             .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        self.bar.h_min = partials.iter().map(|x| x.2).fold(f64::INFINITY, f64::min);
         self.scene.params.fscale * (sum_l2 / sum_h2).sqrt()
     }
 
@@ -122,29 +125,59 @@ impl Mesher {
         let n = self.nodes.len();
         let freeze = self.stats.iterations as f64 > params.freeze_after * n as f64;
         let vmin = dt * params.epsp * h0;
+        let parallel = params.parallelism.is_parallel();
         self.assemble_forces(scale, law);
         let nodes = &mut self.nodes;
-        for f in &mut nodes.force[..nodes.n_fixed] {
-            *f = DVec2::ZERO;
-        }
-        for i in nodes.n_fixed..n {
-            if nodes.frozen[i] {
-                nodes.force[i] = DVec2::ZERO;
-                continue;
+        let n_fixed = nodes.n_fixed;
+        // Each node on its own: chunks on threads give the same bits.
+        let step = |(c, (((p, force), frozen), role)): (
+            usize,
+            (((&mut [DVec2], &mut [DVec2]), &mut [bool]), &[Role]),
+        )| {
+            let base = c * CHUNK;
+            for j in 0..p.len() {
+                if base + j < n_fixed || frozen[j] {
+                    force[j] = DVec2::ZERO;
+                    continue;
+                }
+                let dp = force[j] * dt;
+                if freeze && role[j] != Role::Unused && dp.length() < vmin {
+                    frozen[j] = true;
+                }
+                p[j] += dp;
             }
-            let dp = nodes.force[i] * dt;
-            if freeze && nodes.role[i] != Role::Unused && dp.length() < vmin {
-                nodes.frozen[i] = true;
-            }
-            nodes.p[i] += dp;
+        };
+        if parallel {
+            use rayon::prelude::*;
+            nodes
+                .p
+                .par_chunks_mut(CHUNK)
+                .zip(nodes.force.par_chunks_mut(CHUNK))
+                .zip(nodes.frozen.par_chunks_mut(CHUNK))
+                .zip(nodes.role.par_chunks(CHUNK))
+                .enumerate()
+                .for_each(step);
+        } else {
+            nodes
+                .p
+                .chunks_mut(CHUNK)
+                .zip(nodes.force.chunks_mut(CHUNK))
+                .zip(nodes.frozen.chunks_mut(CHUNK))
+                .zip(nodes.role.chunks(CHUNK))
+                .enumerate()
+                .for_each(step);
         }
     }
 
-    /// Bar forces, then each node's total gathered over its incident bars in a fixed order.
+    /// Bar forces, then each node's total gathered over its incident bars in a fixed order
+    /// (and its largest `h`).
     fn assemble_forces(&mut self, scale: f64, law: ForceLaw) {
         let nb = self.topo.bars.len();
+        let n = self.nodes.len();
         self.bar.force.resize(nb, DVec2::ZERO);
-        let bar_fn = |(v, l, h): (&DVec2, &f64, &f64)| {
+        self.bar.node_h.resize(n, 0.0);
+        let p = &self.nodes.p;
+        let bar_fn = |b: &[u32; 2], l: f64, h: f64| {
             let ln = l / (h * scale);
             if !(ln > 0.0) {
                 // Two nodes on one point (moved together since the last rebuild, which drops
@@ -158,42 +191,55 @@ impl Mesher {
                 }
                 ForceLaw::PerssonStrang => (1.0 - ln).max(0.0) / ln,
             };
-            *v * f
+            (p[b[0] as usize] - p[b[1] as usize]) * f
+        };
+        let bars_chunk = |(k0, out): (usize, &mut [DVec2])| {
+            let base = k0 * CHUNK;
+            for (j, f) in out.iter_mut().enumerate() {
+                let k = base + j;
+                *f = bar_fn(&self.topo.bars[k], self.bar.len[k], self.bar.h[k]);
+            }
         };
         let inc_start = &self.topo.inc_start;
         let inc = &self.topo.inc;
-        if self.scene.params.parallel {
+        let bh = &self.bar.h;
+        let parallel = self.scene.params.parallelism.is_parallel();
+        if parallel {
             use rayon::prelude::*;
             self.bar
-                .vec
-                .par_iter()
-                .zip(self.bar.len.par_iter())
-                .zip(self.bar.h.par_iter())
-                .map(|((v, l), h)| bar_fn((v, l, h)))
-                .collect_into_vec(&mut self.bar.force);
-            let bf = &self.bar.force;
+                .force
+                .par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(bars_chunk);
+        } else {
+            self.bar
+                .force
+                .chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(bars_chunk);
+        }
+        let bf = &self.bar.force;
+        let nodes_chunk = |(c, (force, node_h)): (usize, (&mut [DVec2], &mut [f64]))| {
+            let base = c * CHUNK;
+            for (j, (f, hm)) in force.iter_mut().zip(node_h.iter_mut()).enumerate() {
+                (*f, *hm) = gather(bf, bh, inc, inc_start, base + j);
+            }
+        };
+        if parallel {
+            use rayon::prelude::*;
             self.nodes
                 .force
-                .par_iter_mut()
+                .par_chunks_mut(CHUNK)
+                .zip(self.bar.node_h.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(i, f)| {
-                    *f = gather(bf, inc, inc_start, i);
-                });
+                .for_each(nodes_chunk);
         } else {
-            for (i, ((v, l), h)) in self
-                .bar
-                .vec
-                .iter()
-                .zip(&self.bar.len)
-                .zip(&self.bar.h)
+            self.nodes
+                .force
+                .chunks_mut(CHUNK)
+                .zip(self.bar.node_h.chunks_mut(CHUNK))
                 .enumerate()
-            {
-                self.bar.force[i] = bar_fn((v, l, h));
-            }
-            let bf = &self.bar.force;
-            for (i, f) in self.nodes.force.iter_mut().enumerate() {
-                *f = gather(bf, inc, inc_start, i);
-            }
+                .for_each(nodes_chunk);
         }
     }
 }
@@ -237,14 +283,32 @@ pub fn exp_neg(x: f64) -> f64 {
     e * scale
 }
 
-/// The total force on node `i`: its incident bar forces, signed, in incidence order.
+/// The total force on node `i` (its incident bar forces, signed, in incidence order) and its
+/// largest incident `h` (`-∞` for a node in no bar).
 #[inline]
-fn gather(bar_force: &[DVec2], inc: &[(u32, f64)], inc_start: &[u32], i: usize) -> DVec2 {
+fn gather(
+    bar_force: &[DVec2],
+    bar_h: &[f64],
+    inc: &[(u32, Sign)],
+    inc_start: &[u32],
+    i: usize,
+) -> (DVec2, f64) {
     let mut f = DVec2::ZERO;
-    for &(k, sign) in &inc[inc_start[i] as usize..inc_start[i + 1] as usize] {
-        f += bar_force[k as usize] * sign;
+    let mut h = f64::NEG_INFINITY;
+    let Some(range) = inc_start.get(i..i + 2) else {
+        // A node added since the incidence was built (an edge split): no bar yet.
+        return (f, h);
+    };
+    for &(k, sign) in &inc[range[0] as usize..range[1] as usize] {
+        let b = bar_force[k as usize];
+        // Adding -b is adding b · (-1): the same bits as the signed product.
+        f += match sign {
+            Sign::Plus => b,
+            Sign::Minus => -b,
+        };
+        h = h.max(bar_h[k as usize]);
     }
-    f
+    (f, h)
 }
 
 #[cfg(test)]

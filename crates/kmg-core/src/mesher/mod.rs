@@ -23,6 +23,7 @@
 //! - `edits` — live edits between steps (fixed points, α, q_min, force law);
 //! - `set_geometry` — a new domain between steps ([`Mesher::set_geometry`]);
 //! - `finish` — [`Mesher::mesh`]: the final, always valid, mesh;
+//! - [`profile`] — the stage timers of `kmg bench --profile` ([`LevelProfile`]);
 //! - [`corner_bound`] — sharp fixed corners (graded, accepted, reported) and lost parts.
 
 use glam::DVec2;
@@ -40,6 +41,7 @@ mod flips;
 mod forces;
 mod nodes;
 mod polish;
+pub mod profile;
 mod repair;
 mod resize;
 pub mod scene;
@@ -58,6 +60,8 @@ pub use scene::{
 
 use forces::BarData;
 use nodes::Nodes;
+use profile::Clock;
+pub use profile::LevelProfile;
 use start::Size;
 use topology::Topology;
 
@@ -84,6 +88,64 @@ enum State {
     Running,
     Converged,
     Limit,
+}
+
+/// A level of the schedule (the paper's has one) and its counters since it started, the node
+/// set changed, a repair or an edit ([`Level::restart`]).
+#[derive(Clone, Debug, Default)]
+struct Level {
+    /// This level's number (1 = the coarsest) and the number of levels.
+    number: usize,
+    of: usize,
+    /// Smoothing iterations in a row after which this level counts as settled
+    /// ([`Params::multilevel_max_iterations`] under [`Schedule::Multilevel`]; 0: no limit).
+    cap: usize,
+    /// `Moved` steps of the smoothing in a row.
+    moves_in_a_row: usize,
+    /// Repair rounds followed by one move only.
+    quick_repairs: usize,
+    /// Whether this level settles to `epsp`, uncapped, before Step 5 repairs (see `repair`).
+    settling: bool,
+}
+
+impl Level {
+    /// The counters start over (the level started, or an edit).
+    fn restart(&mut self) {
+        self.moves_in_a_row = 0;
+        self.quick_repairs = 0;
+        self.settling = false;
+    }
+
+    /// Whether the capped level has moved enough in a row to count as settled, after one
+    /// more move.
+    fn capped(&self) -> bool {
+        self.cap > 0 && !self.settling && self.moves_in_a_row + 1 >= self.cap
+    }
+
+    /// The counters after a step of this level that ended with `event`.
+    fn after(&mut self, event: StepEvent) {
+        match event {
+            StepEvent::Moved { .. } => {}
+            // Nodes brought back inside or a retriangulation: a few more moves, not a new
+            // count, before the capped level is checked again.
+            StepEvent::NodesOutside { .. } | StepEvent::NegativeArea { .. } => {
+                self.moves_in_a_row = self.moves_in_a_row.min(self.cap.saturating_sub(5));
+            }
+            // A few repaired triangles at a capped level: one move (the retriangulation
+            // around them) and the check again. More moves of the whole level let other
+            // boundary triangles, slowly flattened by the smoothing, fall below q_min in
+            // turn. Many repairs at once, or repairs again and again (a raised q_min),
+            // reshape whole regions: those settle in 10 moves before the next check, or the
+            // repairs erode the mesh.
+            StepEvent::QualityFix { triangles, .. } => {
+                let quick = triangles <= FEW_REPAIRS && self.quick_repairs < QUICK_REPAIRS;
+                let settle = if quick { 1 } else { 10 };
+                self.quick_repairs += usize::from(quick);
+                self.moves_in_a_row = self.moves_in_a_row.min(self.cap.saturating_sub(settle));
+            }
+            _ => self.moves_in_a_row = 0,
+        }
+    }
 }
 
 /// The steppable mesh generator.
@@ -119,10 +181,8 @@ pub struct Mesher {
     polish: Option<polish::Polish>,
     /// Whether the polish ran since the last edit.
     polished: bool,
-    /// Polishes begun with triangles below q_min since the last edit (at most
-    /// [`repair::FIRST_AID_TRIES`]), and whether the next check goes straight to the repair
-    /// (the polish just failed to lift them).
-    first_aid_tries: usize,
+    /// Whether the next check goes straight to the repair (the polish just failed to lift
+    /// the triangles below q_min).
     skip_first_aid: bool,
     /// The best mesh a first aid left since the last edit (its worst quality, nodes and
     /// triangulation): what a run stopped by the repair budget returns if the repairs
@@ -133,23 +193,13 @@ pub struct Mesher {
     /// start. This level's size function and grid are ready; its nodes are only the fixed
     /// points meanwhile.
     coarse: Option<Box<Mesher>>,
-    /// This level's number (1 = the coarsest) and the number of levels.
-    level: usize,
-    levels: usize,
-    /// Smoothing iterations in a row after which this level counts as settled
-    /// ([`Params::multilevel_max_iterations`] under [`Schedule::Multilevel`]; 0: no limit).
-    level_cap: usize,
-    /// `Moved` steps of the smoothing since the level started, the node set changed, a
-    /// repair or an edit.
-    moves_in_a_row: usize,
-    /// Repair rounds followed by one move only, since the level started or the last edit.
-    quick_repairs: usize,
-    /// Nodes that Step 5's repairs removed (see `repair`), since the level started or the
-    /// last edit: past 1 % of the nodes (after loose checks) the level settles before a
-    /// repair; past 1/7 of them the repairs stop and the run ends short of q_min.
-    repair_loss: usize,
-    /// Whether this level settles to `epsp`, uncapped, before Step 5 repairs (see `repair`).
-    settling: bool,
+    /// This level's place among the levels and its counters since it started.
+    level: Level,
+    /// What Step 5's repairs may still take since the level started or the last edit.
+    budget: repair::RepairBudget,
+    /// This level's stage timers, and those of the coarser levels already over.
+    profile: LevelProfile,
+    profile_done: Vec<LevelProfile>,
 }
 
 impl Mesher {
@@ -185,7 +235,7 @@ impl Mesher {
     /// The level being smoothed (1 = the coarsest) and the number of levels (1 unless the
     /// start is multilevel).
     pub fn level(&self) -> (usize, usize) {
-        (self.current().level, self.levels)
+        (self.current().level.number, self.level.of)
     }
     /// Step 0's grid points inside the domain, at this level's h0 (computed on first use
     /// where Step 0 did not need them: a level that starts from a coarser one).
@@ -210,6 +260,18 @@ impl Mesher {
     /// Counters of the run so far.
     pub fn stats(&self) -> &RunStats {
         &self.stats
+    }
+    /// The stage timers of every level so far, the coarsest first (see [`LevelProfile`]).
+    pub fn profile(&self) -> Vec<LevelProfile> {
+        let mut all = match &self.coarse {
+            Some(c) => c.profile(),
+            None => self.profile_done.clone(),
+        };
+        let mut own = self.profile.clone();
+        own.level = self.level.number;
+        own.nodes = self.nodes.len();
+        all.push(own);
+        all
     }
     /// Whether the run converged.
     pub fn converged(&self) -> bool {
@@ -280,17 +342,17 @@ impl Mesher {
         if matches!(m.last_event, Some(StepEvent::LevelRefined { .. })) {
             return format!(
                 "refining to level {} of {}: {nodes} nodes (the coarse nodes and edge midpoints)",
-                m.level, self.levels
+                m.level.number, self.level.of
             );
         }
-        if m.level < self.levels {
+        if m.level.number < self.level.of {
             return format!(
                 "coarse level {} of {}: smoothing ({nodes} nodes)",
-                m.level, self.levels
+                m.level.number, self.level.of
             );
         }
-        let of = if self.levels > 1 {
-            format!("level {} of {}, ", self.level, self.levels)
+        let of = if self.level.of > 1 {
+            format!("level {} of {}, ", self.level.number, self.level.of)
         } else {
             String::new()
         };
@@ -320,31 +382,8 @@ impl Mesher {
     pub fn step(&mut self) -> Result<StepEvent, MeshError> {
         let event = self.step_inner()?;
         // A coarse level's step counts for that level only (it keeps its own counts).
-        let own = self.coarse.is_none();
-        match event {
-            _ if !own => {}
-            StepEvent::Moved { .. } => {}
-            // Nodes brought back inside or a retriangulation: a few more moves, not a new
-            // count, before the capped level is checked again.
-            StepEvent::NodesOutside { .. } | StepEvent::NegativeArea { .. } => {
-                self.moves_in_a_row = self.moves_in_a_row.min(self.level_cap.saturating_sub(5));
-            }
-            // A few repaired triangles at a capped level: one move (the retriangulation
-            // around them) and the check again. More moves of the whole level let other
-            // boundary triangles, slowly flattened by the smoothing, fall below q_min in
-            // turn: 10 moves gave 54 / 92 iterations at the L-shape's 29k / 116k nodes, one
-            // move 46 / 46. Many repairs at once, or repairs again and again (a raised q_min),
-            // reshape whole regions: those settle in 10 moves before the next check, or the
-            // repairs erode the mesh (the hook at q_min 0.7 went down to 6 nodes).
-            StepEvent::QualityFix { triangles, .. } => {
-                let quick = triangles <= FEW_REPAIRS && self.quick_repairs < QUICK_REPAIRS;
-                let settle = if quick { 1 } else { 10 };
-                self.quick_repairs += usize::from(quick);
-                self.moves_in_a_row = self
-                    .moves_in_a_row
-                    .min(self.level_cap.saturating_sub(settle));
-            }
-            _ => self.moves_in_a_row = 0,
+        if self.coarse.is_none() {
+            self.level.after(event);
         }
         #[cfg(debug_assertions)]
         if self.coarse.is_none() {
@@ -368,6 +407,7 @@ impl Mesher {
                 // A coarse level too coarse for the domain: this level from Step 0 instead.
                 Err(_) => {
                     self.stats.coarse_iterations = c.stats.iterations + c.stats.coarse_iterations;
+                    self.profile_done = c.profile();
                     self.start_without_coarse_levels()?;
                     return self.step_inner();
                 }
@@ -380,48 +420,77 @@ impl Mesher {
             if !event.is_final() {
                 return Ok(event);
             }
-            return self.refine_level();
+            let mut clock = Clock::start();
+            let event = self.refine_level();
+            clock.lap(&mut self.profile.start);
+            return event;
         }
         if let Some(event) = self.check_finished()? {
             return Ok(event);
         }
         self.stats.iterations += 1;
+        self.profile.iterations += 1;
+        let mut clock = Clock::start();
         // After convergence, the quality polish of the multilevel schedule.
         if self.polish.is_some() {
-            return Ok(self.polish_step());
+            let event = self.polish_step();
+            clock.lap(&mut self.profile.polish);
+            return Ok(event);
         }
+        self.profile.node_iterations += self.nodes.len() as u64;
         // Step 1: retriangulate (full rebuild or edge flips) when asked to.
         let retriangulated = self.need_retri != Retri::No;
         if retriangulated {
+            let rebuilds = self.stats.rebuilds;
             self.retriangulate()?;
+            if self.stats.rebuilds > rebuilds {
+                self.profile.rebuilds += 1;
+                clock.lap(&mut self.profile.rebuild);
+            } else {
+                self.profile.flip_passes += 1;
+                clock.lap(&mut self.profile.flips);
+            }
         }
         // Step 2: bar lengths; pending resizing or edge splitting; forces and the move.
         let scale = self.measure_bars();
+        clock.lap(&mut self.profile.bars);
         if let Some(event) = self.resize_if_asked(scale) {
+            clock.lap(&mut self.profile.other);
             return Ok(event);
         }
         if let Some(event) = self.split_long_edges(scale) {
+            clock.lap(&mut self.profile.other);
             return Ok(event);
         }
+        clock.lap(&mut self.profile.other);
         self.move_nodes(scale);
+        clock.lap(&mut self.profile.forces);
         // Step 3: boundary nodes back onto the boundary.
         self.project_boundary();
+        clock.lap(&mut self.profile.projection);
         // Step 4: termination (tolp) and retriangulation (tolr) criteria.
         let tolp = self.termination_measure();
-        let capped =
-            self.level_cap > 0 && !self.settling && self.moves_in_a_row + 1 >= self.level_cap;
-        if tolp >= self.stop_tolerance() && !capped {
-            self.moves_in_a_row += 1;
+        if tolp >= self.stop_tolerance() && !self.level.capped() {
+            self.level.moves_in_a_row += 1;
+            clock.lap(&mut self.profile.stop);
             return Ok(StepEvent::Moved {
                 tolp,
                 retriangulated,
             });
         }
-        if let Some(event) = self.nodes_outside() {
+        let outside = self.nodes_outside();
+        clock.lap(&mut self.profile.stop);
+        if let Some(event) = outside {
             return Ok(event);
         }
         // Step 5: quality check, repair below q_min.
-        Ok(self.quality_check())
+        // (The polish a check begins counts as polish.)
+        let polish_before = self.profile.polish;
+        let event = self.quality_check();
+        let mut check = 0.0;
+        clock.lap(&mut check);
+        self.profile.repair += check - (self.profile.polish - polish_before);
+        Ok(event)
     }
 
     /// The final event again once the run is over; at the iteration limit, the final
@@ -466,6 +535,21 @@ impl Mesher {
         self.topo.remap(&map);
     }
 
+    /// The level's counters and the repair budget start over (the level starts anew).
+    fn restart_counters(&mut self) {
+        self.level.restart();
+        self.budget = repair::RepairBudget::default();
+    }
+
+    /// After an edit: the counters, the budget and the first aid start over (the polish may
+    /// run again, and the best mesh of the old scene is forgotten).
+    fn restart_repairs(&mut self) {
+        self.restart_counters();
+        self.polished = false;
+        self.skip_first_aid = false;
+        self.best = None;
+    }
+
     /// Removes the nodes `victims` (any order), keeping the others in order.
     fn remove_nodes(&mut self, victims: &[usize]) {
         let order = self.nodes.order_without(victims);
@@ -475,6 +559,23 @@ impl Mesher {
     /// Steps until the run is over and returns the mesh.
     pub fn run(&mut self) -> Result<MeshResult, MeshError> {
         while !self.step()?.is_final() {}
+        self.result()
+    }
+
+    /// [`Mesher::result`], the mesher given up: its scratch (bar data, incidence, the
+    /// polish's state, the best mesh kept for the repair budget) is freed before the mesh is
+    /// built, so the peak memory of a large run is the mesher's or the mesh's, not both. The
+    /// same mesh as [`Mesher::result`].
+    pub fn into_result(mut self) -> Result<MeshResult, MeshError> {
+        if self.coarse.is_none() {
+            self.bar = BarData::default();
+            self.polish = None;
+            self.best = None;
+            self.grid_inside = std::sync::OnceLock::new();
+            self.topo.bars = Vec::new();
+            self.topo.inc = Vec::new();
+            self.topo.inc_start = Vec::new();
+        }
         self.result()
     }
 

@@ -25,10 +25,39 @@ const REPAIR_BUDGET_FRACTION: usize = 7;
 
 /// Polishes begun with triangles below q_min (first aid) per edit, before the repairs go on
 /// without.
-pub(super) const FIRST_AID_TRIES: usize = 3;
+const FIRST_AID_TRIES: usize = 3;
 
 /// The fewest nodes the repairs of a level may remove before they stop.
 const REPAIR_BUDGET_MIN: usize = 16;
+
+/// What Step 5's repairs of a level may still take, since the level started or the last
+/// edit: the nodes they removed, and the polishes begun with triangles below q_min.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct RepairBudget {
+    /// Nodes removed by the repairs (collapses take more than they add).
+    pub loss: usize,
+    /// Polishes begun as first aid (at most [`FIRST_AID_TRIES`]).
+    pub first_aid_tries: usize,
+}
+
+impl RepairBudget {
+    /// Whether another first aid may be tried.
+    fn first_aid_left(&self) -> bool {
+        self.first_aid_tries < FIRST_AID_TRIES
+    }
+
+    /// Whether the repairs after loose checks took enough of the `n` nodes that the level
+    /// settles to the tight tolerance before each further repair.
+    fn settle_first(&self, n: usize) -> bool {
+        self.loss >= LOSS_BEFORE_SETTLING.max(n / 100)
+    }
+
+    /// Whether the repairs took a seventh of the nodes (of the `n + loss` they had), at
+    /// least [`REPAIR_BUDGET_MIN`]: no more repairs.
+    fn spent(&self, n: usize) -> bool {
+        self.loss >= ((n + self.loss) / REPAIR_BUDGET_FRACTION).max(REPAIR_BUDGET_MIN)
+    }
+}
 
 impl Mesher {
     /// The worst triangle quality of the current triangulation (1 without triangles).
@@ -87,16 +116,19 @@ impl Mesher {
         // iterations).
         let first_aid = !bad.is_empty()
             && !std::mem::take(&mut self.skip_first_aid)
-            && self.first_aid_tries < FIRST_AID_TRIES;
+            && self.budget.first_aid_left();
         if (bad.is_empty() || first_aid)
             && params.schedule == Schedule::Multilevel
             && params.polish_sweeps > 0
             && !self.polished
         {
-            self.first_aid_tries += usize::from(first_aid);
+            self.budget.first_aid_tries += usize::from(first_aid);
+            let mut clock = super::profile::Clock::start();
             self.polish = Some(Polish::new(self, first_aid));
             self.polished = true;
-            return self.polish_step();
+            let event = self.polish_step();
+            clock.lap(&mut self.profile.polish);
+            return event;
         }
         if bad.is_empty() {
             self.state = State::Converged;
@@ -110,9 +142,9 @@ impl Mesher {
         // to the paper's `epsp`, uncapped, as the paper's schedule does, and repairs only
         // what is still bad then. The paper's own runs check at `epsp` already: unchanged.
         let loose = self.last_tolp >= self.settled_tolerance();
-        if !self.settling && loose && self.repair_loss >= LOSS_BEFORE_SETTLING.max(n / 100) {
-            self.settling = true;
-            self.moves_in_a_row = 0;
+        if !self.level.settling && loose && self.budget.settle_first(n) {
+            self.level.settling = true;
+            self.level.moves_in_a_row = 0;
             return StepEvent::Moved {
                 tolp: self.last_tolp,
                 retriangulated: false,
@@ -122,11 +154,8 @@ impl Mesher {
         // further (each round would take more); the run ends with it, short of q_min. It holds
         // under the multilevel schedule and on levels that settle (a coarse level of it); the
         // paper's schedule repairs as the paper does.
-        let budgeted = self.settling || params.schedule == Schedule::Multilevel;
-        if budgeted
-            && self.repair_loss
-                >= ((n + self.repair_loss) / REPAIR_BUDGET_FRACTION).max(REPAIR_BUDGET_MIN)
-        {
+        let budgeted = self.level.settling || params.schedule == Schedule::Multilevel;
+        if budgeted && self.budget.spent(n) {
             self.state = State::Limit;
             self.stats.q_min_not_reached = true;
             // The best mesh a first aid left, where the repairs since made it worse.
@@ -196,7 +225,7 @@ impl Mesher {
             self.state = State::Converged;
             return StepEvent::Converged;
         }
-        self.repair_loss += dead.len().saturating_sub(added.len());
+        self.budget.loss += dead.len().saturating_sub(added.len());
         for (apex, target) in snapped {
             self.nodes.p[apex] = target;
         }

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::MeshError;
 use crate::geometry::{BBox, Distance};
+use crate::par::Parallelism;
 use crate::size::{SizeEval, SizeFunction};
 
 /// The bar force law of the smoothing step, as a function of the normalised length `L`.
@@ -108,9 +109,12 @@ pub struct Params {
     /// this many levels), then start from its nodes plus its edge midpoints. 0 (the default)
     /// is the paper's Step 0.
     pub coarse_levels: usize,
-    /// Spread the per-edge and per-node work over threads with rayon. The result is identical
-    /// to the sequential one, bit for bit.
-    pub parallel: bool,
+    /// Whether the per-edge and per-node work is spread over rayon's threads
+    /// ([`Parallelism::Rayon`]) or done on the calling thread (the default): the result is
+    /// identical, bit for bit. Scene files may still say `parallel: true` / `false`, the old
+    /// name of this switch (read as `Rayon` / `Sequential`).
+    #[serde(alias = "parallel", deserialize_with = "parallelism_or_bool")]
+    pub parallelism: Parallelism,
     /// Stop when every interior node's move is below `epsp` times its own desired edge length
     /// relative to the finest, so coarse regions need not settle to a fraction of the finest
     /// edges' length (the default; measured 2–3× fewer iterations on graded meshes at the same
@@ -135,6 +139,46 @@ pub struct Params {
     pub multilevel_max_iterations: usize,
 }
 
+/// [`Parallelism`] from its name (`Sequential`, `Rayon`) or from the old `parallel: bool`.
+fn parallelism_or_bool<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Parallelism, D::Error> {
+    struct V;
+    impl<'de> serde::de::Visitor<'de> for V {
+        type Value = Parallelism;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("Sequential, Rayon, or (the old `parallel`) true or false")
+        }
+        fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<Parallelism, E> {
+            Ok(if v {
+                Parallelism::Rayon
+            } else {
+                Parallelism::Sequential
+            })
+        }
+        fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Parallelism, E> {
+            // RON hands `true` and `false` to an enum as identifiers.
+            match v {
+                "Sequential" | "false" => Ok(Parallelism::Sequential),
+                "Rayon" | "true" => Ok(Parallelism::Rayon),
+                other => Err(E::unknown_variant(other, &["Sequential", "Rayon"])),
+            }
+        }
+        fn visit_enum<A: serde::de::EnumAccess<'de>>(self, a: A) -> Result<Parallelism, A::Error> {
+            use serde::de::VariantAccess;
+            let (Name(p), rest) = a.variant()?;
+            rest.unit_variant()?;
+            Ok(p)
+        }
+    }
+    /// The variant's name, read as an identifier (which `true` and `false` are to RON here).
+    struct Name(Parallelism);
+    impl<'de> Deserialize<'de> for Name {
+        fn deserialize<D2: serde::Deserializer<'de>>(d: D2) -> Result<Name, D2::Error> {
+            d.deserialize_identifier(V).map(Name)
+        }
+    }
+    d.deserialize_enum("Parallelism", &["Sequential", "Rayon"], V)
+}
+
 impl Default for Params {
     fn default() -> Self {
         Self {
@@ -155,7 +199,7 @@ impl Default for Params {
             rebuild_every: 16,
             flip_fraction: 1.0,
             coarse_levels: 0,
-            parallel: false,
+            parallelism: Parallelism::Sequential,
             relative_stop: true,
             schedule: Schedule::Multilevel,
             polish_sweeps: 25,
@@ -306,5 +350,35 @@ impl Scene {
     pub fn with_h0(mut self, h0: f64) -> Self {
         self.h0 = h0;
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The parallelism switch reads its own name and the old `parallel: bool`, and writes its
+    /// own name (which reads back).
+    #[test]
+    fn parallelism_reads_the_old_parallel_flag() {
+        let read = |text: &str| ron::from_str::<Params>(text).map(|p| p.parallelism);
+        assert_eq!(read("(parallel: true)").unwrap(), Parallelism::Rayon);
+        assert_eq!(read("(parallel: false)").unwrap(), Parallelism::Sequential);
+        assert_eq!(read("(parallelism: Rayon)").unwrap(), Parallelism::Rayon);
+        assert_eq!(
+            read("(parallelism: Sequential)").unwrap(),
+            Parallelism::Sequential
+        );
+        assert_eq!(read("()").unwrap(), Parallelism::Sequential);
+        let err = read("(parallelism: Fast)").unwrap_err().to_string();
+        assert!(err.contains("Fast"), "{err}");
+        assert!(read("(parallel: 3)").is_err());
+        let p = Params {
+            parallelism: Parallelism::Rayon,
+            ..Params::default()
+        };
+        let text = ron::to_string(&p).unwrap();
+        assert!(text.contains("parallelism:Rayon"), "{text}");
+        assert_eq!(ron::from_str::<Params>(&text).unwrap(), p);
     }
 }

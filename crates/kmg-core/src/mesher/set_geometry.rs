@@ -205,16 +205,9 @@ impl Mesher {
             self.state = State::Running;
         }
         self.split_base = self.stats.iterations;
-        self.moves_in_a_row = 0;
-        self.quick_repairs = 0;
-        self.repair_loss = 0;
-        self.settling = false;
         // A polish in progress was of the old nodes.
         self.polish = None;
-        self.polished = false;
-        self.first_aid_tries = 0;
-        self.skip_first_aid = false;
-        self.best = None;
+        self.restart_repairs();
         if self.coarse.is_some() {
             self.nodes = Nodes::new(self.scene.fixed.clone(), n_fixed);
             self.resize_to = None;

@@ -393,17 +393,17 @@ impl Mesher {
             last_event: None,
             polish: None,
             polished: false,
-            first_aid_tries: 0,
             skip_first_aid: false,
             best: None,
             coarse,
-            level: levels + 1,
-            levels: levels + 1,
-            level_cap: 0,
-            moves_in_a_row: 0,
-            quick_repairs: 0,
-            repair_loss: 0,
-            settling: false,
+            level: super::Level {
+                number: levels + 1,
+                of: levels + 1,
+                ..super::Level::default()
+            },
+            budget: super::repair::RepairBudget::default(),
+            profile: super::LevelProfile::default(),
+            profile_done: Vec::new(),
             scene,
         };
         let cap = match m.scene.params.schedule {
@@ -418,8 +418,8 @@ impl Mesher {
     /// refined coarser one (the coarsest starts from Step 0's random nodes and settles in
     /// full), on this level and every coarser one.
     fn number_levels(&mut self, levels: usize, cap: usize) {
-        self.levels = levels;
-        self.level_cap = if self.level > 1 { cap } else { 0 };
+        self.level.of = levels;
+        self.level.cap = if self.level.number > 1 { cap } else { 0 };
         if let Some(c) = self.coarse.as_deref_mut() {
             c.number_levels(levels, cap);
         }
@@ -437,6 +437,7 @@ impl Mesher {
             return self.step_inner();
         }
         let m = self.coarse.take().expect("a coarse level");
+        self.profile_done = m.profile();
         let n_fixed = self.scene.fixed.len();
         debug_assert_eq!(m.nodes.n_fixed, n_fixed);
         let mut p: Vec<DVec2> = self.scene.fixed.clone();
@@ -448,12 +449,24 @@ impl Mesher {
         } else {
             f64::INFINITY
         };
+        // The node at each coarse triangle's edge midpoints (for the 1 → 4 triangulation),
+        // and whether a boundary edge got its quarter points too (then spade triangulates).
+        let mut mids = vec![[u32::MAX; 3]; m.topo.t.len()];
+        let mut quarter = false;
         for (ti, (t, nb)) in m.topo.t.iter().zip(&m.topo.nbr).enumerate() {
             for k in 0..3 {
                 if nb[k] == u32::MAX || (nb[k] as usize) > ti {
                     let (a, b) = (m.nodes.p[t[k] as usize], m.nodes.p[t[(k + 1) % 3] as usize]);
                     let mid = (a + b) * 0.5;
+                    mids[ti][k] = p.len() as u32;
                     if nb[k] != u32::MAX {
+                        let u = nb[k] as usize;
+                        let tu = m.topo.t[u];
+                        if let Some(j) =
+                            (0..3).find(|&j| tu[j] == t[(k + 1) % 3] && tu[(j + 1) % 3] == t[k])
+                        {
+                            mids[u][j] = p.len() as u32;
+                        }
                         p.push(mid);
                         continue;
                     }
@@ -464,6 +477,7 @@ impl Mesher {
                     // too, so the halves do not carry the coarse level's sagitta into this
                     // level (and into each 1 → 4 refinement of its mesh).
                     if (on - mid).length() > sagitta * (b - a).length() {
+                        quarter = true;
                         p.push(m.project((a + on) * 0.5, tol, 20));
                         p.push(m.project((on + b) * 0.5, tol, 20));
                     }
@@ -485,6 +499,32 @@ impl Mesher {
             i += 1;
             keep[i - 1]
         });
+        // The multilevel schedule's levels: the free nodes in the order of a Hilbert curve
+        // (neighbours near in memory), and the coarse triangles split 1 → 4 and made
+        // Delaunay by edge flips instead of a Delaunay triangulation from scratch. The
+        // paper's own coarse levels keep their pinned bits.
+        let fast = self.local_fixes;
+        let mut index = Vec::new();
+        if fast {
+            let order = super::nodes::hilbert_order(&p, n_fixed);
+            let mut new_of = vec![0u32; p.len()];
+            for (k, &o) in order.iter().enumerate() {
+                new_of[o as usize] = k as u32;
+            }
+            p = order.iter().map(|&o| p[o as usize]).collect();
+            let mut kept = 0u32;
+            index = keep
+                .iter()
+                .map(|&k| {
+                    if k {
+                        kept += 1;
+                        new_of[kept as usize - 1]
+                    } else {
+                        u32::MAX
+                    }
+                })
+                .collect();
+        }
         // The coarse level's counters were taken by the step that ended it (`step_inner`).
         self.nodes = Nodes::new(p, n_fixed);
         self.topo = Topology::default();
@@ -493,10 +533,13 @@ impl Mesher {
         self.resize_rounds = 0;
         self.flips_since_full = 0;
         self.last_tolp = f64::INFINITY;
-        self.retriangulate()?;
+        if !(fast && !quarter && self.triangulate_refined(&m.topo.t, &m.topo.nbr, &mids, &index)) {
+            self.need_retri = Retri::Full;
+            self.retriangulate()?;
+        }
         Ok(StepEvent::LevelRefined {
-            level: self.level,
-            of: self.levels,
+            level: self.level.number,
+            of: self.level.of,
             nodes: self.nodes.len(),
         })
     }
@@ -614,11 +657,8 @@ impl Mesher {
         self.resize_rounds = 0;
         self.flips_since_full = 0;
         self.last_tolp = f64::INFINITY;
-        self.level_cap = 0;
-        self.moves_in_a_row = 0;
-        self.quick_repairs = 0;
-        self.repair_loss = 0;
-        self.settling = false;
+        self.level.cap = 0;
+        self.restart_counters();
         Ok(())
     }
 }

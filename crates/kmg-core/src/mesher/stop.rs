@@ -2,6 +2,7 @@
 //! desired length) and the retriangulation criterion (tolr, the largest move since the last
 //! triangulation), and, once converged, the check that no node drifted outside.
 
+use super::forces::CHUNK;
 use super::nodes::Role;
 use super::{Mesher, Retri, StepEvent};
 
@@ -13,7 +14,7 @@ impl Mesher {
     /// [`Params::stop_tolerance`]: super::Params::stop_tolerance
     pub(super) fn stop_tolerance(&self) -> f64 {
         let params = &self.scene.params;
-        if self.settling {
+        if self.level.settling {
             params.stop_tolerance().min(self.settled_tolerance())
         } else {
             params.stop_tolerance()
@@ -35,34 +36,43 @@ impl Mesher {
         let params = &self.scene.params;
         let h0 = self.scene.h0;
         let n = self.nodes.len();
-        let mut tolp: f64 = 0.0;
-        if params.relative_stop {
-            // Each node's move against its own desired edge length (the largest of its bars'),
-            // never looser than against h0 where the mesh is finest.
-            let h_min = self.bar.h.iter().copied().fold(f64::INFINITY, f64::min);
-            for i in self.nodes.n_fixed..n {
-                if self.nodes.role[i] == Role::Interior {
-                    let range =
-                        self.topo.inc_start[i] as usize..self.topo.inc_start[i + 1] as usize;
-                    let h = self.topo.inc[range]
-                        .iter()
-                        .map(|&(k, _)| self.bar.h[k as usize])
-                        .fold(h_min, f64::max);
-                    tolp = tolp.max((self.nodes.force[i] * params.dt).length() / (h0 * h / h_min));
+        // tolp over the interior nodes, tolr (the largest move since the last
+        // triangulation) over all: maxima, the same in any order, so chunks on threads
+        // give the same bits.
+        let relative = params.relative_stop;
+        let (dt, h_min) = (params.dt, self.bar.h_min);
+        let (n_fixed, nodes, node_h) = (self.nodes.n_fixed, &self.nodes, &self.bar.node_h);
+        let chunk = |c: usize| {
+            let (mut tolp, mut tolr): (f64, f64) = (0.0, 0.0);
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                tolr = tolr.max((nodes.p[i] - nodes.p_tri[i]).length_squared());
+                if i < n_fixed || nodes.role[i] != Role::Interior {
+                    continue;
                 }
+                let mv = (nodes.force[i] * dt).length();
+                tolp = tolp.max(if relative {
+                    // Each node's move against its own desired edge length (the largest of
+                    // its bars', from the force gather), never looser than against h0 where
+                    // the mesh is finest.
+                    let h = node_h[i].max(h_min);
+                    mv / (h0 * h / h_min)
+                } else {
+                    mv / h0
+                });
             }
+            (tolp, tolr)
+        };
+        let chunks = n.div_ceil(CHUNK);
+        let parts: Vec<(f64, f64)> = if params.parallelism.is_parallel() {
+            use rayon::prelude::*;
+            (0..chunks).into_par_iter().map(chunk).collect()
         } else {
-            for i in self.nodes.n_fixed..n {
-                if self.nodes.role[i] == Role::Interior {
-                    tolp = tolp.max((self.nodes.force[i] * params.dt).length() / h0);
-                }
-            }
-        }
+            (0..chunks).map(chunk).collect()
+        };
+        let (tolp, tolr) = parts
+            .iter()
+            .fold((0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1.max(b.1)));
         self.last_tolp = tolp;
-        let mut tolr: f64 = 0.0;
-        for (a, b) in self.nodes.p.iter().zip(&self.nodes.p_tri) {
-            tolr = tolr.max((*a - *b).length_squared());
-        }
         if tolr.sqrt() / h0 > params.epsr * params.flip_fraction {
             self.need_retri = self.need_retri.max(Retri::Flip);
         }

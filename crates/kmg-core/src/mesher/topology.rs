@@ -25,10 +25,19 @@ pub(crate) struct Topology {
     /// The boundary nodes, sorted.
     pub boundary: Vec<u32>,
     /// Node-to-bar incidence in CSR form: bars of node i are `inc[inc_start[i]..inc_start[i+1]]`,
-    /// each with its sign (+1 for the bar's first node).
+    /// each with its sign ([`Sign::Plus`] for the bar's first node).
     pub inc_start: Vec<u32>,
     /// See `inc_start`.
-    pub inc: Vec<(u32, f64)>,
+    pub inc: Vec<(u32, Sign)>,
+}
+
+/// Which end of a bar a node is: the bar force acts on its first node as it is, on its
+/// second negated (one byte, where an `f64` ±1 took eight and padded the entry to 16).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub(crate) enum Sign {
+    Plus,
+    Minus,
 }
 
 impl Topology {
@@ -121,9 +130,9 @@ impl Topology {
         }
         let mut fill = count.clone();
         self.inc.clear();
-        self.inc.resize(2 * self.bars.len(), (0, 0.0));
+        self.inc.resize(2 * self.bars.len(), (0, Sign::Plus));
         for (k, b) in self.bars.iter().enumerate() {
-            for (v, sign) in [(b[0], 1.0), (b[1], -1.0)] {
+            for (v, sign) in [(b[0], Sign::Plus), (b[1], Sign::Minus)] {
                 let at = &mut fill[v as usize];
                 self.inc[*at as usize] = (k as u32, sign);
                 *at += 1;
@@ -264,7 +273,7 @@ impl Topology {
             for &(k, sign) in &self.inc[self.inc_start[i] as usize..self.inc_start[i + 1] as usize]
             {
                 let b = self.bars[k as usize];
-                let end = if sign > 0.0 { b[0] } else { b[1] };
+                let end = if sign == Sign::Plus { b[0] } else { b[1] };
                 if end as usize != i {
                     return Err(format!("incidence of node {i} lists bar {k} {b:?}"));
                 }

@@ -82,6 +82,109 @@ impl Mesher {
         Ok(())
     }
 
+    /// The start of a level from its coarser level's triangulation `ct` (with neighbours
+    /// `cnbr`): each coarse triangle split 1 → 4 at its edge midpoints `mids` (node indices
+    /// before `index` maps them, as the coarse corners, to this level's nodes), the triangles
+    /// ordered by their first node, then made Delaunay by Lawson's flips: what a Delaunay
+    /// triangulation from scratch gives (up to cocircular ties) without its cost. Returns
+    /// false, with the nodes as they were, where a node is outside, a child triangle is not
+    /// positive or a triangle at the boundary has its centroid outside (the rebuild's rule):
+    /// then the caller rebuilds.
+    pub(super) fn triangulate_refined(
+        &mut self,
+        ct: &[[u32; 3]],
+        cnbr: &[[u32; 3]],
+        mids: &[[u32; 3]],
+        index: &[u32],
+    ) -> bool {
+        const NONE: u32 = u32::MAX;
+        let p = &self.nodes.p;
+        if ct.len() != cnbr.len() || !self.outside_from(p, self.nodes.n_fixed).is_empty() {
+            return false;
+        }
+        let at = |v: u32| index.get(v as usize).copied().unwrap_or(NONE);
+        let mut t = Vec::with_capacity(4 * ct.len());
+        let mut nbr = Vec::with_capacity(4 * ct.len());
+        for (ti, (tri, nb)) in ct.iter().zip(cnbr).enumerate() {
+            let v = tri.map(at);
+            let m = mids[ti].map(at);
+            if v.contains(&NONE) || m.contains(&NONE) {
+                return false;
+            }
+            let base = 4 * ti as u32;
+            t.extend([
+                [v[0], m[0], m[2]],
+                [v[1], m[1], m[0]],
+                [v[2], m[2], m[1]],
+                [m[0], m[1], m[2]],
+            ]);
+            // Corner child e holds the first half of coarse edge e (its local edge 0) and
+            // the second half of edge e - 1 (its local edge 2); its edge 1 faces the centre.
+            let mut n4 = [
+                [NONE, base + 3, NONE],
+                [NONE, base + 3, NONE],
+                [NONE, base + 3, NONE],
+                [base + 1, base + 2, base],
+            ];
+            for e in 0..3 {
+                let u = nb[e];
+                if u == NONE {
+                    continue;
+                }
+                let tu = ct[u as usize];
+                let (a, b) = (tri[e], tri[(e + 1) % 3]);
+                let Some(j) = (0..3).find(|&j| tu[j] == b && tu[(j + 1) % 3] == a) else {
+                    return false;
+                };
+                n4[e][0] = 4 * u + ((j + 1) % 3) as u32;
+                n4[(e + 1) % 3][2] = 4 * u + j as u32;
+            }
+            nbr.extend(n4);
+        }
+        if t.iter()
+            .any(|c| signed_area(p[c[0] as usize], p[c[1] as usize], p[c[2] as usize]) <= 0.0)
+        {
+            return false;
+        }
+        // Triangles in the order of their smallest node (the nodes are in Hilbert order), so
+        // the bars built from them walk the nodes nearly in order.
+        let mut by_node: Vec<(u32, u32)> = t
+            .iter()
+            .enumerate()
+            .map(|(k, c)| (c[0].min(c[1]).min(c[2]), k as u32))
+            .collect();
+        by_node.sort_unstable();
+        let mut new_of = vec![0u32; t.len()];
+        for (k, &(_, o)) in by_node.iter().enumerate() {
+            new_of[o as usize] = k as u32;
+        }
+        let t: Vec<[u32; 3]> = by_node.iter().map(|&(_, o)| t[o as usize]).collect();
+        let nbr: Vec<[u32; 3]> = by_node
+            .iter()
+            .map(|&(_, o)| {
+                nbr[o as usize].map(|u| if u == NONE { NONE } else { new_of[u as usize] })
+            })
+            .collect();
+        self.topo.t = t;
+        self.topo.nbr = nbr;
+        let flips = self.topo.legalize(&self.nodes.p);
+        let (t, nbr) = (
+            std::mem::take(&mut self.topo.t),
+            std::mem::take(&mut self.topo.nbr),
+        );
+        self.topo.set(t, nbr, &mut self.nodes.role);
+        if !self.boundary_triangles_inside() {
+            return false;
+        }
+        self.stats.flips += flips;
+        self.capture_boundary_nodes();
+        self.nodes.p_tri.clone_from(&self.nodes.p);
+        self.need_retri = Retri::No;
+        self.flips_since_full = 0;
+        self.stats.retriangulations += 1;
+        true
+    }
+
     /// Boundary capture: a triangle with one boundary edge `a → b` whose third node `c` is an
     /// interior node pressed flat against the edge (within [`CAPTURE_HEIGHT`] of its length,
     /// above the edge) or past it is dropped, so `c` joins the boundary between `a` and `b`
