@@ -71,7 +71,8 @@ def one(case, area):
     g = geometry(case, area)
     c0 = time.process_time()
     w0 = time.perf_counter()
-    out = triangle.triangulate(g, f"pq30a{area!r}Q")
+    # Fixed-point digits: Triangle reads no exponent (an "e" would be its -e switch).
+    out = triangle.triangulate(g, f"pq30a{area:.17f}Q")
     cpu = time.process_time() - c0
     wall = time.perf_counter() - w0
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

@@ -63,7 +63,7 @@ impl Mesher {
         if !dead.is_empty() {
             self.remove_nodes(&dead);
         }
-        let (t, nbr) = match delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p) {
+        let (mut t, mut nbr) = match delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p) {
             Err(MeshError::Triangulation(_)) => {
                 // spade dropped exact duplicates: remove them and try again.
                 let dead = dead_nodes(&self.nodes.p, self.nodes.n_fixed, self.geps, true);
@@ -72,6 +72,11 @@ impl Mesher {
             }
             other => other?,
         };
+        if local {
+            // spade's faces in the order of their smallest node, as a level's start has them
+            // (the bars then walk the nodes nearly in order; the paper's bits are pinned).
+            (t, nbr) = by_first_node(t, nbr);
+        }
         self.topo.set(t, nbr, &mut self.nodes.role);
         if local {
             self.capture_boundary_nodes();
@@ -148,23 +153,7 @@ impl Mesher {
         }
         // Triangles in the order of their smallest node (the nodes are in Hilbert order), so
         // the bars built from them walk the nodes nearly in order.
-        let mut by_node: Vec<(u32, u32)> = t
-            .iter()
-            .enumerate()
-            .map(|(k, c)| (c[0].min(c[1]).min(c[2]), k as u32))
-            .collect();
-        by_node.sort_unstable();
-        let mut new_of = vec![0u32; t.len()];
-        for (k, &(_, o)) in by_node.iter().enumerate() {
-            new_of[o as usize] = k as u32;
-        }
-        let t: Vec<[u32; 3]> = by_node.iter().map(|&(_, o)| t[o as usize]).collect();
-        let nbr: Vec<[u32; 3]> = by_node
-            .iter()
-            .map(|&(_, o)| {
-                nbr[o as usize].map(|u| if u == NONE { NONE } else { new_of[u as usize] })
-            })
-            .collect();
+        let (t, nbr) = by_first_node(t, nbr);
         self.topo.t = t;
         self.topo.nbr = nbr;
         let flips = self.topo.legalize(&self.nodes.p);
@@ -328,4 +317,26 @@ impl Mesher {
             && !self.topo.t.is_empty()
             && self.topo.no_inverted(&self.nodes.p)
     }
+}
+
+/// The triangles `t` (with neighbours `nbr`) sorted by their smallest node, ties by their
+/// place: with the nodes in Hilbert order the bars built from them, in triangle order, walk
+/// the nodes nearly in order.
+fn by_first_node(t: Vec<[u32; 3]>, nbr: Vec<[u32; 3]>) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
+    let mut by_node: Vec<(u32, u32)> = t
+        .iter()
+        .enumerate()
+        .map(|(k, c)| (c[0].min(c[1]).min(c[2]), k as u32))
+        .collect();
+    by_node.sort_unstable();
+    let mut new_of = vec![0u32; t.len()];
+    for (k, &(_, o)) in by_node.iter().enumerate() {
+        new_of[o as usize] = k as u32;
+    }
+    let sorted_t = by_node.iter().map(|&(_, o)| t[o as usize]).collect();
+    let sorted_nbr = by_node
+        .iter()
+        .map(|&(_, o)| nbr[o as usize].map(|u| if u == u32::MAX { u } else { new_of[u as usize] }))
+        .collect();
+    (sorted_t, sorted_nbr)
 }
