@@ -130,10 +130,14 @@ impl Mesher {
         let nodes = &mut self.nodes;
         let n_fixed = nodes.n_fixed;
         // Each node on its own: chunks on threads give the same bits.
-        let step = |(c, (((p, force), frozen), role)): (
+        type Chunk<'a> = (
             usize,
-            (((&mut [DVec2], &mut [DVec2]), &mut [bool]), &[Role]),
-        )| {
+            (
+                ((&'a mut [DVec2], &'a mut [DVec2]), &'a mut [bool]),
+                &'a [Role],
+            ),
+        );
+        let step = |(c, (((p, force), frozen), role)): Chunk<'_>| {
             let base = c * CHUNK;
             for j in 0..p.len() {
                 if base + j < n_fixed || frozen[j] {

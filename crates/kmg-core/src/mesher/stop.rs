@@ -44,6 +44,7 @@ impl Mesher {
         let (n_fixed, nodes, node_h) = (self.nodes.n_fixed, &self.nodes, &self.bar.node_h);
         let chunk = |c: usize| {
             let (mut tolp, mut tolr): (f64, f64) = (0.0, 0.0);
+            #[allow(clippy::needless_range_loop)] // five arrays at one index
             for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
                 tolr = tolr.max((nodes.p[i] - nodes.p_tri[i]).length_squared());
                 if i < n_fixed || nodes.role[i] != Role::Interior {
