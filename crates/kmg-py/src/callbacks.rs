@@ -150,6 +150,13 @@ impl PyFn {
         self.calls.fetch_add(1, Ordering::Relaxed);
         self.points.fetch_add(n as u64, Ordering::Relaxed);
         let result = self.func.bind(py).call1((arr,))?;
+        if result.is_none() {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "{} returned None: it must return the n values at the points of the (n, 2) \
+                 array it is given (a missing `return`?)",
+                self.name
+            )));
+        }
         // The usual answer, a 1-d float64 array, is read as it is; anything else goes through
         // numpy.asarray (lists, other dtypes, (n, 1) columns, a scalar for every point).
         if let Ok(a) = result.extract::<PyReadonlyArray1<'_, f64>>()

@@ -2,7 +2,7 @@
 
 use kmg_core::{ExprError, IoError, MeshError as CoreMeshError, SceneError as CoreSceneError};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyOSError};
+use pyo3::exceptions::{PyException, PyOSError, PyUserWarning};
 use pyo3::prelude::*;
 
 create_exception!(
@@ -23,6 +23,14 @@ create_exception!(
     MeshError,
     KmgError,
     "The mesher could not start or finish, or a mesh violates an invariant."
+);
+
+create_exception!(
+    kmg,
+    ConvergenceWarning,
+    PyUserWarning,
+    "A run ended without converging (the iteration limit) or short of q_min; the mesh is \
+     returned, with `converged` False."
 );
 
 fn scene_error(

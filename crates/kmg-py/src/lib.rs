@@ -16,12 +16,13 @@ use pyo3::types::PyDict;
 
 mod callbacks;
 mod errors;
+mod params;
 mod pymesh;
 mod scene;
 
 use callbacks::{hex_grid, take_errors};
 use pymesh::PyMesh;
-use scene::{Callables, Overrides, PyScene, example_scene};
+use scene::{Callables, PyScene, example_scene};
 
 /// How long the mesher runs without the GIL before Ctrl+C is checked.
 const SIGNAL_EVERY: Duration = Duration::from_millis(20);
@@ -201,7 +202,10 @@ fn result(py: Python<'_>, mesher: &Mesher, scene: &PyScene) -> PyResult<PyMesh> 
         fd.prefetch(py, mesher.points());
     }
     let r = py.detach(|| catch_unwind(AssertUnwindSafe(|| mesher.result())));
-    let result = settle(r, &scene.callables)?;
+    let mut result = settle(r, &scene.callables)?;
+    if let Some(tags) = &scene.tags {
+        apply_tags(py, &mut result.mesh, tags.bind(py))?;
+    }
     Ok(PyMesh::new(
         result.mesh,
         scene.scene.geometry.clone(),
@@ -213,7 +217,52 @@ fn result(py: Python<'_>, mesher: &Mesher, scene: &PyScene) -> PyResult<PyMesh> 
     ))
 }
 
-/// Meshes a scene to the end, then refines and converts to 6-node triangles as it says.
+/// Names the boundary edges with `tags`, a Python callable from the (b, 2) midpoints of the
+/// boundary edges to b names (strings), called once: the names become `tag_names` in the
+/// order they first appear.
+pub fn apply_tags(py: Python<'_>, mesh: &mut kmg_core::Mesh, tags: &Bound<'_, PyAny>) -> PyResult<()> {
+    let mids: Vec<DVec2> = mesh
+        .boundary_edges
+        .iter()
+        .map(|e| (mesh.points[e[0] as usize] + mesh.points[e[1] as usize]) * 0.5)
+        .collect();
+    let arr = pymesh::points_array(py, &mids);
+    let out = tags.call1((arr,))?;
+    let names: Vec<String> = out
+        .try_iter()
+        .and_then(|it| it.map(|v| v.and_then(|v| v.str().map(|s| s.to_string()))).collect())
+        .map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "tags returned {}: it must return one name (a string) per boundary edge",
+                out.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string())
+            ))
+        })?;
+    if names.len() != mids.len() {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "tags returned {} names for {} boundary edges: it must return one per edge",
+            names.len(),
+            mids.len()
+        )));
+    }
+    let mut unique: Vec<String> = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    mesh.boundary_tags = names
+        .into_iter()
+        .map(|n| {
+            *index.entry(n.clone()).or_insert_with(|| {
+                unique.push(n);
+                unique.len() as u32 - 1
+            })
+        })
+        .collect();
+    if unique.is_empty() {
+        unique.push("boundary".to_owned());
+    }
+    mesh.tag_names = unique;
+    Ok(())
+}
+
+/// Meshes a scene to the end, then finishes the mesh ([`finish`]).
 fn mesh_scene(py: Python<'_>, scene: &PyScene) -> PyResult<PyMesh> {
     let mut mesher = start(py, scene)?;
     drive(
@@ -223,15 +272,131 @@ fn mesh_scene(py: Python<'_>, scene: &PyScene) -> PyResult<PyMesh> {
         &mut Prefetcher::default(),
         None,
     )?;
-    let mut m = result(py, &mesher, scene)?;
+    let m = result(py, &mesher, scene)?;
+    let tolp = mesher.last_tolp();
     drop(mesher);
+    finish(py, m, scene, Some(tolp))
+}
+
+/// A run's mesh made final: refused when it covers too little of the domain
+/// ([`check_coverage`]), refined and converted to 6-node triangles as the scene says, and a
+/// `kmg.ConvergenceWarning` when the run ended unconverged or short of q_min.
+fn finish(
+    py: Python<'_>,
+    mut m: PyMesh,
+    scene: &PyScene,
+    last_tolp: Option<f64>,
+) -> PyResult<PyMesh> {
+    check_coverage(py, &m, scene)?;
     if scene.refine > 0 {
         m = m.refine_levels(py, scene.refine as usize)?;
     }
     if scene.order == 2 {
         m = m.quadratic(py, scene.curved)?;
     }
+    if !m.converged {
+        let p = &scene.scene.params;
+        let msg = if m.stats.q_min_not_reached {
+            format!(
+                "the run stopped short of q_min = {}: the worst triangle has q = {:.4} (the \
+                 quality repairs had removed a seventh of the nodes, so the best mesh of the run \
+                 is returned; stats[\"q_min_not_reached\"] is True); lower q_min, or use a \
+                 smaller h0 near the worst triangles",
+                p.q_min,
+                m.mesh.quality_stats().q_min
+            )
+        } else {
+            let tolp = last_tolp.map_or_else(String::new, |t| {
+                format!(" (the largest move of the last iteration: {t:.3e} h0)")
+            });
+            format!(
+                "the run did not converge within iter_max = {} iterations{tolp}; the mesh is its \
+                 state at the limit (converged is False); allow more iterations with iter_max=",
+                p.iter_max
+            )
+        };
+        let msg = std::ffi::CString::new(msg).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<errors::ConvergenceWarning>(), &msg, 1)?;
+    }
     Ok(m)
+}
+
+/// Meshes with fewer triangles than this are compared with the area of the domain.
+const COVERAGE_TRIANGLES: usize = 200;
+/// The least fraction of the domain's area a mesh must cover.
+const COVERAGE_MIN: f64 = 0.5;
+/// Samples per side of the grid that estimates the domain's area.
+const COVERAGE_GRID: usize = 128;
+
+/// Refuses a mesh of a few triangles that covers less than half the domain (its area against
+/// the domain's, estimated on a 128 × 128 grid over the bbox): what a size function whose
+/// largest edges are longer than the domain gives (distmesh's `fh = 0.01 + 0.3 r` with
+/// h0 = 0.2: one triangle for a disc), converged and valid, but no mesh of the domain.
+fn check_coverage(py: Python<'_>, m: &PyMesh, scene: &PyScene) -> PyResult<()> {
+    if m.mesh.triangles.len() >= COVERAGE_TRIANGLES {
+        return Ok(());
+    }
+    let bb = scene.scene.bbox;
+    let n = COVERAGE_GRID;
+    let size = bb.size();
+    let mut grid = Vec::with_capacity(n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let t = DVec2::new((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+            grid.push(DVec2::new(bb.min[0], bb.min[1]) + t * size);
+        }
+    }
+    let g = scene.scene.geometry.clone();
+    let mut d = Vec::new();
+    if let Some(fd) = &scene.callables.fd {
+        d = fd.some(&grid);
+    } else {
+        py.detach(|| g.distance_many(&grid, &mut d));
+    }
+    if let Some(e) = take_errors(&scene.callables.all()) {
+        return Err(e);
+    }
+    let inside: Vec<DVec2> = grid
+        .iter()
+        .zip(&d)
+        .filter(|(_, d)| **d < 0.0)
+        .map(|(p, _)| *p)
+        .collect();
+    let domain = inside.len() as f64 * size.x * size.y / (n * n) as f64;
+    let area: f64 = m.mesh.areas().iter().map(|a| a.abs()).sum();
+    if inside.len() < 16 || area >= COVERAGE_MIN * domain {
+        return Ok(());
+    }
+    let h0 = scene.scene.h0;
+    let mut msg = format!(
+        "the mesh ({} triangle{}) covers {:.0}% of the domain (area {area:.4} of about \
+         {domain:.4}): h0 = {h0} and the size function make edges too long for it",
+        m.mesh.triangles.len(),
+        if m.mesh.triangles.len() == 1 { "" } else { "s" },
+        100.0 * area / domain
+    );
+    let sizes: Option<Vec<f64>> = match (&scene.callables.fh, &scene.scene.size) {
+        (Some(fh), _) => Some(fh.some(&inside)),
+        (None, kmg_core::SizeFunction::Custom(f)) => Some(inside.iter().map(|&p| f.size(p)).collect()),
+        _ => None,
+    };
+    if let Some(e) = take_errors(&scene.callables.all()) {
+        return Err(e);
+    }
+    match sizes {
+        Some(h) => {
+            let lo = h.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = h.iter().copied().fold(0.0, f64::max);
+            msg.push_str(&format!(
+                "; fh runs from {lo:.4} to {hi:.4} in the domain, and edges are about \
+                 h0 · fh / min(fh): up to {:.4} here. fh is relative to its smallest value; \
+                 for an fh in absolute lengths give h0 = its smallest value, h0 = {lo:.4}",
+                h0 * hi / lo
+            ));
+        }
+        None => msg.push_str("; use a smaller h0"),
+    }
+    Err(errors::MeshError::new_err(msg))
 }
 
 /// A step event as a dict: `kind` ("moved", "edges_split", "negative_area", "resized",
@@ -284,77 +449,47 @@ fn event_dict<'py>(py: Python<'py>, it: usize, e: &StepEvent) -> PyResult<Bound<
     Ok(d)
 }
 
-fn overrides(
-    h0: Option<f64>,
-    seed: Option<u64>,
-    q_min: Option<f64>,
-    alpha: Option<f64>,
-    refine: Option<u32>,
-    order: Option<u8>,
-    curved: Option<bool>,
-    iter_max: Option<usize>,
-) -> Overrides {
-    Overrides {
-        h0,
-        seed,
-        q_min,
-        alpha,
-        refine,
-        order,
-        curved,
-        iter_max,
-    }
-}
-
-/// Meshes a scene: a `kmg.Scene`, a path to a scene file or RON text. Keyword overrides
-/// replace the scene's values; `refine` levels and `order=2` (with `curved`) are applied to
-/// the mesh. Raises `kmg.SceneError` for a bad scene (with `line` and `column`),
-/// `kmg.MeshError` when the mesher cannot finish, `KeyboardInterrupt` on Ctrl+C.
+/// Meshes a scene: a `kmg.Scene`, a path to a scene file, RON text or a shape of the
+/// geometry builder (`kmg.Rectangle(...) - kmg.Circle(...)`, with `h0=`). Keywords replace the
+/// scene's values: `h0`, `seed`, `q_min`, `alpha`, `refine`, `order`, `curved`, `iter_max`,
+/// `tags`, and every parameter of the mesher (`schedule`, `polish_sweeps`, `force`, ...; see
+/// the stub). Raises `kmg.SceneError` for a bad scene or argument (with `line` and `column`),
+/// `kmg.MeshError` when the mesher cannot finish, `KeyboardInterrupt` on Ctrl+C; warns with
+/// `kmg.ConvergenceWarning` when the run ends unconverged or short of q_min.
 #[pyfunction]
-#[pyo3(signature = (scene, *, h0=None, seed=None, q_min=None, alpha=None, refine=None, order=None, curved=None, iter_max=None))]
+#[pyo3(signature = (scene, **kwargs))]
 fn mesh(
     py: Python<'_>,
     scene: &Bound<'_, PyAny>,
-    h0: Option<f64>,
-    seed: Option<u64>,
-    q_min: Option<f64>,
-    alpha: Option<f64>,
-    refine: Option<u32>,
-    order: Option<u8>,
-    curved: Option<bool>,
-    iter_max: Option<usize>,
+    kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyMesh> {
-    let o = overrides(h0, seed, q_min, alpha, refine, order, curved, iter_max);
-    let scene = PyScene::from_any(scene)?.with_overrides(&o)?;
+    let scene = PyScene::from_any_with(scene, kwargs)?;
+    let scene = params::apply(&scene, kwargs, "mesh", &[])?;
     mesh_scene(py, &scene)
 }
 
-/// Meshes a built-in example (`kmg.examples()`), as `kmg mesh --example NAME`.
+/// Meshes a built-in example (`kmg.examples()`), as `kmg mesh --example NAME`; the keywords
+/// of `kmg.mesh`.
 #[pyfunction]
-#[pyo3(signature = (name, h0=None, seed=0, *, q_min=None, alpha=None, refine=None, order=None, curved=None, iter_max=None))]
+#[pyo3(signature = (name, h0=None, seed=None, **kwargs))]
 fn example(
     py: Python<'_>,
     name: &str,
-    h0: Option<f64>,
-    seed: u64,
-    q_min: Option<f64>,
-    alpha: Option<f64>,
-    refine: Option<u32>,
-    order: Option<u8>,
-    curved: Option<bool>,
-    iter_max: Option<usize>,
+    h0: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyMesh> {
-    let o = overrides(
-        h0,
-        Some(seed),
-        q_min,
-        alpha,
-        refine,
-        order,
-        curved,
-        iter_max,
-    );
-    let scene = example_scene(name)?.with_overrides(&o)?;
+    let kw = PyDict::new(py);
+    if let Some(k) = kwargs {
+        kw.update(k.as_mapping())?;
+    }
+    if let Some(h0) = h0 {
+        kw.set_item("h0", h0)?;
+    }
+    if let Some(seed) = seed {
+        kw.set_item("seed", seed)?;
+    }
+    let scene = params::apply(&example_scene(name)?, Some(&kw), "example", &[])?;
     mesh_scene(py, &scene)
 }
 
@@ -372,25 +507,17 @@ fn examples() -> Vec<&'static str> {
 /// typed expression strings; `fh=None` or `kmg.huniform` is the uniform size, and `alpha`
 /// without `fh` the geometry-based size. Returns a `kmg.Mesh` (which unpacks as `p, t`).
 #[pyfunction]
-#[pyo3(signature = (fd, fh, h0, bbox, pfix=None, *, seed=None, q_min=None, alpha=None, refine=None, order=None, curved=None, iter_max=None))]
+#[pyo3(signature = (fd, fh, h0, bbox, pfix=None, **kwargs))]
 fn distmesh(
     py: Python<'_>,
     fd: &Bound<'_, PyAny>,
     fh: Option<&Bound<'_, PyAny>>,
-    h0: f64,
+    h0: &Bound<'_, PyAny>,
     bbox: &Bound<'_, PyAny>,
     pfix: Option<&Bound<'_, PyAny>>,
-    seed: Option<u64>,
-    q_min: Option<f64>,
-    alpha: Option<f64>,
-    refine: Option<u32>,
-    order: Option<u8>,
-    curved: Option<bool>,
-    iter_max: Option<usize>,
+    kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyMesh> {
-    let scene = PyScene::distmesh(fd, fh, h0, bbox, pfix, alpha)?;
-    let o = overrides(None, seed, q_min, None, refine, order, curved, iter_max);
-    let scene = scene.with_overrides(&o)?;
+    let scene = PyScene::distmesh_with(fd, fh, h0, bbox, pfix, kwargs, "distmesh")?;
     mesh_scene(py, &scene)
 }
 
@@ -408,21 +535,14 @@ struct PyMesher {
 #[pymethods]
 impl PyMesher {
     #[new]
-    #[pyo3(signature = (scene, *, h0=None, seed=None, q_min=None, alpha=None, refine=None, order=None, curved=None, iter_max=None))]
+    #[pyo3(signature = (scene, **kwargs))]
     fn py_new(
         py: Python<'_>,
         scene: &Bound<'_, PyAny>,
-        h0: Option<f64>,
-        seed: Option<u64>,
-        q_min: Option<f64>,
-        alpha: Option<f64>,
-        refine: Option<u32>,
-        order: Option<u8>,
-        curved: Option<bool>,
-        iter_max: Option<usize>,
+        kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let o = overrides(h0, seed, q_min, alpha, refine, order, curved, iter_max);
-        let scene = PyScene::from_any(scene)?.with_overrides(&o)?;
+        let scene = PyScene::from_any_with(scene, kwargs)?;
+        let scene = params::apply(&scene, kwargs, "Mesher", &[])?;
         let inner = start(py, &scene)?;
         Ok(Self {
             inner,
@@ -459,14 +579,8 @@ impl PyMesher {
             None,
         )?;
         self.events.extend(&new);
-        let mut m = result(py, &self.inner, &self.scene)?;
-        if self.scene.refine > 0 {
-            m = m.refine_levels(py, self.scene.refine as usize)?;
-        }
-        if self.scene.order == 2 {
-            m = m.quadratic(py, self.scene.curved)?;
-        }
-        Ok(m)
+        let m = result(py, &self.inner, &self.scene)?;
+        finish(py, m, &self.scene, Some(self.inner.last_tolp()))
     }
 
     /// The mesh of the current state (3-node, unrefined): boundary nodes projected, unused
@@ -532,6 +646,18 @@ impl PyMesher {
     fn converged(&self) -> bool {
         self.inner.converged()
     }
+    /// The stage of the run, in words: "coarse level k of L: smoothing (n nodes)", "refining
+    /// to level k of L", "smoothing", "quality polish: sweep k of n", or the end.
+    #[getter]
+    fn stage(&self) -> String {
+        self.inner.stage()
+    }
+    /// `(level, levels)`: the level being smoothed (1 = the coarsest) and how many there are
+    /// (1 unless the start is multilevel).
+    #[getter]
+    fn level(&self) -> (usize, usize) {
+        self.inner.level()
+    }
     /// Whether the run is over (converged or at the iteration limit).
     #[getter]
     fn finished(&self) -> bool {
@@ -566,12 +692,17 @@ fn _kmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(example, m)?)?;
     m.add_function(wrap_pyfunction!(examples, m)?)?;
     m.add_function(wrap_pyfunction!(distmesh, m)?)?;
+    m.add_function(wrap_pyfunction!(pymesh::read, m)?)?;
     m.add_class::<PyScene>()?;
     m.add_class::<PyMesh>()?;
     m.add_class::<PyMesher>()?;
     m.add("KmgError", py.get_type::<errors::KmgError>())?;
     m.add("SceneError", py.get_type::<errors::SceneError>())?;
     m.add("MeshError", py.get_type::<errors::MeshError>())?;
+    m.add(
+        "ConvergenceWarning",
+        py.get_type::<errors::ConvergenceWarning>(),
+    )?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -14,11 +14,220 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList};
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use crate::errors;
 use crate::scene::Callables;
 
+/// How often a long refinement or conversion checks Ctrl+C.
+const SIGNAL_EVERY: std::time::Duration = std::time::Duration::from_millis(20);
+
 /// Refuse refinements that would produce more triangles than this (as `kmg mesh`).
 const MAX_TRIANGLES: u64 = 150_000_000;
+
+/// The geometry of a mesh built from arrays or read from a file: d = 0 everywhere, so
+/// projecting a boundary midpoint leaves it on its straight edge, and `validate_on` checks the
+/// mesh's own invariants.
+pub struct NoGeometry;
+
+impl Distance for NoGeometry {
+    fn distance(&self, _p: DVec2) -> f64 {
+        0.0
+    }
+}
+
+/// An int64 array-like as rows of K indices, each below `n`; `what` names it.
+fn index_rows<const K: usize>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[i64; K]>> {
+    let np = obj.py().import("numpy")?;
+    let a = np.call_method1("asarray", (obj,))?;
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    if !matches!(kind.as_str(), "i" | "u") || shape.len() != 2 || shape[1] != K {
+        return Err(PyValueError::new_err(format!(
+            "{what} must be an (m, {K}) array of integers, got shape {shape:?} of kind {kind:?}"
+        )));
+    }
+    let flat: numpy::PyReadonlyArray1<'_, i64> = a
+        .call_method1("astype", ("int64",))?
+        .call_method1("reshape", (-1,))?
+        .extract()?;
+    let flat = flat.as_array();
+    Ok((0..shape[0])
+        .map(|r| std::array::from_fn(|k| flat[r * K + k]))
+        .collect())
+}
+
+/// The checked mesh of `Mesh(points, triangles)`.
+fn mesh_from_arrays(
+    py: Python<'_>,
+    points: &Bound<'_, PyAny>,
+    triangles: &Bound<'_, PyAny>,
+    n_fixed: usize,
+) -> PyResult<Mesh> {
+    let np = py.import("numpy")?;
+    let a = np.call_method1("asarray", (points, "float64"))?;
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(PyValueError::new_err(format!(
+            "points must be an (n, 2) array, got shape {shape:?}"
+        )));
+    }
+    let flat: numpy::PyReadonlyArray1<'_, f64> = a.call_method1("reshape", (-1,))?.extract()?;
+    let p: Vec<DVec2> = flat
+        .as_array()
+        .as_slice()
+        .unwrap_or(&[])
+        .chunks(2)
+        .map(|c| DVec2::new(c[0], c[1]))
+        .collect();
+    if let Some(i) = p.iter().position(|q| !q.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "point {i} is {:?}: the points must be finite",
+            p[i]
+        )));
+    }
+    let ncols = np
+        .call_method1("shape", (triangles,))?
+        .extract::<Vec<usize>>()?
+        .get(1)
+        .copied()
+        .unwrap_or(0);
+    let (mut corners, mut mids): (Vec<[u32; 3]>, Option<Vec<[u32; 3]>>) = if ncols == 6 {
+        let rows = index_rows::<6>(triangles, "triangles")?;
+        let mut c = Vec::with_capacity(rows.len());
+        let mut m = Vec::with_capacity(rows.len());
+        for (t, r) in rows.iter().enumerate() {
+            let r = check_row(r, p.len(), t)?;
+            c.push([r[0], r[1], r[2]]);
+            m.push([r[3], r[4], r[5]]);
+        }
+        (c, Some(m))
+    } else {
+        let rows = index_rows::<3>(triangles, "triangles")?;
+        let mut c = Vec::with_capacity(rows.len());
+        for (t, r) in rows.iter().enumerate() {
+            c.push(check_row(r, p.len(), t)?);
+        }
+        (c, None)
+    };
+    if corners.is_empty() {
+        return Err(PyValueError::new_err("triangles is empty"));
+    }
+    for (t, tri) in corners.iter_mut().enumerate() {
+        let [a, b, c] = tri.map(|v| p[v as usize]);
+        let area = (b - a).perp_dot(c - a);
+        if area == 0.0 {
+            return Err(PyValueError::new_err(format!(
+                "triangle {t} {tri:?} has no area (its corners are collinear)"
+            )));
+        }
+        if area < 0.0 {
+            tri.swap(1, 2);
+            if let Some(m) = &mut mids {
+                let [m12, m23, m31] = m[t];
+                m[t] = [m31, m23, m12];
+            }
+        }
+    }
+    let mut used = vec![0u8; p.len()];
+    for &v in corners.iter().flatten() {
+        used[v as usize] = 1;
+    }
+    let nc = used.iter().filter(|&&u| u == 1).count();
+    if let Some(i) = used.iter().take(nc).position(|&u| u == 0) {
+        return Err(PyValueError::new_err(format!(
+            "node {i} is no corner of a triangle: every node must be in a triangle, the \
+             corners numbered first"
+        )));
+    }
+    if let Some(m) = &mids {
+        for &v in m.iter().flatten() {
+            if (v as usize) < nc {
+                return Err(PyValueError::new_err(format!(
+                    "midpoint node {v} is numbered among the {nc} corner nodes: number the \
+                     corners first, then the midpoints"
+                )));
+            }
+            used[v as usize] = 2;
+        }
+    }
+    if let Some(i) = used.iter().position(|&u| u == 0) {
+        return Err(PyValueError::new_err(format!("node {i} is in no triangle")));
+    }
+    if n_fixed > nc {
+        return Err(PyValueError::new_err(format!(
+            "n_fixed={n_fixed}, but there are {nc} corner nodes"
+        )));
+    }
+    let mut mesh = Mesh::from_triangles(p, corners, n_fixed);
+    if let Some(mid) = mids {
+        let mut em = vec![u32::MAX; mesh.edges.len()];
+        for (t, m) in mid.iter().enumerate() {
+            for (k, &mk) in m.iter().enumerate() {
+                let e = mesh.triangle_edges[t][k] as usize;
+                if em[e] != u32::MAX && em[e] != mk {
+                    let [a, b] = mesh.edges[e];
+                    return Err(PyValueError::new_err(format!(
+                        "edge {a}–{b} has two midpoint nodes, {} and {mk}",
+                        em[e]
+                    )));
+                }
+                em[e] = mk;
+            }
+        }
+        mesh.mid_nodes = Some(mid);
+        mesh.edge_midpoints = Some(em);
+        mesh.rebuild_topology();
+    }
+    mesh.validate()
+        .map_err(|e| errors::MeshError::new_err(e.to_string()))?;
+    Ok(mesh)
+}
+
+fn check_row<const K: usize>(r: &[i64; K], n: usize, t: usize) -> PyResult<[u32; K]> {
+    for &v in r {
+        if v < 0 || v as usize >= n {
+            return Err(PyValueError::new_err(format!(
+                "triangle {t} refers to node {v}, but there are {n} nodes (0 to {})",
+                n.saturating_sub(1)
+            )));
+        }
+    }
+    Ok(r.map(|v| v as u32))
+}
+
+/// Reads a mesh file in any format kmg writes but SVG (Gmsh MSH 4.1/2.2 ASCII or binary, VTU,
+/// legacy VTK, Triangle, MATLAB, JSON), the format from `format` or the extension; its
+/// boundary groups become the tags. The mesh has no geometry (see `Mesh(points,
+/// triangles)`). Raises `OSError` naming the file and what is wrong.
+#[pyfunction]
+#[pyo3(signature = (path, format=None))]
+pub fn read(py: Python<'_>, path: &Bound<'_, PyAny>, format: Option<&str>) -> PyResult<PyMesh> {
+    let p: String = py
+        .import("os")?
+        .call_method1("fspath", (path,))?
+        .extract()?;
+    let path = Path::new(&p);
+    let format = match format {
+        Some(name) => Format::from_name(name)
+            .ok_or_else(|| PyValueError::new_err(format!("unknown mesh format {name:?}")))?,
+        None => Format::from_path(path).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "cannot tell the format of {p:?} from its extension; give format="
+            ))
+        })?,
+    };
+    if !format.can_read() {
+        return Err(PyValueError::new_err(format!(
+            "kmg writes {} but does not read it",
+            format.name()
+        )));
+    }
+    let mesh = py
+        .detach(|| io::read_mesh(path, format))
+        .map_err(|e| errors::from_io(&e))?;
+    Ok(PyMesh::unattached(mesh, true, RunStats::default()))
+}
 
 /// A triangular mesh for the finite element method.
 ///
@@ -30,7 +239,7 @@ const MAX_TRIANGLES: u64 = 150_000_000;
 /// points and triangles, as distmesh returns them.
 #[pyclass(module = "kmg", name = "Mesh", frozen)]
 pub struct PyMesh {
-    pub mesh: Mesh,
+    pub mesh: Arc<Mesh>,
     pub geometry: Arc<dyn Distance>,
     pub fixed: Vec<DVec2>,
     pub curved: bool,
@@ -95,7 +304,7 @@ impl PyMesh {
         callables: Callables,
     ) -> Self {
         Self {
-            mesh,
+            mesh: Arc::new(mesh),
             geometry,
             fixed,
             curved,
@@ -108,6 +317,19 @@ impl PyMesh {
             callables,
             arrays: std::array::from_fn(|_| PyOnceLock::new()),
         }
+    }
+
+    /// A mesh without geometry or callables (from arrays, a file or a pickle).
+    pub fn unattached(mesh: Mesh, converged: bool, stats: RunStats) -> Self {
+        Self::new(
+            mesh,
+            Arc::new(NoGeometry),
+            Vec::new(),
+            false,
+            converged,
+            stats,
+            Callables::default(),
+        )
     }
 
     fn derived(&self, mesh: Mesh, curved: bool) -> Self {
@@ -152,10 +374,39 @@ impl PyMesh {
                 "refine({levels}) would make about {estimate} triangles (limit {MAX_TRIANGLES})"
             )));
         }
-        let mesh = py.detach(|| {
-            kmg_core::refine(&self.mesh, &*self.geometry, levels, Parallelism::Sequential)
+        // On a worker thread; this one checks Ctrl+C every few milliseconds and stops the
+        // refinement through refine_with's callback.
+        let stop = AtomicBool::new(false);
+        let mesh = &*self.mesh;
+        let geometry = &*self.geometry;
+        let mut interrupted = None;
+        let refined = std::thread::scope(|sc| {
+            let worker = sc.spawn(|| {
+                kmg_core::refine_with(mesh, geometry, levels, Parallelism::Sequential, &|_| {
+                    !stop.load(Ordering::Relaxed)
+                })
+            });
+            while !worker.is_finished() {
+                py.detach(|| std::thread::sleep(SIGNAL_EVERY));
+                if interrupted.is_none()
+                    && let Err(e) = py.check_signals()
+                {
+                    stop.store(true, Ordering::Relaxed);
+                    interrupted = Some(e);
+                }
+            }
+            py.detach(|| worker.join())
         });
+        if let Some(e) = interrupted {
+            self.check_errors()?;
+            return Err(e);
+        }
         self.check_errors()?;
+        let mesh = match refined {
+            Ok(Some(m)) => m,
+            Ok(None) => return Err(errors::MeshError::new_err("the refinement was stopped")),
+            Err(_) => return Err(errors::MeshError::new_err("internal error in the refinement")),
+        };
         Ok(self.derived(mesh, self.curved))
     }
     /// The 6-node mesh (see `to_quadratic`).
@@ -166,9 +417,19 @@ impl PyMesh {
             ));
         }
         // Short of memory: Python's MemoryError naming the estimate and the limit, no abort.
-        let mesh = py.detach(|| {
-            kmg_core::refine::try_to_quadratic(&self.mesh, &*self.geometry, curved, None)
+        // On a thread of its own, so that Ctrl+C returns at once (the conversion has no
+        // callback to stop it: it finishes in the background and its result is dropped).
+        let (mesh, geometry) = (self.mesh.clone(), self.geometry.clone());
+        let worker = std::thread::spawn(move || {
+            kmg_core::refine::try_to_quadratic(&mesh, &*geometry, curved, None)
         });
+        while !worker.is_finished() {
+            py.detach(|| std::thread::sleep(SIGNAL_EVERY));
+            py.check_signals()?;
+        }
+        let mesh = py
+            .detach(|| worker.join())
+            .map_err(|_| errors::MeshError::new_err("internal error in the 6-node conversion"))?;
         self.check_errors()?;
         let mesh = mesh.map_err(|e| pyo3::exceptions::PyMemoryError::new_err(e.to_string()))?;
         Ok(self.derived(mesh, curved))
@@ -260,10 +521,19 @@ impl PyMesh {
     fn converged(&self) -> bool {
         self.converged
     }
-    /// Iterations of the mesher.
+    /// Iterations of the mesher, every level of a multilevel start counted (the sum of
+    /// `level_iterations`).
     #[getter]
     fn iterations(&self) -> usize {
-        self.stats.iterations
+        self.stats.iterations + self.stats.coarse_iterations
+    }
+    /// Iterations of each level, the coarsest first and the finest (the polish sweeps
+    /// included) last; one entry unless the start is multilevel.
+    #[getter]
+    fn level_iterations(&self) -> Vec<usize> {
+        let mut v = self.stats.level_iterations.clone();
+        v.push(self.stats.iterations);
+        v
     }
     /// The mesher's counters, the mesh's sizes and quality, and (with Python callables) how
     /// often `fd` and `fh` were called during the run and for how many points.
@@ -389,15 +659,87 @@ impl PyMesh {
         l.call_method0("__iter__")
     }
     fn __repr__(&self) -> String {
+        let q = self.mesh.quality_stats();
+        let order = if self.mesh.order() == 2 { ", 6-node" } else { "" };
+        let unconverged = if self.converged { "" } else { ", not converged" };
         format!(
-            "kmg.Mesh({} nodes, {} triangles (order {}), {} boundary edges, tags {:?}, q_min {:.4}, converged {})",
+            "<kmg.Mesh {} nodes, {} triangles{order}, q_min {:.3}, tags {}{unconverged}>",
             self.mesh.points.len(),
             self.mesh.triangles.len(),
-            self.mesh.order(),
-            self.mesh.boundary_edges.len(),
-            self.mesh.tag_names,
-            self.mesh.quality_stats().q_min,
-            self.converged
+            q.q_min,
+            self.mesh.tag_names.join("|"),
         )
+    }
+
+    /// A mesh from arrays: `points` (n, 2), `triangles` (m, 3), or (m, 6) with the corner
+    /// nodes numbered before the midpoints. Checked: indices in range, no degenerate
+    /// triangle, every node in a triangle, a valid triangulation (`validate()`); clockwise
+    /// triangles are turned counter-clockwise. The boundary edges, nodes and neighbours are
+    /// built; the boundary edges are named "boundary", or by `tags`, a callable from their
+    /// (b, 2) midpoints to b names. The first `n_fixed` nodes count as fixed. Such a mesh (and
+    /// one read from a file or unpickled) has no geometry: `refine` and `to_quadratic` keep
+    /// the boundary midpoints on the straight edges.
+    #[new]
+    #[pyo3(signature = (points, triangles, *, n_fixed=0, tags=None))]
+    fn py_new(
+        py: Python<'_>,
+        points: &Bound<'_, PyAny>,
+        triangles: &Bound<'_, PyAny>,
+        n_fixed: usize,
+        tags: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let mut mesh = mesh_from_arrays(py, points, triangles, n_fixed)?;
+        if let Some(t) = tags.filter(|t| !t.is_none()) {
+            crate::apply_tags(py, &mut mesh, t)?;
+        }
+        Ok(Self::unattached(mesh, true, RunStats::default()))
+    }
+
+    /// Pickling: the whole mesh (exact), `converged` and the run's counters; the geometry and
+    /// the callables are not kept (see `Mesh(points, triangles)`).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let py = slf.py();
+        let me = slf.get();
+        let state = serde_json::json!({
+            "mesh": &*me.mesh,
+            "converged": me.converged,
+            "stats": &me.stats,
+        });
+        let text = serde_json::to_string(&state)
+            .map_err(|e| errors::MeshError::new_err(format!("cannot pickle the mesh: {e}")))?;
+        let f = py.import("kmg._kmg")?.getattr("Mesh")?.getattr("_from_state")?;
+        Ok((f, (text,)))
+    }
+
+    /// The mesh of a pickled state (see `__reduce__`), checked with `validate()`.
+    #[staticmethod]
+    fn _from_state(state: &str) -> PyResult<Self> {
+        #[derive(serde::Deserialize)]
+        struct State {
+            mesh: Mesh,
+            converged: bool,
+            stats: RunStats,
+        }
+        let s: State = serde_json::from_str(state)
+            .map_err(|e| PyValueError::new_err(format!("not a pickled kmg.Mesh: {e}")))?;
+        s.mesh
+            .validate()
+            .map_err(|e| errors::MeshError::new_err(format!("the pickled mesh: {e}")))?;
+        Ok(Self::unattached(s.mesh, s.converged, s.stats))
+    }
+
+    /// Draws the mesh with matplotlib (which must be installed): the triangles coloured by
+    /// their quality q, the boundary edges by tag, on `ax` (a new figure's when None).
+    /// Returns the axes.
+    #[pyo3(signature = (ax=None, *, quality=true, boundary=true))]
+    fn plot<'py>(
+        slf: &Bound<'py, Self>,
+        ax: Option<&Bound<'py, PyAny>>,
+        quality: bool,
+        boundary: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("kmg._plot")?
+            .call_method1("plot", (slf, ax, quality, boundary))
     }
 }

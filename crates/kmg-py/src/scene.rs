@@ -9,10 +9,10 @@ use kmg_core::size::ExprSize;
 use kmg_core::{BBox, DVec2, Expression, Scene, SizeFunction, examples};
 use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
-use pyo3::types::{PyAnyMethods, PyString, PyStringMethods};
+use pyo3::types::{PyAnyMethods, PyDict, PyString, PyStringMethods};
 
 use crate::callbacks::{PyDistance, PyFn, PySize};
-use crate::errors;
+use crate::{errors, params};
 
 /// The Python callables of a scene (for prefetching and their errors).
 #[derive(Clone, Default)]
@@ -49,19 +49,9 @@ pub struct PyScene {
     pub curved: bool,
     pub callables: Callables,
     pub label: String,
-}
-
-/// The keyword overrides shared by `kmg.mesh`, `kmg.example`, `kmg.Mesher` and `Scene.replace`.
-#[derive(Clone, Copy, Default)]
-pub struct Overrides {
-    pub h0: Option<f64>,
-    pub seed: Option<u64>,
-    pub q_min: Option<f64>,
-    pub alpha: Option<f64>,
-    pub refine: Option<u32>,
-    pub order: Option<u8>,
-    pub curved: Option<bool>,
-    pub iter_max: Option<usize>,
+    /// `tags=`: a Python callable from the (b, 2) midpoints of the boundary edges to their
+    /// names, applied to every mesh of the scene.
+    pub tags: Option<Arc<Py<PyAny>>>,
 }
 
 impl PyScene {
@@ -75,7 +65,41 @@ impl PyScene {
             file: Some(file),
             callables: Callables::default(),
             label,
+            tags: None,
         })
+    }
+
+    /// [`PyScene::from_any`], or a shape of the geometry builder (an object with
+    /// `__kmg_shape__`), meshed at the `h0` of the keywords.
+    pub fn from_any_with(obj: &Bound<'_, PyAny>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        // A shapely Polygon or MultiPolygon, through the builder.
+        let converted;
+        let obj = if !obj.hasattr("__kmg_shape__")? && obj.hasattr("geom_type")? {
+            converted = obj
+                .py()
+                .import("kmg._shapes")?
+                .call_method1("from_shapely", (obj,))?;
+            &converted
+        } else {
+            obj
+        };
+        if obj.hasattr("__kmg_shape__")? {
+            let h0 = match kw {
+                Some(k) => k.get_item("h0")?.filter(|v| !v.is_none()),
+                None => None,
+            };
+            let Some(h0) = h0 else {
+                return Err(errors::bad_argument(
+                    "a shape needs h0=: the edge length of its mesh".to_owned(),
+                ));
+            };
+            let h0 = params::positive("h0", &h0)?;
+            let text: String = obj.call_method1("to_ron", (h0,))?.extract()?;
+            let mut s = Self::from_ron_text(&text)?;
+            s.label = "shape".to_owned();
+            return Ok(s);
+        }
+        Self::from_any(obj)
     }
 
     /// A scene from a `kmg.Scene`, a path (`str` or `os.PathLike`) or RON text.
@@ -113,109 +137,69 @@ impl PyScene {
         Self::from_file(file, label)
     }
 
-    /// A copy with the overrides applied.
-    pub fn with_overrides(&self, o: &Overrides) -> PyResult<Self> {
-        let mut s = self.clone();
-        if let Some(h0) = o.h0 {
-            if !(h0.is_finite() && h0 > 0.0) {
-                return Err(errors::bad_argument(format!(
-                    "h0 must be a positive finite number, got {h0}"
-                )));
-            }
-            s.scene.h0 = h0;
-        }
-        if let Some(seed) = o.seed {
-            s.scene.params.seed = seed;
-        }
-        if let Some(q) = o.q_min {
-            if !(q.is_finite() && (0.0..1.0).contains(&q)) {
-                return Err(errors::bad_argument(format!(
-                    "q_min must be in [0, 1), got {q}"
-                )));
-            }
-            s.scene.params.q_min = q;
-        }
-        if let Some(n) = o.iter_max {
-            s.scene.params.iter_max = n;
-        }
-        if let Some(alpha) = o.alpha {
-            if !(alpha.is_finite() && alpha > 0.0) {
-                return Err(errors::bad_argument(format!(
-                    "alpha must be a positive finite number, got {alpha}"
-                )));
-            }
-            match &mut s.scene.size {
-                SizeFunction::Geometric { alpha: a } => *a = alpha,
-                other => {
-                    return Err(errors::bad_argument(format!(
-                        "alpha applies only to the geometry-based size function; this scene \
-                         uses {other:?}"
-                    )));
-                }
-            }
-        }
-        if let Some(levels) = o.refine {
-            s.refine = levels;
-        }
-        if let Some(order) = o.order {
-            if order != 1 && order != 2 {
-                return Err(errors::bad_argument(format!(
-                    "the element order must be 1 or 2, got {order}"
-                )));
-            }
-            s.order = order;
-        }
-        if let Some(c) = o.curved {
-            s.curved = c;
-            s.scene.params.curved_midpoints = c;
-        }
-        if s.curved && s.order != 2 {
-            return Err(errors::bad_argument(
-                "curved applies to 6-node meshes only: give order=2 as well".to_owned(),
-            ));
-        }
-        if let Some(file) = &mut s.file {
-            file.h0 = s.scene.h0;
-            file.params = s.scene.params.clone();
-            file.refine = s.refine;
-            file.order = s.order;
+    /// Copies the scene's values into its scene file (for `to_ron`).
+    pub fn sync_file(&mut self) {
+        if let Some(file) = &mut self.file {
+            file.h0 = self.scene.h0;
+            file.params = self.scene.params.clone();
+            file.refine = self.refine;
+            file.order = self.order;
             if let (kmg_core::SizeSpec::Geometric { alpha }, SizeFunction::Geometric { alpha: a }) =
-                (&mut file.size, &s.scene.size)
+                (&mut file.size, &self.scene.size)
             {
                 *alpha = *a;
             }
         }
-        Ok(s)
+    }
+
+    /// [`PyScene::distmesh`] with the keywords of `kmg.distmesh` applied (`alpha` among them).
+    pub fn distmesh_with(
+        fd: &Bound<'_, PyAny>,
+        fh: Option<&Bound<'_, PyAny>>,
+        h0: &Bound<'_, PyAny>,
+        bbox: &Bound<'_, PyAny>,
+        pfix: Option<&Bound<'_, PyAny>>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+        func: &str,
+    ) -> PyResult<Self> {
+        let alpha = match kwargs {
+            Some(kw) => kw.get_item("alpha")?,
+            None => None,
+        };
+        let s = Self::distmesh(fd, fh, h0, bbox, pfix, alpha.as_ref())?;
+        params::apply(&s, kwargs, func, &["h0"])
     }
 
     /// The scene of `distmesh(fd, fh, h0, bbox, pfix)`.
     pub fn distmesh(
         fd: &Bound<'_, PyAny>,
         fh: Option<&Bound<'_, PyAny>>,
-        h0: f64,
+        h0: &Bound<'_, PyAny>,
         bbox: &Bound<'_, PyAny>,
         pfix: Option<&Bound<'_, PyAny>>,
-        alpha: Option<f64>,
+        alpha: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let py = fd.py();
-        if !(h0.is_finite() && h0 > 0.0) {
+        let h0 = params::positive("h0", h0)?;
+        let alpha = match alpha {
+            Some(a) if !a.is_none() => Some(params::positive("alpha", a)?),
+            _ => None,
+        };
+        let bbox_arg = bbox;
+        let b = float_array(bbox).map_err(|_| {
+            errors::bad_argument(format!(
+                "{}: must be [xmin, ymin, xmax, ymax] or [[xmin, ymin], [xmax, ymax]] (numbers)",
+                params::named("bbox", bbox_arg)
+            ))
+        })?;
+        if b.0.len() != 4 {
             return Err(errors::bad_argument(format!(
-                "h0 must be a positive finite number, got {h0}"
-            )));
-        }
-        let np = py.import("numpy")?;
-        let b: PyReadonlyArray1<'_, f64> = np
-            .call_method1("asarray", (bbox, "float64"))?
-            .call_method1("reshape", (-1,))?
-            .extract()?;
-        let b: Vec<f64> = b.as_array().iter().copied().collect();
-        if b.len() != 4 {
-            return Err(errors::bad_argument(format!(
-                "bbox must be [xmin, ymin, xmax, ymax] or [[xmin, ymin], [xmax, ymax]], got {} \
+                "{}: must be [xmin, ymin, xmax, ymax] or [[xmin, ymin], [xmax, ymax]], got {} \
                  numbers",
-                b.len()
+                params::named("bbox", bbox_arg),
+                b.0.len()
             )));
         }
+        let b = b.0;
         let bbox = BBox::new([b[0], b[1]], [b[2], b[3]]);
         let mut callables = Callables::default();
         let geometry: Arc<dyn Distance> = if let Ok(text) = fd.cast::<PyString>() {
@@ -264,23 +248,14 @@ impl PyScene {
                 )));
             }
         };
-        let fixed: Vec<DVec2> = match pfix {
-            Some(p) if !p.is_none() => {
-                let a: PyReadonlyArray1<'_, f64> = np
-                    .call_method1("asarray", (p, "float64"))?
-                    .call_method1("reshape", (-1,))?
-                    .extract()?;
-                let a: Vec<f64> = a.as_array().iter().copied().collect();
-                if !a.len().is_multiple_of(2) {
-                    return Err(errors::bad_argument(format!(
-                        "pfix must be an (k, 2) array of points, got {} numbers",
-                        a.len()
-                    )));
-                }
-                a.chunks(2).map(|c| DVec2::new(c[0], c[1])).collect()
-            }
+        let fixed = match pfix {
+            Some(p) if !p.is_none() => fixed_points(p)?,
             _ => Vec::new(),
         };
+        let valid = b.iter().all(|v| v.is_finite()) && b[0] < b[2] && b[1] < b[3];
+        if valid {
+            check_bbox(&*geometry, &bbox, &callables)?;
+        }
         let scene = Scene {
             geometry,
             size,
@@ -297,8 +272,127 @@ impl PyScene {
             curved: false,
             callables,
             label: "distmesh".to_owned(),
+            tags: None,
         })
     }
+}
+
+/// An array-like as float64 numbers (flattened) with its shape.
+fn float_array(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let np = obj.py().import("numpy")?;
+    let a = np.call_method1("asarray", (obj, "float64"))?;
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    let flat: PyReadonlyArray1<'_, f64> = a.call_method1("reshape", (-1,))?.extract()?;
+    Ok((flat.as_array().iter().copied().collect(), shape))
+}
+
+/// distmesh's `pfix`: an (k, 2) array of points (one point may be given as a pair). A (2, k)
+/// array is refused (its columns would be read as k other points); a row that repeats an
+/// earlier one (distmesh's polygon example passes the closed vertex list, last row = first)
+/// is merged into it, said once in a `UserWarning`.
+fn fixed_points(p: &Bound<'_, PyAny>) -> PyResult<Vec<DVec2>> {
+    let py = p.py();
+    let (a, shape) = float_array(p).map_err(|_| {
+        errors::bad_argument(format!(
+            "{}: must be an (k, 2) array of points (numbers)",
+            params::named("pfix", p)
+        ))
+    })?;
+    let rows = match shape.as_slice() {
+        [0] => 0,
+        [2] => 1,
+        [_, 2] => shape[0],
+        [2, k] => {
+            return Err(errors::bad_argument(format!(
+                "pfix: an array of shape (2, {k}), but the fixed points are its rows, an (k, 2) \
+                 array; pass its transpose (pfix.T)"
+            )));
+        }
+        _ => {
+            return Err(errors::bad_argument(format!(
+                "pfix: an array of shape {shape:?}; the fixed points must be an (k, 2) array"
+            )));
+        }
+    };
+    let mut fixed: Vec<DVec2> = Vec::with_capacity(rows);
+    let mut merged = Vec::new();
+    for (i, c) in a.chunks(2).enumerate().take(rows) {
+        let q = DVec2::new(c[0], c[1]);
+        if !q.is_finite() {
+            return Err(errors::bad_argument(format!(
+                "pfix: row {i} is ({}, {}); fixed points must be finite",
+                c[0], c[1]
+            )));
+        }
+        match fixed.iter().position(|f| *f == q) {
+            Some(j) => merged.push(format!("row {i} repeats row {j}")),
+            None => fixed.push(q),
+        }
+    }
+    if !merged.is_empty() {
+        let closed = if rows > 1 && a[..2] == a[2 * rows - 2..2 * rows] {
+            " (a closed vertex list: its last row is its first)"
+        } else {
+            ""
+        };
+        let msg = std::ffi::CString::new(format!(
+            "pfix: {}{closed}; each point is fixed once",
+            merged.join(", ")
+        ))
+        .unwrap_or_default();
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+            &msg,
+            2,
+        )?;
+    }
+    Ok(fixed)
+}
+
+/// The scene path's bounding-box check ([`kmg_core::scene_file::BBOX_SAMPLES`] points along
+/// each side, d >= 0 to a relative 1e-9 of the diagonal): a box that cuts the domain would
+/// mesh only the part inside it. With the same message as `kmg mesh`; an `fd` negative on
+/// every sample is said to be negative everywhere.
+fn check_bbox(geometry: &dyn Distance, bb: &BBox, callables: &Callables) -> PyResult<()> {
+    let n = kmg_core::scene_file::BBOX_SAMPLES;
+    let tol = 1e-9 * bb.size().length();
+    let lo = DVec2::new(bb.min[0], bb.min[1]);
+    let hi = DVec2::new(bb.max[0], bb.max[1]);
+    let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
+    let mut pts = Vec::with_capacity(4 * n);
+    for k in 0..4 {
+        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+        for i in 0..n {
+            pts.push(a.lerp(b, i as f64 / n as f64));
+        }
+    }
+    let mut d = Vec::new();
+    geometry.distance_many(&pts, &mut d);
+    if let Some(e) = crate::callbacks::take_errors(&callables.all()) {
+        return Err(e);
+    }
+    if d.iter().all(|v| *v < -tol) {
+        return Err(errors::bad_argument(format!(
+            "fd is negative everywhere on the sides of the bounding box min {:?} max {:?} \
+             (d = {:e} at ({}, {})): the domain is not inside the box, or fd has the wrong \
+             sign (d < 0 inside, d > 0 outside); enlarge the box or check fd",
+            bb.min, bb.max, d[0], pts[0].x, pts[0].y
+        )));
+    }
+    if let Some((k, &dk)) = d
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v < -tol)
+        .min_by(|a, b| a.1.total_cmp(b.1))
+    {
+        return Err(errors::bad_argument(format!(
+            "bbox: the bounding box min {:?} max {:?} cuts the domain: at ({}, {}) on its side \
+             d = {dk:e} < 0, so only the part inside the box would be meshed; enlarge it",
+            bb.min, bb.max, pts[k].x, pts[k].y
+        )));
+    }
+    Ok(())
 }
 
 /// RON text rather than a path: starts with `(` or a comment, or spans several lines.
@@ -358,41 +452,23 @@ impl PyScene {
     /// geometry-based size of the paper's Section 7. `bbox` is `[xmin, ymin, xmax, ymax]` or
     /// `[[xmin, ymin], [xmax, ymax]]`; `pfix` the fixed points, an (k, 2) array.
     #[staticmethod]
-    #[pyo3(name = "distmesh", signature = (fd, fh, h0, bbox, pfix=None, *, alpha=None))]
+    #[pyo3(name = "distmesh", signature = (fd, fh, h0, bbox, pfix=None, **kwargs))]
     fn py_distmesh(
         fd: &Bound<'_, PyAny>,
         fh: Option<&Bound<'_, PyAny>>,
-        h0: f64,
+        h0: &Bound<'_, PyAny>,
         bbox: &Bound<'_, PyAny>,
         pfix: Option<&Bound<'_, PyAny>>,
-        alpha: Option<f64>,
+        kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        Self::distmesh(fd, fh, h0, bbox, pfix, alpha)
+        Self::distmesh_with(fd, fh, h0, bbox, pfix, kwargs, "Scene.distmesh")
     }
 
-    /// A copy with overrides (each `None` keeps the scene's value).
-    #[pyo3(signature = (*, h0=None, seed=None, q_min=None, alpha=None, refine=None, order=None, curved=None, iter_max=None))]
-    fn replace(
-        &self,
-        h0: Option<f64>,
-        seed: Option<u64>,
-        q_min: Option<f64>,
-        alpha: Option<f64>,
-        refine: Option<u32>,
-        order: Option<u8>,
-        curved: Option<bool>,
-        iter_max: Option<usize>,
-    ) -> PyResult<Self> {
-        self.with_overrides(&Overrides {
-            h0,
-            seed,
-            q_min,
-            alpha,
-            refine,
-            order,
-            curved,
-            iter_max,
-        })
+    /// A copy with keyword overrides (each `None` keeps the scene's value): the keywords of
+    /// `kmg.mesh`.
+    #[pyo3(signature = (**kwargs))]
+    fn replace(&self, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        params::apply(self, kwargs, "Scene.replace", &[])
     }
 
     /// The scene as RON text (for scenes read from a file, RON text or an example).

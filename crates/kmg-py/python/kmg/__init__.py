@@ -9,13 +9,17 @@ a guaranteed minimum quality q_min and boundary data) in Rust, driven from Pytho
 True
 >>> p, t = m                       # distmesh's (p, t)
 
-`kmg.mesh(scene)` meshes a scene file, RON text or `kmg.Scene`; `kmg.example(name)` a
-built-in domain; `kmg.Mesher(scene)` steps Algorithm 1 one iteration at a time.
+`kmg.mesh(scene)` meshes a scene file, RON text, `kmg.Scene` or a shape of the builder
+(`kmg.Rectangle((0, 0), (2, 1)) - kmg.Circle((1, 0.5), 0.2)`, with `h0=`); `kmg.example(name)` a
+built-in domain; `kmg.Mesher(scene)` steps Algorithm 1 one iteration at a time; `kmg.read(path)`
+reads a mesh file. A run that ends unconverged or short of q_min warns with
+`kmg.ConvergenceWarning`.
 """
 
 import numpy as _np
 
 from ._kmg import (
+    ConvergenceWarning,
     KmgError,
     Mesh,
     Mesher,
@@ -27,21 +31,31 @@ from ._kmg import (
     example,
     examples,
     mesh,
+    read,
 )
+from ._shapes import Circle, Ellipse, Polygon, Rectangle, Shape, from_shapely
 
 __all__ = [
+    "Circle",
+    "ConvergenceWarning",
+    "Ellipse",
     "KmgError",
     "Mesh",
     "Mesher",
     "MeshError",
+    "Polygon",
+    "Rectangle",
     "Scene",
     "SceneError",
+    "Shape",
     "__version__",
     "distmesh",
     "example",
     "examples",
+    "from_shapely",
     "huniform",
     "mesh",
+    "read",
 ]
 
 
@@ -53,4 +67,4 @@ def huniform(p):
     return _np.ones(len(p))
 
 
-huniform.__kmg_uniform__ = True
+huniform.__kmg_uniform__ = True  # type: ignore[attr-defined]

@@ -11,8 +11,13 @@ __version__: str
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 PointFunction = Callable[[FloatArray], npt.ArrayLike]
-SceneSource = Union["Scene", str, os.PathLike[str]]
+TagFunction = Callable[[FloatArray], Sequence[str]]
+SceneSource = Union["Scene", str, os.PathLike[str], Any]
 BBoxLike = Union[Sequence[float], Sequence[Sequence[float]], npt.ArrayLike]
+ForceLaw = Literal["bossen_heckbert", "persson_strang"]
+QualityFix = Literal["repair", "original"]
+Schedule = Literal["multilevel", "paper"]
+SizeEval = Literal["grid", "kdtree"]
 
 class KmgError(Exception):
     """Base class of the errors of kmg."""
@@ -29,6 +34,9 @@ class SceneError(KmgError):
 
 class MeshError(KmgError):
     """The mesher could not start or finish, or a mesh violates an invariant."""
+
+class ConvergenceWarning(UserWarning):
+    """A run ended unconverged (the iteration limit) or short of q_min."""
 
 class Scene:
     """A scene: domain, size function, h0, bbox, fixed points, parameters, refine, order."""
@@ -52,7 +60,33 @@ class Scene:
         bbox: BBoxLike,
         pfix: Optional[npt.ArrayLike] = None,
         *,
+        seed: Optional[int] = None,
+        q_min: Optional[float] = None,
         alpha: Optional[float] = None,
+        refine: Optional[int] = None,
+        order: Optional[int] = None,
+        curved: Optional[bool] = None,
+        iter_max: Optional[int] = None,
+        tags: Optional[TagFunction] = None,
+        fscale: Optional[float] = None,
+        dt: Optional[float] = None,
+        epsp: Optional[float] = None,
+        epsr: Optional[float] = None,
+        freeze_after: Optional[float] = None,
+        split_threshold: Optional[float] = None,
+        force: Optional[ForceLaw] = None,
+        quality_fix: Optional[QualityFix] = None,
+        ma_threshold: Optional[float] = None,
+        size_eval: Optional[SizeEval] = None,
+        rebuild_every: Optional[int] = None,
+        flip_fraction: Optional[float] = None,
+        coarse_levels: Optional[int] = None,
+        parallel: Optional[bool] = None,
+        relative_stop: Optional[bool] = None,
+        schedule: Optional[Schedule] = None,
+        polish_sweeps: Optional[int] = None,
+        multilevel_epsp: Optional[float] = None,
+        multilevel_max_iterations: Optional[int] = None,
     ) -> "Scene":
         """distmesh's call shape (see `kmg.distmesh`)."""
     def replace(
@@ -66,8 +100,28 @@ class Scene:
         order: Optional[int] = None,
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
+        tags: Optional[TagFunction] = None,
+        fscale: Optional[float] = None,
+        dt: Optional[float] = None,
+        epsp: Optional[float] = None,
+        epsr: Optional[float] = None,
+        freeze_after: Optional[float] = None,
+        split_threshold: Optional[float] = None,
+        force: Optional[ForceLaw] = None,
+        quality_fix: Optional[QualityFix] = None,
+        ma_threshold: Optional[float] = None,
+        size_eval: Optional[SizeEval] = None,
+        rebuild_every: Optional[int] = None,
+        flip_fraction: Optional[float] = None,
+        coarse_levels: Optional[int] = None,
+        parallel: Optional[bool] = None,
+        relative_stop: Optional[bool] = None,
+        schedule: Optional[Schedule] = None,
+        polish_sweeps: Optional[int] = None,
+        multilevel_epsp: Optional[float] = None,
+        multilevel_max_iterations: Optional[int] = None,
     ) -> "Scene":
-        """A copy with overrides (each None keeps the scene's value)."""
+        """A copy with keyword overrides (each None keeps the scene's value)."""
     def to_ron(self) -> str:
         """The scene as RON text (scenes from a file, RON text or an example)."""
     def distance(self, points: npt.ArrayLike) -> list[float]:
@@ -98,6 +152,20 @@ class Scene:
 class Mesh:
     """A triangular mesh; arrays are read-only NumPy arrays, made once."""
 
+    def __init__(
+        self,
+        points: npt.ArrayLike,
+        triangles: npt.ArrayLike,
+        *,
+        n_fixed: int = 0,
+        tags: Optional[TagFunction] = None,
+    ) -> None:
+        """A checked mesh from (n, 2) points and (m, 3) or (m, 6) triangles."""
+    @staticmethod
+    def _from_state(state: str) -> "Mesh": ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    def plot(self, ax: Any = None, *, quality: bool = True, boundary: bool = True) -> Any:
+        """Draws the mesh with matplotlib (q colours, boundary by tag); returns the axes."""
     @property
     def points(self) -> FloatArray:
         """Node coordinates, (n, 2) float64."""
@@ -131,7 +199,11 @@ class Mesh:
     @property
     def converged(self) -> bool: ...
     @property
-    def iterations(self) -> int: ...
+    def iterations(self) -> int:
+        """Iterations of every level (the sum of level_iterations)."""
+    @property
+    def level_iterations(self) -> list[int]:
+        """Iterations of each level, the coarsest first, the finest last."""
     @property
     def stats(self) -> dict[str, Any]:
         """Counters of the run, sizes, q_min/q_mean, and fd/fh calls and points."""
@@ -149,7 +221,9 @@ class Mesh:
     ) -> list[str]:
         """Writes with kmg-core's writers; returns the paths written."""
     def to_meshio(self) -> Any:
-        """A meshio.Mesh with a cell set and Gmsh physical group per boundary tag."""
+        """A meshio.Mesh with a cell set and Gmsh physical group per boundary tag. Write
+        `.msh` with `file_format="gmsh"` (meshio takes `.msh` for ANSYS); meshio's `.vtu`
+        keeps the groups' numbers but drops their names (`m.write` keeps both)."""
     def __iter__(self) -> Iterator[npt.NDArray[Any]]:
         """`p, t = mesh`."""
 
@@ -160,6 +234,7 @@ EventKind = Literal[
     "resized",
     "nodes_outside",
     "quality_fix",
+    "level_refined",
     "converged",
     "iteration_limit",
 ]
@@ -179,6 +254,26 @@ class Mesher:
         order: Optional[int] = None,
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
+        tags: Optional[TagFunction] = None,
+        fscale: Optional[float] = None,
+        dt: Optional[float] = None,
+        epsp: Optional[float] = None,
+        epsr: Optional[float] = None,
+        freeze_after: Optional[float] = None,
+        split_threshold: Optional[float] = None,
+        force: Optional[ForceLaw] = None,
+        quality_fix: Optional[QualityFix] = None,
+        ma_threshold: Optional[float] = None,
+        size_eval: Optional[SizeEval] = None,
+        rebuild_every: Optional[int] = None,
+        flip_fraction: Optional[float] = None,
+        coarse_levels: Optional[int] = None,
+        parallel: Optional[bool] = None,
+        relative_stop: Optional[bool] = None,
+        schedule: Optional[Schedule] = None,
+        polish_sweeps: Optional[int] = None,
+        multilevel_epsp: Optional[float] = None,
+        multilevel_max_iterations: Optional[int] = None,
     ) -> None: ...
     def step(self, n: int = 1) -> dict[str, Any]:
         """`n` iterations; the last event as a dict with `kind` (an EventKind) and `iteration`."""
@@ -205,6 +300,12 @@ class Mesher:
     @property
     def converged(self) -> bool: ...
     @property
+    def stage(self) -> str:
+        """The stage of the run, in words."""
+    @property
+    def level(self) -> tuple[int, int]:
+        """(level being smoothed, 1 = the coarsest; number of levels)."""
+    @property
     def finished(self) -> bool: ...
     @property
     def last_tolp(self) -> float: ...
@@ -222,13 +323,33 @@ def mesh(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
+    tags: Optional[TagFunction] = None,
+    fscale: Optional[float] = None,
+    dt: Optional[float] = None,
+    epsp: Optional[float] = None,
+    epsr: Optional[float] = None,
+    freeze_after: Optional[float] = None,
+    split_threshold: Optional[float] = None,
+    force: Optional[ForceLaw] = None,
+    quality_fix: Optional[QualityFix] = None,
+    ma_threshold: Optional[float] = None,
+    size_eval: Optional[SizeEval] = None,
+    rebuild_every: Optional[int] = None,
+    flip_fraction: Optional[float] = None,
+    coarse_levels: Optional[int] = None,
+    parallel: Optional[bool] = None,
+    relative_stop: Optional[bool] = None,
+    schedule: Optional[Schedule] = None,
+    polish_sweeps: Optional[int] = None,
+    multilevel_epsp: Optional[float] = None,
+    multilevel_max_iterations: Optional[int] = None,
 ) -> Mesh:
-    """Meshes a kmg.Scene, a path to a scene file or RON text."""
+    """Meshes a kmg.Scene, a path to a scene file, RON text or a builder shape."""
 
 def example(
     name: str,
     h0: Optional[float] = None,
-    seed: int = 0,
+    seed: Optional[int] = None,
     *,
     q_min: Optional[float] = None,
     alpha: Optional[float] = None,
@@ -236,11 +357,34 @@ def example(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
+    tags: Optional[TagFunction] = None,
+    fscale: Optional[float] = None,
+    dt: Optional[float] = None,
+    epsp: Optional[float] = None,
+    epsr: Optional[float] = None,
+    freeze_after: Optional[float] = None,
+    split_threshold: Optional[float] = None,
+    force: Optional[ForceLaw] = None,
+    quality_fix: Optional[QualityFix] = None,
+    ma_threshold: Optional[float] = None,
+    size_eval: Optional[SizeEval] = None,
+    rebuild_every: Optional[int] = None,
+    flip_fraction: Optional[float] = None,
+    coarse_levels: Optional[int] = None,
+    parallel: Optional[bool] = None,
+    relative_stop: Optional[bool] = None,
+    schedule: Optional[Schedule] = None,
+    polish_sweeps: Optional[int] = None,
+    multilevel_epsp: Optional[float] = None,
+    multilevel_max_iterations: Optional[int] = None,
 ) -> Mesh:
     """Meshes a built-in example."""
 
 def examples() -> list[str]:
     """The names of the built-in examples."""
+
+def read(path: Union[str, os.PathLike[str]], format: Optional[str] = None) -> Mesh:
+    """Reads a mesh file (every format kmg writes but SVG)."""
 
 def distmesh(
     fd: Union[PointFunction, str],
@@ -256,5 +400,25 @@ def distmesh(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
+    tags: Optional[TagFunction] = None,
+    fscale: Optional[float] = None,
+    dt: Optional[float] = None,
+    epsp: Optional[float] = None,
+    epsr: Optional[float] = None,
+    freeze_after: Optional[float] = None,
+    split_threshold: Optional[float] = None,
+    force: Optional[ForceLaw] = None,
+    quality_fix: Optional[QualityFix] = None,
+    ma_threshold: Optional[float] = None,
+    size_eval: Optional[SizeEval] = None,
+    rebuild_every: Optional[int] = None,
+    flip_fraction: Optional[float] = None,
+    coarse_levels: Optional[int] = None,
+    parallel: Optional[bool] = None,
+    relative_stop: Optional[bool] = None,
+    schedule: Optional[Schedule] = None,
+    polish_sweeps: Optional[int] = None,
+    multilevel_epsp: Optional[float] = None,
+    multilevel_max_iterations: Optional[int] = None,
 ) -> Mesh:
     """distmesh's call shape: p, t = kmg.distmesh(fd, fh, h0, bbox, pfix)."""
