@@ -202,6 +202,12 @@ impl PyFn {
         out.resize(ps.len(), f64::NAN);
     }
 
+    /// Makes every later evaluation NaN without calling Python (until [`PyFn::take_error`]):
+    /// an interrupted computation on another thread then runs to its next check at once.
+    pub fn halt(&self) {
+        self.failed.store(true, Ordering::Relaxed);
+    }
+
     fn fail(&self, e: PyErr) {
         if let Ok(mut slot) = self.error.lock()
             && slot.is_none()

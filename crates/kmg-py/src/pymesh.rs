@@ -321,10 +321,11 @@ impl PyMesh {
 
     /// A mesh without geometry or callables (from arrays, a file or a pickle).
     pub fn unattached(mesh: Mesh, converged: bool, stats: RunStats) -> Self {
+        let fixed = mesh.points[..mesh.n_fixed.min(mesh.points.len())].to_vec();
         Self::new(
             mesh,
             Arc::new(NoGeometry),
-            Vec::new(),
+            fixed,
             false,
             converged,
             stats,
@@ -392,13 +393,16 @@ impl PyMesh {
                     && let Err(e) = py.check_signals()
                 {
                     stop.store(true, Ordering::Relaxed);
+                    for f in self.callables.all() {
+                        f.halt();
+                    }
                     interrupted = Some(e);
                 }
             }
             py.detach(|| worker.join())
         });
         if let Some(e) = interrupted {
-            self.check_errors()?;
+            let _ = self.check_errors();
             return Err(e);
         }
         self.check_errors()?;
@@ -425,7 +429,19 @@ impl PyMesh {
         });
         while !worker.is_finished() {
             py.detach(|| std::thread::sleep(SIGNAL_EVERY));
-            py.check_signals()?;
+            if let Err(e) = py.check_signals() {
+                // With Python callables, they answer NaN from now on (no more calls into
+                // Python), so the conversion ends soon: wait for it, then make them usable
+                // again. Without, it goes on in the background and its result is dropped.
+                if self.callables.any() {
+                    for f in self.callables.all() {
+                        f.halt();
+                    }
+                    let _ = py.detach(|| worker.join());
+                    let _ = self.check_errors();
+                }
+                return Err(e);
+            }
         }
         let mesh = py
             .detach(|| worker.join())
@@ -644,8 +660,10 @@ impl PyMesh {
     }
     /// A `meshio.Mesh` (meshio must be installed): "triangle"/"triangle6" and "line"/"line3"
     /// cells, one cell set per boundary tag (and "domain"), `gmsh:physical` /
-    /// `gmsh:geometrical` cell data and the tag names in `field_data`, so meshio's Gmsh and VTU
-    /// writers keep the groups.
+    /// `gmsh:geometrical` cell data and the tag names in `field_data`. Two caveats of meshio:
+    /// a `.msh` file needs `file_format="gmsh"` (by its extension meshio takes `.msh` for
+    /// ANSYS), and meshio's `.vtu` writer keeps the groups' numbers (`gmsh:physical`) but
+    /// drops their names. `Mesh.write` keeps numbers and names in every format.
     fn to_meshio<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.py()
             .import("kmg._meshio")?

@@ -137,7 +137,10 @@ def test_arrays_are_read_only_and_cached():
     assert m.neighbours.min() == -1
     assert m.tag_names == ["circle"]
     s = m.stats
-    assert s["iterations"] == m.iterations > 0 and s["nodes"] == len(m.points)
+    assert s["nodes"] == len(m.points)
+    # Every level counted: the finest level's (stats["iterations"]) and the coarse levels'.
+    assert m.iterations == s["iterations"] + s["coarse_iterations"] == sum(m.level_iterations)
+    assert m.level_iterations[-1] == s["iterations"] > 0
 
 
 def test_scene_errors_carry_line_and_column(tmp_path):
@@ -172,9 +175,9 @@ def test_mesh_errors_and_callable_errors():
         kmg.distmesh(lambda p: np.sqrt((p**2).sum(1)) + 1, None, 0.1, [-1, -1, 1, 1])
     with pytest.raises(kmg.MeshError, match="fixed point 0"):
         kmg.distmesh(fd_disc, None, 0.1, [-1, -1, 1, 1], [(3, 3)])
-    with pytest.raises(kmg.SceneError, match="h0 must be a positive"):
+    with pytest.raises(kmg.SceneError, match="h0=-0.1: must be a positive"):
         kmg.distmesh(fd_disc, None, -0.1, [-1, -1, 1, 1])
-    with pytest.raises(kmg.SceneError, match="h0 must be a positive"):
+    with pytest.raises(kmg.SceneError, match="h0=nan: must be a positive"):
         kmg.example("disc", h0=float("nan"))
     with pytest.raises(kmg.MeshError, match="bounding box"):
         kmg.distmesh(fd_disc, None, 0.1, [1, 1, -1, -1])

@@ -1,23 +1,23 @@
 """Type stubs of kmg's compiled module (re-exported by `kmg`)."""
 
 import os
-from typing import Any, Callable, Iterator, Literal, Optional, Sequence, Union
+from typing import Any, Callable, Iterator, Literal, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
 
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
-PointFunction = Callable[[FloatArray], npt.ArrayLike]
-TagFunction = Callable[[FloatArray], Sequence[str]]
-SceneSource = Union["Scene", str, os.PathLike[str], Any]
-BBoxLike = Union[Sequence[float], Sequence[Sequence[float]], npt.ArrayLike]
-ForceLaw = Literal["bossen_heckbert", "persson_strang"]
-QualityFix = Literal["repair", "original"]
-Schedule = Literal["multilevel", "paper"]
-SizeEval = Literal["grid", "kdtree"]
+_FloatArray = npt.NDArray[np.float64]
+_IntArray = npt.NDArray[np.int64]
+_PointFunction = Callable[[_FloatArray], npt.ArrayLike]
+_TagFunction = Callable[[_FloatArray], Sequence[str]]
+_SceneSource = Union["Scene", str, os.PathLike[str], Any]
+_BBoxLike = Union[Sequence[float], Sequence[Sequence[float]], npt.ArrayLike]
+_ForceLaw = Literal["bossen_heckbert", "persson_strang"]
+_QualityFix = Literal["repair", "original"]
+_Schedule = Literal["multilevel", "paper"]
+_SizeEval = Literal["grid", "kdtree"]
 
 class KmgError(Exception):
     """Base class of the errors of kmg."""
@@ -38,10 +38,11 @@ class MeshError(KmgError):
 class ConvergenceWarning(UserWarning):
     """A run ended unconverged (the iteration limit) or short of q_min."""
 
+@final
 class Scene:
     """A scene: domain, size function, h0, bbox, fixed points, parameters, refine, order."""
 
-    def __init__(self, source: Union[str, os.PathLike[str]]) -> None:
+    def __new__(cls, source: Union[str, os.PathLike[str]]) -> "Scene":
         """A scene from a path to a scene file (RON) or from RON text."""
     @staticmethod
     def example(name: str) -> "Scene":
@@ -54,10 +55,10 @@ class Scene:
         """A scene from a scene file."""
     @staticmethod
     def distmesh(
-        fd: Union[PointFunction, str],
-        fh: Union[PointFunction, str, None],
+        fd: Union[_PointFunction, str],
+        fh: Union[_PointFunction, str, None],
         h0: float,
-        bbox: BBoxLike,
+        bbox: _BBoxLike,
         pfix: Optional[npt.ArrayLike] = None,
         *,
         seed: Optional[int] = None,
@@ -67,23 +68,23 @@ class Scene:
         order: Optional[int] = None,
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
-        tags: Optional[TagFunction] = None,
+        tags: Optional[_TagFunction] = None,
         fscale: Optional[float] = None,
         dt: Optional[float] = None,
         epsp: Optional[float] = None,
         epsr: Optional[float] = None,
         freeze_after: Optional[float] = None,
         split_threshold: Optional[float] = None,
-        force: Optional[ForceLaw] = None,
-        quality_fix: Optional[QualityFix] = None,
+        force: Optional[_ForceLaw] = None,
+        quality_fix: Optional[_QualityFix] = None,
         ma_threshold: Optional[float] = None,
-        size_eval: Optional[SizeEval] = None,
+        size_eval: Optional[_SizeEval] = None,
         rebuild_every: Optional[int] = None,
         flip_fraction: Optional[float] = None,
         coarse_levels: Optional[int] = None,
         parallel: Optional[bool] = None,
         relative_stop: Optional[bool] = None,
-        schedule: Optional[Schedule] = None,
+        schedule: Optional[_Schedule] = None,
         polish_sweeps: Optional[int] = None,
         multilevel_epsp: Optional[float] = None,
         multilevel_max_iterations: Optional[int] = None,
@@ -100,23 +101,23 @@ class Scene:
         order: Optional[int] = None,
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
-        tags: Optional[TagFunction] = None,
+        tags: Optional[_TagFunction] = None,
         fscale: Optional[float] = None,
         dt: Optional[float] = None,
         epsp: Optional[float] = None,
         epsr: Optional[float] = None,
         freeze_after: Optional[float] = None,
         split_threshold: Optional[float] = None,
-        force: Optional[ForceLaw] = None,
-        quality_fix: Optional[QualityFix] = None,
+        force: Optional[_ForceLaw] = None,
+        quality_fix: Optional[_QualityFix] = None,
         ma_threshold: Optional[float] = None,
-        size_eval: Optional[SizeEval] = None,
+        size_eval: Optional[_SizeEval] = None,
         rebuild_every: Optional[int] = None,
         flip_fraction: Optional[float] = None,
         coarse_levels: Optional[int] = None,
         parallel: Optional[bool] = None,
         relative_stop: Optional[bool] = None,
-        schedule: Optional[Schedule] = None,
+        schedule: Optional[_Schedule] = None,
         polish_sweeps: Optional[int] = None,
         multilevel_epsp: Optional[float] = None,
         multilevel_max_iterations: Optional[int] = None,
@@ -149,17 +150,18 @@ class Scene:
     @property
     def tag_names(self) -> list[str]: ...
 
+@final
 class Mesh:
     """A triangular mesh; arrays are read-only NumPy arrays, made once."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         points: npt.ArrayLike,
         triangles: npt.ArrayLike,
         *,
         n_fixed: int = 0,
-        tags: Optional[TagFunction] = None,
-    ) -> None:
+        tags: Optional[_TagFunction] = None,
+    ) -> "Mesh":
         """A checked mesh from (n, 2) points and (m, 3) or (m, 6) triangles."""
     @staticmethod
     def _from_state(state: str) -> "Mesh": ...
@@ -167,28 +169,28 @@ class Mesh:
     def plot(self, ax: Any = None, *, quality: bool = True, boundary: bool = True) -> Any:
         """Draws the mesh with matplotlib (q colours, boundary by tag); returns the axes."""
     @property
-    def points(self) -> FloatArray:
+    def points(self) -> _FloatArray:
         """Node coordinates, (n, 2) float64."""
     @property
-    def triangles(self) -> IntArray:
+    def triangles(self) -> _IntArray:
         """(m, 3) or (m, 6) int64: counter-clockwise corners, then edge midpoints."""
     @property
-    def edges(self) -> IntArray:
+    def edges(self) -> _IntArray:
         """Unique edges [a, b], a < b, sorted; (e, 2)."""
     @property
-    def neighbours(self) -> IntArray:
+    def neighbours(self) -> _IntArray:
         """The triangle across each local edge (corners k, k+1), -1 on the boundary; (m, 3)."""
     @property
-    def boundary_edges(self) -> IntArray:
+    def boundary_edges(self) -> _IntArray:
         """Boundary edges with the domain on their left; (b, 2)."""
     @property
-    def boundary_tags(self) -> IntArray:
+    def boundary_tags(self) -> _IntArray:
         """The tag of each boundary edge, an index into tag_names; (b,)."""
     @property
-    def boundary_nodes(self) -> IntArray:
+    def boundary_nodes(self) -> _IntArray:
         """Sorted boundary nodes."""
     @property
-    def quality(self) -> FloatArray:
+    def quality(self) -> _FloatArray:
         """q = 2 r_in / r_out of each triangle; (m,)."""
     @property
     def tag_names(self) -> list[str]: ...
@@ -207,7 +209,7 @@ class Mesh:
     @property
     def stats(self) -> dict[str, Any]:
         """Counters of the run, sizes, q_min/q_mean, and fd/fh calls and points."""
-    def areas(self) -> FloatArray:
+    def areas(self) -> _FloatArray:
         """The signed area of each triangle."""
     def validate(self) -> None:
         """Checks every invariant; raises MeshError naming the first violation."""
@@ -239,12 +241,13 @@ EventKind = Literal[
     "iteration_limit",
 ]
 
+@final
 class Mesher:
     """Algorithm 1 one iteration at a time."""
 
-    def __init__(
-        self,
-        scene: SceneSource,
+    def __new__(
+        cls,
+        scene: _SceneSource,
         *,
         h0: Optional[float] = None,
         seed: Optional[int] = None,
@@ -254,27 +257,27 @@ class Mesher:
         order: Optional[int] = None,
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
-        tags: Optional[TagFunction] = None,
+        tags: Optional[_TagFunction] = None,
         fscale: Optional[float] = None,
         dt: Optional[float] = None,
         epsp: Optional[float] = None,
         epsr: Optional[float] = None,
         freeze_after: Optional[float] = None,
         split_threshold: Optional[float] = None,
-        force: Optional[ForceLaw] = None,
-        quality_fix: Optional[QualityFix] = None,
+        force: Optional[_ForceLaw] = None,
+        quality_fix: Optional[_QualityFix] = None,
         ma_threshold: Optional[float] = None,
-        size_eval: Optional[SizeEval] = None,
+        size_eval: Optional[_SizeEval] = None,
         rebuild_every: Optional[int] = None,
         flip_fraction: Optional[float] = None,
         coarse_levels: Optional[int] = None,
         parallel: Optional[bool] = None,
         relative_stop: Optional[bool] = None,
-        schedule: Optional[Schedule] = None,
+        schedule: Optional[_Schedule] = None,
         polish_sweeps: Optional[int] = None,
         multilevel_epsp: Optional[float] = None,
         multilevel_max_iterations: Optional[int] = None,
-    ) -> None: ...
+    ) -> "Mesher": ...
     def step(self, n: int = 1) -> dict[str, Any]:
         """`n` iterations; the last event as a dict with `kind` (an EventKind) and `iteration`."""
     def run(self) -> Mesh:
@@ -284,13 +287,13 @@ class Mesher:
     def set_alpha(self, alpha: float) -> None: ...
     def set_q_min(self, q_min: float) -> None: ...
     @property
-    def points(self) -> FloatArray: ...
+    def points(self) -> _FloatArray: ...
     @property
-    def triangles(self) -> IntArray: ...
+    def triangles(self) -> _IntArray: ...
     @property
-    def edges(self) -> IntArray: ...
+    def edges(self) -> _IntArray: ...
     @property
-    def boundary_nodes(self) -> IntArray: ...
+    def boundary_nodes(self) -> _IntArray: ...
     @property
     def quality(self) -> list[float]: ...
     @property
@@ -313,7 +316,7 @@ class Mesher:
     def scene(self) -> Scene: ...
 
 def mesh(
-    scene: SceneSource,
+    scene: _SceneSource,
     *,
     h0: Optional[float] = None,
     seed: Optional[int] = None,
@@ -323,23 +326,23 @@ def mesh(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
-    tags: Optional[TagFunction] = None,
+    tags: Optional[_TagFunction] = None,
     fscale: Optional[float] = None,
     dt: Optional[float] = None,
     epsp: Optional[float] = None,
     epsr: Optional[float] = None,
     freeze_after: Optional[float] = None,
     split_threshold: Optional[float] = None,
-    force: Optional[ForceLaw] = None,
-    quality_fix: Optional[QualityFix] = None,
+    force: Optional[_ForceLaw] = None,
+    quality_fix: Optional[_QualityFix] = None,
     ma_threshold: Optional[float] = None,
-    size_eval: Optional[SizeEval] = None,
+    size_eval: Optional[_SizeEval] = None,
     rebuild_every: Optional[int] = None,
     flip_fraction: Optional[float] = None,
     coarse_levels: Optional[int] = None,
     parallel: Optional[bool] = None,
     relative_stop: Optional[bool] = None,
-    schedule: Optional[Schedule] = None,
+    schedule: Optional[_Schedule] = None,
     polish_sweeps: Optional[int] = None,
     multilevel_epsp: Optional[float] = None,
     multilevel_max_iterations: Optional[int] = None,
@@ -357,23 +360,23 @@ def example(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
-    tags: Optional[TagFunction] = None,
+    tags: Optional[_TagFunction] = None,
     fscale: Optional[float] = None,
     dt: Optional[float] = None,
     epsp: Optional[float] = None,
     epsr: Optional[float] = None,
     freeze_after: Optional[float] = None,
     split_threshold: Optional[float] = None,
-    force: Optional[ForceLaw] = None,
-    quality_fix: Optional[QualityFix] = None,
+    force: Optional[_ForceLaw] = None,
+    quality_fix: Optional[_QualityFix] = None,
     ma_threshold: Optional[float] = None,
-    size_eval: Optional[SizeEval] = None,
+    size_eval: Optional[_SizeEval] = None,
     rebuild_every: Optional[int] = None,
     flip_fraction: Optional[float] = None,
     coarse_levels: Optional[int] = None,
     parallel: Optional[bool] = None,
     relative_stop: Optional[bool] = None,
-    schedule: Optional[Schedule] = None,
+    schedule: Optional[_Schedule] = None,
     polish_sweeps: Optional[int] = None,
     multilevel_epsp: Optional[float] = None,
     multilevel_max_iterations: Optional[int] = None,
@@ -387,10 +390,10 @@ def read(path: Union[str, os.PathLike[str]], format: Optional[str] = None) -> Me
     """Reads a mesh file (every format kmg writes but SVG)."""
 
 def distmesh(
-    fd: Union[PointFunction, str],
-    fh: Union[PointFunction, str, None],
+    fd: Union[_PointFunction, str],
+    fh: Union[_PointFunction, str, None],
     h0: float,
-    bbox: BBoxLike,
+    bbox: _BBoxLike,
     pfix: Optional[npt.ArrayLike] = None,
     *,
     seed: Optional[int] = None,
@@ -400,23 +403,23 @@ def distmesh(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
-    tags: Optional[TagFunction] = None,
+    tags: Optional[_TagFunction] = None,
     fscale: Optional[float] = None,
     dt: Optional[float] = None,
     epsp: Optional[float] = None,
     epsr: Optional[float] = None,
     freeze_after: Optional[float] = None,
     split_threshold: Optional[float] = None,
-    force: Optional[ForceLaw] = None,
-    quality_fix: Optional[QualityFix] = None,
+    force: Optional[_ForceLaw] = None,
+    quality_fix: Optional[_QualityFix] = None,
     ma_threshold: Optional[float] = None,
-    size_eval: Optional[SizeEval] = None,
+    size_eval: Optional[_SizeEval] = None,
     rebuild_every: Optional[int] = None,
     flip_fraction: Optional[float] = None,
     coarse_levels: Optional[int] = None,
     parallel: Optional[bool] = None,
     relative_stop: Optional[bool] = None,
-    schedule: Optional[Schedule] = None,
+    schedule: Optional[_Schedule] = None,
     polish_sweeps: Optional[int] = None,
     multilevel_epsp: Optional[float] = None,
     multilevel_max_iterations: Optional[int] = None,

@@ -22,7 +22,7 @@ def _boundary_midpoints(mesh):
 def to_meshio(mesh):
     """The kmg.Mesh `mesh` as a meshio.Mesh (see kmg.Mesh.to_meshio)."""
     try:
-        import meshio
+        import meshio  # type: ignore[import-untyped]
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("kmg.Mesh.to_meshio() needs meshio: pip install meshio") from e
     points = np.zeros((len(mesh.points), 3))

@@ -164,8 +164,8 @@ class _Primitive(Shape):
             parts.append(f"angle: {_ron_float(self.angle)}")
         if self.h is not None:
             parts.append(f"h: {_ron_float(self.h)}")
-        if self.name:
-            parts.append(f"name: {_ron_str(self.name)}")
+        # An unnamed primitive is named after its label, one name for its whole boundary.
+        parts.append(f"name: {_ron_str(self.name or label)}")
         if self.sides:
             body = ", ".join(f"{k}: {_ron_str(v)}" for k, v in sorted(self.sides.items()))
             parts.append(f"sides: {{{body}}}")
