@@ -4,8 +4,10 @@
 
 Cases: the hook (the paper's Section 8 formula, geometry-based size α = 0.4, h0 = 0.0125)
 with `fd` as a NumPy callable, as the same typed expression, and as kmg's built-in tree
-(`kmg.example("hook")`, exact gradients); and the graded disc (h0 = 0.0125) with
-`fh = 1 + r` as a NumPy callable and as a typed expression (`fd` typed in both). Prints the
+(`kmg.example("hook")`, exact gradients); the graded disc (h0 = 0.0125) with `fh = 1 + r` as a
+NumPy callable and as a typed expression (`fd` typed in both); and the uniform unit disc of
+about 88 000 nodes (h0 = 0.0064) with `fd` typed and as a NumPy callable (`--no-big` skips
+it). Prints the
 least CPU and wall time of each, the CPU-time ratio to the first case of its group, and how
 often Python was called and for how many points. The callable and the typed expression give
 the same mesh, bit for bit (checked).
@@ -29,6 +31,10 @@ def fd_hook(p):
     return np.maximum(
         np.maximum(np.sqrt(x**2 + y**2) - 1, -(np.sqrt((x + 0.4) ** 2 + y**2) - 0.55)), -y
     )
+
+
+def fd_disc(p):
+    return np.sqrt(p[:, 0] ** 2 + p[:, 1] ** 2) - 1
 
 
 def fh_disc(p):
@@ -68,6 +74,7 @@ def table(cases, repeat):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-big", action="store_true", help="skip the 88 000-node disc")
     args = ap.parse_args()
     print(f"{'case':34} {'cpu s':>7} {'wall s':>7} {'ratio':>7} {'nodes':>7} {'iters':>6} "
           f"{'py calls':>9} {'py points':>10}")
@@ -89,6 +96,16 @@ def main():
     a, b = r["graded disc, fh typed expression"], r["graded disc, fh NumPy callable"]
     assert a.points.tobytes() == b.points.tobytes(), "callable and expression differ"
     print("graded disc: the NumPy fh gives the typed expression's mesh, bit for bit")
+    if args.no_big:
+        return
+    big = dict(h0=0.0064, bbox=[-1, -1, 1, 1], pfix=DISC_FIXED)
+    r = table([
+        ("88k disc, fd typed expression", lambda: kmg.distmesh(DISC_TEXT, None, **big)),
+        ("88k disc, fd NumPy callable", lambda: kmg.distmesh(fd_disc, None, **big)),
+    ], args.repeat)
+    a, b = r["88k disc, fd typed expression"], r["88k disc, fd NumPy callable"]
+    assert a.points.tobytes() == b.points.tobytes(), "callable and expression differ"
+    print("88k disc: the NumPy fd gives the typed expression's mesh, bit for bit")
 
 
 if __name__ == "__main__":

@@ -79,6 +79,14 @@ impl Cache {
         map.get(&k).copied()
     }
 
+    /// Adds a value (recording, [`PyFn::record`]).
+    fn push(&mut self, k: [u64; 2], v: f64) {
+        self.seq.push((k, v));
+        if let Some(map) = &mut self.map {
+            map.insert(k, v);
+        }
+    }
+
     fn is_empty(&self) -> bool {
         self.seq.is_empty()
     }
@@ -98,6 +106,8 @@ pub struct PyFn {
     cache: Mutex<Cache>,
     error: Mutex<Option<PyErr>>,
     failed: AtomicBool,
+    /// Whether every value Python gives is added to the cache ([`PyFn::record`]).
+    recording: AtomicBool,
     calls: AtomicU64,
     points: AtomicU64,
 }
@@ -115,6 +125,7 @@ impl PyFn {
             cache: Mutex::new(Cache::default()),
             error: Mutex::new(None),
             failed: AtomicBool::new(false),
+            recording: AtomicBool::new(false),
             calls: AtomicU64::new(0),
             points: AtomicU64::new(0),
         }
@@ -193,6 +204,13 @@ impl PyFn {
         if !self.failed.load(Ordering::Relaxed) {
             match Python::attach(|py| self.call_py(py, ps)) {
                 Ok(v) => {
+                    if self.recording.load(Ordering::Relaxed)
+                        && let Ok(mut cache) = self.cache.lock()
+                    {
+                        for (p, &x) in ps.iter().zip(&v) {
+                            cache.push(key(*p), x);
+                        }
+                    }
                     out.extend(v);
                     return;
                 }
@@ -276,6 +294,15 @@ impl PyFn {
             }
             Err(e) => self.fail(e),
         }
+    }
+
+    /// Runs `f` (which evaluates through this callable, e.g. a batched simulation of what the
+    /// mesher is about to ask point by point) with every value it gets added to the cache.
+    pub fn record<T>(&self, f: impl FnOnce() -> T) -> T {
+        self.recording.store(true, Ordering::Relaxed);
+        let r = f();
+        self.recording.store(false, Ordering::Relaxed);
+        r
     }
 
     /// Empties the cache.

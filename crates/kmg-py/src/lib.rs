@@ -200,6 +200,7 @@ fn drive(
 fn result(py: Python<'_>, mesher: &Mesher, scene: &PyScene) -> PyResult<PyMesh> {
     if let Some(fd) = &scene.callables.fd {
         fd.prefetch(py, mesher.points());
+        prefetch_final_projection(mesher, scene, fd);
     }
     let r = py.detach(|| catch_unwind(AssertUnwindSafe(|| mesher.result())));
     let mut result = settle(r, &scene.callables)?;
@@ -260,6 +261,29 @@ pub fn apply_tags(py: Python<'_>, mesh: &mut kmg_core::Mesh, tags: &Bound<'_, Py
     }
     mesh.tag_names = unique;
     Ok(())
+}
+
+/// The mesh's final projection asks for the boundary nodes one by one (Newton to 1e-13 of the
+/// bbox's diameter, up to 30 iterations, each a 3-point gradient call, then d at every node):
+/// the same iterations for all of them at once ([`kmg_core::projection::newton_many`], the
+/// same bits as one by one, one call into Python per iteration), their values kept in the cache.
+fn prefetch_final_projection(mesher: &Mesher, scene: &PyScene, fd: &callbacks::PyFn) {
+    let s = &scene.scene;
+    let deps = f64::EPSILON.sqrt() * s.h0;
+    let tol = 1e-13 * s.bbox.diameter();
+    let p = mesher.points();
+    let mut ps: Vec<DVec2> = mesher
+        .boundary_nodes()
+        .iter()
+        .map(|&v| v as usize)
+        .filter(|&v| v >= mesher.n_fixed() && v < p.len())
+        .map(|v| p[v])
+        .collect();
+    fd.record(|| {
+        kmg_core::projection::newton_many(&*s.geometry, &mut ps, deps, tol, 30);
+        let mut d = Vec::new();
+        s.geometry.distance_many(&ps, &mut d);
+    });
 }
 
 /// Meshes a scene to the end, then finishes the mesh ([`finish`]).

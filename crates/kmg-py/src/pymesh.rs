@@ -608,7 +608,17 @@ impl PyMesh {
     /// `kmg.MeshError` naming the first violation.
     fn validate(&self, py: Python<'_>) -> PyResult<()> {
         if let Some(fd) = &self.callables.fd {
-            fd.prefetch(py, &self.mesh.points);
+            // The nodes and every edge's midpoint (where the boundary-edge checks look), in
+            // one call.
+            let p = &self.mesh.points;
+            let mut pts = p.clone();
+            pts.extend(
+                self.mesh
+                    .edges
+                    .iter()
+                    .map(|e| (p[e[0] as usize] + p[e[1] as usize]) * 0.5),
+            );
+            fd.prefetch(py, &pts);
         }
         let r = py.detach(|| {
             self.mesh

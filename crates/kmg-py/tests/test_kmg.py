@@ -373,7 +373,8 @@ def test_sharp_corners_are_in_the_stats_and_lost_parts_raise():
 def test_an_unreachable_q_min_is_reported_in_the_stats():
     # The hook at q_min 0.9: Step 5's repairs stop once they took a seventh of the nodes and
     # the best mesh of the run comes back, flagged; the worst triangle really is below 0.9.
-    m = kmg.example("hook", q_min=0.9)
+    with pytest.warns(kmg.ConvergenceWarning, match="short of q_min"):
+        m = kmg.example("hook", q_min=0.9)
     m.validate()
     assert not m.converged
     assert m.stats["q_min_not_reached"] is True
