@@ -221,7 +221,11 @@ fn result(py: Python<'_>, mesher: &Mesher, scene: &PyScene) -> PyResult<PyMesh> 
 /// Names the boundary edges with `tags`, a Python callable from the (b, 2) midpoints of the
 /// boundary edges to b names (strings), called once: the names become `tag_names` in the
 /// order they first appear.
-pub fn apply_tags(py: Python<'_>, mesh: &mut kmg_core::Mesh, tags: &Bound<'_, PyAny>) -> PyResult<()> {
+pub fn apply_tags(
+    py: Python<'_>,
+    mesh: &mut kmg_core::Mesh,
+    tags: &Bound<'_, PyAny>,
+) -> PyResult<()> {
     let mids: Vec<DVec2> = mesh
         .boundary_edges
         .iter()
@@ -231,11 +235,15 @@ pub fn apply_tags(py: Python<'_>, mesh: &mut kmg_core::Mesh, tags: &Bound<'_, Py
     let out = tags.call1((arr,))?;
     let names: Vec<String> = out
         .try_iter()
-        .and_then(|it| it.map(|v| v.and_then(|v| v.str().map(|s| s.to_string()))).collect())
+        .and_then(|it| {
+            it.map(|v| v.and_then(|v| v.str().map(|s| s.to_string())))
+                .collect()
+        })
         .map_err(|_| {
             pyo3::exceptions::PyTypeError::new_err(format!(
                 "tags returned {}: it must return one name (a string) per boundary edge",
-                out.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string())
+                out.repr()
+                    .map_or_else(|_| "?".to_owned(), |r| r.to_string())
             ))
         })?;
     if names.len() != mids.len() {
@@ -401,7 +409,9 @@ fn check_coverage(py: Python<'_>, m: &PyMesh, scene: &PyScene) -> PyResult<()> {
     );
     let sizes: Option<Vec<f64>> = match (&scene.callables.fh, &scene.scene.size) {
         (Some(fh), _) => Some(fh.some(&inside)),
-        (None, kmg_core::SizeFunction::Custom(f)) => Some(inside.iter().map(|&p| f.size(p)).collect()),
+        (None, kmg_core::SizeFunction::Custom(f)) => {
+            Some(inside.iter().map(|&p| f.size(p)).collect())
+        }
         _ => None,
     };
     if let Some(e) = take_errors(&scene.callables.all()) {

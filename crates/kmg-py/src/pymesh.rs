@@ -409,7 +409,11 @@ impl PyMesh {
         let mesh = match refined {
             Ok(Some(m)) => m,
             Ok(None) => return Err(errors::MeshError::new_err("the refinement was stopped")),
-            Err(_) => return Err(errors::MeshError::new_err("internal error in the refinement")),
+            Err(_) => {
+                return Err(errors::MeshError::new_err(
+                    "internal error in the refinement",
+                ));
+            }
         };
         Ok(self.derived(mesh, self.curved))
     }
@@ -688,8 +692,16 @@ impl PyMesh {
     }
     fn __repr__(&self) -> String {
         let q = self.mesh.quality_stats();
-        let order = if self.mesh.order() == 2 { ", 6-node" } else { "" };
-        let unconverged = if self.converged { "" } else { ", not converged" };
+        let order = if self.mesh.order() == 2 {
+            ", 6-node"
+        } else {
+            ""
+        };
+        let unconverged = if self.converged {
+            ""
+        } else {
+            ", not converged"
+        };
         format!(
             "<kmg.Mesh {} nodes, {} triangles{order}, q_min {:.3}, tags {}{unconverged}>",
             self.mesh.points.len(),
@@ -735,7 +747,10 @@ impl PyMesh {
         });
         let text = serde_json::to_string(&state)
             .map_err(|e| errors::MeshError::new_err(format!("cannot pickle the mesh: {e}")))?;
-        let f = py.import("kmg._kmg")?.getattr("Mesh")?.getattr("_from_state")?;
+        let f = py
+            .import("kmg._kmg")?
+            .getattr("Mesh")?
+            .getattr("_from_state")?;
         Ok((f, (text,)))
     }
 

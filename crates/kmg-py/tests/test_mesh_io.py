@@ -159,23 +159,6 @@ def test_meshio_msh_needs_file_format_gmsh_and_vtu_drops_the_names(tmp_path):
     assert 'file_format="gmsh"' in doc and "drops" in doc
 
 
-class SlowDisc:
-    """A Python fd for the unit disc that sleeps once `slow` is set and gives up (raises) once
-    `stop` is set, so that an interrupted call ends soon in the background."""
-
-    def __init__(self):
-        self.slow = self.stop = False
-        self.calls = 0
-
-    def __call__(self, p):
-        self.calls += 1
-        if self.stop:
-            raise RuntimeError("stopped")
-        if self.slow:
-            time.sleep(0.2)
-        return dcircle(p, 0, 0, 1)
-
-
 def interrupt_after(seconds, work):
     timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
     t0 = time.perf_counter()
@@ -188,24 +171,32 @@ def interrupt_after(seconds, work):
     return time.perf_counter() - t0
 
 
+def timed(work):
+    t0 = time.perf_counter()
+    out = work()
+    return time.perf_counter() - t0, out
+
+
 @pytest.mark.skipif(not hasattr(signal, "SIGINT") or os.name == "nt", reason="POSIX signals")
-@pytest.mark.parametrize("what", ["refine", "to_quadratic"])
-def test_ctrl_c_stops_refine_and_to_quadratic(what):
-    fd = SlowDisc()
-    m = kmg.distmesh(fd, None, 0.1, [-1, -1, 1, 1])
-    fd.slow = True
-    fd.calls = 0
-    work = (lambda: m.refine(4)) if what == "refine" else (lambda: m.to_quadratic(curved=True))
-    elapsed = interrupt_after(0.3, work)
-    fd.stop = True
-    # Each boundary projection calls fd (0.2 s a call) many times: the whole work takes many
-    # seconds; the interrupted one returns within a call or two of the signal.
-    assert elapsed < 1.5, elapsed
-    # Uninterrupted, the same work calls fd far more often than an interrupted one could.
-    fd.stop, fd.slow = False, False
-    fd.calls = 0
-    work()
-    assert fd.calls * 0.2 > 3 * elapsed, (fd.calls, elapsed)
+def test_ctrl_c_stops_refine():
+    # The built-in disc (no Python calls, which would see the signal themselves): refine(6)
+    # does about 16 times the work of refine(4); interrupted at refine(4)'s time it must end
+    # long before that.
+    m = kmg.example("disc", h0=0.05)
+    t4, _ = timed(lambda: m.refine(4))
+    delay = max(0.2, t4)
+    elapsed = interrupt_after(delay, lambda: m.refine(6))
+    assert elapsed < delay + 4 * t4, (elapsed, t4)
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGINT") or os.name == "nt", reason="POSIX signals")
+def test_ctrl_c_stops_to_quadratic():
+    big = kmg.example("disc", h0=0.1).refine(5)
+    full, q = timed(lambda: big.to_quadratic(curved=True))
+    assert q.order == 2 and len(q.triangles) == len(big.triangles)
+    delay = 0.2 * full
+    elapsed = interrupt_after(delay, lambda: big.to_quadratic(curved=True))
+    assert elapsed < delay + 0.5 * full, (elapsed, full)
 
 
 def test_the_stub_matches_the_module():
