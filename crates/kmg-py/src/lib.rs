@@ -67,9 +67,17 @@ impl Prefetcher {
     /// retriangulation is due, at the nodes and at the centroids of the current triangles
     /// (each corner order), which a Delaunay rebuild checks.
     fn before_step(&mut self, py: Python<'_>, mesher: &Mesher, callables: &Callables) {
+        // The quality polish asks about its own trial points, one by one, and retriangulates
+        // by its own flips: nothing here predicts them (its batching is the core's).
+        if mesher.stage().starts_with("quality polish") {
+            return;
+        }
         let p = mesher.points();
         let params = &mesher.scene().params;
-        let limit = params.epsr * params.flip_fraction * mesher.scene().h0;
+        // The level's h0: a coarse level of the multilevel start meshes at 2^k h0.
+        let (level, levels) = mesher.level();
+        let h0 = mesher.scene().h0 * 2f64.powi(levels.saturating_sub(level) as i32);
+        let limit = params.epsr * params.flip_fraction * h0;
         let due = !matches!(self.last, Some(StepEvent::Moved { .. }))
             || self.p_tri.len() != p.len()
             || p.iter()
