@@ -211,7 +211,8 @@ impl PyScene {
             Arc::new(PyDistance(f))
         } else {
             return Err(errors::bad_argument(format!(
-                "fd must be a callable or a typed expression string, not {}",
+                "{}: fd must be a callable or a typed expression string, not {}",
+                params::named("fd", fd),
                 fd.get_type().name()?
             )));
         };
@@ -242,8 +243,9 @@ impl PyScene {
                 SizeFunction::Custom(Arc::new(PySize(f)))
             } else {
                 return Err(errors::bad_argument(format!(
-                    "fh must be None, kmg.huniform, a callable or a typed expression string, \
-                     not {}",
+                    "{}: fh must be None, kmg.huniform, a callable or a typed expression \
+                     string, not {}",
+                    params::named("fh", fh),
                     fh.get_type().name()?
                 )));
             }
