@@ -162,7 +162,13 @@ fn set_param(p: &mut Params, name: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
         "multilevel_max_iterations" => {
             p.multilevel_max_iterations = int(name, v, 0, usize_max)? as usize;
         }
-        "parallel" => p.parallel = boolean(name, v)?,
+        "parallel" => {
+            p.parallelism = if boolean(name, v)? {
+                kmg_core::Parallelism::Rayon
+            } else {
+                kmg_core::Parallelism::Sequential
+            };
+        }
         "relative_stop" => p.relative_stop = boolean(name, v)?,
         "force" => {
             p.force = choice(
