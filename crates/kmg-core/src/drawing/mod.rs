@@ -21,7 +21,6 @@
 
 pub mod corners;
 pub mod formula;
-pub mod scene;
 pub mod size;
 
 use std::collections::BTreeMap;

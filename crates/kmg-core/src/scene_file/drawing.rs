@@ -1,14 +1,16 @@
-//! How a scene file uses a drawing and the corners: the parts of [`SceneFile`] this module
-//! owns (called from `scene_file`).
+//! The drawing side of a scene file: a `drawing` gives the geometry, the bbox and the corners
+//! (derived when the file is read, left out when it is written), its problems are placed in
+//! the file, and [`SceneFile::to_scene`] names the boundary and blends the local sizes. The
+//! drawing itself ([`crate::drawing`]) is a model that knows nothing of scene files.
 
 use std::sync::Arc;
 
 use glam::DVec2;
 
-use super::{Drawing, DrawingError, corners, size::LocalSizes};
+use crate::drawing::{Drawing, DrawingError, corners, size::LocalSizes};
 use crate::geometry::{BBox, Shape};
 use crate::mesher::Scene;
-use crate::scene_file::{SceneError, SceneFile, SizeSpec};
+use super::{SceneError, SceneFile, SizeSpec};
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
 /// The `geometry` of a scene file that leaves it out (a drawing gives it).
