@@ -14,7 +14,7 @@ impl StudioApp {
             let file = ui.menu_button("File", |ui| {
                 ui.menu_button("New from example", |ui| {
                     for ex in examples::EXAMPLES {
-                        if ui.button(ex.name).on_hover_text(ex.description).clicked() {
+                        if ui.button(ex.name).on_hover_text(ex.description()).clicked() {
                             self.push(Action::New(ex.name.to_owned()));
                             ui.close();
                         }

@@ -96,7 +96,7 @@ impl StudioApp {
             let selected = settings.example == ex.name && !own_domain;
             if ui
                 .selectable_label(selected, ex.name)
-                .on_hover_text(format!("{}\npaper: {}", ex.description, ex.paper))
+                .on_hover_text(format!("{}\npaper: {}", ex.description(), ex.paper))
                 .clicked()
                 && !selected
             {

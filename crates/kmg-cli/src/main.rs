@@ -249,7 +249,7 @@ fn print_examples() {
         out!(
             "{:width$}  {}  [paper: {}]",
             ex.name,
-            ex.description,
+            ex.description(),
             ex.paper
         );
     }

@@ -231,7 +231,16 @@ fn corners_of_the_paper_domains() {
         let s = examples::scene(name).unwrap();
         corners::find(&examples::shape(name).unwrap(), s.bbox)
     };
-    same_points(&find("lshape"), &examples::LSHAPE, 1e-15);
+    // The L-shape's six vertices (Figures 3 and 7), written out here independently of the file.
+    let lshape = [
+        [-1.0, -1.0],
+        [0.0, -2.0],
+        [2.0, 0.0],
+        [0.0, 2.0],
+        [-1.0, 1.0],
+        [0.0, 0.0],
+    ];
+    same_points(&find("lshape"), &lshape, 1e-15);
     same_points(
         &find("holes"),
         &[[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]],

@@ -189,9 +189,11 @@ fn scaled_domains_stay_valid_from_1e_minus_6_to_1e6() {
             factor: s,
             shape: Box::new(examples::shape("lshape").unwrap()),
         };
-        let fixed: Vec<[f64; 2]> = examples::LSHAPE
+        let fixed: Vec<[f64; 2]> = examples::scene("lshape")
+            .unwrap()
+            .fixed
             .iter()
-            .map(|p| [p[0] * s, p[1] * s])
+            .map(|p| [p.x * s, p.y * s])
             .collect();
         let scene = Scene::new(
             shape,

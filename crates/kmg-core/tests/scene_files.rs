@@ -115,23 +115,64 @@ fn shape_batches_equal_single_points() {
     }
 }
 
+/// The built-in examples are the bundled files (`examples` compiles them in), and they hold
+/// the paper's values, written out here on their own.
 #[test]
 fn paper_assets_are_the_built_in_examples() {
-    for ex in examples::EXAMPLES {
-        let path = assets().join(format!("{}.ron", ex.name));
-        let mut file = scene_file::load(&path).unwrap_or_else(|e| panic!("{}: {e}", ex.name));
-        let built = SceneFile::from_example(ex.name).unwrap();
-        file.description.clone_from(&built.description);
-        assert_eq!(file, built, "{}", ex.name);
+    // name, h0, bbox, number of fixed points, size.
+    let paper: [(&str, f64, [f64; 4], usize, &str); 8] = [
+        ("disc", 0.1, [-1.0, -1.0, 1.0, 1.0], 5, "Uniform"),
+        ("disc-graded", 0.05, [-1.0, -1.0, 1.0, 1.0], 5, "Radial(1, 1)"),
+        ("lshape", 0.05, [-1.0, -2.0, 2.0, 2.0], 6, "Radial(1, 5)"),
+        ("polygon", 0.055, [-1.0, -1.0, 2.0, 1.0], 10, "Expr"),
+        ("hook", 0.0125, [-1.0, 0.0, 1.0, 1.0], 4, "Geometric(0.4)"),
+        ("holes", 0.025, [-1.0, -1.0, 1.0, 1.0], 4, "Geometric(0.4)"),
+        ("cavity", 0.0125, [-0.25, -1.0, 1.25, 0.25], 8, "Geometric(0.4)"),
+        ("two-circles", 0.035, [-1.0, -1.0, 1.0, 1.0], 3, "Geometric(0.4)"),
+    ];
+    assert_eq!(examples::EXAMPLES.len(), paper.len());
+    for (name, h0, bb, nfixed, size) in paper {
+        let path = assets().join(format!("{name}.ron"));
+        let file = scene_file::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(SceneFile::from_example(name).unwrap(), file, "{name}");
+        assert_eq!(file.h0, h0, "{name}");
+        assert_eq!(
+            [file.bbox.min[0], file.bbox.min[1], file.bbox.max[0], file.bbox.max[1]],
+            bb,
+            "{name}"
+        );
+        assert_eq!(file.fixed.len(), nfixed, "{name}");
+        let spec = match &file.size {
+            kmg_core::SizeSpec::Uniform => "Uniform".to_owned(),
+            kmg_core::SizeSpec::Radial { a, b, center } => {
+                assert_eq!(*center, [0.0, 0.0], "{name}");
+                format!("Radial({a}, {b})")
+            }
+            kmg_core::SizeSpec::Geometric { alpha } => format!("Geometric({alpha})"),
+            kmg_core::SizeSpec::Expr(_) => "Expr".to_owned(),
+        };
+        assert_eq!(spec, size, "{name}");
     }
 }
 
+/// The files' size functions (`Radial`, the typed `Expr`) mesh exactly like the paper's
+/// closures `1 + r`, `1 + 5r` and `1 + min(y, 0)^2 / 2` would.
 #[test]
-fn file_scenes_mesh_exactly_like_the_examples() {
-    for name in ["disc", "disc-graded", "lshape", "polygon", "holes", "hook"] {
+fn file_scenes_mesh_exactly_like_the_paper_closures() {
+    use kmg_core::SizeFunction;
+    let closures: [(&str, SizeFunction); 3] = [
+        ("disc-graded", SizeFunction::from_fn(|p: DVec2| 1.0 + p.length())),
+        ("lshape", SizeFunction::from_fn(|p: DVec2| 1.0 + 5.0 * p.length())),
+        (
+            "polygon",
+            SizeFunction::from_fn(|p: DVec2| 1.0 + 0.5 * p.y.min(0.0).powi(2)),
+        ),
+    ];
+    for (name, size) in closures {
         let file = coarse(SceneFile::from_example(name).unwrap(), 2500.0);
-        let native = examples::scene(name).unwrap().with_h0(file.h0);
+        let native = file.to_scene().unwrap().with_size(size);
         let a = Mesher::new(native).unwrap().run().unwrap().mesh;
+        a.validate().unwrap();
         let b = mesh(&file);
         assert!(same_mesh(&a, &b), "{name}");
     }

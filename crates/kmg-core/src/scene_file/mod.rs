@@ -38,7 +38,6 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::examples;
 use crate::expr::{self, Expression};
 use crate::geometry::{BBox, Distance, Shape};
 use crate::mesher::{Params, Scene};
@@ -193,49 +192,6 @@ impl SceneFile {
         }
     }
 
-    /// The file form of a built-in example ([`crate::examples`]); `None` for an unknown name.
-    pub fn from_example(name: &str) -> Option<Self> {
-        let scene = examples::scene(name)?;
-        let geometry = examples::shape(name)?;
-        let size = match name {
-            "disc-graded" => SizeSpec::Radial {
-                a: 1.0,
-                b: 1.0,
-                center: [0.0, 0.0],
-            },
-            "lshape" => SizeSpec::Radial {
-                a: 1.0,
-                b: 5.0,
-                center: [0.0, 0.0],
-            },
-            "polygon" => {
-                SizeSpec::Expr(Expression::size("1 + 0.5*min(y, 0)^2").expect("a valid expression"))
-            }
-            _ => match scene.size {
-                SizeFunction::Geometric { alpha } => SizeSpec::Geometric { alpha },
-                _ => SizeSpec::Uniform,
-            },
-        };
-        let description = examples::EXAMPLES
-            .iter()
-            .find(|e| e.name == name)
-            .map(|e| e.description.to_owned())
-            .unwrap_or_default();
-        Some(Self {
-            description,
-            geometry,
-            size,
-            h0: scene.h0,
-            bbox: scene.bbox,
-            fixed: scene.fixed.iter().map(|p| [p.x, p.y]).collect(),
-            corners: None,
-            drawing: None,
-            params: scene.params,
-            refine: 0,
-            order: 1,
-        })
-    }
-
     /// Checks the file ([`SceneFile::check`]) and builds the mesher's scene. Refinement and
     /// order are not part of [`Scene`]: the caller applies [`SceneFile::refine`] and
     /// [`SceneFile::order`] to the mesh.
@@ -288,6 +244,7 @@ impl SizeField for RadialSize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::examples;
 
     #[test]
     fn defaults_fill_what_is_left_out() {
