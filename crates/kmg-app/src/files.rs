@@ -6,8 +6,7 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use kmg_core::refine::{try_refine, try_to_quadratic};
-use kmg_core::{Format, Mesher, Parallelism, write_mesh};
+use kmg_core::{Format, Mesher};
 
 /// One entry of a dialog's file-type list.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -203,28 +202,24 @@ pub fn export_mesh(
         return Err(format!("element order {}: 1 or 2", opts.order));
     }
     // The mesh as `kmg mesh` writes it: refused when a named boundary part is lost.
-    let mut mesh = mesher
+    let mesh = mesher
         .result()
         .map_err(|e| format!("no mesh to export: {e}"))?
         .mesh;
-    let geometry = mesher.scene().geometry.as_ref();
-    // Refused with the estimate and the limit, never an abort, when memory is short.
-    let limit = kmg_core::refine::memory_limit();
-    if opts.refine > 0 {
-        mesh = try_refine(
-            &mesh,
-            geometry,
-            opts.refine as usize,
-            Parallelism::Rayon,
-            limit.clone(),
-        )
-        .map_err(|e| e.to_string())?;
-    }
-    if opts.order == 2 {
-        mesh = try_to_quadratic(&mesh, geometry, opts.curved, limit).map_err(|e| e.to_string())?;
-    }
-    let format = format_for(path, opts.format);
-    write_mesh(path, &mesh, format).map_err(|e| e.to_string())
+    // The core's one pipeline: refused with the estimate and the limit, never an abort,
+    // when memory is short; the old file stays on any failure.
+    let output = kmg_core::output::Output {
+        refine: opts.refine,
+        order: opts.order,
+        curved: opts.curved,
+        file: Some((path.to_owned(), format_for(path, opts.format))),
+        ..Default::default()
+    };
+    kmg_core::output::produce(mesh, mesher.scene().geometry.as_ref(), &output, &mut |_| {
+        true
+    })
+    .map(|out| out.files)
+    .map_err(|e| e.to_string())
 }
 
 /// `path` with the extension of `format` when it has none.

@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use kmg_core::output::Output;
 use kmg_core::{Parallelism, Scene, Schedule, SizeFunction};
 
 use crate::mesh_cmd::{Run, generate};
@@ -96,7 +97,7 @@ fn row(first: &str, run: &Run, p: &Paper) {
 }
 
 fn mesh(scene: Scene, label: &str, progress: &mut Progress) -> anyhow::Result<Run> {
-    generate(scene, 0, 1, false, Parallelism::Rayon, progress, label)
+    generate(scene, &Output::default(), progress, label)
 }
 
 /// An example scene on the paper's schedule (the default is the multilevel one): the tables
@@ -258,15 +259,7 @@ const PEER_CASES: [(&str, &str, &str, f64, bool, bool); 7] = [
 fn ours_median(scene: &Scene, label: &str, progress: &mut Progress) -> anyhow::Result<(Run, f64)> {
     let mut runs = Vec::new();
     for _ in 0..5 {
-        let r = generate(
-            scene.clone(),
-            0,
-            1,
-            false,
-            Parallelism::Sequential,
-            progress,
-            label,
-        )?;
+        let r = generate(scene.clone(), &Output::default(), progress, label)?;
         runs.push(r);
     }
     progress.finish();

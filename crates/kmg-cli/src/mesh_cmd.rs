@@ -4,16 +4,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use kmg_core::io::{Format, write_mesh};
+use kmg_core::io::Format;
+use kmg_core::output::{self, Output, OutputError, RunReport, Stage};
 use kmg_core::{
     ForceLaw, Mesh, Mesher, Parallelism, RunStats, Scene, Schedule, SizeFunction, StepEvent,
 };
 
 use crate::progress::Progress;
 use crate::{MeshArgs, Outcome, example_scene, pick_format};
-
-/// Refuse refinements that would produce more triangles than this (about 56 bytes each).
-const MAX_TRIANGLES: u64 = 150_000_000;
 
 /// What a run produced, with its timings.
 pub struct Run {
@@ -31,6 +29,8 @@ pub struct Run {
     pub refine_seconds: Vec<f64>,
     /// Seconds of the 6-node conversion.
     pub quadratic_seconds: f64,
+    /// The files written.
+    pub files: Vec<PathBuf>,
 }
 
 impl Run {
@@ -40,13 +40,11 @@ impl Run {
     }
 }
 
-/// Meshes `scene`, refines `levels` times and converts to order 2 if asked.
+/// Meshes `scene`, then refines, converts to order 2 and writes as `output` says (the core's
+/// one pipeline, [`kmg_core::output::produce`]).
 pub fn generate(
     scene: Scene,
-    levels: u32,
-    order: u8,
-    curved: bool,
-    par: Parallelism,
+    output: &Output,
     progress: &mut Progress,
     label: &str,
 ) -> anyhow::Result<Run> {
@@ -72,59 +70,40 @@ pub fn generate(
     let result = mesher.result().context("meshing failed")?;
     let mesh_seconds = t0.elapsed().as_secs_f64();
     let base_nodes = result.mesh.points.len();
-    // The memory all levels need, against what this process may use, before any level runs.
-    let limit = kmg_core::refine::memory_limit();
-    if levels > 0 {
-        let needed = kmg_core::refine::refine_memory(&result.mesh, levels as usize);
-        if let Some((bytes, name)) = &limit
-            && needed > *bytes
-        {
-            bail!(
-                "--refine {levels} of {} triangles needs about {} of memory, more than {name} ({}); \
-                 use fewer refinements or a larger h0",
-                result.mesh.triangles.len(),
-                kmg_core::error::mib(needed),
-                kmg_core::error::mib(*bytes)
-            );
+    let levels = output.refine;
+    let produced = output::produce(result.mesh, &*geometry, output, &mut |stage| {
+        match stage {
+            Stage::Refining {
+                level,
+                levels,
+                nodes,
+            } => {
+                progress.stage(&format!(
+                    "{label}: refinement {level}/{levels} ({nodes} nodes)"
+                ));
+            }
+            Stage::Quadratic => progress.stage(&format!("{label}: 6-node triangles")),
+            Stage::Writing(path) => {
+                progress.stage(&format!("{label}: writing {}", path.display()));
+            }
         }
-    }
-    let estimate = (result.mesh.triangles.len() as u64).saturating_mul(4u64.saturating_pow(levels));
-    if estimate > MAX_TRIANGLES {
-        bail!(
-            "--refine {levels} would make about {estimate} triangles from {} (limit {MAX_TRIANGLES}, \
-             some {} GiB of memory); use fewer refinements or a larger h0",
-            result.mesh.triangles.len(),
-            estimate.saturating_mul(56) >> 30
-        );
-    }
-    let mut mesh = result.mesh;
-    let mut refine_seconds = Vec::new();
-    for level in 1..=levels {
-        progress.stage(&format!(
-            "{label}: refinement {level}/{levels} ({} nodes)",
-            mesh.points.len()
-        ));
-        let t = Instant::now();
-        mesh = kmg_core::refine::try_refine(&mesh, &*geometry, 1, par, limit.clone())
-            .with_context(|| format!("--refine {levels}: level {level}"))?;
-        refine_seconds.push(t.elapsed().as_secs_f64());
-    }
-    let mut quadratic_seconds = 0.0;
-    if order == 2 {
-        let t = Instant::now();
-        mesh = kmg_core::refine::try_to_quadratic(&mesh, &*geometry, curved, limit.clone())
-            .context("--order 2")?;
-        quadratic_seconds = t.elapsed().as_secs_f64();
-    }
+        true
+    })
+    .map_err(|e| match e {
+        OutputError::Write(e) => anyhow::Error::new(e).context("cannot write the mesh"),
+        OutputError::QuadraticMemory(e) => anyhow::Error::new(e).context("--order 2"),
+        e => anyhow::Error::new(e).context(format!("--refine {levels}")),
+    })?;
     progress.finish();
     Ok(Run {
-        mesh,
+        mesh: produced.mesh,
         base_nodes,
         stats: result.stats,
         converged: result.converged,
         mesh_seconds,
-        refine_seconds,
-        quadratic_seconds,
+        refine_seconds: produced.refine_seconds,
+        quadratic_seconds: produced.quadratic_seconds,
+        files: produced.files,
     })
 }
 
@@ -274,48 +253,35 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
     let q_min_asked = scene.params.q_min;
     let curved = scene.params.curved_midpoints;
     let mut progress = Progress::new(args.quiet);
-    let run = generate(scene, levels, order, curved, par, &mut progress, &label)?;
+    let output = Output {
+        refine: levels,
+        order,
+        curved,
+        parallelism: par,
+        file: args.output.clone().zip(format),
+        ..Output::default()
+    };
+    let run = generate(scene, &output, &mut progress, &label)?;
     let mesh = &run.mesh;
     let q = mesh.quality_stats();
-    let mut files: Vec<PathBuf> = Vec::new();
-    if let (Some(out), Some(format)) = (&args.output, format) {
-        progress.stage(&format!("{label}: writing {}", out.display()));
-        files = write_mesh(out, mesh, format).context("cannot write the mesh")?;
-        progress.finish();
-    }
+    let files = &run.files;
     if let Some(path) = &args.stats_json {
-        let stats = serde_json::json!({
-            "scene": label,
-            "h0": h0,
-            "seed": seed,
-            "nodes": mesh.points.len(),
-            "corner_nodes": mesh.corner_count(),
-            "base_nodes": run.base_nodes,
-            "triangles": mesh.triangles.len(),
-            "edges": mesh.edges.len(),
-            "boundary_edges": mesh.boundary_edges.len(),
-            "boundary_nodes": mesh.boundary_nodes.len(),
-            "iterations": run.stats.iterations,
-            "retriangulations": run.stats.retriangulations,
-            "quality_fixes": run.stats.quality_fixes,
-            "splits": run.stats.splits,
-            "converged": run.converged,
-            "q_min_not_reached": run.stats.q_min_not_reached,
-            "q_min": q.q_min,
-            "q_mean": q.q_mean,
-            "seconds": run.seconds(),
-            "mesh_seconds": run.mesh_seconds,
-            "refine_seconds": run.refine_seconds,
-            "quadratic_seconds": run.quadratic_seconds,
-            "refinements": levels,
-            "order": mesh.order(),
-            "curved": curved && mesh.order() == 2,
-            "format": format.map(|f| f.name()),
-            "files": files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-            "sharp_corners": run.stats.sharp_corners,
-        });
-        let text = serde_json::to_string_pretty(&stats).context("cannot format statistics")?;
-        kmg_core::io::write_bytes(path, format!("{text}\n").as_bytes())
+        let report = RunReport {
+            scene: Some(label.clone()),
+            h0: Some(h0),
+            seed: Some(seed),
+            base_nodes: Some(run.base_nodes),
+            seconds: Some(run.seconds()),
+            mesh_seconds: Some(run.mesh_seconds),
+            refine_seconds: Some(run.refine_seconds.clone()),
+            quadratic_seconds: Some(run.quadratic_seconds),
+            refinements: Some(levels),
+            curved: curved && mesh.order() == 2,
+            format: format.map(|f| f.name().to_owned()),
+            files: files.iter().map(|p| p.display().to_string()).collect(),
+            ..RunReport::new(mesh, &run.stats, run.converged)
+        };
+        kmg_core::io::write_bytes(path, format!("{}\n", report.to_json()).as_bytes())
             .with_context(|| format!("cannot write --stats-json {}", path.display()))?;
     }
     if !args.quiet {

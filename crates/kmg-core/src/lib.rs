@@ -28,6 +28,7 @@ pub mod io;
 pub mod kdtree;
 pub mod mesh;
 pub mod mesher;
+pub mod output;
 pub mod par;
 pub mod projection;
 pub mod quality;

@@ -313,6 +313,20 @@ pub fn try_refine(
     par: Parallelism,
     limit: Option<(u64, String)>,
 ) -> Result<Mesh, crate::error::MemoryError> {
+    try_refine_levels(mesh, geometry, levels, par, limit, &mut |_, _| true)
+        .map(|m| m.unwrap_or_else(|| mesh.clone()))
+}
+
+/// [`try_refine`] with `before_level(k, m)` called before level `k` (1-based) refines `m`;
+/// `false` stops there (`Ok(None)`). The same mesh as [`try_refine`], bit for bit.
+pub fn try_refine_levels(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    levels: usize,
+    par: Parallelism,
+    limit: Option<(u64, String)>,
+    before_level: &mut dyn FnMut(usize, &Mesh) -> bool,
+) -> Result<Option<Mesh>, crate::error::MemoryError> {
     let what = |levels: usize| {
         format!(
             "refining {} triangles {levels} time{} (to about {} triangles)",
@@ -336,7 +350,7 @@ pub fn try_refine(
         });
     }
     if levels == 0 {
-        return Ok(mesh.clone());
+        return Ok(Some(mesh.clone()));
     }
     // Each level's peak is reserved (and released) before the level runs: under an
     // address-space limit the reservation fails cleanly where the level's own allocations
@@ -356,16 +370,22 @@ pub fn try_refine(
                 advice: advice.clone(),
             })
     };
+    if !before_level(1, mesh) {
+        return Ok(None);
+    }
     probe(mesh)?;
     let base = linear(mesh, geometry, par);
     let tol = PROJECT_REL_TOL * base.extent().max(f64::MIN_POSITIVE);
     let mut current = refine_checked(&base, geometry, tol, par);
     drop(base);
-    for _ in 1..levels {
+    for level in 2..=levels {
+        if !before_level(level, &current) {
+            return Ok(None);
+        }
         probe(&current)?;
         current = refine_checked(&current, geometry, tol, par);
     }
-    Ok(current)
+    Ok(Some(current))
 }
 
 /// Projects the midpoint nodes `base + e` of the boundary edges `ids` (edges `edges[e]`).

@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use kmg_core::geometry::Distance;
 use kmg_core::io::{self, Format};
+use kmg_core::output::{Output, OutputError, RunReport};
 use kmg_core::{DVec2, Mesh, NO_NEIGHBOUR, Parallelism, RunStats};
 use numpy::IntoPyArray;
 use numpy::ndarray::{Array1, Array2};
@@ -16,9 +17,6 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::errors;
 use crate::scene::Callables;
-
-/// Refuse refinements that would produce more triangles than this (as `kmg mesh`).
-const MAX_TRIANGLES: u64 = 150_000_000;
 
 /// A triangular mesh for the finite element method.
 ///
@@ -138,6 +136,23 @@ impl PyMesh {
         Ok(cell.get_or_init(py, || a).clone_ref(py))
     }
 
+    /// The core's output pipeline ([`kmg_core::output::produce`]) on this mesh: refinement
+    /// levels or the 6-node conversion, checked as `kmg mesh` checks them (triangle count,
+    /// memory: Python's `MemoryError` naming the estimate and the limit, no abort).
+    fn produce(&self, py: Python<'_>, output: &Output) -> PyResult<Mesh> {
+        let out = py.detach(|| {
+            kmg_core::output::produce(self.mesh.clone(), &*self.geometry, output, &mut |_| true)
+        });
+        self.check_errors()?;
+        match out {
+            Ok(p) => Ok(p.mesh),
+            Err(e @ (OutputError::RefineMemory(_) | OutputError::QuadraticMemory(_))) => {
+                Err(pyo3::exceptions::PyMemoryError::new_err(e.to_string()))
+            }
+            Err(e) => Err(PyValueError::new_err(e.to_string())),
+        }
+    }
+
     /// `levels` regular refinements (see `refine`).
     pub fn refine_levels(&self, py: Python<'_>, levels: usize) -> PyResult<Self> {
         if self.mesh.order() != 1 {
@@ -145,17 +160,12 @@ impl PyMesh {
                 "refine a 3-node mesh, then call to_quadratic",
             ));
         }
-        let estimate = (self.mesh.triangles.len() as u64)
-            .saturating_mul(4u64.saturating_pow(levels.min(64) as u32));
-        if estimate > MAX_TRIANGLES {
-            return Err(PyValueError::new_err(format!(
-                "refine({levels}) would make about {estimate} triangles (limit {MAX_TRIANGLES})"
-            )));
-        }
-        let mesh = py.detach(|| {
-            kmg_core::refine(&self.mesh, &*self.geometry, levels, Parallelism::Sequential)
-        });
-        self.check_errors()?;
+        let output = Output {
+            refine: u32::try_from(levels).unwrap_or(u32::MAX),
+            parallelism: Parallelism::Sequential,
+            ..Output::default()
+        };
+        let mesh = self.produce(py, &output)?;
         Ok(self.derived(mesh, self.curved))
     }
     /// The 6-node mesh (see `to_quadratic`).
@@ -165,12 +175,12 @@ impl PyMesh {
                 "the mesh has 6-node triangles already",
             ));
         }
-        // Short of memory: Python's MemoryError naming the estimate and the limit, no abort.
-        let mesh = py.detach(|| {
-            kmg_core::refine::try_to_quadratic(&self.mesh, &*self.geometry, curved, None)
-        });
-        self.check_errors()?;
-        let mesh = mesh.map_err(|e| pyo3::exceptions::PyMemoryError::new_err(e.to_string()))?;
+        let output = Output {
+            order: 2,
+            curved,
+            ..Output::default()
+        };
+        let mesh = self.produce(py, &output)?;
         Ok(self.derived(mesh, curved))
     }
 
@@ -269,29 +279,29 @@ impl PyMesh {
     /// often `fd` and `fh` were called during the run and for how many points.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        // The core's run report (the keys of `kmg mesh --stats-json`), as a dict.
+        let mut report = RunReport::new(&self.mesh, &self.stats, self.converged);
+        report.curved = self.curved && self.mesh.order() == 2;
+        if let Some((calls, points)) = self.counts[0] {
+            (report.fd_calls, report.fd_points) = (Some(calls), Some(points));
+        }
+        if let Some((calls, points)) = self.counts[1] {
+            (report.fh_calls, report.fh_points) = (Some(calls), Some(points));
+        }
+        let value = serde_json::to_value(&report)
+            .map_err(|e| PyValueError::new_err(format!("the run report: {e}")))?;
         let d = PyDict::new(py);
-        let s = &self.stats;
-        d.set_item("iterations", s.iterations)?;
-        d.set_item("retriangulations", s.retriangulations)?;
-        d.set_item("rebuilds", s.rebuilds)?;
-        d.set_item("flips", s.flips)?;
-        d.set_item("coarse_iterations", s.coarse_iterations)?;
-        d.set_item("splits", s.splits)?;
-        d.set_item("quality_fixes", s.quality_fixes)?;
-        d.set_item("repaired", s.repaired)?;
-        d.set_item("converged", self.converged)?;
-        // Step 5's repair budget spent (issue 10): the run stopped short of q_min.
-        d.set_item("q_min_not_reached", s.q_min_not_reached)?;
-        d.set_item("nodes", self.mesh.points.len())?;
-        d.set_item("triangles", self.mesh.triangles.len())?;
-        d.set_item("boundary_edges", self.mesh.boundary_edges.len())?;
-        let q = self.mesh.quality_stats();
-        d.set_item("q_min", q.q_min)?;
-        d.set_item("q_mean", q.q_mean)?;
-        // Fixed corners sharper than q_min allows (issue 13): where, their interior angle in
-        // degrees and the best quality a triangle there can have.
+        if let serde_json::Value::Object(fields) = value {
+            for (key, v) in fields {
+                if key != "sharp_corners" {
+                    d.set_item(key, json_to_py(py, &v)?)?;
+                }
+            }
+        }
+        // Fixed corners sharper than q_min allows: where, their interior angle in degrees
+        // and the best quality a triangle there can have (Python's own keys).
         let corners = PyList::empty(py);
-        for c in &s.sharp_corners {
+        for c in &report.sharp_corners {
             let cd = PyDict::new(py);
             cd.set_item("x", c.x)?;
             cd.set_item("y", c.y)?;
@@ -300,14 +310,6 @@ impl PyMesh {
             corners.append(cd)?;
         }
         d.set_item("sharp_corners", corners)?;
-        if let Some((calls, points)) = self.counts[0] {
-            d.set_item("fd_calls", calls)?;
-            d.set_item("fd_points", points)?;
-        }
-        if let Some((calls, points)) = self.counts[1] {
-            d.set_item("fh_calls", calls)?;
-            d.set_item("fh_points", points)?;
-        }
         Ok(d)
     }
     /// The signed area of each triangle (its corners); (m,) float64.
@@ -400,4 +402,34 @@ impl PyMesh {
             self.converged
         )
     }
+}
+
+/// A JSON value of the run report as a Python object (numbers, booleans, strings, lists;
+/// `null` as `None`).
+fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use pyo3::IntoPyObjectExt;
+    Ok(match v {
+        serde_json::Value::Null => py.None().into_bound(py),
+        serde_json::Value::Bool(b) => b.into_bound_py_any(py)?,
+        serde_json::Value::Number(n) => match (n.as_u64(), n.as_i64()) {
+            (Some(u), _) => u.into_bound_py_any(py)?,
+            (None, Some(i)) => i.into_bound_py_any(py)?,
+            _ => n.as_f64().unwrap_or(f64::NAN).into_bound_py_any(py)?,
+        },
+        serde_json::Value::String(s) => s.into_bound_py_any(py)?,
+        serde_json::Value::Array(a) => {
+            let l = PyList::empty(py);
+            for x in a {
+                l.append(json_to_py(py, x)?)?;
+            }
+            l.into_any()
+        }
+        serde_json::Value::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, json_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
 }
