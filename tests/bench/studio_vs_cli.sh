@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 11's measurement: `kmg mesh` (mesh_seconds of --stats-json) against the studio's
+# The studio against the command line: `kmg mesh` (mesh_seconds of --stats-json) against the studio's
 # Run to convergence (the worker's time from Step 0 to the end, `--run --report`), alternately,
 # N runs each, under Xvfb (software Vulkan) with fresh XDG directories.
 #

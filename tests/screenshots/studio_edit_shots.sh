@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Screenshots of the studio being edited, for the README and issue 7: a drag in progress, a
+# Screenshots of the studio being edited, for docs/STUDIO.md: a drag in progress, a
 # drag refused outside the domain, and the open File menu. Drives the real window under Xvfb
 # with xdotool (apt-get install -y --no-install-recommends xvfb mesa-vulkan-drivers xdotool
 # imagemagick). Not part of CI: the pointer positions assume the default 1400x900 window

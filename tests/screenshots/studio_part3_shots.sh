@@ -1,5 +1,5 @@
 #!/bin/sh
-# Studio part 3 screenshots (issue 11): the issue's typed 2 x 1 plate with two holes, typed over
+# Screenshots of typed domains and the in-app file dialog: a typed 2 x 1 plate with two holes, typed over
 # the hook (whose box is smaller than the plate), meshed whole; and the studio's own file dialog
 # (what a session without an XDG desktop portal gets). Run from the repository root under a
 # display, e.g.

@@ -1,4 +1,4 @@
-//! Issue 12 in the studio, driven through its UI with egui_kittest (no display, no GPU): a
+//! Draw and Boundary modes in the studio, driven through its UI with egui_kittest (no display, no GPU): a
 //! rectangle minus two circles drawn with the mouse, the set formula, the top edge named
 //! "inlet" in Boundary mode, a circle dragged while the mesher runs, undo, save, reopen and
 //! export — the `.msh` read back with a physical group "inlet" holding exactly the top edge.

@@ -1,4 +1,4 @@
-//! Part 2 of the studio driven through its UI with egui_kittest (no display, no GPU): fixed
+//! Live editing in the studio, driven through its UI with egui_kittest (no display, no GPU): fixed
 //! points dragged, added and removed with pointer events, live α and q_min, typed functions,
 //! undo/redo, and the File menu with file dialogs that hand in paths.
 

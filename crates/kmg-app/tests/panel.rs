@@ -1,4 +1,4 @@
-//! The settings panel tells what is meshed (issue 11): the Domain list highlights no example
+//! The settings panel tells what is meshed: the Domain list highlights no example
 //! once a typed d(x, y) replaces the domain (and the example again after undo), and a drawing
 //! with local sizes shows them as its size function instead of "uniform".
 

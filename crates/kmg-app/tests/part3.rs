@@ -1,4 +1,4 @@
-//! Part 3 of the studio (issue 11) driven through its UI with egui_kittest: a typed domain
+//! The studio's typed domains and file dialog, driven through its UI with egui_kittest: a typed domain
 //! larger than the scene's box meshes whole, the in-app file dialog without a portal, the
 //! domain list asks about unsaved changes and is undoable, and the worker driven through edits
 //! during a run.

@@ -1,4 +1,4 @@
-//! The `kmg` binary against hostile input (issue 13): limits (`ulimit -f`, `ulimit -v`),
+//! The `kmg` binary against hostile input (the hostile-input campaign's cases): limits (`ulimit -f`, `ulimit -v`),
 //! special files as `-o`, the same file twice, long names, bad option values, misspelt scene
 //! fields, a bbox that cuts the domain, a fixed point outside it, names that break lines, and
 //! seeded random command lines. Each run must exit 0, 1 (bad input, the message naming the

@@ -1,7 +1,7 @@
-//! Criterion benchmarks over the paper's cases (DESIGN.md: "Figures to reproduce").
+//! Criterion benchmarks over the paper's cases (its Figures 3–11 and Tables 5–9).
 //!
-//! `cargo bench -p kmg-core --bench paper` (add `-- lshape` etc. to filter). The targets of
-//! issue 2, single-threaded, release: L-shape h0 = 0.05/8 under 0.5 s, h0 = 0.05/16 under
+//! `cargo bench -p kmg-core --bench paper` (add `-- lshape` etc. to filter). The speed
+//! targets, single-threaded, release: L-shape h0 = 0.05/8 under 0.5 s, h0 = 0.05/16 under
 //! 3 s, hook with the geometry-based size function under 50 ms.
 #![allow(missing_docs)]
 
@@ -37,7 +37,7 @@ fn paper_cases(c: &mut Criterion) {
     g.finish();
 }
 
-/// The variants that DESIGN.md asks to compare: size-function evaluation by grid sampling
+/// The variants worth comparing: size-function evaluation by grid sampling
 /// or k-d tree, the repair of all bad triangles at once or the original's worst-only collapse,
 /// and edge flips between rebuilds or a rebuild every time.
 fn variants(c: &mut Criterion) {

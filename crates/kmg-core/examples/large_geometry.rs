@@ -1,4 +1,4 @@
-//! Large geometries meshed at h0 = 0.1 (issue 13): a 100 000-vertex polygon and a union of
+//! Large geometries meshed at h0 = 0.1: a 100 000-vertex polygon and a union of
 //! 1 000 circles, with the spatial index (`geometry_index`, the default) and without it (the
 //! linear evaluation of the `Shape` tree), timing `Shape::check`, `Mesher::new` and the run.
 //!

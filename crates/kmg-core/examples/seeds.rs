@@ -1,6 +1,6 @@
 //! Meshes one example over seeds 0..n and prints the node-count and q_min ranges, the most
 //! iterations, failures (not converged, q_min < 0.5 or invalid) and the mean time: the
-//! ten-seed table of the issue notes.
+//! ten-seed table of a change's notes.
 //!
 //! `cargo run --release -p kmg-core --example seeds -- NAME [SEEDS] [H0]`; the environment
 //! picks variants: `PAR=1` (rayon), `ORIG=1` (the original's worst-only quality fix),

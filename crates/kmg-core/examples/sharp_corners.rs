@@ -1,4 +1,4 @@
-//! Issue 13's crescents: the unit disc minus the disc of radius 0.8 centred at (a, 0), with `a`
+//! Crescents with sharp horn tips: the unit disc minus the disc of radius 0.8 centred at (a, 0), with `a`
 //! chosen for horn tips of θ degrees, both tips fixed. For each θ, h0 and schedule: the
 //! iterations, nodes, the triangles at the tips against the bound, the worst triangle off the
 //! tips, the area error and the time.

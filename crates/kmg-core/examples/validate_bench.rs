@@ -38,7 +38,7 @@ fn main() {
         validate_reference(&mesh).expect("valid");
     }
     println!(
-        "the sequential check validate was before issue 11, x{runs}: {:.1} ms wall, {:.1} ms of CPU each",
+        "the sequential check validate was before it ran in parallel, x{runs}: {:.1} ms wall, {:.1} ms of CPU each",
         t0.elapsed().as_secs_f64() * 1e3 / runs as f64,
         (cpu_seconds() - c0) * 1e3 / runs as f64
     );
@@ -76,7 +76,7 @@ fn cpu_seconds() -> f64 {
     (tick(11) + tick(12)) / 100.0
 }
 
-/// `Mesh::validate` as it was before issue 11 (a clone and a rebuild of the topology, one
+/// `Mesh::validate` as it was before it ran in parallel (a clone and a rebuild of the topology, one
 /// thread), for the comparison; the unit tests of `mesh.rs` hold the same copy.
 fn validate_reference(m: &Mesh) -> Result<(), InvalidMesh> {
     let this = m;

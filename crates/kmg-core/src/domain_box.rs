@@ -314,7 +314,7 @@ mod tests {
 
     #[test]
     fn search_finds_the_typed_plate_from_a_smaller_box() {
-        // The plate with two holes, 2 × 1, searched from a box that cuts it.
+        // A plate with two holes, 2 × 1, searched from a box that cuts it.
         let plate = Expression::distance(
             "max(drectangle(x,y,-1,1,-0.5,0.5), -dcircle(x,y,-0.4,0,0.2), -dcircle(x,y,0.4,0,0.2))",
         )

@@ -1,6 +1,6 @@
 //! The finite-element mesh: nodes, 3- or 6-node triangles, unique edges, boundary edges with
 //! tags, boundary nodes, triangle edges and neighbours (`kmg2dedg` and `kmg2dtng`), and
-//! [`Mesh::validate`], the checker of every invariant in DESIGN.md.
+//! [`Mesh::validate`], the checker of every invariant a mesh keeps.
 //!
 //! Conventions (0-based):
 //! - triangles are counter-clockwise; the fixed points are the first `n_fixed` nodes;
@@ -774,7 +774,7 @@ mod tests {
     use super::*;
 
     /// The sequential check `validate` was before it was made parallel and stopped cloning
-    /// the mesh (issue 11): the verdicts of both are compared on broken meshes.
+    /// the mesh: the verdicts of both are compared on broken meshes.
     fn validate_reference(m: &Mesh) -> Result<(), InvalidMesh> {
         let this = m;
         let err = |s: String| Err(InvalidMesh(s));

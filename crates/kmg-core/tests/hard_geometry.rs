@@ -1,4 +1,4 @@
-//! Issue 13's hard and large geometries: level sets that are not distances, large polygons
+//! Hard and large geometries: level sets that are not distances, large polygons
 //! and unions meshed with the spatial index (the same mesh as without it), grids that
 //! overflow, domains far from unit scale, fixed corners sharper than q_min allows (the
 //! crescent), named parts the mesh would lose.

@@ -1,4 +1,4 @@
-//! Hostile mesh files and hostile write targets (issue 13): each class the campaign found, with
+//! Hostile mesh files and hostile write targets: each class the hostile-input campaign found, with
 //! its reproducer. Readers must answer a clear error, never panic, never allocate from a
 //! declared count, and stay linear; writes must never replace a special file, never leave a
 //! temporary file, and replace Triangle's five files all or none.

@@ -1,6 +1,6 @@
 //! Pins the meshes of the paper's cases, bit for bit: a hash of every node position's bits,
 //! every triangle and the run's counters, for a few seeds. The expected values were recorded
-//! on the single-file mesher before it was split into stage modules (issue 10, Part 1), so
+//! on the single-file mesher before it was split into stage modules (`mesher/`), so
 //! this test proves the split changed nothing. A deliberate change of the algorithm's output
 //! must update them (and say so in its commit).
 

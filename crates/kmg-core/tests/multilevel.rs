@@ -1,4 +1,4 @@
-//! The multilevel schedule (issue 10, Part 2): the coarse levels, the refined start, the
+//! The multilevel schedule (`Schedule::Multilevel`): the coarse levels, the refined start, the
 //! smoothing and the quality polish, on every paper case and on random scenes. Every mesh is
 //! validated; quality, determinism, thread independence and live edits in the polish are
 //! checked against independent criteria.
@@ -62,7 +62,7 @@ fn every_paper_case_meshes_valid_and_better_on_average() {
 }
 
 /// The graded L-shape at 7 400 nodes: one coarse level, the finest level's iterations
-/// (smoothing and polish) well under 150, and the issue's targets on quality.
+/// (smoothing and polish) well under 150, and the quality targets below.
 #[test]
 fn lshape_graded_starts_multilevel_and_converges_in_few_iterations() {
     let h0 = 0.05 / 8.0;

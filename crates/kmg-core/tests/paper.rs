@@ -1,4 +1,4 @@
-//! The paper's cases of Section 8 (DESIGN.md's table): node counts within ±15 % of the
+//! The paper's cases of Section 8 (its Figures 3–11 and Tables 5–8): node counts within ±15 % of the
 //! paper, every one of ten seeds converged with `q_min >= 0.5`, every mesh valid.
 
 use kmg_core::{Mesh, MeshResult, Scene, examples, generate};

@@ -1,4 +1,4 @@
-//! Step 5's repairs at a raised q_min (issue 10): the multilevel schedule's runs end with a
+//! Step 5's repairs at a raised q_min: the multilevel schedule's runs end with a
 //! valid mesh that keeps most of its nodes, and say honestly whether q_min was reached.
 
 use kmg_core::quality::triangle_quality;

@@ -1,5 +1,5 @@
 //! Misspelt fields anywhere in a scene file are refused, naming the field and its line and
-//! column (issue 13: `params: (q_mni: 0.9)`, `Circle(…, r: 2)`, `Radial(…, centre: …)` were
+//! column (before, `params: (q_mni: 0.9)`, `Circle(…, r: 2)`, `Radial(…, centre: …)` were
 //! ignored with the value lost). Every bundled scene gets an unknown field put into every
 //! struct it has, one at a time; and the scene-level checks of the placement of the domain.
 

@@ -86,7 +86,7 @@ pub const FLAT_OUT_FRAME: std::time::Duration = std::time::Duration::from_millis
 
 /// The repaint interval while the mesher runs flat out on a machine with fewer than four
 /// cores: a software rasterizer (llvmpipe) spends about 90 ms of CPU on a 1600 × 1000 frame
-/// of the L-shape at 7 400 nodes (measured, issue 11), so ten frames a second would take
+/// of the L-shape at 7 400 nodes (measured under Xvfb), so ten frames a second would take
 /// most of two cores from the mesher.
 pub const FLAT_OUT_FRAME_FEW_CORES: std::time::Duration = std::time::Duration::from_millis(400);
 
@@ -129,7 +129,7 @@ pub fn busy_frame_delay(flat_out: bool, progress: bool, dragging: bool, cores: u
 /// The repaint interval while a progress bar shows (Step 0, a refinement) on a machine with
 /// fewer than four cores: the view does not change, and a frame of the software rasterizer
 /// costs about as much CPU as 0.1–0.2 s of the work whose progress it shows (measured at
-/// 1.1 M triangles, issue 11).
+/// 1.1 M triangles under Xvfb).
 pub const PROGRESS_FRAME_FEW_CORES: Duration = Duration::from_millis(1000);
 
 /// The repaint interval while a progress bar shows: [`FLAT_OUT_FRAME`] on four cores or

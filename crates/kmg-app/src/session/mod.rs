@@ -1248,7 +1248,7 @@ impl Session {
     /// `Mesher::set_geometry` when the running scene is a drawing).
     fn set_drawing(&mut self, drawing: Drawing, live: bool) -> Result<(), SessionError> {
         // Live from the first iteration on (`set_geometry` keeps the nodes of a mesher that
-        // has made no step yet: issue 12).
+        // has made no step yet).
         let live =
             live && self.settings.is_drawing() && self.meta.is_some() && self.building.is_none();
         let mut c = self.settings.clone();

@@ -1,4 +1,4 @@
-//! Hard geometry (issue 13): fixed corners sharper than q_min allows, and named boundary parts
+//! Hard geometry: fixed corners sharper than q_min allows, and named boundary parts
 //! that the final mesh lost.
 //!
 //! **Sharp corners.** A triangle with an angle θ has at best the quality of the isosceles

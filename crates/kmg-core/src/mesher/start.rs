@@ -200,7 +200,7 @@ impl Mesher {
             }));
             return Mesher::new(refined);
         }
-        // Fixed corners sharper than q_min allows (issue 13): meshed graded towards them.
+        // Fixed corners sharper than q_min allows (`corner_bound`): meshed graded towards them.
         let sharp_corners = super::corner_bound::sharp_corners(
             &*scene.geometry,
             &scene.fixed,
