@@ -93,7 +93,9 @@ mod tests {
     #[test]
     fn every_example_file_reads_and_has_its_description() {
         for ex in EXAMPLES {
-            let f = ex.file().unwrap_or_else(|| panic!("{} does not read", ex.name));
+            let f = ex
+                .file()
+                .unwrap_or_else(|| panic!("{} does not read", ex.name));
             assert!(!ex.description().is_empty(), "{}", ex.name);
             assert_eq!(f.description, ex.description(), "{}", ex.name);
             assert!(scene(ex.name).is_some(), "{}", ex.name);

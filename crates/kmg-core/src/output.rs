@@ -428,8 +428,10 @@ mod tests {
         };
         let e = produce(r.mesh.clone(), &*g, &too_many, &mut |_| true).unwrap_err();
         assert!(
-            e.to_string()
-                .contains(&format!("about {} triangles from {t}", t as u64 * 4u64.pow(12))),
+            e.to_string().contains(&format!(
+                "about {} triangles from {t}",
+                t as u64 * 4u64.pow(12)
+            )),
             "{e}"
         );
         let short = Output {
@@ -463,7 +465,10 @@ mod tests {
         assert_eq!(rep.nodes, m.points.len());
         assert_eq!(rep.triangles, m.triangles.len());
         // Euler for a disc (one boundary loop, no holes): V − E + T = 1.
-        assert_eq!(rep.nodes as i64 - rep.edges as i64 + rep.triangles as i64, 1);
+        assert_eq!(
+            rep.nodes as i64 - rep.edges as i64 + rep.triangles as i64,
+            1
+        );
         // On a closed boundary loop, as many boundary nodes as boundary edges.
         assert_eq!(rep.boundary_nodes, rep.boundary_edges);
         assert_eq!(rep.iterations, r.stats.iterations);

@@ -122,13 +122,31 @@ fn paper_assets_are_the_built_in_examples() {
     // name, h0, bbox, number of fixed points, size.
     let paper: [(&str, f64, [f64; 4], usize, &str); 8] = [
         ("disc", 0.1, [-1.0, -1.0, 1.0, 1.0], 5, "Uniform"),
-        ("disc-graded", 0.05, [-1.0, -1.0, 1.0, 1.0], 5, "Radial(1, 1)"),
+        (
+            "disc-graded",
+            0.05,
+            [-1.0, -1.0, 1.0, 1.0],
+            5,
+            "Radial(1, 1)",
+        ),
         ("lshape", 0.05, [-1.0, -2.0, 2.0, 2.0], 6, "Radial(1, 5)"),
         ("polygon", 0.055, [-1.0, -1.0, 2.0, 1.0], 10, "Expr"),
         ("hook", 0.0125, [-1.0, 0.0, 1.0, 1.0], 4, "Geometric(0.4)"),
         ("holes", 0.025, [-1.0, -1.0, 1.0, 1.0], 4, "Geometric(0.4)"),
-        ("cavity", 0.0125, [-0.25, -1.0, 1.25, 0.25], 8, "Geometric(0.4)"),
-        ("two-circles", 0.035, [-1.0, -1.0, 1.0, 1.0], 3, "Geometric(0.4)"),
+        (
+            "cavity",
+            0.0125,
+            [-0.25, -1.0, 1.25, 0.25],
+            8,
+            "Geometric(0.4)",
+        ),
+        (
+            "two-circles",
+            0.035,
+            [-1.0, -1.0, 1.0, 1.0],
+            3,
+            "Geometric(0.4)",
+        ),
     ];
     assert_eq!(examples::EXAMPLES.len(), paper.len());
     for (name, h0, bb, nfixed, size) in paper {
@@ -137,7 +155,12 @@ fn paper_assets_are_the_built_in_examples() {
         assert_eq!(SceneFile::from_example(name).unwrap(), file, "{name}");
         assert_eq!(file.h0, h0, "{name}");
         assert_eq!(
-            [file.bbox.min[0], file.bbox.min[1], file.bbox.max[0], file.bbox.max[1]],
+            [
+                file.bbox.min[0],
+                file.bbox.min[1],
+                file.bbox.max[0],
+                file.bbox.max[1]
+            ],
             bb,
             "{name}"
         );
@@ -161,8 +184,14 @@ fn paper_assets_are_the_built_in_examples() {
 fn file_scenes_mesh_exactly_like_the_paper_closures() {
     use kmg_core::SizeFunction;
     let closures: [(&str, SizeFunction); 3] = [
-        ("disc-graded", SizeFunction::from_fn(|p: DVec2| 1.0 + p.length())),
-        ("lshape", SizeFunction::from_fn(|p: DVec2| 1.0 + 5.0 * p.length())),
+        (
+            "disc-graded",
+            SizeFunction::from_fn(|p: DVec2| 1.0 + p.length()),
+        ),
+        (
+            "lshape",
+            SizeFunction::from_fn(|p: DVec2| 1.0 + 5.0 * p.length()),
+        ),
         (
             "polygon",
             SizeFunction::from_fn(|p: DVec2| 1.0 + 0.5 * p.y.min(0.0).powi(2)),

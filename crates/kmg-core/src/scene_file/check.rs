@@ -73,10 +73,10 @@ pub fn fixed_point_tolerance(bbox: BBox) -> f64 {
 }
 
 impl SceneFile {
-    /// Checks every value: the geometry tree ([`Shape::check`]), h0, bbox, fixed points,
-    /// size function, parameters, refinement and order, and that typed expressions give
-    /// finite values on a grid over the bbox (a size expression: positive and finite at the
-    /// grid points inside the domain).
+    /// Checks every value: the geometry tree ([`crate::geometry::Shape::check`]), h0, bbox,
+    /// fixed points, size function, parameters, refinement and order, and that typed
+    /// expressions give finite values on a grid over the bbox (a size expression: positive and
+    /// finite at the grid points inside the domain).
     pub fn check(&self) -> Result<(), SceneError> {
         self.problems().map_err(|p| p.into_error(None))
     }
@@ -218,9 +218,9 @@ impl SceneFile {
 
     /// Whether the bbox holds the whole domain: d ≥ 0 (to a relative 1e-9 of its diagonal) at
     /// [`BBOX_SAMPLES`] points along each side. A bbox that cuts the domain would mesh only
-    /// the part inside it: [`SceneFile::check`] (and so [`parse`] and [`load`], for `kmg mesh`
-    /// and the studio alike) refuses it, naming the deepest point of the domain on the box's
-    /// sides and d there.
+    /// the part inside it: [`SceneFile::check`] (and so [`super::parse`] and
+    /// [`super::load`], for `kmg mesh` and the studio alike) refuses it, naming the deepest
+    /// point of the domain on the box's sides and d there.
     fn bbox_problem(&self) -> Result<(), Problem> {
         let bb = self.bbox;
         let tol = 1e-9 * bb.size().length();

@@ -7,10 +7,10 @@ use std::sync::Arc;
 
 use glam::DVec2;
 
+use super::{SceneError, SceneFile, SizeSpec};
 use crate::drawing::{Drawing, DrawingError, corners, size::LocalSizes};
 use crate::geometry::{BBox, Shape};
 use crate::mesher::Scene;
-use super::{SceneError, SceneFile, SizeSpec};
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
 /// The `geometry` of a scene file that leaves it out (a drawing gives it).
