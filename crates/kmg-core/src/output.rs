@@ -174,8 +174,9 @@ pub fn produce(
         {
             return Err(OutputError::RefineMemory(MemoryError {
                 what: format!(
-                    "{levels} refinement levels of {} triangles",
-                    mesh.triangles.len()
+                    "refining {} triangles {levels} times (to about {} triangles)",
+                    mesh.triangles.len(),
+                    (mesh.triangles.len() as u64).saturating_mul(4u64.saturating_pow(levels))
                 ),
                 needed,
                 limit: *bytes,

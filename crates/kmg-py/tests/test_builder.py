@@ -1,5 +1,5 @@
 """The geometry builder (kmg.Rectangle, Circle, Ellipse, Polygon, |, &, -, shapely), `tags=`
-for callables, and every mesher parameter as a keyword (issue 25, Part 3)."""
+for callables, and every mesher parameter as a keyword."""
 
 import numpy as np
 import pytest

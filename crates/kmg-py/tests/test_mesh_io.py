@@ -1,5 +1,5 @@
 """kmg.read, kmg.Mesh(points, triangles), pickling, plot, repr, meshio's caveats, Ctrl+C in
-refine and to_quadratic, and the stub checked against the module (issue 25, Part 3)."""
+refine and to_quadratic, and the stub checked against the module."""
 
 import os
 import pathlib

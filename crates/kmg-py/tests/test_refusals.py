@@ -1,4 +1,4 @@
-"""What the Python package refuses, warns about and names (issue 25, Part 2): a bounding box that
+"""What the Python package refuses, warns about and names: a bounding box that
 cuts the domain, an fd negative everywhere, a size function whose edges outgrow the domain, a
 (2, k) pfix, an fd without `return`, arguments of the wrong type or range; distmesh's closed
 vertex list as pfix; ConvergenceWarning."""
