@@ -562,7 +562,6 @@ impl PyMesh {
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         // The core's run report (the keys of `kmg mesh --stats-json`), as a dict.
         let mut report = RunReport::new(&self.mesh, &self.stats, self.converged);
-        report.curved = self.curved && self.mesh.order() == 2;
         if let Some((calls, points)) = self.counts[0] {
             (report.fd_calls, report.fd_points) = (Some(calls), Some(points));
         }
@@ -574,7 +573,9 @@ impl PyMesh {
         let d = PyDict::new(py);
         if let serde_json::Value::Object(fields) = value {
             for (key, v) in fields {
-                if key != "sharp_corners" {
+                // The output's fields (`curved`, `format`, `files`) describe what `kmg mesh`
+                // wrote; a Python mesh has its own `write`, and a pickled one no geometry.
+                if !matches!(key.as_str(), "sharp_corners" | "curved" | "format" | "files") {
                     d.set_item(key, json_to_py(py, &v)?)?;
                 }
             }
