@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use kmg_core::geometry::Distance;
 use kmg_core::io::{self, Format};
+use kmg_core::output::RunReport;
 use kmg_core::{DVec2, Mesh, NO_NEIGHBOUR, Parallelism, RunStats};
 use numpy::IntoPyArray;
 use numpy::ndarray::{Array1, Array2};
@@ -559,29 +560,30 @@ impl PyMesh {
     /// often `fd` and `fh` were called during the run and for how many points.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        // The core's run report (the keys of `kmg mesh --stats-json`), as a dict.
+        let mut report = RunReport::new(&self.mesh, &self.stats, self.converged);
+        if let Some((calls, points)) = self.counts[0] {
+            (report.fd_calls, report.fd_points) = (Some(calls), Some(points));
+        }
+        if let Some((calls, points)) = self.counts[1] {
+            (report.fh_calls, report.fh_points) = (Some(calls), Some(points));
+        }
+        let value = serde_json::to_value(&report)
+            .map_err(|e| PyValueError::new_err(format!("the run report: {e}")))?;
         let d = PyDict::new(py);
-        let s = &self.stats;
-        d.set_item("iterations", s.iterations)?;
-        d.set_item("retriangulations", s.retriangulations)?;
-        d.set_item("rebuilds", s.rebuilds)?;
-        d.set_item("flips", s.flips)?;
-        d.set_item("coarse_iterations", s.coarse_iterations)?;
-        d.set_item("splits", s.splits)?;
-        d.set_item("quality_fixes", s.quality_fixes)?;
-        d.set_item("repaired", s.repaired)?;
-        d.set_item("converged", self.converged)?;
-        // Step 5's repair budget spent (issue 10): the run stopped short of q_min.
-        d.set_item("q_min_not_reached", s.q_min_not_reached)?;
-        d.set_item("nodes", self.mesh.points.len())?;
-        d.set_item("triangles", self.mesh.triangles.len())?;
-        d.set_item("boundary_edges", self.mesh.boundary_edges.len())?;
-        let q = self.mesh.quality_stats();
-        d.set_item("q_min", q.q_min)?;
-        d.set_item("q_mean", q.q_mean)?;
-        // Fixed corners sharper than q_min allows (issue 13): where, their interior angle in
-        // degrees and the best quality a triangle there can have.
+        if let serde_json::Value::Object(fields) = value {
+            for (key, v) in fields {
+                // The output's fields (`curved`, `format`, `files`) describe what `kmg mesh`
+                // wrote; a Python mesh has its own `write`, and a pickled one no geometry.
+                if !matches!(key.as_str(), "sharp_corners" | "curved" | "format" | "files") {
+                    d.set_item(key, json_to_py(py, &v)?)?;
+                }
+            }
+        }
+        // Fixed corners sharper than q_min allows: where, their interior angle in degrees
+        // and the best quality a triangle there can have (Python's own keys).
         let corners = PyList::empty(py);
-        for c in &s.sharp_corners {
+        for c in &report.sharp_corners {
             let cd = PyDict::new(py);
             cd.set_item("x", c.x)?;
             cd.set_item("y", c.y)?;
@@ -590,14 +592,6 @@ impl PyMesh {
             corners.append(cd)?;
         }
         d.set_item("sharp_corners", corners)?;
-        if let Some((calls, points)) = self.counts[0] {
-            d.set_item("fd_calls", calls)?;
-            d.set_item("fd_points", points)?;
-        }
-        if let Some((calls, points)) = self.counts[1] {
-            d.set_item("fh_calls", calls)?;
-            d.set_item("fh_points", points)?;
-        }
         Ok(d)
     }
     /// The signed area of each triangle (its corners); (m,) float64.
@@ -785,4 +779,34 @@ impl PyMesh {
             .import("kmg._plot")?
             .call_method1("plot", (slf, ax, quality, boundary))
     }
+}
+
+/// A JSON value of the run report as a Python object (numbers, booleans, strings, lists;
+/// `null` as `None`).
+fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use pyo3::IntoPyObjectExt;
+    Ok(match v {
+        serde_json::Value::Null => py.None().into_bound(py),
+        serde_json::Value::Bool(b) => b.into_bound_py_any(py)?,
+        serde_json::Value::Number(n) => match (n.as_u64(), n.as_i64()) {
+            (Some(u), _) => u.into_bound_py_any(py)?,
+            (None, Some(i)) => i.into_bound_py_any(py)?,
+            _ => n.as_f64().unwrap_or(f64::NAN).into_bound_py_any(py)?,
+        },
+        serde_json::Value::String(s) => s.into_bound_py_any(py)?,
+        serde_json::Value::Array(a) => {
+            let l = PyList::empty(py);
+            for x in a {
+                l.append(json_to_py(py, x)?)?;
+            }
+            l.into_any()
+        }
+        serde_json::Value::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, json_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
 }
