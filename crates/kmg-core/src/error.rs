@@ -177,6 +177,26 @@ pub enum MeshError {
         /// The h0 used.
         h0: f64,
     },
+    /// An edge of the mesh leaves the domain or a boundary edge lies off the boundary
+    /// ([`crate::Mesh::validate_edges_on`]): two sides of a feature thinner than the local
+    /// edge length joined across it.
+    #[error(
+        "the mesh edge from ({x1}, {y1}) to ({x2}, {y2}) {what}: a feature there is thinner than the local edge length (h0 = {h0}); use a smaller h0 or a finer size there"
+    )]
+    EdgeOffDomain {
+        /// One end of the edge.
+        x1: f64,
+        /// One end of the edge.
+        y1: f64,
+        /// The other end.
+        x2: f64,
+        /// The other end.
+        y2: f64,
+        /// `leaves the domain` or `is off the boundary`.
+        what: &'static str,
+        /// The h0 used.
+        h0: f64,
+    },
     /// A node of the mesh lies outside the domain and could not be brought back: a hole or a
     /// notch of the domain is smaller than h0.
     #[error(

@@ -21,6 +21,16 @@ use rayon::prelude::*;
 /// Items a rayon task takes at least in the checks of [`Mesh::validate`].
 const PAR_MIN: usize = 4096;
 
+/// How far (`d/|∇d|`) a point of an edge may lie outside the domain, against the edge's
+/// length ([`Mesh::validate_edges_on`]): a chord of a hole's boundary lies outside by its
+/// sagitta, 0.134 of its length where six edges ring the hole, 0.29 where three do.
+pub const EDGE_OUTSIDE: f64 = 0.3;
+
+/// How far (`|d|/|∇d|`) a boundary edge's midpoint may lie from the boundary, against the
+/// edge's length ([`Mesh::validate_edges_on`]): a chord cutting a 20° corner off lies 0.49 of
+/// its length inside.
+pub const EDGE_OFF_BOUNDARY: f64 = 0.5;
+
 /// Marks "no triangle" in [`Mesh::neighbours`].
 pub const NO_NEIGHBOUR: u32 = u32::MAX;
 
@@ -735,6 +745,7 @@ impl Mesh {
                 )));
             }
         }
+        self.validate_edges_on(geometry)?;
         if self.n_fixed != fixed.len() {
             return Err(InvalidMesh(format!(
                 "{} fixed points expected, the mesh has {}",
@@ -753,6 +764,38 @@ impl Mesh {
         Ok(())
     }
 
+    /// The edge invariants of [`Mesh::validate_on`], which a centroid test misses (two
+    /// surfaces of a thin feature joined across it): no edge leaves the domain (at 1/4, 1/2
+    /// and 3/4 of every edge between corner nodes, `d/|∇d|` at most [`EDGE_OUTSIDE`] times
+    /// the edge's length), and every boundary edge lies on the boundary (at its midpoint
+    /// `|d|/|∇d|` at most [`EDGE_OFF_BOUNDARY`] times its length). `|∇d|` (forward
+    /// differences) makes the test scale-free for level sets that are not distances; it is
+    /// asked only where `d` alone could fail it.
+    pub fn validate_edges_on(&self, geometry: &dyn Distance) -> Result<(), InvalidMesh> {
+        if let Some((a, b, what, d)) = self.edge_off_domain(geometry) {
+            let (pa, pb) = (self.points[a as usize], self.points[b as usize]);
+            return Err(InvalidMesh(format!(
+                "{what} {a}-{b} from {pa:?} to {pb:?} {}: d/|grad d| = {d:e} against its length {:e}",
+                if what == "edge" {
+                    "leaves the domain"
+                } else {
+                    "is off the boundary"
+                },
+                (pb - pa).length()
+            )));
+        }
+        Ok(())
+    }
+
+    /// The first edge [`Mesh::validate_edges_on`] refuses: its nodes, `"edge"` or `"boundary
+    /// edge"`, and `d/|∇d|` where it fails.
+    pub fn edge_off_domain(
+        &self,
+        geometry: &dyn Distance,
+    ) -> Option<(u32, u32, &'static str, f64)> {
+        edge_off_domain(&self.points, &self.edges, &self.boundary_edges, geometry)
+    }
+
     /// The length of the diagonal of the nodes' bounding box.
     pub fn extent(&self) -> f64 {
         let mut lo = DVec2::splat(f64::INFINITY);
@@ -767,6 +810,87 @@ impl Mesh {
             (hi - lo).length()
         }
     }
+}
+
+/// The first of `edges` (unique, any order) with a point at 1/4, 1/2 or 3/4 of it outside the
+/// domain by more than [`EDGE_OUTSIDE`] of its length, or two such points outside whose
+/// normals (`∇d`) point against each other (by more than 104°: the two sides of a thin
+/// feature), then the first of `boundary_edges`
+/// whose midpoint lies off the boundary by more than [`EDGE_OFF_BOUNDARY`] of its length (both
+/// by `d/|∇d|`, forward differences, so that level sets that are not distances are measured
+/// alike): its nodes, `"edge"` or `"boundary edge"`, and `d/|∇d|` there. The distances are
+/// asked in one batch per chunk of points; the gradients only where a point could fail.
+pub fn edge_off_domain(
+    points: &[DVec2],
+    edges: &[[u32; 2]],
+    boundary_edges: &[[u32; 2]],
+    geometry: &dyn Distance,
+) -> Option<(u32, u32, &'static str, f64)> {
+    let pts: Vec<DVec2> = edges
+        .iter()
+        .flat_map(|e| {
+            let (a, b) = (points[e[0] as usize], points[e[1] as usize]);
+            [0.25, 0.5, 0.75].map(|s| a + (b - a) * s)
+        })
+        .chain(
+            boundary_edges
+                .iter()
+                .map(|e| (points[e[0] as usize] + points[e[1] as usize]) * 0.5),
+        )
+        .collect();
+    let mut d = vec![0.0; pts.len()];
+    d.par_chunks_mut(PAR_MIN)
+        .zip(pts.par_chunks(PAR_MIN))
+        .for_each(|(out, ps)| {
+            let mut v = Vec::with_capacity(ps.len());
+            geometry.distance_many(ps, &mut v);
+            out.copy_from_slice(&v);
+        });
+    // d over |∇d| at a sample point of an edge of length `l`.
+    let normalised = |q: DVec2, d: f64, l: f64| {
+        let g = geometry.distance_gradient(q, 1e-6 * l).1.length();
+        if g > 0.0 { d / g } else { f64::INFINITY }
+    };
+    let length = |e: &[u32; 2]| (points[e[1] as usize] - points[e[0] as usize]).length();
+    for (k, e) in edges.iter().enumerate() {
+        let l = length(e);
+        // Only a point outside can fail: deep outside, or outside near two sides that face
+        // each other (the normals of its points outside opposed: a chord of a hole's
+        // boundary keeps them within the arc's angle).
+        let mut normals = [DVec2::ZERO; 3];
+        let mut deepest: f64 = 0.0;
+        for (s, i) in (3 * k..3 * k + 3).enumerate() {
+            if !(d[i] <= 0.0) {
+                let g = geometry.distance_gradient(pts[i], 1e-6 * l).1;
+                let dn = if g.length() > 0.0 {
+                    d[i] / g.length()
+                } else {
+                    f64::INFINITY
+                };
+                if !(dn <= EDGE_OUTSIDE * l) {
+                    return Some((e[0], e[1], "edge", dn));
+                }
+                deepest = deepest.max(dn);
+                if dn > 1e-9 * l {
+                    normals[s] = g.normalize_or_zero();
+                }
+            }
+        }
+        let opposed = (0..3).any(|s| (s + 1..3).any(|t| normals[s].dot(normals[t]) < -0.25));
+        if opposed {
+            return Some((e[0], e[1], "edge", deepest));
+        }
+    }
+    let base = 3 * edges.len();
+    for (k, e) in boundary_edges.iter().enumerate() {
+        let i = base + k;
+        let l = length(e);
+        let dn = normalised(pts[i], d[i], l).abs();
+        if !(dn <= EDGE_OFF_BOUNDARY * l) {
+            return Some((e[0], e[1], "boundary edge", dn));
+        }
+    }
+    None
 }
 
 #[cfg(test)]

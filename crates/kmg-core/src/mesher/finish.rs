@@ -1,6 +1,6 @@
-//! The final mesh ([`Mesher::mesh`]): always a mesh that passes `Mesh::validate_on`, or a
-//! typed error naming why there is none (a domain thinner than h0, a pinched boundary, nodes
-//! too far from settled).
+//! The final mesh ([`Mesher::mesh`]): always a mesh that passes `Mesh::validate_on` (its edge
+//! checks included), or a typed error naming why there is none (a domain thinner than h0, a
+//! pinched boundary, an edge across a thin feature, nodes too far from settled).
 
 use glam::DVec2;
 
@@ -48,6 +48,22 @@ impl Mesher {
             };
             let mesh = self.finish_mesh(&pts, &t)?;
             if mesh.areas().iter().all(|&a| a > 0.0) {
+                // A centroid test misses two sides of a thin feature joined across it.
+                if let Some((a, b, what, _)) = mesh.edge_off_domain(geometry) {
+                    let (pa, pb) = (mesh.points[a as usize], mesh.points[b as usize]);
+                    return Err(MeshError::EdgeOffDomain {
+                        x1: pa.x,
+                        y1: pa.y,
+                        x2: pb.x,
+                        y2: pb.y,
+                        what: if what == "edge" {
+                            "leaves the domain"
+                        } else {
+                            "is off the boundary"
+                        },
+                        h0: self.scene.h0,
+                    });
+                }
                 return Ok(mesh);
             }
             // Projecting the boundary nodes inverted a triangle: start again from the

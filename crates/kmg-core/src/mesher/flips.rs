@@ -63,6 +63,10 @@ pub(super) fn ideal_boundary_triangles(prev: DVec2, x: DVec2, next: DVec2) -> i3
     }
 }
 
+/// A boundary node's slide from `x` towards `y` between its boundary neighbours (before,
+/// after): the position on the boundary, or `None` where the slide would leave it.
+pub(super) type Slide<'a> = dyn Fn(DVec2, DVec2, DVec2, DVec2) -> Option<DVec2> + 'a;
+
 /// How a node may move during a valence flip's relaxation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Mobility {
@@ -87,6 +91,9 @@ pub(super) struct FlipMesh<'a> {
     /// The weight of each node's deviation from its ideal; 0: no flip touches the node.
     pub weight: &'a [u8],
     pub mobility: &'a [Mobility],
+    /// Each boundary node's neighbours along the boundary (before, after; `u32::MAX`: none).
+    pub prev: &'a [u32],
+    pub next: &'a [u32],
     /// A triangle at each node (kept current), to walk its star from.
     pub at: &'a mut [u32],
 }
@@ -145,9 +152,10 @@ fn quality_of(t: &[[u32; 3]], p: &[DVec2], tris: &[u32]) -> (f64, f64, bool) {
 }
 
 /// The relaxation of a valence flip: each movable node of `nodes`, a few times in turn,
-/// moved to the mean of the equilateral apexes over its star's opposite edges (projected
-/// onto the boundary for a boundary node), where its star stays positive.
-fn relax(m: &mut FlipMesh<'_>, nodes: &[u32], project: &dyn Fn(DVec2) -> DVec2) {
+/// moved to the mean of the equilateral apexes over its star's opposite edges (for a boundary
+/// node, `slide(x, y, before, after)`: `y` on the boundary, or `None` where the slide would
+/// leave it), where its star stays positive.
+fn relax(m: &mut FlipMesh<'_>, nodes: &[u32], slide: &Slide<'_>) {
     let mut star = Vec::with_capacity(16);
     for _round in 0..3 {
         for &v in nodes {
@@ -167,7 +175,15 @@ fn relax(m: &mut FlipMesh<'_>, nodes: &[u32], project: &dyn Fn(DVec2) -> DVec2) 
             }
             let mut y = sum / star.len() as f64;
             if mob == Mobility::Boundary {
-                y = project(y);
+                let (a, b) = (m.prev[v as usize], m.next[v as usize]);
+                if a == u32::MAX || b == u32::MAX {
+                    continue;
+                }
+                let (pa, pb) = (m.p[a as usize], m.p[b as usize]);
+                match slide(m.p[v as usize], y, pa, pb) {
+                    Some(z) => y = z,
+                    None => continue,
+                }
             }
             let ok = star.iter().all(|&k| {
                 let t = m.t[k as usize];
@@ -208,7 +224,7 @@ fn flip(m: &mut FlipMesh<'_>, ti: usize, k: usize, u: usize, j: usize) {
 pub(super) fn flip_pass(
     m: &mut FlipMesh<'_>,
     floor: f64,
-    project: &dyn Fn(DVec2) -> DVec2,
+    slide: &Slide<'_>,
     touched: &mut [bool],
 ) -> FlipOutcome {
     let mut out = FlipOutcome::default();
@@ -305,7 +321,7 @@ pub(super) fn flip_pass(
             saved.extend(movers.iter().map(|&v| (m.p[v as usize], m.at[v as usize])));
             let (old_ti, old_u, old_nti, old_nu) = (m.t[ti], m.t[u], m.nbr[ti], m.nbr[u]);
             flip(m, ti, k, u, j);
-            relax(m, &movers, project);
+            relax(m, &movers, slide);
             // The same triangles (two of them replaced by the flip) cover the region.
             let (worst_after, sum_after, positive) = quality_of(m.t, m.p, &region);
             // A poor spot may get worse for a while (the sweeps lift it); a good one stays good.
@@ -422,6 +438,7 @@ mod tests {
         let ideal = vec![2, 2, 1, 1];
         let weight = vec![1u8; 4];
         let mobility = vec![Mobility::Fixed; 4];
+        let none = vec![u32::MAX; 4];
         let mut at = vec![0, 0, 0, 1];
         let mut touched = vec![false; 4];
         let before = triangle_quality(p[0], p[1], p[2]).min(triangle_quality(p[1], p[0], p[3]));
@@ -433,15 +450,17 @@ mod tests {
             ideal: &ideal,
             weight: &weight,
             mobility: &mobility,
+            prev: &none,
+            next: &none,
             at: &mut at,
         };
         // The flip a-b -> c-d changes the counts by -1, -1, +1, +1: deviation 0 -> 4, so no
         // flip; with the ideal counts of the flipped pair, deviation 4 -> 0.
-        let o = flip_pass(&mut m, 0.0, &|y| y, &mut touched);
+        let o = flip_pass(&mut m, 0.0, &|_, y, _, _| Some(y), &mut touched);
         assert_eq!(o.flips, 0, "a flip that worsens the valences");
         let ideal = vec![1, 1, 2, 2];
         m.ideal = &ideal;
-        let o = flip_pass(&mut m, 0.0, &|y| y, &mut touched);
+        let o = flip_pass(&mut m, 0.0, &|_, y, _, _| Some(y), &mut touched);
         assert_eq!(o.flips, 1);
         let after = t
             .iter()

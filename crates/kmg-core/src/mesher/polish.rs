@@ -30,6 +30,7 @@ use glam::DVec2;
 use super::flips::{FlipMesh, Mobility, flip_pass, ideal_boundary_triangles};
 use super::nodes::Role;
 use super::{Mesher, State, StepEvent};
+use crate::distance::Distance;
 use crate::quality::{signed_area, triangle_quality};
 
 /// What the polish keeps between sweeps, and to undo itself.
@@ -148,6 +149,38 @@ impl Polish {
         }
     }
 }
+
+/// Whether a boundary node may slide from `x` to `y` (on the boundary) between its boundary
+/// neighbours `a` (the edge `a → x`) and `b` (`x → b`): the boundary's normal (`∇d`, forward
+/// differences of step `h`) turns by less than 60° from `x` to `y` (a slide across a feature
+/// thinner than the edges lands on its far side, the normal reversed), and the new boundary
+/// edges `a → y`, `y → b` lie on the boundary (their midpoints within [`SLIDE_OFF`] of their
+/// length, by `|d|/|∇d|`). Otherwise the triangles at `y` would cover the feature.
+pub(super) fn slide_keeps_boundary(
+    g: &dyn Distance,
+    x: DVec2,
+    y: DVec2,
+    a: DVec2,
+    b: DVec2,
+    h: f64,
+) -> bool {
+    let pts = [x, y, (a + y) * 0.5, (y + b) * 0.5];
+    let mut dg = Vec::with_capacity(4);
+    g.distance_gradient_many(&pts, h, &mut dg);
+    let (gx, gy) = (dg[0].1, dg[1].1);
+    if !(gx.dot(gy) > 0.5 * gx.length() * gy.length()) {
+        return false;
+    }
+    [(dg[2], a), (dg[3], b)].iter().all(|&((d, gm), e)| {
+        let l = (e - y).length();
+        d.abs() <= SLIDE_OFF * l * gm.length()
+    })
+}
+
+/// How far (`|d|/|∇d|`) a slid boundary node's new boundary edges' midpoints may lie from the
+/// boundary, against their length ([`slide_keeps_boundary`]): a sliding node's boundary turns
+/// by under 20°, so its chords' sagittas stay under 0.09 of their length.
+const SLIDE_OFF: f64 = 0.15;
 
 /// cos 20° and cos 30°.
 const COS_20: f64 = 0.939_692_620_785_908_4;
@@ -332,8 +365,14 @@ impl Mesher {
             for &(goal, omega) in &candidates[..tries] {
                 let mut y = x + (goal - x) * omega;
                 if on_boundary {
-                    // Slide along the boundary: the move projected back onto it.
+                    // Slide along the boundary: the move projected back onto it, and kept
+                    // only on the same side of a thin feature.
                     y = self.project(y, tol, 10);
+                    let (a, b) = (polish.prev[i] as usize, polish.next[i] as usize);
+                    let p = &self.nodes.p;
+                    if !slide_keeps_boundary(&*self.scene.geometry, x, y, p[a], p[b], self.deps) {
+                        continue;
+                    }
                 }
                 let Some((new_min, new_sum)) = star.quality_at(y) else {
                     continue;
@@ -404,7 +443,9 @@ impl Mesher {
             let q = triangle_quality(a, b, c);
             signed_area(a, b, c) > 0.0 && (q >= q_floor || self.accepted_at_corner(*t, q))
         });
-        if !good && polish.first_aid {
+        // A polish that joined two sides of a thin feature is undone whatever its quality.
+        let crossed = self.edges_off_domain();
+        if !good && !crossed && polish.first_aid {
             self.nodes.p_tri.clone_from(&self.nodes.p);
             self.topo.bars_from_adjacency(n);
             let worst = self.worst_quality();
@@ -416,7 +457,7 @@ impl Mesher {
             self.last_tolp = polish.saved_tolp;
             return self.quality_check();
         }
-        if !good {
+        if !good || crossed {
             self.nodes.p = polish.saved_p;
             self.topo.t = polish.saved_t;
             self.topo.nbr = polish.saved_nbr;
@@ -460,7 +501,10 @@ impl Mesher {
             .collect();
         let geometry = self.scene.geometry.clone();
         let deps = self.deps;
-        let project = move |y: DVec2| crate::projection::newton(&*geometry, y, deps, tol, 10);
+        let slide = move |x: DVec2, y: DVec2, a: DVec2, b: DVec2| {
+            let y = crate::projection::newton(&*geometry, y, deps, tol, 10);
+            slide_keeps_boundary(&*geometry, x, y, a, b, deps).then_some(y)
+        };
         let floor = VALENCE_FLOOR
             .max(self.scene.params.q_min)
             .max(polish.q_start);
@@ -472,9 +516,11 @@ impl Mesher {
             ideal: &polish.ideal,
             weight: &polish.weight,
             mobility: &mobility,
+            prev: &polish.prev,
+            next: &polish.next,
             at: &mut at,
         };
-        let o = flip_pass(&mut fm, floor, &project, touched);
+        let o = flip_pass(&mut fm, floor, &slide, touched);
         *gain += o.gain;
         o.flips
     }

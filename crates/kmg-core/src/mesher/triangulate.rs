@@ -73,6 +73,7 @@ impl Mesher {
             other => other?,
         };
         self.topo.set(t, nbr, &mut self.nodes.role);
+        self.drop_triangles_off_domain();
         if local {
             self.capture_boundary_nodes();
         }
@@ -120,20 +121,68 @@ impl Mesher {
             // boundary, outside just beyond it (a union's shared side, where min(d1, d2) = 0
             // inside the domain, is not); and c landing on the boundary near the edge (not on
             // another part of a thin domain).
+            // And the boundary's normal there facing the edge's outward side (not the far
+            // side of a feature thinner than the edge).
             let beyond = (p[a] + p[b]) * 0.5 + DVec2::new(ab.y, -ab.x) * CAPTURE_HEIGHT;
             if ab.perp_dot(ac) < CAPTURE_HEIGHT * l2
                 && self.scene.geometry.distance(beyond) > 0.0
-                && segment_distance_sq(self.project(p[c], tol, 10), p[a], p[b]).sqrt()
-                    <= 0.5 * CAPTURE_HEIGHT * l2.sqrt()
+                && {
+                    let landing = self.project(p[c], tol, 10);
+                    let normal = self.scene.geometry.distance_gradient(landing, self.deps).1;
+                    segment_distance_sq(landing, p[a], p[b]).sqrt()
+                        <= 0.5 * CAPTURE_HEIGHT * l2.sqrt()
+                        && normal.dot(DVec2::new(ab.y, -ab.x)) > 0.0
+                }
             {
                 drop[ti] = true;
                 taken[c] = true;
                 any = true;
             }
         }
-        if !any {
+        if any {
+            self.keep_triangles(&drop);
+        }
+    }
+
+    /// After a rebuild: the triangles with an edge between two boundary nodes that leaves
+    /// the domain ([`crate::mesh::edge_off_domain`]'s rule) are dropped, where the centroid
+    /// rule kept them (a triangle below a thin trailing edge with two corners on its far
+    /// side). None in a mesh without thin features, so the bits stay.
+    fn drop_triangles_off_domain(&mut self) {
+        let role = &self.nodes.role;
+        let p = &self.nodes.p;
+        let mut edges = Vec::new();
+        for (ti, t) in self.topo.t.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if role[a as usize] != Role::Interior && role[b as usize] != Role::Interior {
+                    edges.push(([a.min(b), a.max(b)], ti));
+                }
+            }
+        }
+        let mut drop = vec![false; self.topo.t.len()];
+        let mut any = false;
+        let g = &*self.scene.geometry;
+        // One edge at a time is enough: such edges are few, and the common case (none) asks
+        // one batch.
+        let list: Vec<[u32; 2]> = edges.iter().map(|e| e.0).collect();
+        if crate::mesh::edge_off_domain(p, &list, &[], g).is_none() {
             return;
         }
+        for (e, ti) in &edges {
+            if crate::mesh::edge_off_domain(p, std::slice::from_ref(e), &[], g).is_some() {
+                drop[*ti] = true;
+                any = true;
+            }
+        }
+        if any {
+            self.keep_triangles(&drop);
+        }
+    }
+
+    /// Drops the triangles marked in `drop`, the neighbours remapped, roles anew.
+    fn keep_triangles(&mut self, drop: &[bool]) {
+        let (t, nbr) = (&self.topo.t, &self.topo.nbr);
         let mut index = vec![u32::MAX; t.len()];
         let mut kept_t = Vec::with_capacity(t.len());
         let mut kept_nbr = Vec::with_capacity(t.len());
@@ -155,7 +204,8 @@ impl Mesher {
     }
 
     /// Whether every triangle with a boundary node has its centroid inside (`d < -geps`, the
-    /// rebuild's rule).
+    /// rebuild's rule) and no edge between boundary nodes leaves the domain
+    /// ([`Mesher::edges_off_domain`]).
     fn boundary_triangles_inside(&self) -> bool {
         let p = &self.nodes.p;
         let role = &self.nodes.role;
@@ -168,7 +218,33 @@ impl Mesher {
             .collect();
         let mut d = Vec::with_capacity(centroids.len());
         self.scene.geometry.distance_many(&centroids, &mut d);
-        d.iter().all(|&d| d < -self.geps)
+        d.iter().all(|&d| d < -self.geps) && !self.edges_off_domain()
+    }
+
+    /// Whether an edge between two boundary nodes (a boundary edge among them) leaves the
+    /// domain or lies off the boundary, by [`crate::mesh::edge_off_domain`]'s rule: the
+    /// local fixes' guard against joining two sides of a thin feature (only boundary nodes
+    /// move the mesh's outline; interior moves and flips keep it).
+    pub(super) fn edges_off_domain(&self) -> bool {
+        let role = &self.nodes.role;
+        let mut edges = Vec::new();
+        let mut boundary = Vec::new();
+        for (t, nb) in self.topo.t.iter().zip(&self.topo.nbr) {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if nb[k] == u32::MAX {
+                    boundary.push([a, b]);
+                    edges.push([a, b]);
+                } else if a < b
+                    && role[a as usize] != Role::Interior
+                    && role[b as usize] != Role::Interior
+                {
+                    edges.push([a, b]);
+                }
+            }
+        }
+        crate::mesh::edge_off_domain(&self.nodes.p, &edges, &boundary, &*self.scene.geometry)
+            .is_some()
     }
 
     /// A few inverted triangles between rebuilds (typically a node next to the boundary that
