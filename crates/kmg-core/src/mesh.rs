@@ -1,6 +1,6 @@
 //! The finite-element mesh: nodes, 3- or 6-node triangles, unique edges, boundary edges with
 //! tags, boundary nodes, triangle edges and neighbours (`kmg2dedg` and `kmg2dtng`), and
-//! [`Mesh::validate`], the checker of every invariant in DESIGN.md.
+//! [`Mesh::validate`], the checker of every invariant of a mesh.
 //!
 //! Conventions (0-based):
 //! - triangles are counter-clockwise; the fixed points are the first `n_fixed` nodes;
@@ -20,6 +20,11 @@ use rayon::prelude::*;
 
 /// Items a rayon task takes at least in the checks of [`Mesh::validate`].
 const PAR_MIN: usize = 4096;
+
+/// Where [`edge_off_domain`] asks the distance along an edge: its quarter points and midpoint,
+/// and a sixteenth from each end, where a node's own side decides the normal (a sharp tail
+/// cut off next to a node).
+const SAMPLES: [f64; 5] = [0.0625, 0.25, 0.5, 0.75, 0.9375];
 
 /// How far (`d/|∇d|`) a point of an edge may lie outside the domain, against the edge's
 /// length ([`Mesh::validate_edges_on`]): a chord of a hole's boundary lies outside by its
@@ -812,8 +817,7 @@ impl Mesh {
     }
 }
 
-/// The first of `edges` (unique, any order) with a point at 1/4, 1/2 or 3/4 of it outside the
-/// domain by more than [`EDGE_OUTSIDE`] of its length, or two such points outside whose
+/// The first of `edges` (unique, any order) with a point of [`SAMPLES`] outside the domain by more than [`EDGE_OUTSIDE`] of its length, or two such points outside whose
 /// normals (`∇d`) point against each other (by more than 104°: the two sides of a thin
 /// feature), then the first of `boundary_edges`
 /// whose midpoint lies off the boundary by more than [`EDGE_OFF_BOUNDARY`] of its length (both
@@ -830,7 +834,7 @@ pub fn edge_off_domain(
         .iter()
         .flat_map(|e| {
             let (a, b) = (points[e[0] as usize], points[e[1] as usize]);
-            [0.25, 0.5, 0.75].map(|s| a + (b - a) * s)
+            SAMPLES.map(|s| a + (b - a) * s)
         })
         .chain(
             boundary_edges
@@ -846,6 +850,7 @@ pub fn edge_off_domain(
             geometry.distance_many(ps, &mut v);
             out.copy_from_slice(&v);
         });
+    const S: usize = SAMPLES.len();
     // d over |∇d| at a sample point of an edge of length `l`.
     let normalised = |q: DVec2, d: f64, l: f64| {
         let g = geometry.distance_gradient(q, 1e-6 * l).1.length();
@@ -857,9 +862,9 @@ pub fn edge_off_domain(
         // Only a point outside can fail: deep outside, or outside near two sides that face
         // each other (the normals of its points outside opposed: a chord of a hole's
         // boundary keeps them within the arc's angle).
-        let mut normals = [DVec2::ZERO; 3];
+        let mut normals = [DVec2::ZERO; SAMPLES.len()];
         let mut deepest: f64 = 0.0;
-        for (s, i) in (3 * k..3 * k + 3).enumerate() {
+        for (s, i) in (S * k..S * k + S).enumerate() {
             if !(d[i] <= 0.0) {
                 let g = geometry.distance_gradient(pts[i], 1e-6 * l).1;
                 let dn = if g.length() > 0.0 {
@@ -876,12 +881,12 @@ pub fn edge_off_domain(
                 }
             }
         }
-        let opposed = (0..3).any(|s| (s + 1..3).any(|t| normals[s].dot(normals[t]) < -0.25));
+        let opposed = (0..S).any(|s| (s + 1..S).any(|t| normals[s].dot(normals[t]) < -0.25));
         if opposed {
             return Some((e[0], e[1], "edge", deepest));
         }
     }
-    let base = 3 * edges.len();
+    let base = S * edges.len();
     for (k, e) in boundary_edges.iter().enumerate() {
         let i = base + k;
         let l = length(e);
@@ -898,7 +903,7 @@ mod tests {
     use super::*;
 
     /// The sequential check `validate` was before it was made parallel and stopped cloning
-    /// the mesh (issue 11): the verdicts of both are compared on broken meshes.
+    /// the mesh: the verdicts of both are compared on broken meshes.
     fn validate_reference(m: &Mesh) -> Result<(), InvalidMesh> {
         let this = m;
         let err = |s: String| Err(InvalidMesh(s));

@@ -102,49 +102,97 @@ fn direction(s: f64) -> DVec2 {
 /// `d < 0` from `u` ccw to `v`; the narrowest such arc where there are several. `None` where
 /// the circle lies wholly inside or wholly outside.
 pub fn corner_directions(d: &dyn Distance, p: DVec2, rho: f64) -> Option<(DVec2, DVec2)> {
+    corner_directions_many(d, &[p], rho)[0]
+}
+
+/// [`corner_directions`] at every point of `ps`, with the same bits, asking the distance in
+/// batches: one call for all the circles' samples, then one per bisection step for all the
+/// arcs' ends together.
+pub fn corner_directions_many(
+    d: &dyn Distance,
+    ps: &[DVec2],
+    rho: f64,
+) -> Vec<Option<(DVec2, DVec2)>> {
     const N: usize = 360;
     const PER_QUARTER: f64 = (N / 4) as f64;
-    let at = |s: f64| p + rho * direction(s);
+    let at = |p: DVec2, s: f64| p + rho * direction(s);
     let param = |k: usize| k as f64 / PER_QUARTER;
-    let pts: Vec<DVec2> = (0..N).map(|k| at(param(k))).collect();
-    let mut ds = Vec::with_capacity(N);
+    let pts: Vec<DVec2> = ps
+        .iter()
+        .flat_map(|&p| (0..N).map(move |k| at(p, param(k))))
+        .collect();
+    let mut ds = Vec::with_capacity(pts.len());
     d.distance_many(&pts, &mut ds);
     let inside: Vec<bool> = ds.iter().map(|&x| x < 0.0).collect();
-    if inside.iter().all(|&b| b) || !inside.iter().any(|&b| b) {
-        return None;
+    // Every sample k (of circle c) where d < 0 starts or ends before sample k + 1, bisected
+    // 40 times, all of them a step at a time.
+    let mut ends: Vec<(usize, usize, f64, f64)> = Vec::new();
+    for c in 0..ps.len() {
+        let inside = &inside[c * N..(c + 1) * N];
+        if inside.iter().all(|&b| b) || !inside.iter().any(|&b| b) {
+            continue;
+        }
+        for k in 0..N {
+            if inside[k] != inside[(k + 1) % N] {
+                ends.push((c, k, param(k), param(k + 1)));
+            }
+        }
     }
-    // The direction between samples k and k + 1 where d < 0 starts or ends.
-    let edge = |k: usize| {
-        let (mut lo, mut hi) = (param(k), param(k + 1));
-        let want = inside[k];
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            if (d.distance(at(mid)) < 0.0) == want {
-                lo = mid;
+    let mut mids = Vec::with_capacity(ends.len());
+    let mut dm = Vec::with_capacity(ends.len());
+    for _ in 0..40 {
+        mids.clear();
+        mids.extend(
+            ends.iter()
+                .map(|&(c, _, lo, hi)| at(ps[c], 0.5 * (lo + hi))),
+        );
+        d.distance_many(&mids, &mut dm);
+        for (e, &dv) in ends.iter_mut().zip(&dm) {
+            let mid = 0.5 * (e.2 + e.3);
+            if (dv < 0.0) == inside[e.0 * N + e.1] {
+                e.2 = mid;
             } else {
-                hi = mid;
+                e.3 = mid;
             }
-        }
-        direction(0.5 * (lo + hi))
-    };
-    // Walk once around from the start of an arc.
-    let first = (0..N).find(|&k| !inside[k] && inside[(k + 1) % N])?;
-    let mut best: Option<(f64, DVec2, DVec2)> = None;
-    let mut start = edge(first);
-    for step in 1..=N {
-        let k = (first + step) % N;
-        let next = (k + 1) % N;
-        if inside[k] && !inside[next] {
-            let end = edge(k);
-            let a = pseudo_angle(start, end);
-            if best.is_none_or(|(b, _, _)| a < b) {
-                best = Some((a, start, end));
-            }
-        } else if !inside[k] && inside[next] {
-            start = edge(k);
         }
     }
-    best.map(|(_, u, v)| (u, v))
+    let mut out = vec![None; ps.len()];
+    let mut from = 0;
+    for (c, slot) in out.iter_mut().enumerate() {
+        let count = ends[from..].iter().take_while(|e| e.0 == c).count();
+        let mine = &ends[from..from + count];
+        from += count;
+        if mine.is_empty() {
+            continue;
+        }
+        let inside = &inside[c * N..(c + 1) * N];
+        // The direction between samples k and k + 1 where d < 0 starts or ends.
+        let edge = |k: usize| {
+            let e = mine.iter().find(|e| e.1 == k).expect("a crossing");
+            direction(0.5 * (e.2 + e.3))
+        };
+        // Walk once around from the start of an arc.
+        let Some(first) = (0..N).find(|&k| !inside[k] && inside[(k + 1) % N]) else {
+            continue;
+        };
+        let mut best: Option<(f64, DVec2, DVec2)> = None;
+        let mut start = edge(first);
+        for step in 1..=N {
+            let k = (first + step) % N;
+            let next = (k + 1) % N;
+            if inside[k] && !inside[next] {
+                let end = edge(k);
+                let a = pseudo_angle(start, end);
+                if best.is_none_or(|(b, _, _)| a < b) {
+                    best = Some((a, start, end));
+                }
+            } else if !inside[k] && inside[next] {
+                start = edge(k);
+            }
+        }
+        *slot = best.map(|(_, u, v)| (u, v));
+    }
+    out
 }
 
 /// A fixed corner whose angle bounds the quality of the triangles at it below
@@ -186,12 +234,19 @@ pub fn sharp_corners(
     if !(rho > 0.0 && rho.is_finite() && q_min > 0.0) {
         return Vec::new();
     }
-    fixed
+    let finite: Vec<(usize, DVec2)> = fixed
         .iter()
+        .copied()
         .enumerate()
         .filter(|(_, f)| f.is_finite())
-        .filter_map(|(index, &f)| {
-            let (u, v) = corner_directions(d, f, rho)?;
+        .collect();
+    let at: Vec<DVec2> = finite.iter().map(|f| f.1).collect();
+    let directions = corner_directions_many(d, &at, rho);
+    finite
+        .into_iter()
+        .zip(directions)
+        .filter_map(|((index, f), dir)| {
+            let (u, v) = dir?;
             let bound = corner_bound(u, v);
             (below_60_degrees(u, v) && bound < q_min / ACCEPT_FRACTION).then(|| SharpCorner {
                 index,

@@ -16,17 +16,16 @@ use glam::DVec2;
 
 use crate::quality::{signed_area, triangle_quality};
 
-/// A region whose worst triangle is below this before a valence flip may keep the flip with
-/// its worst anywhere above the floor (the sweeps after the flips lift it: measured on the
-/// small uniform cases, where such flips fix the boundary nodes with two right angles).
+/// A region whose worst triangle is below this may keep a valence flip with its worst
+/// anywhere above the floor: the sweeps after the flips lift it.
 const POOR: f64 = 0.76;
-/// Elsewhere the flip is kept only if the region's worst stays at least `min(before, GOOD)`
-/// (measured: at the graded holes' square corners, flips to the floor cost 0.04 of q_min).
+/// Elsewhere a valence flip is kept only if the region's worst stays at least
+/// `min(before, GOOD)`, so that a good corner is not traded for valences.
 const GOOD: f64 = 0.75;
 /// cos 30°.
 const COS_30: f64 = 0.866_025_403_784_438_6;
-/// cos 85°: one triangle at a corner below 85°, two above (measured by q: at 90° two
-/// triangles of 45° give q 0.94, one right-angled 0.83).
+/// cos 85°: one triangle at a corner below 85°, two above (at 90° two triangles of 45° have
+/// q 0.94, one right-angled 0.83).
 const COS_85: f64 = 0.087_155_742_747_658_17;
 
 /// The ideal number of triangles at a boundary node whose boundary neighbours are `prev`

@@ -103,10 +103,8 @@ impl Polish {
                 let (a, x, b) = (p[prev[i] as usize], p[i], p[next[i] as usize]);
                 ideal[i] = ideal_boundary_triangles(a, x, b);
                 weight[i] = BOUNDARY_WEIGHT;
-                // Where the boundary turns by more than 20° at a smooth node (the boundary
-                // edges long against the curve's radius), no flips: the triangles' shapes
-                // there are set by the curve (measured: flips there cost 1→4 refinement with
-                // projected midpoints 0.06 of q_min on the graded holes).
+                // Where the boundary turns by 20°–30° at a smooth node (edges long against
+                // the curve's radius) the curve sets the triangles' shapes: no flips there.
                 let (u, w) = (b - x, a - x);
                 let c = u.dot(w) / (u.length() * w.length());
                 if i >= m.nodes.n_fixed && c > -COS_20 && c < -COS_30 {
@@ -164,17 +162,36 @@ pub(super) fn slide_keeps_boundary(
     b: DVec2,
     h: f64,
 ) -> bool {
-    let pts = [x, y, (a + y) * 0.5, (y + b) * 0.5];
-    let mut dg = Vec::with_capacity(4);
-    g.distance_gradient_many(&pts, h, &mut dg);
-    let (gx, gy) = (dg[0].1, dg[1].1);
-    if !(gx.dot(gy) > 0.5 * gx.length() * gy.length()) {
-        return false;
+    let mut ok = [false];
+    slides_keep_boundary(g, x, &[y], a, b, h, &mut ok);
+    ok[0]
+}
+
+/// [`slide_keeps_boundary`] for every slide of `ys`, into `ok`, in one batched query.
+fn slides_keep_boundary(
+    g: &dyn Distance,
+    x: DVec2,
+    ys: &[DVec2],
+    a: DVec2,
+    b: DVec2,
+    h: f64,
+    ok: &mut [bool],
+) {
+    let mut pts = Vec::with_capacity(1 + 3 * ys.len());
+    pts.push(x);
+    for &y in ys {
+        pts.extend([y, (a + y) * 0.5, (y + b) * 0.5]);
     }
-    [(dg[2], a), (dg[3], b)].iter().all(|&((d, gm), e)| {
-        let l = (e - y).length();
-        d.abs() <= SLIDE_OFF * l * gm.length()
-    })
+    let mut dg = Vec::with_capacity(pts.len());
+    g.distance_gradient_many(&pts, h, &mut dg);
+    let gx = dg[0].1;
+    for (k, (&y, ok)) in ys.iter().zip(ok.iter_mut()).enumerate() {
+        let gy = dg[1 + 3 * k].1;
+        *ok = gx.dot(gy) > 0.5 * gx.length() * gy.length()
+            && [(dg[2 + 3 * k], a), (dg[3 + 3 * k], b)]
+                .iter()
+                .all(|&((d, gm), e)| d.abs() <= SLIDE_OFF * (e - y).length() * gm.length());
+    }
 }
 
 /// How far (`|d|/|∇d|`) a slid boundary node's new boundary edges' midpoints may lie from the
@@ -196,16 +213,10 @@ const MIN_SWEEPS: usize = 4;
 /// sweep's (and no poor star's worst triangle rose).
 const STOP_FRACTION: f64 = 0.015;
 /// The fractions of the way to the mean of the apexes a node's move tries, first to last:
-/// over-relaxed first (measured on the uniform holes at N ≈ 20 000: the strain the walls
-/// leave spreads over many rows, and Gauss–Seidel moves of 1 and ½ stopped at q_mean 0.9933,
-/// these at 0.9949 in fewer sweeps), then shorter ones where a longer step loses.
+/// over-relaxed first, as the strain the walls leave spreads over many rows; shorter after.
 const OMEGAS: [f64; 6] = [1.8, 1.2, 0.6, 0.3, 0.15, 0.07];
-/// A move that raises its star's mean quality may lower the star's worst triangle down to
-/// this (or to the worst before, if lower). Just below the right triangle's q (0.828):
-/// where a hexagonal lattice's rows meet a wall at right angles, the strip along the wall is
-/// best as right-angled pairs (measured on the uniform holes at N ≈ 20 000: 0.9 kept
-/// q_mean at 0.9949, 0.83 at 0.9952, 0.82 gave 0.9959 with q_min unchanged at 0.815; 0.8
-/// took q_min to 0.801).
+/// A move that raises its star's mean quality may lower its worst triangle down to this (or
+/// to the worst before): just below a right triangle's q (0.828), the best strip along a wall.
 const WORST_KEPT: f64 = 0.82;
 /// The flip pass runs after the first sweep and then after every this many.
 const FLIP_EVERY: usize = 5;
@@ -362,17 +373,23 @@ impl Mesher {
             } else {
                 OMEGAS.len()
             };
-            for &(goal, omega) in &candidates[..tries] {
-                let mut y = x + (goal - x) * omega;
-                if on_boundary {
-                    // Slide along the boundary: the move projected back onto it, and kept
-                    // only on the same side of a thin feature.
-                    y = self.project(y, tol, 10);
-                    let (a, b) = (polish.prev[i] as usize, polish.next[i] as usize);
-                    let p = &self.nodes.p;
-                    if !slide_keeps_boundary(&*self.scene.geometry, x, y, p[a], p[b], self.deps) {
-                        continue;
-                    }
+            let mut ys = [x; OMEGAS.len() + 2];
+            for (y, &(goal, omega)) in ys.iter_mut().zip(&candidates[..tries]) {
+                *y = x + (goal - x) * omega;
+            }
+            let mut slides = [true; OMEGAS.len() + 2];
+            if on_boundary {
+                // Slide along the boundary: the moves projected back onto it, and kept only
+                // on the same side of a thin feature; every candidate in one batch.
+                let g = &*self.scene.geometry;
+                crate::projection::newton_many(g, &mut ys[..tries], self.deps, tol, 10);
+                let (a, b) = (polish.prev[i] as usize, polish.next[i] as usize);
+                let p = &self.nodes.p;
+                slides_keep_boundary(g, x, &ys[..tries], p[a], p[b], self.deps, &mut slides);
+            }
+            for (&y, &slide) in ys[..tries].iter().zip(&slides) {
+                if !slide {
+                    continue;
                 }
                 let Some((new_min, new_sum)) = star.quality_at(y) else {
                     continue;

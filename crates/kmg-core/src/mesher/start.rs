@@ -242,8 +242,9 @@ impl Mesher {
         let geps = 0.001 * h0;
         let deps = f64::EPSILON.sqrt() * h0;
         let geometry = scene.geometry.clone();
-        for (index, &f) in scene.fixed.iter().enumerate() {
-            let d = geometry.distance(f);
+        let mut fixed_d = Vec::with_capacity(scene.fixed.len());
+        geometry.distance_many(&scene.fixed, &mut fixed_d);
+        for (index, (&f, &d)) in scene.fixed.iter().zip(&fixed_d).enumerate() {
             if !f.is_finite() || !(d <= geps) {
                 return Err(MeshError::FixedPointOutside {
                     index,

@@ -73,8 +73,8 @@ impl Mesher {
             other => other?,
         };
         self.topo.set(t, nbr, &mut self.nodes.role);
-        self.drop_triangles_off_domain();
         if local {
+            self.drop_triangles_off_domain();
             self.capture_boundary_nodes();
         }
         self.nodes.p_tri.clone_from(&self.nodes.p);
@@ -147,7 +147,7 @@ impl Mesher {
     /// After a rebuild: the triangles with an edge between two boundary nodes that leaves
     /// the domain ([`crate::mesh::edge_off_domain`]'s rule) are dropped, where the centroid
     /// rule kept them (a triangle below a thin trailing edge with two corners on its far
-    /// side). None in a mesh without thin features, so the bits stay.
+    /// side). A local fix: the paper's schedule keeps its bits.
     fn drop_triangles_off_domain(&mut self) {
         let role = &self.nodes.role;
         let p = &self.nodes.p;
