@@ -851,12 +851,40 @@ pub fn edge_off_domain(
             out.copy_from_slice(&v);
         });
     const S: usize = SAMPLES.len();
-    // d over |∇d| at a sample point of an edge of length `l`.
-    let normalised = |q: DVec2, d: f64, l: f64| {
-        let g = geometry.distance_gradient(q, 1e-6 * l).1.length();
-        if g > 0.0 { d / g } else { f64::INFINITY }
-    };
     let length = |e: &[u32; 2]| (points[e[1] as usize] - points[e[0] as usize]).length();
+    // The gradients where a point could fail (the points of edges outside, the boundary
+    // edges' midpoints), in one batch: forward differences of a millionth of the shortest
+    // edge among them.
+    let edge_of = |i: usize| {
+        if i < S * edges.len() {
+            &edges[i / S]
+        } else {
+            &boundary_edges[i - S * edges.len()]
+        }
+    };
+    let asked: Vec<usize> = (0..S * edges.len())
+        .filter(|&i| !(d[i] <= 0.0))
+        .chain(S * edges.len()..pts.len())
+        .collect();
+    let h = 1e-6
+        * asked
+            .iter()
+            .map(|&i| length(edge_of(i)))
+            .filter(|&l| l > 0.0)
+            .fold(f64::INFINITY, f64::min);
+    let mut grad = vec![DVec2::ZERO; pts.len()];
+    if h.is_finite() {
+        let batch: Vec<DVec2> = asked.iter().map(|&i| pts[i]).collect();
+        let mut out = Vec::with_capacity(batch.len());
+        geometry.distance_gradient_many(&batch, h, &mut out);
+        for (&i, &(_, g)) in asked.iter().zip(&out) {
+            grad[i] = g;
+        }
+    }
+    let normalised = |i: usize| {
+        let g = grad[i].length();
+        if g > 0.0 { d[i] / g } else { f64::INFINITY }
+    };
     for (k, e) in edges.iter().enumerate() {
         let l = length(e);
         // Only a point outside can fail: deep outside, or outside near two sides that face
@@ -866,18 +894,13 @@ pub fn edge_off_domain(
         let mut deepest: f64 = 0.0;
         for (s, i) in (S * k..S * k + S).enumerate() {
             if !(d[i] <= 0.0) {
-                let g = geometry.distance_gradient(pts[i], 1e-6 * l).1;
-                let dn = if g.length() > 0.0 {
-                    d[i] / g.length()
-                } else {
-                    f64::INFINITY
-                };
+                let dn = normalised(i);
                 if !(dn <= EDGE_OUTSIDE * l) {
                     return Some((e[0], e[1], "edge", dn));
                 }
                 deepest = deepest.max(dn);
                 if dn > 1e-9 * l {
-                    normals[s] = g.normalize_or_zero();
+                    normals[s] = grad[i].normalize_or_zero();
                 }
             }
         }
@@ -890,7 +913,7 @@ pub fn edge_off_domain(
     for (k, e) in boundary_edges.iter().enumerate() {
         let i = base + k;
         let l = length(e);
-        let dn = normalised(pts[i], d[i], l).abs();
+        let dn = normalised(i).abs();
         if !(dn <= EDGE_OFF_BOUNDARY * l) {
             return Some((e[0], e[1], "boundary edge", dn));
         }
