@@ -16,17 +16,16 @@ use glam::DVec2;
 
 use crate::quality::{signed_area, triangle_quality};
 
-/// A region whose worst triangle is below this before a valence flip may keep the flip with
-/// its worst anywhere above the floor (the sweeps after the flips lift it: measured on the
-/// small uniform cases, where such flips fix the boundary nodes with two right angles).
+/// A region whose worst triangle is below this may keep a valence flip with its worst
+/// anywhere above the floor: the sweeps after the flips lift it.
 const POOR: f64 = 0.76;
-/// Elsewhere the flip is kept only if the region's worst stays at least `min(before, GOOD)`
-/// (measured: at the graded holes' square corners, flips to the floor cost 0.04 of q_min).
+/// Elsewhere a valence flip is kept only if the region's worst stays at least
+/// `min(before, GOOD)`, so that a good corner is not traded for valences.
 const GOOD: f64 = 0.75;
 /// cos 30°.
 const COS_30: f64 = 0.866_025_403_784_438_6;
-/// cos 85°: one triangle at a corner below 85°, two above (measured by q: at 90° two
-/// triangles of 45° give q 0.94, one right-angled 0.83).
+/// cos 85°: one triangle at a corner below 85°, two above (at 90° two triangles of 45° have
+/// q 0.94, one right-angled 0.83).
 const COS_85: f64 = 0.087_155_742_747_658_17;
 
 /// The ideal number of triangles at a boundary node whose boundary neighbours are `prev`
@@ -63,6 +62,10 @@ pub(super) fn ideal_boundary_triangles(prev: DVec2, x: DVec2, next: DVec2) -> i3
     }
 }
 
+/// A boundary node's slide from `x` towards `y` between its boundary neighbours (before,
+/// after): the position on the boundary, or `None` where the slide would leave it.
+pub(super) type Slide<'a> = dyn Fn(DVec2, DVec2, DVec2, DVec2) -> Option<DVec2> + 'a;
+
 /// How a node may move during a valence flip's relaxation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Mobility {
@@ -87,6 +90,9 @@ pub(super) struct FlipMesh<'a> {
     /// The weight of each node's deviation from its ideal; 0: no flip touches the node.
     pub weight: &'a [u8],
     pub mobility: &'a [Mobility],
+    /// Each boundary node's neighbours along the boundary (before, after; `u32::MAX`: none).
+    pub prev: &'a [u32],
+    pub next: &'a [u32],
     /// A triangle at each node (kept current), to walk its star from.
     pub at: &'a mut [u32],
 }
@@ -145,9 +151,10 @@ fn quality_of(t: &[[u32; 3]], p: &[DVec2], tris: &[u32]) -> (f64, f64, bool) {
 }
 
 /// The relaxation of a valence flip: each movable node of `nodes`, a few times in turn,
-/// moved to the mean of the equilateral apexes over its star's opposite edges (projected
-/// onto the boundary for a boundary node), where its star stays positive.
-fn relax(m: &mut FlipMesh<'_>, nodes: &[u32], project: &dyn Fn(DVec2) -> DVec2) {
+/// moved to the mean of the equilateral apexes over its star's opposite edges (for a boundary
+/// node, `slide(x, y, before, after)`: `y` on the boundary, or `None` where the slide would
+/// leave it), where its star stays positive.
+fn relax(m: &mut FlipMesh<'_>, nodes: &[u32], slide: &Slide<'_>) {
     let mut star = Vec::with_capacity(16);
     for _round in 0..3 {
         for &v in nodes {
@@ -167,7 +174,15 @@ fn relax(m: &mut FlipMesh<'_>, nodes: &[u32], project: &dyn Fn(DVec2) -> DVec2) 
             }
             let mut y = sum / star.len() as f64;
             if mob == Mobility::Boundary {
-                y = project(y);
+                let (a, b) = (m.prev[v as usize], m.next[v as usize]);
+                if a == u32::MAX || b == u32::MAX {
+                    continue;
+                }
+                let (pa, pb) = (m.p[a as usize], m.p[b as usize]);
+                match slide(m.p[v as usize], y, pa, pb) {
+                    Some(z) => y = z,
+                    None => continue,
+                }
             }
             let ok = star.iter().all(|&k| {
                 let t = m.t[k as usize];
@@ -208,7 +223,7 @@ fn flip(m: &mut FlipMesh<'_>, ti: usize, k: usize, u: usize, j: usize) {
 pub(super) fn flip_pass(
     m: &mut FlipMesh<'_>,
     floor: f64,
-    project: &dyn Fn(DVec2) -> DVec2,
+    slide: &Slide<'_>,
     touched: &mut [bool],
 ) -> FlipOutcome {
     let mut out = FlipOutcome::default();
@@ -305,7 +320,7 @@ pub(super) fn flip_pass(
             saved.extend(movers.iter().map(|&v| (m.p[v as usize], m.at[v as usize])));
             let (old_ti, old_u, old_nti, old_nu) = (m.t[ti], m.t[u], m.nbr[ti], m.nbr[u]);
             flip(m, ti, k, u, j);
-            relax(m, &movers, project);
+            relax(m, &movers, slide);
             // The same triangles (two of them replaced by the flip) cover the region.
             let (worst_after, sum_after, positive) = quality_of(m.t, m.p, &region);
             // A poor spot may get worse for a while (the sweeps lift it); a good one stays good.
@@ -422,6 +437,7 @@ mod tests {
         let ideal = vec![2, 2, 1, 1];
         let weight = vec![1u8; 4];
         let mobility = vec![Mobility::Fixed; 4];
+        let none = vec![u32::MAX; 4];
         let mut at = vec![0, 0, 0, 1];
         let mut touched = vec![false; 4];
         let before = triangle_quality(p[0], p[1], p[2]).min(triangle_quality(p[1], p[0], p[3]));
@@ -433,15 +449,17 @@ mod tests {
             ideal: &ideal,
             weight: &weight,
             mobility: &mobility,
+            prev: &none,
+            next: &none,
             at: &mut at,
         };
         // The flip a-b -> c-d changes the counts by -1, -1, +1, +1: deviation 0 -> 4, so no
         // flip; with the ideal counts of the flipped pair, deviation 4 -> 0.
-        let o = flip_pass(&mut m, 0.0, &|y| y, &mut touched);
+        let o = flip_pass(&mut m, 0.0, &|_, y, _, _| Some(y), &mut touched);
         assert_eq!(o.flips, 0, "a flip that worsens the valences");
         let ideal = vec![1, 1, 2, 2];
         m.ideal = &ideal;
-        let o = flip_pass(&mut m, 0.0, &|y| y, &mut touched);
+        let o = flip_pass(&mut m, 0.0, &|_, y, _, _| Some(y), &mut touched);
         assert_eq!(o.flips, 1);
         let after = t
             .iter()

@@ -30,6 +30,7 @@ use glam::DVec2;
 use super::flips::{FlipMesh, Mobility, flip_pass, ideal_boundary_triangles};
 use super::nodes::Role;
 use super::{Mesher, State, StepEvent};
+use crate::distance::Distance;
 use crate::quality::{signed_area, triangle_quality};
 
 /// What the polish keeps between sweeps, and to undo itself.
@@ -102,10 +103,8 @@ impl Polish {
                 let (a, x, b) = (p[prev[i] as usize], p[i], p[next[i] as usize]);
                 ideal[i] = ideal_boundary_triangles(a, x, b);
                 weight[i] = BOUNDARY_WEIGHT;
-                // Where the boundary turns by more than 20° at a smooth node (the boundary
-                // edges long against the curve's radius), no flips: the triangles' shapes
-                // there are set by the curve (measured: flips there cost 1→4 refinement with
-                // projected midpoints 0.06 of q_min on the graded holes).
+                // Where the boundary turns by 20°–30° at a smooth node (edges long against
+                // the curve's radius) the curve sets the triangles' shapes: no flips there.
                 let (u, w) = (b - x, a - x);
                 let c = u.dot(w) / (u.length() * w.length());
                 if i >= m.nodes.n_fixed && c > -COS_20 && c < -COS_30 {
@@ -149,6 +148,57 @@ impl Polish {
     }
 }
 
+/// Whether a boundary node may slide from `x` to `y` (on the boundary) between its boundary
+/// neighbours `a` (the edge `a → x`) and `b` (`x → b`): the boundary's normal (`∇d`, forward
+/// differences of step `h`) turns by less than 60° from `x` to `y` (a slide across a feature
+/// thinner than the edges lands on its far side, the normal reversed), and the new boundary
+/// edges `a → y`, `y → b` lie on the boundary (their midpoints within [`SLIDE_OFF`] of their
+/// length, by `|d|/|∇d|`). Otherwise the triangles at `y` would cover the feature.
+pub(super) fn slide_keeps_boundary(
+    g: &dyn Distance,
+    x: DVec2,
+    y: DVec2,
+    a: DVec2,
+    b: DVec2,
+    h: f64,
+) -> bool {
+    let mut ok = [false];
+    slides_keep_boundary(g, x, &[y], a, b, h, &mut ok);
+    ok[0]
+}
+
+/// [`slide_keeps_boundary`] for every slide of `ys`, into `ok`, in one batched query.
+fn slides_keep_boundary(
+    g: &dyn Distance,
+    x: DVec2,
+    ys: &[DVec2],
+    a: DVec2,
+    b: DVec2,
+    h: f64,
+    ok: &mut [bool],
+) {
+    let mut pts = Vec::with_capacity(1 + 3 * ys.len());
+    pts.push(x);
+    for &y in ys {
+        pts.extend([y, (a + y) * 0.5, (y + b) * 0.5]);
+    }
+    let mut dg = Vec::with_capacity(pts.len());
+    g.distance_gradient_many(&pts, h, &mut dg);
+    let gx = dg[0].1;
+    for (k, (&y, ok)) in ys.iter().zip(ok.iter_mut()).enumerate() {
+        let gy = dg[1 + 3 * k].1;
+        *ok = gx.dot(gy) > 0.5 * gx.length() * gy.length()
+            && [(dg[2 + 3 * k], a), (dg[3 + 3 * k], b)]
+                .iter()
+                .all(|&((d, gm), e)| d.abs() <= SLIDE_OFF * (e - y).length() * gm.length());
+    }
+}
+
+/// How far (`|d|/|∇d|`) a slid boundary node's new boundary edges' midpoints may lie from the
+/// boundary, against their length ([`slide_keeps_boundary`]): a sliding node's boundary turns
+/// by under 20°, so its chords' sagittas stay under 0.09 of their length.
+const SLIDE_OFF: f64 = 0.15;
+
 /// cos 20° and cos 30°.
 const COS_20: f64 = 0.939_692_620_785_908_4;
 const COS_30: f64 = 0.866_025_403_784_438_6;
@@ -163,16 +213,10 @@ const MIN_SWEEPS: usize = 4;
 /// sweep's (and no poor star's worst triangle rose).
 const STOP_FRACTION: f64 = 0.015;
 /// The fractions of the way to the mean of the apexes a node's move tries, first to last:
-/// over-relaxed first (measured on the uniform holes at N ≈ 20 000: the strain the walls
-/// leave spreads over many rows, and Gauss–Seidel moves of 1 and ½ stopped at q_mean 0.9933,
-/// these at 0.9949 in fewer sweeps), then shorter ones where a longer step loses.
+/// over-relaxed first, as the strain the walls leave spreads over many rows; shorter after.
 const OMEGAS: [f64; 6] = [1.8, 1.2, 0.6, 0.3, 0.15, 0.07];
-/// A move that raises its star's mean quality may lower the star's worst triangle down to
-/// this (or to the worst before, if lower). Just below the right triangle's q (0.828):
-/// where a hexagonal lattice's rows meet a wall at right angles, the strip along the wall is
-/// best as right-angled pairs (measured on the uniform holes at N ≈ 20 000: 0.9 kept
-/// q_mean at 0.9949, 0.83 at 0.9952, 0.82 gave 0.9959 with q_min unchanged at 0.815; 0.8
-/// took q_min to 0.801).
+/// A move that raises its star's mean quality may lower its worst triangle down to this (or
+/// to the worst before): just below a right triangle's q (0.828), the best strip along a wall.
 const WORST_KEPT: f64 = 0.82;
 /// The flip pass runs after the first sweep and then after every this many.
 const FLIP_EVERY: usize = 5;
@@ -329,11 +373,23 @@ impl Mesher {
             } else {
                 OMEGAS.len()
             };
-            for &(goal, omega) in &candidates[..tries] {
-                let mut y = x + (goal - x) * omega;
-                if on_boundary {
-                    // Slide along the boundary: the move projected back onto it.
-                    y = self.project(y, tol, 10);
+            let mut ys = [x; OMEGAS.len() + 2];
+            for (y, &(goal, omega)) in ys.iter_mut().zip(&candidates[..tries]) {
+                *y = x + (goal - x) * omega;
+            }
+            let mut slides = [true; OMEGAS.len() + 2];
+            if on_boundary {
+                // Slide along the boundary: the moves projected back onto it, and kept only
+                // on the same side of a thin feature; every candidate in one batch.
+                let g = &*self.scene.geometry;
+                crate::projection::newton_many(g, &mut ys[..tries], self.deps, tol, 10);
+                let (a, b) = (polish.prev[i] as usize, polish.next[i] as usize);
+                let p = &self.nodes.p;
+                slides_keep_boundary(g, x, &ys[..tries], p[a], p[b], self.deps, &mut slides);
+            }
+            for (&y, &slide) in ys[..tries].iter().zip(&slides) {
+                if !slide {
+                    continue;
                 }
                 let Some((new_min, new_sum)) = star.quality_at(y) else {
                     continue;
@@ -404,7 +460,9 @@ impl Mesher {
             let q = triangle_quality(a, b, c);
             signed_area(a, b, c) > 0.0 && (q >= q_floor || self.accepted_at_corner(*t, q))
         });
-        if !good && polish.first_aid {
+        // A polish that joined two sides of a thin feature is undone whatever its quality.
+        let crossed = self.edges_off_domain();
+        if !good && !crossed && polish.first_aid {
             self.nodes.p_tri.clone_from(&self.nodes.p);
             self.topo.bars_from_adjacency(n);
             let worst = self.worst_quality();
@@ -416,7 +474,7 @@ impl Mesher {
             self.last_tolp = polish.saved_tolp;
             return self.quality_check();
         }
-        if !good {
+        if !good || crossed {
             self.nodes.p = polish.saved_p;
             self.topo.t = polish.saved_t;
             self.topo.nbr = polish.saved_nbr;
@@ -460,7 +518,10 @@ impl Mesher {
             .collect();
         let geometry = self.scene.geometry.clone();
         let deps = self.deps;
-        let project = move |y: DVec2| crate::projection::newton(&*geometry, y, deps, tol, 10);
+        let slide = move |x: DVec2, y: DVec2, a: DVec2, b: DVec2| {
+            let y = crate::projection::newton(&*geometry, y, deps, tol, 10);
+            slide_keeps_boundary(&*geometry, x, y, a, b, deps).then_some(y)
+        };
         let floor = VALENCE_FLOOR
             .max(self.scene.params.q_min)
             .max(polish.q_start);
@@ -472,9 +533,11 @@ impl Mesher {
             ideal: &polish.ideal,
             weight: &polish.weight,
             mobility: &mobility,
+            prev: &polish.prev,
+            next: &polish.next,
             at: &mut at,
         };
-        let o = flip_pass(&mut fm, floor, &project, touched);
+        let o = flip_pass(&mut fm, floor, &slide, touched);
         *gain += o.gain;
         o.flips
     }
