@@ -209,7 +209,7 @@ pub fn export_mesh(
         .mesh;
     let geometry = mesher.scene().geometry.as_ref();
     // Refused with the estimate and the limit, never an abort, when memory is short.
-    let limit = kmg_core::refine::memory_limit();
+    let limit = kmg_core::limits::memory_limit();
     if opts.refine > 0 {
         mesh = try_refine(
             &mesh,

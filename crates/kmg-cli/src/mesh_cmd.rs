@@ -73,7 +73,7 @@ pub fn generate(
     let mesh_seconds = t0.elapsed().as_secs_f64();
     let base_nodes = result.mesh.points.len();
     // The memory all levels need, against what this process may use, before any level runs.
-    let limit = kmg_core::refine::memory_limit();
+    let limit = kmg_core::limits::memory_limit();
     if levels > 0 {
         let needed = kmg_core::refine::refine_memory(&result.mesh, levels as usize);
         if let Some((bytes, name)) = &limit

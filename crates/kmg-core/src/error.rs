@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+pub use crate::limits::{MemoryError, mib};
+
 /// A geometry tree node with a bad parameter.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum GeometryError {
@@ -47,20 +49,10 @@ pub enum MeshError {
         /// The limit.
         limit: u64,
     },
-    /// A request needs more memory than this process may use.
-    #[error(
-        "{what} needs about {mib:.0} MiB, more than the {limit_mib:.0} MiB this process may use; use a larger h0 or fewer refinement levels",
-        mib = bytes / 1048576.0,
-        limit_mib = *limit as f64 / 1048576.0
-    )]
-    OutOfMemory {
-        /// What needs it.
-        what: &'static str,
-        /// The estimate, in bytes.
-        bytes: f64,
-        /// The limit, in bytes.
-        limit: u64,
-    },
+    /// A request needs more memory than this process may use (estimated, or a reservation
+    /// that failed).
+    #[error(transparent)]
+    OutOfMemory(#[from] MemoryError),
     /// A part of the boundary is smaller than h0 and would vanish from the mesh.
     #[error(
         "the boundary part {name:?} at ({x}, {y}) is {size:e} across, smaller than h0 = {h0}: the mesh would lose it; use h0 <= {size:e}, or the uniform size function (refined near it automatically)"
@@ -221,33 +213,3 @@ pub enum MeshError {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("mesh invariant violated: {0}")]
 pub struct InvalidMesh(pub String);
-
-/// A request that needs more memory than the process may use: refused before it starts (or
-/// when a fallible reservation of its large buffers fails), with the estimate and the limit.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error(
-    "{what} needs about {} of memory, more than {limit_name} ({}); {advice}",
-    mib(*needed),
-    mib(*limit)
-)]
-pub struct MemoryError {
-    /// What was asked for, e.g. `--refine 8 of 12 000 triangles`.
-    pub what: String,
-    /// Bytes the request needs (an estimate of its peak).
-    pub needed: u64,
-    /// Bytes the process may use.
-    pub limit: u64,
-    /// Which limit: the memory available, the address-space limit (`ulimit -v`) …
-    pub limit_name: String,
-    /// What to do instead.
-    pub advice: String,
-}
-
-/// Bytes in MiB or GiB for messages.
-pub fn mib(bytes: u64) -> String {
-    if bytes >= 10 << 30 {
-        format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
-    } else {
-        format!("{:.0} MiB", (bytes as f64 / (1u64 << 20) as f64).ceil())
-    }
-}

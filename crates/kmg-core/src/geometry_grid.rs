@@ -1,9 +1,7 @@
-//! Grids over a bounding box, counted with checked arithmetic, and the memory a request
-//! needs: one [`grid_points`] for every grid (the mesher's start grid, the size function's
-//! `h0/2` grid), an estimate compared with the memory this process may use
-//! ([`memory_limit`], [`check_memory`]), and fallible reservation of the large buffers
-//! ([`try_vec`]), so a request too large is refused with a message instead of aborting; and
-//! Step 0's hexagonal grid itself ([`start_grid_size`], [`hex_grid`]).
+//! Grids over a bounding box, counted with checked arithmetic: one [`grid_points`] for every
+//! grid (the mesher's start grid, the size function's `h0/2` grid), so a request too large is
+//! refused with a message instead of overflowing; and Step 0's hexagonal grid itself
+//! ([`start_grid_size`], [`hex_grid`], reserved fallibly through [`crate::limits`]).
 
 use glam::DVec2;
 
@@ -31,7 +29,7 @@ pub fn start_grid_size(bbox: BBox, h0: f64) -> Result<(usize, usize), MeshError>
 /// `min.x + i·h0`, odd rows shifted by `h0/2`; row by row. Reserved fallibly.
 pub fn hex_grid(bbox: BBox, h0: f64, nx: usize, ny: usize) -> Result<Vec<DVec2>, MeshError> {
     let dy = h0 * 3f64.sqrt() / 2.0;
-    let mut grid = try_vec("the start grid", nx.saturating_mul(ny))?;
+    let mut grid = crate::limits::try_vec("the start grid", nx.saturating_mul(ny))?;
     for j in 0..ny {
         let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
         for i in 0..nx {
@@ -71,35 +69,6 @@ pub fn grid_points(
         });
     }
     Ok((nx as usize, ny as usize))
-}
-
-/// The memory, in bytes, this process may use: [`crate::refine::memory_limit`] (the smaller
-/// of `MemAvailable` and what `ulimit -v` leaves), or `KMG_MEMORY_LIMIT` (bytes) when set;
-/// `u64::MAX` where none is known.
-pub fn memory_limit() -> u64 {
-    crate::refine::memory_limit().map_or(u64::MAX, |(bytes, _)| bytes)
-}
-
-/// Refuses a request whose estimated memory `bytes` exceeds [`memory_limit`], naming the
-/// estimate, the limit and what needs it.
-pub fn check_memory(what: &'static str, bytes: f64) -> Result<(), MeshError> {
-    let limit = memory_limit();
-    if !(bytes <= limit as f64) {
-        return Err(MeshError::OutOfMemory { what, bytes, limit });
-    }
-    Ok(())
-}
-
-/// An empty vector with room for `n` elements, or an error naming the buffer and its size
-/// when the allocation fails (instead of aborting the process).
-pub fn try_vec<T>(what: &'static str, n: usize) -> Result<Vec<T>, MeshError> {
-    let mut v = Vec::new();
-    v.try_reserve_exact(n).map_err(|_| MeshError::OutOfMemory {
-        what,
-        bytes: n as f64 * std::mem::size_of::<T>() as f64,
-        limit: memory_limit(),
-    })?;
-    Ok(v)
 }
 
 #[cfg(test)]
@@ -145,19 +114,5 @@ mod tests {
         assert!(start_grid_size(bb, 1e-20).is_err());
         assert!(start_grid_size(bb, -0.5).is_err());
         assert!(start_grid_size(bb, f64::NAN).is_err());
-    }
-
-    #[test]
-    fn memory_estimates_above_the_limit_are_refused() {
-        assert!(check_memory("test", 1024.0).is_ok());
-        let e = check_memory("the start grid", 1e30)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("the start grid") && e.contains("MiB this process may use"),
-            "{e}"
-        );
-        assert!(try_vec::<u64>("huge buffer", usize::MAX / 4).is_err());
-        assert!(try_vec::<u64>("small buffer", 10).unwrap().capacity() >= 10);
     }
 }

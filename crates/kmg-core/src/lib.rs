@@ -26,6 +26,7 @@ pub mod geometry_index;
 pub mod import;
 pub mod io;
 pub mod kdtree;
+pub mod limits;
 pub mod mesh;
 pub mod mesher;
 pub mod par;

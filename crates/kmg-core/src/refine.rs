@@ -19,6 +19,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::DVec2;
 
 use crate::geometry::Distance;
+use crate::limits::{MemoryError, memory_limit, mib, try_collect, try_copy};
 use crate::mesh::{Mesh, NO_NEIGHBOUR};
 use crate::par::Parallelism;
 use crate::projection;
@@ -265,46 +266,10 @@ pub fn refine_memory_of_counts(
     peak
 }
 
-/// The memory this process may still use, in bytes, and which limit that is: the smaller of
-/// the memory available on the machine (`MemAvailable` of `/proc/meminfo`) and what the
-/// address-space limit (`ulimit -v`, `/proc/self/limits`) leaves above the process's
-/// present size (`VmSize` of `/proc/self/status`); `KMG_MEMORY_LIMIT` (bytes) instead when it
-/// is set. `None` where neither can be read.
-pub fn memory_limit() -> Option<(u64, String)> {
-    if let Some(v) = std::env::var("KMG_MEMORY_LIMIT")
-        .ok()
-        .and_then(|s| s.trim().parse::<u64>().ok())
-    {
-        return Some((v, "KMG_MEMORY_LIMIT".to_owned()));
-    }
-    let kib = |file: &str, key: &str| -> Option<u64> {
-        let text = std::fs::read_to_string(file).ok()?;
-        let line = text.lines().find(|l| l.starts_with(key))?;
-        let v: u64 = line[key.len()..].split_whitespace().next()?.parse().ok()?;
-        Some(v.saturating_mul(1024))
-    };
-    let available = kib("/proc/meminfo", "MemAvailable:")
-        .map(|v| (v, "the memory available on this machine".to_owned()));
-    let address = crate::io::process_limit("Max address space").map(|limit| {
-        let used = kib("/proc/self/status", "VmSize:").unwrap_or(0);
-        (
-            limit.saturating_sub(used),
-            format!(
-                "what the address-space limit (ulimit -v, {}) leaves",
-                crate::error::mib(limit)
-            ),
-        )
-    });
-    match (available, address) {
-        (Some(a), Some(b)) => Some(if b.0 < a.0 { b } else { a }),
-        (a, b) => a.or(b),
-    }
-}
-
 /// [`refine`] that first estimates the memory it needs ([`refine_memory`]) and refuses when
 /// that is more than `limit` bytes (by default [`memory_limit`]), and that reserves each
 /// level's memory fallibly before building it, so a run short of memory gets a
-/// [`MemoryError`](crate::error::MemoryError) naming the estimate and the limit instead of
+/// [`MemoryError`](MemoryError) naming the estimate and the limit instead of
 /// an abort. The mesh is the same as [`refine`]'s, bit for bit.
 pub fn try_refine(
     mesh: &Mesh,
@@ -312,7 +277,7 @@ pub fn try_refine(
     levels: usize,
     par: Parallelism,
     limit: Option<(u64, String)>,
-) -> Result<Mesh, crate::error::MemoryError> {
+) -> Result<Mesh, MemoryError> {
     let what = |levels: usize| {
         format!(
             "refining {} triangles {levels} time{} (to about {} triangles)",
@@ -327,7 +292,7 @@ pub fn try_refine(
     if let Some((limit, name)) = &limit
         && needed > *limit
     {
-        return Err(crate::error::MemoryError {
+        return Err(MemoryError {
             what: what(levels),
             needed,
             limit: *limit,
@@ -341,17 +306,17 @@ pub fn try_refine(
     // Each level's peak is reserved (and released) before the level runs: under an
     // address-space limit the reservation fails cleanly where the level's own allocations
     // would abort.
-    let probe = |m: &Mesh| -> Result<(), crate::error::MemoryError> {
+    let probe = |m: &Mesh| -> Result<(), MemoryError> {
         let bytes = refine_memory(m, 1);
         let mut v: Vec<u8> = Vec::new();
         v.try_reserve_exact(usize::try_from(bytes).unwrap_or(usize::MAX))
-            .map_err(|_| crate::error::MemoryError {
+            .map_err(|_| MemoryError {
                 what: what(levels),
                 needed,
                 limit: limit.as_ref().map_or(bytes, |l| l.0),
                 limit_name: format!(
                     "what could be reserved (a reservation of {} for one level failed)",
-                    crate::error::mib(bytes)
+                    mib(bytes)
                 ),
                 advice: advice.clone(),
             })
@@ -645,7 +610,7 @@ pub fn to_quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Mesh 
         Ok(m) => m,
         Err(bytes) => panic!(
             "out of memory: the 6-node mesh could not reserve {}",
-            crate::error::mib(bytes)
+            mib(bytes)
         ),
     }
 }
@@ -668,7 +633,7 @@ pub fn quadratic_memory(mesh: &Mesh) -> u64 {
 
 /// [`to_quadratic`] that first compares the memory it needs ([`quadratic_memory`]) with
 /// `limit` (by default [`memory_limit`]) and reserves every buffer of the 6-node mesh
-/// fallibly, so a run short of memory gets a [`MemoryError`](crate::error::MemoryError)
+/// fallibly, so a run short of memory gets a [`MemoryError`](MemoryError)
 /// naming the estimate and the limit instead of an abort. The mesh is the same as
 /// [`to_quadratic`]'s, bit for bit.
 pub fn try_to_quadratic(
@@ -676,7 +641,7 @@ pub fn try_to_quadratic(
     geometry: &dyn Distance,
     curved: bool,
     limit: Option<(u64, String)>,
-) -> Result<Mesh, crate::error::MemoryError> {
+) -> Result<Mesh, MemoryError> {
     let what = format!(
         "the 6-node mesh of {} triangles ({} edges)",
         mesh.triangles.len(),
@@ -688,7 +653,7 @@ pub fn try_to_quadratic(
     if let Some((bytes, name)) = &limit
         && needed > *bytes
     {
-        return Err(crate::error::MemoryError {
+        return Err(MemoryError {
             what,
             needed,
             limit: *bytes,
@@ -696,35 +661,16 @@ pub fn try_to_quadratic(
             advice,
         });
     }
-    quadratic(mesh, geometry, curved).map_err(|bytes| crate::error::MemoryError {
+    quadratic(mesh, geometry, curved).map_err(|bytes| MemoryError {
         what,
         needed,
         limit: limit.as_ref().map_or(bytes, |l| l.0),
         limit_name: format!(
             "what could be reserved (a reservation of {} failed)",
-            crate::error::mib(bytes)
+            mib(bytes)
         ),
         advice,
     })
-}
-
-/// A copy of `v` with room for `extra` more, reserved fallibly (the bytes asked for on error).
-fn try_copy<T: Clone>(v: &[T], extra: usize) -> Result<Vec<T>, u64> {
-    let n = v.len().saturating_add(extra);
-    let mut out = Vec::new();
-    out.try_reserve_exact(n)
-        .map_err(|_| (n as u64).saturating_mul(std::mem::size_of::<T>() as u64))?;
-    out.extend_from_slice(v);
-    Ok(out)
-}
-
-/// The items of `items`, reserved fallibly (the bytes asked for on error).
-fn try_collect<T>(items: impl ExactSizeIterator<Item = T>) -> Result<Vec<T>, u64> {
-    let mut out = Vec::new();
-    out.try_reserve_exact(items.len())
-        .map_err(|_| (items.len() as u64).saturating_mul(std::mem::size_of::<T>() as u64))?;
-    out.extend(items);
-    Ok(out)
 }
 
 /// [`to_quadratic`]'s work, every buffer of the result reserved fallibly; `Err` holds the

@@ -137,12 +137,12 @@ impl GeometricSize {
             LIMIT,
         )?;
         // Points, distances, flags and the field: about 48 bytes a point.
-        crate::geometry_grid::check_memory(
+        crate::limits::check_memory(
             "the geometry-based size function's grid",
             (nx * ny) as f64 * 48.0,
         )?;
         let origin = DVec2::new(bbox.min[0], bbox.min[1]);
-        let mut pts = crate::geometry_grid::try_vec("the size function grid", nx * ny)?;
+        let mut pts = crate::limits::try_vec("the size function grid", nx * ny)?;
         for j in 0..ny {
             for i in 0..nx {
                 pts.push(origin + DVec2::new(i as f64, j as f64) * spacing);

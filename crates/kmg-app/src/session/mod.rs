@@ -1032,7 +1032,7 @@ impl Session {
     }
 
     /// Refuses a refinement whose [`refine_memory`] is above the memory this process may
-    /// still use ([`kmg_core::refine::memory_limit`], or [`Session::set_memory_limit`]).
+    /// still use ([`kmg_core::limits::memory_limit`], or [`Session::set_memory_limit`]).
     fn check_refine_memory(
         &self,
         nodes: usize,
@@ -1043,7 +1043,7 @@ impl Session {
         let needed = refine_memory(nodes, edges, triangles, levels);
         let limit = match &self.memory_limit {
             Some(l) => Some(l.clone()),
-            None => kmg_core::refine::memory_limit(),
+            None => kmg_core::limits::memory_limit(),
         };
         match limit {
             Some((limit, limit_name)) if needed > limit => {
@@ -1067,7 +1067,7 @@ impl Session {
     }
 
     /// Replaces the memory limit refinements are checked against (`None`: the machine's,
-    /// [`kmg_core::refine::memory_limit`]); for tests.
+    /// [`kmg_core::limits::memory_limit`]); for tests.
     pub fn set_memory_limit(&mut self, limit: Option<(u64, String)>) {
         self.memory_limit = limit;
     }

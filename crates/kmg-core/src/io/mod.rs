@@ -296,8 +296,6 @@ pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     write::write_one(path, |w| w.write_all(bytes)).map(|_| ())
 }
 
-pub use write::{file_size_limit, process_limit};
-
 /// Reads a mesh written in `format` (every format but [`Format::Svg`]); the four Gmsh formats
 /// each read ASCII and binary MSH 4.1 and 2.2 alike. For Triangle, `path`
 /// may name the `.node` or the `.ele` file or the base name; `.ele` and `.node` are needed, the
@@ -327,9 +325,9 @@ pub fn read_mesh(path: &Path, format: Format) -> Result<Mesh, IoError> {
 }
 
 /// The most bytes a reader takes from a file: a quarter of the memory this process may use
-/// ([`crate::refine::memory_limit`]; parsing needs several times the file), at most 64 GiB.
+/// ([`crate::limits::memory_limit`]; parsing needs several times the file), at most 64 GiB.
 fn read_limit() -> u64 {
-    crate::refine::memory_limit()
+    crate::limits::memory_limit()
         .map_or(64 << 30, |(bytes, _)| bytes / 4)
         .clamp(1 << 20, 64 << 30)
 }
@@ -435,12 +433,12 @@ pub(crate) fn triangle_nodes(mesh: &Mesh, t: usize) -> ([u32; 6], usize) {
 }
 
 /// The error of a writer whose buffer of `bytes` could not be reserved.
-pub(crate) fn no_memory(what: &str, bytes: usize) -> std::io::Error {
+pub(crate) fn no_memory(what: &str, bytes: u64) -> std::io::Error {
     std::io::Error::new(
         std::io::ErrorKind::OutOfMemory,
         format!(
             "out of memory: {what} ({}) could not be reserved",
-            crate::error::mib(bytes as u64)
+            crate::limits::mib(bytes)
         ),
     )
 }
@@ -451,11 +449,7 @@ pub(crate) fn try_collect<T>(
     what: &str,
     items: impl ExactSizeIterator<Item = T>,
 ) -> std::io::Result<Vec<T>> {
-    let mut v = Vec::new();
-    v.try_reserve_exact(items.len())
-        .map_err(|_| no_memory(what, items.len().saturating_mul(std::mem::size_of::<T>())))?;
-    v.extend(items);
-    Ok(v)
+    crate::limits::try_collect(items).map_err(|bytes| no_memory(what, bytes))
 }
 
 /// `n` copies of `value` in a vector reserved fallibly (see [`try_collect`]).

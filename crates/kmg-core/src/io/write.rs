@@ -21,20 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::IoError;
-
-/// The soft limit of `Max <what>` in `/proc/self/limits`, in its unit; `None` when unlimited
-/// or unknown.
-pub fn process_limit(what: &str) -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/self/limits").ok()?;
-    let line = text.lines().find(|l| l.starts_with(what))?;
-    let soft = line[what.len()..].split_whitespace().next()?;
-    soft.parse().ok()
-}
-
-/// The file-size limit in bytes (`ulimit -f`), if any.
-pub fn file_size_limit() -> Option<u64> {
-    process_limit("Max file size")
-}
+use crate::limits::file_size_limit;
 
 /// A unique short name for a temporary or backup file beside `target`.
 fn sibling(target: &Path, kind: &str) -> PathBuf {

@@ -85,7 +85,7 @@ impl Mesher {
             });
         }
         let (nx, ny) = crate::geometry_grid::start_grid_size(bb, h0)?;
-        crate::geometry_grid::check_memory("the mesh at this h0", (nx * ny) as f64 * 250.0)?;
+        crate::limits::check_memory("the mesh at this h0", (nx * ny) as f64 * 250.0)?;
         let geps = 0.001 * h0;
         let deps = f64::EPSILON.sqrt() * h0;
         let geometry = scene.geometry.clone();

@@ -238,7 +238,7 @@ impl Mesher {
         // The start grid with its distances (48 bytes a point), and the nodes, triangles,
         // bars and incidence of a mesh on at most that many nodes (about 200 bytes a node);
         // the geometry-based size adds its own grid at h0/2 (checked there).
-        crate::geometry_grid::check_memory("the mesh at this h0", grid_len as f64 * 250.0)?;
+        crate::limits::check_memory("the mesh at this h0", grid_len as f64 * 250.0)?;
         let geps = 0.001 * h0;
         let deps = f64::EPSILON.sqrt() * h0;
         let geometry = scene.geometry.clone();
@@ -511,7 +511,7 @@ const COARSE_SAGITTA: f64 = 0.1;
 /// in `compiled`, which leaves every ratio of sizes, hence the mesh, as it would be (set
 /// once: a size scaled already is in range).
 fn start_sizes(compiled: &mut Size, inside: &[DVec2]) -> Result<Vec<f64>, MeshError> {
-    let mut hs: Vec<f64> = crate::geometry_grid::try_vec("the start sizes", inside.len())?;
+    let mut hs: Vec<f64> = crate::limits::try_vec("the start sizes", inside.len())?;
     compiled.at_many(inside, &mut hs);
     if let Some(k) = hs.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
         return Err(MeshError::BadSize {
