@@ -61,7 +61,7 @@ pub trait Distance: Send + Sync {
 
     /// The same geometry with a spatial index, when one makes evaluation faster (a
     /// [`crate::geometry::Shape`] with a polygon of many sides or a union of many shapes:
-    /// [`crate::geometry_index::IndexedShape`]); the same values, tags and gradients bit for
+    /// [`crate::geometry::index::IndexedShape`]); the same values, tags and gradients bit for
     /// bit. `None` (the default): evaluate `self`.
     fn accelerated(&self) -> Option<std::sync::Arc<dyn Distance>> {
         None
@@ -70,7 +70,7 @@ pub trait Distance: Send + Sync {
     /// Parts of the geometry smaller than `h0` across whose boundary is part of the domain's
     /// (a small hole or island), as `(name, centre, radius)`: a mesh of edge length `h0`
     /// would lose them. The default knows none; [`crate::geometry::Shape`] finds its
-    /// primitives' (`crate::geometry_index::small_features`).
+    /// primitives' (`crate::geometry::index::small_features`).
     fn small_features(&self, _h0: f64) -> Vec<(String, DVec2, f64)> {
         Vec::new()
     }

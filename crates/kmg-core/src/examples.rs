@@ -3,7 +3,8 @@
 
 use glam::DVec2;
 
-use crate::geometry::{BBox, Shape};
+use crate::bbox::BBox;
+use crate::geometry::Shape;
 use crate::mesher::Scene;
 use crate::size::SizeFunction;
 

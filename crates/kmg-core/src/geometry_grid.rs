@@ -5,8 +5,8 @@
 
 use glam::DVec2;
 
+use crate::bbox::BBox;
 use crate::error::MeshError;
-use crate::geometry::BBox;
 
 /// The most points of the mesher's start grid (Step 0).
 pub const START_GRID_LIMIT: u64 = 60_000_000;

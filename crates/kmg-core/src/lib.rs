@@ -13,16 +13,15 @@
 //! assert!(result.mesh.quality_stats().q_min >= 0.5);
 //! ```
 
+mod bbox;
 pub mod delaunay;
 pub mod distance;
-pub mod domain_box;
 pub mod drawing;
 pub mod error;
 pub mod examples;
 pub mod expr;
 pub mod geometry;
 pub mod geometry_grid;
-pub mod geometry_index;
 pub mod import;
 pub mod io;
 pub mod kdtree;
@@ -34,12 +33,12 @@ pub mod projection;
 pub mod quality;
 pub mod refine;
 pub mod scene_file;
-pub mod shape_gradient;
 pub mod size;
 
+pub use bbox::BBox;
 pub use error::{GeometryError, InvalidMesh, MeshError};
 pub use expr::{ExprError, ExprKind, Expression};
-pub use geometry::{BBox, Distance, Shape};
+pub use geometry::{Distance, Shape, domain_box};
 pub use io::{Format, IoError, read_mesh, write_mesh};
 pub use mesh::{Mesh, NO_NEIGHBOUR};
 pub use mesher::{

@@ -13,8 +13,8 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+use crate::distance::Distance;
 use crate::error::InvalidMesh;
-use crate::geometry::Distance;
 use crate::quality::{self, QualityStats};
 use rayon::prelude::*;
 

@@ -2,7 +2,7 @@
 
 use glam::DVec2;
 
-use crate::geometry::Distance;
+use crate::distance::Distance;
 
 /// Newton's projection onto `d = 0`: `p <- p - d(p) ∇d(p) / |∇d(p)|²` until `|d| < tol` or
 /// `max_iter` iterations, with `∇d` from [`Distance::distance_gradient`] (forward differences

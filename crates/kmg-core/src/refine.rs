@@ -18,7 +18,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec2;
 
-use crate::geometry::Distance;
+use crate::distance::Distance;
 use crate::limits::{MemoryError, memory_limit, mib, try_collect, try_copy};
 use crate::mesh::{Mesh, NO_NEIGHBOUR};
 use crate::par::Parallelism;
@@ -726,7 +726,7 @@ fn quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Result<Mesh,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::from_fn;
+    use crate::distance::from_fn;
 
     fn square() -> Mesh {
         let p = vec![

@@ -30,9 +30,11 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::bbox::BBox;
+use crate::distance::Distance;
 use crate::examples;
 use crate::expr::{self, Expression};
-use crate::geometry::{BBox, Distance, Shape};
+use crate::geometry::Shape;
 use crate::mesher::{Params, Scene};
 use crate::size::{ExprSize, SizeField, SizeFunction};
 

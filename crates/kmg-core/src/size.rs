@@ -10,10 +10,10 @@ use std::sync::Arc;
 
 use glam::DVec2;
 
+use crate::bbox::BBox;
 use crate::distance::Distance;
 use crate::error::MeshError;
 use crate::expr::Expression;
-use crate::geometry::BBox;
 use crate::kdtree::KdTree;
 
 /// A size function: relative desired edge length at a point (positive, finite).

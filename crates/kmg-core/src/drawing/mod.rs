@@ -30,7 +30,9 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::geometry::{BBox, Distance, Shape};
+use crate::bbox::BBox;
+use crate::distance::Distance;
+use crate::geometry::Shape;
 pub use formula::{Formula, FormulaError};
 
 /// One drawn object: its label (`R1`, `SQ1`, `C1`, `E1`, `P1` as pdetool names them), its

@@ -6,7 +6,8 @@ use std::sync::Arc;
 use glam::DVec2;
 
 use super::{Drawing, DrawingError, corners, size::LocalSizes};
-use crate::geometry::{BBox, Shape};
+use crate::bbox::BBox;
+use crate::geometry::Shape;
 use crate::mesher::Scene;
 use crate::scene_file::{SceneError, SceneFile, SizeSpec};
 use crate::size::{GeometricSize, SizeField, SizeFunction};

@@ -23,7 +23,8 @@ use std::sync::Arc;
 
 use glam::DVec2;
 
-use crate::geometry::{Distance, Shape};
+use crate::distance::Distance;
+use crate::geometry::Shape;
 use crate::size::SizeField;
 
 /// The base size function with every primitive's local size blended in.

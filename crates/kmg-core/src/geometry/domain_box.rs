@@ -9,7 +9,9 @@ use std::fmt;
 
 use glam::DVec2;
 
-use crate::geometry::{BBox, Distance, Shape};
+use crate::bbox::BBox;
+use crate::distance::Distance;
+use crate::geometry::Shape;
 
 /// The largest box side the search accepts before it gives up (the domain is taken to be
 /// unbounded, e.g. a half-plane or `-1`).

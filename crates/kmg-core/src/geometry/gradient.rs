@@ -4,7 +4,8 @@
 
 use glam::DVec2;
 
-use crate::geometry::{Distance, Shape, dellipse, polygon_nearest};
+use crate::distance::{Distance, dellipse, polygon_nearest};
+use crate::geometry::Shape;
 
 #[inline]
 fn v(a: [f64; 2]) -> DVec2 {

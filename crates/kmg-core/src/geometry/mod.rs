@@ -8,6 +8,10 @@
 use glam::{DAffine2, DVec2};
 use serde::{Deserialize, Deserializer, Serialize};
 
+pub mod domain_box;
+pub mod gradient;
+pub mod index;
+
 pub use crate::distance::{
     Distance, FnDistance, dcircle, ddiff, dellipse, dintersect, dpolygon, drectangle, dunion,
     from_fn, polygon_nearest, segment_closest, segment_distance_sq,
@@ -628,13 +632,13 @@ impl Distance for Shape {
         self.eval_gradient(p, h)
     }
     fn small_features(&self, h0: f64) -> Vec<(String, DVec2, f64)> {
-        crate::geometry_index::small_features(self, self, h0)
+        index::small_features(self, self, h0)
             .into_iter()
             .map(|f| (f.name, f.center, f.radius))
             .collect()
     }
     fn accelerated(&self) -> Option<std::sync::Arc<dyn Distance>> {
-        let ix = crate::geometry_index::IndexedShape::new(self.clone());
+        let ix = index::IndexedShape::new(self.clone());
         ix.is_indexed()
             .then(|| std::sync::Arc::new(ix) as std::sync::Arc<dyn Distance>)
     }
@@ -660,7 +664,7 @@ pub fn polygon_area(pts: &[DVec2]) -> f64 {
 pub fn polygon_self_intersection(pts: &[DVec2]) -> Option<(usize, usize)> {
     let n = pts.len();
     if n >= 16 && pts.iter().all(|p| p.is_finite()) {
-        return crate::geometry_index::polygon_self_intersection_indexed(pts, |i, j| {
+        return index::polygon_self_intersection_indexed(pts, |i, j| {
             segments_intersect(pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n])
         });
     }
@@ -704,35 +708,6 @@ fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
         || (d2 == 0.0 && on(c, d, b))
         || (d3 == 0.0 && on(a, b, c))
         || (d4 == 0.0 && on(a, b, d))
-}
-
-/// An axis-aligned bounding box.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BBox {
-    /// Lower-left corner.
-    pub min: [f64; 2],
-    /// Upper-right corner.
-    pub max: [f64; 2],
-}
-
-impl BBox {
-    /// A box from its corners.
-    pub fn new(min: [f64; 2], max: [f64; 2]) -> Self {
-        Self { min, max }
-    }
-    /// Width and height.
-    pub fn size(&self) -> DVec2 {
-        DVec2::new(self.max[0] - self.min[0], self.max[1] - self.min[1])
-    }
-    /// The length of the diagonal.
-    pub fn diameter(&self) -> f64 {
-        self.size().length()
-    }
-    /// Whether `p` lies inside or on the box.
-    pub fn contains(&self, p: DVec2) -> bool {
-        p.x >= self.min[0] && p.x <= self.max[0] && p.y >= self.min[1] && p.y <= self.max[1]
-    }
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@ use std::sync::{Arc, OnceLock};
 use glam::DVec2;
 
 use super::*;
-use crate::geometry::Distance;
+use crate::distance::Distance;
 use crate::mesh::Mesh;
 use crate::quality;
 

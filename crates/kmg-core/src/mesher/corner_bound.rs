@@ -28,8 +28,9 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use super::{Mesher, Scene};
+use crate::bbox::BBox;
+use crate::distance::Distance;
 use crate::error::MeshError;
-use crate::geometry::{BBox, Distance};
 use crate::mesh::Mesh;
 use crate::quality::triangle_quality;
 use crate::size::{GeometricSize, SizeField, SizeFunction};

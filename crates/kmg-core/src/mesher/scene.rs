@@ -6,8 +6,9 @@ use std::sync::Arc;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+use crate::bbox::BBox;
+use crate::distance::Distance;
 use crate::error::MeshError;
-use crate::geometry::{BBox, Distance};
 use crate::size::{SizeEval, SizeFunction};
 
 /// The bar force law of the smoothing step, as a function of the normalised length `L`.

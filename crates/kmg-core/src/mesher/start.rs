@@ -38,7 +38,7 @@ impl Size {
     pub(super) fn compile(
         size: &SizeFunction,
         geometry: &Arc<dyn crate::geometry::Distance>,
-        bb: crate::geometry::BBox,
+        bb: crate::bbox::BBox,
         h0: f64,
         params: &super::Params,
         fixed: &[DVec2],
@@ -638,7 +638,7 @@ fn uniform(rng: &mut Pcg64Mcg) -> f64 {
 /// the grown part in `set_geometry`. A NaN distance and a grid with no point inside are errors.
 pub(super) fn hex_grid_inside(
     geometry: &dyn crate::geometry::Distance,
-    bb: crate::geometry::BBox,
+    bb: crate::bbox::BBox,
     h0: f64,
     nx: usize,
     ny: usize,

@@ -8,8 +8,8 @@ use glam::DVec2;
 
 use super::nodes::Role;
 use crate::delaunay::TrianglesWithNeighbours;
+use crate::distance::Distance;
 use crate::error::MeshError;
-use crate::geometry::Distance;
 use crate::quality::signed_area;
 
 /// The triangulation and the structures derived from it.
