@@ -8,6 +8,20 @@
 
 use glam::DVec2;
 
+/// `f(p)` and its gradient by forward differences of step `h`, as the original code takes
+/// them: the one place they are written.
+#[inline]
+pub(crate) fn forward_difference(f: impl Fn(DVec2) -> f64, p: DVec2, h: f64) -> (f64, DVec2) {
+    let d = f(p);
+    (
+        d,
+        DVec2::new(
+            (f(p + DVec2::new(h, 0.0)) - d) / h,
+            (f(p + DVec2::new(0.0, h)) - d) / h,
+        ),
+    )
+}
+
 /// A signed distance function describing a domain `{ p : d(p) < 0 }`.
 ///
 /// Implementors need only [`Distance::distance`]; the batch, gradient and tag methods have
@@ -25,23 +39,14 @@ pub trait Distance: Send + Sync {
     /// The gradient of `d` at `p` by forward differences with step `h`, as the original code
     /// computes it. Implementations with a cheap exact gradient may override it.
     fn gradient(&self, p: DVec2, h: f64) -> DVec2 {
-        let d = self.distance(p);
-        DVec2::new(
-            (self.distance(p + DVec2::new(h, 0.0)) - d) / h,
-            (self.distance(p + DVec2::new(0.0, h)) - d) / h,
-        )
+        forward_difference(|x| self.distance(x), p, h).1
     }
 
     /// The distance at `p` and its gradient. The default takes forward differences with step
     /// `h` (three evaluations, as the original code); `Shape` overrides it with the exact
     /// gradient of the winning primitive (one evaluation).
     fn distance_gradient(&self, p: DVec2, h: f64) -> (f64, DVec2) {
-        let d = self.distance(p);
-        let g = DVec2::new(
-            (self.distance(p + DVec2::new(h, 0.0)) - d) / h,
-            (self.distance(p + DVec2::new(0.0, h)) - d) / h,
-        );
-        (d, g)
+        forward_difference(|x| self.distance(x), p, h)
     }
 
     /// [`Distance::distance_gradient`] at every point of `ps`, into `out`. The default asks
@@ -61,7 +66,7 @@ pub trait Distance: Send + Sync {
 
     /// The same geometry with a spatial index, when one makes evaluation faster (a
     /// [`crate::geometry::Shape`] with a polygon of many sides or a union of many shapes:
-    /// [`crate::geometry::index::IndexedShape`]); the same values, tags and gradients bit for
+    /// `IndexedShape`); the same values, tags and gradients bit for
     /// bit. `None` (the default): evaluate `self`.
     fn accelerated(&self) -> Option<std::sync::Arc<dyn Distance>> {
         None
@@ -70,7 +75,7 @@ pub trait Distance: Send + Sync {
     /// Parts of the geometry smaller than `h0` across whose boundary is part of the domain's
     /// (a small hole or island), as `(name, centre, radius)`: a mesh of edge length `h0`
     /// would lose them. The default knows none; [`crate::geometry::Shape`] finds its
-    /// primitives' (`crate::geometry::index::small_features`).
+    /// primitives' (`small_features` of its spatial index).
     fn small_features(&self, _h0: f64) -> Vec<(String, DVec2, f64)> {
         Vec::new()
     }

@@ -13,29 +13,37 @@
 //! assert!(result.mesh.quality_stats().q_min >= 0.5);
 //! ```
 
-mod bbox;
-pub mod delaunay;
-pub mod distance;
+// The public modules: the domain (geometry, drawing, import, scene files, examples), the
+// mesher and its results (mesh, quality, refine, io), sizes, expressions, errors and limits.
 pub mod drawing;
 pub mod error;
 pub mod examples;
 pub mod expr;
 pub mod geometry;
-pub mod geometry_grid;
 pub mod import;
 pub mod io;
-pub mod kdtree;
 pub mod limits;
 pub mod mesh;
 pub mod mesher;
-pub mod par;
-pub mod projection;
 pub mod quality;
 pub mod refine;
 pub mod scene_file;
 pub mod size;
 
+// Internals: reached through the public types, or through the few items re-exported below.
+mod bbox;
+mod delaunay;
+mod distance;
+mod geometry_grid;
+mod kdtree;
+mod par;
+mod projection;
+
 pub use bbox::BBox;
+/// The Delaunay triangulation the mesher's Step 1 rebuilds with (spade, stable bulk load).
+pub use delaunay::delaunay;
+/// Step 0's hexagonal grid and its size (the Python bindings prefetch the size function on it).
+pub use geometry_grid::{hex_grid, start_grid_size};
 pub use error::{GeometryError, InvalidMesh, MeshError};
 pub use expr::{ExprError, ExprKind, Expression};
 pub use geometry::{Distance, Shape, domain_box};

@@ -336,8 +336,8 @@ pub fn take_errors(fns: &[std::sync::Arc<PyFn>]) -> Option<PyErr> {
 }
 
 /// Step 0's hexagonal grid over the bbox (the points `Mesher::new` evaluates the size at):
-/// kmg-core's own ([`kmg_core::geometry_grid::hex_grid`]), used only to prefetch `fh`.
+/// kmg-core's own ([`kmg_core::hex_grid`]), used only to prefetch `fh`.
 pub fn hex_grid(bbox: &kmg_core::BBox, h0: f64) -> Result<Vec<DVec2>, MeshError> {
-    let (nx, ny) = kmg_core::geometry_grid::start_grid_size(*bbox, h0)?;
-    kmg_core::geometry_grid::hex_grid(*bbox, h0, nx, ny)
+    let (nx, ny) = kmg_core::start_grid_size(*bbox, h0)?;
+    kmg_core::hex_grid(*bbox, h0, nx, ny)
 }

@@ -78,7 +78,7 @@ impl Prefetcher {
         // triangles are those of the Delaunay triangulation of the current nodes, up to the
         // few nodes the rebuild brings back inside.
         let delaunay = if due {
-            kmg_core::delaunay::delaunay(p).unwrap_or_default()
+            kmg_core::delaunay(p).unwrap_or_default()
         } else {
             Vec::new()
         };

@@ -14,7 +14,7 @@ use glam::{DAffine2, DVec2};
 
 use crate::bbox::BBox;
 use crate::distance::Distance;
-use crate::geometry::Shape;
+use crate::geometry::{Shape, walk};
 
 /// The smallest turn of the boundary's direction (radians, 5°) that makes a point a corner:
 /// smaller kinks (a polygon's nearly straight vertex, a flattened curve's joints) are left to
@@ -42,6 +42,14 @@ struct Vertex {
 }
 
 fn collect(shape: &Shape, m: DAffine2, curves: &mut Vec<Curve>, vertices: &mut Vec<Vertex>) {
+    walk::leaves(shape, &mut |l| {
+        let m = l.places().fold(m, |m, place| m * place.world_affine());
+        collect_leaf(l.shape, m, curves, vertices);
+    });
+}
+
+/// The curves (and vertices) of one leaf placed by `m`.
+fn collect_leaf(shape: &Shape, m: DAffine2, curves: &mut Vec<Curve>, vertices: &mut Vec<Vertex>) {
     let at = |p: [f64; 2]| m.transform_point2(DVec2::from(p));
     let mut polygon = |pts: Vec<DVec2>, curves: &mut Vec<Curve>| {
         let n = pts.len();
@@ -91,41 +99,8 @@ fn collect(shape: &Shape, m: DAffine2, curves: &mut Vec<Curve>, vertices: &mut V
                 bounded: false,
             });
         }
-        Shape::Union(c) | Shape::Intersection(c) => {
-            for s in c {
-                collect(s, m, curves, vertices);
-            }
-        }
-        Shape::Difference(a, b) => {
-            collect(a, m, curves, vertices);
-            collect(b, m, curves, vertices);
-        }
-        Shape::Translate { offset, shape } => collect(
-            shape,
-            m * DAffine2::from_translation(DVec2::from(*offset)),
-            curves,
-            vertices,
-        ),
-        Shape::Rotate {
-            angle,
-            center,
-            shape,
-        } => {
-            let c = DVec2::from(*center);
-            let r = DAffine2::from_translation(c)
-                * DAffine2::from_angle(*angle)
-                * DAffine2::from_translation(-c);
-            collect(shape, m * r, curves, vertices);
-        }
-        Shape::Scale { factor, shape } => collect(
-            shape,
-            m * DAffine2::from_scale(DVec2::splat(*factor)),
-            curves,
-            vertices,
-        ),
-        Shape::Named { shape, .. } => collect(shape, m, curves, vertices),
-        // A typed distance function has no curve to intersect.
-        Shape::Expr(_) => {}
+        // A typed distance function has no curve to intersect; other nodes are not leaves.
+        _ => {}
     }
 }
 

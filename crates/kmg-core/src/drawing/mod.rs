@@ -33,6 +33,7 @@ use thiserror::Error;
 use crate::bbox::BBox;
 use crate::distance::Distance;
 use crate::geometry::Shape;
+use crate::geometry::walk::Place;
 pub use formula::{Formula, FormulaError};
 
 /// One drawn object: its label (`R1`, `SQ1`, `C1`, `E1`, `P1` as pdetool names them), its
@@ -287,15 +288,17 @@ impl Primitive {
             PrimitiveShape::Polygon { vertices } => vertices.clone(),
             _ => Vec::new(),
         };
-        let c = DVec2::from(self.shape.center());
-        let rot = DVec2::from_angle(self.angle);
+        let turned = Place::Rotate {
+            angle: self.angle,
+            center: DVec2::from(self.shape.center()),
+        };
         raw.into_iter()
             .map(|v| {
                 let p = DVec2::from(v);
                 if self.angle == 0.0 {
                     p
                 } else {
-                    c + rot.rotate(p - c)
+                    turned.point_out(p)
                 }
             })
             .collect()

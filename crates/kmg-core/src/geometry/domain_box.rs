@@ -3,7 +3,7 @@
 //! domain does not run out of a given box (Step 0 only places nodes inside the box, so a domain
 //! larger than its box is meshed cut off).
 //!
-//! Built on kmg-core's public API only ([`Shape`], [`Distance`], [`BBox`]).
+//! The tree's box walks it through [`super::walk`], as every walk over a [`Shape`] does.
 
 use std::fmt;
 
@@ -11,7 +11,8 @@ use glam::DVec2;
 
 use crate::bbox::BBox;
 use crate::distance::Distance;
-use crate::geometry::Shape;
+use super::Shape;
+use super::walk::{Node, Place};
 
 /// The largest box side the search accepts before it gives up (the domain is taken to be
 /// unbounded, e.g. a half-plane or `-1`).
@@ -104,24 +105,26 @@ fn corners(b: BBox) -> [DVec2; 4] {
 /// not tell (typed expressions, half-planes unless intersected with something bounded) or the
 /// box is empty.
 pub fn shape_bbox(shape: &Shape) -> Option<BBox> {
-    let b = match shape {
-        Shape::Circle { center, radius } => BBox::new(
+    let b = match shape.node() {
+        Node::Leaf(Shape::Circle { center, radius }) => BBox::new(
             [center[0] - radius, center[1] - radius],
             [center[0] + radius, center[1] + radius],
         ),
-        Shape::Rectangle { min, max } => BBox::new(*min, *max),
-        Shape::Ellipse { center, radii } => BBox::new(
+        Node::Leaf(Shape::Rectangle { min, max }) => BBox::new(*min, *max),
+        Node::Leaf(Shape::Ellipse { center, radii }) => BBox::new(
             [center[0] - radii[0], center[1] - radii[1]],
             [center[0] + radii[0], center[1] + radii[1]],
         ),
-        Shape::Polygon { vertices } => of_points(vertices.iter().map(|v| DVec2::from(*v)))?,
-        Shape::HalfPlane { .. } | Shape::Expr(_) => return None,
-        Shape::Union(children) => {
+        Node::Leaf(Shape::Polygon { vertices }) => {
+            of_points(vertices.iter().map(|v| DVec2::from(*v)))?
+        }
+        Node::Leaf(_) => return None,
+        Node::Union(children) => {
             let mut it = children.iter().map(shape_bbox);
             let first = it.next()??;
             it.try_fold(first, |acc, b| b.map(|b| union(acc, b)))?
         }
-        Shape::Intersection(children) => {
+        Node::Intersection(children) => {
             let mut bounded = children.iter().filter_map(shape_bbox);
             let first = bounded.next()?;
             bounded.fold(first, |a, b| {
@@ -131,32 +134,17 @@ pub fn shape_bbox(shape: &Shape) -> Option<BBox> {
                 )
             })
         }
-        Shape::Difference(a, _) => shape_bbox(a)?,
-        Shape::Translate { offset, shape } => {
+        Node::Difference(a, _) => shape_bbox(a)?,
+        Node::Placed(place @ Place::Rotate { .. }, shape) => {
             let b = shape_bbox(shape)?;
-            BBox::new(
-                [b.min[0] + offset[0], b.min[1] + offset[1]],
-                [b.max[0] + offset[0], b.max[1] + offset[1]],
-            )
+            of_points(corners(b).map(|p| place.point_out(p)))?
         }
-        Shape::Rotate {
-            angle,
-            center,
-            shape,
-        } => {
+        Node::Placed(place, shape) => {
             let b = shape_bbox(shape)?;
-            let c = DVec2::from(*center);
-            let rot = DVec2::from_angle(*angle);
-            of_points(corners(b).map(|p| c + rot.rotate(p - c)))?
+            let out = |p: [f64; 2]| place.point_out(DVec2::from(p)).into();
+            BBox::new(out(b.min), out(b.max))
         }
-        Shape::Scale { factor, shape } => {
-            let b = shape_bbox(shape)?;
-            BBox::new(
-                [b.min[0] * factor, b.min[1] * factor],
-                [b.max[0] * factor, b.max[1] * factor],
-            )
-        }
-        Shape::Named { shape, .. } => shape_bbox(shape)?,
+        Node::Named(_, shape) => shape_bbox(shape)?,
     };
     is_box(&b).then_some(b)
 }

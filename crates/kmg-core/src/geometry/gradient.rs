@@ -4,24 +4,13 @@
 
 use glam::DVec2;
 
-use crate::distance::{Distance, dellipse, polygon_nearest};
-use crate::geometry::Shape;
+use super::walk::{Node, rectangle_sides, wins_difference, wins_intersection, wins_union};
+use super::{Shape, leaf_distance};
+use crate::distance::{forward_difference, polygon_nearest};
 
 #[inline]
 fn v(a: [f64; 2]) -> DVec2 {
     DVec2::new(a[0], a[1])
-}
-
-/// Forward differences of `f` at `p` with step `h`.
-fn forward<F: Fn(DVec2) -> f64>(f: F, p: DVec2, h: f64) -> (f64, DVec2) {
-    let d = f(p);
-    (
-        d,
-        DVec2::new(
-            (f(p + DVec2::new(h, 0.0)) - d) / h,
-            (f(p + DVec2::new(0.0, h)) - d) / h,
-        ),
-    )
 }
 
 impl Shape {
@@ -30,107 +19,88 @@ impl Shape {
     /// (a point exactly on a polygon side or at a circle's centre) and for leaves without a
     /// closed form.
     pub fn eval_gradient(&self, p: DVec2, h: f64) -> (f64, DVec2) {
-        match self {
-            Shape::Circle { center, radius } => {
-                let q = p - v(*center);
-                let l = q.length();
-                if l > 0.0 {
-                    (l - radius, q / l)
-                } else {
-                    forward(|x| self.distance(x), p, h)
-                }
-            }
-            Shape::Rectangle { min, max } => {
-                let s = [p.y - min[1], max[0] - p.x, max[1] - p.y, p.x - min[0]];
-                let mut k = 0;
-                for i in 1..4 {
-                    if s[i] < s[k] {
-                        k = i;
-                    }
-                }
-                let g = [
-                    DVec2::new(0.0, -1.0),
-                    DVec2::new(1.0, 0.0),
-                    DVec2::new(0.0, 1.0),
-                    DVec2::new(-1.0, 0.0),
-                ][k];
-                (-s[k], g)
-            }
-            Shape::Polygon { vertices } => {
-                let (d, _, nearest) = polygon_nearest(p, vertices.len(), |i| v(vertices[i]));
-                if d != 0.0 {
-                    // The gradient points from the nearest boundary point, outwards.
-                    (d, (p - nearest) / d)
-                } else {
-                    forward(|x| self.distance(x), p, h)
-                }
-            }
-            Shape::HalfPlane { point, normal } => {
-                let n = v(*normal);
-                let l = n.length();
-                ((p - v(*point)).dot(n) / l, n / l)
-            }
-            Shape::Union(children) => {
+        match self.node() {
+            Node::Leaf(leaf) => leaf_gradient(leaf, p, h),
+            Node::Union(children) => {
                 let mut best = (f64::INFINITY, DVec2::ZERO);
                 for c in children {
                     let r = c.eval_gradient(p, h);
-                    if r.0 < best.0 || r.0.is_nan() {
+                    if wins_union(r.0, best.0) {
                         best = r;
                     }
                 }
                 best
             }
-            Shape::Intersection(children) => {
+            Node::Intersection(children) => {
                 let mut best = (f64::NEG_INFINITY, DVec2::ZERO);
                 for c in children {
                     let r = c.eval_gradient(p, h);
-                    if r.0 > best.0 || r.0.is_nan() {
+                    if wins_intersection(r.0, best.0) {
                         best = r;
                     }
                 }
                 best
             }
-            Shape::Difference(a, b) => {
+            Node::Difference(a, b) => {
                 let ra = a.eval_gradient(p, h);
                 let rb = b.eval_gradient(p, h);
-                if -rb.0 > ra.0 || rb.0.is_nan() {
+                if wins_difference(ra.0, rb.0) {
                     (-rb.0, -rb.1)
                 } else {
                     ra
                 }
             }
-            Shape::Translate { offset, shape } => shape.eval_gradient(p - v(*offset), h),
-            Shape::Rotate {
-                angle,
-                center,
-                shape,
-            } => {
-                let c = v(*center);
-                let (s, co) = (-angle).sin_cos();
-                let q = p - c;
-                let (d, g) =
-                    shape.eval_gradient(c + DVec2::new(co * q.x - s * q.y, s * q.x + co * q.y), h);
-                // Rotate the gradient back by +angle.
-                (d, DVec2::new(co * g.x + s * g.y, -s * g.x + co * g.y))
+            Node::Placed(place, shape) => {
+                let (d, g) = shape.eval_gradient(place.point_in(p), place.step_in(h));
+                (place.distance_out(d), place.gradient_out(g))
             }
-            Shape::Scale { factor, shape } => {
-                let (d, g) = shape.eval_gradient(p / *factor, h / factor);
-                (d * factor, g)
-            }
-            Shape::Named { shape, .. } => shape.eval_gradient(p, h),
-            Shape::Ellipse { center, radii } => {
-                let c = v(*center);
-                forward(|x| dellipse(x - c, radii[0], radii[1]), p, h)
-            }
-            #[allow(unreachable_patterns)]
-            _ => forward(|x| self.distance(x), p, h),
+            Node::Named(_, shape) => shape.eval_gradient(p, h),
         }
+    }
+}
+
+/// A leaf's distance at `p` and its gradient (see [`Shape::eval_gradient`]).
+pub(crate) fn leaf_gradient(leaf: &Shape, p: DVec2, h: f64) -> (f64, DVec2) {
+    let forward = |p: DVec2| forward_difference(|x| leaf_distance(leaf, x).0, p, h);
+    match leaf {
+        Shape::Circle { center, radius } => {
+            let q = p - v(*center);
+            let l = q.length();
+            if l > 0.0 { (l - radius, q / l) } else { forward(p) }
+        }
+        Shape::Rectangle { min, max } => {
+            let (s, k) = rectangle_sides(*min, *max, p);
+            let g = [
+                DVec2::new(0.0, -1.0),
+                DVec2::new(1.0, 0.0),
+                DVec2::new(0.0, 1.0),
+                DVec2::new(-1.0, 0.0),
+            ][k];
+            (-s[k], g)
+        }
+        Shape::Polygon { vertices } => {
+            let (d, _, nearest) = polygon_nearest(p, vertices.len(), |i| v(vertices[i]));
+            if d != 0.0 {
+                // The gradient points from the nearest boundary point, outwards.
+                (d, (p - nearest) / d)
+            } else {
+                forward(p)
+            }
+        }
+        Shape::HalfPlane { point, normal } => {
+            let n = v(*normal);
+            let l = n.length();
+            ((p - v(*point)).dot(n) / l, n / l)
+        }
+        // Ellipses and expressions: forward differences.
+        _ => forward(p),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::distance::Distance;
     use crate::examples;
 
     #[test]

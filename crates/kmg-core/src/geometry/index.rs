@@ -17,8 +17,11 @@
 
 use glam::DVec2;
 
-use crate::distance::{Distance, polygon_nearest, segment_closest};
-use crate::geometry::Shape;
+use super::Shape;
+use super::walk::{
+    self, Aabb, Node as View, Place, wins_difference, wins_intersection, wins_union,
+};
+use crate::distance::{Distance, forward_difference, polygon_nearest, segment_closest};
 
 /// Polygons with at least this many sides get a side index.
 const POLYGON_MIN: usize = 32;
@@ -83,52 +86,9 @@ impl Distance for IndexedShape {
     }
 }
 
-/// An axis-aligned box.
-#[derive(Clone, Copy, Debug)]
-struct Aabb {
-    min: DVec2,
-    max: DVec2,
-}
-
-impl Aabb {
-    fn of(a: DVec2, b: DVec2) -> Self {
-        Self {
-            min: a.min(b),
-            max: a.max(b),
-        }
-    }
-    fn join(self, o: Aabb) -> Self {
-        Self {
-            min: self.min.min(o.min),
-            max: self.max.max(o.max),
-        }
-    }
-    fn magnitude(&self) -> f64 {
-        self.min.abs().max(self.max.abs()).max_element()
-    }
-    fn is_safe(&self) -> bool {
-        self.magnitude() < SAFE
-    }
-    /// The per-axis gap from `p` to the box (0 inside along that axis).
-    fn gap(&self, p: DVec2) -> DVec2 {
-        (self.min - p).max(p - self.max).max(DVec2::ZERO)
-    }
-    fn area(&self) -> f64 {
-        let s = self.max - self.min;
-        s.x * s.y
-    }
-    fn overlaps(&self, o: &Aabb) -> bool {
-        self.min.x <= o.max.x
-            && o.min.x <= self.max.x
-            && self.min.y <= o.max.y
-            && o.min.y <= self.max.y
-    }
-    fn grown(&self, by: f64) -> Self {
-        Self {
-            min: self.min - DVec2::splat(by),
-            max: self.max + DVec2::splat(by),
-        }
-    }
+/// Whether a box's corners are below [`SAFE`] in magnitude.
+fn is_safe(b: &Aabb) -> bool {
+    b.magnitude() < SAFE
 }
 
 /// A flat binary BVH over items with boxes; `items` is the permutation of the items' indices.
@@ -235,7 +195,7 @@ impl SegIndex {
     fn new(v: Vec<DVec2>) -> Self {
         let n = v.len();
         let boxes: Vec<Aabb> = (0..n).map(|i| Aabb::of(v[i], v[(i + 1) % n])).collect();
-        let safe = boxes.iter().all(Aabb::is_safe);
+        let safe = boxes.iter().all(is_safe);
         let bvh = Bvh::build(&boxes, &[]);
         Self { v, bvh, safe }
     }
@@ -409,16 +369,9 @@ enum Node {
 }
 
 fn contains_expr(s: &Shape) -> bool {
-    match s {
-        Shape::Expr(_) => true,
-        Shape::Union(c) | Shape::Intersection(c) => c.iter().any(contains_expr),
-        Shape::Difference(a, b) => contains_expr(a) || contains_expr(b),
-        Shape::Translate { shape, .. }
-        | Shape::Rotate { shape, .. }
-        | Shape::Scale { shape, .. }
-        | Shape::Named { shape, .. } => contains_expr(shape),
-        _ => false,
-    }
+    let mut any = false;
+    walk::leaves(s, &mut |l| any |= matches!(l.shape, Shape::Expr(_)));
+    any
 }
 
 /// A box containing the subtree's domain and a factor `c` such that its distance is at
@@ -426,28 +379,28 @@ fn contains_expr(s: &Shape) -> bool {
 /// for subtrees holding an expression (whose NaN must not be pruned).
 fn bound(s: &Shape) -> Option<(Aabb, f64)> {
     let v = |a: [f64; 2]| DVec2::new(a[0], a[1]);
-    let r = match s {
-        Shape::Circle { center, radius } => {
+    let r = match s.node() {
+        View::Leaf(Shape::Circle { center, radius }) => {
             let c = v(*center);
             (
                 Aabb::of(c - DVec2::splat(*radius), c + DVec2::splat(*radius)),
                 1.0,
             )
         }
-        Shape::Rectangle { min, max } => (Aabb::of(v(*min), v(*max)), 1.0),
-        Shape::Ellipse { center, radii } => {
+        View::Leaf(Shape::Rectangle { min, max }) => (Aabb::of(v(*min), v(*max)), 1.0),
+        View::Leaf(Shape::Ellipse { center, radii }) => {
             let c = v(*center);
             (Aabb::of(c - v(*radii), c + v(*radii)), 1.0)
         }
-        Shape::Polygon { vertices } => {
+        View::Leaf(Shape::Polygon { vertices }) => {
             let mut b = Aabb::of(v(vertices[0]), v(vertices[0]));
             for &p in vertices {
                 b = b.join(Aabb::of(v(p), v(p)));
             }
             (b, 1.0)
         }
-        Shape::HalfPlane { .. } | Shape::Expr(_) => return None,
-        Shape::Union(children) => {
+        View::Leaf(_) => return None,
+        View::Union(children) => {
             let mut acc: Option<(Aabb, f64)> = None;
             for c in children {
                 let (b, f) = bound(c)?;
@@ -458,7 +411,7 @@ fn bound(s: &Shape) -> Option<(Aabb, f64)> {
             }
             acc?
         }
-        Shape::Intersection(children) => {
+        View::Intersection(children) => {
             if children.iter().any(contains_expr) {
                 return None;
             }
@@ -467,54 +420,28 @@ fn bound(s: &Shape) -> Option<(Aabb, f64)> {
                 .filter_map(bound)
                 .min_by(|a, b| a.0.area().total_cmp(&b.0.area()))?
         }
-        Shape::Difference(a, b) => {
+        View::Difference(a, b) => {
             if contains_expr(b) {
                 return None;
             }
             bound(a)?
         }
-        Shape::Translate { offset, shape } => {
+        View::Placed(place @ Place::Rotate { .. }, shape) => {
             let (b, f) = bound(shape)?;
-            let o = v(*offset);
-            (Aabb::of(b.min + o, b.max + o), f)
-        }
-        Shape::Rotate {
-            angle,
-            center,
-            shape,
-        } => {
-            let (b, f) = bound(shape)?;
-            let c = v(*center);
-            let (s, co) = angle.sin_cos();
-            let rot = |q: DVec2| {
-                let q = q - c;
-                c + DVec2::new(co * q.x - s * q.y, s * q.x + co * q.y)
-            };
-            let corners = [
-                rot(b.min),
-                rot(b.max),
-                rot(DVec2::new(b.min.x, b.max.y)),
-                rot(DVec2::new(b.max.x, b.min.y)),
-            ];
-            let mut r = Aabb::of(corners[0], corners[1]);
-            r = r.join(Aabb::of(corners[2], corners[3]));
+            let r = place.box_out(b);
             // Grow by the rounding of the rotation; L∞ is not rotation invariant: 1/√2.
             (
                 r.grown(1e-12 * r.magnitude()),
                 f * (std::f64::consts::FRAC_1_SQRT_2 * (1.0 - 1e-12)),
             )
         }
-        Shape::Scale { factor, shape } => {
+        View::Placed(place, shape) => {
             let (b, f) = bound(shape)?;
-            (Aabb::of(b.min * *factor, b.max * *factor), f)
+            (place.box_out(b), f)
         }
-        Shape::Named { shape, .. } => bound(shape)?,
+        View::Named(_, shape) => bound(shape)?,
     };
-    (r.0.is_safe() && r.0.min.is_finite() && r.0.max.is_finite()).then_some(r)
-}
-
-fn leaf_count(s: &Shape) -> u32 {
-    s.leaf_count()
+    (is_safe(&r.0) && r.0.min.is_finite() && r.0.max.is_finite()).then_some(r)
 }
 
 fn offsets(children: &[Shape]) -> Vec<u32> {
@@ -523,7 +450,7 @@ fn offsets(children: &[Shape]) -> Vec<u32> {
         .iter()
         .map(|c| {
             let o = acc;
-            acc += leaf_count(c);
+            acc += c.leaf_count();
             o
         })
         .collect()
@@ -531,8 +458,8 @@ fn offsets(children: &[Shape]) -> Vec<u32> {
 
 impl Node {
     fn build(s: &Shape) -> Node {
-        match s {
-            Shape::Polygon { vertices } if vertices.len() >= POLYGON_MIN => {
+        match s.node() {
+            View::Leaf(Shape::Polygon { vertices }) if vertices.len() >= POLYGON_MIN => {
                 let v = vertices.iter().map(|a| DVec2::new(a[0], a[1])).collect();
                 let ix = SegIndex::new(v);
                 if ix.safe {
@@ -541,7 +468,7 @@ impl Node {
                     Node::Plain
                 }
             }
-            Shape::Union(children) => {
+            View::Union(children) => {
                 let kids: Vec<Node> = children.iter().map(Node::build).collect();
                 let index = (children.len() >= UNION_MIN).then(|| {
                     let mut ix = ChildIndex {
@@ -575,7 +502,7 @@ impl Node {
                     }
                 }
             }
-            Shape::Intersection(children) => {
+            View::Intersection(children) => {
                 let kids: Vec<Node> = children.iter().map(Node::build).collect();
                 if kids.iter().all(|k| matches!(k, Node::Plain)) {
                     Node::Plain
@@ -586,47 +513,29 @@ impl Node {
                     }
                 }
             }
-            Shape::Difference(a, b) => {
+            View::Difference(a, b) => {
                 let (ka, kb) = (Node::build(a), Node::build(b));
                 if matches!(ka, Node::Plain) && matches!(kb, Node::Plain) {
                     Node::Plain
                 } else {
-                    Node::Difference(Box::new(ka), Box::new(kb), leaf_count(a))
+                    Node::Difference(Box::new(ka), Box::new(kb), a.leaf_count())
                 }
             }
-            Shape::Translate { shape, .. }
-            | Shape::Rotate { shape, .. }
-            | Shape::Scale { shape, .. }
-            | Shape::Named { shape, .. } => match Node::build(shape) {
+            View::Placed(_, shape) | View::Named(_, shape) => match Node::build(shape) {
                 Node::Plain => Node::Plain,
                 k => Node::Unary(Box::new(k)),
             },
-            _ => Node::Plain,
+            View::Leaf(_) => Node::Plain,
         }
     }
 }
 
-/// The child of a transform and the point in its frame, as `Shape`'s evaluation computes it.
-fn inner(s: &Shape, p: DVec2) -> (&Shape, DVec2) {
-    let v = |a: [f64; 2]| DVec2::new(a[0], a[1]);
-    match s {
-        Shape::Translate { offset, shape } => (shape, p - v(*offset)),
-        Shape::Rotate {
-            angle,
-            center,
-            shape,
-        } => {
-            let c = v(*center);
-            let (s, co) = (-angle).sin_cos();
-            let q = p - c;
-            (
-                shape,
-                c + DVec2::new(co * q.x - s * q.y, s * q.x + co * q.y),
-            )
-        }
-        Shape::Scale { factor, shape } => (shape, p / *factor),
-        Shape::Named { shape, .. } => (shape, p),
-        _ => unreachable!("only transforms have an inner shape"),
+/// The child of a placement or a name, and its placement (`None` for a name).
+fn inner(s: &Shape) -> (&Shape, Option<Place>) {
+    match s.node() {
+        View::Placed(place, shape) => (shape, Some(place)),
+        View::Named(_, shape) => (shape, None),
+        _ => unreachable!("only placements and names have one child"),
     }
 }
 
@@ -707,7 +616,7 @@ fn eval(s: &Shape, node: &Node, p: DVec2, base: u32) -> (f64, u32) {
     match (node, s) {
         (Node::Plain, _) => {
             let mut next = base;
-            plain_eval(s, p, &mut next)
+            s.eval(p, &mut next)
         }
         (Node::Polygon(ix), _) => {
             let (d, side, _) = ix.nearest(p);
@@ -731,7 +640,7 @@ fn eval(s: &Shape, node: &Node, p: DVec2, base: u32) -> (f64, u32) {
             let mut best = (f64::INFINITY, 0);
             for (i, c) in children.iter().enumerate() {
                 let r = eval(c, &kids[i], p, base + offsets[i]);
-                if r.0 < best.0 || r.0.is_nan() {
+                if wins_union(r.0, best.0) {
                     best = r;
                 }
             }
@@ -741,7 +650,7 @@ fn eval(s: &Shape, node: &Node, p: DVec2, base: u32) -> (f64, u32) {
             let mut best = (f64::NEG_INFINITY, 0);
             for (i, c) in children.iter().enumerate() {
                 let r = eval(c, &kids[i], p, base + offsets[i]);
-                if r.0 > best.0 || r.0.is_nan() {
+                if wins_intersection(r.0, best.0) {
                     best = r;
                 }
             }
@@ -750,26 +659,21 @@ fn eval(s: &Shape, node: &Node, p: DVec2, base: u32) -> (f64, u32) {
         (Node::Difference(ka, kb, off), Shape::Difference(a, b)) => {
             let ra = eval(a, ka, p, base);
             let rb = eval(b, kb, p, base + off);
-            if -rb.0 > ra.0 || rb.0.is_nan() {
+            if wins_difference(ra.0, rb.0) {
                 (-rb.0, rb.1)
             } else {
                 ra
             }
         }
-        (Node::Unary(k), _) => {
-            let (c, q) = inner(s, p);
-            let (d, id) = eval(c, k, q, base);
-            match s {
-                Shape::Scale { factor, .. } => (d * factor, id),
-                _ => (d, id),
+        (Node::Unary(k), _) => match inner(s) {
+            (c, Some(place)) => {
+                let (d, id) = eval(c, k, place.point_in(p), base);
+                (place.distance_out(d), id)
             }
-        }
+            (c, None) => eval(c, k, p, base),
+        },
         _ => unreachable!("the index mirrors the shape"),
     }
-}
-
-fn plain_eval(s: &Shape, p: DVec2, next: &mut u32) -> (f64, u32) {
-    s.eval(p, next)
 }
 
 fn eval_many(s: &Shape, node: &Node, ps: &[DVec2], out: &mut [f64]) {
@@ -786,7 +690,7 @@ fn eval_many(s: &Shape, node: &Node, ps: &[DVec2], out: &mut [f64]) {
             for (c, k) in children.iter().zip(kids) {
                 eval_many(c, k, ps, &mut tmp);
                 for (best, &r) in out.iter_mut().zip(&tmp) {
-                    if r > *best || r.is_nan() {
+                    if wins_intersection(r, *best) {
                         *best = r;
                     }
                 }
@@ -797,43 +701,20 @@ fn eval_many(s: &Shape, node: &Node, ps: &[DVec2], out: &mut [f64]) {
             let mut tmp = vec![0.0; ps.len()];
             eval_many(b, kb, ps, &mut tmp);
             for (ra, &rb) in out.iter_mut().zip(&tmp) {
-                if -rb > *ra || rb.is_nan() {
+                if wins_difference(*ra, rb) {
                     *ra = -rb;
                 }
             }
         }
-        (Node::Unary(k), _) => {
-            let mut child = None;
-            let q: Vec<DVec2> = ps
-                .iter()
-                .map(|&p| {
-                    let (c, q) = inner(s, p);
-                    child = Some(c);
-                    q
-                })
-                .collect();
-            let Some(c) = child else { return };
-            eval_many(c, k, &q, out);
-            if let Shape::Scale { factor, .. } = s {
-                for o in out.iter_mut() {
-                    *o *= factor;
-                }
+        (Node::Unary(k), _) => match inner(s) {
+            (c, Some(place)) => {
+                eval_many(c, k, &place.points_in(ps), out);
+                place.distances_out(out);
             }
-        }
+            (c, None) => eval_many(c, k, ps, out),
+        },
         _ => unreachable!("the index mirrors the shape"),
     }
-}
-
-/// Forward differences of `f` at `p` with step `h` (as `shape_gradient` takes them).
-fn forward<F: Fn(DVec2) -> f64>(f: F, p: DVec2, h: f64) -> (f64, DVec2) {
-    let d = f(p);
-    (
-        d,
-        DVec2::new(
-            (f(p + DVec2::new(h, 0.0)) - d) / h,
-            (f(p + DVec2::new(0.0, h)) - d) / h,
-        ),
-    )
 }
 
 fn grad(s: &Shape, node: &Node, p: DVec2, h: f64) -> (f64, DVec2) {
@@ -844,7 +725,7 @@ fn grad(s: &Shape, node: &Node, p: DVec2, h: f64) -> (f64, DVec2) {
             if d != 0.0 {
                 (d, (p - nearest) / d)
             } else {
-                forward(|x| ix.nearest(x).0, p, h)
+                forward_difference(|x| ix.nearest(x).0, p, h)
             }
         }
         (Node::Union { kids, index, .. }, Shape::Union(children)) => {
@@ -856,7 +737,7 @@ fn grad(s: &Shape, node: &Node, p: DVec2, h: f64) -> (f64, DVec2) {
             let mut best = (f64::INFINITY, DVec2::ZERO);
             for (c, k) in children.iter().zip(kids) {
                 let r = grad(c, k, p, h);
-                if r.0 < best.0 || r.0.is_nan() {
+                if wins_union(r.0, best.0) {
                     best = r;
                 }
             }
@@ -866,7 +747,7 @@ fn grad(s: &Shape, node: &Node, p: DVec2, h: f64) -> (f64, DVec2) {
             let mut best = (f64::NEG_INFINITY, DVec2::ZERO);
             for (c, k) in children.iter().zip(kids) {
                 let r = grad(c, k, p, h);
-                if r.0 > best.0 || r.0.is_nan() {
+                if wins_intersection(r.0, best.0) {
                     best = r;
                 }
             }
@@ -875,27 +756,19 @@ fn grad(s: &Shape, node: &Node, p: DVec2, h: f64) -> (f64, DVec2) {
         (Node::Difference(ka, kb, _), Shape::Difference(a, b)) => {
             let ra = grad(a, ka, p, h);
             let rb = grad(b, kb, p, h);
-            if -rb.0 > ra.0 || rb.0.is_nan() {
+            if wins_difference(ra.0, rb.0) {
                 (-rb.0, -rb.1)
             } else {
                 ra
             }
         }
-        (Node::Unary(k), _) => {
-            let (c, q) = inner(s, p);
-            match s {
-                Shape::Rotate { angle, .. } => {
-                    let (sn, co) = (-angle).sin_cos();
-                    let (d, g) = grad(c, k, q, h);
-                    (d, DVec2::new(co * g.x + sn * g.y, -sn * g.x + co * g.y))
-                }
-                Shape::Scale { factor, .. } => {
-                    let (d, g) = grad(c, k, q, h / factor);
-                    (d * factor, g)
-                }
-                _ => grad(c, k, q, h),
+        (Node::Unary(k), _) => match inner(s) {
+            (c, Some(place)) => {
+                let (d, g) = grad(c, k, place.point_in(p), place.step_in(h));
+                (place.distance_out(d), place.gradient_out(g))
             }
-        }
+            (c, None) => grad(c, k, p, h),
+        },
         _ => unreachable!("the index mirrors the shape"),
     }
 }
@@ -1120,72 +993,15 @@ pub struct SmallFeature {
 }
 
 /// The world-frame box of every bounded primitive, with its first leaf id.
-fn leaf_boxes(s: &Shape, next: &mut u32, map: &dyn Fn(Aabb) -> Aabb, out: &mut Vec<(u32, Aabb)>) {
-    let v = |a: [f64; 2]| DVec2::new(a[0], a[1]);
-    match s {
-        Shape::Circle { .. }
-        | Shape::Rectangle { .. }
-        | Shape::Ellipse { .. }
-        | Shape::Polygon { .. } => {
-            if let Some((b, _)) = bound(s) {
-                out.push((*next, map(b)));
-            }
-            *next += s.leaf_count();
+fn leaf_boxes(s: &Shape) -> Vec<(u32, Aabb)> {
+    let mut out = Vec::new();
+    walk::leaves(s, &mut |l| {
+        if let Some((b, _)) = bound(l.shape) {
+            // The innermost placement first.
+            out.push((l.id, l.places().rev().fold(b, |b, place| place.box_out(b))));
         }
-        Shape::HalfPlane { .. } | Shape::Expr(_) => *next += 1,
-        Shape::Union(c) | Shape::Intersection(c) => {
-            for k in c {
-                leaf_boxes(k, next, map, out);
-            }
-        }
-        Shape::Difference(a, b) => {
-            leaf_boxes(a, next, map, out);
-            leaf_boxes(b, next, map, out);
-        }
-        Shape::Translate { offset, shape } => {
-            let o = v(*offset);
-            leaf_boxes(
-                shape,
-                next,
-                &|b: Aabb| map(Aabb::of(b.min + o, b.max + o)),
-                out,
-            );
-        }
-        Shape::Scale { factor, shape } => {
-            let f = *factor;
-            leaf_boxes(
-                shape,
-                next,
-                &|b: Aabb| map(Aabb::of(b.min * f, b.max * f)),
-                out,
-            );
-        }
-        Shape::Rotate {
-            angle,
-            center,
-            shape,
-        } => {
-            let c = v(*center);
-            let (sn, co) = angle.sin_cos();
-            let rot = move |q: DVec2| {
-                let q = q - c;
-                c + DVec2::new(co * q.x - sn * q.y, sn * q.x + co * q.y)
-            };
-            leaf_boxes(
-                shape,
-                next,
-                &|b: Aabb| {
-                    let r = Aabb::of(rot(b.min), rot(b.max)).join(Aabb::of(
-                        rot(DVec2::new(b.min.x, b.max.y)),
-                        rot(DVec2::new(b.max.x, b.min.y)),
-                    ));
-                    map(r)
-                },
-                out,
-            );
-        }
-        Shape::Named { shape, .. } => leaf_boxes(shape, next, map, out),
-    }
+    });
+    out
 }
 
 /// The primitives of `shape` smaller than `h0` across (bounding-box diagonal under `h0`)
@@ -1193,8 +1009,7 @@ fn leaf_boxes(s: &Shape, next: &mut u32, map: &dyn Fn(Aabb) -> Aabb, out: &mut V
 /// its sign somewhere on a ring of radius `h0` around it (a hole inside the domain, or an
 /// island outside it). `d` is the domain's distance.
 pub fn small_features(shape: &Shape, d: &dyn Distance, h0: f64) -> Vec<SmallFeature> {
-    let mut boxes = Vec::new();
-    leaf_boxes(shape, &mut 0, &|b| b, &mut boxes);
+    let boxes = leaf_boxes(shape);
     let names = shape.leaf_names();
     let mut out = Vec::new();
     for (id, b) in boxes {

@@ -9,8 +9,9 @@ use glam::{DAffine2, DVec2};
 use serde::{Deserialize, Deserializer, Serialize};
 
 pub mod domain_box;
-pub mod gradient;
-pub mod index;
+mod gradient;
+pub(crate) mod index;
+pub(crate) mod walk;
 
 pub use crate::distance::{
     Distance, FnDistance, dcircle, ddiff, dellipse, dintersect, dpolygon, drectangle, dunion,
@@ -18,6 +19,7 @@ pub use crate::distance::{
 };
 use crate::error::GeometryError;
 use crate::expr::{ExprKind, Expression};
+use walk::{Node, wins_difference, wins_intersection, wins_union};
 
 /// A geometry tree: the paper's primitives, boolean operations and transforms.
 ///
@@ -213,21 +215,8 @@ impl Shape {
             path: path.to_owned(),
             what,
         })?;
-        match self {
-            Shape::Union(children) | Shape::Intersection(children) => {
-                for (i, c) in children.iter().enumerate() {
-                    c.check_at(&format!("{path}/{i}"))?;
-                }
-            }
-            Shape::Difference(a, b) => {
-                a.check_at(&format!("{path}/0"))?;
-                b.check_at(&format!("{path}/1"))?;
-            }
-            Shape::Translate { shape, .. } => shape.check_at(&format!("{path}/translate"))?,
-            Shape::Rotate { shape, .. } => shape.check_at(&format!("{path}/rotate"))?,
-            Shape::Scale { shape, .. } => shape.check_at(&format!("{path}/scale"))?,
-            Shape::Named { name, shape } => shape.check_at(&format!("{path}/{name}"))?,
-            _ => {}
+        for (step, child) in self.node().children() {
+            child.check_at(&format!("{path}/{step}"))?;
         }
         Ok(())
     }
@@ -327,109 +316,53 @@ impl Shape {
     }
 
     pub(crate) fn leaf_count(&self) -> u32 {
-        match self {
-            Shape::Circle { .. }
-            | Shape::Ellipse { .. }
-            | Shape::HalfPlane { .. }
-            | Shape::Expr(_) => 1,
-            Shape::Rectangle { .. } => 4,
-            Shape::Polygon { vertices } => vertices.len() as u32,
-            Shape::Union(c) | Shape::Intersection(c) => c.iter().map(Shape::leaf_count).sum(),
-            Shape::Difference(a, b) => a.leaf_count() + b.leaf_count(),
-            Shape::Translate { shape, .. }
-            | Shape::Rotate { shape, .. }
-            | Shape::Scale { shape, .. }
-            | Shape::Named { shape, .. } => shape.leaf_count(),
-        }
+        let mut n = 0;
+        walk::leaves(self, &mut |l| n += walk::pieces(l.shape));
+        n
     }
 
     pub(crate) fn eval(&self, p: DVec2, next: &mut u32) -> (f64, u32) {
-        match self {
-            Shape::Circle { center, radius } => {
+        match self.node() {
+            Node::Leaf(leaf) => {
                 let id = *next;
-                *next += 1;
-                (dcircle(p, v(*center), *radius), id)
+                *next += walk::pieces(leaf);
+                let (d, piece) = leaf_distance(leaf, p);
+                (d, id + piece)
             }
-            Shape::Rectangle { min, max } => {
-                let id = *next;
-                *next += 4;
-                // sides: 0 bottom, 1 right, 2 top, 3 left
-                let s = [p.y - min[1], max[0] - p.x, max[1] - p.y, p.x - min[0]];
-                let mut k = 0;
-                for i in 1..4 {
-                    if s[i] < s[k] {
-                        k = i;
-                    }
-                }
-                (-s[k], id + k as u32)
-            }
-            Shape::Ellipse { center, radii } => {
-                let id = *next;
-                *next += 1;
-                (dellipse(p - v(*center), radii[0], radii[1]), id)
-            }
-            Shape::Polygon { vertices } => {
-                let id = *next;
-                *next += vertices.len() as u32;
-                let (d, side, _) = polygon_nearest(p, vertices.len(), |i| v(vertices[i]));
-                (d, id + side as u32)
-            }
-            Shape::HalfPlane { point, normal } => {
-                let id = *next;
-                *next += 1;
-                let n = v(*normal);
-                ((p - v(*point)).dot(n) / n.length(), id)
-            }
-            Shape::Union(children) => {
+            Node::Union(children) => {
                 let mut best = (f64::INFINITY, 0);
                 for c in children {
                     let r = c.eval(p, next);
-                    if r.0 < best.0 || r.0.is_nan() {
+                    if wins_union(r.0, best.0) {
                         best = r;
                     }
                 }
                 best
             }
-            Shape::Intersection(children) => {
+            Node::Intersection(children) => {
                 let mut best = (f64::NEG_INFINITY, 0);
                 for c in children {
                     let r = c.eval(p, next);
-                    if r.0 > best.0 || r.0.is_nan() {
+                    if wins_intersection(r.0, best.0) {
                         best = r;
                     }
                 }
                 best
             }
-            Shape::Difference(a, b) => {
+            Node::Difference(a, b) => {
                 let ra = a.eval(p, next);
                 let rb = b.eval(p, next);
-                if -rb.0 > ra.0 || rb.0.is_nan() {
+                if wins_difference(ra.0, rb.0) {
                     (-rb.0, rb.1)
                 } else {
                     ra
                 }
             }
-            Shape::Translate { offset, shape } => shape.eval(p - v(*offset), next),
-            Shape::Rotate {
-                angle,
-                center,
-                shape,
-            } => {
-                let c = v(*center);
-                let (s, co) = (-angle).sin_cos();
-                let q = p - c;
-                shape.eval(c + DVec2::new(co * q.x - s * q.y, s * q.x + co * q.y), next)
+            Node::Placed(place, shape) => {
+                let (d, id) = shape.eval(place.point_in(p), next);
+                (place.distance_out(d), id)
             }
-            Shape::Scale { factor, shape } => {
-                let (d, id) = shape.eval(p / *factor, next);
-                (d * factor, id)
-            }
-            Shape::Named { shape, .. } => shape.eval(p, next),
-            Shape::Expr(e) => {
-                let id = *next;
-                *next += 1;
-                (e.eval(p, None), id)
-            }
+            Node::Named(_, shape) => shape.eval(p, next),
         }
     }
 
@@ -437,23 +370,19 @@ impl Shape {
     /// of [`Shape::distance_tagged`]`.0`, equal to it bit for bit. Expression leaves are
     /// evaluated a batch at a time.
     pub(crate) fn eval_many(&self, ps: &[DVec2], out: &mut [f64]) {
-        match self {
-            Shape::Circle { .. }
-            | Shape::Rectangle { .. }
-            | Shape::Ellipse { .. }
-            | Shape::Polygon { .. }
-            | Shape::HalfPlane { .. } => {
-                for (o, &p) in out.iter_mut().zip(ps) {
-                    *o = self.eval(p, &mut 0).0;
-                }
-            }
-            Shape::Expr(e) => {
+        match self.node() {
+            Node::Leaf(Shape::Expr(e)) => {
                 let mut v = Vec::new();
                 e.eval_many(ps, &mut v, None);
                 out.copy_from_slice(&v);
             }
-            Shape::Union(children) | Shape::Intersection(children) => {
-                let union = matches!(self, Shape::Union(_));
+            Node::Leaf(leaf) => {
+                for (o, &p) in out.iter_mut().zip(ps) {
+                    *o = leaf_distance(leaf, p).0;
+                }
+            }
+            node @ (Node::Union(children) | Node::Intersection(children)) => {
+                let union = matches!(node, Node::Union(_));
                 out.fill(if union {
                     f64::INFINITY
                 } else {
@@ -463,52 +392,32 @@ impl Shape {
                 for c in children {
                     c.eval_many(ps, &mut tmp);
                     for (best, &r) in out.iter_mut().zip(&tmp) {
-                        let better = if union { r < *best } else { r > *best };
-                        if better || r.is_nan() {
+                        let better = if union {
+                            wins_union(r, *best)
+                        } else {
+                            wins_intersection(r, *best)
+                        };
+                        if better {
                             *best = r;
                         }
                     }
                 }
             }
-            Shape::Difference(a, b) => {
+            Node::Difference(a, b) => {
                 a.eval_many(ps, out);
                 let mut tmp = vec![0.0; ps.len()];
                 b.eval_many(ps, &mut tmp);
                 for (ra, &rb) in out.iter_mut().zip(&tmp) {
-                    if -rb > *ra || rb.is_nan() {
+                    if wins_difference(*ra, rb) {
                         *ra = -rb;
                     }
                 }
             }
-            Shape::Translate { offset, shape } => {
-                let o = v(*offset);
-                let q: Vec<DVec2> = ps.iter().map(|&p| p - o).collect();
-                shape.eval_many(&q, out);
+            Node::Placed(place, shape) => {
+                shape.eval_many(&place.points_in(ps), out);
+                place.distances_out(out);
             }
-            Shape::Rotate {
-                angle,
-                center,
-                shape,
-            } => {
-                let c = v(*center);
-                let (s, co) = (-angle).sin_cos();
-                let q: Vec<DVec2> = ps
-                    .iter()
-                    .map(|&p| {
-                        let q = p - c;
-                        c + DVec2::new(co * q.x - s * q.y, s * q.x + co * q.y)
-                    })
-                    .collect();
-                shape.eval_many(&q, out);
-            }
-            Shape::Scale { factor, shape } => {
-                let q: Vec<DVec2> = ps.iter().map(|&p| p / *factor).collect();
-                shape.eval_many(&q, out);
-                for o in out.iter_mut() {
-                    *o *= factor;
-                }
-            }
-            Shape::Named { shape, .. } => shape.eval_many(ps, out),
+            Node::Named(_, shape) => shape.eval_many(ps, out),
         }
     }
 
@@ -516,52 +425,15 @@ impl Shape {
     /// the map from world coordinates to the leaf's own (the inverse of the transforms above it).
     pub fn expressions(&self) -> Vec<(String, DAffine2, &Expression)> {
         let mut out = Vec::new();
-        self.collect_expressions("geometry", DAffine2::IDENTITY, &mut out);
+        walk::leaves(self, &mut |l| {
+            if let Shape::Expr(e) = l.shape {
+                let local = l
+                    .places()
+                    .fold(DAffine2::IDENTITY, |m, place| place.local_affine() * m);
+                out.push((l.path(), local, e));
+            }
+        });
         out
-    }
-
-    fn collect_expressions<'a>(
-        &'a self,
-        path: &str,
-        local: DAffine2,
-        out: &mut Vec<(String, DAffine2, &'a Expression)>,
-    ) {
-        match self {
-            Shape::Expr(e) => out.push((path.to_owned(), local, e)),
-            Shape::Union(c) | Shape::Intersection(c) => {
-                for (i, s) in c.iter().enumerate() {
-                    s.collect_expressions(&format!("{path}/{i}"), local, out);
-                }
-            }
-            Shape::Difference(a, b) => {
-                a.collect_expressions(&format!("{path}/0"), local, out);
-                b.collect_expressions(&format!("{path}/1"), local, out);
-            }
-            Shape::Translate { offset, shape } => {
-                let m = DAffine2::from_translation(-v(*offset)) * local;
-                shape.collect_expressions(&format!("{path}/translate"), m, out);
-            }
-            Shape::Rotate {
-                angle,
-                center,
-                shape,
-            } => {
-                let c = v(*center);
-                let m = DAffine2::from_translation(c)
-                    * DAffine2::from_angle(-angle)
-                    * DAffine2::from_translation(-c)
-                    * local;
-                shape.collect_expressions(&format!("{path}/rotate"), m, out);
-            }
-            Shape::Scale { factor, shape } => {
-                let m = DAffine2::from_scale(DVec2::splat(1.0 / factor)) * local;
-                shape.collect_expressions(&format!("{path}/scale"), m, out);
-            }
-            Shape::Named { name, shape } => {
-                shape.collect_expressions(&format!("{path}/{name}"), local, out);
-            }
-            _ => {}
-        }
     }
 
     /// The name of every leaf, depth-first: the innermost enclosing [`Shape::Named`] name
@@ -569,50 +441,55 @@ impl Shape {
     /// or a generated name such as `circle0` or `rectangle1.bottom`.
     pub fn leaf_names(&self) -> Vec<String> {
         let mut out = Vec::new();
-        self.collect_names(None, &mut out);
+        walk::leaves(self, &mut |l| {
+            // A name on a single circle/ellipse/half-plane is used as is; on a many-sided
+            // leaf it gets the side suffix.
+            let k = out.len();
+            let base = |kind: &str| l.name().map_or_else(|| format!("{kind}{k}"), str::to_owned);
+            match l.shape {
+                Shape::Circle { .. } => out.push(base("circle")),
+                Shape::Ellipse { .. } => out.push(base("ellipse")),
+                Shape::HalfPlane { .. } => out.push(base("halfplane")),
+                Shape::Expr(_) => out.push(base("expr")),
+                Shape::Rectangle { .. } => {
+                    let b = base("rectangle");
+                    for s in ["bottom", "right", "top", "left"] {
+                        out.push(format!("{b}.{s}"));
+                    }
+                }
+                Shape::Polygon { vertices } => {
+                    let b = base("polygon");
+                    for i in 0..vertices.len() {
+                        out.push(format!("{b}.{i}"));
+                    }
+                }
+                _ => {}
+            }
+        });
         out
     }
+}
 
-    fn collect_names(&self, name: Option<&str>, out: &mut Vec<String>) {
-        let k = out.len();
-        let base = |kind: &str| name.map_or_else(|| format!("{kind}{k}"), str::to_owned);
-        match self {
-            Shape::Circle { .. } => out.push(base("circle")),
-            Shape::Ellipse { .. } => out.push(base("ellipse")),
-            Shape::HalfPlane { .. } => out.push(base("halfplane")),
-            Shape::Expr(_) => out.push(base("expr")),
-            Shape::Rectangle { .. } => {
-                let b = base("rectangle");
-                for s in ["bottom", "right", "top", "left"] {
-                    out.push(format!("{b}.{s}"));
-                }
-            }
-            Shape::Polygon { vertices } => {
-                let b = base("polygon");
-                for i in 0..vertices.len() {
-                    out.push(format!("{b}.{i}"));
-                }
-            }
-            Shape::Union(c) | Shape::Intersection(c) => {
-                for s in c {
-                    s.collect_names(name, out);
-                }
-            }
-            Shape::Difference(a, b) => {
-                a.collect_names(name, out);
-                b.collect_names(name, out);
-            }
-            Shape::Translate { shape, .. }
-            | Shape::Rotate { shape, .. }
-            | Shape::Scale { shape, .. } => {
-                shape.collect_names(name, out);
-            }
-            Shape::Named { name: n, shape } => {
-                // A name on a single circle/ellipse/half-plane is used as is; on a many-sided
-                // leaf it gets the side suffix.
-                shape.collect_names(Some(n), out);
-            }
+/// A leaf's signed distance at `p` and the piece (side) that determines it.
+#[inline]
+pub(crate) fn leaf_distance(leaf: &Shape, p: DVec2) -> (f64, u32) {
+    match leaf {
+        Shape::Circle { center, radius } => (dcircle(p, v(*center), *radius), 0),
+        Shape::Rectangle { min, max } => {
+            let (s, k) = walk::rectangle_sides(*min, *max, p);
+            (-s[k], k as u32)
         }
+        Shape::Ellipse { center, radii } => (dellipse(p - v(*center), radii[0], radii[1]), 0),
+        Shape::Polygon { vertices } => {
+            let (d, side, _) = polygon_nearest(p, vertices.len(), |i| v(vertices[i]));
+            (d, side as u32)
+        }
+        Shape::HalfPlane { point, normal } => {
+            let n = v(*normal);
+            ((p - v(*point)).dot(n) / n.length(), 0)
+        }
+        Shape::Expr(e) => (e.eval(p, None), 0),
+        _ => unreachable!("not a leaf"),
     }
 }
 
