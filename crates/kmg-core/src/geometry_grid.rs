@@ -71,6 +71,39 @@ pub fn grid_points(
     Ok((nx as usize, ny as usize))
 }
 
+/// Step 0's hexagonal grid of spacing `h0` over `bb` (`nx × ny` points, counted by
+/// [`grid_points`]), kept where `d < geps`: the start of `Mesher::new` and of
+/// the grown part in `set_geometry`. A NaN distance and a grid with no point inside are errors.
+pub(crate) fn hex_grid_inside(
+    geometry: &dyn crate::distance::Distance,
+    bb: BBox,
+    h0: f64,
+    nx: usize,
+    ny: usize,
+    geps: f64,
+) -> Result<Vec<DVec2>, MeshError> {
+    let grid = hex_grid(bb, h0, nx, ny)?;
+    let mut d = Vec::new();
+    geometry.distance_many(&grid, &mut d);
+    if let Some(k) = d.iter().position(|x| x.is_nan()) {
+        return Err(MeshError::BadDistance {
+            value: d[k],
+            x: grid[k].x,
+            y: grid[k].y,
+        });
+    }
+    let inside: Vec<DVec2> = grid
+        .iter()
+        .zip(&d)
+        .filter(|(_, d)| **d < geps)
+        .map(|(p, _)| *p)
+        .collect();
+    if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
+        return Err(MeshError::EmptyDomain { h0 });
+    }
+    Ok(inside)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

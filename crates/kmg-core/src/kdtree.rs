@@ -26,6 +26,7 @@ impl KdTree {
     }
 
     /// Number of points.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.points.len()
     }

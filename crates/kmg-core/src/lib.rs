@@ -42,11 +42,11 @@ mod projection;
 pub use bbox::BBox;
 /// The Delaunay triangulation the mesher's Step 1 rebuilds with (spade, stable bulk load).
 pub use delaunay::delaunay;
-/// Step 0's hexagonal grid and its size (the Python bindings prefetch the size function on it).
-pub use geometry_grid::{hex_grid, start_grid_size};
 pub use error::{GeometryError, InvalidMesh, MeshError};
 pub use expr::{ExprError, ExprKind, Expression};
 pub use geometry::{Distance, Shape, domain_box};
+/// Step 0's hexagonal grid and its size (the Python bindings prefetch the size function on it).
+pub use geometry_grid::{hex_grid, start_grid_size};
 pub use io::{Format, IoError, read_mesh, write_mesh};
 pub use mesh::{Mesh, NO_NEIGHBOUR};
 pub use mesher::{

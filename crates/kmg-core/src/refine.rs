@@ -119,7 +119,7 @@ fn refine_checked(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism)
 /// Refines `mesh` `levels` times by regular 1 → 4 splitting (0 levels: a copy).
 ///
 /// Every level adds one node per edge (`N' = N + E`), projects the midpoints of boundary edges
-/// onto the boundary of `geometry` ([`projection::onto_boundary`], to `1e-12` of the mesh
+/// onto the boundary of `geometry` (`projection::onto_boundary`, to `1e-12` of the mesh
 /// extent), and rebuilds edges, triangle edges, neighbours, boundary edges, boundary nodes and
 /// tags (a boundary edge's two halves inherit its tag). The fixed points stay the first `n_fixed` nodes. A 6-node mesh is refined
 /// through its corner triangles and comes back as a 3-node mesh (apply [`to_quadratic`] after).

@@ -4,7 +4,7 @@
 //! ([`crate::SceneFile::drawing`]); it becomes the [`Shape`] tree ([`Drawing::to_shape`]),
 //! a geometry whose boundary tags carry the names ([`Drawing::geometry`]), its corners
 //! ([`corners::find`]), its bounding box ([`Drawing::bbox`]) and its size field
-//! ([`size::LocalSizes`]).
+//! ([`crate::size::LocalSizes`]).
 //!
 //! ```
 //! use kmg_core::drawing::{Drawing, Primitive, PrimitiveShape};
@@ -22,7 +22,6 @@
 pub mod corners;
 pub mod formula;
 pub mod scene;
-pub mod size;
 
 use std::collections::BTreeMap;
 
@@ -51,7 +50,7 @@ pub struct Primitive {
     pub angle: f64,
     /// The local size: the edge length wanted on this primitive's boundary (in the units of
     /// the coordinates, like h0), growing away from it by [`Drawing::grade`]
-    /// ([`size::LocalSizes`]); `None` leaves the size function alone.
+    /// ([`crate::size::LocalSizes`]); `None` leaves the size function alone.
     #[serde(
         default,
         skip_serializing_if = "Option::is_none",

@@ -5,11 +5,12 @@ use std::sync::Arc;
 
 use glam::DVec2;
 
-use super::{Drawing, DrawingError, corners, size::LocalSizes};
+use super::{Drawing, DrawingError, corners};
 use crate::bbox::BBox;
 use crate::geometry::Shape;
 use crate::mesher::Scene;
 use crate::scene_file::{SceneError, SceneFile, SizeSpec};
+use crate::size::LocalSizes;
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
 /// The `geometry` of a scene file that leaves it out (a drawing gives it).

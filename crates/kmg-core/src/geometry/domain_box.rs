@@ -9,10 +9,10 @@ use std::fmt;
 
 use glam::DVec2;
 
-use crate::bbox::BBox;
-use crate::distance::Distance;
 use super::Shape;
 use super::walk::{Node, Place};
+use crate::bbox::BBox;
+use crate::distance::Distance;
 
 /// The largest box side the search accepts before it gives up (the domain is taken to be
 /// unbounded, e.g. a half-plane or `-1`).

@@ -66,7 +66,11 @@ pub(crate) fn leaf_gradient(leaf: &Shape, p: DVec2, h: f64) -> (f64, DVec2) {
         Shape::Circle { center, radius } => {
             let q = p - v(*center);
             let l = q.length();
-            if l > 0.0 { (l - radius, q / l) } else { forward(p) }
+            if l > 0.0 {
+                (l - radius, q / l)
+            } else {
+                forward(p)
+            }
         }
         Shape::Rectangle { min, max } => {
             let (s, k) = rectangle_sides(*min, *max, p);

@@ -49,12 +49,9 @@ impl IndexedShape {
     pub fn is_indexed(&self) -> bool {
         !matches!(self.root, Node::Plain)
     }
-    /// The shape indexed.
-    pub fn shape(&self) -> &Shape {
-        &self.shape
-    }
     /// The signed distance and the index of the leaf that determines it, as
     /// [`Shape::distance_tagged`].
+    #[cfg(test)]
     pub fn distance_tagged(&self, p: DVec2) -> (f64, u32) {
         eval(&self.shape, &self.root, p, 0)
     }

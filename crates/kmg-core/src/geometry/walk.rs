@@ -75,9 +75,11 @@ impl<'a> Node<'a> {
     pub(crate) fn children(self) -> Vec<(Step<'a>, &'a Shape)> {
         match self {
             Node::Leaf(_) => Vec::new(),
-            Node::Union(c) | Node::Intersection(c) => {
-                c.iter().enumerate().map(|(i, s)| (Step::Child(i), s)).collect()
-            }
+            Node::Union(c) | Node::Intersection(c) => c
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (Step::Child(i), s))
+                .collect(),
             Node::Difference(a, b) => vec![(Step::Child(0), a), (Step::Child(1), b)],
             Node::Placed(p, s) => vec![(Step::Place(p), s)],
             Node::Named(n, s) => vec![(Step::Name(n), s)],
@@ -452,11 +454,21 @@ mod tests {
         .minus(Shape::polygon(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]));
         let mut seen = Vec::new();
         leaves(&s, &mut |l| {
-            seen.push((l.id, l.name().map(str::to_owned), l.path(), l.places().count()))
+            seen.push((
+                l.id,
+                l.name().map(str::to_owned),
+                l.path(),
+                l.places().count(),
+            ))
         });
         let want = [
             (0, Some("box".to_owned()), "geometry/0/0/box".to_owned(), 0),
-            (4, Some("outer".to_owned()), "geometry/0/1/outer/rotate/translate".to_owned(), 2),
+            (
+                4,
+                Some("outer".to_owned()),
+                "geometry/0/1/outer/rotate/translate".to_owned(),
+                2,
+            ),
             (5, None, "geometry/1".to_owned(), 0),
         ];
         assert_eq!(seen, want);

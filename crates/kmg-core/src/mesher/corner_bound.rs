@@ -31,8 +31,8 @@ use super::{Mesher, Scene};
 use crate::bbox::BBox;
 use crate::distance::Distance;
 use crate::error::MeshError;
-use crate::mesh::Mesh;
 use crate::quality::triangle_quality;
+use crate::size::corner::{CornerSize, Grade, bump_quarters};
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
 /// The fraction of a sharp corner's bound from which the triangles touching it are accepted.
@@ -206,90 +206,6 @@ pub fn sharp_corners(
         .collect()
 }
 
-/// One corner's grading, in units of the graded scene's h0.
-struct Grade {
-    at: DVec2,
-    /// `c·θ / fine`: the size's growth per unit distance from the corner.
-    slope: f64,
-    /// Inside this radius (the original h0) the size grows again towards the tip, so that
-    /// the tip triangle's long legs are not split.
-    r_f: f64,
-    /// The exponent of that growth, `(r_f / r)^(bump_quarters / 4)`.
-    bump_quarters: u32,
-}
-
-/// `z^(n/4)` by square roots and products (no `powf`: the same bits on every machine).
-fn quarter_power(z: f64, n: u32) -> f64 {
-    let whole = (0..n / 4).fold(1.0, |acc, _| acc * z);
-    match n % 4 {
-        0 => whole,
-        1 => whole * z.sqrt().sqrt(),
-        2 => whole * z.sqrt(),
-        _ => whole * z.sqrt() * z.sqrt().sqrt(),
-    }
-}
-
-/// `max(4, round(4·log2(x)) + 3)`, i.e. `log2(x) + 0.75` at least 1 in quarters, by
-/// comparisons with powers of `2^(1/4)` (no `log2`: the same on every machine).
-fn bump_quarters(x: f64) -> u32 {
-    let q = 2f64.sqrt().sqrt();
-    let mut y = x * q.sqrt(); // rounds to the nearest quarter
-    let mut m = 0u32;
-    while y >= q && m < 4096 {
-        y /= q;
-        m += 1;
-    }
-    (m + 3).max(4)
-}
-
-/// The scene's size (`base`, scaled so that its smallest value is the original h0) with
-/// `min` of the graded sizes towards the sharp corners; relative to the graded h0.
-struct CornerSize {
-    /// The scene's size function, its h0 and the graded h0.
-    ungraded: (SizeFunction, f64, f64),
-    base: Option<Arc<dyn SizeField>>,
-    far_scale: f64,
-    grades: Vec<Grade>,
-}
-
-impl CornerSize {
-    #[inline]
-    fn graded(&self, p: DVec2, far: f64) -> f64 {
-        self.grades.iter().fold(far, |h, g| {
-            let r = (p - g.at).length();
-            let s = if r >= g.r_f {
-                g.slope * r
-            } else {
-                g.slope * g.r_f * quarter_power(g.r_f / r.max(1e-300), g.bump_quarters)
-            };
-            h.min(s)
-        })
-    }
-}
-
-impl SizeField for CornerSize {
-    fn size(&self, p: DVec2) -> f64 {
-        let far = self.base.as_ref().map_or(1.0, |f| f.size(p)) * self.far_scale;
-        self.graded(p, far)
-    }
-    fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
-        match &self.base {
-            Some(f) => f.size_many(ps, out),
-            None => {
-                out.clear();
-                out.resize(ps.len(), 1.0);
-            }
-        }
-        for (h, &p) in out.iter_mut().zip(ps) {
-            *h = self.graded(p, *h * self.far_scale);
-        }
-    }
-    fn sharp_corner_grading(&self) -> Option<(&SizeFunction, f64, f64)> {
-        let (size, h0, fine) = &self.ungraded;
-        Some((size, *h0, *fine))
-    }
-}
-
 /// The scene with its size reduced towards its sharp corners (a graded strip in each wedge)
 /// and h0 the smallest graded size; `None` where it has none or its size already is graded
 /// at this h0. A graded scene at another h0 (a coarse level of the multilevel start) is
@@ -337,8 +253,14 @@ pub(super) fn graded_scene(
         Some(f) => {
             let bb = scene.bbox;
             let (nx, ny) = crate::geometry_grid::start_grid_size(bb, h0)?;
-            let inside =
-                super::start::hex_grid_inside(&*scene.geometry, bb, h0, nx, ny, 0.001 * h0)?;
+            let inside = crate::geometry_grid::hex_grid_inside(
+                &*scene.geometry,
+                bb,
+                h0,
+                nx,
+                ny,
+                0.001 * h0,
+            )?;
             let mut hs = Vec::new();
             f.size_many(&inside, &mut hs);
             hs.iter().copied().fold(f64::INFINITY, f64::min)
@@ -426,86 +348,9 @@ impl Mesher {
     }
 }
 
-/// The part a boundary name belongs to: an automatic name of an unnamed primitive
-/// (`circle3`, `rectangle0.left`, `polygon2.5`) belongs to none; a side of a named rectangle
-/// or polygon (`plate.left`, `plate.3`) to its primitive's name; any other name to itself.
-fn part_of(name: &str) -> Option<&str> {
-    let head = match name.split_once('.') {
-        Some((h, s))
-            if ["bottom", "right", "top", "left"].contains(&s)
-                || (!s.is_empty() && s.bytes().all(|b| b.is_ascii_digit())) =>
-        {
-            h
-        }
-        _ => name,
-    };
-    let automatic = [
-        "circle",
-        "ellipse",
-        "halfplane",
-        "expr",
-        "rectangle",
-        "polygon",
-    ]
-    .iter()
-    .any(|kind| {
-        head.strip_prefix(kind)
-            .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
-    });
-    (!automatic).then_some(head)
-}
-
-/// Checks that every boundary part a user named in `geometry` ([`Distance::user_names`]) owns at least one boundary edge of
-/// `mesh` (tags assigned): otherwise [`MeshError::PartLost`] naming the first part lost.
-pub fn check_named_parts(mesh: &Mesh, geometry: &dyn Distance, h0: f64) -> Result<(), MeshError> {
-    let declared = geometry.user_names();
-    let mut owned = vec![false; mesh.tag_names.len()];
-    for &t in &mesh.boundary_tags {
-        if let Some(o) = owned.get_mut(t as usize) {
-            *o = true;
-        }
-    }
-    let owning: Vec<&str> = mesh
-        .tag_names
-        .iter()
-        .zip(&owned)
-        .filter(|(_, o)| **o)
-        .filter_map(|(n, _)| part_of(n))
-        .collect();
-    for name in &declared {
-        if let Some(part) = part_of(name)
-            && !owning.contains(&part)
-        {
-            return Err(MeshError::PartLost {
-                name: part.to_owned(),
-                h0,
-            });
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_grading_exponent_is_powf_and_log2_in_quarters() {
-        for x in [0.5f64, 0.79, 1.0, 1.3, 2.0, 4.77, 10.0, 57.3] {
-            let want = (4.0 * (x.log2() + 0.75)).round().max(4.0);
-            assert_eq!(bump_quarters(x) as f64, want, "{x}");
-        }
-        for z in [1.0f64, 1.5, 3.0, 1e3, 1e30] {
-            for n in 0..30 {
-                let want = z.powf(n as f64 / 4.0);
-                let got = quarter_power(z, n);
-                assert!(
-                    (got / want - 1.0).abs() < 1e-13,
-                    "{z}^({n}/4): {got} vs {want}"
-                );
-            }
-        }
-    }
 
     #[test]
     fn the_circles_directions_are_unit_and_ccw() {
@@ -519,19 +364,5 @@ mod tests {
         }
         assert_eq!(direction(1.0), DVec2::Y);
         assert_eq!(direction(4.0), DVec2::X);
-    }
-
-    #[test]
-    fn automatic_names_belong_to_no_part() {
-        assert_eq!(part_of("circle3"), None);
-        assert_eq!(part_of("rectangle0.left"), None);
-        assert_eq!(part_of("polygon2.5"), None);
-        assert_eq!(part_of("plate.left"), Some("plate"));
-        assert_eq!(part_of("plate.3"), Some("plate"));
-        assert_eq!(part_of("hole"), Some("hole"));
-        assert_eq!(part_of("R1.top"), Some("R1"));
-        assert_eq!(part_of("C1"), Some("C1"));
-        assert_eq!(part_of("circles"), Some("circles"));
-        assert_eq!(part_of("inlet.a"), Some("inlet.a"));
     }
 }

@@ -3,10 +3,10 @@
 
 use glam::DVec2;
 
-use super::start::Size;
 use super::{ForceLaw, Mesher, Retri, State};
 use crate::error::MeshError;
 use crate::size::SizeFunction;
+use crate::size::compiled::Size;
 
 impl Mesher {
     /// Changes α of the geometry-based size function; a no-op error for other size functions.

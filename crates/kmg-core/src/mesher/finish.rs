@@ -7,6 +7,7 @@ use glam::DVec2;
 use super::Mesher;
 use super::nodes::Role;
 use super::topology::delaunay_inside;
+use crate::distance::Distance;
 use crate::error::MeshError;
 use crate::mesh::Mesh;
 use crate::projection;
@@ -162,4 +163,86 @@ pub(super) fn dead_nodes(
     dead.sort_unstable();
     dead.dedup();
     dead
+}
+
+/// The part a boundary name belongs to: an automatic name of an unnamed primitive
+/// (`circle3`, `rectangle0.left`, `polygon2.5`) belongs to none; a side of a named rectangle
+/// or polygon (`plate.left`, `plate.3`) to its primitive's name; any other name to itself.
+fn part_of(name: &str) -> Option<&str> {
+    let head = match name.split_once('.') {
+        Some((h, s))
+            if ["bottom", "right", "top", "left"].contains(&s)
+                || (!s.is_empty() && s.bytes().all(|b| b.is_ascii_digit())) =>
+        {
+            h
+        }
+        _ => name,
+    };
+    let automatic = [
+        "circle",
+        "ellipse",
+        "halfplane",
+        "expr",
+        "rectangle",
+        "polygon",
+    ]
+    .iter()
+    .any(|kind| {
+        head.strip_prefix(kind)
+            .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+    });
+    (!automatic).then_some(head)
+}
+
+/// Checks that every boundary part a user named in `geometry` ([`Distance::user_names`]) owns at least one boundary edge of
+/// `mesh` (tags assigned): otherwise [`MeshError::PartLost`] naming the first part lost.
+pub(super) fn check_named_parts(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    h0: f64,
+) -> Result<(), MeshError> {
+    let declared = geometry.user_names();
+    let mut owned = vec![false; mesh.tag_names.len()];
+    for &t in &mesh.boundary_tags {
+        if let Some(o) = owned.get_mut(t as usize) {
+            *o = true;
+        }
+    }
+    let owning: Vec<&str> = mesh
+        .tag_names
+        .iter()
+        .zip(&owned)
+        .filter(|(_, o)| **o)
+        .filter_map(|(n, _)| part_of(n))
+        .collect();
+    for name in &declared {
+        if let Some(part) = part_of(name)
+            && !owning.contains(&part)
+        {
+            return Err(MeshError::PartLost {
+                name: part.to_owned(),
+                h0,
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn automatic_names_belong_to_no_part() {
+        assert_eq!(part_of("circle3"), None);
+        assert_eq!(part_of("rectangle0.left"), None);
+        assert_eq!(part_of("polygon2.5"), None);
+        assert_eq!(part_of("plate.left"), Some("plate"));
+        assert_eq!(part_of("plate.3"), Some("plate"));
+        assert_eq!(part_of("hole"), Some("hole"));
+        assert_eq!(part_of("R1.top"), Some("R1"));
+        assert_eq!(part_of("C1"), Some("C1"));
+        assert_eq!(part_of("circles"), Some("circles"));
+        assert_eq!(part_of("inlet.a"), Some("inlet.a"));
+    }
 }

@@ -39,7 +39,7 @@ impl Mesher {
         );
         // Typed size expressions (and callables of the bindings) are evaluated a chunk of
         // midpoints at a time: the same bits as point by point, a fraction of the cost.
-        let batched = matches!(size, super::start::Size::Custom(..));
+        let batched = matches!(size, crate::size::compiled::Size::Custom(..));
         let work = |(((bars, vec), len), hh): Chunk<'_>| {
             let (mut l2, mut h2) = (0.0, 0.0);
             let mut sizes = Vec::new();

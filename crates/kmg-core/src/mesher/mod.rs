@@ -56,9 +56,9 @@ pub use scene::{
     ForceLaw, MULTILEVEL_COARSEST, MULTILEVEL_SMALLEST, Params, QualityFix, Scene, Schedule,
 };
 
+use crate::size::compiled::Size;
 use forces::BarData;
 use nodes::Nodes;
-use start::Size;
 use topology::Topology;
 
 /// At most this many triangles repaired at once by a capped level's check count as a few:
@@ -194,7 +194,14 @@ impl Mesher {
             let s = &self.scene;
             crate::geometry_grid::start_grid_size(s.bbox, s.h0)
                 .and_then(|(nx, ny)| {
-                    start::hex_grid_inside(&*s.geometry, s.bbox, s.h0, nx, ny, self.geps)
+                    crate::geometry_grid::hex_grid_inside(
+                        &*s.geometry,
+                        s.bbox,
+                        s.h0,
+                        nx,
+                        ny,
+                        self.geps,
+                    )
                 })
                 .unwrap_or_default()
         })
@@ -481,7 +488,7 @@ impl Mesher {
     /// The mesh and the counters of the run so far.
     pub fn result(&self) -> Result<MeshResult, MeshError> {
         let mesh = self.mesh()?;
-        corner_bound::check_named_parts(&mesh, &*self.scene.geometry, self.scene.h0)?;
+        finish::check_named_parts(&mesh, &*self.scene.geometry, self.scene.h0)?;
         Ok(MeshResult {
             mesh,
             converged: self.converged(),

@@ -59,8 +59,8 @@ pub enum Schedule {
 /// The node count the coarsest level of [`Schedule::Multilevel`] aims at.
 pub const MULTILEVEL_COARSEST: f64 = 600.0;
 
-/// The fewest nodes a coarse level of [`Schedule::Multilevel`] has: a mesh of 600–2 400
-/// nodes (the paper's geometry-based hook and holes) starts from one level of 150–600.
+/// The fewest nodes a coarse level of [`Schedule::Multilevel`] has, so that small meshes (the
+/// paper's geometry-based hook and holes) still start from one coarse level.
 pub const MULTILEVEL_SMALLEST: f64 = 150.0;
 
 /// The parameters of Algorithm 1, with the original `kmg2d.m` defaults.
@@ -103,7 +103,7 @@ pub struct Params {
     pub rebuild_every: usize,
     /// Flip passes happen when a node moved more than `flip_fraction · epsr · h0` since the
     /// last retriangulation (1: the original schedule; smaller values flip more often, which
-    /// keeps triangles from inverting but was measured slower on the paper's cases).
+    /// keeps triangles from inverting at the cost of more flip passes).
     pub flip_fraction: f64,
     /// A multilevel start instead of Step 0's random nodes: mesh at `2·h0` (recursively,
     /// this many levels), then start from its nodes plus its edge midpoints. 0 (the default)
@@ -114,9 +114,9 @@ pub struct Params {
     pub parallel: bool,
     /// Stop when every interior node's move is below `epsp` times its own desired edge length
     /// relative to the finest, so coarse regions need not settle to a fraction of the finest
-    /// edges' length (the default; measured 2–3× fewer iterations on graded meshes at the same
-    /// node count and guaranteed q_min). `false` is the paper's `max |Δp| / h0 < epsp`; both are
-    /// the same for a uniform size function.
+    /// edges' length (the default: graded meshes settle in fewer iterations at the same node
+    /// count and q_min). `false` is the paper's `max |Δp| / h0 < epsp`; both are the same for a
+    /// uniform size function.
     pub relative_stop: bool,
     /// The schedule: the multilevel start with a quality polish (the default), or the paper's
     /// Algorithm 1 ([`Schedule::Paper`], for its Tables 5–8).

@@ -10,11 +10,11 @@ use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 use super::nodes::Nodes;
-use super::start::Size;
 use super::topology::Topology;
 use super::{Mesher, Retri, Scene, State};
 use crate::error::MeshError;
 use crate::projection;
+use crate::size::compiled::Size;
 
 /// Buckets of points on a square grid, for "is any kept node within r?" queries.
 struct Buckets {
@@ -119,9 +119,17 @@ impl Mesher {
             c.set_geometry(coarse)?;
         }
         let params = &self.scene.params;
-        let compiled = Size::compile(&scene.size, &geometry, bb, h0, params, &scene.fixed)?;
+        let compiled = Size::compile(
+            &scene.size,
+            &geometry,
+            bb,
+            h0,
+            params.ma_threshold,
+            params.size_eval,
+            &scene.fixed,
+        )?;
         // The new Step 0 grid, inside the new domain.
-        let inside = super::start::hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
+        let inside = crate::geometry_grid::hex_grid_inside(&*geometry, bb, h0, nx, ny, geps)?;
         let mut h = Vec::with_capacity(inside.len());
         for &p in &inside {
             let v = compiled.at(p);

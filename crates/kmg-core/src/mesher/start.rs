@@ -16,115 +16,10 @@ use super::{
     StepEvent,
 };
 use crate::error::MeshError;
-use crate::size::{GeometricSize, SizeField, SizeFunction};
-
-/// The compiled size function. Cloning shares the compiled field: under
-/// [`Schedule::Multilevel`] every level uses the finest level's (the coarse levels' sizes are
-/// the same relative field at their own h0).
-#[derive(Clone)]
-pub(super) enum Size {
-    Uniform,
-    /// The compiled geometry-based field and the α it is evaluated with (a live α edit
-    /// changes this α only, the shared field stays).
-    Geometric(Arc<GeometricSize>, f64),
-    /// A size field and the power of two it is multiplied by (1 unless its values lie
-    /// beyond 2^±100, where `1/h²` would over- or underflow: sizes are relative).
-    Custom(Arc<dyn SizeField>, f64),
-}
-
-impl Size {
-    /// The size function of a scene compiled for `geometry`, its box and `h0` (the
-    /// geometry-based one builds its medial axis here); `Custom` starts unscaled.
-    pub(super) fn compile(
-        size: &SizeFunction,
-        geometry: &Arc<dyn crate::geometry::Distance>,
-        bb: crate::bbox::BBox,
-        h0: f64,
-        params: &super::Params,
-        fixed: &[DVec2],
-    ) -> Result<Size, MeshError> {
-        Ok(match size {
-            SizeFunction::Uniform => Size::Uniform,
-            SizeFunction::Geometric { alpha } => {
-                if !(alpha.is_finite() && *alpha > 0.0) {
-                    return Err(MeshError::BadParameter {
-                        name: "alpha",
-                        value: *alpha,
-                        why: "must be > 0",
-                    });
-                }
-                Size::Geometric(
-                    Arc::new(GeometricSize::new(
-                        geometry.clone(),
-                        bb,
-                        h0,
-                        *alpha,
-                        params.ma_threshold,
-                        fixed,
-                        params.size_eval,
-                    )?),
-                    *alpha,
-                )
-            }
-            SizeFunction::Custom(f) => Size::Custom(f.clone(), 1.0),
-        })
-    }
-
-    /// The size at every point of `ps` into `out`: bit for bit [`Size::at`] point by point,
-    /// typed size expressions evaluated a batch at a time.
-    pub(super) fn at_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
-        match self {
-            Size::Uniform => {
-                out.clear();
-                out.resize(ps.len(), 1.0);
-            }
-            Size::Geometric(g, alpha) => {
-                out.clear();
-                out.extend(ps.iter().map(|&p| g.size_at_alpha(p, *alpha)));
-            }
-            Size::Custom(f, scale) => {
-                f.size_many(ps, out);
-                for h in out.iter_mut() {
-                    *h *= scale;
-                }
-            }
-        }
-    }
-
-    #[inline]
-    pub(super) fn at(&self, p: DVec2) -> f64 {
-        match self {
-            Size::Uniform => 1.0,
-            Size::Geometric(g, alpha) => g.size_at_alpha(p, *alpha),
-            Size::Custom(f, scale) => f.size(p) * scale,
-        }
-    }
-}
-
-/// The size refined near features smaller than h0: `1` (edges of `fine`) at each
-/// feature, growing by 30 % of an edge per edge away from it, up to `coarse` (the h0 asked
-/// for, over `fine`).
-/// A custom size function (`base`, smallest value `base_min`) is scaled the same way.
-struct FeatureSize {
-    coarse: f64,
-    fine: f64,
-    features: Vec<(DVec2, f64)>,
-    base: Option<Arc<dyn SizeField>>,
-    base_min: f64,
-}
-
-impl SizeField for FeatureSize {
-    fn size(&self, p: DVec2) -> f64 {
-        let far = match &self.base {
-            None => self.coarse,
-            Some(f) => f.size(p) / self.base_min * self.coarse,
-        };
-        self.features
-            .iter()
-            .map(|&(c, r)| 1.0 + 0.3 * ((p - c).length() - r).max(0.0) / self.fine)
-            .fold(far, f64::min)
-    }
-}
+use crate::geometry_grid::hex_grid_inside;
+use crate::size::compiled::Size;
+use crate::size::feature::FeatureSize;
+use crate::size::{SizeField, SizeFunction};
 
 impl Mesher {
     /// Checks the scene and performs Step 0: the hexagonal grid, the rejection method and the
@@ -256,7 +151,15 @@ impl Mesher {
         check(super::cancel::Phase::SizeFunction)?;
         let mut compiled = match &shared {
             Some(size) => size.clone(),
-            None => Size::compile(&scene.size, &geometry, bb, h0, &scene.params, &scene.fixed)?,
+            None => Size::compile(
+                &scene.size,
+                &geometry,
+                bb,
+                h0,
+                scene.params.ma_threshold,
+                scene.params.size_eval,
+                &scene.fixed,
+            )?,
         };
         // Step 0: the hexagonal grid. A level of a multilevel start needs it only where it
         // draws Step 0's random nodes (the coarsest); the finest level counts its nodes on
@@ -623,45 +526,11 @@ impl Mesher {
     }
 }
 
-/// The highest q_min a coarse level of [`Schedule::Multilevel`] repairs to (the default
-/// q_min): at 0.7–0.75 the coarse levels of the hook, holes and cavity lost 10–25 % of their
-/// nodes to repairs.
+/// The highest q_min a coarse level of [`Schedule::Multilevel`] repairs to: a higher one costs
+/// the coarse levels nodes to repairs that the finest level would not need.
 const COARSE_Q_MIN: f64 = 0.5;
 
 /// A uniform number in `[0, 1)` from the top 53 bits of a 64-bit draw (portable).
 fn uniform(rng: &mut Pcg64Mcg) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-}
-
-/// Step 0's hexagonal grid of spacing `h0` over `bb` (`nx × ny` points, counted by
-/// `geometry_grid::grid_points`), kept where `d < geps`: the start of [`Mesher::new`] and of
-/// the grown part in `set_geometry`. A NaN distance and a grid with no point inside are errors.
-pub(super) fn hex_grid_inside(
-    geometry: &dyn crate::geometry::Distance,
-    bb: crate::bbox::BBox,
-    h0: f64,
-    nx: usize,
-    ny: usize,
-    geps: f64,
-) -> Result<Vec<DVec2>, MeshError> {
-    let grid = crate::geometry_grid::hex_grid(bb, h0, nx, ny)?;
-    let mut d = Vec::new();
-    geometry.distance_many(&grid, &mut d);
-    if let Some(k) = d.iter().position(|x| x.is_nan()) {
-        return Err(MeshError::BadDistance {
-            value: d[k],
-            x: grid[k].x,
-            y: grid[k].y,
-        });
-    }
-    let inside: Vec<DVec2> = grid
-        .iter()
-        .zip(&d)
-        .filter(|(_, d)| **d < geps)
-        .map(|(p, _)| *p)
-        .collect();
-    if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
-        return Err(MeshError::EmptyDomain { h0 });
-    }
-    Ok(inside)
 }

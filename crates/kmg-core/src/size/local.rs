@@ -9,7 +9,7 @@
 //! size (`base = 1`); for other bases they are relative to the base in the same way `h0` is.
 //!
 //! ```
-//! use kmg_core::drawing::size::LocalSizes;
+//! use kmg_core::size::LocalSizes;
 //! use kmg_core::{DVec2, Shape, size::SizeField};
 //! // Edges of 0.025 on the circle, 0.1 far away: the mesher's h0 becomes 0.025.
 //! let f = LocalSizes::new(None, vec![(Shape::circle([0.0, 0.0], 0.5), 0.025)], 0.3, 0.1);
@@ -23,9 +23,9 @@ use std::sync::Arc;
 
 use glam::DVec2;
 
+use super::SizeField;
 use crate::distance::Distance;
 use crate::geometry::Shape;
-use crate::size::SizeField;
 
 /// The base size function with every primitive's local size blended in.
 pub struct LocalSizes {
