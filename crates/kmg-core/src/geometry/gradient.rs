@@ -4,7 +4,7 @@
 
 use glam::DVec2;
 
-use super::walk::{Node, rectangle_sides, wins_difference, wins_intersection, wins_union};
+use super::walk::{Node, decide, rectangle_sides, wins_difference};
 use super::{Shape, leaf_distance};
 use crate::distance::{forward_difference, polygon_nearest};
 
@@ -21,25 +21,9 @@ impl Shape {
     pub fn eval_gradient(&self, p: DVec2, h: f64) -> (f64, DVec2) {
         match self.node() {
             Node::Leaf(leaf) => leaf_gradient(leaf, p, h),
-            Node::Union(children) => {
-                let mut best = (f64::INFINITY, DVec2::ZERO);
-                for c in children {
-                    let r = c.eval_gradient(p, h);
-                    if wins_union(r.0, best.0) {
-                        best = r;
-                    }
-                }
-                best
-            }
-            Node::Intersection(children) => {
-                let mut best = (f64::NEG_INFINITY, DVec2::ZERO);
-                for c in children {
-                    let r = c.eval_gradient(p, h);
-                    if wins_intersection(r.0, best.0) {
-                        best = r;
-                    }
-                }
-                best
+            Node::Union(c) => decide(true, c.len(), DVec2::ZERO, |i| c[i].eval_gradient(p, h)),
+            Node::Intersection(c) => {
+                decide(false, c.len(), DVec2::ZERO, |i| c[i].eval_gradient(p, h))
             }
             Node::Difference(a, b) => {
                 let ra = a.eval_gradient(p, h);

@@ -18,9 +18,7 @@
 use glam::DVec2;
 
 use super::Shape;
-use super::walk::{
-    self, Aabb, Node as View, Place, wins_difference, wins_intersection, wins_union,
-};
+use super::walk::{self, Aabb, Node as View, Place, decide, wins_difference, wins_intersection};
 use crate::distance::{Distance, forward_difference, polygon_nearest, segment_closest};
 
 /// Polygons with at least this many sides get a side index.
@@ -610,7 +608,7 @@ fn union_min<X: Copy>(
 }
 
 fn eval(s: &Shape, node: &Node, p: DVec2, base: u32) -> (f64, u32) {
-    match (node, s) {
+    match (node, s.node()) {
         (Node::Plain, _) => {
             let mut next = base;
             s.eval(p, &mut next)
@@ -625,7 +623,7 @@ fn eval(s: &Shape, node: &Node, p: DVec2, base: u32) -> (f64, u32) {
                 offsets,
                 index,
             },
-            Shape::Union(children),
+            View::Union(children),
         ) => {
             if let Some(ix) = index.as_ref().filter(|_| safe_point(p))
                 && let Some((d, _, id)) = union_min(ix, p, |i| {
@@ -634,26 +632,16 @@ fn eval(s: &Shape, node: &Node, p: DVec2, base: u32) -> (f64, u32) {
             {
                 return (d, id);
             }
-            let mut best = (f64::INFINITY, 0);
-            for (i, c) in children.iter().enumerate() {
-                let r = eval(c, &kids[i], p, base + offsets[i]);
-                if wins_union(r.0, best.0) {
-                    best = r;
-                }
-            }
-            best
+            decide(true, children.len(), 0, |i| {
+                eval(&children[i], &kids[i], p, base + offsets[i])
+            })
         }
-        (Node::Intersection { kids, offsets }, Shape::Intersection(children)) => {
-            let mut best = (f64::NEG_INFINITY, 0);
-            for (i, c) in children.iter().enumerate() {
-                let r = eval(c, &kids[i], p, base + offsets[i]);
-                if wins_intersection(r.0, best.0) {
-                    best = r;
-                }
-            }
-            best
+        (Node::Intersection { kids, offsets }, View::Intersection(children)) => {
+            decide(false, children.len(), 0, |i| {
+                eval(&children[i], &kids[i], p, base + offsets[i])
+            })
         }
-        (Node::Difference(ka, kb, off), Shape::Difference(a, b)) => {
+        (Node::Difference(ka, kb, off), View::Difference(a, b)) => {
             let ra = eval(a, ka, p, base);
             let rb = eval(b, kb, p, base + off);
             if wins_difference(ra.0, rb.0) {
@@ -674,14 +662,14 @@ fn eval(s: &Shape, node: &Node, p: DVec2, base: u32) -> (f64, u32) {
 }
 
 fn eval_many(s: &Shape, node: &Node, ps: &[DVec2], out: &mut [f64]) {
-    match (node, s) {
+    match (node, s.node()) {
         (Node::Plain, _) => s.eval_many(ps, out),
         (Node::Polygon(_) | Node::Union { .. }, _) => {
             for (o, &p) in out.iter_mut().zip(ps) {
                 *o = eval(s, node, p, 0).0;
             }
         }
-        (Node::Intersection { kids, .. }, Shape::Intersection(children)) => {
+        (Node::Intersection { kids, .. }, View::Intersection(children)) => {
             out.fill(f64::NEG_INFINITY);
             let mut tmp = vec![0.0; ps.len()];
             for (c, k) in children.iter().zip(kids) {
@@ -693,7 +681,7 @@ fn eval_many(s: &Shape, node: &Node, ps: &[DVec2], out: &mut [f64]) {
                 }
             }
         }
-        (Node::Difference(ka, kb, _), Shape::Difference(a, b)) => {
+        (Node::Difference(ka, kb, _), View::Difference(a, b)) => {
             eval_many(a, ka, ps, out);
             let mut tmp = vec![0.0; ps.len()];
             eval_many(b, kb, ps, &mut tmp);
@@ -715,7 +703,7 @@ fn eval_many(s: &Shape, node: &Node, ps: &[DVec2], out: &mut [f64]) {
 }
 
 fn grad(s: &Shape, node: &Node, p: DVec2, h: f64) -> (f64, DVec2) {
-    match (node, s) {
+    match (node, s.node()) {
         (Node::Plain, _) => s.eval_gradient(p, h),
         (Node::Polygon(ix), _) => {
             let (d, _, nearest) = ix.nearest(p);
@@ -725,32 +713,22 @@ fn grad(s: &Shape, node: &Node, p: DVec2, h: f64) -> (f64, DVec2) {
                 forward_difference(|x| ix.nearest(x).0, p, h)
             }
         }
-        (Node::Union { kids, index, .. }, Shape::Union(children)) => {
+        (Node::Union { kids, index, .. }, View::Union(children)) => {
             if let Some(ix) = index.as_ref().filter(|_| safe_point(p))
                 && let Some((d, _, g)) = union_min(ix, p, |i| grad(&children[i], &kids[i], p, h))
             {
                 return (d, g);
             }
-            let mut best = (f64::INFINITY, DVec2::ZERO);
-            for (c, k) in children.iter().zip(kids) {
-                let r = grad(c, k, p, h);
-                if wins_union(r.0, best.0) {
-                    best = r;
-                }
-            }
-            best
+            decide(true, children.len(), DVec2::ZERO, |i| {
+                grad(&children[i], &kids[i], p, h)
+            })
         }
-        (Node::Intersection { kids, .. }, Shape::Intersection(children)) => {
-            let mut best = (f64::NEG_INFINITY, DVec2::ZERO);
-            for (c, k) in children.iter().zip(kids) {
-                let r = grad(c, k, p, h);
-                if wins_intersection(r.0, best.0) {
-                    best = r;
-                }
-            }
-            best
+        (Node::Intersection { kids, .. }, View::Intersection(children)) => {
+            decide(false, children.len(), DVec2::ZERO, |i| {
+                grad(&children[i], &kids[i], p, h)
+            })
         }
-        (Node::Difference(ka, kb, _), Shape::Difference(a, b)) => {
+        (Node::Difference(ka, kb, _), View::Difference(a, b)) => {
             let ra = grad(a, ka, p, h);
             let rb = grad(b, kb, p, h);
             if wins_difference(ra.0, rb.0) {

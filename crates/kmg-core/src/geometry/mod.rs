@@ -19,7 +19,7 @@ pub use crate::distance::{
 };
 use crate::error::GeometryError;
 use crate::expr::{ExprKind, Expression};
-use walk::{Node, wins_difference, wins_intersection, wins_union};
+use walk::{Node, decide, wins_difference, wins_intersection, wins_union};
 
 /// A geometry tree: the paper's primitives, boolean operations and transforms.
 ///
@@ -329,26 +329,8 @@ impl Shape {
                 let (d, piece) = leaf_distance(leaf, p);
                 (d, id + piece)
             }
-            Node::Union(children) => {
-                let mut best = (f64::INFINITY, 0);
-                for c in children {
-                    let r = c.eval(p, next);
-                    if wins_union(r.0, best.0) {
-                        best = r;
-                    }
-                }
-                best
-            }
-            Node::Intersection(children) => {
-                let mut best = (f64::NEG_INFINITY, 0);
-                for c in children {
-                    let r = c.eval(p, next);
-                    if wins_intersection(r.0, best.0) {
-                        best = r;
-                    }
-                }
-                best
-            }
+            Node::Union(c) => decide(true, c.len(), 0, |i| c[i].eval(p, next)),
+            Node::Intersection(c) => decide(false, c.len(), 0, |i| c[i].eval(p, next)),
             Node::Difference(a, b) => {
                 let ra = a.eval(p, next);
                 let rb = b.eval(p, next);

@@ -132,6 +132,38 @@ pub(crate) fn wins_difference(a: f64, b: f64) -> bool {
     -b > a || b.is_nan()
 }
 
+/// The result of the child that decides a union (`union`: the first least distance) or an
+/// intersection (the first largest), NaN always: `f(i)` evaluates child `i` of `n` in order;
+/// `empty` is the payload of a combination of no children.
+#[inline]
+pub(crate) fn decide<T>(
+    union: bool,
+    n: usize,
+    empty: T,
+    mut f: impl FnMut(usize) -> (f64, T),
+) -> (f64, T) {
+    let mut best = (
+        if union {
+            f64::INFINITY
+        } else {
+            f64::NEG_INFINITY
+        },
+        empty,
+    );
+    for i in 0..n {
+        let r = f(i);
+        let wins = if union {
+            wins_union(r.0, best.0)
+        } else {
+            wins_intersection(r.0, best.0)
+        };
+        if wins {
+            best = r;
+        }
+    }
+    best
+}
+
 /// `q` turned by the angle whose sine and cosine are `s` and `co`: the one rotation formula.
 #[inline]
 pub(crate) fn turn(q: DVec2, s: f64, co: f64) -> DVec2 {
