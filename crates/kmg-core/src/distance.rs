@@ -86,7 +86,7 @@ pub trait Distance: Send + Sync {
     }
 
     /// The names of [`Distance::tag_names`] that a user gave (not made up from a drawing's
-    /// labels): those a mesh must keep ([`crate::mesher::corner_bound::check_named_parts`]).
+    /// labels): those a mesh must keep (the mesher's lost-part check, `check_named_parts`).
     /// The default: all of them.
     fn user_names(&self) -> Vec<String> {
         self.tag_names()

@@ -12,7 +12,7 @@ use crate::error::MeshError;
 pub const START_GRID_LIMIT: u64 = 60_000_000;
 
 /// The `(nx, ny)` of Step 0's hexagonal grid of spacing `h0` over `bbox` (rows `h0·√3/2`
-/// apart), counted by [`grid_points`] as "the start grid", at most [`START_GRID_LIMIT`].
+/// apart), counted by `grid_points` as "the start grid", at most 60 000 000 points.
 pub fn start_grid_size(bbox: BBox, h0: f64) -> Result<(usize, usize), MeshError> {
     let s = bbox.size();
     grid_points(

@@ -1,8 +1,8 @@
 //! What this process may use, and how a request too large is refused instead of aborting: the
 //! process limits (`/proc/self/limits`: the file size for the writers, the address space), the
 //! memory this process may use ([`memory_limit`]), an estimate checked against it
-//! ([`check_memory`]), fallible reservation of the large buffers ([`try_vec`],
-//! [`try_collect`], [`try_copy`]), and the one out-of-memory error, [`MemoryError`].
+//! (`check_memory`), fallible reservation of the large buffers (`try_vec`,
+//! `try_collect`, `try_copy`), and the one out-of-memory error, [`MemoryError`].
 //!
 //! A leaf: it depends on nothing else in the crate.
 

@@ -269,7 +269,7 @@ pub fn refine_memory_of_counts(
 /// [`refine`] that first estimates the memory it needs ([`refine_memory`]) and refuses when
 /// that is more than `limit` bytes (by default [`memory_limit`]), and that reserves each
 /// level's memory fallibly before building it, so a run short of memory gets a
-/// [`MemoryError`](MemoryError) naming the estimate and the limit instead of
+/// [`MemoryError`] naming the estimate and the limit instead of
 /// an abort. The mesh is the same as [`refine`]'s, bit for bit.
 pub fn try_refine(
     mesh: &Mesh,
@@ -633,7 +633,7 @@ pub fn quadratic_memory(mesh: &Mesh) -> u64 {
 
 /// [`to_quadratic`] that first compares the memory it needs ([`quadratic_memory`]) with
 /// `limit` (by default [`memory_limit`]) and reserves every buffer of the 6-node mesh
-/// fallibly, so a run short of memory gets a [`MemoryError`](MemoryError)
+/// fallibly, so a run short of memory gets a [`MemoryError`]
 /// naming the estimate and the limit instead of an abort. The mesh is the same as
 /// [`to_quadratic`]'s, bit for bit.
 pub fn try_to_quadratic(

@@ -3,7 +3,7 @@
 //! domain does not run out of a given box (Step 0 only places nodes inside the box, so a domain
 //! larger than its box is meshed cut off).
 //!
-//! The tree's box walks it through [`super::walk`], as every walk over a [`Shape`] does.
+//! The tree's box walks it through `geometry::walk`, as every walk over a [`Shape`] does.
 
 use std::fmt;
 

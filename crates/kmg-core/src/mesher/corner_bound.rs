@@ -17,7 +17,7 @@
 //! a dot product, θ an arcsine series of the chord, the grading's exponent in quarters by
 //! square roots; no sin/cos/atan/hypot/powf/log.
 //!
-//! **Lost parts.** [`check_named_parts`]: every boundary name a user gave
+//! **Lost parts.** `check_named_parts` (in `finish`): every boundary name a user gave
 //! ([`Distance::user_names`]: not a drawing's label-based names, nor the automatic names of a
 //! scene's unnamed primitives) owns at least one boundary edge of the final mesh,
 //! or the run fails with [`MeshError::PartLost`] naming it.
