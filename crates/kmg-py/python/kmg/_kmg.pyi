@@ -1,18 +1,23 @@
 """Type stubs of kmg's compiled module (re-exported by `kmg`)."""
 
 import os
-from typing import Any, Callable, Iterator, Literal, Optional, Sequence, Union
+from typing import Any, Callable, Iterator, Literal, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
 
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
-PointFunction = Callable[[FloatArray], npt.ArrayLike]
-SceneSource = Union["Scene", str, os.PathLike[str]]
-BBoxLike = Union[Sequence[float], Sequence[Sequence[float]], npt.ArrayLike]
+_FloatArray = npt.NDArray[np.float64]
+_IntArray = npt.NDArray[np.int64]
+_PointFunction = Callable[[_FloatArray], npt.ArrayLike]
+_TagFunction = Callable[[_FloatArray], Sequence[str]]
+_SceneSource = Union["Scene", str, os.PathLike[str], Any]
+_BBoxLike = Union[Sequence[float], Sequence[Sequence[float]], npt.ArrayLike]
+_ForceLaw = Literal["bossen_heckbert", "persson_strang"]
+_QualityFix = Literal["repair", "original"]
+_Schedule = Literal["multilevel", "paper"]
+_SizeEval = Literal["grid", "kdtree"]
 
 class KmgError(Exception):
     """Base class of the errors of kmg."""
@@ -30,10 +35,14 @@ class SceneError(KmgError):
 class MeshError(KmgError):
     """The mesher could not start or finish, or a mesh violates an invariant."""
 
+class ConvergenceWarning(UserWarning):
+    """A run ended unconverged (the iteration limit) or short of q_min."""
+
+@final
 class Scene:
     """A scene: domain, size function, h0, bbox, fixed points, parameters, refine, order."""
 
-    def __init__(self, source: Union[str, os.PathLike[str]]) -> None:
+    def __new__(cls, source: Union[str, os.PathLike[str]]) -> "Scene":
         """A scene from a path to a scene file (RON) or from RON text."""
     @staticmethod
     def example(name: str) -> "Scene":
@@ -46,13 +55,39 @@ class Scene:
         """A scene from a scene file."""
     @staticmethod
     def distmesh(
-        fd: Union[PointFunction, str],
-        fh: Union[PointFunction, str, None],
+        fd: Union[_PointFunction, str],
+        fh: Union[_PointFunction, str, None],
         h0: float,
-        bbox: BBoxLike,
+        bbox: _BBoxLike,
         pfix: Optional[npt.ArrayLike] = None,
         *,
+        seed: Optional[int] = None,
+        q_min: Optional[float] = None,
         alpha: Optional[float] = None,
+        refine: Optional[int] = None,
+        order: Optional[int] = None,
+        curved: Optional[bool] = None,
+        iter_max: Optional[int] = None,
+        tags: Optional[_TagFunction] = None,
+        fscale: Optional[float] = None,
+        dt: Optional[float] = None,
+        epsp: Optional[float] = None,
+        epsr: Optional[float] = None,
+        freeze_after: Optional[float] = None,
+        split_threshold: Optional[float] = None,
+        force: Optional[_ForceLaw] = None,
+        quality_fix: Optional[_QualityFix] = None,
+        ma_threshold: Optional[float] = None,
+        size_eval: Optional[_SizeEval] = None,
+        rebuild_every: Optional[int] = None,
+        flip_fraction: Optional[float] = None,
+        coarse_levels: Optional[int] = None,
+        parallel: Optional[bool] = None,
+        relative_stop: Optional[bool] = None,
+        schedule: Optional[_Schedule] = None,
+        polish_sweeps: Optional[int] = None,
+        multilevel_epsp: Optional[float] = None,
+        multilevel_max_iterations: Optional[int] = None,
     ) -> "Scene":
         """distmesh's call shape (see `kmg.distmesh`)."""
     def replace(
@@ -66,8 +101,28 @@ class Scene:
         order: Optional[int] = None,
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
+        tags: Optional[_TagFunction] = None,
+        fscale: Optional[float] = None,
+        dt: Optional[float] = None,
+        epsp: Optional[float] = None,
+        epsr: Optional[float] = None,
+        freeze_after: Optional[float] = None,
+        split_threshold: Optional[float] = None,
+        force: Optional[_ForceLaw] = None,
+        quality_fix: Optional[_QualityFix] = None,
+        ma_threshold: Optional[float] = None,
+        size_eval: Optional[_SizeEval] = None,
+        rebuild_every: Optional[int] = None,
+        flip_fraction: Optional[float] = None,
+        coarse_levels: Optional[int] = None,
+        parallel: Optional[bool] = None,
+        relative_stop: Optional[bool] = None,
+        schedule: Optional[_Schedule] = None,
+        polish_sweeps: Optional[int] = None,
+        multilevel_epsp: Optional[float] = None,
+        multilevel_max_iterations: Optional[int] = None,
     ) -> "Scene":
-        """A copy with overrides (each None keeps the scene's value)."""
+        """A copy with keyword overrides (each None keeps the scene's value)."""
     def to_ron(self) -> str:
         """The scene as RON text (scenes from a file, RON text or an example)."""
     def distance(self, points: npt.ArrayLike) -> list[float]:
@@ -95,32 +150,47 @@ class Scene:
     @property
     def tag_names(self) -> list[str]: ...
 
+@final
 class Mesh:
     """A triangular mesh; arrays are read-only NumPy arrays, made once."""
 
+    def __new__(
+        cls,
+        points: npt.ArrayLike,
+        triangles: npt.ArrayLike,
+        *,
+        n_fixed: int = 0,
+        tags: Optional[_TagFunction] = None,
+    ) -> "Mesh":
+        """A checked mesh from (n, 2) points and (m, 3) or (m, 6) triangles."""
+    @staticmethod
+    def _from_state(state: str) -> "Mesh": ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    def plot(self, ax: Any = None, *, quality: bool = True, boundary: bool = True) -> Any:
+        """Draws the mesh with matplotlib (q colours, boundary by tag); returns the axes."""
     @property
-    def points(self) -> FloatArray:
+    def points(self) -> _FloatArray:
         """Node coordinates, (n, 2) float64."""
     @property
-    def triangles(self) -> IntArray:
+    def triangles(self) -> _IntArray:
         """(m, 3) or (m, 6) int64: counter-clockwise corners, then edge midpoints."""
     @property
-    def edges(self) -> IntArray:
+    def edges(self) -> _IntArray:
         """Unique edges [a, b], a < b, sorted; (e, 2)."""
     @property
-    def neighbours(self) -> IntArray:
+    def neighbours(self) -> _IntArray:
         """The triangle across each local edge (corners k, k+1), -1 on the boundary; (m, 3)."""
     @property
-    def boundary_edges(self) -> IntArray:
+    def boundary_edges(self) -> _IntArray:
         """Boundary edges with the domain on their left; (b, 2)."""
     @property
-    def boundary_tags(self) -> IntArray:
+    def boundary_tags(self) -> _IntArray:
         """The tag of each boundary edge, an index into tag_names; (b,)."""
     @property
-    def boundary_nodes(self) -> IntArray:
+    def boundary_nodes(self) -> _IntArray:
         """Sorted boundary nodes."""
     @property
-    def quality(self) -> FloatArray:
+    def quality(self) -> _FloatArray:
         """q = 2 r_in / r_out of each triangle; (m,)."""
     @property
     def tag_names(self) -> list[str]: ...
@@ -131,11 +201,15 @@ class Mesh:
     @property
     def converged(self) -> bool: ...
     @property
-    def iterations(self) -> int: ...
+    def iterations(self) -> int:
+        """Iterations of every level (the sum of level_iterations)."""
+    @property
+    def level_iterations(self) -> list[int]:
+        """Iterations of each level, the coarsest first, the finest last."""
     @property
     def stats(self) -> dict[str, Any]:
         """Counters of the run, sizes, q_min/q_mean, and fd/fh calls and points."""
-    def areas(self) -> FloatArray:
+    def areas(self) -> _FloatArray:
         """The signed area of each triangle."""
     def validate(self) -> None:
         """Checks every invariant; raises MeshError naming the first violation."""
@@ -149,7 +223,9 @@ class Mesh:
     ) -> list[str]:
         """Writes with kmg-core's writers; returns the paths written."""
     def to_meshio(self) -> Any:
-        """A meshio.Mesh with a cell set and Gmsh physical group per boundary tag."""
+        """A meshio.Mesh with a cell set and Gmsh physical group per boundary tag. Write
+        `.msh` with `file_format="gmsh"` (meshio takes `.msh` for ANSYS); meshio's `.vtu`
+        keeps the groups' numbers but drops their names (`m.write` keeps both)."""
     def __iter__(self) -> Iterator[npt.NDArray[Any]]:
         """`p, t = mesh`."""
 
@@ -160,16 +236,18 @@ EventKind = Literal[
     "resized",
     "nodes_outside",
     "quality_fix",
+    "level_refined",
     "converged",
     "iteration_limit",
 ]
 
+@final
 class Mesher:
     """Algorithm 1 one iteration at a time."""
 
-    def __init__(
-        self,
-        scene: SceneSource,
+    def __new__(
+        cls,
+        scene: _SceneSource,
         *,
         h0: Optional[float] = None,
         seed: Optional[int] = None,
@@ -179,7 +257,27 @@ class Mesher:
         order: Optional[int] = None,
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
-    ) -> None: ...
+        tags: Optional[_TagFunction] = None,
+        fscale: Optional[float] = None,
+        dt: Optional[float] = None,
+        epsp: Optional[float] = None,
+        epsr: Optional[float] = None,
+        freeze_after: Optional[float] = None,
+        split_threshold: Optional[float] = None,
+        force: Optional[_ForceLaw] = None,
+        quality_fix: Optional[_QualityFix] = None,
+        ma_threshold: Optional[float] = None,
+        size_eval: Optional[_SizeEval] = None,
+        rebuild_every: Optional[int] = None,
+        flip_fraction: Optional[float] = None,
+        coarse_levels: Optional[int] = None,
+        parallel: Optional[bool] = None,
+        relative_stop: Optional[bool] = None,
+        schedule: Optional[_Schedule] = None,
+        polish_sweeps: Optional[int] = None,
+        multilevel_epsp: Optional[float] = None,
+        multilevel_max_iterations: Optional[int] = None,
+    ) -> "Mesher": ...
     def step(self, n: int = 1) -> dict[str, Any]:
         """`n` iterations; the last event as a dict with `kind` (an EventKind) and `iteration`."""
     def run(self) -> Mesh:
@@ -189,13 +287,13 @@ class Mesher:
     def set_alpha(self, alpha: float) -> None: ...
     def set_q_min(self, q_min: float) -> None: ...
     @property
-    def points(self) -> FloatArray: ...
+    def points(self) -> _FloatArray: ...
     @property
-    def triangles(self) -> IntArray: ...
+    def triangles(self) -> _IntArray: ...
     @property
-    def edges(self) -> IntArray: ...
+    def edges(self) -> _IntArray: ...
     @property
-    def boundary_nodes(self) -> IntArray: ...
+    def boundary_nodes(self) -> _IntArray: ...
     @property
     def quality(self) -> list[float]: ...
     @property
@@ -205,6 +303,12 @@ class Mesher:
     @property
     def converged(self) -> bool: ...
     @property
+    def stage(self) -> str:
+        """The stage of the run, in words."""
+    @property
+    def level(self) -> tuple[int, int]:
+        """(level being smoothed, 1 = the coarsest; number of levels)."""
+    @property
     def finished(self) -> bool: ...
     @property
     def last_tolp(self) -> float: ...
@@ -212,7 +316,7 @@ class Mesher:
     def scene(self) -> Scene: ...
 
 def mesh(
-    scene: SceneSource,
+    scene: _SceneSource,
     *,
     h0: Optional[float] = None,
     seed: Optional[int] = None,
@@ -222,13 +326,33 @@ def mesh(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
+    tags: Optional[_TagFunction] = None,
+    fscale: Optional[float] = None,
+    dt: Optional[float] = None,
+    epsp: Optional[float] = None,
+    epsr: Optional[float] = None,
+    freeze_after: Optional[float] = None,
+    split_threshold: Optional[float] = None,
+    force: Optional[_ForceLaw] = None,
+    quality_fix: Optional[_QualityFix] = None,
+    ma_threshold: Optional[float] = None,
+    size_eval: Optional[_SizeEval] = None,
+    rebuild_every: Optional[int] = None,
+    flip_fraction: Optional[float] = None,
+    coarse_levels: Optional[int] = None,
+    parallel: Optional[bool] = None,
+    relative_stop: Optional[bool] = None,
+    schedule: Optional[_Schedule] = None,
+    polish_sweeps: Optional[int] = None,
+    multilevel_epsp: Optional[float] = None,
+    multilevel_max_iterations: Optional[int] = None,
 ) -> Mesh:
-    """Meshes a kmg.Scene, a path to a scene file or RON text."""
+    """Meshes a kmg.Scene, a path to a scene file, RON text or a builder shape."""
 
 def example(
     name: str,
     h0: Optional[float] = None,
-    seed: int = 0,
+    seed: Optional[int] = None,
     *,
     q_min: Optional[float] = None,
     alpha: Optional[float] = None,
@@ -236,17 +360,40 @@ def example(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
+    tags: Optional[_TagFunction] = None,
+    fscale: Optional[float] = None,
+    dt: Optional[float] = None,
+    epsp: Optional[float] = None,
+    epsr: Optional[float] = None,
+    freeze_after: Optional[float] = None,
+    split_threshold: Optional[float] = None,
+    force: Optional[_ForceLaw] = None,
+    quality_fix: Optional[_QualityFix] = None,
+    ma_threshold: Optional[float] = None,
+    size_eval: Optional[_SizeEval] = None,
+    rebuild_every: Optional[int] = None,
+    flip_fraction: Optional[float] = None,
+    coarse_levels: Optional[int] = None,
+    parallel: Optional[bool] = None,
+    relative_stop: Optional[bool] = None,
+    schedule: Optional[_Schedule] = None,
+    polish_sweeps: Optional[int] = None,
+    multilevel_epsp: Optional[float] = None,
+    multilevel_max_iterations: Optional[int] = None,
 ) -> Mesh:
     """Meshes a built-in example."""
 
 def examples() -> list[str]:
     """The names of the built-in examples."""
 
+def read(path: Union[str, os.PathLike[str]], format: Optional[str] = None) -> Mesh:
+    """Reads a mesh file (every format kmg writes but SVG)."""
+
 def distmesh(
-    fd: Union[PointFunction, str],
-    fh: Union[PointFunction, str, None],
+    fd: Union[_PointFunction, str],
+    fh: Union[_PointFunction, str, None],
     h0: float,
-    bbox: BBoxLike,
+    bbox: _BBoxLike,
     pfix: Optional[npt.ArrayLike] = None,
     *,
     seed: Optional[int] = None,
@@ -256,5 +403,25 @@ def distmesh(
     order: Optional[int] = None,
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
+    tags: Optional[_TagFunction] = None,
+    fscale: Optional[float] = None,
+    dt: Optional[float] = None,
+    epsp: Optional[float] = None,
+    epsr: Optional[float] = None,
+    freeze_after: Optional[float] = None,
+    split_threshold: Optional[float] = None,
+    force: Optional[_ForceLaw] = None,
+    quality_fix: Optional[_QualityFix] = None,
+    ma_threshold: Optional[float] = None,
+    size_eval: Optional[_SizeEval] = None,
+    rebuild_every: Optional[int] = None,
+    flip_fraction: Optional[float] = None,
+    coarse_levels: Optional[int] = None,
+    parallel: Optional[bool] = None,
+    relative_stop: Optional[bool] = None,
+    schedule: Optional[_Schedule] = None,
+    polish_sweeps: Optional[int] = None,
+    multilevel_epsp: Optional[float] = None,
+    multilevel_max_iterations: Optional[int] = None,
 ) -> Mesh:
     """distmesh's call shape: p, t = kmg.distmesh(fd, fh, h0, bbox, pfix)."""
