@@ -54,6 +54,9 @@ pub use mesher::{
     StepEvent, generate,
 };
 pub use par::Parallelism;
+/// The batched Newton projection onto the boundary (the Python bindings simulate the final
+/// projection's queries with it).
+pub use projection::newton_many;
 pub use quality::{Histogram, QualityStats};
 pub use refine::{refine, refine_with, to_quadratic};
 pub use scene_file::{SceneError, SceneFile, SizeSpec};

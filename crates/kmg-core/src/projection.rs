@@ -27,8 +27,8 @@ pub fn newton(g: &dyn Distance, mut p: DVec2, fd_step: f64, tol: f64, max_iter: 
     p
 }
 
-/// [`newton`] for every point of `ps` at once, in place: each point follows exactly the
-/// iteration [`newton`] gives it (the same bits), but the distances and gradients of all
+/// `newton` for every point of `ps` at once, in place: each point follows exactly the
+/// iteration `newton` gives it (the same bits), but the distances and gradients of all
 /// points still moving are asked for in one [`Distance::distance_gradient_many`] call per
 /// iteration, so a geometry with costly calls is called `max_iter + 1` times, not once per
 /// point and iteration.

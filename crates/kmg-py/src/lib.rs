@@ -281,7 +281,7 @@ pub fn apply_tags(
 
 /// The mesh's final projection asks for the boundary nodes one by one (Newton to 1e-13 of the
 /// bbox's diameter, up to 30 iterations, each a 3-point gradient call, then d at every node):
-/// the same iterations for all of them at once ([`kmg_core::projection::newton_many`], the
+/// the same iterations for all of them at once ([`kmg_core::newton_many`], the
 /// same bits as one by one, one call into Python per iteration), their values kept in the cache.
 fn prefetch_final_projection(mesher: &Mesher, scene: &PyScene, fd: &callbacks::PyFn) {
     let s = &scene.scene;
@@ -296,7 +296,7 @@ fn prefetch_final_projection(mesher: &Mesher, scene: &PyScene, fd: &callbacks::P
         .map(|v| p[v])
         .collect();
     fd.record(|| {
-        kmg_core::projection::newton_many(&*s.geometry, &mut ps, deps, tol, 30);
+        kmg_core::newton_many(&*s.geometry, &mut ps, deps, tol, 30);
         let mut d = Vec::new();
         s.geometry.distance_many(&ps, &mut d);
     });
