@@ -1,20 +1,18 @@
-//! Grids over a bounding box, counted with checked arithmetic, and the memory a request
-//! needs: one [`grid_points`] for every grid (the mesher's start grid, the size function's
-//! `h0/2` grid), an estimate compared with the memory this process may use
-//! ([`memory_limit`], [`check_memory`]), and fallible reservation of the large buffers
-//! ([`try_vec`]), so a request too large is refused with a message instead of aborting; and
-//! Step 0's hexagonal grid itself ([`start_grid_size`], [`hex_grid`]).
+//! Grids over a bounding box, counted with checked arithmetic: one [`grid_points`] for every
+//! grid (the mesher's start grid, the size function's `h0/2` grid), so a request too large is
+//! refused with a message instead of overflowing; and Step 0's hexagonal grid itself
+//! ([`start_grid_size`], [`hex_grid`], reserved fallibly through [`crate::limits`]).
 
 use glam::DVec2;
 
+use crate::bbox::BBox;
 use crate::error::MeshError;
-use crate::geometry::BBox;
 
 /// The most points of the mesher's start grid (Step 0).
 pub const START_GRID_LIMIT: u64 = 60_000_000;
 
 /// The `(nx, ny)` of Step 0's hexagonal grid of spacing `h0` over `bbox` (rows `h0·√3/2`
-/// apart), counted by [`grid_points`] as "the start grid", at most [`START_GRID_LIMIT`].
+/// apart), counted by `grid_points` as "the start grid", at most 60 000 000 points.
 pub fn start_grid_size(bbox: BBox, h0: f64) -> Result<(usize, usize), MeshError> {
     let s = bbox.size();
     grid_points(
@@ -31,7 +29,7 @@ pub fn start_grid_size(bbox: BBox, h0: f64) -> Result<(usize, usize), MeshError>
 /// `min.x + i·h0`, odd rows shifted by `h0/2`; row by row. Reserved fallibly.
 pub fn hex_grid(bbox: BBox, h0: f64, nx: usize, ny: usize) -> Result<Vec<DVec2>, MeshError> {
     let dy = h0 * 3f64.sqrt() / 2.0;
-    let mut grid = try_vec("the start grid", nx.saturating_mul(ny))?;
+    let mut grid = crate::limits::try_vec("the start grid", nx.saturating_mul(ny))?;
     for j in 0..ny {
         let shift = if j % 2 == 1 { h0 / 2.0 } else { 0.0 };
         for i in 0..nx {
@@ -73,33 +71,37 @@ pub fn grid_points(
     Ok((nx as usize, ny as usize))
 }
 
-/// The memory, in bytes, this process may use: [`crate::refine::memory_limit`] (the smaller
-/// of `MemAvailable` and what `ulimit -v` leaves), or `KMG_MEMORY_LIMIT` (bytes) when set;
-/// `u64::MAX` where none is known.
-pub fn memory_limit() -> u64 {
-    crate::refine::memory_limit().map_or(u64::MAX, |(bytes, _)| bytes)
-}
-
-/// Refuses a request whose estimated memory `bytes` exceeds [`memory_limit`], naming the
-/// estimate, the limit and what needs it.
-pub fn check_memory(what: &'static str, bytes: f64) -> Result<(), MeshError> {
-    let limit = memory_limit();
-    if !(bytes <= limit as f64) {
-        return Err(MeshError::OutOfMemory { what, bytes, limit });
+/// Step 0's hexagonal grid of spacing `h0` over `bb` (`nx × ny` points, counted by
+/// [`grid_points`]), kept where `d < geps`: the start of `Mesher::new` and of
+/// the grown part in `set_geometry`. A NaN distance and a grid with no point inside are errors.
+pub(crate) fn hex_grid_inside(
+    geometry: &dyn crate::distance::Distance,
+    bb: BBox,
+    h0: f64,
+    nx: usize,
+    ny: usize,
+    geps: f64,
+) -> Result<Vec<DVec2>, MeshError> {
+    let grid = hex_grid(bb, h0, nx, ny)?;
+    let mut d = Vec::new();
+    geometry.distance_many(&grid, &mut d);
+    if let Some(k) = d.iter().position(|x| x.is_nan()) {
+        return Err(MeshError::BadDistance {
+            value: d[k],
+            x: grid[k].x,
+            y: grid[k].y,
+        });
     }
-    Ok(())
-}
-
-/// An empty vector with room for `n` elements, or an error naming the buffer and its size
-/// when the allocation fails (instead of aborting the process).
-pub fn try_vec<T>(what: &'static str, n: usize) -> Result<Vec<T>, MeshError> {
-    let mut v = Vec::new();
-    v.try_reserve_exact(n).map_err(|_| MeshError::OutOfMemory {
-        what,
-        bytes: n as f64 * std::mem::size_of::<T>() as f64,
-        limit: memory_limit(),
-    })?;
-    Ok(v)
+    let inside: Vec<DVec2> = grid
+        .iter()
+        .zip(&d)
+        .filter(|(_, d)| **d < geps)
+        .map(|(p, _)| *p)
+        .collect();
+    if !inside.iter().any(|&p| geometry.distance(p) < 0.0) {
+        return Err(MeshError::EmptyDomain { h0 });
+    }
+    Ok(inside)
 }
 
 #[cfg(test)]
@@ -145,19 +147,5 @@ mod tests {
         assert!(start_grid_size(bb, 1e-20).is_err());
         assert!(start_grid_size(bb, -0.5).is_err());
         assert!(start_grid_size(bb, f64::NAN).is_err());
-    }
-
-    #[test]
-    fn memory_estimates_above_the_limit_are_refused() {
-        assert!(check_memory("test", 1024.0).is_ok());
-        let e = check_memory("the start grid", 1e30)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("the start grid") && e.contains("MiB this process may use"),
-            "{e}"
-        );
-        assert!(try_vec::<u64>("huge buffer", usize::MAX / 4).is_err());
-        assert!(try_vec::<u64>("small buffer", 10).unwrap().capacity() >= 10);
     }
 }

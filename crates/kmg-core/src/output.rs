@@ -49,7 +49,7 @@ pub struct Output {
     /// Refinements past this many triangles are refused ([`MAX_TRIANGLES`] by default).
     pub max_triangles: u64,
     /// The memory limit the refinement and the 6-node conversion check against (bytes and
-    /// its name); `None`: [`crate::refine::memory_limit`].
+    /// its name); `None`: [`crate::limits::memory_limit`].
     pub memory_limit: Option<(u64, String)>,
     /// Where and in which format to write the mesh; `None`: not written.
     pub file: Option<(PathBuf, Format)>,
@@ -162,7 +162,7 @@ pub fn produce(
     let limit = if levels > 0 || opts.order == 2 {
         opts.memory_limit
             .clone()
-            .or_else(crate::refine::memory_limit)
+            .or_else(crate::limits::memory_limit)
     } else {
         None
     };

@@ -2,7 +2,7 @@
 
 use glam::DVec2;
 
-use crate::geometry::Distance;
+use crate::distance::Distance;
 
 /// Newton's projection onto `d = 0`: `p <- p - d(p) ∇d(p) / |∇d(p)|²` until `|d| < tol` or
 /// `max_iter` iterations, with `∇d` from [`Distance::distance_gradient`] (forward differences
@@ -27,8 +27,8 @@ pub fn newton(g: &dyn Distance, mut p: DVec2, fd_step: f64, tol: f64, max_iter: 
     p
 }
 
-/// [`newton`] for every point of `ps` at once, in place: each point follows exactly the
-/// iteration [`newton`] gives it (the same bits), but the distances and gradients of all
+/// `newton` for every point of `ps` at once, in place: each point follows exactly the
+/// iteration `newton` gives it (the same bits), but the distances and gradients of all
 /// points still moving are asked for in one [`Distance::distance_gradient_many`] call per
 /// iteration, so a geometry with costly calls is called `max_iter + 1` times, not once per
 /// point and iteration.

@@ -4,7 +4,7 @@
 //! ([`crate::SceneFile::drawing`]); it becomes the [`Shape`] tree ([`Drawing::to_shape`]),
 //! a geometry whose boundary tags carry the names ([`Drawing::geometry`]), its corners
 //! ([`corners::find`]), its bounding box ([`Drawing::bbox`]) and its size field
-//! ([`size::LocalSizes`]).
+//! ([`crate::size::LocalSizes`]).
 //!
 //! ```
 //! use kmg_core::drawing::{Drawing, Primitive, PrimitiveShape};
@@ -21,7 +21,6 @@
 
 pub mod corners;
 pub mod formula;
-pub mod size;
 
 use std::collections::BTreeMap;
 
@@ -29,7 +28,10 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::geometry::{BBox, Distance, Shape};
+use crate::bbox::BBox;
+use crate::distance::Distance;
+use crate::geometry::Shape;
+use crate::geometry::walk::Place;
 pub use formula::{Formula, FormulaError};
 
 /// One drawn object: its label (`R1`, `SQ1`, `C1`, `E1`, `P1` as pdetool names them), its
@@ -47,7 +49,7 @@ pub struct Primitive {
     pub angle: f64,
     /// The local size: the edge length wanted on this primitive's boundary (in the units of
     /// the coordinates, like h0), growing away from it by [`Drawing::grade`]
-    /// ([`size::LocalSizes`]); `None` leaves the size function alone.
+    /// ([`crate::size::LocalSizes`]); `None` leaves the size function alone.
     #[serde(
         default,
         skip_serializing_if = "Option::is_none",
@@ -284,15 +286,17 @@ impl Primitive {
             PrimitiveShape::Polygon { vertices } => vertices.clone(),
             _ => Vec::new(),
         };
-        let c = DVec2::from(self.shape.center());
-        let rot = DVec2::from_angle(self.angle);
+        let turned = Place::Rotate {
+            angle: self.angle,
+            center: DVec2::from(self.shape.center()),
+        };
         raw.into_iter()
             .map(|v| {
                 let p = DVec2::from(v);
                 if self.angle == 0.0 {
                     p
                 } else {
-                    c + rot.rotate(p - c)
+                    turned.point_out(p)
                 }
             })
             .collect()

@@ -41,8 +41,8 @@ impl Mesher {
         type Chunk<'a> = ((&'a [[u32; 2]], &'a mut [f64]), &'a mut [f64]);
         // Typed size expressions (and callables of the bindings) are evaluated a chunk of
         // midpoints at a time: the same bits as point by point, a fraction of the cost.
-        let batched = matches!(size, super::start::Size::Custom(..));
-        let uniform = matches!(size, super::start::Size::Uniform);
+        let batched = matches!(size, crate::size::compiled::Size::Custom(..));
+        let uniform = matches!(size, crate::size::compiled::Size::Uniform);
         let work = |((bars, len), hh): Chunk<'_>| {
             let (mut l2, mut h2, mut h_min) = (0.0, 0.0, f64::INFINITY);
             let mut sizes = Vec::new();

@@ -7,7 +7,8 @@ use glam::DVec2;
 use super::text::locate;
 use super::{SceneError, SceneFile, SizeSpec};
 use crate::expr;
-use crate::geometry::{BBox, Distance};
+use crate::bbox::BBox;
+use crate::distance::Distance;
 
 /// A semantic problem before it is placed in the text: path, message and what to look for.
 pub(super) struct Problem {

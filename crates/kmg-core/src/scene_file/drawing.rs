@@ -8,9 +8,11 @@ use std::sync::Arc;
 use glam::DVec2;
 
 use super::{SceneError, SceneFile, SizeSpec};
-use crate::drawing::{Drawing, DrawingError, corners, size::LocalSizes};
-use crate::geometry::{BBox, Shape};
+use crate::bbox::BBox;
+use crate::drawing::{Drawing, DrawingError, corners};
+use crate::geometry::Shape;
 use crate::mesher::Scene;
+use crate::size::LocalSizes;
 use crate::size::{GeometricSize, SizeField, SizeFunction};
 
 /// The `geometry` of a scene file that leaves it out (a drawing gives it).

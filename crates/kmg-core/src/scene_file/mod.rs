@@ -39,7 +39,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::expr::{self, Expression};
-use crate::geometry::{BBox, Distance, Shape};
+use crate::bbox::BBox;
+use crate::distance::Distance;
+use crate::geometry::Shape;
 use crate::mesher::{Params, Scene};
 use crate::size::{ExprSize, SizeField, SizeFunction};
 
