@@ -214,6 +214,11 @@ const PALETTE: [Color32; 10] = [
     Color32::from_rgb(23, 190, 207),
 ];
 
+/// A coordinate as the Draw mode shows it, four decimals.
+pub fn coordinate_text(x: f64) -> String {
+    format!("{x:.4}")
+}
+
 fn rot(v: DVec2, angle: f64) -> DVec2 {
     DVec2::from_angle(angle).rotate(v)
 }

@@ -534,6 +534,10 @@ impl StudioApp {
     pub fn pending_steps(&self) -> usize {
         self.pending_steps
     }
+    /// The h0 the panel's field shows.
+    pub fn draft_h0(&self) -> f64 {
+        self.draft_h0
+    }
 }
 
 mod actions;

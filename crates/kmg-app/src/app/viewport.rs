@@ -179,10 +179,7 @@ impl StudioApp {
         if self.session.shown().is_none_or(|s| !s.triangles.is_empty()) {
             return;
         }
-        let key = self.session.restarts();
-        if self.outline.0 != key {
-            self.outline = (key, zero_contour(geometry.as_ref(), bbox, 200));
-        }
+        self.refresh_outline(geometry, bbox);
         let stroke = egui::Stroke::new(1.5, egui::Color32::from_rgb(30, 60, 160));
         for [a, b] in &self.outline.1 {
             painter.line_segment(
@@ -193,6 +190,21 @@ impl StudioApp {
                 stroke,
             );
         }
+    }
+
+    fn refresh_outline(&mut self, geometry: Arc<dyn kmg_core::Distance>, bbox: kmg_core::BBox) {
+        let key = self.session.restarts();
+        if self.outline.0 != key {
+            self.outline = (key, zero_contour(geometry.as_ref(), bbox, 200));
+        }
+    }
+
+    /// The domain's outline as the viewport draws it before the first triangles.
+    pub fn domain_outline(&mut self) -> &[[DVec2; 2]] {
+        if let (Some(geometry), Some(bbox)) = (self.session.geometry(), self.session.bbox()) {
+            self.refresh_outline(geometry, bbox);
+        }
+        &self.outline.1
     }
 
     /// The dragged point's handle, and the hint when the pointer is outside the domain.

@@ -34,3 +34,66 @@ pub fn sync(h: &mut Harness<'static, StudioApp>) {
         "the mesher's worker did not answer"
     );
 }
+
+/// One frame, the worker answered, another frame.
+pub fn step(h: &mut Harness<'static, StudioApp>) {
+    h.step();
+    sync(h);
+    h.step();
+    sync(h);
+}
+
+/// Frames until the studio is no longer busy (at most two minutes); no button is pressed.
+pub fn settle(h: &mut Harness<'static, StudioApp>) {
+    step(h);
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while h.state().busy() || h.state().dialog_pending() {
+        assert!(std::time::Instant::now() < end, "still busy after 120 s");
+        step(h);
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    step(h);
+}
+
+/// Draws with the chosen tool from `a` to `b` through the Draw mode's actions (what the
+/// mouse sends).
+pub fn draw_shape(
+    h: &mut Harness<'static, StudioApp>,
+    tool: kmg_app::app::draw_mode::Tool,
+    a: kmg_core::DVec2,
+    b: kmg_core::DVec2,
+) {
+    use kmg_app::Action;
+    use kmg_app::app::draw_mode::{DrawAction, Mode};
+    let app = h.state_mut();
+    app.act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
+    app.act(Action::Draw(DrawAction::SetTool(tool)));
+    app.act(Action::Draw(DrawAction::Press(a)));
+    app.act(Action::Draw(DrawAction::Drag(b)));
+    app.act(Action::Draw(DrawAction::Release(b)));
+    step(h);
+}
+
+/// The 2 × 1 plate with two holes of radius 0.2 at (±0.5, 0): `R1 - C1 - C2`, drawn.
+pub fn plate(h: &mut Harness<'static, StudioApp>) {
+    use kmg_app::Action;
+    use kmg_app::app::draw_mode::{DrawAction, Tool};
+    use kmg_core::DVec2;
+    draw_shape(h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
+    draw_shape(h, Tool::Circle, DVec2::new(-0.5, 0.0), DVec2::new(-0.3, 0.0));
+    draw_shape(h, Tool::Circle, DVec2::new(0.5, 0.0), DVec2::new(0.7, 0.0));
+    h.state_mut()
+        .act(Action::Draw(DrawAction::SetFormula("R1 - C1 - C2".into())));
+    step(h);
+}
+
+/// The area of a mesh's triangles.
+pub fn mesh_area(mesh: &kmg_core::Mesh) -> f64 {
+    mesh.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| mesh.points[v as usize]);
+            0.5 * (b - a).perp_dot(c - a)
+        })
+        .sum()
+}
