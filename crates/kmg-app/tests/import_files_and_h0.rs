@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use kmg_app::app::draw_mode::Tool;
 use kmg_app::files::QueuedPaths;
 use kmg_app::session::Command;
@@ -94,7 +94,7 @@ fn export_and_save_as_ask_before_replacing_an_existing_file() {
 /// The node estimate the panel shows beside h0.
 fn shown_estimate(h: &Harness<'static, StudioApp>) -> f64 {
     let node = h.get_by_label_contains("nodes expected");
-    let text = node.label().unwrap_or_default();
+    let text = node.accesskit_node().label().unwrap_or_default();
     let digits: String = text
         .chars()
         .filter(|c| c.is_ascii_digit())
