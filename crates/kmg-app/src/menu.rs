@@ -4,7 +4,7 @@
 use egui::RichText;
 use kmg_core::{Format, examples};
 
-use crate::app::{Action, SHORTCUTS, StudioApp};
+use crate::app::{Action, DialogPurpose, Question, SHORTCUTS, StudioApp};
 use crate::colormap::BAD_RED;
 use crate::files::MAX_EXPORT_REFINE;
 
@@ -193,6 +193,52 @@ impl StudioApp {
             if !open {
                 self.show_shortcuts = false;
             }
+        }
+        if let Some(q) = self.question.clone() {
+            egui::Modal::new(egui::Id::unique("question before writing")).show(ctx, |ui| {
+                match &q {
+                    Question::Unconverged(action) => {
+                        ui.heading("The mesh is not converged");
+                        ui.label(format!(
+                            "Iteration {}: {}. Its triangles may be poor or the boundary \
+                             not yet followed.",
+                            self.session().iteration(),
+                            self.session().last_event_text()
+                        ));
+                        ui.horizontal(|ui| {
+                            if ui.button("Run to convergence").clicked() {
+                                self.question = None;
+                                self.push(Action::RunToConvergence);
+                            }
+                            if ui.button("Export anyway").clicked() {
+                                self.question = None;
+                                let purpose = if *action == Action::ExportSvg {
+                                    DialogPurpose::ExportSvg
+                                } else {
+                                    DialogPurpose::ExportMesh
+                                };
+                                self.start_dialog(purpose);
+                            }
+                            if ui.button("Cancel").clicked() {
+                                self.question = None;
+                            }
+                        });
+                    }
+                    Question::Replace(purpose, path) => {
+                        ui.heading("Replace the file?");
+                        ui.label(format!("{} exists already.", path.display()));
+                        ui.horizontal(|ui| {
+                            if ui.button("Replace").clicked() {
+                                self.question = None;
+                                self.write_answer(purpose.clone(), path.clone());
+                            }
+                            if ui.button("Cancel").clicked() {
+                                self.question = None;
+                            }
+                        });
+                    }
+                }
+            });
         }
         if let Some(action) = self.confirm.clone() {
             egui::Modal::new(egui::Id::unique("unsaved changes")).show(ctx, |ui| {

@@ -9,10 +9,96 @@ use crate::app::{Action, RunMode, StudioApp};
 use crate::colormap::{BAD_RED, viridis_color};
 use crate::session::{Command, SizeChoice};
 
+/// `1234567` as "1 234 567".
+pub fn group_digits(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push('\u{202f}');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// Cells a side of the quadrature of the node estimate.
+const ESTIMATE_CELLS: usize = 160;
+
+/// `∫ 1/s(x)² dA` over the domain `d < 0` in `bbox` by the midpoint rule on a grid, with `s`
+/// the relative size normalised to 1 where it is smallest (Step 0 spaces the nodes h0 apart
+/// there): the node estimate is this times `2/(√3 h0²)`. `None` when the domain holds no cell
+/// centre or the size is not positive.
+pub fn inverse_size_integral(
+    geometry: &dyn kmg_core::Distance,
+    size: Option<&dyn kmg_core::SizeField>,
+    bbox: kmg_core::BBox,
+) -> Option<f64> {
+    let n = ESTIMATE_CELLS;
+    let s = bbox.size();
+    let (dx, dy) = (s.x / n as f64, s.y / n as f64);
+    let mut values = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let p = kmg_core::DVec2::new(
+                bbox.min[0] + (i as f64 + 0.5) * dx,
+                bbox.min[1] + (j as f64 + 0.5) * dy,
+            );
+            if geometry.distance(p) < 0.0 {
+                values.push(size.map_or(1.0, |f| f.size(p)));
+            }
+        }
+    }
+    let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+    if values.is_empty() || !(min.is_finite() && min > 0.0) {
+        return None;
+    }
+    Some(values.iter().map(|v| (min / v) * (min / v)).sum::<f64>() * dx * dy)
+}
+
 impl StudioApp {
+    /// "≈ N nodes expected" for the h0 in the field: `2/(√3 h0²) ∫ 1/s² dA` (for a uniform
+    /// size `2·area/(√3 h0²)`); a geometry-based size scales the running mesh's count.
+    pub(crate) fn node_estimate_text(&mut self) -> String {
+        let h0 = self.draft_h0;
+        let settings = self.session().settings();
+        let key = (
+            self.session().geometry().map(|g| std::sync::Arc::as_ptr(&g) as *const u8 as usize),
+            settings.scene_file().to_ron(),
+        );
+        if self.estimate.as_ref().is_none_or(|e| e.0 != key) {
+            let integral = match (self.session().geometry(), settings.scene()) {
+                (Some(g), Ok(scene)) => match &scene.size {
+                    kmg_core::SizeFunction::Uniform => {
+                        inverse_size_integral(&*g, None, scene.bbox)
+                    }
+                    kmg_core::SizeFunction::Custom(f) => {
+                        inverse_size_integral(&*g, Some(&**f), scene.bbox)
+                    }
+                    kmg_core::SizeFunction::Geometric { .. } => None,
+                },
+                _ => None,
+            };
+            self.estimate = Some((key, integral));
+        }
+        let nodes = match self.estimate.as_ref().and_then(|e| e.1) {
+            Some(integral) => 2.0 * integral / (3f64.sqrt() * h0 * h0),
+            None => {
+                let run_h0 = self.session().settings().h0;
+                self.session().node_count() as f64 * (run_h0 / h0).powi(2)
+            }
+        };
+        if nodes.is_finite() {
+            format!("≈ {} nodes expected", group_digits(nodes.round() as u64))
+        } else {
+            "– nodes expected".to_owned()
+        }
+    }
+
     pub(crate) fn controls_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
-            let playing = self.run_mode() == RunMode::Playing;
+            // Run to convergence is stopped by the same button as Play.
+            let playing = self.run_mode() != RunMode::Paused;
             // One width for both labels, so that the toolbar does not shift.
             let play = egui::Button::new(if playing { "Pause" } else { "Play" })
                 .min_size(egui::vec2(52.0, 0.0));
@@ -108,12 +194,15 @@ impl StudioApp {
         ui.heading("Parameters");
         egui::Grid::new("params").num_columns(2).show(ui, |ui| {
             let label = ui.label("h0");
+            // Any positive h0 (the memory check refuses what is too fine); the drag speed
+            // follows its size.
+            let speed = (self.draft_h0.abs() * 0.005).max(1e-9);
             let r = ui
                 .add(
                     egui::DragValue::new(&mut self.draft_h0)
-                        .range(1e-4..=1.0)
-                        .speed(0.0005)
-                        .max_decimals(5),
+                        .range(f64::MIN_POSITIVE..=f64::MAX)
+                        .speed(speed)
+                        .max_decimals(6),
                 )
                 .labelled_by(label.id);
             if (r.changed() && !r.dragged()) || r.drag_stopped() {
@@ -122,6 +211,10 @@ impl StudioApp {
                     self.push(Action::Session(Command::SetH0(h0)));
                 }
             }
+            ui.end_row();
+            ui.label("");
+            ui.label(RichText::new(self.node_estimate_text()).weak())
+                .on_hover_text("∫ 2/(√3 h²) dA over the domain, for the h0 in the field");
             ui.end_row();
 
             let label = ui.label("seed");

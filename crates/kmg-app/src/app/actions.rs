@@ -93,8 +93,6 @@ impl StudioApp {
                 }
             }
             Action::Draw(a) => self.draw_act(a),
-            Action::ImportOutline => self.start_dialog(DialogPurpose::ImportOutline),
-            Action::ImportPath(path) => self.import_outline(&path),
             Action::Cancel => self.session.cancel(),
             Action::FitBox => match self.session.fitted_bbox() {
                 Ok(b) => {
@@ -120,7 +118,12 @@ impl StudioApp {
                 }
                 self.after_history(restarts);
             }
-            Action::New(_) | Action::OpenScene | Action::OpenPath(_) | Action::Quit
+            Action::New(_)
+            | Action::OpenScene
+            | Action::OpenPath(_)
+            | Action::Quit
+            | Action::ImportOutline
+            | Action::ImportPath(_)
                 if self.session.dirty() =>
             {
                 self.confirm = Some(action);
@@ -139,6 +142,8 @@ impl StudioApp {
             }
             Action::OpenScene => self.start_dialog(DialogPurpose::Open),
             Action::OpenPath(path) => self.open_path(&path),
+            Action::ImportOutline => self.start_dialog(DialogPurpose::ImportOutline),
+            Action::ImportPath(path) => self.import_outline(&path),
             Action::SaveScene => match self.scene_path.clone() {
                 Some(path) => {
                     self.save_to(&path);
@@ -147,6 +152,10 @@ impl StudioApp {
             },
             Action::SaveSceneAs => self.start_dialog(DialogPurpose::SaveAs(None)),
             Action::ShowExport => self.show_export = true,
+            // A mesh that is not converged is written only when the person says so.
+            Action::ExportMesh | Action::ExportSvg if !self.session.converged() => {
+                self.question = Some(Question::Unconverged(action));
+            }
             Action::ExportMesh => self.start_dialog(DialogPurpose::ExportMesh),
             Action::ExportPng => self.start_dialog(DialogPurpose::ExportPng),
             Action::ExportSvg => self.start_dialog(DialogPurpose::ExportSvg),
@@ -166,6 +175,16 @@ impl StudioApp {
         let restarts = command.restarts();
         let bbox_before = self.session.settings().bbox();
         let fresh = matches!(command, Command::SetExample(_) | Command::Open(_));
+        // An edit of the input ends in a converged mesh of it; a reset, another scene or a
+        // refinement is shown as it is.
+        let follows = !matches!(
+            command,
+            Command::Reset
+                | Command::SetExample(_)
+                | Command::Open(_)
+                | Command::Refine(_)
+                | Command::SetKeepFixed(_)
+        );
         let which = match command {
             Command::SetDistance(_) => Some(true),
             Command::SetSizeExpr(_) => Some(false),
@@ -187,6 +206,9 @@ impl StudioApp {
             self.pending_steps = 0;
             self.run_mode = RunMode::Paused;
         }
+        if result.is_ok() && follows {
+            self.follow();
+        }
         if fresh && result.is_ok() {
             self.needs_fit = true;
             self.sync_texts();
@@ -203,11 +225,20 @@ impl StudioApp {
     pub(crate) fn after_history(&mut self, restarts: u64) {
         if self.session.restarts() != restarts {
             self.pending_steps = 0;
-            self.run_mode = RunMode::Paused;
         }
+        // An undone or redone edit ends in a converged mesh too.
+        self.follow();
         self.sync_texts();
         self.draft_h0 = self.session.settings().h0;
         self.draft_seed = self.session.settings().seed;
+    }
+
+    /// After an edit: the mesh flows on to convergence for the new input (Play at its rate
+    /// goes on playing; paused or converged, it runs to convergence).
+    pub(crate) fn follow(&mut self) {
+        if self.run_mode != RunMode::Playing {
+            self.run_mode = RunMode::ToConvergence;
+        }
     }
 
     pub(crate) fn sync_texts(&mut self) {
@@ -224,6 +255,12 @@ impl StudioApp {
             .unwrap_or_default();
         self.d_error = None;
         self.h_error = None;
+        // The formula field shows the formula in effect.
+        self.drawing.formula_text = self
+            .drawing()
+            .map(|d| d.formula.clone())
+            .unwrap_or_default();
+        self.drawing.formula_error = None;
     }
 
     /// The scene files of `assets/scenes/` that New from example offers.
@@ -371,7 +408,9 @@ impl StudioApp {
     pub(crate) fn advance(&mut self) {
         let run = match self.run_mode {
             // While a fixed point is dragged the mesh keeps smoothing, even when paused.
-            RunMode::Paused if self.drag.is_some() => RunRate::Rate(self.speed.max(30.0)),
+            RunMode::Paused if self.drag.is_some() || self.drawing_dragged() => {
+                RunRate::Rate(self.speed.max(30.0))
+            }
             RunMode::Paused => RunRate::Paused,
             RunMode::Playing if self.max_speed => RunRate::Full,
             RunMode::Playing => RunRate::Rate(self.speed),
@@ -382,7 +421,11 @@ impl StudioApp {
             self.session.add_steps(self.pending_steps);
             self.pending_steps = 0;
         }
-        if self.session.finished() && !self.session.busy() && self.drag.is_none() {
+        if self.session.finished()
+            && !self.session.busy()
+            && self.drag.is_none()
+            && !self.drawing_dragged()
+        {
             self.run_mode = RunMode::Paused;
             self.session.set_run(RunRate::Paused);
         }
@@ -393,6 +436,8 @@ impl StudioApp {
         self.pending_steps > 0
             || self.session.busy()
             || (!self.session.finished()
-                && (self.run_mode != RunMode::Paused || self.drag.is_some()))
+                && (self.run_mode != RunMode::Paused
+                    || self.drag.is_some()
+                    || self.drawing_dragged()))
     }
 }

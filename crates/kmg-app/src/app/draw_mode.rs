@@ -216,6 +216,8 @@ const PALETTE: [Color32; 10] = [
 
 /// A coordinate as the Draw mode shows it, four decimals.
 pub fn coordinate_text(x: f64) -> String {
+    // No "-0.0000": what rounds to zero is shown as zero.
+    let x = if x.abs() < 0.5e-4 { 0.0 } else { x };
     format!("{x:.4}")
 }
 
@@ -463,8 +465,14 @@ impl StudioApp {
     /// Applies a new drawing as one undo step; refusals show in the formula's place and the
     /// status line.
     fn commit_drawing(&mut self, d: Drawing) -> bool {
+        self.commit_command(Command::SetDrawing(Box::new(d)))
+    }
+
+    /// [`StudioApp::commit_drawing`] with the command that carries the drawing (through
+    /// [`StudioApp::command`]: the h0 field follows, the mesh runs to convergence).
+    fn commit_command(&mut self, command: Command) -> bool {
         let first = self.drawing().is_none();
-        match self.session.apply(Command::SetDrawing(Box::new(d))) {
+        match self.command(command, false) {
             Ok(()) => {
                 self.drawing.formula_error = None;
                 if first {
@@ -481,6 +489,11 @@ impl StudioApp {
                 false
             }
         }
+    }
+
+    /// Whether a handle of the drawing is being dragged.
+    pub(crate) fn drawing_dragged(&self) -> bool {
+        self.drawing.drag.is_some()
     }
 
     fn snap(&self, w: DVec2) -> DVec2 {
@@ -538,8 +551,11 @@ impl StudioApp {
         match kmg_core::import::load(path, &options) {
             Ok(d) => {
                 let n = d.primitives.len();
-                // A fresh drawing: the old one's size choices are not the outline's.
-                if self.commit_drawing(d) {
+                // A fresh, untitled scene named after the file: the old one's size choices,
+                // h0 and description are not the outline's.
+                let name = crate::files::stem(path);
+                if self.commit_command(Command::ImportDrawing(Box::new(d), name)) {
+                    self.scene_path = None;
                     self.needs_fit = true;
                     self.drawing.selected = None;
                     self.drawing.segments.clear();
@@ -620,11 +636,12 @@ impl StudioApp {
                     && let Some(current) = drag.current
                     && current != drag.origin
                 {
-                    // One undo step for the whole drag.
+                    // One undo step for the whole drag; the mesh runs on to convergence.
                     self.session.record(Edit {
                         forward: Command::SetDrawing(Box::new(current)),
                         inverse: Command::SetDrawing(Box::new(drag.origin)),
                     });
+                    self.follow();
                 }
             }
             DrawAction::Backspace => {
@@ -646,10 +663,9 @@ impl StudioApp {
                     self.fail("a drawing keeps at least one primitive");
                     return;
                 }
-                if d.check().is_err() {
-                    // The formula named the deleted primitive: back to the union of all.
-                    d.formula.clear();
-                }
+                // The deleted label leaves the formula; the rest of it stays.
+                let formula = formula_without(&d.formula, &label, &d.labels());
+                d.formula = formula;
                 if self.commit_drawing(d) {
                     self.drawing.selected = None;
                     self.note(format!("deleted {label}"));
@@ -738,7 +754,7 @@ impl StudioApp {
                         }
                     }
                 }
-                if self.commit_drawing(d) {
+                if self.commit_command(Command::RenameDrawing(Box::new(d))) {
                     self.note(format!(
                         "named {} segment(s) {name:?}",
                         self.drawing.segments.len()
@@ -928,7 +944,11 @@ impl StudioApp {
             }
             if mode != Mode::Mesh {
                 let text = match self.drawing.cursor {
-                    Some(c) => format!("(x, y) = ({:.4}, {:.4})", c.x, c.y),
+                    Some(c) => format!(
+                        "(x, y) = ({}, {})",
+                        coordinate_text(c.x),
+                        coordinate_text(c.y)
+                    ),
                     None => "(x, y) = –".to_owned(),
                 };
                 ui.monospace(text);
@@ -1040,12 +1060,16 @@ impl StudioApp {
                 format!("selected: {}", sel.join(", "))
             });
             ui.horizontal(|ui| {
-                ui.add(
-                    egui::TextEdit::singleline(&mut self.drawing.name_text)
-                        .hint_text("name")
-                        .desired_width(120.0),
-                );
-                if ui.button("Name").clicked() {
+                let label = ui.label("Boundary name");
+                let r = ui
+                    .add(
+                        egui::TextEdit::singleline(&mut self.drawing.name_text)
+                            .hint_text("name")
+                            .desired_width(120.0),
+                    )
+                    .labelled_by(label.id);
+                let enter = r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+                if ui.button("Name").clicked() || enter {
                     let n = self.drawing.name_text.clone();
                     self.push(Action::Draw(DrawAction::NameSelection(n)));
                 }
@@ -1085,11 +1109,14 @@ impl StudioApp {
             }
             return;
         }
+        // A press and its release can come in one frame (a quick click at a low frame
+        // rate): both are handled, so that no rubber band is left armed.
         if pressed && response.hovered() {
             self.act(Action::Draw(DrawAction::Press(w)));
-        } else if released && self.drawing.pressed {
+        }
+        if released && self.drawing.pressed {
             self.act(Action::Draw(DrawAction::Release(w)));
-        } else if self.drawing.pressed {
+        } else if self.drawing.pressed && !pressed {
             self.act(Action::Draw(DrawAction::Drag(w)));
         }
         if !typing {
@@ -1250,6 +1277,44 @@ impl StudioApp {
             painter.line_segment([c - egui::vec2(6.0, 0.0), c + egui::vec2(6.0, 0.0)], s);
             painter.line_segment([c - egui::vec2(0.0, 6.0), c + egui::vec2(0.0, 6.0)], s);
         }
+    }
+}
+
+/// The set formula `text` with `label` taken out: a union or an intersection loses the
+/// operand, a difference loses what was subtracted (or, when its first operand goes, the whole
+/// difference). An empty formula stays empty (the union of all); one that names only the
+/// label, or does not parse, becomes the union of the `remaining` labels.
+pub fn formula_without(text: &str, label: &str, remaining: &[&str]) -> String {
+    use kmg_core::drawing::Formula;
+    fn strip(f: &Formula, label: &str) -> Option<Formula> {
+        match f {
+            Formula::Label(l) => (l != label).then(|| f.clone()),
+            Formula::Union(v) | Formula::Intersection(v) => {
+                let mut kept: Vec<Formula> = v.iter().filter_map(|x| strip(x, label)).collect();
+                match kept.len() {
+                    0 => None,
+                    1 => kept.pop(),
+                    _ if matches!(f, Formula::Union(_)) => Some(Formula::Union(kept)),
+                    _ => Some(Formula::Intersection(kept)),
+                }
+            }
+            Formula::Difference(a, b) => {
+                let a = strip(a, label)?;
+                Some(match strip(b, label) {
+                    Some(b) => Formula::Difference(Box::new(a), Box::new(b)),
+                    None => a,
+                })
+            }
+        }
+    }
+    if text.trim().is_empty() {
+        return String::new();
+    }
+    let mut all: Vec<&str> = remaining.to_vec();
+    all.push(label);
+    match kmg_core::drawing::formula::parse(text, &all) {
+        Ok(f) => strip(&f, label).map(|f| f.to_string()).unwrap_or_default(),
+        Err(_) => String::new(),
     }
 }
 

@@ -29,6 +29,8 @@ pub struct InAppDialog {
     pub entries: Vec<(String, bool)>,
     /// Why the folder cannot be listed or the path not used.
     pub error: Option<String>,
+    /// Whether the path field was given the keyboard focus (once, when the dialog opens).
+    pub focused: bool,
 }
 
 impl InAppDialog {
@@ -52,6 +54,7 @@ impl InAppDialog {
             extensions,
             entries: Vec::new(),
             error: None,
+            focused: false,
         };
         d.list();
         d
@@ -201,6 +204,11 @@ impl StudioApp {
                     let r = ui
                         .add(egui::TextEdit::singleline(&mut d.path).desired_width(380.0))
                         .labelled_by(label.id);
+                    // The typing goes into the path, not to the single-key shortcuts.
+                    if !d.focused {
+                        r.request_focus();
+                        d.focused = true;
+                    }
                     if r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
                         match d.chosen() {
                             Some(p) => answer = Answer::Accept(p),

@@ -198,11 +198,30 @@ impl StudioApp {
         let Some(path) = answer else {
             return; // cancelled
         };
+        let path = match &purpose {
+            DialogPurpose::Open | DialogPurpose::ImportOutline => path,
+            DialogPurpose::SaveAs(_) => files::with_default_extension(path, "ron"),
+            DialogPurpose::ExportMesh => {
+                files::with_default_extension(path, self.export.format.extension())
+            }
+            DialogPurpose::ExportSvg => files::with_default_extension(path, "svg"),
+            DialogPurpose::ExportPng => files::with_default_extension(path, "png"),
+        };
+        let writes = !matches!(purpose, DialogPurpose::Open | DialogPurpose::ImportOutline);
+        // The system's dialog asks before replacing a file itself; the others do not.
+        if writes && path.exists() && !self.dialogs.native() {
+            self.question = Some(Question::Replace(purpose, path));
+            return;
+        }
+        self.write_answer(purpose, path);
+    }
+
+    /// Carries out a dialog's answer (asked about a file to replace already).
+    pub(crate) fn write_answer(&mut self, purpose: DialogPurpose, path: PathBuf) {
         match purpose {
             DialogPurpose::Open => self.open_path(&path),
             DialogPurpose::ImportOutline => self.import_outline(&path),
             DialogPurpose::SaveAs(then) => {
-                let path = files::with_default_extension(path, "ron");
                 if self.save_to(&path)
                     && let Some(action) = then
                 {
@@ -210,15 +229,12 @@ impl StudioApp {
                 }
             }
             DialogPurpose::ExportMesh => {
-                let path = files::with_default_extension(path, self.export.format.extension());
                 self.export_to(path, ExportKind::Mesh(self.export));
             }
             DialogPurpose::ExportSvg => {
-                let path = files::with_default_extension(path, "svg");
                 self.export_to(path, ExportKind::Svg);
             }
             DialogPurpose::ExportPng => {
-                let path = files::with_default_extension(path, "png");
                 match &self.ctx {
                     Some(ctx) if self.has_gpu => {
                         let slot = Arc::new(Mutex::new(None));

@@ -88,12 +88,18 @@ impl eframe::App for StudioApp {
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.settings_ui(ui));
             });
-        egui::Panel::right("plots")
+        // In Draw and Boundary modes a narrow window leaves the viewport the plots' room (the
+        // drawing and the settings panels take the left).
+        let narrow = ui.ctx().content_rect().width() < 1300.0;
+        let plots = self.drawing.mode == draw_mode::Mode::Mesh || !narrow;
+        if plots {
+            egui::Panel::right("plots")
             .resizable(true)
             .default_size(330.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.plots_ui(ui));
             });
+        }
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
             .show(ui, |ui| self.viewport_ui(ui));

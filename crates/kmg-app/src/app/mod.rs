@@ -66,6 +66,12 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("right or middle drag (Draw, Boundary)", "pan"),
 ];
 
+/// The outline's cache: the geometry and box it is of, and its segments.
+type OutlineCache = (
+    Option<(Arc<dyn kmg_core::Distance>, kmg_core::BBox)>,
+    Vec<[DVec2; 2]>,
+);
+
 /// Where a requested screenshot arrives.
 type ShotSlot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
 
@@ -333,10 +339,24 @@ pub struct StudioApp {
     pub(crate) h_text: String,
     d_error: Option<String>,
     h_error: Option<String>,
-    outline: (u64, Vec<[DVec2; 2]>),
+    /// The outline drawn before the first triangles, with the domain it is of.
+    outline: OutlineCache,
     bundled: Vec<PathBuf>,
     pub(crate) file_menu_rect: egui::Rect,
     pub(crate) drawing: DrawState,
+    /// The node estimate's cache: (geometry, scene) → `∫ 1/s² dA`.
+    pub(crate) estimate: Option<((Option<usize>, String), Option<f64>)>,
+    /// A question before a write (an unconverged mesh, a file to replace).
+    pub(crate) question: Option<Question>,
+}
+
+/// A question the studio asks before it writes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Question {
+    /// The mesh is not converged: export it anyway?
+    Unconverged(Action),
+    /// The file exists: replace it?
+    Replace(DialogPurpose, PathBuf),
 }
 
 impl StudioApp {
@@ -450,10 +470,12 @@ impl StudioApp {
             h_text: String::new(),
             d_error: None,
             h_error: None,
-            outline: (u64::MAX, Vec::new()),
+            outline: (None, Vec::new()),
             bundled: files::bundled_scenes(),
             file_menu_rect: egui::Rect::NOTHING,
             drawing: DrawState::default(),
+            estimate: None,
+            question: None,
         };
         if let Some(path) = config.scene.clone() {
             app.open_path(&path);
@@ -465,6 +487,8 @@ impl StudioApp {
                 app.distance_failure = Some(e.to_string());
             }
         }
+        // The scripted or plain start shows the scene as given (the typed d does not run it).
+        app.run_mode = RunMode::Paused;
         if let Some(script) = config.script {
             match script.steps {
                 ScriptSteps::None => {}

@@ -192,10 +192,18 @@ impl StudioApp {
         }
     }
 
+    /// The zero contour of the running domain, kept while the domain (the very geometry the
+    /// running mesher has, and its box) is the same: a restart counter moves before the new
+    /// mesher is there, so it cannot be the key.
     fn refresh_outline(&mut self, geometry: Arc<dyn kmg_core::Distance>, bbox: kmg_core::BBox) {
-        let key = self.session.restarts();
-        if self.outline.0 != key {
-            self.outline = (key, zero_contour(geometry.as_ref(), bbox, 200));
+        let same = self
+            .outline
+            .0
+            .as_ref()
+            .is_some_and(|(g, b)| Arc::ptr_eq(g, &geometry) && *b == bbox);
+        if !same {
+            let contour = zero_contour(geometry.as_ref(), bbox, 200);
+            self.outline = (Some((geometry, bbox)), contour);
         }
     }
 

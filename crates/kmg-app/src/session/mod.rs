@@ -212,6 +212,13 @@ impl Settings {
     }
 }
 
+/// The h0 proposed for a new drawing or an import whose box is `w` × `h`: a tenth of the
+/// smaller side, at least a fortieth of the larger (a few hundred nodes at most for a thin
+/// strip, about 230 for a 2 × 1 plate).
+pub fn proposed_h0(w: f64, h: f64) -> f64 {
+    (w.min(h) / 10.0).max(w.max(h) / 40.0)
+}
+
 /// The most Step-0 grid points the studio accepts (larger h0 keep the window responsive).
 pub const MAX_STUDIO_GRID: u64 = 4_000_000;
 
@@ -273,6 +280,15 @@ pub enum Command {
     /// Replace the drawing while a handle is dragged: live through `Mesher::set_geometry`
     /// when the running scene is already a drawing (a restart otherwise).
     DragDrawing(Box<Drawing>),
+    /// A new drawing from a file (File ▸ Import outline) replaces the scene, named after the
+    /// file: like [`Command::SetDrawing`] on a scene that is no drawing (its own box, uniform
+    /// size, an h0 proposed from its size, no fixed points, no description), whatever the
+    /// scene was.
+    ImportDrawing(Box<Drawing>, String),
+    /// The same drawing with other boundary names: the running mesh is renamed
+    /// (`Mesher::rename_boundary`), no restart, no node moves; a restart only when the
+    /// running scene is not this drawing.
+    RenameDrawing(Box<Drawing>),
 }
 
 /// The most triangles a refinement may make in the studio.
@@ -354,6 +370,7 @@ impl Command {
                 | Command::Restore(_)
                 | Command::SetBBox(_)
                 | Command::SetDrawing(_)
+                | Command::ImportDrawing(..)
         )
     }
 
@@ -380,6 +397,8 @@ impl Command {
             Command::SetKeepFixed(_) => "keep fixed points",
             Command::SetDrawing(_) => "drawing",
             Command::DragDrawing(_) => "drag",
+            Command::ImportDrawing(..) => "import outline",
+            Command::RenameDrawing(_) => "boundary names",
         }
     }
 }
@@ -888,9 +907,16 @@ impl Session {
                         .unwrap_or_else(|| Drawing::new(Vec::new())),
                 ))
             }
-            Command::SetDrawing(_) | Command::DragDrawing(_) => {
-                Command::Restore(Box::new(s.clone()))
-            }
+            Command::RenameDrawing(_) if s.is_drawing() => Command::RenameDrawing(Box::new(
+                s.file
+                    .drawing
+                    .clone()
+                    .unwrap_or_else(|| Drawing::new(Vec::new())),
+            )),
+            Command::SetDrawing(_)
+            | Command::DragDrawing(_)
+            | Command::ImportDrawing(..)
+            | Command::RenameDrawing(_) => Command::Restore(Box::new(s.clone())),
             Command::AddFixed(p) => Command::RemoveFixed(*p),
             Command::RemoveFixed(p) => Command::AddFixed(*p),
             Command::SetExample(_)
@@ -1238,21 +1264,33 @@ impl Session {
                 self.restart(c)?;
             }
             Command::Open(settings) | Command::Restore(settings) => self.restart(*settings)?,
-            Command::SetDrawing(drawing) => self.set_drawing(*drawing, false)?,
-            Command::DragDrawing(drawing) => self.set_drawing(*drawing, true)?,
+            Command::SetDrawing(drawing) => self.set_drawing(*drawing, false, None)?,
+            Command::DragDrawing(drawing) => self.set_drawing(*drawing, true, None)?,
+            Command::ImportDrawing(drawing, name) => {
+                self.set_drawing(*drawing, false, Some(name))?
+            }
+            Command::RenameDrawing(drawing) => self.rename_drawing(*drawing)?,
         }
         Ok(())
     }
 
     /// [`Command::SetDrawing`] and [`Command::DragDrawing`] (`live`: through
     /// `Mesher::set_geometry` when the running scene is a drawing).
-    fn set_drawing(&mut self, drawing: Drawing, live: bool) -> Result<(), SessionError> {
+    ///
+    /// `fresh` (an import, with the scene's new name): the drawing replaces the scene as if
+    /// it were no drawing.
+    fn set_drawing(
+        &mut self,
+        drawing: Drawing,
+        live: bool,
+        fresh: Option<String>,
+    ) -> Result<(), SessionError> {
         // Live from the first iteration on (`set_geometry` keeps the nodes of a mesher that
         // has made no step yet: issue 12).
         let live =
             live && self.settings.is_drawing() && self.meta.is_some() && self.building.is_none();
         let mut c = self.settings.clone();
-        if !c.is_drawing() {
+        if !c.is_drawing() || fresh.is_some() {
             // A new drawing replaces the scene: its own size, no typed functions.
             c.distance = None;
             c.size_expr = None;
@@ -1268,9 +1306,11 @@ impl Session {
                 })
             })?;
             let s = b.size();
-            c.h0 = (s.x.min(s.y) / 10.0).max(s.x.max(s.y) / 40.0);
+            c.h0 = proposed_h0(s.x, s.y);
             c.file.h0 = c.h0;
-            c.example = "drawing".into();
+            c.example = fresh.unwrap_or_else(|| "drawing".into());
+            // The old scene's words are not the drawing's.
+            c.file.description.clear();
         }
         c.file.h0 = c.h0;
         c.file.set_drawing(drawing)?;
@@ -1288,6 +1328,32 @@ impl Session {
         } else {
             self.restart(c)
         }
+    }
+
+    /// [`Command::RenameDrawing`].
+    fn rename_drawing(&mut self, drawing: Drawing) -> Result<(), SessionError> {
+        let same = self.settings.is_drawing()
+            && self.meta.is_some()
+            && self.building.is_none()
+            && self.settings.file.drawing.as_ref().is_some_and(|d| {
+                d.formula == drawing.formula
+                    && d.primitives.len() == drawing.primitives.len()
+                    && d.primitives.iter().zip(&drawing.primitives).all(|(a, b)| {
+                        a.label == b.label && a.shape == b.shape && a.angle == b.angle && a.h == b.h
+                    })
+            });
+        if !same {
+            return self.set_drawing(drawing, false, None);
+        }
+        let mut c = self.settings.clone();
+        c.file.set_drawing(drawing)?;
+        let scene = c.scene()?;
+        self.send(Msg::Rename(scene.geometry.clone()))?;
+        if let Some(m) = &mut self.meta {
+            m.geometry = scene.geometry;
+        }
+        self.settings = c;
+        Ok(())
     }
 
     /// The box the domain fits in, for the panel's "Fit box to domain": from the geometry

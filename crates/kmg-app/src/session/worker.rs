@@ -92,6 +92,8 @@ pub enum Msg {
     RemoveFixed(usize),
     /// Swap the domain between steps (`Mesher::set_geometry`: a drawing edited live).
     SetGeometry(Box<Scene>),
+    /// The same domain with other boundary names (`Mesher::rename_boundary`).
+    Rename(Arc<dyn kmg_core::Distance>),
     /// Refine the current mesh this many times on a helper thread (0: show the mesher's).
     Refine(usize),
     /// The helper's answer to [`Msg::Refine`].
@@ -690,6 +692,9 @@ impl State {
                     }
                     (self.pending, self.credit) = (pending, credit);
                 }
+            }
+            Msg::Rename(geometry) => {
+                self.live(|m| m.rename_boundary(geometry));
             }
             Msg::Refine(levels) => self.start_refine(levels),
             Msg::Refined { token, result } => {

@@ -53,6 +53,35 @@ impl Buckets {
 }
 
 impl Mesher {
+    /// Replaces the names of the domain's boundary parts and nothing else: `geometry` is the
+    /// same domain (the same distance at every node) with other names on its leaves. The run
+    /// goes on where it is (a converged mesh stays converged, no node moves) and the next
+    /// [`Mesher::mesh`] tags its boundary edges with the new names.
+    ///
+    /// Errors (the mesher is left unchanged): the distance of `geometry` differs from the
+    /// running domain's at a node (that is a new domain: [`Mesher::set_geometry`]).
+    pub fn rename_boundary(
+        &mut self,
+        geometry: std::sync::Arc<dyn crate::geometry::Distance>,
+    ) -> Result<(), MeshError> {
+        let tol = 1e-12 * self.scene.h0;
+        for &p in &self.nodes.p {
+            let (a, b) = (self.scene.geometry.distance(p), geometry.distance(p));
+            if !(a == b || (a - b).abs() <= tol) {
+                return Err(MeshError::BadParameter {
+                    name: "geometry",
+                    value: b - a,
+                    why: "a renaming keeps the domain: its distance differs at a node",
+                });
+            }
+        }
+        if let Some(c) = self.coarse.as_deref_mut() {
+            c.rename_boundary(geometry.clone())?;
+        }
+        self.scene.geometry = geometry;
+        Ok(())
+    }
+
     /// Replaces the domain between steps with `scene`'s geometry, size function, h0, bounding
     /// box and fixed points (the parameters stay as they are, live edits included), and goes
     /// on from the current nodes instead of restarting:
