@@ -59,7 +59,7 @@ pub fn inverse_size_integral(
 impl StudioApp {
     /// "≈ N nodes expected" for the h0 in the field: `2/(√3 h0²) ∫ 1/s² dA` (for a uniform
     /// size `2·area/(√3 h0²)`); a geometry-based size scales the running mesh's count.
-    pub(crate) fn node_estimate_text(&mut self) -> String {
+    pub fn node_estimate_text(&mut self) -> String {
         let h0 = self.draft_h0;
         let settings = self.session().settings();
         let key = (

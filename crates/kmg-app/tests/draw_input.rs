@@ -97,9 +97,7 @@ fn the_formula_field_shows_the_formula_in_effect_after_undo_redo_new_and_open() 
     assert_eq!(text(&h), "R1 - C1 - C2", "after redo");
     // New from example, then a new rectangle: the field is that drawing's.
     h.state_mut().act(Action::New("disc".into()));
-    if h.state().confirming().is_some() {
-        h.get_by_label("Discard changes").click();
-    }
+    common::discard_if_asked(&mut h);
     settle(&mut h);
     assert!(h.state().drawing().is_none());
     assert_eq!(text(&h), "", "after New");

@@ -80,9 +80,7 @@ fn a_drawing_made_over_an_opened_scene_saves_no_old_description_and_exports_by_i
     // Import the plate: exports are proposed as plate.*, the scene has no disc description.
     let plate = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/drawings/plate.svg");
     h.state_mut().act(Action::ImportPath(plate));
-    if h.state().confirming().is_some() {
-        h.get_by_label("Discard changes").click();
-    }
+    common::discard_if_asked(&mut h);
     settle(&mut h);
     assert_eq!(h.state().drawing().unwrap().primitives.len(), 3);
     assert_eq!(h.state().session().scene_file().description, "");
@@ -99,9 +97,7 @@ fn a_drawing_made_over_an_opened_scene_saves_no_old_description_and_exports_by_i
     );
     // A rectangle drawn over an example: no example description either.
     h.state_mut().act(Action::New("disc".into()));
-    if h.state().confirming().is_some() {
-        h.get_by_label("Discard changes").click();
-    }
+    common::discard_if_asked(&mut h);
     settle(&mut h);
     draw_shape(&mut h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
     settle(&mut h);

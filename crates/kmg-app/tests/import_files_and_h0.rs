@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use egui_kittest::Harness;
-use egui_kittest::kittest::{NodeT, Queryable};
+use egui_kittest::kittest::Queryable;
 use kmg_app::app::draw_mode::Tool;
 use kmg_app::files::QueuedPaths;
 use kmg_app::session::Command;
@@ -92,9 +92,9 @@ fn export_and_save_as_ask_before_replacing_an_existing_file() {
 }
 
 /// The node estimate the panel shows beside h0.
-fn shown_estimate(h: &Harness<'static, StudioApp>) -> f64 {
-    let node = h.get_by_label_contains("nodes expected");
-    let text = node.accesskit_node().label().unwrap_or_default();
+fn shown_estimate(h: &mut Harness<'static, StudioApp>) -> f64 {
+    assert!(h.query_by_label_contains("nodes expected").is_some());
+    let text = h.state_mut().node_estimate_text();
     let digits: String = text
         .chars()
         .filter(|c| c.is_ascii_digit())
@@ -114,13 +114,11 @@ fn a_new_drawing_and_an_import_propose_h0_from_their_size_shown_uncapped_with_th
     assert_eq!(h.state().draft_h0(), h0, "the field shows another h0");
     // The estimate beside it: 2·area/(√3 h0²).
     let want = 2.0 * 2.0 / (3f64.sqrt() * h0 * h0);
-    let shown = shown_estimate(&h);
+    let shown = shown_estimate(&mut h);
     assert!((shown - want).abs() <= 0.03 * want + 1.0, "{shown} against {want}");
     // The plate (40 × 20 mm) replaces it: h0 from its size, not the rectangle's.
     h.state_mut().act(Action::ImportPath(plate_svg()));
-    if h.state().confirming().is_some() {
-        h.get_by_label("Discard changes").click();
-    }
+    common::discard_if_asked(&mut h);
     settle(&mut h);
     let h0 = h.state().session().settings().h0;
     assert!((0.4..=4.0).contains(&h0), "h0 {h0} for a 40 × 20 mm plate");

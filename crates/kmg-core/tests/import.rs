@@ -102,11 +102,12 @@ fn svg_quadratic_tab_has_its_exact_area() {
             "{tol}: {a}"
         );
         // The 30° rotation: the chord's far end is at 20 (cos 30°, -sin 30°) with y flipped,
-        // from the origin, which the viewBox (-20 -20 40 40) puts at (20, 20) down the page.
+        // from the origin, which the viewBox (-20 -20 40 40) puts at (20, 20) down the page of
+        // height 40, so at (20, 40 - 20) with y up.
         let PrimitiveShape::Polygon { vertices } = &d.primitive("P1").unwrap().shape else {
             panic!()
         };
-        let origin = DVec2::new(20.0, -20.0);
+        let origin = DVec2::new(20.0, 20.0);
         let end = origin
             + DVec2::new(
                 20.0 * 30f64.to_radians().cos(),

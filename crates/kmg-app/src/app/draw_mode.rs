@@ -418,7 +418,8 @@ pub fn nearest_side(p: &Primitive, x: DVec2) -> Option<u32> {
         .map(|(i, _)| i as u32)
 }
 
-/// The primitive side a boundary point belongs to: the primitive whose boundary is nearest.
+/// The primitive side a boundary point belongs to: the primitive whose boundary is nearest;
+/// a side of an imported outline stands for its whole piece (the piece's first side).
 pub fn side_of(d: &Drawing, x: DVec2) -> Option<SideKey> {
     let p = d
         .primitives
@@ -426,7 +427,8 @@ pub fn side_of(d: &Drawing, x: DVec2) -> Option<SideKey> {
         .map(|p| (p, p.to_shape().distance(x).abs()))
         .min_by(|a, b| a.1.total_cmp(&b.1))?
         .0;
-    Some((p.label.clone(), nearest_side(p, x)))
+    let side = nearest_side(p, x).map(|i| p.piece_sides(i).first().copied().unwrap_or(i));
+    Some((p.label.clone(), side))
 }
 
 /// The boundary name of a side (what the exports call it).
@@ -748,7 +750,10 @@ impl StudioApp {
                     if let Some(p) = d.primitives.iter_mut().find(|p| &p.label == label) {
                         match side {
                             Some(i) => {
-                                p.sides.insert(*i, name.clone());
+                                // Every side of the piece (an imported arc, say).
+                                for j in p.piece_sides(*i) {
+                                    p.sides.insert(j, name.clone());
+                                }
                             }
                             None => p.name = name.clone(),
                         }

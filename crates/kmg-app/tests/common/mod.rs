@@ -5,6 +5,7 @@
 #![allow(dead_code)]
 
 use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
 use kmg_app::{StudioApp, args::AppConfig};
 
 /// The studio on a built-in example.
@@ -96,4 +97,13 @@ pub fn mesh_area(mesh: &kmg_core::Mesh) -> f64 {
             0.5 * (b - a).perp_dot(c - a)
         })
         .sum()
+}
+
+/// Answers "Discard changes" when the unsaved-changes question is up.
+pub fn discard_if_asked(h: &mut Harness<'static, StudioApp>) {
+    if h.state().confirming().is_some() {
+        step(h);
+        h.get_by_label("Discard changes").click();
+        step(h);
+    }
 }

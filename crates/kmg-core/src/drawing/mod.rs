@@ -63,6 +63,12 @@ pub struct Primitive {
     /// A side's name takes precedence over [`Primitive::name`].
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub sides: BTreeMap<u32, String>,
+    /// A polygon's original pieces (an imported outline: an SVG segment, a DXF entity,
+    /// flattened to several sides): the first side of each, ascending; the sides from one
+    /// to the next make the piece (the last runs round to the first). Empty: each side is a
+    /// piece of its own.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pieces: Vec<u32>,
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -188,6 +194,7 @@ impl Primitive {
             h: None,
             name: String::new(),
             sides: BTreeMap::new(),
+            pieces: Vec::new(),
         }
     }
 
@@ -263,10 +270,33 @@ impl Primitive {
                 .enumerate()
                 .map(|(i, s)| side(i, format!("{}.{s}", self.label)))
                 .collect(),
+            // A polygon is named as a whole, as a circle is (an imported outline has many
+            // sides); its sides can be named one by one.
             PrimitiveShape::Polygon { vertices } => (0..vertices.len())
-                .map(|i| side(i, format!("{}.{i}", self.label)))
+                .map(|i| side(i, self.label.clone()))
                 .collect(),
         }
+    }
+
+    /// The sides of the piece side `side` belongs to (see [`Primitive::pieces`]): `side`
+    /// alone when no pieces are known.
+    pub fn piece_sides(&self, side: u32) -> Vec<u32> {
+        let n = self.shape.side_count() as u32;
+        let starts: Vec<u32> = self.pieces.iter().copied().filter(|&s| s < n).collect();
+        if starts.is_empty() || side >= n {
+            return vec![side];
+        }
+        let k = starts
+            .iter()
+            .rposition(|&s| s <= side)
+            .unwrap_or(starts.len() - 1);
+        let (first, next) = (starts[k], starts[(k + 1) % starts.len()]);
+        let len = if next > first {
+            next - first
+        } else {
+            n - first + next
+        };
+        (0..len).map(|j| (first + j) % n).collect()
     }
 
     /// The corners of the rotated primitive (rectangles, squares, polygons), in world

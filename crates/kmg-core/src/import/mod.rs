@@ -207,6 +207,15 @@ fn clean(mut v: Vec<DVec2>, eps: f64) -> Vec<DVec2> {
 /// subtracts the outlines nested an odd number of times inside others
 /// (`(P1) - (P2 + C1) + (P3)` for an island inside a hole inside `P1`).
 pub fn to_drawing(outlines: Vec<Outline>) -> Result<Drawing, ImportError> {
+    to_drawing_with_pieces(outlines, &[])
+}
+
+/// [`to_drawing`] with the first vertex of each original piece of each outline (`pieces[i]`
+/// for `outlines[i]`, missing or empty: none known): the polygons' [`Primitive::pieces`].
+fn to_drawing_with_pieces(
+    outlines: Vec<Outline>,
+    pieces: &[Vec<DVec2>],
+) -> Result<Drawing, ImportError> {
     if outlines.is_empty() {
         return Err(ImportError::Empty(
             "the file has no closed outline to import".into(),
@@ -280,10 +289,13 @@ pub fn to_drawing(outlines: Vec<Outline>) -> Result<Drawing, ImportError> {
     let mut prims = Vec::new();
     let (mut np, mut nc) = (0, 0);
     let mut labels = Vec::new();
-    for o in outlines {
+    let mut starts_of = Vec::new();
+    for (index, o) in outlines.into_iter().enumerate() {
+        let mut starts = Vec::new();
         let (label, shape) = match o {
             Outline::Polygon { vertices, .. } => {
                 np += 1;
+                starts = piece_starts(&vertices, pieces.get(index).map_or(&[], Vec::as_slice));
                 (
                     format!("P{np}"),
                     PrimitiveShape::Polygon {
@@ -304,6 +316,10 @@ pub fn to_drawing(outlines: Vec<Outline>) -> Result<Drawing, ImportError> {
         };
         labels.push(label.clone());
         prims.push(Primitive::new(&label, shape));
+        starts_of.push(starts);
+    }
+    for (p, starts) in prims.iter_mut().zip(starts_of) {
+        p.pieces = starts;
     }
     let max_depth = depth.iter().copied().max().unwrap_or(0);
     let mut formula = String::new();
@@ -331,6 +347,36 @@ pub fn to_drawing(outlines: Vec<Outline>) -> Result<Drawing, ImportError> {
         message: e.to_string(),
     })?;
     Ok(d)
+}
+
+/// The sides of `vertices` that begin a piece: those whose first vertex is one of `starts`
+/// (within 1e-9 of the outline's size); empty when every side would be its own piece or none
+/// is known.
+fn piece_starts(vertices: &[DVec2], starts: &[DVec2]) -> Vec<u32> {
+    if starts.is_empty() {
+        return Vec::new();
+    }
+    let lo = vertices.iter().fold(DVec2::INFINITY, |a, &v| a.min(v));
+    let hi = vertices.iter().fold(DVec2::NEG_INFINITY, |a, &v| a.max(v));
+    let eps = 1e-9 * (hi - lo).length();
+    let mut sorted: Vec<DVec2> = starts.to_vec();
+    sorted.sort_by(|a, b| a.x.total_cmp(&b.x));
+    let hit = |v: DVec2| {
+        let i = sorted.partition_point(|s| s.x < v.x - eps);
+        sorted[i..]
+            .iter()
+            .take_while(|s| s.x <= v.x + eps)
+            .any(|s| (*s - v).length() <= eps)
+    };
+    let out: Vec<u32> = (0..vertices.len())
+        .filter(|&i| hit(vertices[i]))
+        .map(|i| i as u32)
+        .collect();
+    if out.len() == vertices.len() {
+        Vec::new()
+    } else {
+        out
+    }
 }
 
 /// A point where two outlines' boundaries cross or touch, if any.

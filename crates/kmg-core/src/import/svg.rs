@@ -1,12 +1,13 @@
 //! SVG outlines: every path and basic shape (`rect`, `circle`, `ellipse`, `polygon`, ...) as
 //! `usvg` resolves it (transforms, the viewBox and units applied), each subpath a closed
-//! outline, curves flattened to the tolerance; y is flipped so that the drawing looks as it
-//! does in a viewer (SVG's y points down).
+//! outline, curves flattened to the tolerance; y is flipped about the page so that the drawing
+//! looks as it does in a viewer (SVG's y points down) and stays on the page (its bottom edge
+//! at y = 0, its top at the page's height).
 
 use glam::DVec2;
 use usvg::tiny_skia_path::PathSegment;
 
-use super::{ImportError, ImportOptions, MAX_TURN, Outline, source_tolerance, to_drawing};
+use super::{ImportError, ImportOptions, MAX_TURN, Outline, source_tolerance};
 use crate::drawing::Drawing;
 
 /// Millimetres per SVG user unit after the viewBox (a CSS pixel).
@@ -26,10 +27,12 @@ struct Subpath {
     closed: bool,
 }
 
-fn collect(group: &usvg::Group, out: &mut Vec<Subpath>, count: &mut usize) {
+/// The subpaths under `group`, with y flipped about the page (`height` its height): y up,
+/// the page's bottom edge at y = 0, so that the outline sits where the page shows it.
+fn collect(group: &usvg::Group, out: &mut Vec<Subpath>, count: &mut usize, height: f64) {
     for node in group.children() {
         match node {
-            usvg::Node::Group(g) => collect(g, out, count),
+            usvg::Node::Group(g) => collect(g, out, count, height),
             usvg::Node::Path(path) => {
                 *count += 1;
                 let id = path.id();
@@ -43,7 +46,8 @@ fn collect(group: &usvg::Group, out: &mut Vec<Subpath>, count: &mut usize) {
                     let (x, y) = (f64::from(p.x), f64::from(p.y));
                     DVec2::new(
                         x * f64::from(ts.sx) + y * f64::from(ts.kx) + f64::from(ts.tx),
-                        -(x * f64::from(ts.ky) + y * f64::from(ts.sy) + f64::from(ts.ty)),
+                        height
+                            - (x * f64::from(ts.ky) + y * f64::from(ts.sy) + f64::from(ts.ty)),
                     )
                 };
                 let mut sub = 0;
@@ -107,10 +111,14 @@ fn turn(ctrl: &[DVec2]) -> f64 {
 
 /// The subpath as a polyline: chords within `tol` of the curves, each turning by at most
 /// [`MAX_TURN`].
-fn flatten(s: &Subpath, tol: f64) -> Vec<DVec2> {
+/// The subpath flattened, with the first vertex of each of its segments (a line, a Bézier:
+/// the pieces of the outline).
+fn flatten(s: &Subpath, tol: f64) -> (Vec<DVec2>, Vec<DVec2>) {
     let mut v = vec![s.start];
     let mut last = s.start;
+    let mut starts = Vec::with_capacity(s.segs.len());
     for seg in &s.segs {
+        starts.push(last);
         match *seg {
             Seg::Line(p) => {
                 v.push(p);
@@ -149,18 +157,27 @@ fn flatten(s: &Subpath, tol: f64) -> Vec<DVec2> {
             }
         }
     }
-    v
+    (v, starts)
 }
 
 /// The closed outlines of an SVG document, in `options.unit` ([`super::Unit::Source`]: user
 /// units after the viewBox, that is CSS pixels), not yet checked.
 pub fn outlines(text: &str, options: &ImportOptions) -> Result<Vec<Outline>, ImportError> {
+    outlines_and_pieces(text, options).map(|(o, _)| o)
+}
+
+/// [`outlines`] with the first vertex of each original piece of each outline.
+fn outlines_and_pieces(
+    text: &str,
+    options: &ImportOptions,
+) -> Result<(Vec<Outline>, Vec<Vec<DVec2>>), ImportError> {
     let tree =
         usvg::Tree::from_str(text, &usvg::Options::default()).map_err(|e| ImportError::Syntax {
             message: format!("not a usable SVG document: {e}"),
         })?;
     let mut subs = Vec::new();
-    collect(tree.root(), &mut subs, &mut 0);
+    let height = f64::from(tree.size().height());
+    collect(tree.root(), &mut subs, &mut 0, height);
     let scale = options.unit.millimetres().map_or(1.0, |mm| MM_PER_PX / mm);
     let extent = subs
         .iter()
@@ -178,8 +195,9 @@ pub fn outlines(text: &str, options: &ImportOptions) -> Result<Vec<Outline>, Imp
     }
     let tol = source_tolerance(options, scale, extent);
     let mut out = Vec::new();
+    let mut pieces = Vec::new();
     for s in &subs {
-        let v = flatten(s, tol);
+        let (v, starts) = flatten(s, tol);
         let (first, last) = (v[0], v[v.len() - 1]);
         // f32 coordinates: ends within a few ulps of each other close the path.
         let close_eps = 1e-5 * (extent.1 - extent.0).length().max(f64::MIN_POSITIVE);
@@ -202,11 +220,13 @@ pub fn outlines(text: &str, options: &ImportOptions) -> Result<Vec<Outline>, Imp
             }
             .scaled(scale),
         );
+        pieces.push(starts.into_iter().map(|p| p * scale).collect());
     }
-    Ok(out)
+    Ok((out, pieces))
 }
 
 /// Imports an SVG document as a drawing ([`super::to_drawing`]).
 pub fn read(text: &str, options: &ImportOptions) -> Result<Drawing, ImportError> {
-    to_drawing(outlines(text, options)?)
+    let (outlines, pieces) = outlines_and_pieces(text, options)?;
+    super::to_drawing_with_pieces(outlines, &pieces)
 }
