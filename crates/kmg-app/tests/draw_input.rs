@@ -12,13 +12,14 @@ use kmg_core::DVec2;
 mod common;
 use common::{draw_shape, harness, plate, settle, step};
 
-/// A press and its release in one frame (what a quick click at a low frame rate sends).
+/// A press and its release in one frame (what a quick click at a low frame rate sends):
+/// straight into the next frame's input (`Harness::event` would run a frame for each).
 fn quick_click(h: &mut Harness<'static, StudioApp>, p: DVec2) {
     let pos = h.state().view().screen_from_world(p);
     h.hover_at(pos);
     step(h);
     for pressed in [true, false] {
-        h.event(egui::Event::PointerButton {
+        h.input_mut().events.push(egui::Event::PointerButton {
             pos,
             button: PointerButton::Primary,
             pressed,
@@ -39,9 +40,20 @@ fn a_click_without_a_drag_with_a_shape_tool_draws_nothing_later() {
         h.state_mut().act(Action::Draw(DrawAction::SetTool(tool)));
         step(&mut h);
         quick_click(&mut h, DVec2::new(0.2, 0.1));
-        // The next click lands on "R1" in the Primitives list: it selects R1, draws nothing.
-        h.get_by_label("R1").click();
+        // The next click lands on "R1" in the Primitives list, its press and release in two
+        // frames: it selects R1, draws nothing.
+        let at = h.get_by_label("R1").rect().center();
+        h.hover_at(at);
         step(&mut h);
+        for pressed in [true, false] {
+            h.event(egui::Event::PointerButton {
+                pos: at,
+                button: PointerButton::Primary,
+                pressed,
+                modifiers: Modifiers::NONE,
+            });
+            step(&mut h);
+        }
         settle(&mut h);
         let d = h.state().drawing().unwrap();
         assert_eq!(
@@ -143,3 +155,4 @@ fn the_outline_drawn_before_the_first_triangles_is_the_new_domains() {
         }
     }
 }
+
