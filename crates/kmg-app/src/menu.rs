@@ -121,11 +121,16 @@ impl StudioApp {
             if let Some((text, error)) = self.message() {
                 ui.separator();
                 let text = text.to_owned();
-                ui.label(if error {
-                    RichText::new(text).color(BAD_RED)
-                } else {
-                    RichText::new(text)
-                });
+                // Cut to the bar's width here; the status line below wraps it in full.
+                ui.add(
+                    egui::Label::new(if error {
+                        RichText::new(text.clone()).color(BAD_RED)
+                    } else {
+                        RichText::new(text.clone())
+                    })
+                    .truncate(),
+                )
+                .on_hover_text(text);
             }
         });
     }

@@ -150,7 +150,8 @@ impl StudioApp {
     }
 
     pub(crate) fn status_ui(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal(|ui| {
+        // Wrapped: a long error is read in full, not cut at the window's edge.
+        ui.horizontal_wrapped(|ui| {
             ui.label(format!(
                 "Iteration {}: {}",
                 self.session().iteration(),
@@ -158,16 +159,19 @@ impl StudioApp {
             ));
             if let Some(e) = self.session().error() {
                 ui.separator();
-                ui.label(RichText::new(e.to_string()).color(BAD_RED));
+                ui.add(egui::Label::new(RichText::new(e.to_string()).color(BAD_RED)).wrap());
             }
             if let Some(m) = self.message() {
                 ui.separator();
                 let (text, error) = (m.0.to_owned(), m.1);
-                ui.label(if error {
-                    RichText::new(text).color(BAD_RED)
-                } else {
-                    RichText::new(text)
-                });
+                ui.add(
+                    egui::Label::new(if error {
+                        RichText::new(text).color(BAD_RED)
+                    } else {
+                        RichText::new(text)
+                    })
+                    .wrap(),
+                );
             }
         });
     }

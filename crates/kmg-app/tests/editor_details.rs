@@ -140,3 +140,26 @@ fn the_in_app_dialog_takes_the_typing_not_the_shortcuts() {
     assert_eq!(h.state().session().iteration(), it, "the typing stepped the mesher");
     assert_eq!(h.state().pending_steps(), 0);
 }
+
+#[test]
+fn the_typed_coordinates_stay_in_place_as_the_primitive_list_grows() {
+    let mut h = harness("disc");
+    settle(&mut h);
+    draw_shape(&mut h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
+    settle(&mut h);
+    let at = |h: &mut Harness<'static, StudioApp>| {
+        h.state_mut()
+            .act(Action::Draw(DrawAction::Select(Some("R1".into()))));
+        step(h);
+        h.get_by_label("x min").rect().min.y
+    };
+    let before = at(&mut h);
+    for k in 0..3 {
+        let c = DVec2::new(-0.6 + 0.4 * k as f64, 0.0);
+        draw_shape(&mut h, Tool::Circle, c, c + DVec2::new(0.1, 0.0));
+        settle(&mut h);
+    }
+    assert_eq!(h.state().drawing().unwrap().primitives.len(), 4);
+    let after = at(&mut h);
+    assert_eq!(before, after, "the fields moved from {before} to {after}");
+}

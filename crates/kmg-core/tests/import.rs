@@ -65,11 +65,20 @@ fn svg_plate_has_its_exact_area_in_millimetres() {
     };
     for v in vertices {
         assert!((25.0 - 1e-4..=31.0 + 1e-4).contains(&v[0]), "{v:?}");
-        assert!((-12.0 - 1e-4..=-8.0 + 1e-4).contains(&v[1]), "{v:?}");
+        // y flipped about the page (20 mm high): the slot's y 8–12 down the page is 12–8 up.
+        assert!((8.0 - 1e-4..=12.0 + 1e-4).contains(&v[1]), "{v:?}");
     }
+    // The pieces: the rectangles' sides are lines, each its own piece (none recorded); the
+    // circle's four cubic arcs are four pieces of several sides each.
+    assert!(d.primitive("P1").unwrap().pieces.is_empty());
+    let p2 = d.primitive("P2").unwrap();
+    assert_eq!(p2.pieces.len(), 4, "{:?}", p2.pieces);
+    let n = p2.shape.side_count() as u32;
+    let covered: usize = p2.pieces.iter().map(|&s| p2.piece_sides(s).len()).sum();
+    assert_eq!(covered, n as usize, "the pieces cover the sides once");
     // The circle: usvg writes it as four cubic arcs (radial error 2.7e-4 r), flattened to tol.
     let r = 4.0;
-    let (worst, n) = circle_fit(&d, "P2", DVec2::new(10.0, -10.0), r);
+    let (worst, n) = circle_fit(&d, "P2", DVec2::new(10.0, 10.0), r);
     assert!(worst < 3e-4 * r + tol + 1e-5, "{worst}");
     assert!(n >= 24, "{n}");
     let exact_hole = std::f64::consts::PI * r * r;
@@ -233,7 +242,7 @@ fn bad_outlines_are_refused_by_name() {
     );
     assert!(what.contains("\"wall\""), "{what}");
     assert!(
-        msg.contains("open") && msg.contains("(10.000000, -10.000000)"),
+        msg.contains("open") && msg.contains("(10.000000, 0.000000)"),
         "{msg}"
     );
     // A bow tie crosses itself.

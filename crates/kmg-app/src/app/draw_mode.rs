@@ -985,12 +985,21 @@ impl StudioApp {
         }
         ui.separator();
         ui.label("Primitives:");
-        for p in &d.primitives {
-            let sel = self.drawing.selected.as_deref() == Some(p.label.as_str());
-            if ui.selectable_label(sel, &p.label).clicked() {
-                self.push(Action::Draw(DrawAction::Select(Some(p.label.clone()))));
-            }
-        }
+        // A list of its own height: the typed coordinates below stay where they are as it
+        // grows.
+        egui::ScrollArea::vertical()
+            .id_salt("primitives list")
+            .max_height(140.0)
+            .min_scrolled_height(140.0)
+            .auto_shrink([false, false])
+            .show(ui, |ui| {
+                for p in &d.primitives {
+                    let sel = self.drawing.selected.as_deref() == Some(p.label.as_str());
+                    if ui.selectable_label(sel, &p.label).clicked() {
+                        self.push(Action::Draw(DrawAction::Select(Some(p.label.clone()))));
+                    }
+                }
+            });
         if let Some(p) = self.drawing.selected.as_ref().and_then(|l| d.primitive(l)) {
             ui.separator();
             ui.label(format!("{} — typed coordinates", p.label));
