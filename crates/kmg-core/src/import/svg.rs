@@ -157,6 +157,10 @@ fn flatten(s: &Subpath, tol: f64) -> (Vec<DVec2>, Vec<DVec2>) {
             }
         }
     }
+    // The closing line (Z, or the implicit one) is a piece of its own.
+    if last != s.start {
+        starts.push(last);
+    }
     (v, starts)
 }
 
