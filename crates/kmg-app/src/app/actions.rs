@@ -103,20 +103,22 @@ impl StudioApp {
             Action::Fit => self.needs_fit = true,
             Action::Undo => {
                 let restarts = self.session.restarts();
+                let drawing = self.session.settings().file.drawing.clone();
                 match self.session.undo() {
                     Some(label) => self.note(format!("undid {label}")),
                     None if self.session.undo_label().is_none() => self.note("nothing to undo"),
                     None => {}
                 }
-                self.after_history(restarts);
+                self.after_history(restarts, drawing);
             }
             Action::Redo => {
                 let restarts = self.session.restarts();
+                let drawing = self.session.settings().file.drawing.clone();
                 match self.session.redo() {
                     Some(label) => self.note(format!("redid {label}")),
                     None => self.note("nothing to redo"),
                 }
-                self.after_history(restarts);
+                self.after_history(restarts, drawing);
             }
             Action::New(_)
             | Action::OpenScene
@@ -175,15 +177,21 @@ impl StudioApp {
         let restarts = command.restarts();
         let bbox_before = self.session.settings().bbox();
         let fresh = matches!(command, Command::SetExample(_) | Command::Open(_));
-        // An edit of the input ends in a converged mesh of it; a reset, another scene or a
-        // refinement is shown as it is.
-        let follows = !matches!(
+        // An edit of the domain, its names or its size ends in a converged mesh of it; a
+        // reset, another scene, a refinement and the live parameters (q_min, α, the force
+        // law, fixed points) leave the run as it is.
+        let follows = matches!(
             command,
-            Command::Reset
-                | Command::SetExample(_)
-                | Command::Open(_)
-                | Command::Refine(_)
-                | Command::SetKeepFixed(_)
+            Command::SetH0(_)
+                | Command::SetSize(_)
+                | Command::SetSeed(_)
+                | Command::SetDistance(_)
+                | Command::SetSizeExpr(_)
+                | Command::SetBBox(_)
+                | Command::SetDrawing(_)
+                | Command::DragDrawing(_)
+                | Command::ImportDrawing(..)
+                | Command::RenameDrawing(_)
         );
         let which = match command {
             Command::SetDistance(_) => Some(true),
@@ -222,12 +230,21 @@ impl StudioApp {
         result
     }
 
-    pub(crate) fn after_history(&mut self, restarts: u64) {
-        if self.session.restarts() != restarts {
+    /// After an undo or redo (`restarts` and `drawing` from before it): an undone or redone
+    /// edit of the domain ends in a converged mesh too.
+    pub(crate) fn after_history(
+        &mut self,
+        restarts: u64,
+        drawing: Option<kmg_core::drawing::Drawing>,
+    ) {
+        let restarted = self.session.restarts() != restarts;
+        if restarted {
             self.pending_steps = 0;
+            self.run_mode = RunMode::Paused;
         }
-        // An undone or redone edit ends in a converged mesh too.
-        self.follow();
+        if restarted || self.session.settings().file.drawing != drawing {
+            self.follow();
+        }
         self.sync_texts();
         self.draft_h0 = self.session.settings().h0;
         self.draft_seed = self.session.settings().seed;
