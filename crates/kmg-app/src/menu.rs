@@ -200,8 +200,9 @@ impl StudioApp {
             }
         }
         if let Some(q) = self.question.clone() {
-            egui::Modal::new(egui::Id::unique("question before writing")).show(ctx, |ui| {
-                match &q {
+            egui::Modal::new(egui::Id::unique("question before writing")).show(
+                ctx,
+                |ui| match &q {
                     Question::Unconverged(action) => {
                         ui.heading("The mesh is not converged");
                         ui.label(format!(
@@ -242,8 +243,8 @@ impl StudioApp {
                             }
                         });
                     }
-                }
-            });
+                },
+            );
         }
         if let Some(action) = self.confirm.clone() {
             egui::Modal::new(egui::Id::unique("unsaved changes")).show(ctx, |ui| {

@@ -63,15 +63,15 @@ impl StudioApp {
         let h0 = self.draft_h0;
         let settings = self.session().settings();
         let key = (
-            self.session().geometry().map(|g| std::sync::Arc::as_ptr(&g) as *const u8 as usize),
+            self.session()
+                .geometry()
+                .map(|g| std::sync::Arc::as_ptr(&g) as *const u8 as usize),
             settings.scene_file().to_ron(),
         );
         if self.estimate.as_ref().is_none_or(|e| e.0 != key) {
             let integral = match (self.session().geometry(), settings.scene()) {
                 (Some(g), Ok(scene)) => match &scene.size {
-                    kmg_core::SizeFunction::Uniform => {
-                        inverse_size_integral(&*g, None, scene.bbox)
-                    }
+                    kmg_core::SizeFunction::Uniform => inverse_size_integral(&*g, None, scene.bbox),
                     kmg_core::SizeFunction::Custom(f) => {
                         inverse_size_integral(&*g, Some(&**f), scene.bbox)
                     }

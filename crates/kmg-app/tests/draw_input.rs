@@ -33,7 +33,12 @@ fn quick_click(h: &mut Harness<'static, StudioApp>, p: DVec2) {
 fn a_click_without_a_drag_with_a_shape_tool_draws_nothing_later() {
     let mut h = harness("disc");
     settle(&mut h);
-    draw_shape(&mut h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
+    draw_shape(
+        &mut h,
+        Tool::Rectangle,
+        DVec2::new(-1.0, -0.5),
+        DVec2::new(1.0, 0.5),
+    );
     settle(&mut h);
     assert_eq!(h.state().drawing().unwrap().primitives.len(), 1);
     for tool in [Tool::Circle, Tool::Rectangle, Tool::Ellipse] {
@@ -76,11 +81,19 @@ fn deleting_a_primitive_takes_its_label_out_of_the_formula() {
     settle(&mut h);
     let d = h.state().drawing().unwrap().clone();
     assert_eq!(d.labels(), ["R1", "C2"]);
-    assert_eq!(d.formula.replace(' ', ""), "R1-C2", "{:?}", h.state().message());
+    assert_eq!(
+        d.formula.replace(' ', ""),
+        "R1-C2",
+        "{:?}",
+        h.state().message()
+    );
     assert_eq!(h.state().draw_state().formula_text, d.formula);
     // C2's hole is still a hole, C1's place is meshed.
     let g = h.state().session().geometry().unwrap();
-    assert!(g.distance(DVec2::new(0.5, 0.0)) > 0.0, "C2's hole was filled");
+    assert!(
+        g.distance(DVec2::new(0.5, 0.0)) > 0.0,
+        "C2's hole was filled"
+    );
     assert!(g.distance(DVec2::new(-0.5, 0.0)) < 0.0);
     assert!(h.state().session().error().is_none());
 }
@@ -121,7 +134,10 @@ fn the_formula_field_shows_the_formula_in_effect_after_undo_redo_new_and_open() 
     h.get_by_label("Apply formula").click();
     settle(&mut h);
     let g = h.state().session().geometry().unwrap();
-    assert!(g.distance(DVec2::new(0.5, 0.0)) > 0.0, "Apply filled a hole");
+    assert!(
+        g.distance(DVec2::new(0.5, 0.0)) > 0.0,
+        "Apply filled a hole"
+    );
 }
 
 #[test]
@@ -131,8 +147,10 @@ fn the_outline_drawn_before_the_first_triangles_is_the_new_domains() {
     settle(&mut h);
     assert!(h.state().session().shown().unwrap().triangles.is_empty());
     // A rectangle replaces it; frames are drawn while the new mesher is built.
-    h.state_mut().act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
-    h.state_mut().act(Action::Draw(DrawAction::SetTool(Tool::Rectangle)));
+    h.state_mut()
+        .act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
+    h.state_mut()
+        .act(Action::Draw(DrawAction::SetTool(Tool::Rectangle)));
     h.state_mut()
         .act(Action::Draw(DrawAction::Press(DVec2::new(-0.3, -0.2))));
     h.state_mut()
@@ -155,4 +173,3 @@ fn the_outline_drawn_before_the_first_triangles_is_the_new_domains() {
         }
     }
 }
-

@@ -38,7 +38,8 @@ fn coordinates_near_zero_show_without_a_minus_sign() {
     // In the toolbar: the cursor on the grid point (0, 0) reads (0.0000, 0.0000).
     let mut h = harness("disc");
     settle(&mut h);
-    h.state_mut().act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
+    h.state_mut()
+        .act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
     step(&mut h);
     let p = h.state().view().screen_from_world(DVec2::new(-0.01, -0.01));
     h.hover_at(p);
@@ -86,7 +87,10 @@ fn a_drawing_made_over_an_opened_scene_saves_no_old_description_and_exports_by_i
     assert_eq!(h.state().session().scene_file().description, "");
     h.state_mut().act(Action::ExportSvg);
     settle(&mut h);
-    assert_eq!(dialogs.proposed.lock().unwrap().last().unwrap(), "plate.svg");
+    assert_eq!(
+        dialogs.proposed.lock().unwrap().last().unwrap(),
+        "plate.svg"
+    );
     // An SVG outline lands where the file draws it: the plate is [0, 40] × [0, 20] mm.
     let b = h.state().drawing().unwrap().bbox().unwrap();
     assert!(
@@ -99,7 +103,12 @@ fn a_drawing_made_over_an_opened_scene_saves_no_old_description_and_exports_by_i
     h.state_mut().act(Action::New("disc".into()));
     common::discard_if_asked(&mut h);
     settle(&mut h);
-    draw_shape(&mut h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
+    draw_shape(
+        &mut h,
+        Tool::Rectangle,
+        DVec2::new(-1.0, -0.5),
+        DVec2::new(1.0, 0.5),
+    );
     settle(&mut h);
     assert_eq!(h.state().session().scene_file().description, "");
 }
@@ -115,7 +124,8 @@ fn draw_mode_at_1024_by_700_leaves_the_viewport_most_of_the_width() {
         .with_step_dt(1.0 / 60.0)
         .build_eframe(move |cc| StudioApp::new(cc, config));
     settle(&mut h);
-    h.state_mut().act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
+    h.state_mut()
+        .act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
     step(&mut h);
     step(&mut h);
     let w = h.state().view().rect.width();
@@ -137,7 +147,11 @@ fn the_in_app_dialog_takes_the_typing_not_the_shortcuts() {
     h.event(egui::Event::Text("s".into()));
     step(&mut h);
     settle(&mut h);
-    assert_eq!(h.state().session().iteration(), it, "the typing stepped the mesher");
+    assert_eq!(
+        h.state().session().iteration(),
+        it,
+        "the typing stepped the mesher"
+    );
     assert_eq!(h.state().pending_steps(), 0);
 }
 
@@ -145,7 +159,12 @@ fn the_in_app_dialog_takes_the_typing_not_the_shortcuts() {
 fn the_typed_coordinates_stay_in_place_as_the_primitive_list_grows() {
     let mut h = harness("disc");
     settle(&mut h);
-    draw_shape(&mut h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
+    draw_shape(
+        &mut h,
+        Tool::Rectangle,
+        DVec2::new(-1.0, -0.5),
+        DVec2::new(1.0, 0.5),
+    );
     settle(&mut h);
     let at = |h: &mut Harness<'static, StudioApp>| {
         h.state_mut()

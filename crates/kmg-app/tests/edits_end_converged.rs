@@ -121,7 +121,10 @@ fn an_export_of_a_mesh_that_is_not_converged_asks_first() {
     dialogs.push_save(&out);
     h.state_mut().act(Action::ExportMesh);
     settle(&mut h);
-    assert!(!out.exists(), "an unconverged mesh was written without a word");
+    assert!(
+        !out.exists(),
+        "an unconverged mesh was written without a word"
+    );
     // The question names the state; "Export anyway" writes it.
     h.get_by_label("Export anyway").click();
     settle(&mut h);

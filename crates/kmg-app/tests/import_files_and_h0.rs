@@ -34,13 +34,23 @@ fn import_asks_about_unsaved_changes_and_starts_an_untitled_scene() {
     let mut h = harness("disc");
     h.state_mut().set_dialogs(dialogs.clone());
     settle(&mut h);
-    draw_shape(&mut h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
+    draw_shape(
+        &mut h,
+        Tool::Rectangle,
+        DVec2::new(-1.0, -0.5),
+        DVec2::new(1.0, 0.5),
+    );
     settle(&mut h);
     let scene = dir.join("mine.ron");
     assert!(h.state_mut().save_to(&scene));
     let saved = std::fs::read_to_string(&scene).unwrap();
     // An unsaved edit, then Import: the question comes first and nothing is imported.
-    draw_shape(&mut h, Tool::Circle, DVec2::new(0.0, 0.0), DVec2::new(0.2, 0.0));
+    draw_shape(
+        &mut h,
+        Tool::Circle,
+        DVec2::new(0.0, 0.0),
+        DVec2::new(0.2, 0.0),
+    );
     settle(&mut h);
     assert!(h.state().session().dirty());
     h.state_mut().act(Action::ImportPath(plate_svg()));
@@ -95,11 +105,10 @@ fn export_and_save_as_ask_before_replacing_an_existing_file() {
 fn shown_estimate(h: &mut Harness<'static, StudioApp>) -> f64 {
     assert!(h.query_by_label_contains("nodes expected").is_some());
     let text = h.state_mut().node_estimate_text();
-    let digits: String = text
-        .chars()
-        .filter(|c| c.is_ascii_digit())
-        .collect();
-    digits.parse().unwrap_or_else(|_| panic!("no estimate in {text:?}"))
+    let digits: String = text.chars().filter(|c| c.is_ascii_digit()).collect();
+    digits
+        .parse()
+        .unwrap_or_else(|_| panic!("no estimate in {text:?}"))
 }
 
 #[test]
@@ -107,7 +116,12 @@ fn a_new_drawing_and_an_import_propose_h0_from_their_size_shown_uncapped_with_th
     let mut h = harness_h0("disc", Some(0.0125));
     settle(&mut h);
     // A 2 × 1 rectangle: h0 from its size, in the field too.
-    draw_shape(&mut h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
+    draw_shape(
+        &mut h,
+        Tool::Rectangle,
+        DVec2::new(-1.0, -0.5),
+        DVec2::new(1.0, 0.5),
+    );
     settle(&mut h);
     let h0 = h.state().session().settings().h0;
     assert!((0.02..=0.2).contains(&h0), "h0 {h0} for a 2 × 1 rectangle");
@@ -115,7 +129,10 @@ fn a_new_drawing_and_an_import_propose_h0_from_their_size_shown_uncapped_with_th
     // The estimate beside it: 2·area/(√3 h0²).
     let want = 2.0 * 2.0 / (3f64.sqrt() * h0 * h0);
     let shown = shown_estimate(&mut h);
-    assert!((shown - want).abs() <= 0.03 * want + 1.0, "{shown} against {want}");
+    assert!(
+        (shown - want).abs() <= 0.03 * want + 1.0,
+        "{shown} against {want}"
+    );
     // The plate (40 × 20 mm) replaces it: h0 from its size, not the rectangle's.
     h.state_mut().act(Action::ImportPath(plate_svg()));
     common::discard_if_asked(&mut h);

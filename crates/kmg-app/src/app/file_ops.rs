@@ -234,23 +234,21 @@ impl StudioApp {
             DialogPurpose::ExportSvg => {
                 self.export_to(path, ExportKind::Svg);
             }
-            DialogPurpose::ExportPng => {
-                match &self.ctx {
-                    Some(ctx) if self.has_gpu => {
-                        let slot = Arc::new(Mutex::new(None));
-                        let s2 = slot.clone();
-                        let repaint = ctx.clone();
-                        ctx.request_screenshot(move |image| {
-                            if let Ok(mut s) = s2.lock() {
-                                *s = Some(image);
-                            }
-                            repaint.request_repaint();
-                        });
-                        self.png = Some((path, slot));
-                    }
-                    _ => self.fail("PNG export needs the GPU renderer (the window's picture)"),
+            DialogPurpose::ExportPng => match &self.ctx {
+                Some(ctx) if self.has_gpu => {
+                    let slot = Arc::new(Mutex::new(None));
+                    let s2 = slot.clone();
+                    let repaint = ctx.clone();
+                    ctx.request_screenshot(move |image| {
+                        if let Ok(mut s) = s2.lock() {
+                            *s = Some(image);
+                        }
+                        repaint.request_repaint();
+                    });
+                    self.png = Some((path, slot));
                 }
-            }
+                _ => self.fail("PNG export needs the GPU renderer (the window's picture)"),
+            },
         }
     }
 

@@ -94,11 +94,11 @@ impl eframe::App for StudioApp {
         let plots = self.drawing.mode == draw_mode::Mode::Mesh || !narrow;
         if plots {
             egui::Panel::right("plots")
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.plots_ui(ui));
-            });
+                .resizable(true)
+                .default_size(330.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| self.plots_ui(ui));
+                });
         }
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)

@@ -80,8 +80,18 @@ pub fn plate(h: &mut Harness<'static, StudioApp>) {
     use kmg_app::Action;
     use kmg_app::app::draw_mode::{DrawAction, Tool};
     use kmg_core::DVec2;
-    draw_shape(h, Tool::Rectangle, DVec2::new(-1.0, -0.5), DVec2::new(1.0, 0.5));
-    draw_shape(h, Tool::Circle, DVec2::new(-0.5, 0.0), DVec2::new(-0.3, 0.0));
+    draw_shape(
+        h,
+        Tool::Rectangle,
+        DVec2::new(-1.0, -0.5),
+        DVec2::new(1.0, 0.5),
+    );
+    draw_shape(
+        h,
+        Tool::Circle,
+        DVec2::new(-0.5, 0.0),
+        DVec2::new(-0.3, 0.0),
+    );
     draw_shape(h, Tool::Circle, DVec2::new(0.5, 0.0), DVec2::new(0.7, 0.0));
     h.state_mut()
         .act(Action::Draw(DrawAction::SetFormula("R1 - C1 - C2".into())));

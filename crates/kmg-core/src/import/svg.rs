@@ -46,8 +46,7 @@ fn collect(group: &usvg::Group, out: &mut Vec<Subpath>, count: &mut usize, heigh
                     let (x, y) = (f64::from(p.x), f64::from(p.y));
                     DVec2::new(
                         x * f64::from(ts.sx) + y * f64::from(ts.kx) + f64::from(ts.tx),
-                        height
-                            - (x * f64::from(ts.ky) + y * f64::from(ts.sy) + f64::from(ts.ty)),
+                        height - (x * f64::from(ts.ky) + y * f64::from(ts.sy) + f64::from(ts.ty)),
                     )
                 };
                 let mut sub = 0;
