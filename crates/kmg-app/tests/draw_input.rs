@@ -173,3 +173,61 @@ fn the_outline_drawn_before_the_first_triangles_is_the_new_domains() {
         }
     }
 }
+
+#[test]
+fn ctrl_d_duplicates_and_ctrl_c_ctrl_v_paste_the_selected_primitive() {
+    let mut h = harness("disc");
+    settle(&mut h);
+    plate(&mut h);
+    settle(&mut h);
+    h.state_mut()
+        .act(Action::Draw(DrawAction::Select(Some("C1".into()))));
+    let over = h.state().view().screen_from_world(DVec2::new(0.0, 0.3));
+    h.hover_at(over);
+    step(&mut h);
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::D);
+    step(&mut h);
+    settle(&mut h);
+    let d = h.state().drawing().unwrap().clone();
+    assert_eq!(
+        d.labels(),
+        ["R1", "C1", "C2", "C3"],
+        "{:?}",
+        h.state().message()
+    );
+    // A grid step (0.1) right and down, the same radius, added to the formula.
+    use kmg_core::drawing::PrimitiveShape::Circle;
+    let (
+        Circle {
+            center: c1,
+            radius: r1,
+        },
+        Circle {
+            center: c3,
+            radius: r3,
+        },
+    ) = (
+        d.primitive("C1").unwrap().shape.clone(),
+        d.primitive("C3").unwrap().shape.clone(),
+    )
+    else {
+        panic!("{d:?}")
+    };
+    assert_eq!(r1, r3);
+    assert!((c3[0] - c1[0] - 0.1).abs() < 1e-12 && (c3[1] - c1[1] + 0.1).abs() < 1e-12);
+    assert_eq!(d.formula, "R1 - C1 - C2 + C3");
+    assert_eq!(h.state().draw_state().selected.as_deref(), Some("C3"));
+    // Ctrl+C on R1 and Ctrl+V: R2 beside it; the mesh converges on the new drawing.
+    h.state_mut()
+        .act(Action::Draw(DrawAction::Select(Some("R1".into()))));
+    step(&mut h);
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::C);
+    step(&mut h);
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::V);
+    step(&mut h);
+    settle(&mut h);
+    let d = h.state().drawing().unwrap().clone();
+    assert_eq!(d.labels().len(), 5);
+    assert!(d.primitive("R2").is_some());
+    assert!(h.state().session().converged());
+}

@@ -134,6 +134,13 @@ pub enum DrawAction {
     },
     /// Name the selected boundary segments.
     NameSelection(String),
+    /// Ctrl+C: the selected primitive to the studio's clipboard.
+    Copy,
+    /// Ctrl+V: a copy of the clipboard's primitive, a grid step right and down, under a new
+    /// label (selected).
+    Paste,
+    /// Ctrl+D: Copy then Paste of the selected primitive.
+    Duplicate,
 }
 
 /// A handle being dragged.
@@ -173,6 +180,7 @@ pub struct DrawState {
     pub name_text: String,
     rubber: Option<(DVec2, DVec2)>,
     polygon: Vec<DVec2>,
+    clipboard: Option<Primitive>,
     drag: Option<ShapeDrag>,
     pressed: bool,
     boundary: (u64, Vec<([DVec2; 2], SideKey)>),
@@ -194,6 +202,7 @@ impl Default for DrawState {
             name_text: String::new(),
             rubber: None,
             polygon: Vec::new(),
+            clipboard: None,
             drag: None,
             pressed: false,
             boundary: (u64::MAX, Vec::new()),
@@ -528,15 +537,22 @@ impl StudioApp {
     }
 
     fn add_primitive(&mut self, shape: PrimitiveShape) {
+        self.add_whole_primitive(Primitive::new("new", shape));
+    }
+
+    /// Adds `p` under the drawing's next label for its kind (joined to a set formula by `+`),
+    /// selected, as one undo step.
+    fn add_whole_primitive(&mut self, mut p: Primitive) {
         let mut d = self
             .drawing()
             .cloned()
             .unwrap_or_else(|| Drawing::new(Vec::new()));
-        let label = d.next_label(&shape);
+        let label = d.next_label(&p.shape);
         if !d.formula.trim().is_empty() {
             d.formula = format!("{} + {label}", d.formula.trim());
         }
-        d.primitives.push(Primitive::new(&label, shape));
+        p.label = label.clone();
+        d.primitives.push(p);
         if self.commit_drawing(d) {
             self.drawing.selected = Some(label.clone());
             self.note(format!("drew {label}"));
@@ -732,6 +748,44 @@ impl StudioApp {
                     (Some(k), false) => *sel = vec![k],
                     (None, false) => sel.clear(),
                     (None, true) => {}
+                }
+            }
+            DrawAction::Copy => {
+                let p = self
+                    .drawing
+                    .selected
+                    .as_ref()
+                    .and_then(|l| self.drawing()?.primitive(l))
+                    .cloned();
+                match p {
+                    Some(p) => {
+                        self.note(format!("copied {}", p.label));
+                        self.drawing.clipboard = Some(p);
+                    }
+                    None => self.note("select a primitive to copy"),
+                }
+            }
+            DrawAction::Paste => {
+                let Some(p) = self.drawing.clipboard.clone() else {
+                    self.note("nothing to paste: copy a primitive first (Ctrl+C)");
+                    return;
+                };
+                let g = self.drawing.grid;
+                let step = DVec2::new(g, -g);
+                let Some(mut q) = drag_handle(&p, Handle::Move, DVec2::ZERO, step) else {
+                    return;
+                };
+                // The copy gets its own names (those of the label).
+                q.name.clear();
+                q.sides.clear();
+                self.add_whole_primitive(q.clone());
+                // The next paste lands a step further.
+                self.drawing.clipboard = Some(q);
+            }
+            DrawAction::Duplicate => {
+                self.draw_act(DrawAction::Copy);
+                if self.drawing.clipboard.is_some() {
+                    self.draw_act(DrawAction::Paste);
                 }
             }
             DrawAction::NameSelection(name) => {
@@ -1149,6 +1203,27 @@ impl StudioApp {
             }
             if del && self.drawing.selected.is_some() && self.drawing.polygon.is_empty() {
                 self.act(Action::Draw(DrawAction::Delete));
+            }
+            // Ctrl+C / Ctrl+V arrive as the Copy and Paste events of the platform (as keys
+            // in some integrations); Ctrl+D as a key.
+            let (copy, paste, dup) = ui.ctx().input_mut(|i| {
+                let key = |i: &mut egui::InputState, k| {
+                    i.consume_shortcut(&egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, k))
+                };
+                let copy =
+                    key(i, egui::Key::C) || i.events.iter().any(|e| matches!(e, egui::Event::Copy));
+                let paste = key(i, egui::Key::V)
+                    || i.events.iter().any(|e| matches!(e, egui::Event::Paste(_)));
+                (copy, paste, key(i, egui::Key::D))
+            });
+            if copy {
+                self.act(Action::Draw(DrawAction::Copy));
+            }
+            if paste {
+                self.act(Action::Draw(DrawAction::Paste));
+            }
+            if dup {
+                self.act(Action::Draw(DrawAction::Duplicate));
             }
         }
     }

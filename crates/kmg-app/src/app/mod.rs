@@ -60,6 +60,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
     ("Draw mode: Delete", "delete the selected primitive"),
     (
+        "Draw mode: Ctrl+C / Ctrl+V / Ctrl+D",
+        "copy / paste (a grid step right and down) / duplicate the selected primitive",
+    ),
+    (
         "Boundary mode: click / Shift-click",
         "select boundary segments / add to the selection",
     ),
