@@ -70,6 +70,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("right or middle drag (Draw, Boundary)", "pan"),
 ];
 
+/// The node estimate's cache: the running geometry's address and the scene (as RON) it is
+/// of, and `∫ 1/s² dA` (`None`: not known for this size function).
+pub(crate) type EstimateCache = ((Option<usize>, String), Option<f64>);
+
 /// The outline's cache: the geometry and box it is of, and its segments.
 type OutlineCache = (
     Option<(Arc<dyn kmg_core::Distance>, kmg_core::BBox)>,
@@ -349,7 +353,7 @@ pub struct StudioApp {
     pub(crate) file_menu_rect: egui::Rect,
     pub(crate) drawing: DrawState,
     /// The node estimate's cache: (geometry, scene) → `∫ 1/s² dA`.
-    pub(crate) estimate: Option<((Option<usize>, String), Option<f64>)>,
+    pub(crate) estimate: Option<EstimateCache>,
     /// A question before a write (an unconverged mesh, a file to replace).
     pub(crate) question: Option<Question>,
 }
