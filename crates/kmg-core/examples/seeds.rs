@@ -1,6 +1,6 @@
 //! Meshes one example over seeds 0..n and prints the node-count and q_min ranges, the most
 //! iterations, failures (not converged, q_min < 0.5 or invalid) and the mean time: the
-//! ten-seed table of the issue notes.
+//! ten-seed table of a change's notes.
 //!
 //! `cargo run --release -p kmg-core --example seeds -- NAME [SEEDS] [H0]`; the environment
 //! picks variants: `PAR=1` (rayon), `ORIG=1` (the original's worst-only quality fix),
@@ -32,7 +32,11 @@ fn main() {
             s.h0 = h;
         }
         s.params.seed = seed;
-        s.params.parallel = env("PAR").is_some();
+        s.params.parallelism = if env("PAR").is_some() {
+            kmg_core::Parallelism::Rayon
+        } else {
+            kmg_core::Parallelism::Sequential
+        };
         if env("ORIG").is_some() {
             s.params.quality_fix = QualityFix::Original;
         }

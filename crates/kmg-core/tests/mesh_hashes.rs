@@ -1,6 +1,6 @@
 //! Pins the meshes of the paper's cases, bit for bit: a hash of every node position's bits,
 //! every triangle and the run's counters, for a few seeds. The expected values were recorded
-//! on the single-file mesher before it was split into stage modules (issue 10, Part 1), so
+//! on the single-file mesher before it was split into stage modules (`mesher/`), so
 //! this test proves the split changed nothing. A deliberate change of the algorithm's output
 //! must update them (and say so in its commit).
 
@@ -118,7 +118,9 @@ fn option_paths_are_unchanged() {
     let variants: [Variant; 6] = [
         ("coarse1", |s| s.params.coarse_levels = 1),
         ("coarse2", |s| s.params.coarse_levels = 2),
-        ("parallel", |s| s.params.parallel = true),
+        ("parallel", |s| {
+            s.params.parallelism = kmg_core::Parallelism::Rayon
+        }),
         ("absolute-stop", |s| s.params.relative_stop = false),
         ("original-fix", |s| {
             s.params.quality_fix = kmg_core::QualityFix::Original;

@@ -1286,7 +1286,7 @@ impl Session {
         fresh: Option<String>,
     ) -> Result<(), SessionError> {
         // Live from the first iteration on (`set_geometry` keeps the nodes of a mesher that
-        // has made no step yet: issue 12).
+        // has made no step yet).
         let live =
             live && self.settings.is_drawing() && self.meta.is_some() && self.building.is_none();
         let mut c = self.settings.clone();
