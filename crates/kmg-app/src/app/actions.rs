@@ -93,8 +93,6 @@ impl StudioApp {
                 }
             }
             Action::Draw(a) => self.draw_act(a),
-            Action::ImportOutline => self.start_dialog(DialogPurpose::ImportOutline),
-            Action::ImportPath(path) => self.import_outline(&path),
             Action::Cancel => self.session.cancel(),
             Action::FitBox => match self.session.fitted_bbox() {
                 Ok(b) => {
@@ -105,22 +103,29 @@ impl StudioApp {
             Action::Fit => self.needs_fit = true,
             Action::Undo => {
                 let restarts = self.session.restarts();
+                let drawing = self.session.settings().file.drawing.clone();
                 match self.session.undo() {
                     Some(label) => self.note(format!("undid {label}")),
                     None if self.session.undo_label().is_none() => self.note("nothing to undo"),
                     None => {}
                 }
-                self.after_history(restarts);
+                self.after_history(restarts, drawing);
             }
             Action::Redo => {
                 let restarts = self.session.restarts();
+                let drawing = self.session.settings().file.drawing.clone();
                 match self.session.redo() {
                     Some(label) => self.note(format!("redid {label}")),
                     None => self.note("nothing to redo"),
                 }
-                self.after_history(restarts);
+                self.after_history(restarts, drawing);
             }
-            Action::New(_) | Action::OpenScene | Action::OpenPath(_) | Action::Quit
+            Action::New(_)
+            | Action::OpenScene
+            | Action::OpenPath(_)
+            | Action::Quit
+            | Action::ImportOutline
+            | Action::ImportPath(_)
                 if self.session.dirty() =>
             {
                 self.confirm = Some(action);
@@ -139,6 +144,8 @@ impl StudioApp {
             }
             Action::OpenScene => self.start_dialog(DialogPurpose::Open),
             Action::OpenPath(path) => self.open_path(&path),
+            Action::ImportOutline => self.start_dialog(DialogPurpose::ImportOutline),
+            Action::ImportPath(path) => self.import_outline(&path),
             Action::SaveScene => match self.scene_path.clone() {
                 Some(path) => {
                     self.save_to(&path);
@@ -147,6 +154,10 @@ impl StudioApp {
             },
             Action::SaveSceneAs => self.start_dialog(DialogPurpose::SaveAs(None)),
             Action::ShowExport => self.show_export = true,
+            // A mesh that is not converged is written only when the person says so.
+            Action::ExportMesh | Action::ExportSvg if !self.session.converged() => {
+                self.question = Some(Question::Unconverged(action));
+            }
             Action::ExportMesh => self.start_dialog(DialogPurpose::ExportMesh),
             Action::ExportPng => self.start_dialog(DialogPurpose::ExportPng),
             Action::ExportSvg => self.start_dialog(DialogPurpose::ExportSvg),
@@ -166,6 +177,22 @@ impl StudioApp {
         let restarts = command.restarts();
         let bbox_before = self.session.settings().bbox();
         let fresh = matches!(command, Command::SetExample(_) | Command::Open(_));
+        // An edit of the domain, its names or its size ends in a converged mesh of it; a
+        // reset, another scene, a refinement and the live parameters (q_min, α, the force
+        // law, fixed points) leave the run as it is.
+        let follows = matches!(
+            command,
+            Command::SetH0(_)
+                | Command::SetSize(_)
+                | Command::SetSeed(_)
+                | Command::SetDistance(_)
+                | Command::SetSizeExpr(_)
+                | Command::SetBBox(_)
+                | Command::SetDrawing(_)
+                | Command::DragDrawing(_)
+                | Command::ImportDrawing(..)
+                | Command::RenameDrawing(_)
+        );
         let which = match command {
             Command::SetDistance(_) => Some(true),
             Command::SetSizeExpr(_) => Some(false),
@@ -187,6 +214,9 @@ impl StudioApp {
             self.pending_steps = 0;
             self.run_mode = RunMode::Paused;
         }
+        if result.is_ok() && follows {
+            self.follow();
+        }
         if fresh && result.is_ok() {
             self.needs_fit = true;
             self.sync_texts();
@@ -200,14 +230,32 @@ impl StudioApp {
         result
     }
 
-    pub(crate) fn after_history(&mut self, restarts: u64) {
-        if self.session.restarts() != restarts {
+    /// After an undo or redo (`restarts` and `drawing` from before it): an undone or redone
+    /// edit of the domain ends in a converged mesh too.
+    pub(crate) fn after_history(
+        &mut self,
+        restarts: u64,
+        drawing: Option<kmg_core::drawing::Drawing>,
+    ) {
+        let restarted = self.session.restarts() != restarts;
+        if restarted {
             self.pending_steps = 0;
             self.run_mode = RunMode::Paused;
+        }
+        if restarted || self.session.settings().file.drawing != drawing {
+            self.follow();
         }
         self.sync_texts();
         self.draft_h0 = self.session.settings().h0;
         self.draft_seed = self.session.settings().seed;
+    }
+
+    /// After an edit: the mesh flows on to convergence for the new input (Play at its rate
+    /// goes on playing; paused or converged, it runs to convergence).
+    pub(crate) fn follow(&mut self) {
+        if self.run_mode != RunMode::Playing {
+            self.run_mode = RunMode::ToConvergence;
+        }
     }
 
     pub(crate) fn sync_texts(&mut self) {
@@ -224,6 +272,12 @@ impl StudioApp {
             .unwrap_or_default();
         self.d_error = None;
         self.h_error = None;
+        // The formula field shows the formula in effect.
+        self.drawing.formula_text = self
+            .drawing()
+            .map(|d| d.formula.clone())
+            .unwrap_or_default();
+        self.drawing.formula_error = None;
     }
 
     /// The scene files of `assets/scenes/` that New from example offers.
@@ -371,7 +425,9 @@ impl StudioApp {
     pub(crate) fn advance(&mut self) {
         let run = match self.run_mode {
             // While a fixed point is dragged the mesh keeps smoothing, even when paused.
-            RunMode::Paused if self.drag.is_some() => RunRate::Rate(self.speed.max(30.0)),
+            RunMode::Paused if self.drag.is_some() || self.drawing_dragged() => {
+                RunRate::Rate(self.speed.max(30.0))
+            }
             RunMode::Paused => RunRate::Paused,
             RunMode::Playing if self.max_speed => RunRate::Full,
             RunMode::Playing => RunRate::Rate(self.speed),
@@ -382,7 +438,11 @@ impl StudioApp {
             self.session.add_steps(self.pending_steps);
             self.pending_steps = 0;
         }
-        if self.session.finished() && !self.session.busy() && self.drag.is_none() {
+        if self.session.finished()
+            && !self.session.busy()
+            && self.drag.is_none()
+            && !self.drawing_dragged()
+        {
             self.run_mode = RunMode::Paused;
             self.session.set_run(RunRate::Paused);
         }
@@ -393,6 +453,8 @@ impl StudioApp {
         self.pending_steps > 0
             || self.session.busy()
             || (!self.session.finished()
-                && (self.run_mode != RunMode::Paused || self.drag.is_some()))
+                && (self.run_mode != RunMode::Paused
+                    || self.drag.is_some()
+                    || self.drawing_dragged()))
     }
 }

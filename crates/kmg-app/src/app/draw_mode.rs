@@ -134,6 +134,13 @@ pub enum DrawAction {
     },
     /// Name the selected boundary segments.
     NameSelection(String),
+    /// Ctrl+C: the selected primitive to the studio's clipboard.
+    Copy,
+    /// Ctrl+V: a copy of the clipboard's primitive, a grid step right and down, under a new
+    /// label (selected).
+    Paste,
+    /// Ctrl+D: Copy then Paste of the selected primitive.
+    Duplicate,
 }
 
 /// A handle being dragged.
@@ -173,6 +180,7 @@ pub struct DrawState {
     pub name_text: String,
     rubber: Option<(DVec2, DVec2)>,
     polygon: Vec<DVec2>,
+    clipboard: Option<Primitive>,
     drag: Option<ShapeDrag>,
     pressed: bool,
     boundary: (u64, Vec<([DVec2; 2], SideKey)>),
@@ -194,6 +202,7 @@ impl Default for DrawState {
             name_text: String::new(),
             rubber: None,
             polygon: Vec::new(),
+            clipboard: None,
             drag: None,
             pressed: false,
             boundary: (u64::MAX, Vec::new()),
@@ -213,6 +222,13 @@ const PALETTE: [Color32; 10] = [
     Color32::from_rgb(188, 189, 34),
     Color32::from_rgb(23, 190, 207),
 ];
+
+/// A coordinate as the Draw mode shows it, four decimals.
+pub fn coordinate_text(x: f64) -> String {
+    // No "-0.0000": what rounds to zero is shown as zero.
+    let x = if x.abs() < 0.5e-4 { 0.0 } else { x };
+    format!("{x:.4}")
+}
 
 fn rot(v: DVec2, angle: f64) -> DVec2 {
     DVec2::from_angle(angle).rotate(v)
@@ -411,7 +427,8 @@ pub fn nearest_side(p: &Primitive, x: DVec2) -> Option<u32> {
         .map(|(i, _)| i as u32)
 }
 
-/// The primitive side a boundary point belongs to: the primitive whose boundary is nearest.
+/// The primitive side a boundary point belongs to: the primitive whose boundary is nearest;
+/// a side of an imported outline stands for its whole piece (the piece's first side).
 pub fn side_of(d: &Drawing, x: DVec2) -> Option<SideKey> {
     let p = d
         .primitives
@@ -419,7 +436,8 @@ pub fn side_of(d: &Drawing, x: DVec2) -> Option<SideKey> {
         .map(|p| (p, p.to_shape().distance(x).abs()))
         .min_by(|a, b| a.1.total_cmp(&b.1))?
         .0;
-    Some((p.label.clone(), nearest_side(p, x)))
+    let side = nearest_side(p, x).map(|i| p.piece_sides(i).first().copied().unwrap_or(i));
+    Some((p.label.clone(), side))
 }
 
 /// The boundary name of a side (what the exports call it).
@@ -458,8 +476,14 @@ impl StudioApp {
     /// Applies a new drawing as one undo step; refusals show in the formula's place and the
     /// status line.
     fn commit_drawing(&mut self, d: Drawing) -> bool {
+        self.commit_command(Command::SetDrawing(Box::new(d)))
+    }
+
+    /// [`StudioApp::commit_drawing`] with the command that carries the drawing (through
+    /// [`StudioApp::command`]: the h0 field follows, the mesh runs to convergence).
+    fn commit_command(&mut self, command: Command) -> bool {
         let first = self.drawing().is_none();
-        match self.session.apply(Command::SetDrawing(Box::new(d))) {
+        match self.command(command, false) {
             Ok(()) => {
                 self.drawing.formula_error = None;
                 if first {
@@ -476,6 +500,11 @@ impl StudioApp {
                 false
             }
         }
+    }
+
+    /// Whether a handle of the drawing is being dragged.
+    pub(crate) fn drawing_dragged(&self) -> bool {
+        self.drawing.drag.is_some()
     }
 
     fn snap(&self, w: DVec2) -> DVec2 {
@@ -508,15 +537,22 @@ impl StudioApp {
     }
 
     fn add_primitive(&mut self, shape: PrimitiveShape) {
+        self.add_whole_primitive(Primitive::new("new", shape));
+    }
+
+    /// Adds `p` under the drawing's next label for its kind (joined to a set formula by `+`),
+    /// selected, as one undo step.
+    fn add_whole_primitive(&mut self, mut p: Primitive) {
         let mut d = self
             .drawing()
             .cloned()
             .unwrap_or_else(|| Drawing::new(Vec::new()));
-        let label = d.next_label(&shape);
+        let label = d.next_label(&p.shape);
         if !d.formula.trim().is_empty() {
             d.formula = format!("{} + {label}", d.formula.trim());
         }
-        d.primitives.push(Primitive::new(&label, shape));
+        p.label = label.clone();
+        d.primitives.push(p);
         if self.commit_drawing(d) {
             self.drawing.selected = Some(label.clone());
             self.note(format!("drew {label}"));
@@ -533,8 +569,11 @@ impl StudioApp {
         match kmg_core::import::load(path, &options) {
             Ok(d) => {
                 let n = d.primitives.len();
-                // A fresh drawing: the old one's size choices are not the outline's.
-                if self.commit_drawing(d) {
+                // A fresh, untitled scene named after the file: the old one's size choices,
+                // h0 and description are not the outline's.
+                let name = crate::files::stem(path);
+                if self.commit_command(Command::ImportDrawing(Box::new(d), name)) {
+                    self.scene_path = None;
                     self.needs_fit = true;
                     self.drawing.selected = None;
                     self.drawing.segments.clear();
@@ -615,11 +654,12 @@ impl StudioApp {
                     && let Some(current) = drag.current
                     && current != drag.origin
                 {
-                    // One undo step for the whole drag.
+                    // One undo step for the whole drag; the mesh runs on to convergence.
                     self.session.record(Edit {
                         forward: Command::SetDrawing(Box::new(current)),
                         inverse: Command::SetDrawing(Box::new(drag.origin)),
                     });
+                    self.follow();
                 }
             }
             DrawAction::Backspace => {
@@ -641,10 +681,9 @@ impl StudioApp {
                     self.fail("a drawing keeps at least one primitive");
                     return;
                 }
-                if d.check().is_err() {
-                    // The formula named the deleted primitive: back to the union of all.
-                    d.formula.clear();
-                }
+                // The deleted label leaves the formula; the rest of it stays.
+                let formula = formula_without(&d.formula, &label, &d.labels());
+                d.formula = formula;
                 if self.commit_drawing(d) {
                     self.drawing.selected = None;
                     self.note(format!("deleted {label}"));
@@ -711,6 +750,44 @@ impl StudioApp {
                     (None, true) => {}
                 }
             }
+            DrawAction::Copy => {
+                let p = self
+                    .drawing
+                    .selected
+                    .as_ref()
+                    .and_then(|l| self.drawing()?.primitive(l))
+                    .cloned();
+                match p {
+                    Some(p) => {
+                        self.note(format!("copied {}", p.label));
+                        self.drawing.clipboard = Some(p);
+                    }
+                    None => self.note("select a primitive to copy"),
+                }
+            }
+            DrawAction::Paste => {
+                let Some(p) = self.drawing.clipboard.clone() else {
+                    self.note("nothing to paste: copy a primitive first (Ctrl+C)");
+                    return;
+                };
+                let g = self.drawing.grid;
+                let step = DVec2::new(g, -g);
+                let Some(mut q) = drag_handle(&p, Handle::Move, DVec2::ZERO, step) else {
+                    return;
+                };
+                // The copy gets its own names (those of the label).
+                q.name.clear();
+                q.sides.clear();
+                self.add_whole_primitive(q.clone());
+                // The next paste lands a step further.
+                self.drawing.clipboard = Some(q);
+            }
+            DrawAction::Duplicate => {
+                self.draw_act(DrawAction::Copy);
+                if self.drawing.clipboard.is_some() {
+                    self.draw_act(DrawAction::Paste);
+                }
+            }
             DrawAction::NameSelection(name) => {
                 let name = name.trim().to_owned();
                 if name.is_empty() || name.contains('"') {
@@ -727,13 +804,16 @@ impl StudioApp {
                     if let Some(p) = d.primitives.iter_mut().find(|p| &p.label == label) {
                         match side {
                             Some(i) => {
-                                p.sides.insert(*i, name.clone());
+                                // Every side of the piece (an imported arc, say).
+                                for j in p.piece_sides(*i) {
+                                    p.sides.insert(j, name.clone());
+                                }
                             }
                             None => p.name = name.clone(),
                         }
                     }
                 }
-                if self.commit_drawing(d) {
+                if self.commit_command(Command::RenameDrawing(Box::new(d))) {
                     self.note(format!(
                         "named {} segment(s) {name:?}",
                         self.drawing.segments.len()
@@ -923,7 +1003,11 @@ impl StudioApp {
             }
             if mode != Mode::Mesh {
                 let text = match self.drawing.cursor {
-                    Some(c) => format!("(x, y) = ({:.4}, {:.4})", c.x, c.y),
+                    Some(c) => format!(
+                        "(x, y) = ({}, {})",
+                        coordinate_text(c.x),
+                        coordinate_text(c.y)
+                    ),
                     None => "(x, y) = –".to_owned(),
                 };
                 ui.monospace(text);
@@ -955,12 +1039,21 @@ impl StudioApp {
         }
         ui.separator();
         ui.label("Primitives:");
-        for p in &d.primitives {
-            let sel = self.drawing.selected.as_deref() == Some(p.label.as_str());
-            if ui.selectable_label(sel, &p.label).clicked() {
-                self.push(Action::Draw(DrawAction::Select(Some(p.label.clone()))));
-            }
-        }
+        // A list of its own height: the typed coordinates below stay where they are as it
+        // grows.
+        egui::ScrollArea::vertical()
+            .id_salt("primitives list")
+            .max_height(140.0)
+            .min_scrolled_height(140.0)
+            .auto_shrink([false, false])
+            .show(ui, |ui| {
+                for p in &d.primitives {
+                    let sel = self.drawing.selected.as_deref() == Some(p.label.as_str());
+                    if ui.selectable_label(sel, &p.label).clicked() {
+                        self.push(Action::Draw(DrawAction::Select(Some(p.label.clone()))));
+                    }
+                }
+            });
         if let Some(p) = self.drawing.selected.as_ref().and_then(|l| d.primitive(l)) {
             ui.separator();
             ui.label(format!("{} — typed coordinates", p.label));
@@ -1035,12 +1128,16 @@ impl StudioApp {
                 format!("selected: {}", sel.join(", "))
             });
             ui.horizontal(|ui| {
-                ui.add(
-                    egui::TextEdit::singleline(&mut self.drawing.name_text)
-                        .hint_text("name")
-                        .desired_width(120.0),
-                );
-                if ui.button("Name").clicked() {
+                let label = ui.label("Boundary name");
+                let r = ui
+                    .add(
+                        egui::TextEdit::singleline(&mut self.drawing.name_text)
+                            .hint_text("name")
+                            .desired_width(120.0),
+                    )
+                    .labelled_by(label.id);
+                let enter = r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+                if ui.button("Name").clicked() || enter {
                     let n = self.drawing.name_text.clone();
                     self.push(Action::Draw(DrawAction::NameSelection(n)));
                 }
@@ -1080,11 +1177,14 @@ impl StudioApp {
             }
             return;
         }
+        // A press and its release can come in one frame (a quick click at a low frame
+        // rate): both are handled, so that no rubber band is left armed.
         if pressed && response.hovered() {
             self.act(Action::Draw(DrawAction::Press(w)));
-        } else if released && self.drawing.pressed {
+        }
+        if released && self.drawing.pressed {
             self.act(Action::Draw(DrawAction::Release(w)));
-        } else if self.drawing.pressed {
+        } else if self.drawing.pressed && !pressed {
             self.act(Action::Draw(DrawAction::Drag(w)));
         }
         if !typing {
@@ -1103,6 +1203,27 @@ impl StudioApp {
             }
             if del && self.drawing.selected.is_some() && self.drawing.polygon.is_empty() {
                 self.act(Action::Draw(DrawAction::Delete));
+            }
+            // Ctrl+C / Ctrl+V arrive as the Copy and Paste events of the platform (as keys
+            // in some integrations); Ctrl+D as a key.
+            let (copy, paste, dup) = ui.ctx().input_mut(|i| {
+                let key = |i: &mut egui::InputState, k| {
+                    i.consume_shortcut(&egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, k))
+                };
+                let copy =
+                    key(i, egui::Key::C) || i.events.iter().any(|e| matches!(e, egui::Event::Copy));
+                let paste = key(i, egui::Key::V)
+                    || i.events.iter().any(|e| matches!(e, egui::Event::Paste(_)));
+                (copy, paste, key(i, egui::Key::D))
+            });
+            if copy {
+                self.act(Action::Draw(DrawAction::Copy));
+            }
+            if paste {
+                self.act(Action::Draw(DrawAction::Paste));
+            }
+            if dup {
+                self.act(Action::Draw(DrawAction::Duplicate));
             }
         }
     }
@@ -1245,6 +1366,44 @@ impl StudioApp {
             painter.line_segment([c - egui::vec2(6.0, 0.0), c + egui::vec2(6.0, 0.0)], s);
             painter.line_segment([c - egui::vec2(0.0, 6.0), c + egui::vec2(0.0, 6.0)], s);
         }
+    }
+}
+
+/// The set formula `text` with `label` taken out: a union or an intersection loses the
+/// operand, a difference loses what was subtracted (or, when its first operand goes, the whole
+/// difference). An empty formula stays empty (the union of all); one that names only the
+/// label, or does not parse, becomes the union of the `remaining` labels.
+pub fn formula_without(text: &str, label: &str, remaining: &[&str]) -> String {
+    use kmg_core::drawing::Formula;
+    fn strip(f: &Formula, label: &str) -> Option<Formula> {
+        match f {
+            Formula::Label(l) => (l != label).then(|| f.clone()),
+            Formula::Union(v) | Formula::Intersection(v) => {
+                let mut kept: Vec<Formula> = v.iter().filter_map(|x| strip(x, label)).collect();
+                match kept.len() {
+                    0 => None,
+                    1 => kept.pop(),
+                    _ if matches!(f, Formula::Union(_)) => Some(Formula::Union(kept)),
+                    _ => Some(Formula::Intersection(kept)),
+                }
+            }
+            Formula::Difference(a, b) => {
+                let a = strip(a, label)?;
+                Some(match strip(b, label) {
+                    Some(b) => Formula::Difference(Box::new(a), Box::new(b)),
+                    None => a,
+                })
+            }
+        }
+    }
+    if text.trim().is_empty() {
+        return String::new();
+    }
+    let mut all: Vec<&str> = remaining.to_vec();
+    all.push(label);
+    match kmg_core::drawing::formula::parse(text, &all) {
+        Ok(f) => strip(&f, label).map(|f| f.to_string()).unwrap_or_default(),
+        Err(_) => String::new(),
     }
 }
 

@@ -60,11 +60,25 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
     ("Draw mode: Delete", "delete the selected primitive"),
     (
+        "Draw mode: Ctrl+C / Ctrl+V / Ctrl+D",
+        "copy / paste (a grid step right and down) / duplicate the selected primitive",
+    ),
+    (
         "Boundary mode: click / Shift-click",
         "select boundary segments / add to the selection",
     ),
     ("right or middle drag (Draw, Boundary)", "pan"),
 ];
+
+/// The node estimate's cache: the running geometry's address and the scene (as RON) it is
+/// of, and `∫ 1/s² dA` (`None`: not known for this size function).
+pub(crate) type EstimateCache = ((Option<usize>, String), Option<f64>);
+
+/// The outline's cache: the geometry and box it is of, and its segments.
+type OutlineCache = (
+    Option<(Arc<dyn kmg_core::Distance>, kmg_core::BBox)>,
+    Vec<[DVec2; 2]>,
+);
 
 /// Where a requested screenshot arrives.
 type ShotSlot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
@@ -333,10 +347,24 @@ pub struct StudioApp {
     pub(crate) h_text: String,
     d_error: Option<String>,
     h_error: Option<String>,
-    outline: (u64, Vec<[DVec2; 2]>),
+    /// The outline drawn before the first triangles, with the domain it is of.
+    outline: OutlineCache,
     bundled: Vec<PathBuf>,
     pub(crate) file_menu_rect: egui::Rect,
     pub(crate) drawing: DrawState,
+    /// The node estimate's cache: (geometry, scene) → `∫ 1/s² dA`.
+    pub(crate) estimate: Option<EstimateCache>,
+    /// A question before a write (an unconverged mesh, a file to replace).
+    pub(crate) question: Option<Question>,
+}
+
+/// A question the studio asks before it writes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Question {
+    /// The mesh is not converged: export it anyway?
+    Unconverged(Action),
+    /// The file exists: replace it?
+    Replace(DialogPurpose, PathBuf),
 }
 
 impl StudioApp {
@@ -450,10 +478,12 @@ impl StudioApp {
             h_text: String::new(),
             d_error: None,
             h_error: None,
-            outline: (u64::MAX, Vec::new()),
+            outline: (None, Vec::new()),
             bundled: files::bundled_scenes(),
             file_menu_rect: egui::Rect::NOTHING,
             drawing: DrawState::default(),
+            estimate: None,
+            question: None,
         };
         if let Some(path) = config.scene.clone() {
             app.open_path(&path);
@@ -465,6 +495,8 @@ impl StudioApp {
                 app.distance_failure = Some(e.to_string());
             }
         }
+        // The scripted or plain start shows the scene as given (the typed d does not run it).
+        app.run_mode = RunMode::Paused;
         if let Some(script) = config.script {
             match script.steps {
                 ScriptSteps::None => {}
@@ -533,6 +565,10 @@ impl StudioApp {
     /// Steps still queued by Step / Step ×10.
     pub fn pending_steps(&self) -> usize {
         self.pending_steps
+    }
+    /// The h0 the panel's field shows.
+    pub fn draft_h0(&self) -> f64 {
+        self.draft_h0
     }
 }
 
