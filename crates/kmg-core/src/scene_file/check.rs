@@ -6,9 +6,9 @@ use glam::DVec2;
 
 use super::text::locate;
 use super::{SceneError, SceneFile, SizeSpec};
-use crate::expr;
 use crate::bbox::BBox;
 use crate::distance::Distance;
+use crate::expr;
 
 /// A semantic problem before it is placed in the text: path, message and what to look for.
 pub(super) struct Problem {

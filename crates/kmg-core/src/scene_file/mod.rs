@@ -38,9 +38,9 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::expr::{self, Expression};
 use crate::bbox::BBox;
 use crate::distance::Distance;
+use crate::expr::{self, Expression};
 use crate::geometry::Shape;
 use crate::mesher::{Params, Scene};
 use crate::size::{ExprSize, SizeField, SizeFunction};
