@@ -50,6 +50,16 @@ pub fn generate(
     progress: &mut Progress,
     label: &str,
 ) -> anyhow::Result<Run> {
+    // A count no mesh can be refined by (4^levels alone is past the limit, from one triangle)
+    // is refused before meshing, in constant time.
+    let factor = 4u64.saturating_pow(levels);
+    if factor > MAX_TRIANGLES {
+        bail!(
+            "--refine {levels} multiplies the triangles by 4^{levels}, past the limit of \
+             {MAX_TRIANGLES} triangles from a single one; use fewer refinements (at most {})",
+            MAX_TRIANGLES.ilog(4)
+        );
+    }
     let geometry = scene.geometry.clone();
     let t0 = Instant::now();
     let mut mesher = Mesher::new(scene).context("cannot start the mesher")?;

@@ -410,6 +410,10 @@ fn bad_arguments_exit_1_with_a_message() {
             vec!["mesh", "--example", "disc", "--refine", "40"],
             "--refine 40",
         ),
+        (
+            vec!["mesh", "--example", "disc", "--refine", "4294967295"],
+            "--refine 4294967295",
+        ),
         (vec!["mesh", "--example", "disc", "--order", "3"], "--order"),
         (vec!["mesh", "--example", "disc", "--qmin", "1.5"], "--qmin"),
         (vec!["mesh", "--example", "disc", "--qmin", "x"], "--qmin"),
@@ -592,4 +596,52 @@ fn sharp_corners_are_noted_and_lost_parts_exit_1_naming_them() {
         "{}",
         text(&out.stderr)
     );
+}
+
+#[test]
+fn touching_domains_mesh_and_check_from_scene_files() {
+    // Two squares sharing a corner, and a polygon whose vertex touches its own side: the
+    // touching point is found as a corner, fixed, and the mesh passes `kmg check`.
+    let dir = temp_dir("touching");
+    let scenes = [
+        (
+            "squares",
+            "(geometry: Union([Rectangle(min: (0, 0), max: (1, 1)), \
+             Rectangle(min: (1, 1), max: (2, 2))]), h0: 0.1, \
+             bbox: (min: (-0.1, -0.1), max: (2.1, 2.1)))",
+            2.0,
+        ),
+        (
+            "notch",
+            "(geometry: Polygon(vertices: [(0, 0), (2, 0), (2, 1), (1.2, 1), (1, 0), \
+             (0.8, 1), (0, 1)]), h0: 0.1, bbox: (min: (-0.1, -0.1), max: (2.1, 1.1)))",
+            1.8,
+        ),
+    ];
+    for (name, text, area) in scenes {
+        let scene = dir.join(format!("{name}.ron"));
+        std::fs::write(&scene, text).unwrap();
+        let json = dir.join(format!("{name}.json"));
+        let out = kmg(&[
+            "mesh",
+            scene.to_str().unwrap(),
+            "-q",
+            "-o",
+            json.to_str().unwrap(),
+        ]);
+        no_panic(&out);
+        assert_eq!(out.status.code(), Some(0), "{name}: {}", text(&out.stderr));
+        let out = kmg(&["check", json.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(0), "{name}: {}", text(&out.stderr));
+        assert!(text(&out.stdout).contains("invariants      ok"), "{name}");
+        // The mesh read back independently: its triangles tile the exact area, and one node
+        // carries two fans.
+        let m = kmg_core::read_mesh(&json, kmg_core::Format::Json).unwrap();
+        m.validate().unwrap();
+        let a: f64 = m.areas().iter().sum();
+        assert!((a - area).abs() < 1e-9, "{name}: area {a}, exact {area}");
+        let t = m.touching_fans().unwrap();
+        assert_eq!(t.len(), 1, "{name}");
+        assert_eq!(t[0].fans.len(), 2, "{name}");
+    }
 }

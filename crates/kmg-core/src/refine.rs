@@ -210,7 +210,9 @@ impl Counts {
             .saturating_add(16u64.saturating_mul(b))
     }
 
-    /// The counts after one level: `N + E` nodes, `2E + 3T` edges, `4T` triangles, `2B`.
+    /// The counts after one level: `N + E` nodes, `2E + 3T` edges, `4T` triangles, `2B` (the
+    /// recurrence [`Wide::after`] solves; the tests step it level by level).
+    #[cfg(test)]
     fn child(self) -> Counts {
         Counts {
             n: self.n.saturating_add(self.e),
@@ -247,22 +249,98 @@ pub fn refine_memory_of_counts(
     boundary_edges: u64,
     levels: usize,
 ) -> u64 {
-    let mut c = Counts {
-        n: nodes,
-        e: edges,
-        t: triangles,
-        b: boundary_edges,
-    };
-    let mut peak = 0u64;
-    for _ in 0..levels {
-        let child = c.child();
-        let work = 12u64
-            .saturating_mul(c.e)
-            .saturating_add(4u64.saturating_mul(c.n));
-        peak = peak.max(c.bytes().saturating_add(child.bytes()).saturating_add(work));
-        c = child;
+    // Every count grows with each level, so the peak is the last level's: parent `levels - 1`
+    // and child `levels`, both in closed form (no loop over the levels: a count of 4 294 967 295
+    // is refused as fast as 1).
+    if levels == 0 {
+        return 0;
     }
-    peak
+    let start = Wide::of(nodes, edges, triangles, boundary_edges);
+    let parent = start.after(levels - 1);
+    let child = start.after(levels);
+    let work = parent.e.mul(12).add(parent.n.mul(4));
+    parent.bytes().add(child.bytes()).add(work).to_u64()
+}
+
+/// A count in `u128` that saturates (`u128::MAX` stands for "more than any memory"): wide
+/// enough that every value an estimate of `u64` counts passes through is exact or saturated,
+/// so the estimate clamped to `u64` is what `u64` saturating arithmetic level by level gives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Sat(u128);
+
+impl Sat {
+    fn add(self, o: Sat) -> Sat {
+        Sat(self.0.saturating_add(o.0))
+    }
+    fn mul(self, k: u128) -> Sat {
+        Sat(self.0.saturating_mul(k))
+    }
+    fn times(self, o: Sat) -> Sat {
+        Sat(self.0.saturating_mul(o.0))
+    }
+    /// `2^k` (saturated past `u128`).
+    fn pow2(k: usize) -> Sat {
+        Sat(if k < 128 { 1u128 << k } else { u128::MAX })
+    }
+    /// `self - 1` for `self >= 1` (a saturated value stays out of `u64` range).
+    fn less_one(self) -> Sat {
+        Sat(self.0 - 1)
+    }
+    fn to_u64(self) -> u64 {
+        u64::try_from(self.0).unwrap_or(u64::MAX)
+    }
+}
+
+/// [`Counts`] in saturating `u128` ([`Sat`]), with the counts after any number of levels in
+/// closed form.
+#[derive(Clone, Copy, Debug)]
+struct Wide {
+    n: Sat,
+    e: Sat,
+    t: Sat,
+    b: Sat,
+}
+
+impl Wide {
+    fn of(n: u64, e: u64, t: u64, b: u64) -> Wide {
+        let w = |x: u64| Sat(u128::from(x));
+        Wide {
+            n: w(n),
+            e: w(e),
+            t: w(t),
+            b: w(b),
+        }
+    }
+
+    /// The counts after `k` levels of [`Counts::child`] (`N' = N + E`, `E' = 2E + 3T`,
+    /// `T' = 4T`, `B' = 2B`) solved: `T_k = 4^k T`, `B_k = 2^k B`,
+    /// `E_k = 2^k E + 3T·2^(k-1)(2^k - 1)` and `N_k = N + (2^k - 1)E + (2^k - 1)(2^(k-1) - 1)T`.
+    fn after(self, k: usize) -> Wide {
+        if k == 0 {
+            return self;
+        }
+        let p = Sat::pow2(k);
+        let half = Sat::pow2(k - 1);
+        let p1 = p.less_one();
+        Wide {
+            n: self
+                .n
+                .add(self.e.times(p1))
+                .add(self.t.times(p1).times(half.less_one())),
+            e: self.e.times(p).add(self.t.mul(3).times(half).times(p1)),
+            t: self.t.times(p).times(p),
+            b: self.b.times(p),
+        }
+    }
+
+    /// [`Counts::bytes`] of these counts.
+    fn bytes(self) -> Sat {
+        self.n
+            .mul(20)
+            .add(self.t.mul(36))
+            .add(self.e.mul(8))
+            .add(self.b.mul(16))
+    }
 }
 
 /// The memory this process may still use, in bytes, and which limit that is: the smaller of
@@ -912,5 +990,71 @@ mod tests {
         assert_eq!(r.order(), 1);
         r.validate().unwrap();
         assert_eq!(r, refine(&m, &square_d(), 1, Parallelism::Rayon));
+    }
+
+    /// The estimate level by level, as it was computed before the closed form: `u64`
+    /// saturating arithmetic, the largest level's parent + child + work lists.
+    fn refine_memory_stepped(n: u64, e: u64, t: u64, b: u64, levels: usize) -> u64 {
+        let mut c = Counts { n, e, t, b };
+        let mut peak = 0u64;
+        for _ in 0..levels {
+            let child = c.child();
+            let work = 12u64
+                .saturating_mul(c.e)
+                .saturating_add(4u64.saturating_mul(c.n));
+            peak = peak.max(c.bytes().saturating_add(child.bytes()).saturating_add(work));
+            c = child;
+        }
+        peak
+    }
+
+    #[test]
+    fn refine_memory_closed_form_is_the_level_by_level_estimate() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(20);
+        let mut cases: Vec<[u64; 4]> = vec![
+            [0, 0, 0, 0],
+            [3, 3, 1, 3],
+            [5, 0, 0, 0],
+            [0, 7, 0, 0],
+            [0, 0, 9, 0],
+            [u64::MAX, 1, 1, 1],
+            [1, 1, u64::MAX / 36, 1],
+            [u64::MAX; 4],
+        ];
+        for _ in 0..200 {
+            let mut c = || {
+                let shift = (rng.next_u64() % 64) as u32;
+                rng.next_u64() >> shift
+            };
+            cases.push([c(), c(), c(), c()]);
+        }
+        for [n, e, t, b] in cases {
+            for levels in (0..80).chain([127, 128, 129, 1000, 65_536]) {
+                assert_eq!(
+                    refine_memory_of_counts(n, e, t, b, levels),
+                    refine_memory_stepped(n, e, t, b, levels),
+                    "counts {n} {e} {t} {b}, {levels} levels"
+                );
+            }
+        }
+        // A real mesh's counts, against the counts of the refined mesh itself.
+        let m = square();
+        let unit = from_fn(|p| crate::distance::drectangle(p, 0.0, 1.0, 0.0, 1.0));
+        let r3 = refine(&m, &unit, 3, Parallelism::Sequential);
+        let c = |m: &Mesh| {
+            [
+                m.corner_count(),
+                m.edges.len(),
+                m.triangles.len(),
+                m.boundary_edges.len(),
+            ]
+            .map(|x| x as u64)
+        };
+        let [n, e, t, b] = c(&m);
+        let a = Wide::of(n, e, t, b).after(3);
+        assert_eq!([a.n, a.e, a.t, a.b].map(|x| x.to_u64()), c(&r3));
+        // Constant time: four billion levels are refused at once (saturated).
+        assert_eq!(refine_memory(&m, 4_294_967_295), u64::MAX);
     }
 }
