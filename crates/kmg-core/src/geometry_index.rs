@@ -900,6 +900,51 @@ fn grad(s: &Shape, node: &Node, p: DVec2, h: f64) -> (f64, DVec2) {
     }
 }
 
+/// Boxes in a BVH, for the checks before meshing that pair up the geometry's pieces (the
+/// corner finder's crossings and near vertices): each query visits the boxes it overlaps,
+/// O(log n + k) for k hits, instead of all n.
+pub(crate) struct BoxIndex {
+    boxes: Vec<Aabb>,
+    bvh: Bvh,
+}
+
+impl BoxIndex {
+    /// The index of the boxes `(min, max)`, item `i` for `boxes[i]`.
+    pub(crate) fn new(boxes: &[(DVec2, DVec2)]) -> Self {
+        let boxes: Vec<Aabb> = boxes.iter().map(|&(a, b)| Aabb::of(a, b)).collect();
+        let bvh = Bvh::build(&boxes, &[]);
+        BoxIndex { boxes, bvh }
+    }
+
+    /// The items whose boxes overlap the box `(min, max)` (closed boxes; a NaN box meets
+    /// none), in increasing order.
+    pub(crate) fn overlapping(&self, min: DVec2, max: DVec2, out: &mut Vec<usize>) {
+        out.clear();
+        if self.boxes.is_empty() {
+            return;
+        }
+        let q = Aabb { min, max };
+        let mut stack = vec![0u32];
+        while let Some(k) = stack.pop() {
+            let node = self.bvh.nodes[k as usize];
+            if !node.bbox.overlaps(&q) {
+                continue;
+            }
+            if node.count > 0 {
+                for &j in &self.bvh.items[node.start as usize..(node.start + node.count) as usize] {
+                    if self.boxes[j as usize].overlaps(&q) {
+                        out.push(j as usize);
+                    }
+                }
+            } else {
+                stack.push(node.start);
+                stack.push(node.start + 1);
+            }
+        }
+        out.sort_unstable();
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -463,8 +463,15 @@ impl SceneFile {
     /// vaguer message).
     fn check_placement(&self) -> Result<(), Problem> {
         let tol = fixed_point_tolerance(self.bbox);
+        // The shape's spatial index (the same bits) where it has one: O(log n) a point.
+        let fast = if self.fixed.len() > 8 {
+            self.geometry.accelerated()
+        } else {
+            None
+        };
+        let geometry: &dyn Distance = fast.as_deref().unwrap_or(&self.geometry);
         for (i, p) in self.fixed.iter().enumerate() {
-            let d = self.geometry.distance(DVec2::new(p[0], p[1]));
+            let d = geometry.distance(DVec2::new(p[0], p[1]));
             if !(d <= tol) {
                 return Err(Problem::field(
                     &format!("fixed/{i}"),
@@ -497,7 +504,10 @@ impl SceneFile {
             }
         }
         let mut d = Vec::new();
-        self.geometry.distance_many(&pts, &mut d);
+        // The shape's spatial index (the same bits): 4096 points cost O(log n) each.
+        let fast = self.geometry.accelerated();
+        let geometry: &dyn Distance = fast.as_deref().unwrap_or(&self.geometry);
+        geometry.distance_many(&pts, &mut d);
         // The deepest point of the domain on the bbox's sides.
         if let Some((k, &dk)) = d
             .iter()
@@ -561,14 +571,16 @@ impl SceneFile {
         }
         if let Some(e) = size_expr {
             let mut d = Vec::new();
-            self.geometry.distance_many(&grid, &mut d);
+            let fast = self.geometry.accelerated();
+            let geometry: &dyn Distance = fast.as_deref().unwrap_or(&self.geometry);
+            geometry.distance_many(&grid, &mut d);
             let inside: Vec<DVec2> = grid
                 .iter()
                 .zip(&d)
                 .filter(|(_, d)| **d <= 0.0)
                 .map(|(p, _)| *p)
                 .collect();
-            e.eval_many(&inside, &mut out, Some(&self.geometry));
+            e.eval_many(&inside, &mut out, Some(geometry));
             if let Some(k) = out.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
                 return Err(Problem::new(
                     "size",
