@@ -165,9 +165,10 @@ pub enum MeshError {
         /// The h0 used.
         h0: f64,
     },
-    /// Two parts of the mesh touch at a single node: the domain is thinner than h0 there.
+    /// Two parts of the mesh touch at a single node: the domain is thinner than h0 there (or
+    /// touches itself at a point near it that is not a fixed point: scene files fix those).
     #[error(
-        "the mesh pinches at ({x}, {y}) (two boundary loops touch): the domain is too thin there for h0 = {h0}; use a smaller h0"
+        "the mesh pinches at ({x}, {y}) (two boundary loops touch): the domain is too thin there for h0 = {h0}; use a smaller h0 (or, where two parts of the domain meet at a single point there, make that point a fixed point)"
     )]
     Pinched {
         /// Where.
@@ -176,6 +177,17 @@ pub enum MeshError {
         y: f64,
         /// The h0 used.
         h0: f64,
+    },
+    /// The domain touches itself at a point (two parts meeting at a single point, a polygon's
+    /// vertex on its own side) that is not a fixed point: the mesh needs a node there.
+    #[error(
+        "the domain touches itself at about ({x}, {y}) (two parts meet at a point there): make that point a fixed point (a scene file adds it itself)"
+    )]
+    TouchingNotFixed {
+        /// Where (the mesh's node nearest the touching point).
+        x: f64,
+        /// Where.
+        y: f64,
     },
     /// A node of the mesh lies outside the domain and could not be brought back: a hole or a
     /// notch of the domain is smaller than h0.

@@ -263,7 +263,7 @@ impl Shape {
                     return bad("polygon vertex is not a finite number".to_owned());
                 }
                 let pts: Vec<DVec2> = vertices.iter().map(|&a| v(a)).collect();
-                if let Some((i, j)) = polygon_self_intersection(&pts) {
+                if let Some((i, j)) = polygon_crossing(&pts) {
                     return bad(format!("polygon edges {i} and {j} cross or touch"));
                 }
                 let area = polygon_area(&pts);
@@ -687,6 +687,62 @@ pub fn polygon_self_intersection_pairwise(pts: &[DVec2]) -> Option<(usize, usize
         }
     }
     None
+}
+
+/// [`polygon_self_intersection`] less the pairs that only touch where the polygon touches
+/// itself without crossing: a vertex lying inside a non-adjacent side (exactly, off its
+/// ends), with the vertex's two sides off that side's line and on the same side of it (a
+/// notch closing on a side, or two lobes meeting at a point: a domain that meshes, the
+/// vertex a node of both parts). O(n log n) as the search it filters.
+pub fn polygon_crossing(pts: &[DVec2]) -> Option<(usize, usize)> {
+    let n = pts.len();
+    let cross = |i: usize, j: usize| {
+        let side = |k: usize| (pts[k % n], pts[(k + 1) % n]);
+        let (a, b) = side(i);
+        let (c, d) = side(j);
+        segments_intersect(a, b, c, d) && !(touches_only(pts, i, j) || touches_only(pts, j, i))
+    };
+    if n >= 16 && pts.iter().all(|p| p.is_finite()) {
+        return crate::geometry_index::polygon_self_intersection_indexed(pts, cross);
+    }
+    for i in 0..n {
+        if pts[i] == pts[(i + 1) % n] {
+            return Some((i, i));
+        }
+        for j in i + 2..n {
+            if !(i == 0 && j == n - 1) && cross(i, j) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+/// Whether side `j` of the closed polygon `pts` meets side `i` only at one of its end
+/// vertices, which lies strictly inside side `i` on its line, the vertex's two sides both
+/// strictly on one side of that line (the polygon touches side `i` there, not crossing it).
+fn touches_only(pts: &[DVec2], i: usize, j: usize) -> bool {
+    let n = pts.len();
+    let at = |k: usize| pts[k % n];
+    let (a, b) = (at(i), at(i + 1));
+    let o = |p: DVec2| (b - a).perp_dot(p - a);
+    let strictly_inside = |p: DVec2| {
+        o(p) == 0.0 && p != a && p != b && {
+            let t = (p - a).dot(b - a);
+            t > 0.0 && t < (b - a).length_squared()
+        }
+    };
+    // The vertex of side j on side i, and the other ends of its two sides.
+    let (c, d) = (at(j), at(j + 1));
+    let ends = if strictly_inside(c) {
+        [d, at(j + n - 1)]
+    } else if strictly_inside(d) {
+        [c, at(j + 2)]
+    } else {
+        return false;
+    };
+    let (s0, s1) = (o(ends[0]), o(ends[1]));
+    s0 != 0.0 && s1 != 0.0 && (s0 > 0.0) == (s1 > 0.0)
 }
 
 fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {

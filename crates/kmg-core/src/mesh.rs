@@ -55,6 +55,27 @@ pub struct Mesh {
     pub n_fixed: usize,
 }
 
+/// A node where the mesh's boundary touches itself ([`Mesh::touching_fans`]): two parts of
+/// the domain that meet at a single point, or a polygon's vertex on its own side.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TouchingNode {
+    /// The node.
+    pub node: u32,
+    /// Its fans, counter-clockwise from their boundary edge out of the node.
+    pub fans: Vec<Fan>,
+}
+
+/// The triangles about a touching node between two of its boundary edges.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fan {
+    /// The boundary edge (index into `boundary_edges`) out of the node where the fan starts.
+    pub out_edge: u32,
+    /// The boundary edge into the node where it ends.
+    pub in_edge: u32,
+    /// How many triangles.
+    pub triangles: usize,
+}
+
 impl Mesh {
     /// Builds a 3-node mesh and all its topology from points and counter-clockwise triangles.
     /// Boundary edges get tag 0 (`"boundary"`) until [`Mesh::assign_tags`] is called.
@@ -335,28 +356,156 @@ impl Mesh {
         Ok(())
     }
 
-    /// Number of closed boundary loops (outer boundaries plus holes).
+    /// Number of closed boundary loops (outer boundaries plus holes). Where the boundary
+    /// touches itself at a node ([`Mesh::touching_fans`]) a loop arriving through one fan
+    /// leaves through the same fan: two squares sharing a corner have two loops.
     pub fn boundary_loops(&self) -> usize {
         let n = self.points.len();
-        let mut next = vec![u32::MAX; n];
-        for e in &self.boundary_edges {
-            next[e[0] as usize] = e[1];
+        let nb = self.boundary_edges.len();
+        // The boundary edge out of each node, and at touching nodes the fan's out edge after
+        // each in edge.
+        let mut out_of = vec![u32::MAX; n];
+        for (i, e) in self.boundary_edges.iter().enumerate() {
+            if let Some(o) = out_of.get_mut(e[0] as usize) {
+                *o = i as u32;
+            }
         }
-        let mut seen = vec![false; n];
+        let mut after = vec![u32::MAX; nb];
+        for t in self.touching_fans().unwrap_or_default() {
+            for f in t.fans {
+                after[f.in_edge as usize] = f.out_edge;
+            }
+        }
+        let mut seen = vec![false; nb];
         let mut loops = 0;
-        for e in &self.boundary_edges {
-            let start = e[0] as usize;
-            if seen[start] {
+        for s in 0..nb {
+            if seen[s] {
                 continue;
             }
             loops += 1;
-            let mut v = start;
-            while !seen[v] && next[v] != u32::MAX {
-                seen[v] = true;
-                v = next[v] as usize;
+            let mut e = s;
+            while !seen[e] {
+                seen[e] = true;
+                let next = if after[e] != u32::MAX {
+                    after[e]
+                } else {
+                    out_of
+                        .get(self.boundary_edges[e][1] as usize)
+                        .copied()
+                        .unwrap_or(u32::MAX)
+                };
+                if next == u32::MAX {
+                    break;
+                }
+                e = next as usize;
             }
         }
         loops
+    }
+
+    /// The nodes where the boundary touches itself (more than one boundary edge out of the
+    /// node) with their fans: the triangles about such a node, walked counter-clockwise
+    /// across shared edges, must split into one fan per boundary edge out of it, each from
+    /// that edge to a boundary edge into the node, and use every triangle at the node (no
+    /// other arrangement is a mesh of a domain touching itself there). In node order.
+    /// Needs valid indices and neighbours ([`Mesh::validate`] checks them first).
+    pub fn touching_fans(&self) -> Result<Vec<TouchingNode>, InvalidMesh> {
+        let n = self.points.len();
+        let mut out_deg = vec![0u32; n];
+        for e in &self.boundary_edges {
+            if let Some(d) = out_deg.get_mut(e[0] as usize) {
+                *d += 1;
+            }
+        }
+        let nodes: Vec<u32> = (0..n as u32).filter(|&v| out_deg[v as usize] > 1).collect();
+        if nodes.is_empty() {
+            return Ok(Vec::new());
+        }
+        let nt = self.triangles.len();
+        if self.neighbours.len() != nt || self.triangle_edges.len() != nt {
+            return Err(InvalidMesh(
+                "the neighbour or triangle-edge lists do not match the triangles".into(),
+            ));
+        }
+        let bad = |v: u32, why: &str| {
+            InvalidMesh(format!(
+                "boundary touches itself at node {v} ({} loops pass through it) but {why}",
+                out_deg[v as usize]
+            ))
+        };
+        // Slot of each touching node, the triangles at each (CSR), the boundary edge of each
+        // edge id.
+        let mut slot = vec![u32::MAX; n];
+        for (k, &v) in nodes.iter().enumerate() {
+            slot[v as usize] = k as u32;
+        }
+        let mut at: Vec<Vec<(u32, u8)>> = vec![Vec::new(); nodes.len()];
+        for (t, tri) in self.triangles.iter().enumerate() {
+            for (k, &v) in tri.iter().enumerate() {
+                if let Some(&s) = slot.get(v as usize)
+                    && s != u32::MAX
+                {
+                    at[s as usize].push((t as u32, k as u8));
+                }
+            }
+        }
+        let mut boundary_of = std::collections::HashMap::new();
+        for (i, &e) in self.boundary_edge_ids.iter().enumerate() {
+            boundary_of.insert(e, i as u32);
+        }
+        let mut result = Vec::with_capacity(nodes.len());
+        for (s, &v) in nodes.iter().enumerate() {
+            let tris = &at[s];
+            let local = |t: u32| tris.iter().find(|x| x.0 == t).map(|x| x.1 as usize);
+            let mut used = vec![false; tris.len()];
+            let mut fans = Vec::new();
+            for (i, &(t0, k0)) in tris.iter().enumerate() {
+                let k0 = k0 as usize;
+                if self.neighbours[t0 as usize][k0] != NO_NEIGHBOUR {
+                    continue;
+                }
+                // A fan starts at the boundary edge v → tri[k + 1] of triangle t0.
+                let out_edge = boundary_of
+                    .get(&self.triangle_edges[t0 as usize][k0])
+                    .copied()
+                    .ok_or_else(|| bad(v, "a fan's first edge is not a boundary edge"))?;
+                let (mut t, mut k, mut idx) = (t0 as usize, k0, i);
+                let mut count = 0;
+                let in_edge = loop {
+                    if used[idx] {
+                        return Err(bad(v, "its triangles overlap"));
+                    }
+                    used[idx] = true;
+                    count += 1;
+                    let across = (k + 2) % 3;
+                    let nb = self.neighbours[t][across];
+                    if nb == NO_NEIGHBOUR {
+                        break boundary_of
+                            .get(&self.triangle_edges[t][across])
+                            .copied()
+                            .ok_or_else(|| bad(v, "a fan's last edge is not a boundary edge"))?;
+                    }
+                    let Some(kn) = local(nb) else {
+                        return Err(bad(v, "a neighbour about it does not hold it"));
+                    };
+                    idx = tris.iter().position(|x| x.0 == nb).unwrap_or(idx);
+                    (t, k) = (nb as usize, kn);
+                };
+                fans.push(Fan {
+                    out_edge,
+                    in_edge,
+                    triangles: count,
+                });
+            }
+            if used.contains(&false) {
+                return Err(bad(
+                    v,
+                    "some of its triangles lie in no fan between its boundary edges",
+                ));
+            }
+            result.push(TouchingNode { node: v, fans });
+        }
+        Ok(result)
     }
 
     /// Number of connected pieces (triangles connected through shared edges).
@@ -483,13 +632,10 @@ impl Mesh {
             if out_deg[v] != in_deg[v] {
                 return err(format!("boundary edges do not close at node {v}"));
             }
-            if out_deg[v] > 1 {
-                return err(format!(
-                    "boundary touches itself at node {v} ({} loops pass through it)",
-                    out_deg[v]
-                ));
-            }
         }
+        // A node where the boundary touches itself: its triangles must form one fan per
+        // boundary edge out of it (`validate_on` checks the geometry touches itself there).
+        let touching = self.touching_fans()?;
         // Unused and duplicate nodes.
         if let Some(v) = (0..nc).find(|&v| !used[v]) {
             return err(format!("node {v} {:?} is in no triangle", self.points[v]));
@@ -501,7 +647,12 @@ impl Mesh {
             ));
         }
         // Euler characteristic.
-        let chi = nc as i64 - self.edges.len() as i64 + self.triangles.len() as i64;
+        // (A touching node counts once per fan: the mesh with its fans pulled apart.)
+        let split = touching
+            .iter()
+            .map(|t| t.fans.len() as i64 - 1)
+            .sum::<i64>();
+        let chi = nc as i64 + split - self.edges.len() as i64 + self.triangles.len() as i64;
         let expect = 2 * self.components() as i64 - self.boundary_loops() as i64;
         if chi != expect {
             return err(format!(
@@ -714,6 +865,9 @@ impl Mesh {
     ) -> Result<(), InvalidMesh> {
         self.validate()?;
         let tol = 1e-10 * self.extent().max(1e-300);
+        for t in self.touching_fans()? {
+            self.touches_itself(geometry, &t, tol)?;
+        }
         let nc = self.corner_count();
         for &v in &self.boundary_nodes {
             if (v as usize) >= nc && !curved_midpoints {
@@ -747,6 +901,52 @@ impl Mesh {
                 return Err(InvalidMesh(format!(
                     "fixed point {i} moved from {f:?} to {:?}",
                     self.points[i]
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the geometry really touches itself at the touching node `t` (and the mesh is
+    /// not merely pinched where the domain is thin): between each two fans, on the bisector
+    /// of the gap from one fan's last boundary edge to the next fan's first, the domain stays
+    /// out, `d > -tol` at `s = r/2^j` (`j = 0..=40`, `r` half the shorter of the two edges)
+    /// and `d > tol` at `r`. A domain thinner than the mesh there fails: the bisector runs
+    /// into its interior.
+    pub fn touches_itself(
+        &self,
+        geometry: &dyn Distance,
+        t: &TouchingNode,
+        tol: f64,
+    ) -> Result<(), InvalidMesh> {
+        let v = self.points[t.node as usize];
+        let toward = |e: u32, out: bool| {
+            let [a, b] = self.boundary_edges[e as usize];
+            self.points[if out { b } else { a } as usize] - v
+        };
+        // The fans counter-clockwise by their first edge's direction.
+        let mut fans = t.fans.clone();
+        let angle = |d: DVec2| d.y.atan2(d.x);
+        fans.sort_by(|a, b| {
+            angle(toward(a.out_edge, true)).total_cmp(&angle(toward(b.out_edge, true)))
+        });
+        for (i, f) in fans.iter().enumerate() {
+            let next = fans[(i + 1) % fans.len()];
+            let (last, first) = (toward(f.in_edge, false), toward(next.out_edge, true));
+            let gap = (angle(first) - angle(last)).rem_euclid(std::f64::consts::TAU);
+            let dir = DVec2::from_angle(angle(last) + 0.5 * gap);
+            let r = 0.5 * last.length().min(first.length());
+            let inside = (0..=40).find_map(|j| {
+                let q = v + dir * (r * 0.5f64.powi(j));
+                let d = geometry.distance(q);
+                (!(d > -tol) || (j == 0 && !(d > tol))).then_some((q, d))
+            });
+            if let Some((q, d)) = inside {
+                return Err(InvalidMesh(format!(
+                    "the boundary touches itself at node {} {v:?} but the domain does not: \
+                     between two of its fans, at {q:?}, d = {d:e} (a pinch, the domain thinner \
+                     than the mesh)",
+                    t.node
                 )));
             }
         }
@@ -877,13 +1077,10 @@ mod tests {
             if out_deg[v] != in_deg[v] {
                 return err(format!("boundary edges do not close at node {v}"));
             }
-            if out_deg[v] > 1 {
-                return err(format!(
-                    "boundary touches itself at node {v} ({} loops pass through it)",
-                    out_deg[v]
-                ));
-            }
         }
+        // A node where the boundary touches itself: its triangles must form one fan per
+        // boundary edge out of it (`validate_on` checks the geometry touches itself there).
+        let touching = this.touching_fans()?;
         // Unused and duplicate nodes.
         if let Some(v) = (0..nc).find(|&v| !used[v]) {
             return err(format!("node {v} {:?} is in no triangle", this.points[v]));
@@ -909,7 +1106,11 @@ mod tests {
             }
         }
         // Euler characteristic.
-        let chi = nc as i64 - this.edges.len() as i64 + this.triangles.len() as i64;
+        let split = touching
+            .iter()
+            .map(|t| t.fans.len() as i64 - 1)
+            .sum::<i64>();
+        let chi = nc as i64 + split - this.edges.len() as i64 + this.triangles.len() as i64;
         let expect = 2 * this.components() as i64 - this.boundary_loops() as i64;
         if chi != expect {
             return err(format!(

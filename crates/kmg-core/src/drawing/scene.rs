@@ -143,14 +143,17 @@ pub fn corners_enabled(file: &SceneFile) -> bool {
 }
 
 /// The corners [`SceneFile::to_scene`] adds to the fixed points: [`corners::find`] on the
-/// geometry, less those within `0.01·h0` of a listed fixed point. Empty when
-/// [`corners_enabled`] is false.
+/// geometry, less those within `0.01·h0` of a listed fixed point. When [`corners_enabled`]
+/// is false only the points where the domain touches itself ([`corners::touching`]).
 pub fn added_corners(file: &SceneFile) -> Vec<DVec2> {
-    if !corners_enabled(file) {
-        return Vec::new();
-    }
     let listed: Vec<DVec2> = file.fixed.iter().map(|&p| DVec2::from(p)).collect();
-    corners::find(&file.geometry, file.bbox)
+    // Where the domain touches itself the mesh needs a node: those corners always join.
+    let found = if corners_enabled(file) {
+        corners::find(&file.geometry, file.bbox)
+    } else {
+        corners::touching(&file.geometry, file.bbox)
+    };
+    found
         .into_iter()
         .filter(|c| listed.iter().all(|f| (*f - *c).length() > 0.01 * file.h0))
         .collect()

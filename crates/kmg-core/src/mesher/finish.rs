@@ -94,15 +94,7 @@ impl Mesher {
             });
         }
         let mut mesh = Mesh::from_triangles(points, triangles, self.nodes.n_fixed);
-        let mut out_degree = vec![0u8; mesh.points.len()];
-        for e in &mesh.boundary_edges {
-            let d = &mut out_degree[e[0] as usize];
-            *d = d.saturating_add(1);
-            if *d > 1 {
-                let q = mesh.points[e[0] as usize];
-                return Err(MeshError::Pinched { x: q.x, y: q.y, h0 });
-            }
-        }
+        self.check_touching(&mesh)?;
         // Final tight projection of the boundary nodes (fixed points never move).
         let tol = 1e-13 * self.scene.bbox.diameter();
         for k in 0..mesh.boundary_nodes.len() {
@@ -127,6 +119,44 @@ impl Mesher {
         }
         mesh.assign_tags(geometry);
         Ok(mesh)
+    }
+}
+
+impl Mesher {
+    /// The nodes where `mesh`'s boundary touches itself: accepted at a fixed point where the
+    /// geometry touches itself ([`Mesh::touches_itself`]); a pinch where the domain is thinner
+    /// than h0 is [`MeshError::Pinched`] (a smaller h0 cures it), a touching point of the
+    /// geometry that is no fixed point [`MeshError::TouchingNotFixed`].
+    pub(super) fn check_touching(&self, mesh: &Mesh) -> Result<(), MeshError> {
+        let h0 = self.scene.h0;
+        let pinched = |v: u32| {
+            let q = mesh.points[v as usize];
+            MeshError::Pinched { x: q.x, y: q.y, h0 }
+        };
+        let touching = match mesh.touching_fans() {
+            Ok(t) => t,
+            Err(_) => {
+                let mut out = vec![0u8; mesh.points.len()];
+                for e in &mesh.boundary_edges {
+                    out[e[0] as usize] = out[e[0] as usize].saturating_add(1);
+                }
+                let v = out.iter().position(|&d| d > 1).unwrap_or(0);
+                return Err(pinched(v as u32));
+            }
+        };
+        let tol = 1e-10 * mesh.extent().max(1e-300);
+        for t in &touching {
+            let real = mesh.touches_itself(&*self.scene.geometry, t, tol).is_ok();
+            match (real, (t.node as usize) < self.nodes.n_fixed) {
+                (true, true) => {}
+                (true, false) => {
+                    let q = mesh.points[t.node as usize];
+                    return Err(MeshError::TouchingNotFixed { x: q.x, y: q.y });
+                }
+                (false, _) => return Err(pinched(t.node)),
+            }
+        }
+        Ok(())
     }
 }
 

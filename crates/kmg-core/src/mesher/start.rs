@@ -580,10 +580,27 @@ impl Mesher {
                 }
             }
         }
-        self.topo.t.is_empty()
+        if self.topo.t.is_empty()
             || self.topo.nbr.len() != self.topo.t.len()
             || used[..self.nodes.n_fixed].contains(&false)
-            || out.iter().any(|&d| d > 1)
+        {
+            return true;
+        }
+        // A node where two boundary loops touch: a pinch, unless it is a fixed point where
+        // the geometry itself touches (two parts meeting at a point), which every level keeps.
+        let n_fixed = self.nodes.n_fixed;
+        if out[n_fixed..].iter().any(|&d| d > 1) {
+            return true;
+        }
+        if out[..n_fixed].iter().any(|&d| d > 1) {
+            let mesh = crate::mesh::Mesh::from_triangles(
+                self.nodes.p.clone(),
+                self.topo.t.clone(),
+                n_fixed,
+            );
+            return self.check_touching(&mesh).is_err();
+        }
+        false
     }
 
     /// A coarse level failed (too coarse for a thin part of the domain: a pinch, a fixed
