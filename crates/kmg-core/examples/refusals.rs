@@ -9,11 +9,52 @@
 //! - the touching domains (two squares sharing a corner, a triangle's vertex on a square's
 //!   side, a polygon whose vertex touches its own side) meshed at h0 = 0.05.
 //!
+//! Each figure is the process's CPU time (`/proc/self/stat`, 10 ms ticks; user + system, all
+//! threads) and its wall time: on a shared machine the CPU time is the one to compare.
+//!
 //! ```sh
 //! cargo run --release -p kmg-core --example refusals
 //! ```
 
 use std::time::Instant;
+
+/// A stopwatch of CPU and wall time.
+struct Watch {
+    cpu: f64,
+    wall: Instant,
+}
+
+/// The process's CPU time in seconds (user + system, from `/proc/self/stat`; 0 elsewhere).
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the command name (which may hold spaces) end with ')'.
+    let rest = stat.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name and state.
+    (f.get(10).copied().unwrap_or(0.0) + f.get(11).copied().unwrap_or(0.0)) / 100.0
+}
+
+impl Watch {
+    fn start() -> Self {
+        Watch {
+            cpu: cpu_seconds(),
+            wall: Instant::now(),
+        }
+    }
+    /// "CPU s (wall s)".
+    fn show(&self) -> String {
+        format!(
+            "{:.2} s CPU ({:.2} s wall)",
+            cpu_seconds() - self.cpu,
+            self.wall.elapsed().as_secs_f64()
+        )
+    }
+}
 
 use kmg_core::refine::refine_memory_of_counts;
 use kmg_core::scene_file::{self, SceneFile};
@@ -68,34 +109,34 @@ fn main() {
     let closed = refine_memory_of_counts(n, e, t, b, levels);
     let closed_s = t0.elapsed().as_secs_f64();
     let sample = 100_000_000u64;
-    let t0 = Instant::now();
+    let c0 = cpu_seconds();
     let looped = stepped(n, e, t, b, sample);
-    let loop_s = t0.elapsed().as_secs_f64() * levels as f64 / sample as f64;
+    let loop_s = (cpu_seconds() - c0) * levels as f64 / sample as f64;
     assert_eq!(closed, looped);
     println!(
-        "refine estimate, {levels} levels: closed form {:.3} µs; the loop ~{loop_s:.1} s \
-         (10^8 levels timed, scaled); both {closed} bytes",
+        "refine estimate, {levels} levels: closed form {:.3} µs wall; the loop ~{loop_s:.1} s \
+         CPU (10^8 levels timed, scaled); both {closed} bytes",
         closed_s * 1e6
     );
 
     let text = polygon_file(100_000);
-    let t0 = Instant::now();
+    let w = Watch::start();
     let file = scene_file::parse(&text).expect("the 100 000-gon parses");
-    let parse_s = t0.elapsed().as_secs_f64();
-    let t0 = Instant::now();
+    let parse_s = w.show();
+    let w = Watch::start();
     let scene = file.to_scene().expect("the scene builds");
-    let scene_s = t0.elapsed().as_secs_f64();
-    let t0 = Instant::now();
+    let scene_s = w.show();
+    let w = Watch::start();
     let r = Mesher::new(scene.clone())
         .and_then(|mut m| m.run())
         .expect("the 100 000-gon meshes");
-    let mesh_s = t0.elapsed().as_secs_f64();
+    let mesh_s = w.show();
     r.mesh
         .validate_on(&*scene.geometry, &scene.fixed, false)
         .expect("valid");
     println!(
-        "100 000-gon: parse + check {parse_s:.2} s, to_scene (check, corners: {}) {scene_s:.2} s, \
-         mesh {mesh_s:.2} s ({} nodes)",
+        "100 000-gon: parse + check {parse_s}, to_scene (check again, corners: {} found) \
+         {scene_s}, mesh {mesh_s} ({} nodes)",
         scene.fixed.len(),
         r.mesh.points.len()
     );
@@ -137,17 +178,17 @@ fn main() {
         max: [2.1, 2.1],
     };
     for (name, shape) in cases {
-        let t0 = Instant::now();
+        let w = Watch::start();
         let scene = SceneFile::new(shape, 0.05, bbox).to_scene().expect("scene");
         let r = Mesher::new(scene.clone())
             .and_then(|mut m| m.run())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        let s = t0.elapsed().as_secs_f64();
+        let s = w.show();
         r.mesh
             .validate_on(&*scene.geometry, &scene.fixed, false)
             .expect("valid");
         println!(
-            "{name}: {s:.3} s, {} nodes, q_min {:.3}, converged {}",
+            "{name}: {s}, {} nodes, q_min {:.3}, converged {}",
             r.mesh.points.len(),
             r.mesh.quality_stats().q_min,
             r.converged

@@ -263,11 +263,28 @@ fn mutated_svg_and_dxf_files_never_panic_or_hang_and_refusals_say_where() {
     for (k, kind) in [Kind::Svg, Kind::Dxf].into_iter().enumerate() {
         let (cases, failures) = campaign(kind, seed + k as u64);
         assert!(cases > 0, "{kind:?}: no case ran");
+        let heads: Vec<&str> = failures.iter().filter_map(|f| f.lines().next()).collect();
         assert!(
             failures.is_empty(),
-            "{kind:?}: {} of {cases} cases failed; the first: {}",
+            "{kind:?}: {} of {cases} cases failed: {heads:#?}\nthe first in full: {}",
             failures.len(),
             failures[0]
         );
     }
+}
+
+/// A fuzz finding: a bulge of -1e308 makes the arc's points infinite; the refusal named "the
+/// imported drawing" instead of the polyline and its line.
+#[test]
+fn a_polyline_with_a_huge_bulge_is_refused_by_its_entity_and_line() {
+    let text = "  0\nSECTION\n  2\nENTITIES\n  0\nLWPOLYLINE\n 90\n3\n 70\n1\n 10\n0\n 20\n0\n 10\n4\n 20\n0\n 42\n-1e308\n 10\n0\n 20\n3\n  0\nENDSEC\n  0\nEOF\n";
+    let e = read(Kind::Dxf, text).unwrap_err();
+    assert_eq!(judge(Kind::Dxf, &Err(e.clone())), None, "{e}");
+    let ImportError::Outline { what, message } = e else {
+        panic!("not an outline error: {e}")
+    };
+    assert!(
+        what.contains("LWPOLYLINE") && what.contains("line 5"),
+        "{what}: {message}"
+    );
 }

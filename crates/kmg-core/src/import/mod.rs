@@ -213,6 +213,26 @@ pub fn to_drawing(outlines: Vec<Outline>) -> Result<Drawing, ImportError> {
         ));
     }
     let mut outlines = outlines;
+    // A coordinate past f64 (a huge value in the file, or one scaled by its unit) is named with
+    // its outline, not later as the drawing's.
+    for o in &outlines {
+        let bad = match o {
+            Outline::Polygon { vertices, .. } => vertices.iter().find(|v| !v.is_finite()).copied(),
+            Outline::Circle { center, radius, .. } => {
+                (!(center.is_finite() && radius.is_finite())).then_some(*center)
+            }
+        };
+        if let Some(p) = bad {
+            return Err(ImportError::Outline {
+                what: o.what().to_owned(),
+                message: format!(
+                    "a point of the outline is not a finite number ({}, {}): a coordinate, \
+                     bulge or radius too large (for the unit)",
+                    p.x, p.y
+                ),
+            });
+        }
+    }
     for o in &mut outlines {
         if let Outline::Polygon { what, vertices } = o {
             let size = vertices
