@@ -618,9 +618,9 @@ fn touching_domains_mesh_and_check_from_scene_files() {
             1.8,
         ),
     ];
-    for (name, text, area) in scenes {
+    for (name, ron, area) in scenes {
         let scene = dir.join(format!("{name}.ron"));
-        std::fs::write(&scene, text).unwrap();
+        std::fs::write(&scene, ron).unwrap();
         let json = dir.join(format!("{name}.json"));
         let out = kmg(&[
             "mesh",
