@@ -451,9 +451,14 @@ pub fn find(shape: &Shape, bbox: BBox) -> Vec<DVec2> {
     // The polygon each curve belongs to: two sides of one (simple) polygon meet only at
     // their shared vertex, already a candidate.
     let mut owner: Vec<usize> = (0..curves.len()).collect();
+    let mut last = None;
     for v in &vertices {
-        for o in &mut owner[v.sides.0..v.sides.1] {
-            *o = v.sides.0;
+        // Once a polygon (its vertices share the range): O(n), not O(n²).
+        if last != Some(v.sides) {
+            last = Some(v.sides);
+            for o in &mut owner[v.sides.0..v.sides.1] {
+                *o = v.sides.0;
+            }
         }
     }
     for i in 0..curves.len() {
@@ -595,7 +600,7 @@ mod tests {
                 })
                 .collect(),
         };
-        let shapes = vec![
+        let shapes = [
             crate::examples::shape("lshape").unwrap(),
             S::Union(vec![
                 S::Rectangle {
