@@ -117,7 +117,7 @@ fn same_seed_same_mesh_bit_for_bit_and_parallel_equals_sequential() {
         let a = generate(scene.clone()).unwrap().mesh;
         let b = generate(scene.clone()).unwrap().mesh;
         let mut par = scene.clone();
-        par.params.parallel = true;
+        par.params.parallelism = kmg_core::Parallelism::Rayon;
         let c = generate(par).unwrap().mesh;
         a.validate_on(&*scene.geometry, &scene.fixed, false)
             .unwrap();
@@ -189,9 +189,11 @@ fn scaled_domains_stay_valid_from_1e_minus_6_to_1e6() {
             factor: s,
             shape: Box::new(examples::shape("lshape").unwrap()),
         };
-        let fixed: Vec<[f64; 2]> = examples::LSHAPE
+        let fixed: Vec<[f64; 2]> = examples::scene("lshape")
+            .unwrap()
+            .fixed
             .iter()
-            .map(|p| [p[0] * s, p[1] * s])
+            .map(|p| [p.x * s, p.y * s])
             .collect();
         let scene = Scene::new(
             shape,

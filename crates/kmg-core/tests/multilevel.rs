@@ -1,4 +1,4 @@
-//! The multilevel schedule (issue 10, Part 2): the coarse levels, the refined start, the
+//! The multilevel schedule (`Schedule::Multilevel`): the coarse levels, the refined start, the
 //! smoothing and the quality polish, on every paper case and on random scenes. Every mesh is
 //! validated; quality, determinism, thread independence and live edits in the polish are
 //! checked against independent criteria.
@@ -62,7 +62,7 @@ fn every_paper_case_meshes_valid_and_better_on_average() {
 }
 
 /// The graded L-shape at 7 400 nodes: one coarse level, the finest level's iterations
-/// (smoothing and polish) well under 150, and the issue's targets on quality.
+/// (smoothing and polish) well under 150, and the quality targets below.
 #[test]
 fn lshape_graded_starts_multilevel_and_converges_in_few_iterations() {
     let h0 = 0.05 / 8.0;
@@ -86,7 +86,7 @@ fn multilevel_is_deterministic_and_thread_independent() {
         let a = generate(scene.clone()).unwrap().mesh;
         let b = generate(scene.clone()).unwrap().mesh;
         let mut par = scene.clone();
-        par.params.parallel = true;
+        par.params.parallelism = kmg_core::Parallelism::Rayon;
         let c = generate(par).unwrap().mesh;
         assert_eq!(a, b, "{name}: two runs differ");
         assert_eq!(a, c, "{name}: threads change the mesh");
@@ -309,7 +309,7 @@ fn stepping_does_not_change_the_multilevel_mesh() {
     let ra = a.result().unwrap();
     let rb = generate(scene.clone()).unwrap();
     let mut par = scene.clone();
-    par.params.parallel = true;
+    par.params.parallelism = kmg_core::Parallelism::Rayon;
     let rc = generate(par).unwrap();
     assert_eq!(ra.mesh, rb.mesh);
     assert_eq!(ra.mesh, rc.mesh);
@@ -532,7 +532,7 @@ fn geometry_based_cases_mesh_every_level_valid_and_deterministic() {
         );
         let b = generate(scene.clone()).unwrap().mesh;
         let mut par = scene;
-        par.params.parallel = true;
+        par.params.parallelism = kmg_core::Parallelism::Rayon;
         let c = generate(par).unwrap().mesh;
         let bits = |m: &kmg_core::Mesh| {
             m.points

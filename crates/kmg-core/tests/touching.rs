@@ -134,7 +134,7 @@ fn the_touching_point_is_found_without_listed_corners() {
     // touching point: the mesh needs a node there.
     let mut f = file(corner_squares(), 0.1);
     f.fixed = vec![[0.0, 0.0], [2.0, 2.0]];
-    assert!(!kmg_core::drawing::scene::corners_enabled(&f));
+    assert!(!kmg_core::scene_file::corners_enabled(&f));
     let (m, scene, _) = mesh(&f, Schedule::Multilevel);
     assert_eq!(scene.fixed.len(), 3, "{:?}", scene.fixed);
     assert_eq!(scene.fixed[2], DVec2::new(1.0, 1.0));

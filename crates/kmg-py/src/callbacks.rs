@@ -79,6 +79,14 @@ impl Cache {
         map.get(&k).copied()
     }
 
+    /// Adds a value (recording, [`PyFn::record`]).
+    fn push(&mut self, k: [u64; 2], v: f64) {
+        self.seq.push((k, v));
+        if let Some(map) = &mut self.map {
+            map.insert(k, v);
+        }
+    }
+
     fn is_empty(&self) -> bool {
         self.seq.is_empty()
     }
@@ -98,6 +106,8 @@ pub struct PyFn {
     cache: Mutex<Cache>,
     error: Mutex<Option<PyErr>>,
     failed: AtomicBool,
+    /// Whether every value Python gives is added to the cache ([`PyFn::record`]).
+    recording: AtomicBool,
     calls: AtomicU64,
     points: AtomicU64,
 }
@@ -115,6 +125,7 @@ impl PyFn {
             cache: Mutex::new(Cache::default()),
             error: Mutex::new(None),
             failed: AtomicBool::new(false),
+            recording: AtomicBool::new(false),
             calls: AtomicU64::new(0),
             points: AtomicU64::new(0),
         }
@@ -150,6 +161,13 @@ impl PyFn {
         self.calls.fetch_add(1, Ordering::Relaxed);
         self.points.fetch_add(n as u64, Ordering::Relaxed);
         let result = self.func.bind(py).call1((arr,))?;
+        if result.is_none() {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "{} returned None: it must return the n values at the points of the (n, 2) \
+                 array it is given (a missing `return`?)",
+                self.name
+            )));
+        }
         // The usual answer, a 1-d float64 array, is read as it is; anything else goes through
         // numpy.asarray (lists, other dtypes, (n, 1) columns, a scalar for every point).
         if let Ok(a) = result.extract::<PyReadonlyArray1<'_, f64>>()
@@ -186,6 +204,13 @@ impl PyFn {
         if !self.failed.load(Ordering::Relaxed) {
             match Python::attach(|py| self.call_py(py, ps)) {
                 Ok(v) => {
+                    if self.recording.load(Ordering::Relaxed)
+                        && let Ok(mut cache) = self.cache.lock()
+                    {
+                        for (p, &x) in ps.iter().zip(&v) {
+                            cache.push(key(*p), x);
+                        }
+                    }
                     out.extend(v);
                     return;
                 }
@@ -193,6 +218,12 @@ impl PyFn {
             }
         }
         out.resize(ps.len(), f64::NAN);
+    }
+
+    /// Makes every later evaluation NaN without calling Python (until [`PyFn::take_error`]):
+    /// an interrupted computation on another thread then runs to its next check at once.
+    pub fn halt(&self) {
+        self.failed.store(true, Ordering::Relaxed);
     }
 
     fn fail(&self, e: PyErr) {
@@ -263,6 +294,15 @@ impl PyFn {
             }
             Err(e) => self.fail(e),
         }
+    }
+
+    /// Runs `f` (which evaluates through this callable, e.g. a batched simulation of what the
+    /// mesher is about to ask point by point) with every value it gets added to the cache.
+    pub fn record<T>(&self, f: impl FnOnce() -> T) -> T {
+        self.recording.store(true, Ordering::Relaxed);
+        let r = f();
+        self.recording.store(false, Ordering::Relaxed);
+        r
     }
 
     /// Empties the cache.

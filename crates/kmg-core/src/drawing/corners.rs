@@ -333,7 +333,7 @@ fn ring_crossings(d: &dyn Distance, p: DVec2, eps: f64) -> Vec<f64> {
 /// The points of [`find`] where the shape touches itself: two parts meeting at a single
 /// point, a polygon's vertex on its own side (the sign of `d` changes four or more times on
 /// a small circle about the point, two or more separate arcs inside). Each must be a node of
-/// the mesh, shared by both parts: [`crate::drawing::scene::added_corners`] adds them to the
+/// the mesh, shared by both parts: [`crate::scene_file::added_corners`] adds them to the
 /// fixed points whether or not the other corners are.
 pub fn touching(shape: &Shape, bbox: BBox) -> Vec<DVec2> {
     let l = bbox.diameter();
