@@ -48,6 +48,16 @@ pub fn generate(
     progress: &mut Progress,
     label: &str,
 ) -> anyhow::Result<Run> {
+    // A count no mesh can be refined by (4^levels alone is past the limit, from one triangle)
+    // is refused before meshing, in constant time.
+    let (levels, max) = (output.refine, output.max_triangles);
+    if 4u64.saturating_pow(levels) > max {
+        bail!(
+            "--refine {levels} multiplies the triangles by 4^{levels}, past the limit of \
+             {max} triangles from a single one; use fewer refinements (at most {})",
+            max.max(1).ilog(4)
+        );
+    }
     let geometry = scene.geometry.clone();
     let t0 = Instant::now();
     let mut mesher = Mesher::new(scene).context("cannot start the mesher")?;
