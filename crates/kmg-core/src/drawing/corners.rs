@@ -14,8 +14,8 @@ use glam::{DAffine2, DVec2};
 
 use crate::bbox::BBox;
 use crate::distance::Distance;
-use crate::geometry::{Shape, walk};
 use crate::geometry::index::BoxIndex;
+use crate::geometry::{Shape, walk};
 
 /// The smallest turn of the boundary's direction (radians, 5°) that makes a point a corner:
 /// smaller kinks (a polygon's nearly straight vertex, a flattened curve's joints) are left to
