@@ -1017,7 +1017,7 @@ impl Mesh {
     }
 }
 
-/// The first of `edges` (unique, any order) with a point of [`SAMPLES`] outside the domain by more than [`EDGE_OUTSIDE`] of its length, or two such points outside whose
+/// The first of `edges` (unique, any order) with a point of `SAMPLES` outside the domain by more than [`EDGE_OUTSIDE`] of its length, or two such points outside whose
 /// normals (`∇d`) point against each other (by more than 104°: the two sides of a thin
 /// feature), then the first of `boundary_edges`
 /// whose midpoint lies off the boundary by more than [`EDGE_OFF_BOUNDARY`] of its length (both
