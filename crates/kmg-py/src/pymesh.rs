@@ -575,7 +575,10 @@ impl PyMesh {
             for (key, v) in fields {
                 // The output's fields (`curved`, `format`, `files`) describe what `kmg mesh`
                 // wrote; a Python mesh has its own `write`, and a pickled one no geometry.
-                if !matches!(key.as_str(), "sharp_corners" | "curved" | "format" | "files") {
+                if !matches!(
+                    key.as_str(),
+                    "sharp_corners" | "curved" | "format" | "files"
+                ) {
                     d.set_item(key, json_to_py(py, &v)?)?;
                 }
             }
