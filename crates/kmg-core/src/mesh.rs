@@ -1083,7 +1083,15 @@ pub fn edge_off_domain(
     }
     let normalised = |i: usize| {
         let g = grad[i].length();
-        if g > 0.0 { d[i] / g } else { f64::INFINITY }
+        // A level set flat at a point: exactly on it counts as on (a mesh from arrays has
+        // d = 0 everywhere), off it as off by any amount.
+        if g > 0.0 {
+            d[i] / g
+        } else if d[i] == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        }
     };
     for (k, e) in edges.iter().enumerate() {
         let l = length(e);
