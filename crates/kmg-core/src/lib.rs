@@ -49,7 +49,7 @@ pub use geometry::{Distance, Shape, domain_box};
 /// Step 0's hexagonal grid and its size (the Python bindings prefetch the size function on it).
 pub use geometry_grid::{hex_grid, start_grid_size};
 pub use io::{Format, IoError, read_mesh, write_mesh};
-pub use mesh::{Mesh, NO_NEIGHBOUR};
+pub use mesh::{DEFAULT_REGION, InnerEdge, Mesh, NO_NEIGHBOUR};
 pub use mesher::{
     ForceLaw, LevelProfile, MeshResult, Mesher, Params, QualityFix, RunStats, Scene, Schedule,
     SharpCorner, StepEvent, generate,

@@ -68,6 +68,38 @@ pub struct Mesh {
     pub boundary_nodes: Vec<u32>,
     /// The first `n_fixed` nodes are the fixed points.
     pub n_fixed: usize,
+    /// Region (material) of each triangle: an index into `region_names`. Empty means every
+    /// triangle lies in region 0 (a scene without regions; also what older files read as).
+    #[serde(default)]
+    pub regions: Vec<u32>,
+    /// Names of the regions; `["domain"]` for a scene without regions.
+    #[serde(default = "default_region_names")]
+    pub region_names: Vec<String>,
+    /// Interior edges that lie on an interface between regions or on an embedded curve,
+    /// sorted by `nodes`; empty for a scene without either.
+    #[serde(default)]
+    pub inner_edges: Vec<InnerEdge>,
+}
+
+/// The name of the one region of a mesh without regions.
+pub const DEFAULT_REGION: &str = "domain";
+
+fn default_region_names() -> Vec<String> {
+    vec![DEFAULT_REGION.to_owned()]
+}
+
+/// An interior edge on an interface or an embedded curve ([`Mesh::inner_edges`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InnerEdge {
+    /// Its two corner nodes, oriented with region `left` on the left.
+    pub nodes: [u32; 2],
+    /// Its tag: an index into [`Mesh::tag_names`] (interfaces and curves are named as
+    /// boundary parts are).
+    pub tag: u32,
+    /// The region on its left (an index into [`Mesh::region_names`]).
+    pub left: u32,
+    /// The region on its right; equal to `left` for a curve inside one region.
+    pub right: u32,
 }
 
 /// A node where the mesh's boundary touches itself ([`Mesh::touching_fans`]): two parts of
@@ -109,6 +141,9 @@ impl Mesh {
             tag_names: vec!["boundary".to_owned()],
             boundary_nodes: Vec::new(),
             n_fixed,
+            regions: Vec::new(),
+            region_names: default_region_names(),
+            inner_edges: Vec::new(),
         };
         mesh.rebuild_topology();
         mesh
@@ -207,6 +242,11 @@ impl Mesh {
             })
             .collect();
         self.tag_names = unique;
+    }
+
+    /// The region of triangle `t` (0 where [`Mesh::regions`] is empty).
+    pub fn region_of(&self, t: usize) -> u32 {
+        self.regions.get(t).copied().unwrap_or(0)
     }
 
     /// 1 for 3-node triangles, 2 for 6-node triangles.
@@ -561,6 +601,24 @@ impl Mesh {
         let nc = self.corner_count();
         if self.triangles.is_empty() {
             return err("the mesh has no triangle".into());
+        }
+        if !self.regions.is_empty() && self.regions.len() != self.triangles.len() {
+            return err(format!(
+                "{} region entries for {} triangles",
+                self.regions.len(),
+                self.triangles.len()
+            ));
+        }
+        if let Some(t) = self
+            .regions
+            .iter()
+            .position(|&r| r as usize >= self.region_names.len())
+        {
+            return err(format!(
+                "triangle {t} is in region {}, past the {} region names",
+                self.regions[t],
+                self.region_names.len()
+            ));
         }
         if self.n_fixed > nc {
             return err(format!(

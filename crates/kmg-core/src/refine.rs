@@ -693,6 +693,11 @@ fn refine_once_with(
         tag_names: m.tag_names.clone(),
         boundary_nodes,
         n_fixed: m.n_fixed,
+        // Each triangle's four children are `4t..4t + 4`; inner edges are split by
+        // `refine`'s callers once regions exist.
+        regions: m.regions.iter().flat_map(|&r| [r; 4]).collect(),
+        region_names: m.region_names.clone(),
+        inner_edges: Vec::new(),
     })
 }
 
@@ -818,6 +823,9 @@ fn quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Result<Mesh,
         tag_names: b.tag_names.clone(),
         boundary_nodes,
         n_fixed: b.n_fixed,
+        regions: try_copy(&b.regions, 0)?,
+        region_names: b.region_names.clone(),
+        inner_edges: try_copy(&b.inner_edges, 0)?,
     })
 }
 

@@ -334,6 +334,10 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
         tag_names,
         boundary_nodes,
         n_fixed: j.n_fixed,
+        // The JSON writer does not carry regions yet: one region.
+        regions: Vec::new(),
+        region_names: vec![crate::mesh::DEFAULT_REGION.to_owned()],
+        inner_edges: Vec::new(),
     };
     Ok(mesh)
 }
