@@ -1,7 +1,7 @@
 //! Delaunay triangulation of the current nodes through spade.
 
 use glam::DVec2;
-use spade::{DelaunayTriangulation, Point2, Triangulation};
+use spade::{ConstrainedDelaunayTriangulation, DelaunayTriangulation, Point2, Triangulation};
 
 use crate::error::MeshError;
 
@@ -33,6 +33,51 @@ pub fn delaunay_with_neighbours(points: &[DVec2]) -> Result<TrianglesWithNeighbo
             "{} of {} points are exact duplicates",
             points.len() - tri.num_vertices(),
             points.len()
+        )));
+    }
+    let mut position = vec![u32::MAX; tri.num_all_faces()];
+    for (k, f) in tri.inner_faces().enumerate() {
+        position[f.fix().index()] = k as u32;
+    }
+    let mut triangles = Vec::with_capacity(tri.num_inner_faces());
+    let mut neighbours = Vec::with_capacity(tri.num_inner_faces());
+    for f in tri.inner_faces() {
+        let edges = f.adjacent_edges();
+        triangles.push(edges.map(|e| e.from().fix().index() as u32));
+        neighbours.push(edges.map(|e| position[e.rev().face().fix().index()]));
+    }
+    Ok((triangles, neighbours))
+}
+
+/// The constrained Delaunay triangles of `points` with every edge of `edges` kept (spade's
+/// `ConstrainedDelaunayTriangulation`), and their neighbours, as
+/// [`delaunay_with_neighbours`]. An error where points are exact duplicates or a constraint
+/// could not be kept (two that cross, or a point on one).
+pub(crate) fn constrained_with_neighbours(
+    points: &[DVec2],
+    edges: &[[u32; 2]],
+) -> Result<TrianglesWithNeighbours, MeshError> {
+    let verts: Vec<Point2<f64>> = points
+        .iter()
+        .map(|p| spade::mitigate_underflow(Point2::new(p.x, p.y)))
+        .collect();
+    let list: Vec<[usize; 2]> = edges.iter().map(|e| [e[0] as usize, e[1] as usize]).collect();
+    let mut conflicts = 0usize;
+    let tri: ConstrainedDelaunayTriangulation<Point2<f64>> =
+        ConstrainedDelaunayTriangulation::try_bulk_load_cdt(verts, list, |_| conflicts += 1)
+            .map_err(|e| MeshError::Triangulation(format!("{e:?}")))?;
+    if tri.num_vertices() != points.len() {
+        return Err(MeshError::Triangulation(format!(
+            "{} of {} points are exact duplicates",
+            points.len() - tri.num_vertices(),
+            points.len()
+        )));
+    }
+    if conflicts > 0 || tri.num_constraints() != edges.len() {
+        return Err(MeshError::Triangulation(format!(
+            "{} of {} interface edges could not be kept",
+            edges.len() - tri.num_constraints().min(edges.len()),
+            edges.len()
         )));
     }
     let mut position = vec![u32::MAX; tri.num_all_faces()];

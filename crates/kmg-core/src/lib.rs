@@ -28,6 +28,7 @@ pub mod mesher;
 pub mod output;
 pub mod quality;
 pub mod refine;
+pub mod regions;
 pub mod scene_file;
 pub mod size;
 

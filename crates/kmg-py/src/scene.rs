@@ -265,6 +265,7 @@ impl PyScene {
             bbox,
             fixed,
             params: Default::default(),
+            regions: None,
         };
         Ok(Self {
             scene,

@@ -399,6 +399,17 @@ pub struct Drawing {
     /// times the distance (0.3 unless given).
     #[serde(default = "default_grade", skip_serializing_if = "is_default_grade")]
     pub grade: f64,
+    /// Regions (materials), each a set formula over the labels ([`crate::regions`]), in
+    /// order: a region is its formula within the domain minus the regions before it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<crate::regions::RegionSpec>,
+    /// The name of what the regions leave (`"domain"` when left out).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::drawing::bare_option"
+    )]
+    pub background: Option<String>,
 }
 
 fn valid_label(l: &str) -> bool {
@@ -415,6 +426,45 @@ impl Drawing {
             primitives,
             formula: String::new(),
             grade: default_grade(),
+            regions: Vec::new(),
+            background: None,
+        }
+    }
+
+    /// The shape of a region's set formula over the labels: each primitive named by its
+    /// [`Primitive::name`] (the interface's name), unnamed where it has none.
+    pub fn region_shape(&self, text: &str) -> Result<Shape, DrawingError> {
+        let f = formula::parse(text, &self.labels()).map_err(|error| DrawingError::Formula {
+            formula: text.to_owned(),
+            error,
+        })?;
+        Ok(self.region_shape_of(&f))
+    }
+
+    fn region_shape_of(&self, f: &Formula) -> Shape {
+        match f {
+            Formula::Label(l) => self.primitive(l).map_or_else(
+                || Shape::Union(Vec::new()),
+                |p| {
+                    let bare = match p.to_shape() {
+                        Shape::Named { shape, .. } => *shape,
+                        other => other,
+                    };
+                    if p.name.is_empty() {
+                        bare
+                    } else {
+                        bare.named(&p.name)
+                    }
+                },
+            ),
+            Formula::Union(v) => Shape::Union(v.iter().map(|x| self.region_shape_of(x)).collect()),
+            Formula::Intersection(v) => {
+                Shape::Intersection(v.iter().map(|x| self.region_shape_of(x)).collect())
+            }
+            Formula::Difference(a, b) => Shape::Difference(
+                Box::new(self.region_shape_of(a)),
+                Box::new(self.region_shape_of(b)),
+            ),
         }
     }
 

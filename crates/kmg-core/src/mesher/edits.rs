@@ -112,6 +112,14 @@ impl Mesher {
         }
         self.check_inside(index, p)?;
         // During a coarse level: moved there too (this level's nodes are the fixed points).
+        if self.scene.regions.as_deref().is_some_and(|r| index < r.node_count()) {
+            // An interface or curve node: it moves with its region (set_geometry), not alone.
+            return Err(MeshError::BadParameter {
+                name: "fixed point",
+                value: index as f64,
+                why: "is a node of an interface or embedded curve (move its region instead)",
+            });
+        }
         if let Some(c) = self.coarse.as_deref_mut() {
             c.move_fixed_point(index, p)?;
         }
@@ -162,6 +170,14 @@ impl Mesher {
             return Err(MeshError::NoSuchFixedPoint {
                 index,
                 count: self.nodes.n_fixed,
+            });
+        }
+        if self.scene.regions.as_deref().is_some_and(|r| index < r.node_count()) {
+            // An interface or curve node: it moves with its region (set_geometry), not alone.
+            return Err(MeshError::BadParameter {
+                name: "fixed point",
+                value: index as f64,
+                why: "is a node of an interface or embedded curve (move its region instead)",
             });
         }
         if let Some(c) = self.coarse.as_deref_mut() {

@@ -37,6 +37,9 @@ impl Mesher {
                     self.bring_inside_many(&mut pts[self.nodes.n_fixed..]);
                     let mut dead = dead_nodes(&pts, self.nodes.n_fixed, self.geps, true);
                     dead.extend(self.outside_from(&pts, self.nodes.n_fixed));
+                    if let Some(r) = self.scene.regions.as_deref() {
+                        dead.extend(r.near_chain(&pts, self.nodes.n_fixed, self.geps));
+                    }
                     dead.sort_unstable();
                     dead.dedup();
                     let mut k = 0;
@@ -44,7 +47,8 @@ impl Mesher {
                         k += 1;
                         dead.binary_search(&(k - 1)).is_err()
                     });
-                    delaunay_inside(geometry, self.geps, self.scene.h0, &pts)?.0
+                    let locked = self.scene.regions.as_deref().map_or(&[][..], |r| r.edges());
+                    delaunay_inside(geometry, self.geps, self.scene.h0, &pts, locked)?.0
                 }
             };
             let mesh = self.finish_mesh(&pts, &t)?;
@@ -135,6 +139,10 @@ impl Mesher {
             }
         }
         mesh.assign_tags(geometry);
+        if let Some(r) = self.scene.regions.as_deref() {
+            // Regions per triangle and the interface and curve edges with their sides.
+            r.apply(&mut mesh).map_err(MeshError::Triangulation)?;
+        }
         Ok(mesh)
     }
 }

@@ -525,13 +525,24 @@ impl Mesher {
         let floor = VALENCE_FLOOR
             .max(self.scene.params.q_min)
             .max(polish.q_start);
+        // Regions: no polish flip touches a chain node (its chain edges stay).
+        let chain_weight;
+        let weight = match self.scene.regions.as_deref() {
+            Some(r) => {
+                let mut w = polish.weight.clone();
+                w[..r.node_count().min(n)].fill(0);
+                chain_weight = w;
+                &chain_weight
+            }
+            None => &polish.weight,
+        };
         let mut fm = FlipMesh {
             t: &mut self.topo.t,
             nbr: &mut self.topo.nbr,
             p: &mut self.nodes.p,
             count: &mut count,
             ideal: &polish.ideal,
-            weight: &polish.weight,
+            weight,
             mobility: &mobility,
             prev: &polish.prev,
             next: &polish.next,

@@ -318,6 +318,9 @@ pub struct Scene {
     pub fixed: Vec<DVec2>,
     /// Algorithm parameters.
     pub params: Params,
+    /// Regions and embedded curves ([`crate::regions`]): their chain nodes are the first
+    /// fixed points, their chain edges are kept by every triangulation. `None`: one region.
+    pub regions: Option<Arc<crate::regions::Regions>>,
 }
 
 impl Scene {
@@ -330,6 +333,7 @@ impl Scene {
             bbox,
             fixed: Vec::new(),
             params: Params::default(),
+            regions: None,
         }
     }
     /// Sets the size function.

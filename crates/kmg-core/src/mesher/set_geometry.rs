@@ -225,6 +225,7 @@ impl Mesher {
         self.scene.h0 = h0;
         self.scene.bbox = bb;
         self.scene.fixed = scene.fixed;
+        self.scene.regions = scene.regions;
         self.size = compiled;
         self.geps = geps;
         self.deps = deps;

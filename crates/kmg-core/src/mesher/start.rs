@@ -215,6 +215,8 @@ impl Mesher {
         p.truncate(n_fixed);
         check(super::cancel::Phase::Rejection)?;
         let levels = match scene.params.schedule {
+            // Regions: one level (the chains are at the finest level's spacing).
+            _ if scene.regions.is_some() => 0,
             Schedule::Paper => scene.params.coarse_levels,
             // A coarser level cannot carry the graded strips of sharp corners.
             Schedule::Multilevel if !sharp_corners.is_empty() => 0,

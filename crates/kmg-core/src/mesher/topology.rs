@@ -29,6 +29,8 @@ pub(crate) struct Topology {
     pub inc_start: Vec<u32>,
     /// See `inc_start`.
     pub inc: Vec<(u32, Sign)>,
+    /// The scene's regions, whose chain edges no flip removes (set by each retriangulation).
+    pub locked: Option<std::sync::Arc<crate::regions::Regions>>,
 }
 
 /// Which end of a bar a node is: the bar force acts on its first node as it is, on its
@@ -180,6 +182,9 @@ impl Topology {
                 continue;
             };
             let d = tu[(j + 2) % 3];
+            if self.locked.as_ref().is_some_and(|r| r.is_locked(a, b)) {
+                continue;
+            }
             let (pa, pb, pc, pd) = (p[a as usize], p[b as usize], p[c as usize], p[d as usize]);
             if !in_circle(pa, pb, pc, pd) {
                 continue;
@@ -310,8 +315,14 @@ pub(crate) fn delaunay_inside(
     geps: f64,
     h0: f64,
     p: &[DVec2],
+    locked: &[[u32; 2]],
 ) -> Result<TrianglesWithNeighbours, MeshError> {
-    let (all, nbr_all) = crate::delaunay::delaunay_with_neighbours(p)?;
+    // Regions: a constrained triangulation keeps every interface and curve edge.
+    let (all, nbr_all) = if locked.is_empty() {
+        crate::delaunay::delaunay_with_neighbours(p)?
+    } else {
+        crate::delaunay::constrained_with_neighbours(p, locked)?
+    };
     let mut new_index = vec![u32::MAX; all.len()];
     let mut t = Vec::with_capacity(all.len());
     // The centroids' distances in one batched call.

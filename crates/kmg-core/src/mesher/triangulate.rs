@@ -26,6 +26,8 @@ impl Mesher {
     pub(super) fn retriangulate(&mut self) -> Result<(), MeshError> {
         let every = self.scene.params.rebuild_every.max(1);
         let local = self.local_fixes;
+        // Regions: their chain edges are kept by the flips and the rebuilds.
+        self.topo.locked.clone_from(&self.scene.regions);
         let flip = self.need_retri == Retri::Flip
             && self.flips_since_full + 1 < every
             && !self.topo.t.is_empty();
@@ -58,17 +60,23 @@ impl Mesher {
         let geometry = self.scene.geometry.clone();
         let g = &*geometry;
         dead.extend(self.outside_from(&self.nodes.p, self.nodes.n_fixed));
+        let regions = self.scene.regions.clone();
+        let locked = regions.as_deref().map_or(&[][..], |r| r.edges());
+        if let Some(r) = regions.as_deref() {
+            // A free node on an interface edge: the constrained triangulation cannot keep both.
+            dead.extend(r.near_chain(&self.nodes.p, self.nodes.n_fixed, self.geps));
+        }
         dead.sort_unstable();
         dead.dedup();
         if !dead.is_empty() {
             self.remove_nodes(&dead);
         }
-        let (mut t, mut nbr) = match delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p) {
+        let (mut t, mut nbr) = match delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p, locked) {
             Err(MeshError::Triangulation(_)) => {
                 // spade dropped exact duplicates: remove them and try again.
                 let dead = dead_nodes(&self.nodes.p, self.nodes.n_fixed, self.geps, true);
                 self.remove_nodes(&dead);
-                delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p)?
+                delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p, locked)?
             }
             other => other?,
         };

@@ -25,6 +25,7 @@
 
 mod check;
 mod drawing;
+mod regions;
 mod text;
 
 pub use check::{BBOX_SAMPLES, GRID_OVERFLOW_GUARD, fixed_point_tolerance, grid_estimate};
@@ -126,6 +127,24 @@ pub struct SceneFile {
     /// Element order: 1 (3-node triangles) or 2 (6-node triangles).
     #[serde(default = "default_order")]
     pub order: u8,
+    // ---- regions and embedded curves (crate::regions) ----
+    /// Regions (materials) in order: region k is its shape within the domain minus the
+    /// regions before it; each may have its own `h` and `q_min`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<crate::regions::RegionSpec>,
+    /// The name of what the regions leave (`"domain"` when left out).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::drawing::bare_option"
+    )]
+    pub background: Option<String>,
+    /// Curves embedded in the domain: their edges are mesh edges.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub curves: Vec<crate::regions::CurveSpec>,
+    /// Named points embedded in the mesh (nodes that never move).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<crate::regions::PointSpec>,
 }
 
 fn default_order() -> u8 {
@@ -191,6 +210,10 @@ impl SceneFile {
             params: Params::default(),
             refine: 0,
             order: 1,
+            regions: Vec::new(),
+            background: None,
+            curves: Vec::new(),
+            points: Vec::new(),
         }
     }
 
@@ -220,8 +243,10 @@ impl SceneFile {
             bbox: self.bbox,
             fixed: self.fixed.iter().map(|p| DVec2::new(p[0], p[1])).collect(),
             params: self.params.clone(),
+            regions: None,
         };
         crate::scene_file::drawing::finish_scene(self, &mut scene)?;
+        regions::finish_regions(self, &mut scene)?;
         Ok(scene)
     }
 }
