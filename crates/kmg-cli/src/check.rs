@@ -15,9 +15,17 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
             args.file.display()
         );
     }
-    let scene = args.example.as_deref().map(example_scene).transpose()?;
+    let mut scene = args.example.as_deref().map(example_scene).transpose()?;
+    if let Some(path) = &args.scene {
+        let file = kmg_core::scene_file::load(path)
+            .with_context(|| format!("--scene {}", path.display()))?;
+        scene = Some(
+            file.to_scene()
+                .with_context(|| format!("--scene {}", path.display()))?,
+        );
+    }
     if args.curved && scene.is_none() {
-        bail!("--curved needs --example NAME (the geometry to check against)");
+        bail!("--curved needs --example NAME or --scene FILE (the geometry to check against)");
     }
     let mut mesh = read_mesh(&args.file, format).context("cannot read the mesh")?;
     // Most formats do not store which nodes are fixed; `kmg mesh` writes them first, in order.
@@ -81,8 +89,16 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
         .map(|(i, c)| format!("{:.1}:{c}", hist.bin_start(i)))
         .collect();
     out!("histogram       {}", line.join(" "));
+    // Regions: each region's triangles, area and quality; validate checks conformity.
+    for line in kmg_core::regions::region_lines(&mesh) {
+        out!("{line}");
+    }
     let verdict = match &scene {
-        Some(s) => mesh.validate_on(&*s.geometry, &s.fixed, args.curved),
+        Some(s) => mesh.validate_on(&*s.geometry, &s.fixed, args.curved).and_then(|()| {
+            s.regions
+                .as_deref()
+                .map_or(Ok(()), |r| mesh.validate_regions_on(r))
+        }),
         None => mesh.validate(),
     };
     match verdict {
@@ -93,9 +109,10 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
                 mesh.boundary_loops(),
                 mesh.components(),
                 if mesh.components() == 1 { "" } else { "s" },
-                match &args.example {
-                    Some(name) => format!("; on the geometry of {name}"),
-                    None => String::new(),
+                match (&args.example, &args.scene) {
+                    (Some(name), _) => format!("; on the geometry of {name}"),
+                    (_, Some(path)) => format!("; on the geometry and regions of {}", path.display()),
+                    _ => String::new(),
                 }
             );
             Ok(Outcome::Done)

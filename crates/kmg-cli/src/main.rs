@@ -155,6 +155,10 @@ struct CheckArgs {
     /// node inside, the fixed points present and unmoved.
     #[arg(long, value_name = "NAME")]
     example: Option<String>,
+    /// Also check against a scene file's geometry (as --example does) and its regions: each
+    /// triangle's region, every interface and curve node on its curve.
+    #[arg(long, value_name = "SCENE", conflicts_with = "example")]
+    scene: Option<PathBuf>,
     /// With --example, boundary midpoints of 6-node meshes are expected on the curved boundary.
     #[arg(long)]
     curved: bool,

@@ -329,6 +329,9 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             },
             run.seconds(),
         );
+        for line in kmg_core::regions::region_lines(&mesh) {
+            out!("{line}");
+        }
     }
     if !run.stats.sharp_corners.is_empty() {
         err!(

@@ -762,8 +762,139 @@ impl Mesh {
                 }
             }
         }
+        self.check_conformity()
+    }
+
+    /// [`Mesh::validate`], and the mesh against a scene's compiled regions: the region names,
+    /// each triangle's region at its centroid, every interface and curve node on its curve
+    /// (see [`crate::regions::Regions::validate_mesh`]).
+    pub fn validate_regions_on(
+        &self,
+        regions: &crate::regions::Regions,
+    ) -> Result<(), InvalidMesh> {
+        regions.validate_mesh(self)
+    }
+
+    /// Regions and inner edges: each inner edge an interior edge of the mesh with the regions
+    /// of the triangles beside it as `left` / `right` and a named tag, listed once, sorted;
+    /// and, where the mesh lists inner edges, every edge between triangles of different
+    /// regions among them (a mesh read from a format without interface edges may carry
+    /// regions alone).
+    fn check_conformity(&self) -> Result<(), InvalidMesh> {
+        let err = |s: String| Err(InvalidMesh(s));
+        if self.inner_edges.is_empty() {
+            return Ok(());
+        }
+        if self.region_names.is_empty() {
+            return err("inner edges in a mesh without region names".into());
+        }
+        let nc = self.corner_count() as u32;
+        let edge_id = |a: u32, b: u32| {
+            let key = [a.min(b), a.max(b)];
+            self.edges.binary_search(&key).ok()
+        };
+        let mut prev: Option<[u32; 2]> = None;
+        let mut is_inner = vec![false; self.edges.len()];
+        // The (at most two) triangles using each edge.
+        let mut users = vec![[NO_NEIGHBOUR; 2]; self.edges.len()];
+        for (t, te) in self.triangle_edges.iter().enumerate() {
+            for &e in te {
+                let u = &mut users[e as usize];
+                if u[0] == NO_NEIGHBOUR {
+                    u[0] = t as u32;
+                } else {
+                    u[1] = t as u32;
+                }
+            }
+        }
+        for (i, e) in self.inner_edges.iter().enumerate() {
+            let [a, b] = e.nodes;
+            if a >= nc || b >= nc || a == b {
+                return err(format!("inner edge {i} has invalid nodes {:?}", e.nodes));
+            }
+            if prev.is_some_and(|p| p >= e.nodes) {
+                return err(format!(
+                    "inner edges are not sorted by nodes, or repeat one, at {i}: {:?}",
+                    e.nodes
+                ));
+            }
+            prev = Some(e.nodes);
+            if e.tag as usize >= self.tag_names.len() {
+                return err(format!("inner edge {i} {:?} has tag {} without a name", e.nodes, e.tag));
+            }
+            let n = self.region_names.len() as u32;
+            if e.left >= n || e.right >= n {
+                return err(format!(
+                    "inner edge {i} {:?} names region {} or {}, past the {n} region names",
+                    e.nodes, e.left, e.right
+                ));
+            }
+            let Some(id) = edge_id(a, b) else {
+                return err(format!("inner edge {i} {:?} is not an edge of the mesh", e.nodes));
+            };
+            if is_inner[id] {
+                return err(format!("inner edge {i} {:?} is listed twice", e.nodes));
+            }
+            is_inner[id] = true;
+            // The triangles beside it: the one with a → b (left) and the one with b → a.
+            let mut left = None;
+            let mut right = None;
+            for &t in &users[id] {
+                if t == NO_NEIGHBOUR {
+                    continue;
+                }
+                let tri = self.triangles[t as usize];
+                for k in 0..3 {
+                    if tri[k] == a && tri[(k + 1) % 3] == b {
+                        left = Some(t);
+                    }
+                    if tri[k] == b && tri[(k + 1) % 3] == a {
+                        right = Some(t);
+                    }
+                }
+            }
+            let (Some(l), Some(r)) = (left, right) else {
+                return err(format!(
+                    "inner edge {i} {:?} from {:?} to {:?} is not an interior edge (a triangle on each side)",
+                    e.nodes, self.points[a as usize], self.points[b as usize]
+                ));
+            };
+            if self.region_of(l as usize) != e.left || self.region_of(r as usize) != e.right {
+                return err(format!(
+                    "inner edge {i} {:?} says regions {} | {}, the triangles beside it are in {} | {}",
+                    e.nodes,
+                    e.left,
+                    e.right,
+                    self.region_of(l as usize),
+                    self.region_of(r as usize)
+                ));
+            }
+        }
+        // Every edge between two regions is an inner edge: the mesh conforms.
+        for (t, nb) in self.neighbours.iter().enumerate() {
+            for k in 0..3 {
+                let u = nb[k];
+                if u == NO_NEIGHBOUR || (u as usize) < t {
+                    continue;
+                }
+                if self.region_of(t) != self.region_of(u as usize)
+                    && !is_inner[self.triangle_edges[t][k] as usize]
+                {
+                    let tri = self.triangles[t];
+                    let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                    return err(format!(
+                        "edge {a}-{b} from {:?} to {:?} lies between regions {} and {} but is no interface edge: the mesh does not conform",
+                        self.points[a as usize],
+                        self.points[b as usize],
+                        self.region_of(t),
+                        self.region_of(u as usize)
+                    ));
+                }
+            }
+        }
         Ok(())
     }
+
 
     fn signed_area_of(&self, tri: &[u32; 3]) -> f64 {
         quality::signed_area(

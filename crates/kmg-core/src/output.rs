@@ -339,6 +339,13 @@ pub struct RunReport {
     /// Points those calls carried.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fh_points: Option<u64>,
+    // ---- regions (crate::regions) ----
+    /// Each region's triangles, area and quality (a mesh with regions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regions: Option<Vec<crate::regions::RegionStat>>,
+    /// Interface and curve edges (a mesh with regions or curves).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_edges: Option<usize>,
 }
 
 impl RunReport {
@@ -367,6 +374,10 @@ impl RunReport {
             q_mean: q.q_mean,
             order: mesh.order(),
             sharp_corners: stats.sharp_corners.clone(),
+            regions: (!mesh.regions.is_empty() || !mesh.inner_edges.is_empty())
+                .then(|| crate::regions::region_stats(mesh)),
+            inner_edges: (!mesh.regions.is_empty() || !mesh.inner_edges.is_empty())
+                .then_some(mesh.inner_edges.len()),
             ..Self::default()
         }
     }

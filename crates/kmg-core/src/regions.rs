@@ -1258,3 +1258,156 @@ impl SegGrid {
         None
     }
 }
+
+impl Regions {
+    /// Checks `mesh` against these regions ([`Mesh::validate_regions_on`]): the mesh's own
+    /// invariants and conformity ([`Mesh::validate`]), the region names, each triangle's
+    /// region at its centroid, every chain edge's nodes present (a 3-node mesh of these
+    /// regions lists every chain edge) and every node of an inner edge on its curve within
+    /// `1e-10` of the mesh's extent.
+    pub fn validate_mesh(&self, mesh: &Mesh) -> Result<(), crate::error::InvalidMesh> {
+        use crate::error::InvalidMesh;
+        mesh.validate()?;
+        if mesh.region_names != self.names {
+            return Err(InvalidMesh(format!(
+                "region names {:?}, the scene's are {:?}",
+                mesh.region_names, self.names
+            )));
+        }
+        if mesh.regions.len() != mesh.triangles.len() {
+            return Err(InvalidMesh(format!(
+                "{} region entries for {} triangles",
+                mesh.regions.len(),
+                mesh.triangles.len()
+            )));
+        }
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            let c = (mesh.points[tri[0] as usize]
+                + mesh.points[tri[1] as usize]
+                + mesh.points[tri[2] as usize])
+                / 3.0;
+            let want = self.label(c);
+            if mesh.regions[t] != want {
+                return Err(InvalidMesh(format!(
+                    "triangle {t} with its centroid at {c:?} is in region {} ({}), the scene says {} ({})",
+                    mesh.regions[t],
+                    self.names.get(mesh.regions[t] as usize).map_or("?", |s| s.as_str()),
+                    want,
+                    self.names[want as usize]
+                )));
+            }
+        }
+        let mut chain_edges = 0;
+        for c in &self.chains {
+            chain_edges += if c.closed { c.nodes.len() } else { c.nodes.len() - 1 };
+        }
+        if mesh.inner_edges.len() < chain_edges {
+            return Err(InvalidMesh(format!(
+                "{} inner edges for {chain_edges} interface and curve edges",
+                mesh.inner_edges.len()
+            )));
+        }
+        let tol = 1e-10 * mesh.extent().max(1e-300);
+        for e in &mesh.inner_edges {
+            for v in e.nodes {
+                let q = mesh.points[v as usize];
+                let d = self.pieces.iter().map(|g| g.dist(q)).fold(f64::INFINITY, f64::min);
+                if !(d <= tol) {
+                    return Err(InvalidMesh(format!(
+                        "node {v} at {q:?} of the inner edge {:?} ({}) is {d:e} off its curve",
+                        e.nodes,
+                        mesh.tag_names.get(e.tag as usize).map_or("?", |s| s.as_str())
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One region's share of a mesh ([`region_stats`]): what `kmg check`, `kmg mesh` and the run
+/// report list per region.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RegionStat {
+    /// The region's name.
+    pub name: String,
+    /// Its triangles.
+    pub triangles: usize,
+    /// Its area (the sum of its triangles' areas).
+    pub area: f64,
+    /// Its worst triangle quality (1 for a region without triangles).
+    pub q_min: f64,
+    /// Its mean triangle quality (0 without triangles).
+    pub q_mean: f64,
+}
+
+/// Triangles, area and quality of each region of `mesh`, in the order of its region names.
+pub fn region_stats(mesh: &Mesh) -> Vec<RegionStat> {
+    let q = mesh.qualities();
+    let areas = mesh.areas();
+    let mut out: Vec<RegionStat> = mesh
+        .region_names
+        .iter()
+        .map(|n| RegionStat {
+            name: n.clone(),
+            triangles: 0,
+            area: 0.0,
+            q_min: 1.0,
+            q_mean: 0.0,
+        })
+        .collect();
+    for t in 0..mesh.triangles.len() {
+        let r = mesh.region_of(t) as usize;
+        if let Some(s) = out.get_mut(r) {
+            s.triangles += 1;
+            s.area += areas[t];
+            s.q_min = s.q_min.min(q[t]);
+            s.q_mean += q[t];
+        }
+    }
+    for s in &mut out {
+        if s.triangles > 0 {
+            s.q_mean /= s.triangles as f64;
+        }
+    }
+    out
+}
+
+/// The lines `kmg check` and `kmg mesh` print for the regions and inner edges of `mesh`
+/// (none for a mesh of one region without inner edges).
+pub fn region_lines(mesh: &Mesh) -> Vec<String> {
+    if mesh.regions.is_empty() && mesh.inner_edges.is_empty() {
+        return Vec::new();
+    }
+    let mut lines = Vec::new();
+    for s in region_stats(mesh) {
+        lines.push(format!(
+            "region          {}: {} triangles, area {:.9}, q_min {:.4}, q_mean {:.4}",
+            s.name, s.triangles, s.area, s.q_min, s.q_mean
+        ));
+    }
+    let mut by_tag: Vec<(u32, usize)> = Vec::new();
+    for e in &mesh.inner_edges {
+        match by_tag.iter_mut().find(|(t, _)| *t == e.tag) {
+            Some(x) => x.1 += 1,
+            None => by_tag.push((e.tag, 1)),
+        }
+    }
+    by_tag.sort_unstable();
+    let list: Vec<String> = by_tag
+        .iter()
+        .map(|(t, n)| {
+            format!(
+                "{} ({n})",
+                mesh.tag_names.get(*t as usize).map_or("?", |s| s.as_str())
+            )
+        })
+        .collect();
+    lines.push(format!(
+        "inner edges     {}{}{}",
+        mesh.inner_edges.len(),
+        if list.is_empty() { "" } else { ": " },
+        list.join(", ")
+    ));
+    lines
+}
