@@ -182,21 +182,23 @@ impl Geo {
             Geo::Ell { m, t0, t1 } => {
                 let span = t1 - t0;
                 let wrap = self.closed();
-                if let Some((c, _)) = Geo::circle(&m) {
+                if Geo::circle(&m).is_some() {
                     let q = m.inverse().transform_point2(p);
-                    let _ = c;
                     let t = q.y.atan2(q.x);
-                    let mut s = (t - t0) / span;
-                    s -= s.floor();
+                    let s = ((t - t0) / span).rem_euclid(1.0);
                     if wrap {
                         return s;
                     }
-                    // The nearer end when outside the arc.
-                    if (0.0..=1.0).contains(&s) {
-                        return s;
+                    // An open arc: of the turns of s (and the ends), the nearest point.
+                    let mut best = (f64::INFINITY, 0.0);
+                    for c in [s, s + 1.0, s - 1.0, 0.0, 1.0] {
+                        let c = c.clamp(0.0, 1.0);
+                        let d = (self.at(c) - p).length_squared();
+                        if d < best.0 {
+                            best = (d, c);
+                        }
                     }
-                    let (da, db) = ((self.at(0.0) - p).length(), (self.at(1.0) - p).length());
-                    return if da <= db { 0.0 } else { 1.0 };
+                    return best.1;
                 }
                 // An ellipse: the best of a sampling, refined by golden sections.
                 let n = 256;
@@ -792,6 +794,7 @@ impl Regions {
             }
         }
         let boxes: Vec<(DVec2, DVec2)> = pieces.iter().map(|p| p.geo.bbox()).collect();
+        let lengths: Vec<f64> = pieces.iter().map(|p| p.geo.length()).collect();
         for i in 0..pieces.len() {
             for j in 0..pieces.len() {
                 if i == j || runs[i].is_empty() || runs[j].is_empty() {
@@ -833,6 +836,19 @@ impl Regions {
                 }
             }
         }
+        // Each hard point onto the pieces it lies on (alternating projections): where two
+        // curves meet, the node is on both to rounding, whichever run end found it first.
+        for x in &mut hard {
+            let near: Vec<usize> = (0..pieces.len())
+                .filter(|&i| !runs[i].is_empty() && pieces[i].geo.dist(*x) < 1e4 * tol)
+                .collect();
+            for _ in 0..if near.len() > 1 { 60 } else { 1 } {
+                for &i in &near {
+                    let g = &pieces[i].geo;
+                    *x = g.at(g.param_of(*x));
+                }
+            }
+        }
         // The chains: each run cut at the hard points on it, each part sampled at h(x).
         let mut points: Vec<DVec2> = Vec::new();
         let mut hard_node: Vec<u32> = vec![u32::MAX; hard.len()];
@@ -844,13 +860,15 @@ impl Regions {
             for r in &runs[i] {
                 // The hard points on this run, by parameter.
                 let mut cuts: Vec<(f64, usize)> = Vec::new();
+                // Slack in the parameter: the run ends are found to the cover tolerance.
+                let slack = 1e4 * tol / lengths[i].max(1e-300);
                 for (h, &x) in hard.iter().enumerate() {
                     if geo.dist(x) < 100.0 * tol {
                         let mut s = geo.param_of(x);
-                        if closed && s < r.a - 1e-12 {
+                        if closed && s < r.a - slack {
                             s += 1.0;
                         }
-                        if r.whole || (s >= r.a - 1e-9 && s <= r.b + 1e-9) {
+                        if r.whole || (s >= r.a - slack && s <= r.b + slack) {
                             cuts.push((s, h));
                         }
                     }
@@ -872,56 +890,56 @@ impl Regions {
                 if ends.len() < 2 {
                     continue;
                 }
-                // The tag: the piece's name, else "region|other" at the run's middle.
-                let tag_name = match &piece.name {
-                    Some(n) => n.clone(),
-                    None => {
-                        let s = 0.5 * (r.a + r.b);
-                        let x = geo.at(s);
-                        let n = geo.tangent(s).perp().normalize_or_zero();
-                        let (l1, l2) = (label(x + n * eps), label(x - n * eps));
-                        let own = piece.region.map_or(0, |k| k as i64 + 1);
-                        let other = if l1 == own { l2 } else { l1 };
-                        let nm = |l: i64| names.get(l.max(0) as usize).cloned().unwrap_or_default();
-                        format!("{}|{}", nm(own), nm(other))
-                    }
-                };
-                let tag = match tag_names.iter().position(|t| *t == tag_name) {
-                    Some(t) => t as u32,
-                    None => {
-                        tag_names.push(tag_name);
-                        (tag_names.len() - 1) as u32
-                    }
-                };
-                let mut nodes: Vec<u32> = Vec::new();
-                let node_of = |points: &mut Vec<DVec2>, hn: &mut Vec<u32>, h: Option<usize>, x: DVec2| -> u32 {
-                    match h {
-                        Some(h) => {
-                            if hn[h] == u32::MAX {
-                                hn[h] = points.len() as u32;
-                                points.push(hard[h]);
-                            }
-                            hn[h]
-                        }
-                        None => {
-                            points.push(x);
-                            (points.len() - 1) as u32
-                        }
-                    }
-                };
+                // Each stretch between hard points is a chain of its own, tagged by the
+                // piece's name, else "region|other" at its middle.
                 for w in 0..ends.len() - 1 {
                     let (u, hu) = ends[w];
-                    let (v, _) = ends[w + 1];
-                    if w == 0 {
-                        let x = geo.at(u);
-                        let id = node_of(&mut points, &mut hard_node, hu, x);
-                        nodes.push(id);
-                    }
+                    let (v, hv) = ends[w + 1];
+                    let tag_name = match &piece.name {
+                        Some(n) => n.clone(),
+                        None => {
+                            let s = 0.5 * (u + v);
+                            let x = geo.at(s);
+                            let n = geo.tangent(s).perp().normalize_or_zero();
+                            let (l1, l2) = (label(x + n * eps), label(x - n * eps));
+                            let own = piece.region.map_or(0, |k| k as i64 + 1);
+                            let other = if l1 == own { l2 } else { l1 };
+                            let nm = |l: i64| {
+                                names.get(l.max(0) as usize).cloned().unwrap_or_default()
+                            };
+                            format!("{}|{}", nm(own), nm(other))
+                        }
+                    };
+                    let tag = match tag_names.iter().position(|t| *t == tag_name) {
+                        Some(t) => t as u32,
+                        None => {
+                            tag_names.push(tag_name);
+                            (tag_names.len() - 1) as u32
+                        }
+                    };
+                    let mut nodes: Vec<u32> = Vec::new();
+                    let mut node_of = |h: Option<usize>, x: DVec2| -> u32 {
+                        match h {
+                            Some(h) => {
+                                if hard_node[h] == u32::MAX {
+                                    hard_node[h] = points.len() as u32;
+                                    points.push(hard[h]);
+                                }
+                                hard_node[h]
+                            }
+                            None => {
+                                points.push(x);
+                                (points.len() - 1) as u32
+                            }
+                        }
+                    };
+                    nodes.push(node_of(hu, geo.at(u)));
                     // ∫ ds / h along [u, v], tabulated.
                     let q = (((v - u) * samples[i] as f64).ceil() as usize).max(8);
                     let mut table = vec![0.0f64; q + 1];
                     for k in 0..q {
-                        let (s0, s1) = (u + (v - u) * k as f64 / q as f64, u + (v - u) * (k + 1) as f64 / q as f64);
+                        let s0 = u + (v - u) * k as f64 / q as f64;
+                        let s1 = u + (v - u) * (k + 1) as f64 / q as f64;
                         let (x0, x1) = (geo.at(s0), geo.at(s1));
                         let mut hx = spacing(0.5 * (x0 + x1));
                         if let Some(h) = piece.h {
@@ -930,35 +948,27 @@ impl Regions {
                         table[k + 1] = table[k] + (x1 - x0).length() / hx;
                     }
                     let total = table[q];
-                    let n = (total.round() as usize).max(1);
+                    // Edges of at most 1.1 h: a longer chain edge pulls the free nodes on
+                    // both sides onto it (the bar force attracts beyond about 1.2 h).
+                    let n = ((total / 1.1).ceil() as usize).max(if ring { 3 } else { 1 });
                     for kk in 1..n {
                         let target = total * kk as f64 / n as f64;
                         let k = table.partition_point(|&t| t < target).clamp(1, q);
                         let f = (target - table[k - 1]) / (table[k] - table[k - 1]).max(1e-300);
                         let s = u + (v - u) * ((k - 1) as f64 + f) / q as f64;
-                        let id = node_of(&mut points, &mut hard_node, None, geo.at(s));
-                        nodes.push(id);
+                        nodes.push(node_of(None, geo.at(s)));
                     }
-                    let last = w + 1 == ends.len() - 1;
-                    if !(ring && last) {
-                        let (v, hv) = ends[w + 1];
-                        let id = node_of(&mut points, &mut hard_node, hv, geo.at(v));
-                        nodes.push(id);
+                    if !ring {
+                        nodes.push(node_of(hv, geo.at(v)));
                     }
+                    chains.push(Chain {
+                        tag,
+                        nodes,
+                        closed: ring,
+                        curve: piece.curve.is_some(),
+                        piece: i,
+                    });
                 }
-                if ring && nodes.len() < 3 {
-                    return Err(refuse(
-                        &piece_path(piece, regions, curves),
-                        "the closed curve is shorter than three edges at this h".into(),
-                    ));
-                }
-                chains.push(Chain {
-                    tag,
-                    nodes,
-                    closed: ring,
-                    curve: piece.curve.is_some(),
-                    piece: i,
-                });
             }
         }
         // Chain nodes must not coincide (a stretch shorter than the rounding).
