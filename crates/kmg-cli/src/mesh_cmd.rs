@@ -329,7 +329,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             },
             run.seconds(),
         );
-        for line in kmg_core::regions::region_lines(&mesh) {
+        for line in kmg_core::regions::region_lines(mesh) {
             out!("{line}");
         }
     }

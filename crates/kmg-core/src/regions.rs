@@ -362,7 +362,8 @@ fn pieces_of(
     match shape {
         Shape::Circle { center, radius } => out.push((
             Geo::Ell {
-                m: m * DAffine2::from_translation(v(*center)) * DAffine2::from_scale(DVec2::splat(*radius)),
+                m: m * DAffine2::from_translation(v(*center))
+                    * DAffine2::from_scale(DVec2::splat(*radius)),
                 t0: 0.0,
                 t1: std::f64::consts::TAU,
             },
@@ -414,7 +415,11 @@ fn pieces_of(
             .map(|c| inv.transform_point2(c));
             let p = v(*point);
             let dir = v(*normal).normalize().perp();
-            let reach = corners.iter().map(|c| (*c - p).length()).fold(0.0, f64::max) * 1.01;
+            let reach = corners
+                .iter()
+                .map(|c| (*c - p).length())
+                .fold(0.0, f64::max)
+                * 1.01;
             out.push((
                 Geo::Seg(
                     m.transform_point2(p - dir * reach),
@@ -433,7 +438,13 @@ fn pieces_of(
             pieces_of(b, m, name, bbox, out)?;
         }
         Shape::Translate { offset, shape } => {
-            pieces_of(shape, m * DAffine2::from_translation(v(*offset)), name, bbox, out)?;
+            pieces_of(
+                shape,
+                m * DAffine2::from_translation(v(*offset)),
+                name,
+                bbox,
+                out,
+            )?;
         }
         Shape::Rotate {
             angle,
@@ -447,7 +458,13 @@ fn pieces_of(
             pieces_of(shape, m * r, name, bbox, out)?;
         }
         Shape::Scale { factor, shape } => {
-            pieces_of(shape, m * DAffine2::from_scale(DVec2::splat(*factor)), name, bbox, out)?;
+            pieces_of(
+                shape,
+                m * DAffine2::from_scale(DVec2::splat(*factor)),
+                name,
+                bbox,
+                out,
+            )?;
         }
         Shape::Named { name, shape } => pieces_of(shape, m, Some(name), bbox, out)?,
         Shape::Expr(_) => {
@@ -494,10 +511,14 @@ impl CurveShape {
                 start,
                 end,
             } => {
-                if !(finite(center) && *radius > 0.0 && radius.is_finite())
-                    || !(start.is_finite() && end.is_finite() && start != end)
-                    || (end - start).abs() > std::f64::consts::TAU
-                {
+                let ok = finite(center)
+                    && *radius > 0.0
+                    && radius.is_finite()
+                    && start.is_finite()
+                    && end.is_finite()
+                    && start != end
+                    && (end - start).abs() <= std::f64::consts::TAU;
+                if !ok {
                     return Err(
                         "an arc needs a finite centre, a positive radius and start ≠ end within a turn"
                             .into(),
@@ -555,7 +576,9 @@ impl Regions {
             if name.is_empty() || names.contains(name) {
                 return Err(refuse(
                     &format!("regions/{k}"),
-                    format!("region name {name:?} is empty or used twice (the background is {background:?})"),
+                    format!(
+                        "region name {name:?} is empty or used twice (the background is {background:?})"
+                    ),
                 ));
             }
             names.push(name.clone());
@@ -587,7 +610,10 @@ impl Regions {
         }
         for (c, curve) in curves.iter().enumerate() {
             if curve.name.is_empty() {
-                return Err(refuse(&format!("curves/{c}"), "a curve needs a name".into()));
+                return Err(refuse(
+                    &format!("curves/{c}"),
+                    "a curve needs a name".into(),
+                ));
             }
             if let Some(h) = curve.h
                 && !(h.is_finite() && h > 0.0)
@@ -625,7 +651,10 @@ impl Regions {
             m
         };
         if !(h_min.is_finite() && h_min > 0.0) {
-            return Err(refuse("regions", format!("the edge length {h_min} along the interfaces is not positive")));
+            return Err(refuse(
+                "regions",
+                format!("the edge length {h_min} along the interfaces is not positive"),
+            ));
         }
         // Each region has some area inside the domain (the areas are checked on a grid
         // after the chains; here: the region's label occurs somewhere along its pieces or
@@ -664,7 +693,10 @@ impl Regions {
                     if !(d <= tol) {
                         return Err(refuse(
                             &format!("curves/{}", curves[c].name),
-                            format!("the curve leaves the domain at ({:.6}, {:.6}) (d = {d:.3e})", x.x, x.y),
+                            format!(
+                                "the curve leaves the domain at ({:.6}, {:.6}) (d = {d:.3e})",
+                                x.x, x.y
+                            ),
                         ));
                     }
                 }
@@ -801,7 +833,11 @@ impl Regions {
                     continue;
                 }
                 let (a, b) = (boxes[i], boxes[j]);
-                if a.1.x < b.0.x - tol || b.1.x < a.0.x - tol || a.1.y < b.0.y - tol || b.1.y < a.0.y - tol {
+                if a.1.x < b.0.x - tol
+                    || b.1.x < a.0.x - tol
+                    || a.1.y < b.0.y - tol
+                    || b.1.y < a.0.y - tol
+                {
                     continue;
                 }
                 let (gi, gj) = (&pieces[i].geo, &pieces[j].geo);
@@ -904,9 +940,8 @@ impl Regions {
                             let (l1, l2) = (label(x + n * eps), label(x - n * eps));
                             let own = piece.region.map_or(0, |k| k as i64 + 1);
                             let other = if l1 == own { l2 } else { l1 };
-                            let nm = |l: i64| {
-                                names.get(l.max(0) as usize).cloned().unwrap_or_default()
-                            };
+                            let nm =
+                                |l: i64| names.get(l.max(0) as usize).cloned().unwrap_or_default();
                             format!("{}|{}", nm(own), nm(other))
                         }
                     };
@@ -1301,7 +1336,9 @@ impl Regions {
                 return Err(InvalidMesh(format!(
                     "triangle {t} with its centroid at {c:?} is in region {} ({}), the scene says {} ({})",
                     mesh.regions[t],
-                    self.names.get(mesh.regions[t] as usize).map_or("?", |s| s.as_str()),
+                    self.names
+                        .get(mesh.regions[t] as usize)
+                        .map_or("?", |s| s.as_str()),
                     want,
                     self.names[want as usize]
                 )));
@@ -1309,7 +1346,11 @@ impl Regions {
         }
         let mut chain_edges = 0;
         for c in &self.chains {
-            chain_edges += if c.closed { c.nodes.len() } else { c.nodes.len() - 1 };
+            chain_edges += if c.closed {
+                c.nodes.len()
+            } else {
+                c.nodes.len() - 1
+            };
         }
         if mesh.inner_edges.len() < chain_edges {
             return Err(InvalidMesh(format!(
@@ -1321,12 +1362,18 @@ impl Regions {
         for e in &mesh.inner_edges {
             for v in e.nodes {
                 let q = mesh.points[v as usize];
-                let d = self.pieces.iter().map(|g| g.dist(q)).fold(f64::INFINITY, f64::min);
+                let d = self
+                    .pieces
+                    .iter()
+                    .map(|g| g.dist(q))
+                    .fold(f64::INFINITY, f64::min);
                 if !(d <= tol) {
                     return Err(InvalidMesh(format!(
                         "node {v} at {q:?} of the inner edge {:?} ({}) is {d:e} off its curve",
                         e.nodes,
-                        mesh.tag_names.get(e.tag as usize).map_or("?", |s| s.as_str())
+                        mesh.tag_names
+                            .get(e.tag as usize)
+                            .map_or("?", |s| s.as_str())
                     )));
                 }
             }

@@ -80,7 +80,11 @@ fn check(mesh: &Mesh, scene: &kmg_core::Scene, known: &[Known], background: &str
         // the region's border (each corner nudged towards the centroid lies in it).
         for &x in &p {
             let y = x + (c - x) * 1e-6;
-            assert_eq!(region_at(y), r, "triangle {t} at {c:?} reaches out of its region at {x:?}");
+            assert_eq!(
+                region_at(y),
+                r,
+                "triangle {t} at {c:?} reaches out of its region at {x:?}"
+            );
         }
         let name = &names[r as usize];
         *areas.entry(name.clone()).or_default() += kmg_core::quality::signed_area(p[0], p[1], p[2]);
@@ -114,7 +118,10 @@ fn check(mesh: &Mesh, scene: &kmg_core::Scene, known: &[Known], background: &str
             inner_between.insert((a.min(b), a.max(b)));
         }
     }
-    assert_eq!(between, inner_between, "edges between regions against the interface edges");
+    assert_eq!(
+        between, inner_between,
+        "edges between regions against the interface edges"
+    );
     Checked {
         mesh: mesh.clone(),
         areas,
@@ -132,7 +139,12 @@ fn tagged(mesh: &Mesh, tag: &str) -> Vec<(DVec2, DVec2)> {
     mesh.inner_edges
         .iter()
         .filter(|e| e.tag == t)
-        .map(|e| (mesh.points[e.nodes[0] as usize], mesh.points[e.nodes[1] as usize]))
+        .map(|e| {
+            (
+                mesh.points[e.nodes[0] as usize],
+                mesh.points[e.nodes[1] as usize],
+            )
+        })
         .collect()
 }
 
@@ -158,7 +170,7 @@ fn on_circle(edges: &[(DVec2, DVec2)], c: DVec2, r: f64) {
 }
 
 fn load(name: &str) -> SceneFile {
-    scene_file::load(&assets().join(name)).unwrap_or_else(|e| panic!("{e}"))
+    scene_file::load(assets().join(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Issue 21's first file: the inclusion (a circle, interface "interface"), the matrix, the
@@ -182,12 +194,23 @@ fn issue_file_inclusion_and_crack() {
             *deg.entry([a.x.to_bits(), a.y.to_bits()]).or_default() += 1;
             *deg.entry([b.x.to_bits(), b.y.to_bits()]).or_default() += 1;
         }
-        assert!(deg.values().all(|&d| d == 2), "the interface is one closed chain");
+        assert!(
+            deg.values().all(|&d| d == 2),
+            "the interface is one closed chain"
+        );
         let inc = c.areas["inclusion"];
         let loss = chord_loss(0.5, &iface);
-        assert!(inc <= known[0].area + 1e-12 && inc >= known[0].area - loss - 1e-12, "inclusion {inc} against {} - {loss}", known[0].area);
+        assert!(
+            inc <= known[0].area + 1e-12 && inc >= known[0].area - loss - 1e-12,
+            "inclusion {inc} against {} - {loss}",
+            known[0].area
+        );
         let matrix = c.areas["matrix"];
-        assert!((matrix + inc - 4.0).abs() < 1e-12, "areas add up to the square: {}", matrix + inc);
+        assert!(
+            (matrix + inc - 4.0).abs() < 1e-12,
+            "areas add up to the square: {}",
+            matrix + inc
+        );
         // The crack: edges on y = 0.8 from x = -0.9 to -0.1, total length 0.8, with a
         // triangle of the matrix on each side.
         let crack = tagged(&mesh, "crack");
@@ -195,13 +218,26 @@ fn issue_file_inclusion_and_crack() {
         assert!((len - 0.8).abs() < 1e-12, "crack length {len}");
         for (a, b) in &crack {
             for x in [a, b] {
-                assert!((x.y - 0.8).abs() < 1e-12 && x.x >= -0.9 - 1e-12 && x.x <= -0.1 + 1e-12, "{x:?}");
+                assert!(
+                    (x.y - 0.8).abs() < 1e-12 && x.x >= -0.9 - 1e-12 && x.x <= -0.1 + 1e-12,
+                    "{x:?}"
+                );
             }
         }
-        let ends = mesh.points.iter().filter(|p| (**p - DVec2::new(-0.9, 0.8)).length() < 1e-14 || (**p - DVec2::new(-0.1, 0.8)).length() < 1e-14).count();
+        let ends = mesh
+            .points
+            .iter()
+            .filter(|p| {
+                (**p - DVec2::new(-0.9, 0.8)).length() < 1e-14
+                    || (**p - DVec2::new(-0.1, 0.8)).length() < 1e-14
+            })
+            .count();
         assert_eq!(ends, 2, "both crack ends are nodes");
         for (name, q) in &c.q {
-            assert!(*q >= scene.params.q_min, "{name}: q_min {q} under {schedule:?}");
+            assert!(
+                *q >= scene.params.q_min,
+                "{name}: q_min {q} under {schedule:?}"
+            );
         }
         eprintln!("{schedule:?}: {} nodes, q {:?}", c.mesh.points.len(), c.q);
     }
@@ -223,7 +259,8 @@ fn issue_file_drawing() {
     let inc = c.areas["inclusion"];
     assert!(inc <= known[0].area && inc >= known[0].area - chord_loss(0.5, &iface) - 1e-12);
     assert_eq!(c.mesh.region_names, ["matrix", "inclusion"]);
-    mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+    mesh.validate_regions_on(scene.regions.as_deref().unwrap())
+        .unwrap();
 }
 
 fn parse(text: &str) -> SceneFile {
@@ -254,23 +291,41 @@ fn touching_inclusions() {
     for schedule in [Schedule::Multilevel, Schedule::Paper] {
         let (mesh, scene) = run(&file, schedule);
         let known = [
-            Known { name: "left", inside: Box::new(|p: DVec2| p.x > -0.5 && p.x < 0.0 && p.y.abs() < 0.5), area: 0.5 },
-            Known { name: "right", inside: Box::new(|p: DVec2| p.x > 0.0 && p.x < 0.5 && p.y.abs() < 0.5), area: 0.5 },
+            Known {
+                name: "left",
+                inside: Box::new(|p: DVec2| p.x > -0.5 && p.x < 0.0 && p.y.abs() < 0.5),
+                area: 0.5,
+            },
+            Known {
+                name: "right",
+                inside: Box::new(|p: DVec2| p.x > 0.0 && p.x < 0.5 && p.y.abs() < 0.5),
+                area: 0.5,
+            },
         ];
         let c = check(&mesh, &scene, &known, "matrix");
         for k in &known {
-            assert!((c.areas[k.name] - k.area).abs() < 1e-12, "{}: {}", k.name, c.areas[k.name]);
+            assert!(
+                (c.areas[k.name] - k.area).abs() < 1e-12,
+                "{}: {}",
+                k.name,
+                c.areas[k.name]
+            );
         }
         let shared = tagged(&mesh, "left|right");
         let len: f64 = shared.iter().map(|(a, b)| (*b - *a).length()).sum();
         assert!((len - 1.0).abs() < 1e-12, "shared side {len}");
-        assert!(shared.iter().all(|(a, b)| a.x.abs() < 1e-15 && b.x.abs() < 1e-15));
+        assert!(
+            shared
+                .iter()
+                .all(|(a, b)| a.x.abs() < 1e-15 && b.x.abs() < 1e-15)
+        );
         // The corners where three regions meet are nodes.
         for y in [-0.5, 0.5] {
             assert!(is_node(&mesh, DVec2::new(0.0, y)), "triple point (0, {y})");
         }
         q_ok(&c, scene.params.q_min);
-        mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+        mesh.validate_regions_on(scene.regions.as_deref().unwrap())
+            .unwrap();
     }
 }
 
@@ -285,23 +340,47 @@ fn regions_touching_the_outer_boundary() {
     );
     let (mesh, scene) = run(&file, Schedule::Multilevel);
     let known = [
-        Known { name: "layer", inside: Box::new(|p: DVec2| p.y < -0.3), area: 1.4 },
-        Known { name: "cap", inside: Box::new(|p: DVec2| (p - DVec2::new(1.0, 0.3)).length() < 0.4), area: PI * 0.16 / 2.0 },
+        Known {
+            name: "layer",
+            inside: Box::new(|p: DVec2| p.y < -0.3),
+            area: 1.4,
+        },
+        Known {
+            name: "cap",
+            inside: Box::new(|p: DVec2| (p - DVec2::new(1.0, 0.3)).length() < 0.4),
+            area: PI * 0.16 / 2.0,
+        },
     ];
     let c = check(&mesh, &scene, &known, "domain");
-    assert!((c.areas["layer"] - 1.4).abs() < 1e-12, "{}", c.areas["layer"]);
+    assert!(
+        (c.areas["layer"] - 1.4).abs() < 1e-12,
+        "{}",
+        c.areas["layer"]
+    );
     let arc = tagged(&mesh, "cap|domain");
     on_circle(&arc, DVec2::new(1.0, 0.3), 0.4);
     let cap = c.areas["cap"];
-    assert!(cap <= known[1].area + 1e-12 && cap >= known[1].area - chord_loss(0.4, &arc) - 1e-12, "cap {cap}");
-    for x in [DVec2::new(-1.0, -0.3), DVec2::new(1.0, -0.3), DVec2::new(1.0, -0.1), DVec2::new(1.0, 0.7)] {
-        assert!(is_node(&mesh, x), "{x:?} where an interface meets the boundary");
+    assert!(
+        cap <= known[1].area + 1e-12 && cap >= known[1].area - chord_loss(0.4, &arc) - 1e-12,
+        "cap {cap}"
+    );
+    for x in [
+        DVec2::new(-1.0, -0.3),
+        DVec2::new(1.0, -0.3),
+        DVec2::new(1.0, -0.1),
+        DVec2::new(1.0, 0.7),
+    ] {
+        assert!(
+            is_node(&mesh, x),
+            "{x:?} where an interface meets the boundary"
+        );
     }
     let top = tagged(&mesh, "top of layer");
     let len: f64 = top.iter().map(|(a, b)| (*b - *a).length()).sum();
     assert!((len - 2.0).abs() < 1e-12, "the layer's top {len}");
     q_ok(&c, scene.params.q_min);
-    mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+    mesh.validate_regions_on(scene.regions.as_deref().unwrap())
+        .unwrap();
 }
 
 /// Nested discs: the core first, the ring is its disc minus the core.
@@ -315,8 +394,16 @@ fn nested_regions() {
     );
     let (mesh, scene) = run(&file, Schedule::Multilevel);
     let known = [
-        Known { name: "core", inside: Box::new(|p: DVec2| (p - DVec2::new(0.1, 0.0)).length() < 0.3), area: PI * 0.09 },
-        Known { name: "ring", inside: Box::new(|p: DVec2| p.length() < 0.65), area: PI * (0.4225 - 0.09) },
+        Known {
+            name: "core",
+            inside: Box::new(|p: DVec2| (p - DVec2::new(0.1, 0.0)).length() < 0.3),
+            area: PI * 0.09,
+        },
+        Known {
+            name: "ring",
+            inside: Box::new(|p: DVec2| p.length() < 0.65),
+            area: PI * (0.4225 - 0.09),
+        },
     ];
     let c = check(&mesh, &scene, &known, "shell");
     let (inner, outer) = (tagged(&mesh, "inner"), tagged(&mesh, "outer"));
@@ -324,16 +411,31 @@ fn nested_regions() {
     on_circle(&outer, DVec2::ZERO, 0.65);
     let (li, lo) = (chord_loss(0.3, &inner), chord_loss(0.65, &outer));
     let core = c.areas["core"];
-    assert!(core <= PI * 0.09 + 1e-12 && core >= PI * 0.09 - li - 1e-12, "core {core}");
+    assert!(
+        core <= PI * 0.09 + 1e-12 && core >= PI * 0.09 - li - 1e-12,
+        "core {core}"
+    );
     let ring = c.areas["ring"];
     // The ring loses the outer chords and gains the inner ones.
     let exact = PI * (0.4225 - 0.09);
-    assert!(ring >= exact - lo - 1e-12 && ring <= exact + li + 1e-12, "ring {ring}");
+    assert!(
+        ring >= exact - lo - 1e-12 && ring <= exact + li + 1e-12,
+        "ring {ring}"
+    );
     // Every triangle beside the inner circle: core on one side, ring on the other.
     let names = &mesh.region_names;
     for e in &mesh.inner_edges {
-        let pair = (names[e.left as usize].as_str(), names[e.right as usize].as_str());
-        assert!(matches!(pair, ("core", "ring") | ("ring", "core") | ("ring", "shell") | ("shell", "ring")), "{pair:?}");
+        let pair = (
+            names[e.left as usize].as_str(),
+            names[e.right as usize].as_str(),
+        );
+        assert!(
+            matches!(
+                pair,
+                ("core", "ring") | ("ring", "core") | ("ring", "shell") | ("shell", "ring")
+            ),
+            "{pair:?}"
+        );
     }
     q_ok(&c, scene.params.q_min);
 }
@@ -350,20 +452,40 @@ fn triple_junction() {
     for schedule in [Schedule::Multilevel, Schedule::Paper] {
         let (mesh, scene) = run(&file, schedule);
         let known = [
-            Known { name: "disc", inside: Box::new(|p: DVec2| p.length() < 0.5), area: PI / 4.0 },
-            Known { name: "lower", inside: Box::new(|p: DVec2| p.y < 0.0), area: 2.0 - PI / 8.0 },
+            Known {
+                name: "disc",
+                inside: Box::new(|p: DVec2| p.length() < 0.5),
+                area: PI / 4.0,
+            },
+            Known {
+                name: "lower",
+                inside: Box::new(|p: DVec2| p.y < 0.0),
+                area: 2.0 - PI / 8.0,
+            },
         ];
         let c = check(&mesh, &scene, &known, "upper");
-        for x in [DVec2::new(-0.5, 0.0), DVec2::new(0.5, 0.0), DVec2::new(-1.0, 0.0), DVec2::new(1.0, 0.0)] {
+        for x in [
+            DVec2::new(-0.5, 0.0),
+            DVec2::new(0.5, 0.0),
+            DVec2::new(-1.0, 0.0),
+            DVec2::new(1.0, 0.0),
+        ] {
             assert!(is_node(&mesh, x), "{x:?}");
         }
         let total: f64 = c.areas.values().sum();
         assert!((total - 4.0).abs() < 1e-12);
         // The flat interfaces are exact: lower + the disc's lower half = 2 - the lower chords.
-        let lower_line: f64 = tagged(&mesh, "lower|upper").iter().map(|(a, b)| (*b - *a).length()).sum();
-        assert!((lower_line - 1.0).abs() < 1e-12, "the two stretches of y = 0 outside the disc: {lower_line}");
+        let lower_line: f64 = tagged(&mesh, "lower|upper")
+            .iter()
+            .map(|(a, b)| (*b - *a).length())
+            .sum();
+        assert!(
+            (lower_line - 1.0).abs() < 1e-12,
+            "the two stretches of y = 0 outside the disc: {lower_line}"
+        );
         q_ok(&c, scene.params.q_min);
-        mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+        mesh.validate_regions_on(scene.regions.as_deref().unwrap())
+            .unwrap();
     }
 }
 
@@ -382,14 +504,27 @@ fn curves_crossing_an_interface_and_ending_inside() {
     );
     for schedule in [Schedule::Multilevel, Schedule::Paper] {
         let (mesh, scene) = run(&file, schedule);
-        let known = [Known { name: "inclusion", inside: Box::new(|p: DVec2| p.length() < 0.5), area: PI / 4.0 }];
+        let known = [Known {
+            name: "inclusion",
+            inside: Box::new(|p: DVec2| p.length() < 0.5),
+            area: PI / 4.0,
+        }];
         let c = check(&mesh, &scene, &known, "matrix");
         let line = tagged(&mesh, "line");
         let len: f64 = line.iter().map(|(a, b)| (*b - *a).length()).sum();
         assert!((len - 1.8).abs() < 1e-12, "line {len}");
         let xc = (0.25f64 - 0.04).sqrt();
-        for x in [DVec2::new(-xc, -0.2), DVec2::new(xc, -0.2), DVec2::new(0.0, 0.0), DVec2::new(0.3, 0.9), DVec2::new(0.3, 0.6)] {
-            assert!(mesh.points.iter().any(|p| (*p - x).length() < 1e-9), "{x:?} is a node");
+        for x in [
+            DVec2::new(-xc, -0.2),
+            DVec2::new(xc, -0.2),
+            DVec2::new(0.0, 0.0),
+            DVec2::new(0.3, 0.9),
+            DVec2::new(0.3, 0.6),
+        ] {
+            assert!(
+                mesh.points.iter().any(|p| (*p - x).length() < 1e-9),
+                "{x:?} is a node"
+            );
         }
         let probe = tagged(&mesh, "probe");
         let len: f64 = probe.iter().map(|(a, b)| (*b - *a).length()).sum();
@@ -409,7 +544,8 @@ fn curves_crossing_an_interface_and_ending_inside() {
         on_circle(&iface, DVec2::ZERO, 0.5);
         assert!(inc <= PI / 4.0 + 1e-12 && inc >= PI / 4.0 - chord_loss(0.5, &iface) - 1e-12);
         q_ok(&c, scene.params.q_min);
-        mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+        mesh.validate_regions_on(scene.regions.as_deref().unwrap())
+            .unwrap();
     }
 }
 
@@ -450,16 +586,25 @@ fn fibre_cell_three_by_three() {
     let surf = tagged(&mesh, "fibre surface");
     let mut loss = 0.0;
     for ctr in &centres {
-        let mine: Vec<(DVec2, DVec2)> = surf.iter().copied().filter(|(a, _)| (*a - *ctr).length() < 0.2).collect();
+        let mine: Vec<(DVec2, DVec2)> = surf
+            .iter()
+            .copied()
+            .filter(|(a, _)| (*a - *ctr).length() < 0.2)
+            .collect();
         on_circle(&mine, *ctr, 0.12);
         loss += chord_loss(0.12, &mine);
         assert!(mine.len() >= 20, "a fibre of {} edges", mine.len());
     }
     let f = c.areas["fibre"];
-    assert!(f <= known[0].area + 1e-12 && f >= known[0].area - loss - 1e-12, "fibres {f} against {} - {loss}", known[0].area);
+    assert!(
+        f <= known[0].area + 1e-12 && f >= known[0].area - loss - 1e-12,
+        "fibres {f} against {} - {loss}",
+        known[0].area
+    );
     assert!((f + c.areas["matrix"] - 1.0).abs() < 1e-12);
     q_ok(&c, scene.params.q_min);
-    mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+    mesh.validate_regions_on(scene.regions.as_deref().unwrap())
+        .unwrap();
 }
 
 /// A region's own h and q_min: the inclusion's edges are about half the matrix's, and its
@@ -471,7 +616,11 @@ fn region_h_and_q_min() {
           regions: [(name: \"fine\", shape: Circle(center: (0, 0), radius: 0.5), h: 0.05, q_min: 0.7)])",
     );
     let (mesh, scene) = run(&file, Schedule::Multilevel);
-    let known = [Known { name: "fine", inside: Box::new(|p: DVec2| p.length() < 0.5), area: PI / 4.0 }];
+    let known = [Known {
+        name: "fine",
+        inside: Box::new(|p: DVec2| p.length() < 0.5),
+        area: PI / 4.0,
+    }];
     let c = check(&mesh, &scene, &known, "domain");
     assert!(c.q["fine"] >= 0.7, "{}", c.q["fine"]);
     let mean_edge = |r: u32| {
@@ -479,7 +628,8 @@ fn region_h_and_q_min() {
         for (t, tri) in mesh.triangles.iter().enumerate() {
             if mesh.regions[t] == r {
                 for k in 0..3 {
-                    s += (mesh.points[tri[k] as usize] - mesh.points[tri[(k + 1) % 3] as usize]).length();
+                    s += (mesh.points[tri[k] as usize] - mesh.points[tri[(k + 1) % 3] as usize])
+                        .length();
                     n += 1;
                 }
             }
@@ -487,7 +637,10 @@ fn region_h_and_q_min() {
         s / n as f64
     };
     let (fine, coarse) = (mean_edge(1), mean_edge(0));
-    assert!(fine < 0.7 * coarse && fine > 0.035 && fine < 0.07, "fine {fine}, coarse {coarse}");
+    assert!(
+        fine < 0.7 * coarse && fine > 0.035 && fine < 0.07,
+        "fine {fine}, coarse {coarse}"
+    );
 }
 
 /// The inclusion dragged by set_geometry while the mesher runs: after each move the mesh
@@ -515,18 +668,25 @@ fn inclusion_dragged_by_set_geometry() {
         }
         // Mid-drag: the mesh of the moment conforms.
         let mesh = m.mesh().unwrap();
-        mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+        mesh.validate_regions_on(scene.regions.as_deref().unwrap())
+            .unwrap();
     }
     let r = m.run().unwrap();
     assert!(r.converged);
     let scene = at(0.3);
     let c0 = DVec2::new(0.3, 0.1);
-    let known = [Known { name: "inclusion", inside: Box::new(move |p: DVec2| (p - c0).length() < 0.35), area: PI * 0.1225 }];
+    let known = [Known {
+        name: "inclusion",
+        inside: Box::new(move |p: DVec2| (p - c0).length() < 0.35),
+        area: PI * 0.1225,
+    }];
     let c = check(&r.mesh, &scene, &known, "matrix");
     let iface = tagged(&r.mesh, "inclusion|matrix");
     on_circle(&iface, c0, 0.35);
     let inc = c.areas["inclusion"];
-    assert!(inc <= known[0].area + 1e-12 && inc >= known[0].area - chord_loss(0.35, &iface) - 1e-12);
+    assert!(
+        inc <= known[0].area + 1e-12 && inc >= known[0].area - chord_loss(0.35, &iface) - 1e-12
+    );
     q_ok(&c, scene.params.q_min);
 }
 
@@ -550,11 +710,17 @@ fn live_edits_keep_the_interfaces() {
     m.move_fixed_point(added, DVec2::new(0.75, -0.55)).unwrap();
     let r = m.run().unwrap();
     assert!(r.converged);
-    let known = [Known { name: "inclusion", inside: Box::new(|p: DVec2| p.length() < 0.5), area: PI / 4.0 }];
+    let known = [Known {
+        name: "inclusion",
+        inside: Box::new(|p: DVec2| p.length() < 0.5),
+        area: PI / 4.0,
+    }];
     let c = check(&r.mesh, &m.scene().clone(), &known, "matrix");
     q_ok(&c, 0.7);
     assert!(is_node(&r.mesh, DVec2::new(0.75, -0.55)));
-    r.mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+    r.mesh
+        .validate_regions_on(scene.regions.as_deref().unwrap())
+        .unwrap();
 }
 
 /// Bad input is refused with what and where.
@@ -568,17 +734,32 @@ fn bad_regions_and_curves_are_refused() {
         }
     };
     let e = refused("regions: [(name: \"far\", shape: Circle(center: (5, 5), radius: 0.5))]");
-    assert!(e.contains("regions/far") && e.contains("no area inside the domain"), "{e}");
+    assert!(
+        e.contains("regions/far") && e.contains("no area inside the domain"),
+        "{e}"
+    );
     let e = refused("curves: [(name: \"long\", shape: Polyline(points: [(0, 0), (1.5, 0)]))]");
-    assert!(e.contains("curves/long") && e.contains("leaves the domain at (1."), "{e}");
+    assert!(
+        e.contains("curves/long") && e.contains("leaves the domain at (1."),
+        "{e}"
+    );
     let e = refused("regions: [(name: \"a\", formula: \"C1\")]");
-    assert!(e.contains("regions/a") && e.contains("needs a drawing"), "{e}");
-    let e = refused("regions: [(name: \"a\", shape: Circle(center: (0, 0), radius: 0.2)), (name: \"a\", shape: Circle(center: (0.5, 0), radius: 0.2))]");
+    assert!(
+        e.contains("regions/a") && e.contains("needs a drawing"),
+        "{e}"
+    );
+    let e = refused(
+        "regions: [(name: \"a\", shape: Circle(center: (0, 0), radius: 0.2)), (name: \"a\", shape: Circle(center: (0.5, 0), radius: 0.2))]",
+    );
     assert!(e.contains("used twice"), "{e}");
     let e = refused("regions: [(name: \"t\", shape: Expr(\"sqrt(x^2 + y^2) - 0.5\"))]");
-    assert!(e.contains("regions/t") && e.contains("typed expression"), "{e}");
+    assert!(
+        e.contains("regions/t") && e.contains("typed expression"),
+        "{e}"
+    );
     // An unknown label in a drawing's region formula: named, with its column.
-    let drawn = "(drawing: (primitives: [(label: \"R1\", shape: Rectangle(min: (-1, -1), max: (1, 1)))],
+    let drawn =
+        "(drawing: (primitives: [(label: \"R1\", shape: Rectangle(min: (-1, -1), max: (1, 1)))],
         regions: [(name: \"inc\", formula: \"C9\")]), h0: 0.1)";
     let e = parse(drawn).to_scene().map(|_| ()).unwrap_err().to_string();
     assert!(e.contains("regions/inc") && e.contains("C9"), "{e}");
@@ -607,14 +788,23 @@ fn random_inclusions_property() {
             let c = DVec2::new(-0.95 + 1.9 * next(), -0.95 + 1.9 * next());
             // Inside the square with a gap of 2 h0, and apart from the others by 2 h0.
             let inside = c.x.abs() + r < 1.0 - 2.0 * h0 && c.y.abs() + r < 1.0 - 2.0 * h0;
-            if inside && discs.iter().all(|(d, q)| (*d - c).length() > r + q + 2.0 * h0) {
+            if inside
+                && discs
+                    .iter()
+                    .all(|(d, q)| (*d - c).length() > r + q + 2.0 * h0)
+            {
                 discs.push((c, r));
             }
         }
         let list: Vec<String> = discs
             .iter()
             .enumerate()
-            .map(|(k, (c, r))| format!("(name: \"d{k}\", shape: Circle(center: ({}, {}), radius: {r}))", c.x, c.y))
+            .map(|(k, (c, r))| {
+                format!(
+                    "(name: \"d{k}\", shape: Circle(center: ({}, {}), radius: {r}))",
+                    c.x, c.y
+                )
+            })
             .collect();
         let file = parse(&format!(
             "(geometry: Rectangle(min: (-1, -1), max: (1, 1)), h0: {h0}, bbox: (min: (-1, -1), max: (1, 1)),
@@ -638,11 +828,77 @@ fn random_inclusions_property() {
             on_circle(&edges, *c, *r);
             let a = ch.areas[&names[k]];
             let exact = PI * r * r;
-            assert!(a <= exact + 1e-12 && a >= exact - chord_loss(*r, &edges) - 1e-12, "case {cases} disc {k}: {a} against {exact}");
+            assert!(
+                a <= exact + 1e-12 && a >= exact - chord_loss(*r, &edges) - 1e-12,
+                "case {cases} disc {k}: {a} against {exact}"
+            );
         }
         q_ok(&ch, scene.params.q_min);
-        mesh.validate_regions_on(scene.regions.as_deref().unwrap()).unwrap();
+        mesh.validate_regions_on(scene.regions.as_deref().unwrap())
+            .unwrap();
         cases += 1;
     }
     assert!(cases >= 3, "only {cases} cases in the time cap");
+}
+
+/// validate's conformity checks fail where they should: an inner edge left out, a triangle's
+/// region changed, left and right swapped; and the same square meshed without the interface
+/// has triangles across the circle, which validate_regions_on refuses.
+#[test]
+fn validate_refuses_a_mesh_that_does_not_conform() {
+    let file = load("inclusion-drawn.ron");
+    let (mesh, scene) = run(&file, Schedule::Multilevel);
+    let regions = scene.regions.as_deref().unwrap();
+    mesh.validate_regions_on(regions).unwrap();
+    let mut m = mesh.clone();
+    let gone = m.inner_edges.remove(3);
+    let e = m.validate().unwrap_err().to_string();
+    assert!(e.contains("does not conform"), "{e}");
+    let mut m = mesh.clone();
+    let e0 = m.inner_edges[0];
+    m.inner_edges[0] = kmg_core::InnerEdge {
+        left: e0.right,
+        right: e0.left,
+        ..e0
+    };
+    let e = m.validate().unwrap_err().to_string();
+    assert!(e.contains("the triangles beside it"), "{e}");
+    // A triangle beside the removed edge moved to the other region.
+    let mut m = mesh.clone();
+    let t = m
+        .triangles
+        .iter()
+        .position(|t| (0..3).any(|k| t[k] == gone.nodes[0] && t[(k + 1) % 3] == gone.nodes[1]))
+        .unwrap();
+    m.regions[t] = gone.right;
+    assert!(m.validate().is_err());
+    // Without the interface: a plain mesh of the square, its regions by centroid.
+    let mut plain = file.clone();
+    plain.drawing.as_mut().unwrap().regions.clear();
+    plain.drawing.as_mut().unwrap().background = None;
+    let (mut p, _) = run(&plain, Schedule::Multilevel);
+    p.region_names = regions.names.clone();
+    p.regions = p
+        .triangles
+        .iter()
+        .map(|t| {
+            regions.label(
+                (p.points[t[0] as usize] + p.points[t[1] as usize] + p.points[t[2] as usize]) / 3.0,
+            )
+        })
+        .collect();
+    p.validate().unwrap(); // regions alone, no inner edges: nothing claimed
+    let crossing = p
+        .triangles
+        .iter()
+        .filter(|t| {
+            let r: Vec<f64> = t
+                .iter()
+                .map(|&v| p.points[v as usize].length() - 0.5)
+                .collect();
+            r.iter().any(|&x| x < -1e-9) && r.iter().any(|&x| x > 1e-9)
+        })
+        .count();
+    assert!(crossing > 10, "{crossing} triangles across the circle");
+    assert!(p.validate_regions_on(regions).is_err());
 }
