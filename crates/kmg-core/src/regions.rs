@@ -32,28 +32,16 @@ pub struct RegionSpec {
     /// The region's name (a physical surface in exports).
     pub name: String,
     /// Its shape (a scene with a `geometry`); a `Named` in it names its interface.
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        with = "crate::drawing::bare_option"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", with = "bare_option")]
     pub shape: Option<Shape>,
     /// In a drawing: a set formula over the primitives' labels (`C1 + C2`).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub formula: String,
     /// An edge length inside the region (at most the scene's elsewhere).
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        with = "crate::drawing::bare_option"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", with = "bare_option")]
     pub h: Option<f64>,
     /// A minimum quality inside the region (the mesher keeps the largest asked anywhere).
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        with = "crate::drawing::bare_option"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", with = "bare_option")]
     pub q_min: Option<f64>,
 }
 
@@ -101,11 +89,7 @@ pub struct CurveSpec {
     /// Its shape.
     pub shape: CurveShape,
     /// An edge length along it (at most the size there).
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        with = "crate::drawing::bare_option"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", with = "bare_option")]
     pub h: Option<f64>,
 }
 
@@ -117,6 +101,27 @@ pub struct PointSpec {
     pub name: String,
     /// Where it is.
     pub at: [f64; 2],
+}
+
+/// An optional field written bare (`h: 0.5`), as `crate::drawing`'s (kept here: the drawing
+/// model uses this module, not the other way round).
+mod bare_option {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// Writes the value inside (called only for `Some`).
+    pub fn serialize<T: Serialize, S: Serializer>(v: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(x) => x.serialize(s),
+            None => s.serialize_none(),
+        }
+    }
+
+    /// Reads a bare value as `Some`.
+    pub fn deserialize<'de, T: Deserialize<'de>, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Option<T>, D::Error> {
+        T::deserialize(d).map(Some)
+    }
 }
 
 /// A piece of a primitive's boundary (or of an embedded curve), parametrised on `[0, 1]`
