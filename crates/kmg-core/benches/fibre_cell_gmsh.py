@@ -58,9 +58,10 @@ def mesh_once(c):
             t3 = np.array([index[int(v)] for v in nd]).reshape(-1, 3)
             tris.append(t3)
             p1, p2, p3 = xy[t3[:, 0]], xy[t3[:, 1]], xy[t3[:, 2]]
-            area = 0.5 * np.abs(np.cross(p2 - p1, p3 - p1)).sum()
-            # A fibre's surface is the one whose centroid is within R of a centre.
-            cx, cy = xy[t3].mean(axis=(0, 1))
+            u, v = p2 - p1, p3 - p1
+            area = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).sum()
+            # A fibre's surface: its first triangle's centroid within R of a centre.
+            cx, cy = xy[t3[0]].mean(axis=0)
             if min(math.hypot(cx - (i + 0.5) / 3, cy - (j + 0.5) / 3) for i in range(3) for j in range(3)) < R:
                 fibre_area += area
     tri = np.concatenate(tris)
