@@ -362,6 +362,11 @@ impl SizeField for PySize {
     fn size(&self, p: DVec2) -> f64 {
         self.0.one(p)
     }
+
+    /// The cached values, and the others in one call.
+    fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        *out = self.0.some(ps);
+    }
 }
 
 /// The exception a callable raised during the last mesher call, if any; the first of `fns`.

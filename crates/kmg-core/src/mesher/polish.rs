@@ -65,6 +65,10 @@ pub(super) struct Polish {
     /// Each boundary node's neighbours along the boundary (`u32::MAX`: none).
     prev: Vec<u32>,
     next: Vec<u32>,
+    /// Node-to-triangle incidence (CSR) of the current triangles, kept between sweeps;
+    /// emptied when flips change the triangles.
+    inc_start: Vec<u32>,
+    inc_tri: Vec<u32>,
 }
 
 impl Polish {
@@ -144,6 +148,8 @@ impl Polish {
             saved_tolp: m.last_tolp,
             prev,
             next,
+            inc_start: Vec::new(),
+            inc_tri: Vec::new(),
         }
     }
 }
@@ -272,33 +278,235 @@ impl Star {
         }
         Some((worst, sum))
     }
+    /// [`Star::quality_at`] for a trial move, `None` also as soon as a triangle's quality
+    /// `q` makes `reject(q)` true (a move the polish's rule refuses whatever the others:
+    /// the same decisions, fewer square roots).
+    fn quality_at_unless(&mut self, y: DVec2, reject: impl Fn(f64) -> bool) -> Option<(f64, f64)> {
+        for &(b, c, _) in &self.tri {
+            if signed_area(y, self.pos[b], self.pos[c]) <= 0.0 {
+                return None;
+            }
+        }
+        let (mut worst, mut sum) = (f64::INFINITY, 0.0);
+        for &(b, c, opp) in &self.tri {
+            let q = q_of_sides(opp, (self.pos[c] - y).length(), (self.pos[b] - y).length());
+            if reject(q) {
+                return None;
+            }
+            worst = worst.min(q);
+            sum += q;
+        }
+        Some((worst, sum))
+    }
+}
+
+/// The most candidate positions a node's move tries.
+const TRIES: usize = OMEGAS.len() + 2;
+
+/// Fills `star` with node `i`'s star (its triangles `tris`) at the positions `p`; returns the
+/// mean of the equilateral apexes over the opposite sides, or `None` for an empty star.
+fn build_star(
+    star: &mut Star,
+    t: &[[u32; 3]],
+    p: &[DVec2],
+    tris: &[u32],
+    i: usize,
+) -> Option<DVec2> {
+    star.nb.clear();
+    star.pos.clear();
+    star.tri.clear();
+    let (mut wsum, mut csum) = (0.0, DVec2::ZERO);
+    for &k in tris {
+        let t = t[k as usize];
+        let j = t.iter().position(|&v| v as usize == i).unwrap_or(0);
+        let (vb, vc) = (t[(j + 1) % 3], t[(j + 2) % 3]);
+        let (b, c) = (p[vb as usize], p[vc as usize]);
+        let (lb, lc) = (star.local(vb, b), star.local(vc, c));
+        let e = c - b;
+        star.tri.push((lb, lc, e.length()));
+        // The apex of the equilateral triangle on the opposite side.
+        csum += (b + c) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
+        wsum += 1.0;
+    }
+    (!star.tri.is_empty()).then(|| csum / wsum)
+}
+
+/// A node's trial moves from `x` (its star in `star`, the mean of the apexes `target`): the
+/// mean over-relaxed ([`OMEGAS`]) and then ever shorter, then (for a poor star) half and a
+/// quarter of the way to its worst triangle's own apex. Returns the star's worst and summed
+/// quality at `x`, the positions and how many there are; `None` where the star at `x` is not
+/// positive.
+fn trial_moves(
+    star: &mut Star,
+    x: DVec2,
+    target: DVec2,
+) -> Option<(f64, f64, [DVec2; TRIES], usize)> {
+    let (old_min, old_sum) = star.quality_at(x)?;
+    let mut candidates = [(target, 1.0); TRIES];
+    for (c, &omega) in candidates.iter_mut().zip(&OMEGAS) {
+        c.1 = omega;
+    }
+    let tries = if old_min < 0.9 {
+        let (mut worst, mut apex) = (f64::INFINITY, x);
+        for &(b, c, opp) in &star.tri {
+            let q = q_of_sides(opp, star.spoke[c], star.spoke[b]);
+            if q < worst {
+                let (pb, pc) = (star.pos[b], star.pos[c]);
+                let e = pc - pb;
+                worst = q;
+                apex = (pb + pc) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
+            }
+        }
+        candidates[OMEGAS.len()] = (apex, 0.5);
+        candidates[OMEGAS.len() + 1] = (apex, 0.25);
+        TRIES
+    } else {
+        OMEGAS.len()
+    };
+    let mut ys = [x; TRIES];
+    for (y, &(goal, omega)) in ys.iter_mut().zip(&candidates[..tries]) {
+        *y = x + (goal - x) * omega;
+    }
+    Some((old_min, old_sum, ys, tries))
+}
+
+/// What a sweep adds up.
+#[derive(Default)]
+struct Tally {
+    moved: usize,
+    largest: f64,
+    gain: f64,
+    /// Poor stars whose worst triangle rose.
+    poor: usize,
+}
+
+/// The polish's rule for one node (see the module's text): the first of the trial positions
+/// `ys` (those with `slides` true) that the star keeps, made, its neighbours woken; `star`
+/// holds the node's star, `old` its worst and summed quality at `x`.
+#[allow(clippy::too_many_arguments)]
+fn move_node(
+    p: &mut [DVec2],
+    i: usize,
+    star: &mut Star,
+    ys: &[DVec2],
+    slides: &[bool],
+    old: (f64, f64),
+    q_lift: f64,
+    scale: f64,
+    next_active: &mut [bool],
+    tally: &mut Tally,
+) {
+    let (old_min, old_sum) = old;
+    let x = p[i];
+    let floor = old_min.min(WORST_KEPT).max(q_lift);
+    for (&y, &slide) in ys.iter().zip(slides) {
+        if !slide {
+            continue;
+        }
+        // A triangle below the floor refuses the move unless it may still raise a poor
+        // star's worst (above the worst before and q_lift).
+        let reject = |q: f64| q < floor && (old_min >= 0.9 || q < q_lift || q <= old_min);
+        let Some((new_min, new_sum)) = star.quality_at_unless(y, reject) else {
+            continue;
+        };
+        // A better star on average, or a better worst triangle where it is poor.
+        let better_mean = new_min >= floor && new_sum > old_sum;
+        let better_worst = old_min < 0.9 && new_min > old_min && new_min >= q_lift;
+        if better_mean || better_worst {
+            if old_min < 0.8 && new_min > old_min + 1e-3 {
+                tally.poor += 1;
+            }
+            p[i] = y;
+            tally.moved += 1;
+            tally.gain += new_sum - old_sum;
+            let rel = (y - x).length() / scale;
+            tally.largest = tally.largest.max(rel);
+            if rel >= WAKE {
+                next_active[i] = true;
+                for &v in &star.nb {
+                    next_active[v as usize] = true;
+                }
+            }
+            return;
+        }
+    }
+}
+
+/// [`slides_keep_boundary`] for several nodes at once, in one batched query: node `k` slides
+/// from `xs[k].0` between its boundary neighbours `xs[k].1`, `xs[k].2` to the positions
+/// `ys[at[k]..at[k + 1]]`; `ok` gets one answer per position.
+fn slides_keep_boundary_many(
+    g: &dyn Distance,
+    xs: &[(DVec2, DVec2, DVec2)],
+    ys: &[DVec2],
+    at: &[usize],
+    h: f64,
+    ok: &mut Vec<bool>,
+) {
+    let mut pts = Vec::with_capacity(xs.len() + 3 * ys.len());
+    for (k, &(x, a, b)) in xs.iter().enumerate() {
+        pts.push(x);
+        for &y in &ys[at[k]..at[k + 1]] {
+            pts.extend([y, (a + y) * 0.5, (y + b) * 0.5]);
+        }
+    }
+    let mut dg = Vec::with_capacity(pts.len());
+    g.distance_gradient_many(&pts, h, &mut dg);
+    ok.clear();
+    let mut q = 0;
+    for (k, &(_, a, b)) in xs.iter().enumerate() {
+        let gx = dg[q].1;
+        q += 1;
+        for &y in &ys[at[k]..at[k + 1]] {
+            let gy = dg[q].1;
+            ok.push(
+                gx.dot(gy) > 0.5 * gx.length() * gy.length()
+                    && [(dg[q + 1], a), (dg[q + 2], b)]
+                        .iter()
+                        .all(|&((d, gm), e)| d.abs() <= SLIDE_OFF * (e - y).length() * gm.length()),
+            );
+            q += 3;
+        }
+    }
 }
 
 impl Mesher {
     /// One polish sweep; after the last, the final check (and the undo if it fails).
+    ///
+    /// The active interior nodes first, in index order (Gauss–Seidel); then the active
+    /// boundary nodes that may slide, in rounds: each round takes, in index order, the
+    /// pending nodes none of whose stars holds another of the round (so no move of the round
+    /// changes another's star), projects all their trial positions onto the boundary and
+    /// checks their slides in batched queries (a callable `fd` is called a few times a round,
+    /// not per node), then moves them in order. Sequential: the same bits on any thread count.
     pub(super) fn polish_step(&mut self) -> StepEvent {
         let q_floor = self.scene.params.q_min;
         let n = self.nodes.len();
         let nt = self.topo.t.len();
-        // Node-to-triangle incidence (CSR).
-        let mut start = vec![0u32; n + 1];
-        for t in &self.topo.t {
-            for &v in t {
-                start[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut star_of = vec![0u32; 3 * nt];
-        for (k, t) in self.topo.t.iter().enumerate() {
-            for &v in t {
-                star_of[fill[v as usize] as usize] = k as u32;
-                fill[v as usize] += 1;
-            }
-        }
         let mut polish = self.polish.take().expect("polishing");
+        // Node-to-triangle incidence (CSR), kept while no flip changes the triangles.
+        if polish.inc_start.len() != n + 1 {
+            let start = &mut polish.inc_start;
+            start.clear();
+            start.resize(n + 1, 0);
+            for t in &self.topo.t {
+                for &v in t {
+                    start[v as usize + 1] += 1;
+                }
+            }
+            for i in 0..n {
+                start[i + 1] += start[i];
+            }
+            let mut fill = start.clone();
+            polish.inc_tri.clear();
+            polish.inc_tri.resize(3 * nt, 0);
+            for (k, t) in self.topo.t.iter().enumerate() {
+                for &v in t {
+                    polish.inc_tri[fill[v as usize] as usize] = k as u32;
+                    fill[v as usize] += 1;
+                }
+            }
+        }
         // Under first aid a poor star's worst may rise without reaching q_min.
         let q_lift = if polish.first_aid {
             q_floor.min(polish.q_start)
@@ -306,116 +514,129 @@ impl Mesher {
             q_floor
         };
         let mut next_active = vec![false; n];
-        let mut moved = 0usize;
-        let mut largest: f64 = 0.0;
-        let mut gain = 0.0;
+        let mut tally = Tally::default();
         let mut star = Star::default();
         let tol = 1000.0 * self.deps;
-        let act = WAKE;
-        let mut poor = 0usize;
-        for i in self.nodes.n_fixed..n {
-            let on_boundary = match self.nodes.role[i] {
-                Role::Interior => false,
-                Role::Boundary if polish.turns(&self.nodes.p, i) => continue,
-                Role::Boundary => true,
-                Role::Unused => continue,
-            };
-            if !polish.active[i] {
-                continue;
-            }
-            let x = self.nodes.p[i];
-            star.nb.clear();
-            star.pos.clear();
-            star.tri.clear();
-            let (mut wsum, mut csum) = (0.0, DVec2::ZERO);
-            let my_star = &star_of[start[i] as usize..start[i + 1] as usize];
-            for &k in my_star {
-                let t = self.topo.t[k as usize];
-                let j = t.iter().position(|&v| v as usize == i).unwrap_or(0);
-                let (vb, vc) = (t[(j + 1) % 3], t[(j + 2) % 3]);
-                let (b, c) = (self.nodes.p[vb as usize], self.nodes.p[vc as usize]);
-                let (lb, lc) = (star.local(vb, b), star.local(vc, c));
-                let e = c - b;
-                star.tri.push((lb, lc, e.length()));
-                // The apex of the equilateral triangle on the opposite side.
-                csum += (b + c) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
-                wsum += 1.0;
-            }
-            if star.tri.is_empty() {
-                continue;
-            }
-            let Some((old_min, old_sum)) = star.quality_at(x) else {
-                continue;
-            };
-            let target = csum / wsum;
-            let floor = old_min.min(WORST_KEPT).max(q_lift);
-            // The mean of the apexes, over-relaxed ([`OMEGAS`]) and then ever shorter, then
-            // (for a poor star) half and a quarter of the way to its worst triangle's own
-            // apex.
-            let mut candidates = [(target, 1.0); OMEGAS.len() + 2];
-            for (c, &omega) in candidates.iter_mut().zip(&OMEGAS) {
-                c.1 = omega;
-            }
-            let tries = if old_min < 0.9 {
-                let (mut worst, mut apex) = (f64::INFINITY, x);
-                for &(b, c, opp) in &star.tri {
-                    let q = q_of_sides(opp, star.spoke[c], star.spoke[b]);
-                    if q < worst {
-                        let (pb, pc) = (star.pos[b], star.pos[c]);
-                        let e = pc - pb;
-                        worst = q;
-                        apex = (pb + pc) * 0.5 + DVec2::new(-e.y, e.x) * (0.75f64).sqrt();
-                    }
-                }
-                candidates[OMEGAS.len()] = (apex, 0.5);
-                candidates[OMEGAS.len() + 1] = (apex, 0.25);
-                OMEGAS.len() + 2
-            } else {
-                OMEGAS.len()
-            };
-            let mut ys = [x; OMEGAS.len() + 2];
-            for (y, &(goal, omega)) in ys.iter_mut().zip(&candidates[..tries]) {
-                *y = x + (goal - x) * omega;
-            }
-            let mut slides = [true; OMEGAS.len() + 2];
-            if on_boundary {
-                // Slide along the boundary: the moves projected back onto it, and kept only
-                // on the same side of a thin feature; every candidate in one batch.
-                let g = &*self.scene.geometry;
-                crate::projection::newton_many(g, &mut ys[..tries], self.deps, tol, 10);
-                let (a, b) = (polish.prev[i] as usize, polish.next[i] as usize);
-                let p = &self.nodes.p;
-                slides_keep_boundary(g, x, &ys[..tries], p[a], p[b], self.deps, &mut slides);
-            }
-            for (&y, &slide) in ys[..tries].iter().zip(&slides) {
-                if !slide {
+        let all = [true; TRIES];
+        let mut pending: Vec<u32> = Vec::new();
+        {
+            let (start, star_of) = (&polish.inc_start, &polish.inc_tri);
+            for i in self.nodes.n_fixed..n {
+                if !polish.active[i] {
                     continue;
                 }
-                let Some((new_min, new_sum)) = star.quality_at(y) else {
+                match self.nodes.role[i] {
+                    Role::Interior => {}
+                    Role::Boundary if polish.turns(&self.nodes.p, i) => continue,
+                    Role::Boundary => {
+                        pending.push(i as u32);
+                        continue;
+                    }
+                    Role::Unused => continue,
+                }
+                let tris = &star_of[start[i] as usize..start[i + 1] as usize];
+                let p = &mut self.nodes.p;
+                let Some(target) = build_star(&mut star, &self.topo.t, p, tris, i) else {
                     continue;
                 };
-                // A better star on average, or a better worst triangle where it is poor.
-                let better_mean = new_min >= floor && new_sum > old_sum;
-                let better_worst = old_min < 0.9 && new_min > old_min && new_min >= q_lift;
-                if better_mean || better_worst {
-                    if old_min < 0.8 && new_min > old_min + 1e-3 {
-                        poor += 1;
+                let Some((old_min, old_sum, ys, tries)) = trial_moves(&mut star, p[i], target)
+                else {
+                    continue;
+                };
+                let old = (old_min, old_sum);
+                let scale = polish.scale[i];
+                move_node(
+                    p,
+                    i,
+                    &mut star,
+                    &ys[..tries],
+                    &all,
+                    old,
+                    q_lift,
+                    scale,
+                    &mut next_active,
+                    &mut tally,
+                );
+            }
+            // The boundary nodes, in rounds of nodes with disjoint stars.
+            let g = &*self.scene.geometry;
+            let mut blocked = vec![u32::MAX; n];
+            let mut round_no = 0u32;
+            let (mut round, mut rest) = (Vec::new(), Vec::new());
+            let (mut xs, mut ys_all, mut at, mut olds, mut ok) =
+                (Vec::new(), Vec::new(), vec![0usize], Vec::new(), Vec::new());
+            while !pending.is_empty() {
+                round.clear();
+                rest.clear();
+                for &i in &pending {
+                    let i = i as usize;
+                    if blocked[i] == round_no {
+                        rest.push(i as u32);
+                        continue;
                     }
-                    self.nodes.p[i] = y;
-                    moved += 1;
-                    gain += new_sum - old_sum;
-                    let rel = (y - x).length() / polish.scale[i];
-                    largest = largest.max(rel);
-                    if rel >= act {
-                        next_active[i] = true;
-                        for &v in &star.nb {
-                            next_active[v as usize] = true;
+                    round.push(i);
+                    for &k in &star_of[start[i] as usize..start[i + 1] as usize] {
+                        for &v in &self.topo.t[k as usize] {
+                            blocked[v as usize] = round_no;
                         }
                     }
-                    break;
                 }
+                xs.clear();
+                ys_all.clear();
+                at.truncate(1);
+                olds.clear();
+                let p = &self.nodes.p;
+                round.retain(|&i| {
+                    let tris = &star_of[start[i] as usize..start[i + 1] as usize];
+                    let Some(target) = build_star(&mut star, &self.topo.t, p, tris, i) else {
+                        return false;
+                    };
+                    let Some((old_min, old_sum, ys, tries)) = trial_moves(&mut star, p[i], target)
+                    else {
+                        return false;
+                    };
+                    let (a, b) = (polish.prev[i] as usize, polish.next[i] as usize);
+                    xs.push((p[i], p[a], p[b]));
+                    ys_all.extend_from_slice(&ys[..tries]);
+                    at.push(ys_all.len());
+                    olds.push((old_min, old_sum));
+                    true
+                });
+                // Slide along the boundary: the moves projected back onto it, and kept only
+                // on the same side of a thin feature; every candidate of the round in one batch.
+                crate::projection::newton_many(g, &mut ys_all, self.deps, tol, 10);
+                slides_keep_boundary_many(g, &xs, &ys_all, &at, self.deps, &mut ok);
+                for (k, &i) in round.iter().enumerate() {
+                    let p = &mut self.nodes.p;
+                    let tris = &star_of[start[i] as usize..start[i + 1] as usize];
+                    if build_star(&mut star, &self.topo.t, p, tris, i).is_none() {
+                        continue;
+                    }
+                    let (ys, slides) = (&ys_all[at[k]..at[k + 1]], &ok[at[k]..at[k + 1]]);
+                    let scale = polish.scale[i];
+                    move_node(
+                        p,
+                        i,
+                        &mut star,
+                        ys,
+                        slides,
+                        olds[k],
+                        q_lift,
+                        scale,
+                        &mut next_active,
+                        &mut tally,
+                    );
+                }
+                std::mem::swap(&mut pending, &mut rest);
+                round_no += 1;
             }
         }
+        let Tally {
+            moved,
+            largest,
+            mut gain,
+            poor,
+        } = tally;
         // Valence and quality flips after the first sweep and every FLIP_EVERY sweeps after
         // it (the over-relaxed sweeps leave a few more to make).
         let flips = if polish.done.is_multiple_of(FLIP_EVERY) {
@@ -423,6 +644,10 @@ impl Mesher {
         } else {
             0
         };
+        if flips > 0 {
+            // The triangles changed: the incidence is rebuilt at the next sweep.
+            polish.inc_start.clear();
+        }
         self.stats.flips += flips;
         polish.done += 1;
         polish.active = next_active;

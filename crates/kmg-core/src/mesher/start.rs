@@ -357,6 +357,36 @@ impl Mesher {
         // and whether a boundary edge got its quarter points too (then spade triangulates).
         let mut mids = vec![[u32::MAX; 3]; m.topo.t.len()];
         let mut quarter = false;
+        // The boundary midpoints projected onto the boundary in one batch, then the quarter
+        // points of the edges that need them in a second ([`crate::projection::newton_many`]:
+        // the same bits as one by one, a callable `fd` called once per Newton iteration).
+        let g = &*m.scene.geometry;
+        let mut ons: Vec<DVec2> = Vec::new();
+        for (t, nb) in m.topo.t.iter().zip(&m.topo.nbr) {
+            for k in 0..3 {
+                if nb[k] == u32::MAX {
+                    let (a, b) = (m.nodes.p[t[k] as usize], m.nodes.p[t[(k + 1) % 3] as usize]);
+                    ons.push((a + b) * 0.5);
+                }
+            }
+        }
+        crate::projection::newton_many(g, &mut ons, m.deps, tol, 20);
+        let mut quarters: Vec<DVec2> = Vec::new();
+        let mut e = 0;
+        for (t, nb) in m.topo.t.iter().zip(&m.topo.nbr) {
+            for k in 0..3 {
+                if nb[k] == u32::MAX {
+                    let (a, b) = (m.nodes.p[t[k] as usize], m.nodes.p[t[(k + 1) % 3] as usize]);
+                    let (mid, on) = ((a + b) * 0.5, ons[e]);
+                    e += 1;
+                    if (on - mid).length() > sagitta * (b - a).length() {
+                        quarters.extend([(a + on) * 0.5, (on + b) * 0.5]);
+                    }
+                }
+            }
+        }
+        crate::projection::newton_many(g, &mut quarters, m.deps, tol, 20);
+        let (mut ons, mut quarters) = (ons.into_iter(), quarters.into_iter());
         for (ti, (t, nb)) in m.topo.t.iter().zip(&m.topo.nbr).enumerate() {
             for k in 0..3 {
                 if nb[k] == u32::MAX || (nb[k] as usize) > ti {
@@ -374,7 +404,7 @@ impl Mesher {
                         p.push(mid);
                         continue;
                     }
-                    let on = m.project(mid, tol, 20);
+                    let on = ons.next().unwrap_or(mid);
                     p.push(on);
                     // A boundary edge too long for the curve (the coarse level's edges on a
                     // small hole of the geometry-based holes turn by 50°): its quarter points
@@ -382,8 +412,8 @@ impl Mesher {
                     // level (and into each 1 → 4 refinement of its mesh).
                     if (on - mid).length() > sagitta * (b - a).length() {
                         quarter = true;
-                        p.push(m.project((a + on) * 0.5, tol, 20));
-                        p.push(m.project((on + b) * 0.5, tol, 20));
+                        p.push(quarters.next().unwrap_or((a + on) * 0.5));
+                        p.push(quarters.next().unwrap_or((on + b) * 0.5));
                     }
                 }
             }

@@ -185,10 +185,10 @@ impl Mesher {
     fn capture_boundary_nodes(&mut self) {
         let (p, role) = (&self.nodes.p, &self.nodes.role);
         let (t, nbr) = (&self.topo.t, &self.topo.nbr);
-        let mut taken = vec![false; p.len()];
-        let mut drop = vec![false; t.len()];
+        let g = &*self.scene.geometry;
         let tol = 1000.0 * self.deps;
-        let mut any = false;
+        // The triangles the rule may drop, by their shape alone: (triangle, a, b, c, beyond).
+        let mut cands: Vec<(usize, usize, usize, usize, DVec2)> = Vec::new();
         for (ti, (tri, nb)) in t.iter().zip(nbr).enumerate() {
             let mut open = (0..3).filter(|&k| nb[k] == u32::MAX);
             let (Some(k), None) = (open.next(), open.next()) else {
@@ -199,14 +199,38 @@ impl Mesher {
                 tri[(k + 1) % 3] as usize,
                 tri[(k + 2) % 3] as usize,
             );
-            if c < self.nodes.n_fixed || role[c] != Role::Interior || taken[c] {
+            if c < self.nodes.n_fixed || role[c] != Role::Interior {
                 continue;
             }
             let ab = p[b] - p[a];
             let ac = p[c] - p[a];
             let l2 = ab.length_squared();
             let s = ac.dot(ab);
-            if !(s > 0.0 && s < l2) {
+            if !(s > 0.0 && s < l2) || ab.perp_dot(ac) >= CAPTURE_HEIGHT * l2 {
+                continue;
+            }
+            let beyond = (p[a] + p[b]) * 0.5 + DVec2::new(ab.y, -ab.x) * CAPTURE_HEIGHT;
+            cands.push((ti, a, b, c, beyond));
+        }
+        if cands.is_empty() {
+            return;
+        }
+        // The geometry asked in batches (the same values as one by one): d just beyond each
+        // edge, then the landing of each c on the boundary and the normal there.
+        let beyond: Vec<DVec2> = cands.iter().map(|c| c.4).collect();
+        let mut d_beyond = Vec::with_capacity(beyond.len());
+        g.distance_many(&beyond, &mut d_beyond);
+        let outside: Vec<usize> = (0..cands.len()).filter(|&k| d_beyond[k] > 0.0).collect();
+        let mut landing: Vec<DVec2> = outside.iter().map(|&k| p[cands[k].3]).collect();
+        crate::projection::newton_many(g, &mut landing, self.deps, tol, 10);
+        let mut normals = Vec::with_capacity(landing.len());
+        g.distance_gradient_many(&landing, self.deps, &mut normals);
+        let mut taken = vec![false; p.len()];
+        let mut drop = vec![false; t.len()];
+        let mut any = false;
+        for (j, &k) in outside.iter().enumerate() {
+            let (ti, a, b, c, _) = cands[k];
+            if taken[c] {
                 continue;
             }
             // c within CAPTURE_HEIGHT·|ab| above a → b (or past it); the edge on the real
@@ -215,16 +239,12 @@ impl Mesher {
             // another part of a thin domain).
             // And the boundary's normal there facing the edge's outward side (not the far
             // side of a feature thinner than the edge).
-            let beyond = (p[a] + p[b]) * 0.5 + DVec2::new(ab.y, -ab.x) * CAPTURE_HEIGHT;
-            if ab.perp_dot(ac) < CAPTURE_HEIGHT * l2
-                && self.scene.geometry.distance(beyond) > 0.0
-                && {
-                    let landing = self.project(p[c], tol, 10);
-                    let normal = self.scene.geometry.distance_gradient(landing, self.deps).1;
-                    segment_distance_sq(landing, p[a], p[b]).sqrt()
-                        <= 0.5 * CAPTURE_HEIGHT * l2.sqrt()
-                        && normal.dot(DVec2::new(ab.y, -ab.x)) > 0.0
-                }
+            let ab = p[b] - p[a];
+            let l2 = ab.length_squared();
+            let normal = normals[j].1;
+            if segment_distance_sq(landing[j], p[a], p[b]).sqrt()
+                <= 0.5 * CAPTURE_HEIGHT * l2.sqrt()
+                && normal.dot(DVec2::new(ab.y, -ab.x)) > 0.0
             {
                 drop[ti] = true;
                 taken[c] = true;

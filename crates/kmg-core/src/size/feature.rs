@@ -30,4 +30,27 @@ impl SizeField for FeatureSize {
             .map(|&(c, r)| 1.0 + 0.3 * ((p - c).length() - r).max(0.0) / self.fine)
             .fold(far, f64::min)
     }
+    /// The base asked in one batch (a callable is called once): the same bits as
+    /// [`FeatureSize::size`] point by point.
+    fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        match &self.base {
+            Some(f) => {
+                f.size_many(ps, out);
+                for h in out.iter_mut() {
+                    *h = *h / self.base_min * self.coarse;
+                }
+            }
+            None => {
+                out.clear();
+                out.resize(ps.len(), self.coarse);
+            }
+        }
+        for (h, &p) in out.iter_mut().zip(ps) {
+            *h = self
+                .features
+                .iter()
+                .map(|&(c, r)| 1.0 + 0.3 * ((p - c).length() - r).max(0.0) / self.fine)
+                .fold(*h, f64::min);
+        }
+    }
 }

@@ -72,4 +72,22 @@ impl SizeField for LocalSizes {
         });
         length / self.h0_mesher
     }
+    /// The base asked in one batch (a callable is called once): the same bits as
+    /// [`LocalSizes::size`] point by point.
+    fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
+        match &self.base {
+            Some(b) => b.size_many(ps, out),
+            None => {
+                out.clear();
+                out.resize(ps.len(), 1.0);
+            }
+        }
+        for (h, &p) in out.iter_mut().zip(ps) {
+            let base = self.h0 * *h;
+            let length = self.locals.iter().fold(base, |l, (shape, hi)| {
+                l.min(hi + self.grade * shape.distance(p).abs())
+            });
+            *h = length / self.h0_mesher;
+        }
+    }
 }
