@@ -1088,41 +1088,67 @@ pub fn edge_off_domain(
     boundary_edges: &[[u32; 2]],
     geometry: &dyn Distance,
 ) -> Option<(u32, u32, &'static str, f64)> {
-    let pts: Vec<DVec2> = edges
-        .iter()
-        .flat_map(|e| {
-            let (a, b) = (points[e[0] as usize], points[e[1] as usize]);
-            SAMPLES.map(|s| a + (b - a) * s)
-        })
-        .chain(
-            boundary_edges
-                .iter()
-                .map(|e| (points[e[0] as usize] + points[e[1] as usize]) * 0.5),
-        )
-        .collect();
-    let mut d = vec![0.0; pts.len()];
-    d.par_chunks_mut(PAR_MIN)
-        .zip(pts.par_chunks(PAR_MIN))
-        .for_each(|(out, ps)| {
-            let mut v = Vec::with_capacity(ps.len());
-            geometry.distance_many(ps, &mut v);
-            out.copy_from_slice(&v);
-        });
     const S: usize = SAMPLES.len();
+    // Edges per block of the first pass: its points and distances take O(BLOCK) memory, not
+    // O(edges) (5 points an edge: 0.5 GiB for the edges of a million nodes).
+    const BLOCK: usize = 1 << 16;
     let length = |e: &[u32; 2]| (points[e[1] as usize] - points[e[0] as usize]).length();
+    let samples = |e: &[u32; 2]| {
+        let (a, b) = (points[e[0] as usize], points[e[1] as usize]);
+        SAMPLES.map(|s| a + (b - a) * s)
+    };
+    let distances = |pts: &[DVec2], d: &mut Vec<f64>| {
+        d.clear();
+        d.resize(pts.len(), 0.0);
+        d.par_chunks_mut(PAR_MIN)
+            .zip(pts.par_chunks(PAR_MIN))
+            .for_each(|(out, ps)| {
+                let mut v = Vec::with_capacity(ps.len());
+                geometry.distance_many(ps, &mut v);
+                out.copy_from_slice(&v);
+            });
+    };
+    // First pass, block by block: the edges with a sample point outside (`!(d <= 0)`: only
+    // those can fail) and their distances.
+    let (mut pts, mut d) = (Vec::with_capacity(S * BLOCK.min(edges.len())), Vec::new());
+    let mut outside: Vec<usize> = Vec::new();
+    let mut d_out: Vec<f64> = Vec::new();
+    for (c, block) in edges.chunks(BLOCK).enumerate() {
+        pts.clear();
+        pts.extend(block.iter().flat_map(samples));
+        distances(&pts, &mut d);
+        for (j, ds) in d.chunks_exact(S).enumerate() {
+            if ds.iter().any(|&x| !(x <= 0.0)) {
+                outside.push(c * BLOCK + j);
+                d_out.extend_from_slice(ds);
+            }
+        }
+    }
+    // The asked points: those of the edges outside, then the boundary edges' midpoints.
+    pts.clear();
+    pts.extend(outside.iter().flat_map(|&k| samples(&edges[k])));
+    let n_out = pts.len();
+    pts.extend(
+        boundary_edges
+            .iter()
+            .map(|e| (points[e[0] as usize] + points[e[1] as usize]) * 0.5),
+    );
+    distances(&pts[n_out..], &mut d);
+    d_out.extend_from_slice(&d);
+    let d = d_out;
+    let edge_of = |i: usize| {
+        if i < n_out {
+            &edges[outside[i / S]]
+        } else {
+            &boundary_edges[i - n_out]
+        }
+    };
     // The gradients where a point could fail (the points of edges outside, the boundary
     // edges' midpoints), in one batch: forward differences of a millionth of the shortest
     // edge among them.
-    let edge_of = |i: usize| {
-        if i < S * edges.len() {
-            &edges[i / S]
-        } else {
-            &boundary_edges[i - S * edges.len()]
-        }
-    };
-    let asked: Vec<usize> = (0..S * edges.len())
+    let asked: Vec<usize> = (0..n_out)
         .filter(|&i| !(d[i] <= 0.0))
-        .chain(S * edges.len()..pts.len())
+        .chain(n_out..pts.len())
         .collect();
     let h = 1e-6
         * asked
@@ -1151,14 +1177,16 @@ pub fn edge_off_domain(
             f64::INFINITY
         }
     };
-    for (k, e) in edges.iter().enumerate() {
+    // The edges with every point inside pass: only those outside are checked, in order.
+    for (m, &k) in outside.iter().enumerate() {
+        let e = &edges[k];
         let l = length(e);
         // Only a point outside can fail: deep outside, or outside near two sides that face
         // each other (the normals of its points outside opposed: a chord of a hole's
         // boundary keeps them within the arc's angle).
         let mut normals = [DVec2::ZERO; SAMPLES.len()];
         let mut deepest: f64 = 0.0;
-        for (s, i) in (S * k..S * k + S).enumerate() {
+        for (s, i) in (S * m..S * m + S).enumerate() {
             if !(d[i] <= 0.0) {
                 let dn = normalised(i);
                 if !(dn <= EDGE_OUTSIDE * l) {
@@ -1175,9 +1203,8 @@ pub fn edge_off_domain(
             return Some((e[0], e[1], "edge", deepest));
         }
     }
-    let base = S * edges.len();
     for (k, e) in boundary_edges.iter().enumerate() {
-        let i = base + k;
+        let i = n_out + k;
         let l = length(e);
         let dn = normalised(i).abs();
         if !(dn <= EDGE_OFF_BOUNDARY * l) {

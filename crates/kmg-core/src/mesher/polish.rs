@@ -14,8 +14,12 @@
 //!   pass: valence flips (a boundary node with two right-angled triangles is the usual worst
 //!   triangle of a small uniform mesh) and quality flips, in place of Lawson's Delaunay flips. No flip leaves a triangle below the
 //!   worst before the polish, so the polish never lowers the worst quality.
-//! - An active set: a sweep visits only the nodes whose star changed in the sweep before
-//!   (a move of at least [`WAKE`] of the node's length scale, or a flip).
+//! - An active set that shrinks: a sweep visits only the nodes whose star changed in the
+//!   sweep before by a move that counted (at least [`WAKE`] of the node's length scale and,
+//!   in a good star, a gain of at least [`WAKE_GAIN`] per triangle), or by a flip.
+//! - The interior nodes first, in index order; then the boundary nodes in rounds of nodes
+//!   with disjoint stars, each round's trial positions projected and checked in batched
+//!   queries (a Python `fd` is called a few times a round, not per node and iteration).
 //! - The stopping rule: at least [`MIN_SWEEPS`], at most `polish_sweeps`; in between it goes
 //!   on while a poor star's worst triangle still rises or a sweep still gains
 //!   [`STOP_FRACTION`] of the first sweep's mean quality gain.
@@ -226,9 +230,12 @@ const OMEGAS: [f64; 6] = [1.8, 1.2, 0.6, 0.3, 0.15, 0.07];
 const WORST_KEPT: f64 = 0.82;
 /// The flip pass runs after the first sweep and then after every this many.
 const FLIP_EVERY: usize = 5;
-/// A move this small against the node's length scale does not wake its neighbours for the
-/// next sweep.
-const WAKE: f64 = 1e-3;
+/// A move this small against the node's length scale does not wake its star for the next
+/// sweep (nor does one that gains less than [`WAKE_GAIN`]).
+const WAKE: f64 = 0.03;
+/// A move that raises its star's mean quality by less than this (a good star: its worst at
+/// least 0.9) does not wake its star for the next sweep.
+const WAKE_GAIN: f64 = 5e-5;
 
 /// The quality `q = (b+c-a)(c+a-b)(a+b-c) / (abc)` of a triangle from its side lengths.
 #[inline]
@@ -421,7 +428,11 @@ fn move_node(
             tally.gain += new_sum - old_sum;
             let rel = (y - x).length() / scale;
             tally.largest = tally.largest.max(rel);
-            if rel >= WAKE {
+            // A move wakes its star for the next sweep only if it went far enough and
+            // gained enough (or lifted a poor star): the strain waves that only shave
+            // quality's last digits die out, so the active set shrinks.
+            let per_tri = (new_sum - old_sum) / star.tri.len() as f64;
+            if rel >= WAKE && (per_tri >= WAKE_GAIN || old_min < 0.9) {
                 next_active[i] = true;
                 for &v in &star.nb {
                     next_active[v as usize] = true;
