@@ -1,11 +1,13 @@
 //! Python callables as kmg-core's `Distance` and `SizeField`.
 //!
 //! A callable takes an `(n, 2)` float64 array and returns `n` values. kmg-core asks for
-//! values in batches where it can (`Distance::distance_many`: Step 0's grid, the medial-axis
-//! grid) but point by point elsewhere (bar midpoints, the boundary projection, centroids), so
-//! each callable keeps a cache keyed by the exact bits of the point, filled in one batched call
-//! before every step with the points that step is about to ask for ([`PyFn::prefetch`]); a
-//! point not in the cache is a call with a `(1, 2)` or, for a gradient, a `(3, 2)` array.
+//! values in batches (`Distance::distance_many`, `distance_gradient_many`,
+//! `SizeField::size_many`: Step 0's grid, the projection once per Newton iteration, the
+//! rebuild's centroids, the polish a round of boundary nodes at a time), each batch one call.
+//! Each callable also keeps a cache keyed by the exact bits of the point, filled in one call
+//! where the binding knows the points ahead ([`PyFn::prefetch`]: `fh` at each step's edges, the
+//! final projection); a point asked alone and not in the cache is a call with a `(1, 2)` or,
+//! for a gradient, a `(3, 2)` array.
 //!
 //! An exception raised by the callable (or a result of the wrong shape) is kept, every later
 //! evaluation returns NaN without calling Python again, and the binding raises the kept

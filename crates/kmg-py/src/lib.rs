@@ -52,84 +52,26 @@ fn settle<T>(
     }
 }
 
-/// What the binding remembers between steps to predict the points the next step evaluates.
+/// The binding's prefetch before each step: the core asks `fd` in batches everywhere in a
+/// step (the projection once per Newton iteration, the rebuild's centroids, the stop's nodes,
+/// the local fixes), so only `fh` at the current edges' midpoints is prefetched, in one call
+/// (Step 2 asks them a chunk at a time; the bars a rebuild adds are asked in batches too).
 #[derive(Default)]
-struct Prefetcher {
-    /// Node positions at the last retriangulation (as far as the events tell).
-    p_tri: Vec<DVec2>,
-    /// The last event.
-    last: Option<StepEvent>,
-}
+struct Prefetcher;
 
 impl Prefetcher {
-    /// Evaluates the Python callables, in one batch each, at the points the next step asks
-    /// for: `fh` at the midpoints of the current edges (Step 2's bars); `fd`, when a
-    /// retriangulation is due, at the nodes and at the centroids of the current triangles
-    /// (each corner order), which a Delaunay rebuild checks.
+    /// Evaluates `fh`, in one batch, at the midpoints of the current edges (Step 2's bars).
     fn before_step(&mut self, py: Python<'_>, mesher: &Mesher, callables: &Callables) {
-        // The quality polish asks about its own trial points, one by one, and retriangulates
-        // by its own flips: nothing here predicts them (its batching is the core's).
+        // The quality polish asks about its own trial points, in batches of its own.
         if mesher.stage().starts_with("quality polish") {
             return;
         }
-        let p = mesher.points();
-        let params = &mesher.scene().params;
-        // The level's h0: a coarse level of the multilevel start meshes at 2^k h0.
-        let (level, levels) = mesher.level();
-        let h0 = mesher.scene().h0 * 2f64.powi(levels.saturating_sub(level) as i32);
-        let limit = params.epsr * params.flip_fraction * h0;
-        let due = !matches!(self.last, Some(StepEvent::Moved { .. }))
-            || self.p_tri.len() != p.len()
-            || p.iter()
-                .zip(&self.p_tri)
-                .any(|(a, b)| (*a - *b).length() > limit);
-        // A retriangulation (edge flips towards Delaunay, or a rebuild) is due: the next
-        // triangles are those of the Delaunay triangulation of the current nodes, up to the
-        // few nodes the rebuild brings back inside.
-        let delaunay = if due {
-            kmg_core::delaunay(p).unwrap_or_default()
-        } else {
-            Vec::new()
-        };
-        let t: &[[u32; 3]] = if due { &delaunay } else { mesher.triangles() };
         if let Some(fh) = &callables.fh {
+            let p = mesher.points();
             let mid = |a: u32, b: u32| (p[a as usize] + p[b as usize]) * 0.5;
-            let mut mids: Vec<DVec2> = mesher.edges().iter().map(|e| mid(e[0], e[1])).collect();
-            if due {
-                for tri in t {
-                    for k in 0..3 {
-                        mids.push(mid(tri[k], tri[(k + 1) % 3]));
-                    }
-                }
-            }
+            let mids: Vec<DVec2> = mesher.edges().iter().map(|e| mid(e[0], e[1])).collect();
             fh.prefetch(py, &mids);
         }
-        if let Some(fd) = &callables.fd
-            && due
-        {
-            let mut pts = Vec::with_capacity(p.len() + 3 * t.len());
-            pts.extend_from_slice(p);
-            for tri in t {
-                let [a, b, c] = tri.map(|v| p[v as usize]);
-                pts.push((a + b + c) / 3.0);
-                pts.push((b + c + a) / 3.0);
-                pts.push((c + a + b) / 3.0);
-            }
-            fd.prefetch(py, &pts);
-        }
-    }
-
-    /// Records the step's event; `before` are the positions the step started from.
-    fn after_step(&mut self, before: Vec<DVec2>, event: StepEvent) {
-        match event {
-            StepEvent::Moved {
-                retriangulated: true,
-                ..
-            } => self.p_tri = before,
-            StepEvent::Moved { .. } => {}
-            _ => self.p_tri.clear(),
-        }
-        self.last = Some(event);
     }
 }
 
@@ -170,12 +112,9 @@ fn drive(
     let mut left = max_steps.unwrap_or(usize::MAX);
     while left > 0 {
         let one_at_a_time = callables.any();
-        let before = if one_at_a_time {
+        if one_at_a_time {
             prefetcher.before_step(py, mesher, callables);
-            mesher.points().to_vec()
-        } else {
-            Vec::new()
-        };
+        }
         let r = py.detach(|| {
             catch_unwind(AssertUnwindSafe(|| {
                 let t0 = Instant::now();
@@ -195,9 +134,6 @@ fn drive(
             }))
         });
         let batch = settle(r, callables)?;
-        if let (true, Some(&(_, e))) = (one_at_a_time, batch.last()) {
-            prefetcher.after_step(before, e);
-        }
         events.extend(batch);
         py.check_signals()?;
     }
@@ -305,13 +241,7 @@ fn prefetch_final_projection(mesher: &Mesher, scene: &PyScene, fd: &callbacks::P
 /// Meshes a scene to the end, then finishes the mesh ([`finish`]).
 fn mesh_scene(py: Python<'_>, scene: &PyScene) -> PyResult<PyMesh> {
     let mut mesher = start(py, scene)?;
-    drive(
-        py,
-        &mut mesher,
-        &scene.callables,
-        &mut Prefetcher::default(),
-        None,
-    )?;
+    drive(py, &mut mesher, &scene.callables, &mut Prefetcher, None)?;
     let m = result(py, &mesher, scene)?;
     let tolp = mesher.last_tolp();
     drop(mesher);
@@ -590,7 +520,7 @@ impl PyMesher {
             inner,
             scene,
             events: Vec::new(),
-            prefetcher: Prefetcher::default(),
+            prefetcher: Prefetcher,
         })
     }
 
