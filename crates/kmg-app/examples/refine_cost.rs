@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use kmg_app::HISTOGRAM_BINS;
-use kmg_app::draw::{MeshLayer, next_version};
+use kmg_app::gpu_mesh::{MeshLayer, next_version};
 use kmg_app::session::Shown;
 use kmg_core::{Histogram, Parallelism, QualityStats, examples, generate, refine_with};
 

@@ -1,12 +1,13 @@
-//! The File menu's work: file dialogs behind [`FileDialogs`] (rfd's native dialogs on a worker
-//! thread in the app, [`QueuedPaths`] in tests and scripts), and the writers they lead to —
-//! scene files, meshes in every [`Format`], pictures.
+//! The File menu's dialogs: file dialogs behind [`FileDialogs`] (rfd's native dialogs on a
+//! worker thread in the app, [`QueuedPaths`] in tests and scripts), their file-type filters,
+//! default extensions and the bundled scenes. The writers they lead to are in
+//! [`crate::export`] (meshes) and [`crate::png_out`] (pictures).
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use kmg_core::{Format, Mesher};
+use kmg_core::Format;
 
 /// One entry of a dialog's file-type list.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -142,84 +143,6 @@ impl FileDialogs for QueuedPaths {
     fn save(&self, _title: &str, _file_name: &str, _filters: &[FileFilter]) -> Option<PathBuf> {
         self.save.lock().ok()?.pop_front()
     }
-}
-
-/// What Export mesh… writes besides the file type.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ExportOptions {
-    /// The file type when the chosen file's extension does not name one.
-    pub format: Format,
-    /// Regular refinement levels applied before writing (0–4).
-    pub refine: u32,
-    /// Element order: 1 (3-node) or 2 (6-node triangles).
-    pub order: u8,
-    /// With order 2: boundary midpoints projected onto the curved boundary.
-    pub curved: bool,
-}
-
-impl Default for ExportOptions {
-    fn default() -> Self {
-        Self {
-            format: Format::Msh41,
-            refine: 0,
-            order: 1,
-            curved: true,
-        }
-    }
-}
-
-/// Most refinement levels Export mesh… offers.
-pub const MAX_EXPORT_REFINE: u32 = 4;
-
-/// The file type of `path`: the chosen format when the extension is its own (`.msh` has four),
-/// else the format the extension names, else the chosen one.
-pub fn format_for(path: &Path, chosen: Format) -> Format {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    match ext {
-        Some(e) if e == chosen.extension() => chosen,
-        Some(_) => Format::from_path(path).unwrap_or(chosen),
-        None => chosen,
-    }
-}
-
-/// The mesher's current mesh, refined and raised to the chosen order, written to `path`;
-/// returns the files written. Earlier files are left intact on failure (the writers write to
-/// a temporary file and rename).
-pub fn export_mesh(
-    mesher: &Mesher,
-    path: &Path,
-    opts: &ExportOptions,
-) -> Result<Vec<PathBuf>, String> {
-    if opts.refine > MAX_EXPORT_REFINE {
-        return Err(format!(
-            "{} refinement levels: at most {MAX_EXPORT_REFINE}",
-            opts.refine
-        ));
-    }
-    if !matches!(opts.order, 1 | 2) {
-        return Err(format!("element order {}: 1 or 2", opts.order));
-    }
-    // The mesh as `kmg mesh` writes it: refused when a named boundary part is lost.
-    let mesh = mesher
-        .result()
-        .map_err(|e| format!("no mesh to export: {e}"))?
-        .mesh;
-    // The core's one pipeline: refused with the estimate and the limit, never an abort,
-    // when memory is short; the old file stays on any failure.
-    let output = kmg_core::output::Output {
-        refine: opts.refine,
-        order: opts.order,
-        curved: opts.curved,
-        file: Some((path.to_owned(), format_for(path, opts.format))),
-        ..Default::default()
-    };
-    kmg_core::output::produce(mesh, mesher.scene().geometry.as_ref(), &output, &mut |_| {
-        true
-    })
-    .map(|out| out.files)
-    .map_err(|e| e.to_string())
 }
 
 /// `path` with the extension of `format` when it has none.

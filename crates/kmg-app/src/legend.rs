@@ -72,7 +72,7 @@ pub fn draw(painter: &egui::Painter, rect: egui::Rect, q_min: f64, medial_axis: 
         painter.circle(
             c,
             3.0,
-            crate::draw::MEDIAL_COLOR,
+            crate::gpu_mesh::MEDIAL_COLOR,
             Stroke::new(1.0, Color32::BLACK),
         );
         painter.text(

@@ -10,9 +10,11 @@
 //! - [`app`] — [`StudioApp`]: the frame loop (`logic()` steps within a time budget, `ui()` draws).
 //! - `panels` — run controls, settings, plots and statistics.
 //! - [`view`] — the camera with its `screen_from_world` transform.
-//! - [`files`] — file dialogs behind a trait, scene/mesh/picture writers of the File menu.
+//! - [`files`] — file dialogs behind a trait, their filters, the bundled scenes.
+//! - [`export`] — Export mesh… and SVG on the core's output pipeline, typed [`export::ExportError`].
 //! - `menu` — the menu bar and its windows (Export mesh…, shortcuts, unsaved changes).
-//! - [`draw`] — CPU-side vertex and instance buffers, per-frame draw counts, picking.
+//! - [`gpu_mesh`] — a leaf: the shown mesh ([`gpu_mesh::Shown`]), its CPU-side vertex and
+//!   instance buffers, per-frame draw counts, picking.
 //! - [`render`] — wgpu pipelines and the egui paint callback; WGSL in `shaders/`.
 //! - `legend` — the colour-bar legend over the viewport; [`png_out`] — the PNG writer.
 //! - [`colormap`] — the viridis-like colour map.
@@ -21,8 +23,9 @@
 pub mod app;
 pub mod args;
 pub mod colormap;
-pub mod draw;
+pub mod export;
 pub mod files;
+pub mod gpu_mesh;
 mod legend;
 mod menu;
 mod panels;

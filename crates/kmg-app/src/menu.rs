@@ -6,7 +6,7 @@ use kmg_core::{Format, examples};
 
 use crate::app::{Action, DialogPurpose, Question, SHORTCUTS, StudioApp};
 use crate::colormap::BAD_RED;
-use crate::files::MAX_EXPORT_REFINE;
+use crate::export::MAX_EXPORT_REFINE;
 
 impl StudioApp {
     pub(crate) fn menu_ui(&mut self, ui: &mut egui::Ui) {

@@ -9,7 +9,7 @@ use bytemuck::{Pod, Zeroable};
 use egui_wgpu::wgpu;
 use wgpu::util::DeviceExt;
 
-use crate::draw::{FrameDraw, MeshLayer, PointInstance, SegmentInstance, TriVertex};
+use crate::gpu_mesh::{FrameDraw, MeshLayer, PointInstance, SegmentInstance, TriVertex};
 
 /// The WGSL sources, compiled into the binary.
 pub mod shaders {

@@ -41,7 +41,7 @@ fn every_wgsl_file_parses_and_validates() {
 
 #[test]
 fn gpu_structs_match_the_wgsl_layouts() {
-    use kmg_app::draw::{PointInstance, SegmentInstance, TriVertex};
+    use kmg_app::gpu_mesh::{PointInstance, SegmentInstance, TriVertex};
     assert_eq!(size_of::<TriVertex>(), 12);
     assert_eq!(size_of::<PointInstance>(), 16);
     assert_eq!(size_of::<SegmentInstance>(), 24);

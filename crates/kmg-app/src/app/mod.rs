@@ -16,8 +16,9 @@ use egui::Pos2;
 use kmg_core::DVec2;
 
 use crate::args::{AppConfig, Script, ScriptSteps};
-use crate::draw::{FrameDraw, Layers, MeshLayer, pick_node, pick_triangle, zero_contour};
-use crate::files::{self, ExportOptions, FileDialogs, NativeDialogs, format_filter, scene_filter};
+use crate::gpu_mesh::{FrameDraw, Layers, MeshLayer, pick_node, pick_triangle, zero_contour};
+use crate::export::ExportOptions;
+use crate::files::{self, FileDialogs, NativeDialogs, format_filter, scene_filter};
 use crate::render::{GpuCounters, GpuResources, ViewUniform, ViewportCallback};
 use crate::session::{Command, Edit, Session, Settings};
 use crate::view::View;

@@ -20,7 +20,7 @@ impl StudioApp {
             built
         } else {
             Arc::new(match self.session.shown() {
-                Some(shown) => MeshLayer::build(shown, crate::draw::next_version(), ppp),
+                Some(shown) => MeshLayer::build(shown, crate::gpu_mesh::next_version(), ppp),
                 None => MeshLayer::default(),
             })
         };

@@ -6,7 +6,11 @@
 //! go to it as messages and take effect at its next step, and the session shows the latest
 //! [`worker::Snapshot`] it handed back ([`Session::poll`], once a frame).
 
+pub mod command;
 pub mod error;
+pub mod refined;
+pub mod settings;
+pub mod undo;
 pub mod worker;
 
 use std::path::PathBuf;
@@ -17,403 +21,22 @@ use kmg_core::domain_box::{self, DomainBoxError};
 use kmg_core::drawing::Drawing;
 use kmg_core::scene_file::SceneError;
 use kmg_core::{
-    BBox, DVec2, Distance, Expression, ForceLaw, Histogram, Mesh, QualityStats, Scene, SceneFile,
+    BBox, DVec2, Distance, Expression, Histogram, Mesh, QualityStats, Scene, SceneFile,
     Shape, SizeSpec, StepEvent,
 };
 
+pub use command::{Command, Edit};
 pub use error::{Field, SessionError};
+pub use refined::{MAX_REFINED_TRIANGLES, Refined, STUDIO_BYTES_PER_REFINED_TRIANGLE, refine_memory};
+pub use settings::{MAX_STUDIO_GRID, Settings, SizeChoice, proposed_h0};
+pub use undo::{UNDO_LIMIT, UndoStack};
 use worker::{ExportKind, ExportReport, Msg, Progress, Run, Snapshot, Worker};
 
-use crate::draw::MeshLayer;
+pub use crate::gpu_mesh::Shown;
+use crate::gpu_mesh::MeshLayer;
 
 /// Bins of the quality histogram.
 pub const HISTOGRAM_BINS: usize = 20;
-
-/// Which size function the mesher uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SizeChoice {
-    /// The example's own size function, as in the paper.
-    Example,
-    /// Uniform size, `h = 1`.
-    Uniform,
-    /// The geometry-based size function of Section 7 with the settings' α.
-    Geometric,
-}
-
-impl SizeChoice {
-    /// A short label for the UI.
-    pub fn label(self) -> &'static str {
-        match self {
-            SizeChoice::Example => "the scene's own",
-            SizeChoice::Uniform => "uniform",
-            SizeChoice::Geometric => "geometry-based (α)",
-        }
-    }
-}
-
-/// What the person chose in the left panel, on top of the scene they opened.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Settings {
-    /// The scene's name: an example of [`kmg_core::examples::EXAMPLES`] or a scene file's stem.
-    pub example: String,
-    /// The scene as opened (an example's [`SceneFile::from_example`] or a file read by
-    /// [`kmg_core::scene_file::load`]); its fixed points follow the edits.
-    pub file: SceneFile,
-    /// The reference edge length.
-    pub h0: f64,
-    /// The size function.
-    pub size: SizeChoice,
-    /// α of the geometry-based size function.
-    pub alpha: f64,
-    /// The prescribed minimum quality.
-    pub q_min: f64,
-    /// The force law.
-    pub force: ForceLaw,
-    /// Seed of the rejection step.
-    pub seed: u64,
-    /// A typed distance function `d(x, y)` that replaces the scene's geometry.
-    pub distance: Option<Expression>,
-    /// A typed size function `h(x, y)` that replaces the size function.
-    pub size_expr: Option<Expression>,
-    /// A bounding box that replaces the scene's (found for a typed domain, or typed).
-    pub bbox: Option<BBox>,
-    /// Whether the fixed points are kept when a new typed domain replaces the scene's.
-    pub keep_fixed: bool,
-}
-
-impl Settings {
-    /// The paper's settings for the named example; `None` for an unknown name.
-    pub fn for_example(name: &str) -> Option<Self> {
-        SceneFile::from_example(name).map(|f| Self {
-            // The paper's size function, whatever kind it is.
-            size: SizeChoice::Example,
-            ..Self::from_file(name, f)
-        })
-    }
-
-    /// Settings that reproduce a scene file exactly ([`Settings::scene_file`] gives it back);
-    /// a scene with typed functions shows them in the typed fields.
-    pub fn from_file(name: &str, file: SceneFile) -> Self {
-        let alpha = match file.size {
-            SizeSpec::Geometric { alpha } => alpha,
-            _ => 0.4,
-        };
-        let distance = match &file.geometry {
-            Shape::Expr(e) => Some(e.clone()),
-            _ => None,
-        };
-        let size_expr = match &file.size {
-            SizeSpec::Expr(e) => Some(e.clone()),
-            _ => None,
-        };
-        // The panel shows the file's own size choice.
-        let size = match file.size {
-            SizeSpec::Uniform => SizeChoice::Uniform,
-            SizeSpec::Geometric { .. } => SizeChoice::Geometric,
-            _ => SizeChoice::Example,
-        };
-        Self {
-            example: name.to_owned(),
-            h0: file.h0,
-            size,
-            alpha,
-            q_min: file.params.q_min,
-            force: file.params.force,
-            seed: file.params.seed,
-            distance,
-            size_expr,
-            bbox: None,
-            keep_fixed: false,
-            file,
-        }
-    }
-
-    /// The bounding box in use.
-    pub fn bbox(&self) -> BBox {
-        self.bbox.unwrap_or(self.file.bbox)
-    }
-
-    /// The geometry in use (the typed d or the scene's tree).
-    pub fn geometry(&self) -> Shape {
-        match &self.distance {
-            Some(d) => Shape::Expr(d.clone()),
-            None => self.file.geometry.clone(),
-        }
-    }
-
-    /// The scene file these settings describe (what Save writes).
-    pub fn scene_file(&self) -> SceneFile {
-        let mut f = self.file.clone();
-        f.h0 = self.h0;
-        f.bbox = self.bbox();
-        if let Some(d) = &self.distance {
-            f.geometry = Shape::Expr(d.clone());
-        }
-        f.size = if let Some(h) = &self.size_expr {
-            SizeSpec::Expr(h.clone())
-        } else {
-            match self.size {
-                SizeChoice::Example => match &self.file.size {
-                    SizeSpec::Geometric { .. } => SizeSpec::Geometric { alpha: self.alpha },
-                    other => other.clone(),
-                },
-                SizeChoice::Uniform => SizeSpec::Uniform,
-                SizeChoice::Geometric => SizeSpec::Geometric { alpha: self.alpha },
-            }
-        };
-        f.params.q_min = self.q_min;
-        f.params.force = self.force;
-        f.params.seed = self.seed;
-        f
-    }
-
-    /// The scene these settings describe.
-    pub fn scene(&self) -> Result<Scene, SessionError> {
-        let h0 = self.h0;
-        if !(h0.is_finite() && h0 > 0.0) {
-            return Err(SessionError::BadValue {
-                name: "h0",
-                value: h0,
-                why: "must be a positive number",
-            });
-        }
-        let file = self.scene_file();
-        let size = file.bbox.size();
-        let estimate = (size.x / h0 + 1.0) * (size.y / (h0 * 0.75f64.sqrt()) + 1.0);
-        if estimate > MAX_STUDIO_GRID as f64 {
-            return Err(SessionError::TooFine {
-                h0,
-                estimate,
-                limit: MAX_STUDIO_GRID,
-            });
-        }
-        Ok(file.to_scene()?)
-    }
-
-    /// Whether the scene is a drawing (and no typed d replaces it).
-    pub fn is_drawing(&self) -> bool {
-        self.file.drawing.is_some() && self.distance.is_none()
-    }
-
-    /// Whether the domain is a drawing with local sizes on some primitive (the "uniform"
-    /// size is then graded by them).
-    pub fn has_local_sizes(&self) -> bool {
-        self.is_drawing()
-            && self
-                .file
-                .drawing
-                .as_ref()
-                .is_some_and(|d| d.primitives.iter().any(|p| p.h.is_some()))
-    }
-
-    /// Whether the size function in use is geometry-based (so α applies).
-    pub fn is_geometric(&self) -> bool {
-        matches!(self.scene_file().size, SizeSpec::Geometric { .. })
-    }
-}
-
-/// The h0 proposed for a new drawing or an import whose box is `w` × `h`: a tenth of the
-/// smaller side, at least a fortieth of the larger (a few hundred nodes at most for a thin
-/// strip, about 230 for a 2 × 1 plate).
-pub fn proposed_h0(w: f64, h: f64) -> f64 {
-    (w.min(h) / 10.0).max(w.max(h) / 40.0)
-}
-
-/// The most Step-0 grid points the studio accepts (larger h0 keep the window responsive).
-pub const MAX_STUDIO_GRID: u64 = 4_000_000;
-
-/// An edit of the session. Changing the domain, h0, the size function or the seed restarts;
-/// α, q_min and the force law are changed live.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Command {
-    /// Start again from Step 0 with the current settings.
-    Reset,
-    /// Pick another example (its paper settings are loaded) and restart.
-    SetExample(String),
-    /// Change h0 and restart.
-    SetH0(f64),
-    /// Change the size function and restart.
-    SetSize(SizeChoice),
-    /// Change α (live when the size function is geometry-based).
-    SetAlpha(f64),
-    /// Change q_min (live).
-    SetQMin(f64),
-    /// Change the force law (live).
-    SetForce(ForceLaw),
-    /// Change the seed and restart.
-    SetSeed(u64),
-    /// Move the fixed point at `from` to `to` (live; refused outside the domain).
-    MoveFixed {
-        /// Where the fixed point is now (found by its exact position).
-        from: DVec2,
-        /// Where it goes.
-        to: DVec2,
-    },
-    /// Add a fixed point (live; refused outside the domain).
-    AddFixed(DVec2),
-    /// Remove the fixed point at this position (live; its node stays as a free node).
-    RemoveFixed(DVec2),
-    /// Replace the geometry by a typed `d(x, y)` (empty text: back to the scene's own) and
-    /// restart; fixed points outside the new domain are dropped. A bad expression is refused
-    /// and the last good mesh stays.
-    SetDistance(String),
-    /// Replace the size function by a typed `h(x, y)` (empty text: back to the chosen one) and
-    /// restart; a bad expression is refused and the last good mesh stays.
-    SetSizeExpr(String),
-    /// Open a scene (new settings) and restart; the undo history starts afresh.
-    Open(Box<Settings>),
-    /// Put back earlier settings and restart (what undoing a restarting edit does).
-    Restore(Box<Settings>),
-    /// Replace the bounding box (`None`: back to the scene's own, or the one found for a typed
-    /// domain) and restart.
-    SetBBox(Option<BBox>),
-    /// Whether a new typed domain keeps the fixed points (live, no restart).
-    SetKeepFixed(bool),
-    /// Show the current mesh refined this many times (Section 6: each triangle split into
-    /// four, boundary midpoints projected); 0 shows the mesher's mesh again. Any step or other
-    /// edit also goes back to the mesher's mesh.
-    Refine(usize),
-    /// Replace the drawing (primitives, set formula, boundary names) and restart; a scene
-    /// that was no drawing gets the drawing's own box, uniform size, an h0 from its size and
-    /// no fixed points.
-    SetDrawing(Box<Drawing>),
-    /// Replace the drawing while a handle is dragged: live through `Mesher::set_geometry`
-    /// when the running scene is already a drawing (a restart otherwise).
-    DragDrawing(Box<Drawing>),
-    /// A new drawing from a file (File ▸ Import outline) replaces the scene, named after the
-    /// file: like [`Command::SetDrawing`] on a scene that is no drawing (its own box, uniform
-    /// size, an h0 proposed from its size, no fixed points, no description), whatever the
-    /// scene was.
-    ImportDrawing(Box<Drawing>, String),
-    /// The same drawing with other boundary names: the running mesh is renamed
-    /// (`Mesher::rename_boundary`), no restart, no node moves; a restart only when the
-    /// running scene is not this drawing.
-    RenameDrawing(Box<Drawing>),
-}
-
-/// The most triangles a refinement may make in the studio.
-pub const MAX_REFINED_TRIANGLES: usize = 8_000_000;
-
-/// Bytes the studio holds per triangle of a refined mesh on top of the mesh itself: its
-/// quality (8) and the picture's triangle and edge vertices (about 1.5 edges a triangle),
-/// twice (the buffers built on the worker and their copy in the GPU's memory, which is the
-/// machine's own under a software renderer).
-pub const STUDIO_BYTES_PER_REFINED_TRIANGLE: u64 = 8 + 2
-    * (3 * std::mem::size_of::<crate::draw::TriVertex>() as u64
-        + 3 * std::mem::size_of::<[f32; 2]>() as u64);
-
-/// The peak memory of a studio refinement, in bytes, of a 3-node mesh with `nodes` nodes,
-/// `edges` edges and `triangles` triangles, `levels` times: the core's estimate
-/// ([`kmg_core::refine::refine_memory_of_counts`], the boundary edges counted as
-/// `2E - 3T`) plus [`STUDIO_BYTES_PER_REFINED_TRIANGLE`] per refined triangle.
-pub fn refine_memory(nodes: usize, edges: usize, triangles: usize, levels: usize) -> u64 {
-    let (n, e, t) = (nodes as u64, edges as u64, triangles as u64);
-    let boundary = (2 * e).saturating_sub(3 * t);
-    let core = kmg_core::refine::refine_memory_of_counts(n, e, t, boundary, levels);
-    let refined = t.saturating_mul(4u64.saturating_pow(levels.min(31) as u32));
-    core.saturating_add(refined.saturating_mul(STUDIO_BYTES_PER_REFINED_TRIANGLE))
-}
-
-/// A refined copy of the mesher's mesh, shown instead of it (made on a helper thread).
-pub struct Refined {
-    /// How many refinement levels.
-    pub levels: usize,
-    /// The refined mesh (validated).
-    pub mesh: Mesh,
-    /// The quality of each triangle.
-    pub qualities: Vec<f64>,
-    /// Their statistics.
-    pub stats: QualityStats,
-    /// Their histogram.
-    pub histogram: Histogram,
-    /// The GPU-ready buffers.
-    pub layer: Arc<MeshLayer>,
-    /// Milliseconds on the helper: the refinement, the check (`validate`) and the qualities
-    /// with the buffers (the last two side by side).
-    pub times_ms: [f64; 3],
-}
-
-/// What the viewport shows: the mesher's live state or a refined mesh.
-#[derive(Clone, Copy)]
-pub struct Shown<'a> {
-    /// Node positions; the first `n_fixed` are the fixed points.
-    pub points: &'a [DVec2],
-    /// Triangles (counter-clockwise).
-    pub triangles: &'a [[u32; 3]],
-    /// Unique edges.
-    pub edges: &'a [[u32; 2]],
-    /// Number of fixed points.
-    pub n_fixed: usize,
-    /// The medial-axis points of the size function.
-    pub medial_axis: &'a [DVec2],
-    /// The scene's bounding box.
-    pub bbox: BBox,
-    /// A typical edge length when there are no edges yet (h0).
-    pub h0: f64,
-    /// The quality of each triangle.
-    pub qualities: &'a [f64],
-}
-
-impl Command {
-    /// Whether the command starts again from Step 0.
-    pub fn restarts(&self) -> bool {
-        matches!(
-            self,
-            Command::Reset
-                | Command::SetExample(_)
-                | Command::SetH0(_)
-                | Command::SetSize(_)
-                | Command::SetSeed(_)
-                | Command::SetDistance(_)
-                | Command::SetSizeExpr(_)
-                | Command::Open(_)
-                | Command::Restore(_)
-                | Command::SetBBox(_)
-                | Command::SetDrawing(_)
-                | Command::ImportDrawing(..)
-        )
-    }
-
-    /// A short description for the Edit menu.
-    pub fn label(&self) -> &'static str {
-        match self {
-            Command::Reset => "reset",
-            Command::SetExample(_) => "domain",
-            Command::Open(_) => "open scene",
-            Command::SetH0(_) => "h0",
-            Command::SetSize(_) => "size function",
-            Command::SetAlpha(_) => "α",
-            Command::SetQMin(_) => "q_min",
-            Command::SetForce(_) => "force law",
-            Command::SetSeed(_) => "seed",
-            Command::MoveFixed { .. } => "move fixed point",
-            Command::AddFixed(_) => "add fixed point",
-            Command::RemoveFixed(_) => "remove fixed point",
-            Command::SetDistance(_) => "d(x, y)",
-            Command::SetSizeExpr(_) => "h(x, y)",
-            Command::Restore(_) => "settings",
-            Command::Refine(_) => "refine",
-            Command::SetBBox(_) => "bounding box",
-            Command::SetKeepFixed(_) => "keep fixed points",
-            Command::SetDrawing(_) => "drawing",
-            Command::DragDrawing(_) => "drag",
-            Command::ImportDrawing(..) => "import outline",
-            Command::RenameDrawing(_) => "boundary names",
-        }
-    }
-}
-
-/// One undoable edit: the command that did it and the command that takes it back.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Edit {
-    /// What was done (applied again by redo).
-    pub forward: Command,
-    /// What undoes it.
-    pub inverse: Command,
-}
-
-/// Undo entries kept at most.
-pub const UNDO_LIMIT: usize = 200;
 
 /// One iteration as the convergence plot sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -429,6 +52,7 @@ pub struct HistoryPoint {
     /// Whether the step began with a Delaunay retriangulation.
     pub retriangulated: bool,
 }
+
 
 /// What the session knows of the running mesher's scene (for checks on the UI thread).
 #[derive(Clone)]
@@ -482,9 +106,7 @@ pub struct Session {
     error: Option<SessionError>,
     version: u64,
     restarts: u64,
-    undo: Vec<Edit>,
-    redo: Vec<Edit>,
-    dirty: bool,
+    edits: UndoStack,
     exports: Vec<ExportReport>,
     run: Run,
     ppp: f32,
@@ -541,9 +163,7 @@ impl Session {
             error: None,
             version: 0,
             restarts: 0,
-            undo: Vec::new(),
-            redo: Vec::new(),
-            dirty: false,
+            edits: UndoStack::default(),
             exports: Vec::new(),
             run: Run::Paused,
             ppp: 1.0,
@@ -623,7 +243,7 @@ impl Session {
                     // The last good mesh stays, with its settings and the error.
                     self.settings = b.previous;
                     if b.recorded {
-                        self.undo.pop();
+                        self.edits.drop_last();
                     }
                     self.error = Some(e.clone());
                 }
@@ -826,23 +446,10 @@ impl Session {
         match &result {
             Err(e) if !typed => self.error = Some(e.clone()),
             Err(_) => {}
-            Ok(()) if fresh => {
-                self.undo.clear();
-                self.redo.clear();
-                self.dirty = false;
-            }
+            Ok(()) if fresh => self.edits.clear(),
             Ok(()) => {
                 if let Some(inverse) = inverse {
-                    let merge = coalesce
-                        && self.redo.is_empty()
-                        && self.undo.last().is_some_and(|e| {
-                            std::mem::discriminant(&e.forward) == std::mem::discriminant(&command)
-                        });
-                    if merge {
-                        if let Some(last) = self.undo.last_mut() {
-                            last.forward = command;
-                        }
-                    } else {
+                    if !(coalesce && self.edits.coalesce(&command)) {
                         self.record(Edit {
                             forward: command,
                             inverse,
@@ -854,7 +461,7 @@ impl Session {
                 }
                 if switch {
                     // Another domain: nothing of it to save yet (undo brings the old back).
-                    self.dirty = false;
+                    self.edits.mark_clean();
                 }
             }
         }
@@ -863,12 +470,7 @@ impl Session {
 
     /// Records an edit that was already applied (a whole fixed-point drag, say) for undo.
     pub fn record(&mut self, edit: Edit) {
-        self.undo.push(edit);
-        if self.undo.len() > UNDO_LIMIT {
-            self.undo.remove(0);
-        }
-        self.redo.clear();
-        self.dirty = true;
+        self.edits.record(edit);
     }
 
     /// Applies an edit without recording it (each frame of a drag). Errors are only returned.
@@ -929,12 +531,11 @@ impl Session {
 
     /// Takes back the last recorded edit; returns what it was, or `None` when there is none.
     pub fn undo(&mut self) -> Option<&'static str> {
-        let edit = self.undo.pop()?;
+        let edit = self.edits.take_undo()?;
         let label = edit.forward.label();
         match self.apply_unrecorded(edit.inverse.clone()) {
             Ok(()) => {
-                self.redo.push(edit);
-                self.dirty = true;
+                self.edits.undone(edit);
                 Some(label)
             }
             Err(e) => {
@@ -946,12 +547,11 @@ impl Session {
 
     /// Does again the last undone edit.
     pub fn redo(&mut self) -> Option<&'static str> {
-        let edit = self.redo.pop()?;
+        let edit = self.edits.take_redo()?;
         let label = edit.forward.label();
         match self.apply_unrecorded(edit.forward.clone()) {
             Ok(()) => {
-                self.undo.push(edit);
-                self.dirty = true;
+                self.edits.redone(edit);
                 Some(label)
             }
             Err(e) => {
@@ -963,19 +563,19 @@ impl Session {
 
     /// What undo would take back.
     pub fn undo_label(&self) -> Option<&'static str> {
-        self.undo.last().map(|e| e.forward.label())
+        self.edits.undo_label()
     }
     /// What redo would do again.
     pub fn redo_label(&self) -> Option<&'static str> {
-        self.redo.last().map(|e| e.forward.label())
+        self.edits.redo_label()
     }
     /// Whether there are edits since the scene was opened or saved.
     pub fn dirty(&self) -> bool {
-        self.dirty
+        self.edits.dirty()
     }
     /// Marks the scene as saved.
     pub fn mark_saved(&mut self) {
-        self.dirty = false;
+        self.edits.mark_clean();
     }
 
     /// The scene as it stands now, fixed points included: what Save writes.
@@ -1697,7 +1297,7 @@ mod tests {
         assert_eq!(s.qualities().len(), r.mesh.triangles.len());
         assert_eq!(s.layer().triangles.len(), 3 * r.mesh.triangles.len());
         // The boundary drawn is the mesh's own: the edges of one triangle only.
-        let mut drawn: Vec<[u32; 2]> = crate::draw::boundary_edges(&r.mesh.triangles)
+        let mut drawn: Vec<[u32; 2]> = crate::gpu_mesh::boundary_edges(&r.mesh.triangles)
             .into_iter()
             .map(|[a, b]| [a.min(b), a.max(b)])
             .collect();
@@ -1965,7 +1565,7 @@ mod tests {
         let path = dir.join("plate.msh");
         s.export(
             path.clone(),
-            ExportKind::Mesh(crate::files::ExportOptions::default()),
+            ExportKind::Mesh(crate::export::ExportOptions::default()),
         )
         .unwrap();
         let end = Instant::now() + WAIT;
@@ -1977,7 +1577,7 @@ mod tests {
             assert!(Instant::now() < end, "no export report");
             std::thread::sleep(Duration::from_millis(2));
         };
-        let e = report.result.unwrap_err();
+        let e = report.result.unwrap_err().to_string();
         assert!(e.contains("\"boss\""), "{e}");
         assert!(!path.exists());
         let _ = std::fs::remove_dir_all(&dir);

@@ -16,14 +16,15 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use kmg_core::{
-    DVec2, ForceLaw, Format, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene, StepEvent,
-    refine_with, write_mesh,
+    DVec2, ForceLaw, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene, StepEvent,
+    refine_with,
 };
 
 use super::error::SessionError;
-use super::{HISTOGRAM_BINS, HistoryPoint, Refined, Shown};
-use crate::draw::{MeshLayer, next_version};
-use crate::files::{ExportOptions, export_mesh};
+use super::{HISTOGRAM_BINS, HistoryPoint, Refined};
+use crate::gpu_mesh::Shown;
+use crate::gpu_mesh::{MeshLayer, next_version};
+use crate::export::{ExportError, ExportOptions, export_mesh, export_svg};
 
 /// How the worker steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,7 +52,7 @@ pub struct ExportReport {
     /// The path asked for.
     pub path: PathBuf,
     /// The files written, or the error.
-    pub result: Result<Vec<PathBuf>, String>,
+    pub result: Result<Vec<PathBuf>, ExportError>,
 }
 
 /// A closure run on the worker's mesher ([`Msg::Query`]).
@@ -724,15 +725,10 @@ impl State {
             }
             Msg::Export(path, kind) => {
                 let result = match &self.mesher {
-                    None => Err("no mesh to export".to_owned()),
+                    None => Err(ExportError::NoMesher),
                     Some(m) => match kind {
                         ExportKind::Mesh(opts) => export_mesh(m, &path, &opts),
-                        ExportKind::Svg => m
-                            .result()
-                            .map_err(|e| format!("no mesh to export: {e}"))
-                            .and_then(|r| {
-                                write_mesh(&path, &r.mesh, Format::Svg).map_err(|e| e.to_string())
-                            }),
+                        ExportKind::Svg => export_svg(m, &path),
                     },
                 };
                 if let Ok(mut v) = self.shared.exports.lock() {

@@ -1,13 +1,35 @@
-//! What the viewport draws, built on the CPU from the mesher's state: flat vertex and instance
-//! buffers (mirrored field for field in the WGSL of `shaders/`), rebuilt only when the session's
-//! version changes, plus the per-frame [`FrameDraw`] counts that tests read.
+//! The GPU mesh layer, a leaf module (it uses nothing else of the studio): what the viewport
+//! shows of the mesher ([`Shown`]), built on the CPU into flat vertex and instance buffers
+//! ([`MeshLayer`], mirrored field for field in the WGSL of `shaders/`), rebuilt only when the
+//! session's version changes, plus the per-frame [`FrameDraw`] counts that tests read and the
+//! picking of nodes and triangles. The session, its worker and the renderer all build on it.
 
 use bytemuck::{Pod, Zeroable};
 use egui::Color32;
-use kmg_core::DVec2;
+use kmg_core::{BBox, DVec2};
 use rayon::prelude::*;
 
-use crate::session::Shown;
+/// What the viewport shows: the mesher's live state or a refined mesh.
+#[derive(Clone, Copy)]
+pub struct Shown<'a> {
+    /// Node positions; the first `n_fixed` are the fixed points.
+    pub points: &'a [DVec2],
+    /// Triangles (counter-clockwise).
+    pub triangles: &'a [[u32; 3]],
+    /// Unique edges.
+    pub edges: &'a [[u32; 2]],
+    /// Number of fixed points.
+    pub n_fixed: usize,
+    /// The medial-axis points of the size function.
+    pub medial_axis: &'a [DVec2],
+    /// The scene's bounding box.
+    pub bbox: BBox,
+    /// A typical edge length when there are no edges yet (h0).
+    pub h0: f64,
+    /// The quality of each triangle.
+    pub qualities: &'a [f64],
+}
+
 
 /// Triangles (or edges) a task of the parallel buffer fill takes.
 const FILL_CHUNK: usize = 16_384;
