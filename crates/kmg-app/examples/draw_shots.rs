@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use kmg_app::app::draw_mode::{DrawAction, Mode, Tool};
+use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
 use kmg_app::{Action, StudioApp, args::AppConfig};
 use kmg_core::DVec2;
 

@@ -30,7 +30,6 @@ pub struct Shown<'a> {
     pub qualities: &'a [f64],
 }
 
-
 /// Triangles (or edges) a task of the parallel buffer fill takes.
 const FILL_CHUNK: usize = 16_384;
 

@@ -61,7 +61,8 @@ mod tests {
         let mut img = egui::ColorImage::filled([3, 2], egui::Color32::from_rgb(10, 20, 30));
         img.pixels[1] = egui::Color32::from_rgb(200, 0, 0);
         save_png(&path, &img).unwrap();
-        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+        let decoder =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
         let mut reader = decoder.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();

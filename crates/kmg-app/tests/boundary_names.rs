@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use kmg_app::app::draw_mode::{DrawAction, Mode};
+use kmg_app::app::draw_tool::{DrawAction, Mode};
 use kmg_app::{Action, StudioApp};
 use kmg_core::DVec2;
 
@@ -127,7 +127,7 @@ fn an_imported_outline_has_one_name_and_its_arc_is_one_segment() {
         .boundary_segments()
         .to_vec()
         .iter()
-        .filter(|(_, k)| kmg_app::app::draw_mode::side_name(&d, k) == "arc")
+        .filter(|(_, k)| kmg_app::app::draw_tool::side_name(&d, k) == "arc")
         .map(|(s, _)| (s[1] - s[0]).length())
         .sum();
     let n = 1000;

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use egui::{Modifiers, PointerButton, Pos2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use kmg_app::app::draw_mode::{DrawAction, Mode, Tool};
+use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
 use kmg_app::files::QueuedPaths;
 use kmg_app::{Action, StudioApp};
 use kmg_core::drawing::PrimitiveShape;

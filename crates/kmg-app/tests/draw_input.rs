@@ -5,7 +5,7 @@
 use egui::{Modifiers, PointerButton};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use kmg_app::app::draw_mode::{DrawAction, Mode, Tool};
+use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
 use kmg_app::{Action, StudioApp};
 use kmg_core::DVec2;
 

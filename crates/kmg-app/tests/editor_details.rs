@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex};
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use kmg_app::app::draw_mode::{DrawAction, Mode, Tool};
+use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
 use kmg_app::args::AppConfig;
 use kmg_app::files::{FileDialogs, FileFilter, NoDialogs};
 use kmg_app::{Action, RunMode, StudioApp};
@@ -32,9 +32,9 @@ fn run_to_convergence_shows_a_pause_button_that_stops_it() {
 
 #[test]
 fn coordinates_near_zero_show_without_a_minus_sign() {
-    assert_eq!(kmg_app::app::draw_mode::coordinate_text(-1e-9), "0.0000");
-    assert_eq!(kmg_app::app::draw_mode::coordinate_text(-0.0), "0.0000");
-    assert_eq!(kmg_app::app::draw_mode::coordinate_text(-0.25), "-0.2500");
+    assert_eq!(kmg_app::app::draw_tool::coordinate_text(-1e-9), "0.0000");
+    assert_eq!(kmg_app::app::draw_tool::coordinate_text(-0.0), "0.0000");
+    assert_eq!(kmg_app::app::draw_tool::coordinate_text(-0.25), "-0.2500");
     // In the toolbar: the cursor on the grid point (0, 0) reads (0.0000, 0.0000).
     let mut h = harness("disc");
     settle(&mut h);

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use kmg_app::app::draw_mode::{DrawAction, Tool};
+use kmg_app::app::draw_tool::{DrawAction, Tool};
 use kmg_app::files::QueuedPaths;
 use kmg_app::session::Command;
 use kmg_app::{Action, StudioApp};

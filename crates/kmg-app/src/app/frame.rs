@@ -74,7 +74,7 @@ impl eframe::App for StudioApp {
         egui::Panel::top("run controls").show(ui, |ui| self.controls_ui(ui));
         egui::Panel::top("draw toolbar").show(ui, |ui| self.draw_toolbar_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
-        if self.drawing.mode != draw_mode::Mode::Mesh {
+        if self.drawing.mode != draw_tool::Mode::Mesh {
             egui::Panel::left("drawing")
                 .resizable(true)
                 .default_size(230.0)
@@ -91,7 +91,7 @@ impl eframe::App for StudioApp {
         // In Draw and Boundary modes a narrow window leaves the viewport the plots' room (the
         // drawing and the settings panels take the left).
         let narrow = ui.ctx().content_rect().width() < 1300.0;
-        let plots = self.drawing.mode == draw_mode::Mode::Mesh || !narrow;
+        let plots = self.drawing.mode == draw_tool::Mode::Mesh || !narrow;
         if plots {
             egui::Panel::right("plots")
                 .resizable(true)

@@ -16,9 +16,9 @@ use egui::Pos2;
 use kmg_core::DVec2;
 
 use crate::args::{AppConfig, Script, ScriptSteps};
-use crate::gpu_mesh::{FrameDraw, Layers, MeshLayer, pick_node, pick_triangle, zero_contour};
 use crate::export::ExportOptions;
 use crate::files::{self, FileDialogs, NativeDialogs, format_filter, scene_filter};
+use crate::gpu_mesh::{FrameDraw, Layers, MeshLayer, pick_node, pick_triangle, zero_contour};
 use crate::render::{GpuCounters, GpuResources, ViewUniform, ViewportCallback};
 use crate::session::{Command, Edit, Session, Settings};
 use crate::view::View;
@@ -228,7 +228,7 @@ pub enum Action {
     Cancel,
     /// Fit the bounding box to the domain (tree box or search) and restart.
     FitBox,
-    /// A Draw / Boundary mode edit (`draw_mode`).
+    /// A Draw / Boundary mode edit (`draw_tool`).
     Draw(DrawAction),
     /// File ▸ Import outline…: the dialog, then the outline replaces the drawing.
     ImportOutline,
@@ -575,7 +575,7 @@ impl StudioApp {
 
 mod actions;
 mod clock;
-pub mod draw_mode;
+pub mod draw_tool;
 mod file_dialog;
 mod file_ops;
 mod frame;
@@ -583,7 +583,7 @@ mod script;
 mod viewport;
 
 pub use clock::{FrameClock, frame_summary};
-pub use draw_mode::{DrawAction, DrawState, Mode, Tool};
+pub use draw_tool::{DrawAction, DrawState, Mode, Tool};
 pub use file_dialog::InAppDialog;
 pub use script::ScriptOutcome;
 use script::{ScriptPhase, ScriptRunner};

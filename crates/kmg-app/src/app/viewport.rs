@@ -50,7 +50,7 @@ impl StudioApp {
             self.auto_fit = true;
             self.fitted_size = rect.size();
         }
-        if self.drawing.mode == draw_mode::Mode::Mesh {
+        if self.drawing.mode == draw_tool::Mode::Mesh {
             self.edit_ui(ui, &response);
         } else {
             self.draw_input_ui(ui, &response);

@@ -74,7 +74,6 @@ pub enum Command {
     RenameDrawing(Box<Drawing>),
 }
 
-
 impl Command {
     /// Whether the command starts again from Step 0.
     pub fn restarts(&self) -> bool {

@@ -21,19 +21,21 @@ use kmg_core::domain_box::{self, DomainBoxError};
 use kmg_core::drawing::Drawing;
 use kmg_core::scene_file::SceneError;
 use kmg_core::{
-    BBox, DVec2, Distance, Expression, Histogram, Mesh, QualityStats, Scene, SceneFile,
-    Shape, SizeSpec, StepEvent,
+    BBox, DVec2, Distance, Expression, Histogram, Mesh, QualityStats, Scene, SceneFile, Shape,
+    SizeSpec, StepEvent,
 };
 
 pub use command::{Command, Edit};
 pub use error::{Field, SessionError};
-pub use refined::{MAX_REFINED_TRIANGLES, Refined, STUDIO_BYTES_PER_REFINED_TRIANGLE, refine_memory};
+pub use refined::{
+    MAX_REFINED_TRIANGLES, Refined, STUDIO_BYTES_PER_REFINED_TRIANGLE, refine_memory,
+};
 pub use settings::{MAX_STUDIO_GRID, Settings, SizeChoice, proposed_h0};
 pub use undo::{UNDO_LIMIT, UndoStack};
 use worker::{ExportKind, ExportReport, Msg, Progress, Run, Snapshot, Worker};
 
-pub use crate::gpu_mesh::Shown;
 use crate::gpu_mesh::MeshLayer;
+pub use crate::gpu_mesh::Shown;
 
 /// Bins of the quality histogram.
 pub const HISTOGRAM_BINS: usize = 20;
@@ -52,7 +54,6 @@ pub struct HistoryPoint {
     /// Whether the step began with a Delaunay retriangulation.
     pub retriangulated: bool,
 }
-
 
 /// What the session knows of the running mesher's scene (for checks on the UI thread).
 #[derive(Clone)]

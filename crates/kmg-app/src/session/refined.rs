@@ -47,4 +47,3 @@ pub struct Refined {
     /// with the buffers (the last two side by side).
     pub times_ms: [f64; 3],
 }
-

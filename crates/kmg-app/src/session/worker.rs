@@ -22,9 +22,9 @@ use kmg_core::{
 
 use super::error::SessionError;
 use super::{HISTOGRAM_BINS, HistoryPoint, Refined};
+use crate::export::{ExportError, ExportOptions, export_mesh, export_svg};
 use crate::gpu_mesh::Shown;
 use crate::gpu_mesh::{MeshLayer, next_version};
-use crate::export::{ExportError, ExportOptions, export_mesh, export_svg};
 
 /// How the worker steps.
 #[derive(Clone, Copy, Debug, PartialEq)]

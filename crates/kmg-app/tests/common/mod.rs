@@ -60,12 +60,12 @@ pub fn settle(h: &mut Harness<'static, StudioApp>) {
 /// mouse sends).
 pub fn draw_shape(
     h: &mut Harness<'static, StudioApp>,
-    tool: kmg_app::app::draw_mode::Tool,
+    tool: kmg_app::app::draw_tool::Tool,
     a: kmg_core::DVec2,
     b: kmg_core::DVec2,
 ) {
     use kmg_app::Action;
-    use kmg_app::app::draw_mode::{DrawAction, Mode};
+    use kmg_app::app::draw_tool::{DrawAction, Mode};
     let app = h.state_mut();
     app.act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
     app.act(Action::Draw(DrawAction::SetTool(tool)));
@@ -78,7 +78,7 @@ pub fn draw_shape(
 /// The 2 × 1 plate with two holes of radius 0.2 at (±0.5, 0): `R1 - C1 - C2`, drawn.
 pub fn plate(h: &mut Harness<'static, StudioApp>) {
     use kmg_app::Action;
-    use kmg_app::app::draw_mode::{DrawAction, Tool};
+    use kmg_app::app::draw_tool::{DrawAction, Tool};
     use kmg_core::DVec2;
     draw_shape(
         h,
