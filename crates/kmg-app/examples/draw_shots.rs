@@ -9,26 +9,23 @@
 //! corner and the grid), drags a circle for 90 frames while the mesher runs, names the
 //! boundary, and writes `draw-polygon.png`, `draw-drag.png`, `draw-boundary.png` to OUT_DIR.
 
+use kmg_app::png_out::ShotQueue;
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
 use kmg_app::{Action, StudioApp, args::AppConfig};
 use kmg_core::DVec2;
 
-type Slot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
-
 struct Shots {
     app: StudioApp,
-    out: PathBuf,
     phase: usize,
     wait: usize,
     drag_frame: usize,
     frame_ms: Vec<f64>,
     last: Option<Instant>,
     iterations: (usize, usize),
-    pending: Vec<(String, Slot)>,
+    shots: ShotQueue,
     done: bool,
 }
 
@@ -45,16 +42,7 @@ impl Shots {
     }
 
     fn shot(&mut self, ctx: &egui::Context, name: &str) {
-        let slot: Slot = Arc::new(Mutex::new(None));
-        let s2 = slot.clone();
-        let repaint = ctx.clone();
-        ctx.request_screenshot(move |image| {
-            if let Ok(mut s) = s2.lock() {
-                *s = Some(image);
-            }
-            repaint.request_repaint();
-        });
-        self.pending.push((name.to_owned(), slot));
+        self.shots.request(ctx, name);
     }
 
     fn script(&mut self, ctx: &egui::Context) {
@@ -171,7 +159,7 @@ impl Shots {
                 self.shot(ctx, "draw-boundary.png");
                 self.phase = 11;
             }
-            11 if self.pending.is_empty() => {
+            11 if self.shots.is_empty() => {
                 self.report();
                 self.done = true;
                 // Nothing to save: no unsaved-changes question holds the window open.
@@ -200,27 +188,12 @@ impl Shots {
             self.iterations.1 - self.iterations.0
         );
     }
-
-    fn save_shots(&mut self) {
-        let out = self.out.clone();
-        self.pending.retain(|(name, slot)| {
-            let Some(image) = slot.lock().ok().and_then(|mut s| s.take()) else {
-                return true;
-            };
-            let path = out.join(name);
-            match kmg_app::png_out::save_png(&path, &image) {
-                Ok(()) => println!("screenshot: {}", path.display()),
-                Err(e) => eprintln!("cannot save {}: {e}", path.display()),
-            }
-            false
-        });
-    }
 }
 
 impl eframe::App for Shots {
     fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
         self.app.logic(ctx, frame);
-        self.save_shots();
+        self.shots.save_arrived();
         if !self.done {
             self.script(ctx);
         }
@@ -252,14 +225,13 @@ fn main() {
         Box::new(move |cc| {
             Ok(Box::new(Shots {
                 app: StudioApp::new(cc, config),
-                out,
                 phase: 0,
                 wait: 0,
                 drag_frame: 0,
                 frame_ms: Vec::new(),
                 last: None,
                 iterations: (0, 0),
-                pending: Vec::new(),
+                shots: ShotQueue::new(out),
                 done: false,
             }))
         }),

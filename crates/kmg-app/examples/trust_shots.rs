@@ -11,14 +11,12 @@
 //! with a round bore) and writes `gear-boundary.png` in Boundary mode. The second (`small`)
 //! opens a 1024 × 700 window in Draw mode and writes `draw-1024x700.png`.
 
+use kmg_app::png_out::ShotQueue;
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
 
 use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
 use kmg_app::{Action, StudioApp, args::AppConfig};
 use kmg_core::DVec2;
-
-type Slot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
 
 struct Shots {
     app: StudioApp,
@@ -26,7 +24,7 @@ struct Shots {
     small: bool,
     phase: usize,
     wait: usize,
-    pending: Vec<(String, Slot)>,
+    shots: ShotQueue,
     done: bool,
 }
 
@@ -78,16 +76,7 @@ impl Shots {
     }
 
     fn shot(&mut self, ctx: &egui::Context, name: &str) {
-        let slot: Slot = Arc::new(Mutex::new(None));
-        let s2 = slot.clone();
-        let repaint = ctx.clone();
-        ctx.request_screenshot(move |image| {
-            if let Ok(mut s) = s2.lock() {
-                *s = Some(image);
-            }
-            repaint.request_repaint();
-        });
-        self.pending.push((name.to_owned(), slot));
+        self.shots.request(ctx, name);
     }
 
     fn state(&self, what: &str) {
@@ -187,7 +176,7 @@ impl Shots {
                 println!("viewport: {:?}", self.app.view().rect);
                 self.phase = 11;
             }
-            11 if self.pending.is_empty() => {
+            11 if self.shots.is_empty() => {
                 self.done = true;
                 self.app.session_mut().mark_saved();
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -195,27 +184,12 @@ impl Shots {
             _ => {}
         }
     }
-
-    fn save_shots(&mut self) {
-        let out = self.out.clone();
-        self.pending.retain(|(name, slot)| {
-            let Some(image) = slot.lock().ok().and_then(|mut s| s.take()) else {
-                return true;
-            };
-            let path = out.join(name);
-            match kmg_app::png_out::save_png(&path, &image) {
-                Ok(()) => println!("screenshot: {}", path.display()),
-                Err(e) => eprintln!("cannot save {}: {e}", path.display()),
-            }
-            false
-        });
-    }
 }
 
 impl eframe::App for Shots {
     fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
         self.app.logic(ctx, frame);
-        self.save_shots();
+        self.shots.save_arrived();
         if !self.done {
             self.script(ctx);
         }
@@ -253,11 +227,11 @@ fn main() {
         Box::new(move |cc| {
             Ok(Box::new(Shots {
                 app: StudioApp::new(cc, config),
-                out,
+                out: out.clone(),
                 small,
                 phase: 0,
                 wait: 0,
-                pending: Vec::new(),
+                shots: ShotQueue::new(out),
                 done: false,
             }))
         }),

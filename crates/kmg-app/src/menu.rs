@@ -34,6 +34,10 @@ impl StudioApp {
                 let item = |ui: &mut egui::Ui, text: &str, key: &str| {
                     ui.add(egui::Button::new(text).shortcut_text(key)).clicked()
                 };
+                if item(ui, "New drawing", "Ctrl+N") {
+                    self.push(Action::NewDrawing);
+                    ui.close();
+                }
                 if item(ui, "Open scene…", "Ctrl+O") {
                     self.push(Action::OpenScene);
                     ui.close();
@@ -82,7 +86,7 @@ impl StudioApp {
                     ui.close();
                 }
             });
-            self.file_menu_rect = file.response.rect;
+            self.files.file_menu_rect = file.response.rect;
             ui.menu_button("Edit", |ui| {
                 let undo = self.session().undo_label();
                 let redo = self.session().redo_label();
@@ -136,7 +140,7 @@ impl StudioApp {
     }
 
     pub(crate) fn windows_ui(&mut self, ctx: &egui::Context) {
-        if self.show_export {
+        if self.files.show_export {
             let mut open = true;
             egui::Window::new("Export mesh")
                 .open(&mut open)
@@ -144,28 +148,31 @@ impl StudioApp {
                 .collapsible(false)
                 .show(ctx, |ui| {
                     egui::ComboBox::from_label("file type")
-                        .selected_text(self.export.format.name())
+                        .selected_text(self.files.export.format.name())
                         .show_ui(ui, |ui| {
                             for f in Format::ALL {
                                 ui.selectable_value(
-                                    &mut self.export.format,
+                                    &mut self.files.export.format,
                                     f,
                                     format!("{} (.{})", f.name(), f.extension()),
                                 );
                             }
                         });
                     ui.add(
-                        egui::Slider::new(&mut self.export.refine, 0..=MAX_EXPORT_REFINE)
+                        egui::Slider::new(&mut self.files.export.refine, 0..=MAX_EXPORT_REFINE)
                             .text("refine levels"),
                     );
                     ui.horizontal(|ui| {
                         ui.label("element order");
-                        ui.radio_value(&mut self.export.order, 1, "3-node");
-                        ui.radio_value(&mut self.export.order, 2, "6-node");
+                        ui.radio_value(&mut self.files.export.order, 1, "3-node");
+                        ui.radio_value(&mut self.files.export.order, 2, "6-node");
                     });
                     ui.add_enabled(
-                        self.export.order == 2,
-                        egui::Checkbox::new(&mut self.export.curved, "curved boundary midpoints"),
+                        self.files.export.order == 2,
+                        egui::Checkbox::new(
+                            &mut self.files.export.curved,
+                            "curved boundary midpoints",
+                        ),
                     );
                     ui.label(
                         RichText::new("the file's extension picks the type when it names one")
@@ -173,14 +180,14 @@ impl StudioApp {
                     );
                     if ui.button("Export…").clicked() {
                         self.push(Action::ExportMesh);
-                        self.show_export = false;
+                        self.files.show_export = false;
                     }
                 });
             if !open {
-                self.show_export = false;
+                self.files.show_export = false;
             }
         }
-        if self.show_shortcuts {
+        if self.files.show_shortcuts {
             let mut open = true;
             egui::Window::new("Keyboard shortcuts")
                 .open(&mut open)
@@ -196,10 +203,10 @@ impl StudioApp {
                     });
                 });
             if !open {
-                self.show_shortcuts = false;
+                self.files.show_shortcuts = false;
             }
         }
-        if let Some(q) = self.question.clone() {
+        if let Some(q) = self.files.question.clone() {
             egui::Modal::new(egui::Id::unique("question before writing")).show(
                 ctx,
                 |ui| match &q {
@@ -213,11 +220,11 @@ impl StudioApp {
                         ));
                         ui.horizontal(|ui| {
                             if ui.button("Run to convergence").clicked() {
-                                self.question = None;
+                                self.files.question = None;
                                 self.push(Action::RunToConvergence);
                             }
                             if ui.button("Export anyway").clicked() {
-                                self.question = None;
+                                self.files.question = None;
                                 let purpose = if *action == Action::ExportSvg {
                                     DialogPurpose::ExportSvg
                                 } else {
@@ -226,7 +233,7 @@ impl StudioApp {
                                 self.start_dialog(purpose);
                             }
                             if ui.button("Cancel").clicked() {
-                                self.question = None;
+                                self.files.question = None;
                             }
                         });
                     }
@@ -235,18 +242,18 @@ impl StudioApp {
                         ui.label(format!("{} exists already.", path.display()));
                         ui.horizontal(|ui| {
                             if ui.button("Replace").clicked() {
-                                self.question = None;
+                                self.files.question = None;
                                 self.write_answer(purpose.clone(), path.clone());
                             }
                             if ui.button("Cancel").clicked() {
-                                self.question = None;
+                                self.files.question = None;
                             }
                         });
                     }
                 },
             );
         }
-        if let Some(action) = self.confirm.clone() {
+        if let Some(action) = self.files.confirm.clone() {
             egui::Modal::new(egui::Id::unique("unsaved changes")).show(ctx, |ui| {
                 ui.heading("Unsaved changes");
                 ui.label("The scene has changes that are not saved.");
@@ -257,15 +264,15 @@ impl StudioApp {
                         "Save as…"
                     };
                     if ui.button(save).clicked() {
-                        self.confirm = None;
+                        self.files.confirm = None;
                         self.save_then(action.clone());
                     }
                     if ui.button("Discard changes").clicked() {
-                        self.confirm = None;
+                        self.files.confirm = None;
                         self.discard_then(action.clone());
                     }
                     if ui.button("Cancel").clicked() {
-                        self.confirm = None;
+                        self.files.confirm = None;
                     }
                 });
             });

@@ -122,13 +122,13 @@ impl StudioApp {
             }
             ui.separator();
             ui.add_enabled(
-                !self.max_speed,
-                egui::Slider::new(&mut self.speed, 1.0..=1000.0)
+                !self.run.max_speed,
+                egui::Slider::new(&mut self.run.speed, 1.0..=1000.0)
                     .logarithmic(true)
                     .suffix(" steps/s")
                     .text("speed"),
             );
-            ui.checkbox(&mut self.max_speed, "max");
+            ui.checkbox(&mut self.run.max_speed, "max");
             if let Some(p) = self.session().progress() {
                 ui.separator();
                 let secs = p.started.elapsed().as_secs_f32();
@@ -223,12 +223,12 @@ impl StudioApp {
 
             let label = ui.label("seed");
             let r = ui
-                .add(egui::DragValue::new(&mut self.draft_seed).range(0..=u64::MAX))
+                .add(egui::DragValue::new(&mut self.drafts.draft_seed).range(0..=u64::MAX))
                 .labelled_by(label.id);
             if ((r.changed() && !r.dragged()) || r.drag_stopped())
-                && self.draft_seed != settings.seed
+                && self.drafts.draft_seed != settings.seed
             {
-                self.push(Action::Session(Command::SetSeed(self.draft_seed)));
+                self.push(Action::Session(Command::SetSeed(self.drafts.draft_seed)));
             }
             ui.end_row();
         });
@@ -279,7 +279,7 @@ impl StudioApp {
         }
         ui.separator();
         ui.heading("Refinement");
-        ui.add(egui::Slider::new(&mut self.refine_levels, 1..=6).text("levels"));
+        ui.add(egui::Slider::new(&mut self.run.refine_levels, 1..=6).text("levels"));
         let refined = self.session().refined().map(|r| r.levels);
         ui.horizontal(|ui| {
             if ui
@@ -287,7 +287,7 @@ impl StudioApp {
                 .on_hover_text("split every triangle into four, this many times")
                 .clicked()
             {
-                self.push(Action::Session(Command::Refine(self.refine_levels)));
+                self.push(Action::Session(Command::Refine(self.run.refine_levels)));
             }
             if refined.is_some() && ui.button("Unrefine").clicked() {
                 self.push(Action::Session(Command::Refine(0)));
@@ -302,6 +302,7 @@ impl StudioApp {
         ui.checkbox(&mut self.layers.nodes, "Nodes");
         ui.checkbox(&mut self.layers.fixed, "Fixed points");
         ui.checkbox(&mut self.layers.boundary, "Boundary");
+        ui.checkbox(&mut self.viewport.axes, "Axes");
         let has_ma = !self.session().medial_axis().is_empty();
         ui.checkbox(&mut self.layers.medial_axis, "Medial axis")
             .on_hover_text(if has_ma {
@@ -313,43 +314,47 @@ impl StudioApp {
         ui.heading("Typed functions");
         ui.label("d(x, y): replaces the domain (empty: the scene's own)");
         let r = ui.add(
-            egui::TextEdit::multiline(&mut self.d_text)
+            egui::TextEdit::multiline(&mut self.drafts.d_text)
                 .hint_text("max(abs(x), abs(y)) - 1")
                 .desired_rows(3)
                 .code_editor()
                 .desired_width(f32::INFINITY),
         );
         if self.typed_edit(&r, true) {
-            self.push(Action::Session(Command::SetDistance(self.d_text.clone())));
+            self.push(Action::Session(Command::SetDistance(
+                self.drafts.d_text.clone(),
+            )));
         }
         if let Some(e) = self.distance_error() {
             ui.label(RichText::new(format!("d: {e}")).color(BAD_RED));
         }
         ui.label("h(x, y): replaces the size function (may use d)");
         let r = ui.add(
-            egui::TextEdit::multiline(&mut self.h_text)
+            egui::TextEdit::multiline(&mut self.drafts.h_text)
                 .hint_text("1 + 2*abs(d)")
                 .desired_rows(2)
                 .code_editor()
                 .desired_width(f32::INFINITY),
         );
         if self.typed_edit(&r, false) {
-            self.push(Action::Session(Command::SetSizeExpr(self.h_text.clone())));
+            self.push(Action::Session(Command::SetSizeExpr(
+                self.drafts.h_text.clone(),
+            )));
         }
         if let Some(e) = self.size_error() {
             ui.label(RichText::new(format!("h: {e}")).color(BAD_RED));
         }
         ui.horizontal(|ui| {
             egui::ComboBox::from_label("apply")
-                .selected_text(match self.apply_after {
+                .selected_text(match self.drafts.apply_after {
                     None => "on Enter".to_owned(),
                     Some(s) => format!("{s:.1} s after typing"),
                 })
                 .show_ui(ui, |ui| {
-                    ui.selectable_value(&mut self.apply_after, None, "on Enter");
+                    ui.selectable_value(&mut self.drafts.apply_after, None, "on Enter");
                     for s in [0.5, 1.0, 2.0] {
                         ui.selectable_value(
-                            &mut self.apply_after,
+                            &mut self.drafts.apply_after,
                             Some(s),
                             format!("{s:.1} s after typing"),
                         );
@@ -378,9 +383,9 @@ impl StudioApp {
     /// chosen pause after the last keystroke.
     fn typed_edit(&mut self, r: &egui::Response, distance: bool) -> bool {
         let text = if distance {
-            &mut self.d_text
+            &mut self.drafts.d_text
         } else {
-            &mut self.h_text
+            &mut self.drafts.h_text
         };
         let now = r.ctx.input(|i| i.time);
         let enter = r.has_focus()
@@ -400,19 +405,16 @@ impl StudioApp {
         if enter {
             // The editor inserted a newline at the cursor: an expression has none.
             *text = text.replace(['\n', '\r'], " ").trim().to_owned();
-            self.typed_at = None;
+            self.drafts.typed_at = None;
             return true;
         }
         if r.changed() {
-            self.typed_at = Some((distance, now));
+            self.drafts.typed(distance, now);
         }
-        if let (Some(pause), Some((which, at))) = (self.apply_after, self.typed_at)
-            && which == distance
-        {
-            if now - at >= pause {
-                self.typed_at = None;
-                return true;
-            }
+        if self.drafts.due(distance, now) {
+            return true;
+        }
+        if self.drafts.waiting(distance) {
             r.ctx
                 .request_repaint_after(std::time::Duration::from_millis(100));
         }
@@ -426,7 +428,7 @@ impl StudioApp {
         let b = settings.bbox();
         let current = [b.min[0], b.max[0], b.min[1], b.max[1]];
         // A draft made from another box (a restart, an undo) starts again from this one.
-        let mut draft = match self.bbox_draft {
+        let mut draft = match self.drafts.bbox_draft {
             Some((from, d)) if from == current => d,
             _ => current,
         };
@@ -447,11 +449,11 @@ impl StudioApp {
                 }
             }
         });
-        self.bbox_draft = Some((current, draft));
+        self.drafts.bbox_draft = Some((current, draft));
         if done && draft != current {
             let bbox = kmg_core::BBox::new([draft[0], draft[2]], [draft[1], draft[3]]);
             self.push(Action::Session(Command::SetBBox(Some(bbox))));
-            self.bbox_draft = None;
+            self.drafts.bbox_draft = None;
         }
         if ui
             .button("Fit box to domain")
@@ -461,7 +463,7 @@ impl StudioApp {
             .clicked()
         {
             self.push(Action::FitBox);
-            self.bbox_draft = None;
+            self.drafts.bbox_draft = None;
         }
         if let Some(p) = self.session().domain_leaves_box() {
             ui.label(

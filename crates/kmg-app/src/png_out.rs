@@ -74,3 +74,59 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// Where a requested screenshot arrives.
+type Slot = std::sync::Arc<std::sync::Mutex<Option<std::sync::Arc<egui::ColorImage>>>>;
+
+/// Screenshots asked of the window and written as PNGs into a folder once they arrive (what
+/// the screenshot examples share).
+#[derive(Default)]
+pub struct ShotQueue {
+    out: PathBuf,
+    pending: Vec<(String, Slot)>,
+}
+
+impl ShotQueue {
+    /// A queue writing into `out`.
+    pub fn new(out: PathBuf) -> Self {
+        Self {
+            out,
+            pending: Vec::new(),
+        }
+    }
+
+    /// Asks the window for a screenshot, to be written as `name`.
+    pub fn request(&mut self, ctx: &egui::Context, name: &str) {
+        let slot: Slot = Default::default();
+        let s2 = slot.clone();
+        let repaint = ctx.clone();
+        ctx.request_screenshot(move |image| {
+            if let Ok(mut s) = s2.lock() {
+                *s = Some(image);
+            }
+            repaint.request_repaint();
+        });
+        self.pending.push((name.to_owned(), slot));
+    }
+
+    /// Writes the screenshots that arrived (said on stdout, failures on stderr).
+    pub fn save_arrived(&mut self) {
+        let out = self.out.clone();
+        self.pending.retain(|(name, slot)| {
+            let Some(image) = slot.lock().ok().and_then(|mut s| s.take()) else {
+                return true;
+            };
+            let path = out.join(name);
+            match save_png(&path, &image) {
+                Ok(()) => println!("screenshot: {}", path.display()),
+                Err(e) => eprintln!("cannot save {}: {e}", path.display()),
+            }
+            false
+        });
+    }
+
+    /// Whether every requested screenshot was written.
+    pub fn is_empty(&self) -> bool {
+        self.pending.is_empty()
+    }
+}

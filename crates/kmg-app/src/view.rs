@@ -95,9 +95,70 @@ impl View {
     }
 }
 
+/// Axis ticks of the world interval `[lo, hi]` seen at `scale` screen points per unit: the
+/// step, the smallest of 1, 2 or 5 × 10^k that is at least `min_px` points wide, and its
+/// multiples inside the interval (none when the interval or the scale is not usable, at most
+/// 1 000).
+pub fn axis_ticks(lo: f64, hi: f64, scale: f64, min_px: f64) -> (f64, Vec<f64>) {
+    if !(lo.is_finite() && hi.is_finite() && hi > lo && scale > 0.0 && min_px > 0.0) {
+        return (0.0, Vec::new());
+    }
+    let least = min_px / scale;
+    let mut step = 10f64.powf(least.log10().floor());
+    for m in [1.0, 2.0, 5.0, 10.0] {
+        if m * step >= least * (1.0 - 1e-12) {
+            step *= m;
+            break;
+        }
+    }
+    let (a, b) = ((lo / step).ceil(), (hi / step).floor());
+    if !(b - a < 1000.0) {
+        return (step, Vec::new());
+    }
+    let ticks = (a as i64..=b as i64)
+        .map(|k| {
+            let v = k as f64 * step;
+            // No "-0".
+            if v == 0.0 { 0.0 } else { v }
+        })
+        .collect();
+    (step, ticks)
+}
+
+/// A tick value as the axes write it: as many decimals as the step needs.
+pub fn tick_label(v: f64, step: f64) -> String {
+    let decimals = if step > 0.0 {
+        (-step.log10().floor()).max(0.0) as usize
+    } else {
+        0
+    };
+    let v = if v.abs() < 0.5 * step { 0.0 } else { v };
+    format!("{v:.decimals$}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axis_ticks_are_round_steps_inside_the_interval() {
+        // 100 points per unit, 60 points at least: a step of 1.
+        let (step, t) = axis_ticks(-0.3, 2.7, 100.0, 60.0);
+        assert_eq!(step, 1.0);
+        assert_eq!(t, vec![0.0, 1.0, 2.0]);
+        // 1000 points per unit, 60 points: 0.06 → 0.1.
+        let (step, t) = axis_ticks(0.0, 0.35, 1000.0, 60.0);
+        assert!((step - 0.1).abs() < 1e-15);
+        assert_eq!(t.len(), 4);
+        // 0.025 → 0.05; 0.15 → 0.2.
+        assert!((axis_ticks(0.0, 1.0, 2400.0, 60.0).0 - 0.05).abs() < 1e-15);
+        assert!((axis_ticks(0.0, 1.0, 400.0, 60.0).0 - 0.2).abs() < 1e-15);
+        assert_eq!(axis_ticks(1.0, 1.0, 100.0, 60.0).1, Vec::<f64>::new());
+        assert_eq!(axis_ticks(0.0, f64::NAN, 100.0, 60.0).1, Vec::<f64>::new());
+        assert_eq!(tick_label(0.30000000000000004, 0.1), "0.3");
+        assert_eq!(tick_label(-1e-17, 0.05), "0.00");
+        assert_eq!(tick_label(20.0, 10.0), "20");
+    }
 
     fn view() -> View {
         View {

@@ -15,30 +15,7 @@ use kmg_app::{Action, StudioApp};
 use kmg_core::{DVec2, Format, scene_file};
 
 mod common;
-use common::{harness, sync};
-
-/// One frame, then the worker's answer to what it sent, then a frame that shows it.
-fn step(h: &mut Harness<'static, StudioApp>) {
-    h.step();
-    sync(h);
-    h.step();
-    sync(h);
-}
-
-fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
-    step(h);
-    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    for _ in 0..limit.max(1) * 100 {
-        if !h.state().busy() && !h.state().dialog_pending() {
-            break;
-        }
-        assert!(std::time::Instant::now() < end, "still busy after 120 s");
-        step(h);
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
-    step(h);
-    assert!(!h.state().busy(), "still stepping after {limit} frames");
-}
+use common::{harness, settle_within as settle, step};
 
 fn steps(h: &mut Harness<'static, StudioApp>, n: usize) {
     h.state_mut().act(Action::Step(n));
@@ -528,9 +505,9 @@ fn export_writes_every_format_readable_by_the_readers_and_kmg_check() {
     for (k, format) in Format::ALL.into_iter().enumerate() {
         for (refine, order) in [(0, 1), (1, 2)] {
             let path = dir.join(format!("mesh{k}-{refine}{order}.{}", format.extension()));
-            h.state_mut().export.format = format;
-            h.state_mut().export.refine = refine;
-            h.state_mut().export.order = order;
+            h.state_mut().files.export.format = format;
+            h.state_mut().files.export.refine = refine;
+            h.state_mut().files.export.order = order;
             dialogs.push_save(&path);
             h.state_mut().act(Action::ExportMesh);
             settle(&mut h, 200);

@@ -8,7 +8,7 @@ use kmg_app::{Action, HISTOGRAM_BINS, RunMode, StudioApp};
 use kmg_core::Histogram;
 
 mod common;
-use common::sync;
+use common::{settle_within as settle, step};
 
 fn harness(example: &str) -> Harness<'static, StudioApp> {
     let config = AppConfig {
@@ -18,29 +18,6 @@ fn harness(example: &str) -> Harness<'static, StudioApp> {
     Harness::builder()
         .with_size([1400.0, 900.0])
         .build_eframe(move |cc| StudioApp::new(cc, config))
-}
-
-/// One frame, then the worker's answer to what it sent, then a frame that shows it.
-fn step(h: &mut Harness<'static, StudioApp>) {
-    h.step();
-    sync(h);
-    h.step();
-    sync(h);
-}
-
-fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
-    step(h);
-    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    for _ in 0..limit.max(1) * 100 {
-        if !h.state().busy() && !h.state().dialog_pending() {
-            break;
-        }
-        assert!(std::time::Instant::now() < end, "still busy after 120 s");
-        step(h);
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
-    step(h);
-    assert!(!h.state().busy(), "still stepping after {limit} frames");
 }
 
 #[test]
@@ -256,7 +233,7 @@ fn toggling_the_medial_axis_changes_what_is_drawn() {
 #[test]
 fn play_and_pause_with_the_space_key() {
     let mut h = harness("disc");
-    h.state_mut().speed = 2.0;
+    h.state_mut().run.speed = 2.0;
     step(&mut h);
     let t0 = std::time::Instant::now();
     h.key_press(egui::Key::Space);

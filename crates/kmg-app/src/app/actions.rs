@@ -24,21 +24,18 @@ impl StudioApp {
             Action::Live(command) => {
                 let _ = self.command(command, true);
             }
-            Action::Step(n) => {
-                self.run_mode = RunMode::Paused;
-                self.pending_steps = self.pending_steps.saturating_add(n);
-            }
+            Action::Step(n) => self.run.queue_steps(n),
             Action::TogglePlay => {
-                self.run_mode = if self.run_mode == RunMode::Paused {
+                self.run.run_mode = if self.run.run_mode == RunMode::Paused {
                     RunMode::Playing
                 } else {
                     RunMode::Paused
                 };
-                self.step_credit = 0.0;
+                self.run.step_credit = 0.0;
             }
-            Action::RunToConvergence => self.run_mode = RunMode::ToConvergence,
+            Action::RunToConvergence => self.run.run_mode = RunMode::ToConvergence,
             Action::GrabFixed(p) => {
-                self.drag = Some(FixedDrag {
+                self.viewport.drag = Some(FixedDrag {
                     origin: p,
                     current: p,
                     refused: None,
@@ -46,7 +43,7 @@ impl StudioApp {
                 });
             }
             Action::DragFixed(to) => {
-                if let Some(mut drag) = self.drag.take() {
+                if let Some(mut drag) = self.viewport.drag.take() {
                     drag.pointer = to;
                     if to != drag.current {
                         match self.session.apply_unrecorded(Command::MoveFixed {
@@ -60,11 +57,11 @@ impl StudioApp {
                             Err(e) => drag.refused = Some(e.to_string()),
                         }
                     }
-                    self.drag = Some(drag);
+                    self.viewport.drag = Some(drag);
                 }
             }
             Action::DropFixed => {
-                if let Some(drag) = self.drag.take() {
+                if let Some(drag) = self.viewport.drag.take() {
                     // One undo entry for the whole drag.
                     if drag.current != drag.origin {
                         self.session.record(Edit {
@@ -89,7 +86,7 @@ impl StudioApp {
                         self.fail(format!("cannot add a fixed point: {e}"));
                     }
                 } else {
-                    self.needs_fit = true;
+                    self.viewport.needs_fit = true;
                 }
             }
             Action::Draw(a) => self.draw_act(a),
@@ -100,7 +97,7 @@ impl StudioApp {
                 }
                 Err(e) => self.fail(format!("cannot fit the box: {e}")),
             },
-            Action::Fit => self.needs_fit = true,
+            Action::Fit => self.viewport.needs_fit = true,
             Action::Undo => {
                 let restarts = self.session.restarts();
                 let drawing = self.session.settings().file.drawing.clone();
@@ -126,9 +123,10 @@ impl StudioApp {
             | Action::Quit
             | Action::ImportOutline
             | Action::ImportPath(_)
+            | Action::NewDrawing
                 if self.session.dirty() =>
             {
-                self.confirm = Some(action);
+                self.files.confirm = Some(action);
             }
             other => self.perform(other),
         }
@@ -139,35 +137,48 @@ impl StudioApp {
         match action {
             Action::New(name) => {
                 if self.command(Command::SetExample(name), false).is_ok() {
-                    self.scene_path = None;
+                    self.files.scene_path = None;
                 }
             }
+            Action::NewDrawing => self.new_drawing(),
+            Action::ArmZoomBox => {
+                self.viewport.zoom_box = Some(None);
+                self.note("drag a rectangle to zoom to it (Escape: no zoom)");
+            }
+            Action::ZoomBox(a, b) => {
+                self.viewport.zoom_box = None;
+                if !self.viewport.zoom_to(a, b, 0.0) {
+                    self.note("drag a larger rectangle to zoom");
+                }
+            }
+            Action::ZoomToSelection => self.zoom_to_selection(),
+            Action::ZoomToWorst => self.zoom_to_worst(),
             Action::OpenScene => self.start_dialog(DialogPurpose::Open),
             Action::OpenPath(path) => self.open_path(&path),
             Action::ImportOutline => self.start_dialog(DialogPurpose::ImportOutline),
             Action::ImportPath(path) => self.import_outline(&path),
-            Action::SaveScene => match self.scene_path.clone() {
+            Action::SaveScene => match self.files.scene_path.clone() {
                 Some(path) => {
                     self.save_to(&path);
                 }
                 None => self.start_dialog(DialogPurpose::SaveAs(None)),
             },
             Action::SaveSceneAs => self.start_dialog(DialogPurpose::SaveAs(None)),
-            Action::ShowExport => self.show_export = true,
+            Action::ShowExport => self.files.show_export = true,
             // A mesh that is not converged is written only when the person says so.
             Action::ExportMesh | Action::ExportSvg if !self.session.converged() => {
-                self.question = Some(Question::Unconverged(action));
+                self.files.question = Some(Question::Unconverged(action));
             }
             Action::ExportMesh => self.start_dialog(DialogPurpose::ExportMesh),
             Action::ExportPng => self.start_dialog(DialogPurpose::ExportPng),
             Action::ExportSvg => self.start_dialog(DialogPurpose::ExportSvg),
             Action::Quit => {
-                self.quit = true;
+                self.files.quit = true;
                 if let Some(ctx) = &self.ctx {
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                 }
             }
-            Action::ShowShortcuts => self.show_shortcuts = true,
+            Action::ShowShortcuts => self.files.show_shortcuts = true,
             other => self.act(other),
         }
     }
@@ -204,29 +215,29 @@ impl StudioApp {
             self.session.apply(command)
         };
         match which {
-            Some(true) => self.d_error = result.as_ref().err().map(ToString::to_string),
-            Some(false) => self.h_error = result.as_ref().err().map(ToString::to_string),
+            Some(true) => self.drafts.d_error = result.as_ref().err().map(ToString::to_string),
+            Some(false) => self.drafts.h_error = result.as_ref().err().map(ToString::to_string),
             None => {
                 // A refused edit is shown in the left panel (Session::error).
             }
         }
         if restarts && result.is_ok() {
-            self.pending_steps = 0;
-            self.run_mode = RunMode::Paused;
+            self.run.pending_steps = 0;
+            self.run.run_mode = RunMode::Paused;
         }
         if result.is_ok() && follows {
             self.follow();
         }
         if fresh && result.is_ok() {
-            self.needs_fit = true;
+            self.viewport.needs_fit = true;
             self.sync_texts();
         }
         if self.session.settings().bbox() != bbox_before {
             // The box followed the domain: show all of it.
-            self.needs_fit = true;
+            self.viewport.needs_fit = true;
         }
         self.draft_h0 = self.session.settings().h0;
-        self.draft_seed = self.session.settings().seed;
+        self.drafts.draft_seed = self.session.settings().seed;
         result
     }
 
@@ -239,39 +250,39 @@ impl StudioApp {
     ) {
         let restarted = self.session.restarts() != restarts;
         if restarted {
-            self.pending_steps = 0;
-            self.run_mode = RunMode::Paused;
+            self.run.pending_steps = 0;
+            self.run.run_mode = RunMode::Paused;
         }
         if restarted || self.session.settings().file.drawing != drawing {
             self.follow();
         }
         self.sync_texts();
         self.draft_h0 = self.session.settings().h0;
-        self.draft_seed = self.session.settings().seed;
+        self.drafts.draft_seed = self.session.settings().seed;
     }
 
     /// After an edit: the mesh flows on to convergence for the new input (Play at its rate
     /// goes on playing; paused or converged, it runs to convergence).
     pub(crate) fn follow(&mut self) {
-        if self.run_mode != RunMode::Playing {
-            self.run_mode = RunMode::ToConvergence;
+        if self.run.run_mode != RunMode::Playing {
+            self.run.run_mode = RunMode::ToConvergence;
         }
     }
 
     pub(crate) fn sync_texts(&mut self) {
         let s = self.session.settings();
-        self.d_text = s
+        self.drafts.d_text = s
             .distance
             .as_ref()
             .map(|e| e.text().to_owned())
             .unwrap_or_default();
-        self.h_text = s
+        self.drafts.h_text = s
             .size_expr
             .as_ref()
             .map(|e| e.text().to_owned())
             .unwrap_or_default();
-        self.d_error = None;
-        self.h_error = None;
+        self.drafts.d_error = None;
+        self.drafts.h_error = None;
         // The formula field shows the formula in effect.
         self.drawing.formula_text = self
             .drawing()
@@ -282,12 +293,12 @@ impl StudioApp {
 
     /// The scene files of `assets/scenes/` that New from example offers.
     pub fn bundled_scenes(&self) -> &[PathBuf] {
-        &self.bundled
+        &self.files.bundled
     }
 
     /// The unsaved-changes question answered Save: save, then carry on.
     pub(crate) fn save_then(&mut self, action: Action) {
-        match self.scene_path.clone() {
+        match self.files.scene_path.clone() {
             Some(path) => {
                 if self.save_to(&path) {
                     self.perform(action);
@@ -315,39 +326,39 @@ impl StudioApp {
     }
     /// The scene file being edited, once opened or saved.
     pub fn scene_path(&self) -> Option<&Path> {
-        self.scene_path.as_deref()
+        self.files.scene_path.as_deref()
     }
     /// Recent scene files, newest first.
     pub fn recent(&self) -> &[PathBuf] {
-        &self.recent
+        &self.files.recent
     }
     /// The action waiting for an answer about unsaved changes.
     pub fn confirming(&self) -> Option<&Action> {
-        self.confirm.as_ref()
+        self.files.confirm.as_ref()
     }
     /// The fixed point being dragged.
     pub fn fixed_drag(&self) -> Option<&FixedDrag> {
-        self.drag.as_ref()
+        self.viewport.drag.as_ref()
     }
     /// Whether a file dialog is open (or its answer not yet handled).
     pub fn dialog_pending(&self) -> bool {
-        self.dialog.is_some()
+        self.files.dialog.is_some()
     }
     /// The error under the d(x, y) field.
     pub fn distance_error(&self) -> Option<&str> {
-        self.d_error.as_deref()
+        self.drafts.d_error.as_deref()
     }
     /// The error under the h(x, y) field.
     pub fn size_error(&self) -> Option<&str> {
-        self.h_error.as_deref()
+        self.drafts.h_error.as_deref()
     }
     /// Hands in the file dialogs (tests use [`files::QueuedPaths`]).
     pub fn set_dialogs(&mut self, dialogs: Arc<dyn FileDialogs>) {
-        self.dialogs = dialogs;
+        self.files.dialogs = dialogs;
     }
     /// Whether Quit was chosen (and confirmed).
     pub fn quitting(&self) -> bool {
-        self.quit
+        self.files.quit
     }
 
     pub(crate) fn flush_actions(&mut self) {
@@ -371,6 +382,9 @@ impl StudioApp {
             }
             if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::O)) {
                 actions.push(Action::OpenScene);
+            }
+            if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::N)) {
+                actions.push(Action::NewDrawing);
             }
             if i.consume_shortcut(&sc(Modifiers::COMMAND, Key::E)) {
                 actions.push(Action::ShowExport);
@@ -407,10 +421,19 @@ impl StudioApp {
             if i.key_pressed(Key::F1) {
                 actions.push(Action::ShowShortcuts);
             }
+            if i.key_pressed(Key::Z) {
+                actions.push(Action::ArmZoomBox);
+            }
+            if i.key_pressed(Key::W) {
+                actions.push(Action::ZoomToWorst);
+            }
+            if i.key_pressed(Key::G) {
+                actions.push(Action::ZoomToSelection);
+            }
         });
         if !typing
             && ctx.input(|i| i.key_pressed(Key::Delete) || i.key_pressed(Key::Backspace))
-            && let Some(Hover::Node { index, fixed: true }) = self.hover
+            && let Some(Hover::Node { index, fixed: true }) = self.viewport.hover
             && let Some(p) = self.session.fixed_points().get(index).copied()
         {
             actions.push(Action::Session(Command::RemoveFixed(p)));
@@ -423,38 +446,30 @@ impl StudioApp {
     /// Tells the worker how to step: the run mode, the speed, counted steps (the worker
     /// paces the steps itself; the frame only sends what changed).
     pub(crate) fn advance(&mut self) {
-        let run = match self.run_mode {
-            // While a fixed point is dragged the mesh keeps smoothing, even when paused.
-            RunMode::Paused if self.drag.is_some() || self.drawing_dragged() => {
-                RunRate::Rate(self.speed.max(30.0))
-            }
-            RunMode::Paused => RunRate::Paused,
-            RunMode::Playing if self.max_speed => RunRate::Full,
-            RunMode::Playing => RunRate::Rate(self.speed),
-            RunMode::ToConvergence => RunRate::Full,
-        };
+        let dragging = self.viewport.drag.is_some() || self.drawing_dragged();
+        let run = self.run.rate(dragging);
         self.session.set_run(run);
-        if self.pending_steps > 0 {
-            self.session.add_steps(self.pending_steps);
-            self.pending_steps = 0;
+        if self.run.pending_steps > 0 {
+            self.session.add_steps(self.run.pending_steps);
+            self.run.pending_steps = 0;
         }
         if self.session.finished()
             && !self.session.busy()
-            && self.drag.is_none()
+            && self.viewport.drag.is_none()
             && !self.drawing_dragged()
         {
-            self.run_mode = RunMode::Paused;
+            self.run.run_mode = RunMode::Paused;
             self.session.set_run(RunRate::Paused);
         }
     }
 
     /// Whether the mesher is still to be stepped.
     pub fn busy(&self) -> bool {
-        self.pending_steps > 0
+        self.run.pending_steps > 0
             || self.session.busy()
             || (!self.session.finished()
-                && (self.run_mode != RunMode::Paused
-                    || self.drag.is_some()
+                && (self.run.run_mode != RunMode::Paused
+                    || self.viewport.drag.is_some()
                     || self.drawing_dragged()))
     }
 }

@@ -118,10 +118,12 @@ impl StudioApp {
     pub(crate) fn open_in_app_dialog(&mut self, purpose: DialogPurpose, reason: String) {
         let (title, save, name, exts) = self.dialog_spec(&purpose);
         let dir = self
+            .files
             .last_dir
             .clone()
             .or_else(|| {
-                self.scene_path
+                self.files
+                    .scene_path
                     .as_deref()
                     .and_then(Path::parent)
                     .map(Path::to_path_buf)
@@ -131,18 +133,18 @@ impl StudioApp {
         self.fail(format!(
             "{title}: {reason}; using the studio's own file dialog"
         ));
-        self.in_app = Some(InAppDialog::new(
+        self.files.in_app = Some(InAppDialog::new(
             purpose, &title, reason, save, dir, &name, exts,
         ));
     }
 
     /// The in-app dialog, if one is open.
     pub fn in_app_dialog(&self) -> Option<&InAppDialog> {
-        self.in_app.as_ref()
+        self.files.in_app.as_ref()
     }
 
     pub(crate) fn in_app_dialog_ui(&mut self, ctx: &egui::Context) {
-        let Some(mut d) = self.in_app.take() else {
+        let Some(mut d) = self.files.in_app.take() else {
             return;
         };
         let mut answer = Answer::None;
@@ -236,23 +238,23 @@ impl StudioApp {
             answer = Answer::Cancel;
         }
         match answer {
-            Answer::None => self.in_app = Some(d),
+            Answer::None => self.files.in_app = Some(d),
             Answer::Cancel => self.note(format!("{}: cancelled", d.title)),
             Answer::Accept(p) => {
                 if p.is_dir() {
                     d.enter(p);
-                    self.in_app = Some(d);
+                    self.files.in_app = Some(d);
                 } else if !d.save && !p.is_file() {
                     d.error = Some(format!("{} is not a file", p.display()));
-                    self.in_app = Some(d);
+                    self.files.in_app = Some(d);
                 } else if d.save
                     && p.parent()
                         .is_some_and(|dir| !dir.as_os_str().is_empty() && !dir.is_dir())
                 {
                     d.error = Some(format!("the folder of {} does not exist", p.display()));
-                    self.in_app = Some(d);
+                    self.files.in_app = Some(d);
                 } else {
-                    self.last_dir = p.parent().map(Path::to_path_buf);
+                    self.files.last_dir = p.parent().map(Path::to_path_buf);
                     self.dialog_answer(d.purpose, Some(p));
                 }
             }

@@ -19,14 +19,72 @@ pub(crate) enum DialogReply {
 }
 use crate::session::worker::ExportKind;
 
-impl StudioApp {
+/// Files and dialogs: the scene's path, the recent and bundled scenes, the file dialog being
+/// shown (native or the studio's own), the export options, the windows of the File and Help
+/// menus, the questions asked before an action, and the window title.
+pub struct FilesState {
+    pub(crate) dialogs: Arc<dyn FileDialogs>,
+    pub(crate) dialog: Option<(DialogPurpose, mpsc::Receiver<DialogReply>)>,
+    pub(crate) in_app: Option<super::file_dialog::InAppDialog>,
+    pub(crate) last_dir: Option<PathBuf>,
+    /// The scene's file (`None`: untitled).
+    pub(crate) scene_path: Option<PathBuf>,
+    pub(crate) recent: Vec<PathBuf>,
+    pub(crate) bundled: Vec<PathBuf>,
+    /// A PNG of the viewport waiting for its screenshot.
+    pub(crate) png: Option<(PathBuf, ShotSlot)>,
+    pub(crate) file_menu_rect: egui::Rect,
+    /// What Export mesh… writes.
+    pub export: ExportOptions,
+    pub(crate) show_export: bool,
+    pub(crate) show_shortcuts: bool,
+    /// An action waiting for the unsaved-changes question.
+    pub(crate) confirm: Option<Action>,
+    /// A question before a write (an unconverged mesh, a file to replace).
+    pub(crate) question: Option<Question>,
+    pub(crate) quit: bool,
+    pub(crate) title: String,
+}
+
+impl FilesState {
+    /// No scene file yet, queued dialogs (the app installs the native ones).
+    pub fn new() -> Self {
+        Self {
+            dialogs: Arc::new(files::QueuedPaths::default()),
+            dialog: None,
+            in_app: None,
+            last_dir: None,
+            scene_path: None,
+            recent: Vec::new(),
+            bundled: files::bundled_scenes(),
+            png: None,
+            file_menu_rect: egui::Rect::NOTHING,
+            export: ExportOptions::default(),
+            show_export: false,
+            show_shortcuts: false,
+            confirm: None,
+            question: None,
+            quit: false,
+            title: String::new(),
+        }
+    }
+
+    /// `path` first among the recent scenes (once, at most [`RECENT_LIMIT`] kept).
     pub(crate) fn push_recent(&mut self, path: &Path) {
         let path = path.canonicalize().unwrap_or_else(|_| path.to_owned());
         self.recent.retain(|p| p != &path);
         self.recent.insert(0, path);
         self.recent.truncate(RECENT_LIMIT);
     }
+}
 
+impl Default for FilesState {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl StudioApp {
     /// Opens a scene file; a failure is shown as the File message and changes nothing.
     pub fn open_path(&mut self, path: &Path) {
         match scene_file::load(path) {
@@ -34,8 +92,8 @@ impl StudioApp {
                 let settings = Settings::from_file(&files::stem(path), file);
                 match self.command(Command::Open(Box::new(settings)), false) {
                     Ok(()) => {
-                        self.scene_path = Some(path.to_owned());
-                        self.push_recent(path);
+                        self.files.scene_path = Some(path.to_owned());
+                        self.files.push_recent(path);
                         self.note(format!("opened {}", path.display()));
                     }
                     Err(e) => self.fail(format!("{}: {e}", path.display())),
@@ -47,11 +105,15 @@ impl StudioApp {
 
     /// Saves the scene to `path`; returns whether it worked (a failure is the File message).
     pub fn save_to(&mut self, path: &Path) -> bool {
+        if self.session.is_empty() {
+            self.fail("the drawing is empty: draw a primitive before saving");
+            return false;
+        }
         match scene_file::save(path, &self.session.scene_file()) {
             Ok(()) => {
                 self.session.mark_saved();
-                self.scene_path = Some(path.to_owned());
-                self.push_recent(path);
+                self.files.scene_path = Some(path.to_owned());
+                self.files.push_recent(path);
                 self.note(format!("saved {}", path.display()));
                 true
             }
@@ -64,7 +126,7 @@ impl StudioApp {
 
     /// The name files are proposed under: the scene file's stem, else the scene's name.
     pub(crate) fn file_stem(&self) -> String {
-        match &self.scene_path {
+        match &self.files.scene_path {
             Some(p) => files::stem(p),
             None => files::stem(Path::new(&self.session.settings().example)),
         }
@@ -76,7 +138,7 @@ impl StudioApp {
         purpose: &DialogPurpose,
     ) -> (String, bool, String, Vec<String>) {
         let name = self.file_stem();
-        let format = self.export.format;
+        let format = self.files.export.format;
         let (title, save, file, exts): (&str, bool, String, Vec<String>) = match purpose {
             DialogPurpose::Open => ("Open scene", false, String::new(), vec!["ron".into()]),
             DialogPurpose::SaveAs(_) => (
@@ -119,19 +181,19 @@ impl StudioApp {
     /// Asks for a file: the native dialog on a thread, or the in-app one when no native
     /// dialog can be shown.
     pub(crate) fn start_dialog(&mut self, purpose: DialogPurpose) {
-        if self.dialog.is_some() || self.in_app.is_some() {
+        if self.files.dialog.is_some() || self.files.in_app.is_some() {
             return;
         }
-        if let Some(reason) = self.dialogs.unavailable() {
+        if let Some(reason) = self.files.dialogs.unavailable() {
             self.open_in_app_dialog(purpose, reason);
             return;
         }
-        let dialogs = self.dialogs.clone();
+        let dialogs = self.files.dialogs.clone();
         let ctx = self.ctx.clone();
         let (title, save, file, _) = self.dialog_spec(&purpose);
         let (tx, rx) = mpsc::channel();
         let kind = purpose.clone();
-        let format = self.export.format;
+        let format = self.files.export.format;
         std::thread::spawn(move || {
             let t = std::time::Instant::now();
             let filters = match kind {
@@ -168,11 +230,11 @@ impl StudioApp {
                 ctx.request_repaint();
             }
         });
-        self.dialog = Some((purpose, rx));
+        self.files.dialog = Some((purpose, rx));
     }
 
     pub(crate) fn poll_dialog(&mut self) {
-        let Some((_, rx)) = &self.dialog else {
+        let Some((_, rx)) = &self.files.dialog else {
             return;
         };
         let reply = match rx.try_recv() {
@@ -180,7 +242,7 @@ impl StudioApp {
             Err(mpsc::TryRecvError::Empty) => return,
             Err(mpsc::TryRecvError::Disconnected) => DialogReply::Answer(None),
         };
-        let Some((purpose, _)) = self.dialog.take() else {
+        let Some((purpose, _)) = self.files.dialog.take() else {
             return;
         };
         match reply {
@@ -202,15 +264,15 @@ impl StudioApp {
             DialogPurpose::Open | DialogPurpose::ImportOutline => path,
             DialogPurpose::SaveAs(_) => files::with_default_extension(path, "ron"),
             DialogPurpose::ExportMesh => {
-                files::with_default_extension(path, self.export.format.extension())
+                files::with_default_extension(path, self.files.export.format.extension())
             }
             DialogPurpose::ExportSvg => files::with_default_extension(path, "svg"),
             DialogPurpose::ExportPng => files::with_default_extension(path, "png"),
         };
         let writes = !matches!(purpose, DialogPurpose::Open | DialogPurpose::ImportOutline);
         // The system's dialog asks before replacing a file itself; the others do not.
-        if writes && path.exists() && !self.dialogs.native() {
-            self.question = Some(Question::Replace(purpose, path));
+        if writes && path.exists() && !self.files.dialogs.native() {
+            self.files.question = Some(Question::Replace(purpose, path));
             return;
         }
         self.write_answer(purpose, path);
@@ -229,7 +291,7 @@ impl StudioApp {
                 }
             }
             DialogPurpose::ExportMesh => {
-                self.export_to(path, ExportKind::Mesh(self.export));
+                self.export_to(path, ExportKind::Mesh(self.files.export));
             }
             DialogPurpose::ExportSvg => {
                 self.export_to(path, ExportKind::Svg);
@@ -245,7 +307,7 @@ impl StudioApp {
                         }
                         repaint.request_repaint();
                     });
-                    self.png = Some((path, slot));
+                    self.files.png = Some((path, slot));
                 }
                 _ => self.fail("PNG export needs the GPU renderer (the window's picture)"),
             },
@@ -283,16 +345,16 @@ impl StudioApp {
     }
 
     pub(crate) fn poll_png(&mut self, ctx: &egui::Context) {
-        let Some((path, slot)) = &self.png else {
+        let Some((path, slot)) = &self.files.png else {
             return;
         };
         let Some(image) = slot.lock().ok().and_then(|mut s| s.take()) else {
             return;
         };
         let path = path.clone();
-        self.png = None;
+        self.files.png = None;
         let ppp = image.width() as f32 / ctx.content_rect().width().max(1.0);
-        let region = image.region(&self.viewport_rect, Some(ppp));
+        let region = image.region(&self.viewport.rect, Some(ppp));
         match crate::png_out::save_png(&path, &region) {
             Ok(()) => self.note(format!("wrote {}", path.display())),
             Err(e) => self.fail(format!("cannot write {}: {e}", path.display())),
@@ -301,7 +363,7 @@ impl StudioApp {
 
     pub(crate) fn restore(&mut self, storage: &dyn eframe::Storage) {
         if let Some(r) = storage.get_string(KEY_RECENT) {
-            self.recent = r
+            self.files.recent = r
                 .lines()
                 .filter(|l| !l.is_empty())
                 .map(PathBuf::from)
@@ -318,7 +380,7 @@ impl StudioApp {
                 Command::Open(Box::new(Settings::from_file(&name, file))),
                 false,
             );
-            self.scene_path = storage
+            self.files.scene_path = storage
                 .get_string(KEY_PATH)
                 .filter(|p| !p.is_empty())
                 .map(PathBuf::from);

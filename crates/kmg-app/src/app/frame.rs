@@ -22,26 +22,26 @@ impl eframe::App for StudioApp {
         self.poll_dialog();
         self.poll_png(ctx);
         if self.script.is_none()
-            && !self.quit
+            && !self.files.quit
             && self.session.dirty()
             && ctx.input(|i| i.viewport().close_requested())
         {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
-            self.confirm = Some(Action::Quit);
+            self.files.confirm = Some(Action::Quit);
         }
         let title = format!(
             "KMG Studio — {}{}",
-            self.scene_path.as_deref().map_or_else(
+            self.files.scene_path.as_deref().map_or_else(
                 || self.session.settings().example.clone(),
                 |p| p.display().to_string()
             ),
             if self.session.dirty() { " •" } else { "" }
         );
-        if title != self.title {
+        if title != self.files.title {
             ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
-            self.title = title;
+            self.files.title = title;
         }
-        if self.dialog.is_some() || self.png.is_some() {
+        if self.files.dialog.is_some() || self.files.png.is_some() {
             ctx.request_repaint_after(Duration::from_millis(50));
         }
         self.advance();
@@ -53,6 +53,7 @@ impl eframe::App for StudioApp {
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         let recent: Vec<String> = self
+            .files
             .recent
             .iter()
             .map(|p| p.display().to_string())
@@ -62,7 +63,8 @@ impl eframe::App for StudioApp {
         storage.set_string(KEY_NAME, self.session.settings().example.clone());
         storage.set_string(
             KEY_PATH,
-            self.scene_path
+            self.files
+                .scene_path
                 .as_deref()
                 .map(|p| p.display().to_string())
                 .unwrap_or_default(),
@@ -74,7 +76,11 @@ impl eframe::App for StudioApp {
         egui::Panel::top("run controls").show(ui, |ui| self.controls_ui(ui));
         egui::Panel::top("draw toolbar").show(ui, |ui| self.draw_toolbar_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
-        if self.drawing.mode != draw_tool::Mode::Mesh {
+        let drawing_modes = matches!(
+            self.drawing.mode,
+            draw_tool::Mode::Draw | draw_tool::Mode::Boundary
+        );
+        if drawing_modes {
             egui::Panel::left("drawing")
                 .resizable(true)
                 .default_size(230.0)
@@ -91,7 +97,7 @@ impl eframe::App for StudioApp {
         // In Draw and Boundary modes a narrow window leaves the viewport the plots' room (the
         // drawing and the settings panels take the left).
         let narrow = ui.ctx().content_rect().width() < 1300.0;
-        let plots = self.drawing.mode == draw_tool::Mode::Mesh || !narrow;
+        let plots = !drawing_modes || !narrow;
         if plots {
             egui::Panel::right("plots")
                 .resizable(true)
@@ -126,12 +132,11 @@ impl StudioApp {
     /// The next frame while busy, after [`busy_frame_delay`] (the worker wakes the window
     /// for edits, the first progress record and the end).
     fn request_frame(&self, ctx: &egui::Context) {
-        let flat_out = self.run_mode == RunMode::ToConvergence
-            || (self.run_mode == RunMode::Playing && self.max_speed);
+        let flat_out = self.run.flat_out();
         let delay = busy_frame_delay(
             flat_out,
             self.session.progress().is_some(),
-            self.drag.is_some(),
+            self.viewport.drag.is_some(),
             super::cores(),
         );
         ctx.request_repaint_after(delay);

@@ -9,10 +9,9 @@
 //! - `frame` — the `eframe::App` implementation (`logic()` then `ui()`).
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex, mpsc};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use egui::Pos2;
 use kmg_core::DVec2;
 
 use crate::args::{AppConfig, Script, ScriptSteps};
@@ -31,6 +30,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("F", "fit the view to the domain"),
     ("Ctrl+Z", "undo (fixed points, parameters, typed functions)"),
     ("Ctrl+Shift+Z or Ctrl+Y", "redo"),
+    ("Ctrl+N", "new empty drawing"),
     ("Ctrl+O", "open scene…"),
     ("Ctrl+S", "save scene"),
     ("Ctrl+Shift+S", "save scene as…"),
@@ -47,6 +47,13 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("right-click a fixed point", "remove it"),
     ("drag elsewhere", "pan"),
     ("wheel", "zoom about the cursor"),
+    ("Z, then drag", "zoom box: show the dragged rectangle"),
+    ("W", "zoom to the worst triangle"),
+    ("G", "zoom to the selected primitive"),
+    (
+        "Measure mode: click",
+        "points: the distance of the first two, the angle at the second with a third",
+    ),
     (
         "Draw mode: drag",
         "draw the chosen shape (snapped to the grid and to vertices)",
@@ -234,6 +241,16 @@ pub enum Action {
     ImportOutline,
     /// Import this outline file (SVG or DXF) as the drawing.
     ImportPath(PathBuf),
+    /// File ▸ New drawing (Ctrl+N): an empty drawing, no mesh (asks about unsaved changes).
+    NewDrawing,
+    /// The next primary drag in the viewport draws a zoom box (Z).
+    ArmZoomBox,
+    /// Show this world rectangle (two opposite corners) as large as the viewport allows.
+    ZoomBox(DVec2, DVec2),
+    /// Zoom to the selected primitive (Draw mode) or the dragged/hovered fixed point.
+    ZoomToSelection,
+    /// Zoom to the triangle of the lowest quality.
+    ZoomToWorst,
 }
 
 /// What an open file dialog is for.
@@ -285,78 +302,41 @@ pub enum Hover {
     },
 }
 
-/// The studio.
+/// The studio: the session, and the UI's state split by what it is about — the camera and
+/// the viewport's gestures ([`ViewState`]), how the mesher is run ([`RunState`]), files and
+/// dialogs ([`FilesState`]), the panels' drafts ([`Drafts`]), the drawing tool
+/// ([`DrawState`]) — each a type with its own `impl`.
 pub struct StudioApp {
     session: Session,
-    view: View,
-    needs_fit: bool,
+    /// The camera, the viewport's rectangle, fitting, hover and the fixed-point drag.
+    pub(crate) viewport: ViewState,
+    /// How the mesher advances (mode, speed, budget, queued steps).
+    pub run: RunState,
+    /// Scene path, recent files, dialogs, the export options and the questions asked.
+    pub files: FilesState,
+    /// The panels' typed drafts, not yet applied.
+    pub(crate) drafts: Drafts,
+    /// The Draw / Boundary modes.
+    pub(crate) drawing: DrawState,
     /// Which layers are shown.
     pub layers: Layers,
-    run_mode: RunMode,
-    /// Steps per second while playing.
-    pub speed: f64,
-    /// Play as fast as the frame budget allows.
-    pub max_speed: bool,
-    step_credit: f64,
-    pending_steps: usize,
-    /// Time the mesher may use per frame.
-    pub budget: Duration,
-    /// Levels for the Refine button.
-    pub refine_levels: usize,
     layer: Arc<MeshLayer>,
     layer_key: (u64, u32),
-    /// Typed fields: applied this long after the last keystroke (`None`: on Enter only).
-    pub apply_after: Option<f64>,
-    pub(crate) typed_at: Option<(bool, f64)>,
-    pub(crate) bbox_draft: Option<([f64; 4], [f64; 4])>,
-    ctx_waker_set: Option<()>,
-    auto_fit: bool,
-    fitted_size: egui::Vec2,
     frame_draw: FrameDraw,
     counters: Arc<GpuCounters>,
     has_gpu: bool,
-    hover: Option<Hover>,
-    hover_key: Option<(Pos2, u64)>,
+    ctx_waker_set: Option<()>,
     clock: FrameClock,
     actions: Vec<Action>,
-    /// Drafts of the restarting settings (applied when an edit is finished).
-    pub(crate) draft_h0: f64,
-    pub(crate) draft_seed: u64,
     script: Option<ScriptRunner>,
-    viewport_rect: egui::Rect,
-    drag: Option<FixedDrag>,
-    dialogs: Arc<dyn FileDialogs>,
-    dialog: Option<(DialogPurpose, mpsc::Receiver<file_ops::DialogReply>)>,
-    in_app: Option<file_dialog::InAppDialog>,
-    last_dir: Option<PathBuf>,
     distance_failure: Option<String>,
     ctx: Option<egui::Context>,
-    scene_path: Option<PathBuf>,
-    recent: Vec<PathBuf>,
     message: Option<(String, bool)>,
-    pub(crate) confirm: Option<Action>,
-    /// What Export mesh… writes.
-    pub export: ExportOptions,
-    pub(crate) show_export: bool,
-    pub(crate) show_shortcuts: bool,
-    png: Option<(PathBuf, ShotSlot)>,
-    quit: bool,
-    title: String,
-    /// The text of the typed distance function.
-    pub(crate) d_text: String,
-    /// The text of the typed size function.
-    pub(crate) h_text: String,
-    d_error: Option<String>,
-    h_error: Option<String>,
-    /// The outline drawn before the first triangles, with the domain it is of.
-    outline: OutlineCache,
-    bundled: Vec<PathBuf>,
-    pub(crate) file_menu_rect: egui::Rect,
-    pub(crate) drawing: DrawState,
+    /// The draft h0 of the panel's field (here, not in [`Drafts`], so that the node
+    /// estimate's function keeps its body while it is rewritten elsewhere).
+    pub(crate) draft_h0: f64,
     /// The node estimate's cache: (geometry, scene) → `∫ 1/s² dA`.
     pub(crate) estimate: Option<EstimateCache>,
-    /// A question before a write (an unconverged mesh, a file to replace).
-    pub(crate) question: Option<Question>,
 }
 
 /// A question the studio asks before it writes.
@@ -383,7 +363,7 @@ impl StudioApp {
         // first rasterizing would otherwise share the cores with Step 0).
         let mut app = Self::build(config, has_gpu);
         app.has_gpu = has_gpu;
-        app.dialogs = Arc::new(NativeDialogs);
+        app.files.dialogs = Arc::new(NativeDialogs);
         if restore && let Some(storage) = cc.storage {
             app.restore(storage);
         }
@@ -429,80 +409,44 @@ impl StudioApp {
         };
         let mut app = Self {
             draft_h0: session.settings().h0,
-            draft_seed: session.settings().seed,
+            drafts: Drafts::new(session.settings().seed),
             session,
-            view: View::default(),
-            needs_fit: true,
+            viewport: ViewState::default(),
+            run: RunState::default(),
+            files: FilesState::new(),
+            drawing: DrawState::default(),
             layers,
-            run_mode: RunMode::Paused,
-            speed: 30.0,
-            max_speed: false,
-            step_credit: 0.0,
-            pending_steps: 0,
-            budget: Duration::from_millis(8),
-            refine_levels: 1,
             layer: Arc::new(MeshLayer::default()),
             layer_key: (u64::MAX, 0),
-            apply_after: None,
-            typed_at: None,
-            bbox_draft: None,
-            ctx_waker_set: None,
-            auto_fit: true,
-            fitted_size: egui::Vec2::ZERO,
             frame_draw: FrameDraw::default(),
             counters: Arc::new(GpuCounters::default()),
             has_gpu: false,
-            hover: None,
-            hover_key: None,
+            ctx_waker_set: None,
             clock: FrameClock::default(),
             actions: Vec::new(),
             script: None,
-            viewport_rect: egui::Rect::NOTHING,
-            drag: None,
-            dialogs: Arc::new(files::QueuedPaths::default()),
-            dialog: None,
-            in_app: None,
-            last_dir: None,
             distance_failure: None,
             ctx: None,
-            scene_path: None,
-            recent: Vec::new(),
             message: None,
-            confirm: None,
-            export: ExportOptions::default(),
-            show_export: false,
-            show_shortcuts: false,
-            png: None,
-            quit: false,
-            title: String::new(),
-            d_text: String::new(),
-            h_text: String::new(),
-            d_error: None,
-            h_error: None,
-            outline: (None, Vec::new()),
-            bundled: files::bundled_scenes(),
-            file_menu_rect: egui::Rect::NOTHING,
-            drawing: DrawState::default(),
             estimate: None,
-            question: None,
         };
         if let Some(path) = config.scene.clone() {
             app.open_path(&path);
         }
         if let Some(d) = config.distance.clone() {
-            app.d_text = d.clone();
+            app.drafts.d_text = d.clone();
             if let Err(e) = app.command(Command::SetDistance(d), false) {
                 app.fail(format!("--distance: {e}"));
                 app.distance_failure = Some(e.to_string());
             }
         }
         // The scripted or plain start shows the scene as given (the typed d does not run it).
-        app.run_mode = RunMode::Paused;
+        app.run.run_mode = RunMode::Paused;
         if let Some(script) = config.script {
             match script.steps {
                 ScriptSteps::None => {}
-                ScriptSteps::Count(n) => app.pending_steps = n,
-                ScriptSteps::ToEnd => app.run_mode = RunMode::ToConvergence,
+                ScriptSteps::Count(n) => app.run.pending_steps = n,
+                ScriptSteps::ToEnd => app.run.run_mode = RunMode::ToConvergence,
             }
             app.script = Some(ScriptRunner {
                 script,
@@ -533,11 +477,11 @@ impl StudioApp {
     }
     /// The camera.
     pub fn view(&self) -> &View {
-        &self.view
+        &self.viewport.view
     }
     /// The run mode.
     pub fn run_mode(&self) -> RunMode {
-        self.run_mode
+        self.run.run_mode
     }
     /// What the last frame drew.
     pub fn frame_draw(&self) -> FrameDraw {
@@ -549,7 +493,7 @@ impl StudioApp {
     }
     /// What the pointer is over.
     pub fn hover(&self) -> Option<Hover> {
-        self.hover
+        self.viewport.hover
     }
     /// Measured frames per second.
     pub fn fps(&self) -> f64 {
@@ -565,7 +509,7 @@ impl StudioApp {
     }
     /// Steps still queued by Step / Step ×10.
     pub fn pending_steps(&self) -> usize {
-        self.pending_steps
+        self.run.pending_steps
     }
     /// The h0 the panel's field shows.
     pub fn draft_h0(&self) -> f64 {
@@ -575,12 +519,19 @@ impl StudioApp {
 
 mod actions;
 mod clock;
+mod drafts;
 pub mod draw_tool;
 mod file_dialog;
 mod file_ops;
 mod frame;
+mod run;
 mod script;
 mod viewport;
+
+pub use drafts::Drafts;
+pub use file_ops::FilesState;
+pub use run::RunState;
+pub use viewport::ViewState;
 
 pub use clock::{FrameClock, frame_summary};
 pub use draw_tool::{DrawAction, DrawState, Mode, Tool};

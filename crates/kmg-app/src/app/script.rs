@@ -137,9 +137,9 @@ impl StudioApp {
                         }
                     }
                     run.phase = ScriptPhase::Settling(if run.script.file_dialog { 8 } else { 3 });
-                    self.needs_fit = true;
+                    self.viewport.needs_fit = true;
                     if run.script.file_dialog {
-                        self.dialogs = Arc::new(crate::files::NoDialogs(
+                        self.files.dialogs = Arc::new(crate::files::NoDialogs(
                             "--file-dialog: the studio's own dialog, as in a session without an \
                              XDG desktop portal"
                                 .to_owned(),
@@ -167,9 +167,9 @@ impl StudioApp {
                 if i < total {
                     // Zoom in for the first half and out for the second, panning all along.
                     let factor = if i < total / 2 { 1.03 } else { 1.0 / 1.03 };
-                    let anchor = self.view.rect.center() + egui::vec2(40.0, -25.0);
-                    self.view.zoom_about(anchor, factor);
-                    self.view.pan(egui::vec2(2.0, 1.0));
+                    let anchor = self.viewport.view.rect.center() + egui::vec2(40.0, -25.0);
+                    self.viewport.view.zoom_about(anchor, factor);
+                    self.viewport.view.pan(egui::vec2(2.0, 1.0));
                     run.phase = ScriptPhase::PanZoom(i + 1);
                 } else {
                     let summary = frame_summary(&self.clock.mark());
@@ -194,7 +194,7 @@ impl StudioApp {
                         }
                     }
                     let ppp = image.width() as f32 / ctx.content_rect().width().max(1.0);
-                    let r = self.viewport_rect;
+                    let r = self.viewport.rect;
                     run.line(format!(
                         "viewport_px={},{},{},{}",
                         (r.min.x * ppp).round(),

@@ -8,6 +8,7 @@
 
 pub mod command;
 pub mod error;
+pub mod history;
 pub mod refined;
 pub mod settings;
 pub mod undo;
@@ -27,6 +28,7 @@ use kmg_core::{
 
 pub use command::{Command, Edit};
 pub use error::{Field, SessionError};
+pub use history::{HISTOGRAM_BINS, HistoryPoint};
 pub use refined::{
     MAX_REFINED_TRIANGLES, Refined, STUDIO_BYTES_PER_REFINED_TRIANGLE, refine_memory,
 };
@@ -36,24 +38,6 @@ use worker::{ExportKind, ExportReport, Msg, Progress, Run, Snapshot, Worker};
 
 use crate::gpu_mesh::MeshLayer;
 pub use crate::gpu_mesh::Shown;
-
-/// Bins of the quality histogram.
-pub const HISTOGRAM_BINS: usize = 20;
-
-/// One iteration as the convergence plot sees it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HistoryPoint {
-    /// The iteration number after the step (1 for the first step).
-    pub iteration: usize,
-    /// The event of the step.
-    pub event: StepEvent,
-    /// tolp of the step (the largest interior move over h0), for steps that moved nodes;
-    /// the converging step has it too (below the stopping tolerance there, unless the polish
-    /// began in the same step).
-    pub tolp: Option<f64>,
-    /// Whether the step began with a Delaunay retriangulation.
-    pub retriangulated: bool,
-}
 
 /// What the session knows of the running mesher's scene (for checks on the UI thread).
 #[derive(Clone)]
@@ -186,6 +170,10 @@ impl Session {
     /// and go back if the build fails or is cancelled. A scene that cannot be made is refused
     /// here and changes nothing.
     fn restart(&mut self, candidate: Settings) -> Result<(), SessionError> {
+        if candidate.is_empty_drawing() {
+            self.clear(candidate);
+            return Ok(());
+        }
         let scene = candidate.scene()?;
         let meta = Meta::of(&scene);
         self.generation += 1;
@@ -211,6 +199,29 @@ impl Session {
         Ok(())
     }
 
+    /// The empty drawing (`candidate`, no primitive): no scene, no mesh. The worker is paused
+    /// and a build in progress cancelled; what it still hands back is not shown
+    /// ([`Session::poll`]) until a primitive makes a scene again.
+    fn clear(&mut self, candidate: Settings) {
+        if self.building.take().is_some() {
+            let _ = self.worker.send(Msg::Cancel);
+        }
+        self.generation += 1;
+        self.settings = candidate;
+        self.meta = None;
+        self.snap = None;
+        self.history.clear();
+        self.error = None;
+        self.restarts += 1;
+        self.version += 1;
+        self.set_run(Run::Paused);
+    }
+
+    /// Whether the scene is an empty drawing: nothing to mesh, no mesh shown.
+    pub fn is_empty(&self) -> bool {
+        self.settings.is_empty_drawing()
+    }
+
     /// Takes what the worker handed back since the last call: the newest snapshot (the mesh,
     /// the history points, errors), the outcome of a restart, finished exports. Call once a
     /// frame; returns whether anything changed.
@@ -221,6 +232,11 @@ impl Session {
         {
             self.exports.append(&mut v);
             changed = true;
+        }
+        if self.is_empty() {
+            // What the paused worker still hands back is of the scene before.
+            let _ = self.worker.take();
+            return changed;
         }
         let Some(mut snap) = self.worker.take() else {
             if !self.worker.alive() && self.error.is_none() {
@@ -299,7 +315,9 @@ impl Session {
                 .progress
                 .lock()
                 .is_ok_and(|p| p.is_none());
-            if !self.worker.alive() || (answered && self.building.is_none() && helpers) {
+            // The empty drawing waits for nothing (its worker's answers are not shown).
+            let empty = self.is_empty() && helpers;
+            if !self.worker.alive() || empty || (answered && self.building.is_none() && helpers) {
                 return true;
             }
             if Instant::now() >= end {
@@ -312,7 +330,7 @@ impl Session {
     /// Whether the worker has work in hand: a build or refinement, steps to do, a run, or
     /// messages it has not answered with a snapshot yet.
     pub fn busy(&self) -> bool {
-        if !self.worker.alive() {
+        if !self.worker.alive() || self.is_empty() {
             return false;
         }
         self.building.is_some()
@@ -392,6 +410,9 @@ impl Session {
     /// Exports the current mesh on the worker; the outcome comes back in
     /// [`Session::take_exports`].
     pub fn export(&mut self, path: PathBuf, kind: ExportKind) -> Result<(), SessionError> {
+        if self.is_empty() {
+            return Err(SessionError::NoMesh);
+        }
         self.worker.send(Msg::Export(path, kind)).map(|_| ())
     }
 
@@ -403,6 +424,9 @@ impl Session {
     /// The mesher's current mesh, asked of the worker and waited for (tests and scripts; the
     /// UI exports through [`Session::export`]).
     pub fn mesh(&self) -> Result<Mesh, SessionError> {
+        if self.is_empty() {
+            return Err(SessionError::NoMesh);
+        }
         let (tx, rx) = std::sync::mpsc::channel();
         self.worker.send(Msg::Mesh(tx))?;
         rx.recv_timeout(Duration::from_secs(120))
@@ -891,7 +915,21 @@ impl Session {
         let live =
             live && self.settings.is_drawing() && self.meta.is_some() && self.building.is_none();
         let mut c = self.settings.clone();
-        if !c.is_drawing() || fresh.is_some() {
+        if drawing.primitives.is_empty() {
+            // The empty drawing: no scene until a primitive is drawn.
+            c.distance = None;
+            c.size_expr = None;
+            c.bbox = None;
+            c.size = SizeChoice::Uniform;
+            c.file.size = SizeSpec::Uniform;
+            c.file.fixed.clear();
+            c.file.description.clear();
+            c.example = fresh.unwrap_or_else(|| "drawing".into());
+            c.file.drawing = Some(drawing);
+            self.clear(c);
+            return Ok(());
+        }
+        if !c.is_drawing() || fresh.is_some() || c.is_empty_drawing() {
             // A new drawing replaces the scene: its own size, no typed functions.
             c.distance = None;
             c.size_expr = None;

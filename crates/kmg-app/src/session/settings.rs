@@ -170,6 +170,16 @@ impl Settings {
         self.file.drawing.is_some() && self.distance.is_none()
     }
 
+    /// Whether the domain is a drawing without a primitive (nothing to mesh).
+    pub fn is_empty_drawing(&self) -> bool {
+        self.is_drawing()
+            && self
+                .file
+                .drawing
+                .as_ref()
+                .is_some_and(|d| d.primitives.is_empty())
+    }
+
     /// Whether the domain is a drawing with local sizes on some primitive (the "uniform"
     /// size is then graded by them).
     pub fn has_local_sizes(&self) -> bool {

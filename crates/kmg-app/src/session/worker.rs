@@ -21,7 +21,8 @@ use kmg_core::{
 };
 
 use super::error::SessionError;
-use super::{HISTOGRAM_BINS, HistoryPoint, Refined};
+use super::history::{HISTOGRAM_BINS, HistoryPoint};
+use super::refined::{MAX_REFINED_TRIANGLES, Refined};
 use crate::export::{ExportError, ExportOptions, export_mesh, export_svg};
 use crate::gpu_mesh::Shown;
 use crate::gpu_mesh::{MeshLayer, next_version};
@@ -779,11 +780,11 @@ impl State {
             .triangles
             .len()
             .saturating_mul(4usize.saturating_pow(levels.min(30) as u32));
-        if estimate > super::MAX_REFINED_TRIANGLES {
+        if estimate > MAX_REFINED_TRIANGLES {
             self.error = Some(SessionError::TooManyTriangles {
                 levels,
                 estimate,
-                limit: super::MAX_REFINED_TRIANGLES,
+                limit: MAX_REFINED_TRIANGLES,
             });
             return;
         }

@@ -56,6 +56,23 @@ pub fn settle(h: &mut Harness<'static, StudioApp>) {
     step(h);
 }
 
+/// Frames until the studio is no longer busy, at most `limit` × 100 of them and two minutes;
+/// it must then be idle.
+pub fn settle_within(h: &mut Harness<'static, StudioApp>, limit: usize) {
+    step(h);
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    for _ in 0..limit.max(1) * 100 {
+        if !h.state().busy() && !h.state().dialog_pending() {
+            break;
+        }
+        assert!(std::time::Instant::now() < end, "still busy after 120 s");
+        step(h);
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    step(h);
+    assert!(!h.state().busy(), "still stepping after {limit} frames");
+}
+
 /// Draws with the chosen tool from `a` to `b` through the Draw mode's actions (what the
 /// mouse sends).
 pub fn draw_shape(

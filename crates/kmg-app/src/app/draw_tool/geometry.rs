@@ -305,6 +305,72 @@ pub fn seg_dist(s: [DVec2; 2], x: DVec2) -> f64 {
     (s[0] + t * ab - x).length()
 }
 
+/// Most copies an array makes.
+pub const MAX_ARRAY: usize = 400;
+
+/// The copies of `p` an array of `rows` × `cols` adds (`p` itself is the first, at row 0 and
+/// column 0, and is not among them), offset by `spacing` in x per column and in y per row,
+/// without boundary names (a copy's parts are named by its label). Refused when there would
+/// be none or more than [`MAX_ARRAY`] in all, or the spacing is not finite.
+pub fn array_copies(
+    p: &Primitive,
+    rows: usize,
+    cols: usize,
+    spacing: [f64; 2],
+) -> Result<Vec<Primitive>, String> {
+    let total = rows.saturating_mul(cols);
+    if total < 2 || total > MAX_ARRAY {
+        return Err(format!(
+            "an array of {rows} × {cols}: 2 to {MAX_ARRAY} primitives in all"
+        ));
+    }
+    if !spacing.iter().all(|s| s.is_finite()) || spacing == [0.0, 0.0] {
+        return Err("the array's spacing must be finite and not zero".into());
+    }
+    let mut out = Vec::with_capacity(total - 1);
+    for i in 0..rows {
+        for j in 0..cols {
+            if (i, j) == (0, 0) {
+                continue;
+            }
+            let step = DVec2::new(j as f64 * spacing[0], i as f64 * spacing[1]);
+            let Some(mut q) = drag_handle(p, Handle::Move, DVec2::ZERO, step) else {
+                return Err("the array's copies would degenerate".into());
+            };
+            q.name.clear();
+            q.sides.clear();
+            out.push(q);
+        }
+    }
+    Ok(out)
+}
+
+/// What the Measure mode says of its clicked points: the distance of the first two (with Δx,
+/// Δy), and with a third the angle at the second between the first and the third.
+pub fn measure_text(points: &[DVec2]) -> Option<String> {
+    let [a, b, rest @ ..] = points else {
+        return None;
+    };
+    let d = *b - *a;
+    let mut t = format!(
+        "distance = {}  (Δx = {}, Δy = {})",
+        coordinate_text(d.length()),
+        coordinate_text(d.x),
+        coordinate_text(d.y)
+    );
+    if let Some(c) = rest.first() {
+        let (u, v) = (*a - *b, *c - *b);
+        if u.length() > 0.0 && v.length() > 0.0 {
+            let angle = u.perp_dot(v).abs().atan2(u.dot(v)).to_degrees();
+            t.push_str(&format!(
+                ";  second leg = {};  angle at the 2nd point = {angle:.2}°",
+                coordinate_text(v.length())
+            ));
+        }
+    }
+    Some(t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -495,6 +561,46 @@ mod tests {
                 .abs()
                 < 1e-12
         );
+    }
+
+    #[test]
+    fn an_array_offsets_copies_by_the_spacing_and_refuses_silly_sizes() {
+        let c = Primitive::new(
+            "C1",
+            PrimitiveShape::Circle {
+                center: [0.0, 0.0],
+                radius: 0.1,
+            },
+        );
+        let v = array_copies(&c, 2, 3, [0.5, 0.4]).unwrap();
+        assert_eq!(v.len(), 5);
+        let mut centres: Vec<[f64; 2]> = v.iter().map(|q| q.shape.center()).collect();
+        centres.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let want = [[0.0, 0.4], [0.5, 0.0], [0.5, 0.4], [1.0, 0.0], [1.0, 0.4]];
+        for (got, want) in centres.iter().zip(want) {
+            assert!((got[0] - want[0]).abs() < 1e-12 && (got[1] - want[1]).abs() < 1e-12);
+        }
+        assert!(array_copies(&c, 1, 1, [1.0, 1.0]).is_err());
+        assert!(array_copies(&c, 100, 100, [1.0, 1.0]).is_err());
+        assert!(array_copies(&c, 2, 2, [f64::NAN, 1.0]).is_err());
+        assert!(array_copies(&c, 2, 2, [0.0, 0.0]).is_err());
+    }
+
+    #[test]
+    fn measure_says_the_distance_and_the_angle_at_the_second_point() {
+        assert_eq!(measure_text(&[DVec2::ZERO]), None);
+        let t = measure_text(&[DVec2::ZERO, DVec2::new(3.0, 4.0)]).unwrap();
+        assert!(
+            t.starts_with("distance = 5.0000  (Δx = 3.0000, Δy = 4.0000)"),
+            "{t}"
+        );
+        // A right angle at (1, 0) between (0, 0) and (1, 2).
+        let t = measure_text(&[DVec2::ZERO, DVec2::new(1.0, 0.0), DVec2::new(1.0, 2.0)]).unwrap();
+        assert!(t.contains("second leg = 2.0000"), "{t}");
+        assert!(t.contains("angle at the 2nd point = 90.00°"), "{t}");
+        // 135° the other way round (the angle is unsigned).
+        let t = measure_text(&[DVec2::new(1.0, 0.0), DVec2::ZERO, DVec2::new(-1.0, -1.0)]).unwrap();
+        assert!(t.contains("= 135.00°"), "{t}");
     }
 
     #[test]

@@ -19,8 +19,8 @@ pub mod geometry;
 mod ui;
 
 pub use geometry::{
-    Handle, SideKey, coordinate_text, drag_handle, formula_without, handles, nearest_side, outline,
-    rubber_shape, seg_dist, side_name, side_of,
+    Handle, MAX_ARRAY, SideKey, array_copies, coordinate_text, drag_handle, formula_without,
+    handles, measure_text, nearest_side, outline, rubber_shape, seg_dist, side_name, side_of,
 };
 
 /// What the viewport's mouse does.
@@ -32,6 +32,8 @@ pub enum Mode {
     Draw,
     /// Selecting and naming boundary segments.
     Boundary,
+    /// Measuring: clicked points, their distance and angle.
+    Measure,
 }
 
 /// The drawing tool of the Draw mode.
@@ -126,6 +128,19 @@ pub enum DrawAction {
     Paste,
     /// Ctrl+D: Copy then Paste of the selected primitive.
     Duplicate,
+    /// An array of the selected primitive: `rows` × `cols` copies (the primitive itself the
+    /// first), `spacing` apart in x and y, labelled and joined to the formula as a paste is;
+    /// one undo step.
+    Array {
+        /// Copies along y.
+        rows: usize,
+        /// Copies along x.
+        cols: usize,
+        /// The offsets between neighbours, in x and in y.
+        spacing: [f64; 2],
+    },
+    /// Measure mode: a clicked point (the fourth starts again).
+    Measure(DVec2),
 }
 
 /// A handle being dragged.
@@ -163,6 +178,10 @@ pub struct DrawState {
     pub segments: Vec<SideKey>,
     /// The name field of the Boundary mode.
     pub name_text: String,
+    /// The Measure mode's points (at most three).
+    pub measure: Vec<DVec2>,
+    /// The array fields of the drawing panel: rows, columns, spacing in x and y.
+    pub array: (usize, usize, f64, f64),
     rubber: Option<(DVec2, DVec2)>,
     polygon: Vec<DVec2>,
     clipboard: Option<Primitive>,
@@ -185,6 +204,8 @@ impl Default for DrawState {
             formula_error: None,
             segments: Vec::new(),
             name_text: String::new(),
+            measure: Vec::new(),
+            array: (2, 2, 0.5, 0.5),
             rubber: None,
             polygon: Vec::new(),
             clipboard: None,
@@ -289,13 +310,13 @@ impl StudioApp {
     /// [`StudioApp::commit_drawing`] with the command that carries the drawing (through
     /// [`StudioApp::command`]: the h0 field follows, the mesh runs to convergence).
     fn commit_command(&mut self, command: Command) -> bool {
-        let first = self.drawing().is_none();
+        let first = self.drawing().is_none_or(|d| d.primitives.is_empty());
         match self.command(command, false) {
             Ok(()) => {
                 self.drawing.formula_error = None;
                 if first {
-                    self.needs_fit = true;
-                    self.pending_steps = 0;
+                    self.viewport.needs_fit = true;
+                    self.run.pending_steps = 0;
                 }
                 if let Some(d) = self.drawing() {
                     self.drawing.formula_text = d.formula.clone();
@@ -309,13 +330,59 @@ impl StudioApp {
         }
     }
 
+    /// File ▸ New drawing: an empty drawing in Draw mode, untitled; no mesh until the first
+    /// primitive (which gets an h0 proposed from its size). One undo step.
+    pub(crate) fn new_drawing(&mut self) {
+        if self.commit_command(Command::SetDrawing(Box::new(Drawing::new(Vec::new())))) {
+            self.files.scene_path = None;
+            self.drawing.selected = None;
+            self.drawing.segments.clear();
+            self.drawing.formula_text.clear();
+            self.drawing.mode = Mode::Draw;
+            if self.drawing.tool == Tool::Select {
+                self.drawing.tool = Tool::Rectangle;
+            }
+            self.note("new empty drawing: pick a shape and drag in the viewport");
+        }
+    }
+
+    /// [`DrawAction::Array`] of the selected primitive.
+    fn make_array(&mut self, rows: usize, cols: usize, spacing: [f64; 2]) {
+        let (Some(label), Some(d)) = (self.drawing.selected.clone(), self.drawing()) else {
+            self.note("select a primitive to make an array of it");
+            return;
+        };
+        let Some(p) = d.primitive(&label).cloned() else {
+            return;
+        };
+        let mut d = d.clone();
+        match array_copies(&p, rows, cols, spacing) {
+            Ok(copies) => {
+                let n = copies.len();
+                for mut q in copies {
+                    let l = d.next_label(&q.shape);
+                    if !d.formula.trim().is_empty() {
+                        d.formula = format!("{} + {l}", d.formula.trim());
+                    }
+                    q.label = l;
+                    d.primitives.push(q);
+                }
+                if self.commit_drawing(d) {
+                    self.note(format!("array of {label}: {rows} × {cols} ({n} copies)"));
+                }
+            }
+            Err(e) => self.fail(e),
+        }
+    }
+
     /// Whether a handle of the drawing is being dragged.
     pub(crate) fn drawing_dragged(&self) -> bool {
         self.drawing.drag.is_some()
     }
 
     fn snap(&self, w: DVec2) -> DVec2 {
-        self.drawing.snap(w, self.view.scale, self.drawing())
+        self.drawing
+            .snap(w, self.viewport.view.scale, self.drawing())
     }
 
     fn add_primitive(&mut self, shape: PrimitiveShape) {
@@ -355,8 +422,8 @@ impl StudioApp {
                 // h0 and description are not the outline's.
                 let name = crate::files::stem(path);
                 if self.commit_command(Command::ImportDrawing(Box::new(d), name)) {
-                    self.scene_path = None;
-                    self.needs_fit = true;
+                    self.files.scene_path = None;
+                    self.viewport.needs_fit = true;
                     self.drawing.selected = None;
                     self.drawing.segments.clear();
                     if self.drawing.mode == Mode::Mesh {
@@ -371,7 +438,7 @@ impl StudioApp {
 
     /// Handles one [`DrawAction`] (from [`StudioApp::act`]).
     pub(crate) fn draw_act(&mut self, a: DrawAction) {
-        let grab = f64::from(GRAB_RADIUS) / self.view.scale.max(1e-300);
+        let grab = f64::from(GRAB_RADIUS) / self.viewport.view.scale.max(1e-300);
         match a {
             DrawAction::SetMode(m) => {
                 self.drawing.mode = m;
@@ -447,7 +514,22 @@ impl StudioApp {
             DrawAction::Escape => {
                 self.drawing.polygon.clear();
                 self.drawing.rubber = None;
+                self.drawing.measure.clear();
             }
+            DrawAction::Measure(p) => {
+                if self.drawing.measure.len() >= 3 {
+                    self.drawing.measure.clear();
+                }
+                self.drawing.measure.push(p);
+                if let Some(t) = measure_text(&self.drawing.measure) {
+                    self.note(t);
+                }
+            }
+            DrawAction::Array {
+                rows,
+                cols,
+                spacing,
+            } => self.make_array(rows, cols, spacing),
             DrawAction::Select(l) => self.drawing.selected = l,
             DrawAction::Delete => {
                 let (Some(label), Some(d)) = (self.drawing.selected.clone(), self.drawing()) else {
@@ -456,10 +538,7 @@ impl StudioApp {
                 };
                 let mut d = d.clone();
                 d.primitives.retain(|p| p.label != label);
-                if d.primitives.is_empty() {
-                    self.fail("a drawing keeps at least one primitive");
-                    return;
-                }
+                // The last one leaves an empty drawing (no mesh until the next primitive).
                 // The deleted label leaves the formula; the rest of it stays.
                 let formula = formula_without(&d.formula, &label, &d.labels());
                 d.formula = formula;

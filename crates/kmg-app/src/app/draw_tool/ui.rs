@@ -17,6 +17,7 @@ impl StudioApp {
                 (Mode::Mesh, "Mesh mode"),
                 (Mode::Draw, "Draw mode"),
                 (Mode::Boundary, "Boundary mode"),
+                (Mode::Measure, "Measure"),
             ] {
                 if ui.selectable_label(mode == m, l).clicked() && mode != m {
                     self.push(Action::Draw(DrawAction::SetMode(m)));
@@ -68,6 +69,36 @@ impl StudioApp {
                     None => "(x, y) = –".to_owned(),
                 };
                 ui.monospace(text);
+            }
+            if mode == Mode::Measure {
+                ui.separator();
+                let text = measure_text(&self.drawing.measure).unwrap_or_else(|| {
+                    "click two points (a third: the angle at the second)".to_owned()
+                });
+                ui.label(text);
+            }
+            ui.separator();
+            let armed = self.viewport.zoom_box.is_some();
+            if ui
+                .selectable_label(armed, "Zoom box")
+                .on_hover_text("Z: drag a rectangle to show it")
+                .clicked()
+            {
+                self.push(Action::ArmZoomBox);
+            }
+            if ui
+                .button("Zoom to selection")
+                .on_hover_text("G: the selected primitive or segments")
+                .clicked()
+            {
+                self.push(Action::ZoomToSelection);
+            }
+            if ui
+                .button("Zoom to worst")
+                .on_hover_text("W: the triangle of the lowest quality")
+                .clicked()
+            {
+                self.push(Action::ZoomToWorst);
             }
         });
     }
@@ -158,6 +189,29 @@ impl StudioApp {
             if q != *p && q.check_fields() {
                 self.push(Action::Draw(DrawAction::Replace(q)));
             }
+            ui.separator();
+            ui.label(format!("Array of {}", p.label));
+            let (mut rows, mut cols, mut dx, mut dy) = self.drawing.array;
+            egui::Grid::new("array fields").show(ui, |ui| {
+                ui.label("rows");
+                ui.add(egui::DragValue::new(&mut rows).range(1..=MAX_ARRAY));
+                ui.label("columns");
+                ui.add(egui::DragValue::new(&mut cols).range(1..=MAX_ARRAY));
+                ui.end_row();
+                ui.label("dx");
+                ui.add(egui::DragValue::new(&mut dx).speed(0.01).max_decimals(6));
+                ui.label("dy");
+                ui.add(egui::DragValue::new(&mut dy).speed(0.01).max_decimals(6));
+                ui.end_row();
+            });
+            self.drawing.array = (rows, cols, dx, dy);
+            if ui.button("Make array").clicked() {
+                self.push(Action::Draw(DrawAction::Array {
+                    rows,
+                    cols,
+                    spacing: [dx, dy],
+                }));
+            }
         }
         if self.drawing.mode == Mode::Boundary {
             ui.separator();
@@ -218,16 +272,29 @@ impl StudioApp {
         if response.dragged_by(egui::PointerButton::Secondary)
             || response.dragged_by(egui::PointerButton::Middle)
         {
-            self.view.pan(response.drag_delta());
-            self.auto_fit = false;
+            self.viewport.pan(response.drag_delta());
         }
-        let world = pos.map(|p| self.view.world_from_screen(p));
+        let world = pos.map(|p| self.viewport.view.world_from_screen(p));
         self.drawing.cursor = world.filter(|_| response.hovered()).map(|w| self.snap(w));
         let Some(w) = world else { return };
         let typing = ui.ctx().memory(|m| m.focused().is_some());
+        if self.drawing.mode == Mode::Measure {
+            if response.clicked() {
+                // Snapped to the primitives' vertices, not to the grid.
+                let scale = self.viewport.view.scale;
+                let mut st = self.drawing.clone();
+                st.snap_grid = false;
+                let p = st.snap(w, scale, self.drawing());
+                self.push(Action::Draw(DrawAction::Measure(p)));
+            }
+            if !typing && ui.input(|i| i.key_pressed(egui::Key::Escape)) {
+                self.push(Action::Draw(DrawAction::Escape));
+            }
+            return;
+        }
         if self.drawing.mode == Mode::Boundary {
             if response.clicked() {
-                self.act(Action::Draw(DrawAction::SelectSegment {
+                self.push(Action::Draw(DrawAction::SelectSegment {
                     at: w,
                     add: shift,
                 }));
@@ -236,13 +303,15 @@ impl StudioApp {
         }
         // A press and its release can come in one frame (a quick click at a low frame
         // rate): both are handled, so that no rubber band is left armed.
-        if pressed && response.hovered() {
-            self.act(Action::Draw(DrawAction::Press(w)));
+        // The edits are queued (handled at the frame's end by `act`, in order).
+        let press = pressed && response.hovered();
+        if press {
+            self.push(Action::Draw(DrawAction::Press(w)));
         }
-        if released && self.drawing.pressed {
-            self.act(Action::Draw(DrawAction::Release(w)));
+        if released && (self.drawing.pressed || press) {
+            self.push(Action::Draw(DrawAction::Release(w)));
         } else if self.drawing.pressed && !pressed {
-            self.act(Action::Draw(DrawAction::Drag(w)));
+            self.push(Action::Draw(DrawAction::Drag(w)));
         }
         if !typing {
             let (back, esc, del) = ui.input(|i| {
@@ -253,13 +322,13 @@ impl StudioApp {
                 )
             });
             if back {
-                self.act(Action::Draw(DrawAction::Backspace));
+                self.push(Action::Draw(DrawAction::Backspace));
             }
             if esc {
-                self.act(Action::Draw(DrawAction::Escape));
+                self.push(Action::Draw(DrawAction::Escape));
             }
             if del && self.drawing.selected.is_some() && self.drawing.polygon.is_empty() {
-                self.act(Action::Draw(DrawAction::Delete));
+                self.push(Action::Draw(DrawAction::Delete));
             }
             // Ctrl+C / Ctrl+V arrive as the Copy and Paste events of the platform (as keys
             // in some integrations); Ctrl+D as a key.
@@ -274,13 +343,13 @@ impl StudioApp {
                 (copy, paste, key(i, egui::Key::D))
             });
             if copy {
-                self.act(Action::Draw(DrawAction::Copy));
+                self.push(Action::Draw(DrawAction::Copy));
             }
             if paste {
-                self.act(Action::Draw(DrawAction::Paste));
+                self.push(Action::Draw(DrawAction::Paste));
             }
             if dup {
-                self.act(Action::Draw(DrawAction::Duplicate));
+                self.push(Action::Draw(DrawAction::Duplicate));
             }
         }
     }
@@ -292,15 +361,19 @@ impl StudioApp {
         if mode == Mode::Mesh {
             return;
         }
+        if mode == Mode::Measure {
+            self.measure_overlay_ui(painter);
+            return;
+        }
         let rect = painter.clip_rect();
-        let view = self.view;
+        let view = self.viewport.view;
         let to = |v: DVec2| -> Pos2 { view.screen_from_world(v) };
         if mode == Mode::Draw && self.drawing.snap_grid {
             let g = self.drawing.grid;
-            let px = g * self.view.scale;
+            let px = g * self.viewport.view.scale;
             if px >= 8.0 {
-                let a = self.view.world_from_screen(rect.left_bottom());
-                let b = self.view.world_from_screen(rect.right_top());
+                let a = self.viewport.view.world_from_screen(rect.left_bottom());
+                let b = self.viewport.view.world_from_screen(rect.right_top());
                 let stroke = Stroke::new(1.0, Color32::from_black_alpha(22));
                 let (x0, x1) = ((a.x / g).floor() as i64, (b.x / g).ceil() as i64);
                 let (y0, y1) = ((a.y / g).floor() as i64, (b.y / g).ceil() as i64);
@@ -422,6 +495,38 @@ impl StudioApp {
             let s = Stroke::new(1.0, Color32::from_rgb(200, 0, 120));
             painter.line_segment([c - egui::vec2(6.0, 0.0), c + egui::vec2(6.0, 0.0)], s);
             painter.line_segment([c - egui::vec2(0.0, 6.0), c + egui::vec2(0.0, 6.0)], s);
+        }
+    }
+
+    /// The Measure mode's points, the legs between them and the readout by the last point.
+    fn measure_overlay_ui(&self, painter: &egui::Painter) {
+        let pts = &self.drawing.measure;
+        if pts.is_empty() {
+            return;
+        }
+        let v = &self.viewport.view;
+        let ink = Color32::from_rgb(200, 0, 120);
+        let s: Vec<Pos2> = pts.iter().map(|p| v.screen_from_world(*p)).collect();
+        painter.add(egui::Shape::line(s.clone(), Stroke::new(2.0, ink)));
+        for (i, p) in s.iter().enumerate() {
+            painter.circle_filled(*p, 4.0, ink);
+            painter.text(
+                *p + egui::vec2(6.0, -6.0),
+                egui::Align2::LEFT_BOTTOM,
+                format!("{}", i + 1),
+                egui::FontId::proportional(13.0),
+                ink,
+            );
+        }
+        if let Some(t) = measure_text(pts)
+            && let Some(last) = s.last()
+        {
+            let font = egui::FontId::proportional(13.0);
+            let galley = painter.layout(t, font, Color32::WHITE, 420.0);
+            let at = *last + egui::vec2(12.0, 8.0);
+            let bg = egui::Rect::from_min_size(at, galley.size()).expand(4.0);
+            painter.rect_filled(bg, 3.0, Color32::from_black_alpha(200));
+            painter.galley(at, galley, Color32::WHITE);
         }
     }
 }

@@ -16,29 +16,7 @@ use kmg_core::drawing::PrimitiveShape;
 use kmg_core::{DVec2, Format, scene_file};
 
 mod common;
-use common::{harness, sync};
-
-fn step(h: &mut Harness<'static, StudioApp>) {
-    h.step();
-    sync(h);
-    h.step();
-    sync(h);
-}
-
-fn settle(h: &mut Harness<'static, StudioApp>, limit: usize) {
-    step(h);
-    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    for _ in 0..limit.max(1) * 100 {
-        if !h.state().busy() && !h.state().dialog_pending() {
-            break;
-        }
-        assert!(std::time::Instant::now() < end, "still busy after 120 s");
-        step(h);
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
-    step(h);
-    assert!(!h.state().busy(), "still stepping after {limit} frames");
-}
+use common::{harness, settle_within as settle, step};
 
 fn screen(h: &Harness<'static, StudioApp>, p: DVec2) -> Pos2 {
     h.state().view().screen_from_world(p)
@@ -286,9 +264,9 @@ fn a_rectangle_minus_two_circles_drawn_named_dragged_saved_and_exported() {
 
     // Export .msh: the physical group "inlet" is exactly the top edge's segments.
     let msh = dir.join("drawn.msh");
-    h.state_mut().export.format = Format::Msh41;
-    h.state_mut().export.refine = 0;
-    h.state_mut().export.order = 1;
+    h.state_mut().files.export.format = Format::Msh41;
+    h.state_mut().files.export.refine = 0;
+    h.state_mut().files.export.order = 1;
     dialogs.push_save(&msh);
     h.state_mut().act(Action::ExportMesh);
     settle(&mut h, 200);

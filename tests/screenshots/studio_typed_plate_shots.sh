@@ -3,7 +3,7 @@
 # the hook (whose box is smaller than the plate), meshed whole; and the studio's own file dialog
 # (what a session without an XDG desktop portal gets). Run from the repository root under a
 # display, e.g.
-#   xvfb-run -a -s "-screen 0 1600x1000x24" sh tests/screenshots/studio_part3_shots.sh
+#   xvfb-run -a -s "-screen 0 1600x1000x24" sh tests/screenshots/studio_typed_plate_shots.sh
 set -eu
 BIN=${BIN:-target/release/kmg-studio}
 PLATE='max(drectangle(x,y,-1,1,-0.5,0.5), -dcircle(x,y,-0.4,0,0.2), -dcircle(x,y,0.4,0,0.2))'

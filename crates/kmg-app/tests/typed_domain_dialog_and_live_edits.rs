@@ -16,24 +16,10 @@ use kmg_app::{Action, StudioApp};
 use kmg_core::{DVec2, Distance, Expression, scene_file};
 
 mod common;
-use common::{harness, harness_h0};
+use common::{harness, harness_h0, step};
 
 const PLATE: &str =
     "max(drectangle(x,y,-1,1,-0.5,0.5), -dcircle(x,y,-0.4,0,0.2), -dcircle(x,y,0.4,0,0.2))";
-
-fn sync(h: &mut Harness<'static, StudioApp>) {
-    assert!(
-        h.state_mut().session_mut().sync(Duration::from_secs(120)),
-        "the mesher's worker did not answer"
-    );
-}
-
-fn step(h: &mut Harness<'static, StudioApp>) {
-    h.step();
-    sync(h);
-    h.step();
-    sync(h);
-}
 
 fn settle(h: &mut Harness<'static, StudioApp>) {
     let end = Instant::now() + Duration::from_secs(300);
@@ -47,7 +33,7 @@ fn settle(h: &mut Harness<'static, StudioApp>) {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kmg-part3-{name}-{}", std::process::id()));
+    let d = std::env::temp_dir().join(format!("kmg-scenes-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -274,7 +260,7 @@ fn the_worker_takes_edits_during_a_run_and_ends_with_a_valid_mesh() {
     let mut h = harness_h0("hook", Some(0.005));
     settle(&mut h);
     h.state_mut().act(Action::TogglePlay);
-    h.state_mut().max_speed = true;
+    h.state_mut().run.max_speed = true;
     step(&mut h);
     let mut last = 0;
     let mut seen_progress = 0;

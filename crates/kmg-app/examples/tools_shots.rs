@@ -1,0 +1,115 @@
+//! A screenshot of the editor's tools in the real window (run under Xvfb):
+//!
+//! ```sh
+//! xvfb-run -a -s "-screen 0 1600x1000x24" cargo run -p kmg-app --example tools_shots -- OUT_DIR
+//! ```
+//!
+//! It opens `assets/scenes/plate-drawn.ron`, runs it to convergence, measures from the hole
+//! C1's centre to R1's corner (2, 0) and on to (2, 1) in Measure mode, and writes
+//! `tools-measure-axes.png` (the axes with their tick labels, the measure and its readout) to
+//! OUT_DIR.
+
+use std::path::PathBuf;
+
+use kmg_app::app::draw_tool::{DrawAction, Mode};
+use kmg_app::png_out::ShotQueue;
+use kmg_app::{Action, StudioApp, args::AppConfig};
+use kmg_core::DVec2;
+
+struct Shots {
+    app: StudioApp,
+    phase: usize,
+    wait: usize,
+    shots: ShotQueue,
+    done: bool,
+}
+
+impl Shots {
+    fn ready(&self) -> bool {
+        let s = self.app.session();
+        !s.building() && s.has_mesh() && !self.app.busy()
+    }
+
+    fn script(&mut self, ctx: &egui::Context) {
+        if self.wait > 0 {
+            self.wait -= 1;
+            return;
+        }
+        match self.phase {
+            0 if self.ready() => {
+                self.app.act(Action::RunToConvergence);
+                self.phase = 1;
+                self.wait = 5;
+            }
+            1 if self.ready() => {
+                let app = &mut self.app;
+                app.act(Action::Draw(DrawAction::SetMode(Mode::Measure)));
+                for p in [(0.6, 0.5), (2.0, 0.0), (2.0, 1.0)] {
+                    app.act(Action::Draw(DrawAction::Measure(DVec2::new(p.0, p.1))));
+                }
+                self.phase = 2;
+                self.wait = 10;
+            }
+            2 => {
+                self.shots.request(ctx, "tools-measure-axes.png");
+                self.phase = 3;
+            }
+            3 if self.shots.is_empty() => {
+                self.done = true;
+                self.app.session_mut().mark_saved();
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            _ => {}
+        }
+    }
+}
+
+impl eframe::App for Shots {
+    fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
+        self.app.logic(ctx, frame);
+        self.shots.save_arrived();
+        if !self.done {
+            self.script(ctx);
+        }
+        ctx.request_repaint();
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.app.ui(ui, frame);
+    }
+}
+
+fn main() {
+    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
+    let _ = std::fs::create_dir_all(&out);
+    let scene =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/plate-drawn.ron");
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("KMG Studio — tools")
+            .with_inner_size([1500.0, 950.0]),
+        ..Default::default()
+    };
+    let config = AppConfig {
+        scene: Some(scene),
+        restore: false,
+        ..AppConfig::default()
+    };
+    let result = eframe::run_native(
+        "KMG Studio tools shots",
+        options,
+        Box::new(move |cc| {
+            Ok(Box::new(Shots {
+                app: StudioApp::new(cc, config),
+                phase: 0,
+                wait: 0,
+                shots: ShotQueue::new(out),
+                done: false,
+            }))
+        }),
+    );
+    if let Err(e) = result {
+        eprintln!("cannot open the window: {e}");
+        std::process::exit(1);
+    }
+}
