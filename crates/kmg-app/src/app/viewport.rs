@@ -468,49 +468,47 @@ impl StudioApp {
         let stroke = Stroke::new(1.0, Color32::from_gray(60));
         let font = FontId::monospace(11.0);
         let ink = Color32::from_gray(40);
-        let band = Color32::from_white_alpha(170);
-        painter.rect_filled(
-            egui::Rect::from_min_max(egui::pos2(r.left(), r.bottom() - 18.0), r.right_bottom()),
-            0.0,
-            band,
-        );
-        painter.rect_filled(
-            egui::Rect::from_min_max(r.left_top(), egui::pos2(r.left() + 46.0, r.bottom())),
-            0.0,
-            band,
-        );
+        let band = Color32::from_white_alpha(190);
+        // The legend's strip, top left, when the viewport shows it.
+        let legend_bottom = if r.height() > 500.0 {
+            r.top() + crate::legend::LEGEND_HEIGHT + 16.0
+        } else {
+            r.top()
+        };
+        let label = |at: Pos2, align: Align2, text: String| {
+            let galley = painter.layout_no_wrap(text, font.clone(), ink);
+            let rect = align.anchor_size(at, galley.size());
+            painter.rect_filled(rect.expand(1.5), 2.0, band);
+            painter.galley(rect.min, galley, ink);
+        };
         for x in xs {
             let px = v.screen_from_world(DVec2::new(x, 0.0)).x;
-            if px < r.left() + 50.0 {
+            if px < r.left() + 40.0 || px > r.right() - 20.0 {
                 continue;
             }
             painter.line_segment(
                 [egui::pos2(px, r.bottom()), egui::pos2(px, r.bottom() - 6.0)],
                 stroke,
             );
-            painter.text(
+            label(
                 egui::pos2(px, r.bottom() - 7.0),
                 Align2::CENTER_BOTTOM,
                 crate::view::tick_label(x, sx),
-                font.clone(),
-                ink,
             );
         }
         for y in ys {
             let py = v.screen_from_world(DVec2::new(0.0, y)).y;
-            if py > r.bottom() - 20.0 {
+            if py > r.bottom() - 20.0 || py < legend_bottom {
                 continue;
             }
             painter.line_segment(
                 [egui::pos2(r.left(), py), egui::pos2(r.left() + 6.0, py)],
                 stroke,
             );
-            painter.text(
+            label(
                 egui::pos2(r.left() + 8.0, py),
                 Align2::LEFT_CENTER,
                 crate::view::tick_label(y, sy),
-                font.clone(),
-                ink,
             );
         }
     }

@@ -473,15 +473,15 @@ impl Session {
             Err(_) => {}
             Ok(()) if fresh => self.edits.clear(),
             Ok(()) => {
-                if let Some(inverse) = inverse {
-                    if !(coalesce && self.edits.coalesce(&command)) {
-                        self.record(Edit {
-                            forward: command,
-                            inverse,
-                        });
-                        if restarts && let Some(b) = &mut self.building {
-                            b.recorded = true;
-                        }
+                if let Some(inverse) = inverse
+                    && !(coalesce && self.edits.coalesce(&command))
+                {
+                    self.record(Edit {
+                        forward: command,
+                        inverse,
+                    });
+                    if restarts && let Some(b) = &mut self.building {
+                        b.recorded = true;
                     }
                 }
                 if switch {

@@ -319,7 +319,7 @@ pub fn array_copies(
     spacing: [f64; 2],
 ) -> Result<Vec<Primitive>, String> {
     let total = rows.saturating_mul(cols);
-    if total < 2 || total > MAX_ARRAY {
+    if !(2..=MAX_ARRAY).contains(&total) {
         return Err(format!(
             "an array of {rows} × {cols}: 2 to {MAX_ARRAY} primitives in all"
         ));

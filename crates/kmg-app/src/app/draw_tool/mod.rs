@@ -520,10 +520,8 @@ impl StudioApp {
                 if self.drawing.measure.len() >= 3 {
                     self.drawing.measure.clear();
                 }
+                // The toolbar and the overlay say what it measures.
                 self.drawing.measure.push(p);
-                if let Some(t) = measure_text(&self.drawing.measure) {
-                    self.note(t);
-                }
             }
             DrawAction::Array {
                 rows,

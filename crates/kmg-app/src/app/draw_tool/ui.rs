@@ -523,8 +523,13 @@ impl StudioApp {
         {
             let font = egui::FontId::proportional(13.0);
             let galley = painter.layout(t, font, Color32::WHITE, 420.0);
-            let at = *last + egui::vec2(12.0, 8.0);
-            let bg = egui::Rect::from_min_size(at, galley.size()).expand(4.0);
+            // By the last point, kept inside the viewport.
+            let clip = painter.clip_rect().shrink(6.0);
+            let size = galley.size();
+            let mut at = *last + egui::vec2(12.0, 8.0);
+            at.x = at.x.min(clip.right() - size.x).max(clip.left());
+            at.y = at.y.min(clip.bottom() - size.y - 20.0).max(clip.top());
+            let bg = egui::Rect::from_min_size(at, size).expand(4.0);
             painter.rect_filled(bg, 3.0, Color32::from_black_alpha(200));
             painter.galley(at, galley, Color32::WHITE);
         }
