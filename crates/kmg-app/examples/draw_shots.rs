@@ -9,8 +9,7 @@
 //! corner and the grid), drags a circle for 90 frames while the mesher runs, names the
 //! boundary, and writes `draw-polygon.png`, `draw-drag.png`, `draw-boundary.png` to OUT_DIR.
 
-use kmg_app::png_out::ShotQueue;
-use std::path::PathBuf;
+use kmg_app::shots::{ShotQueue, ShotScript, out_dir, run_shots};
 use std::time::Instant;
 
 use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
@@ -190,54 +189,42 @@ impl Shots {
     }
 }
 
-impl eframe::App for Shots {
-    fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
-        self.app.logic(ctx, frame);
-        self.shots.save_arrived();
-        if !self.done {
-            self.script(ctx);
-        }
-        ctx.request_repaint();
+impl ShotScript for Shots {
+    fn app(&mut self) -> &mut StudioApp {
+        &mut self.app
     }
-
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.app.ui(ui, frame);
+    fn shots(&mut self) -> &mut ShotQueue {
+        &mut self.shots
+    }
+    fn done(&self) -> bool {
+        self.done
+    }
+    fn script(&mut self, ctx: &egui::Context) {
+        Shots::script(self, ctx);
     }
 }
 
 fn main() {
-    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
-    let _ = std::fs::create_dir_all(&out);
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_title("KMG Studio — drawing")
-            .with_inner_size([1400.0, 900.0]),
-        ..Default::default()
-    };
+    let out = out_dir();
     let config = AppConfig {
         example: "disc".into(),
         restore: false,
         ..AppConfig::default()
     };
-    let result = eframe::run_native(
-        "KMG Studio draw shots",
-        options,
-        Box::new(move |cc| {
-            Ok(Box::new(Shots {
-                app: StudioApp::new(cc, config),
-                phase: 0,
-                wait: 0,
-                drag_frame: 0,
-                frame_ms: Vec::new(),
-                last: None,
-                iterations: (0, 0),
-                shots: ShotQueue::new(out),
-                done: false,
-            }))
-        }),
+    run_shots(
+        "KMG Studio — drawing",
+        [1400.0, 900.0],
+        config,
+        move |app| Shots {
+            app,
+            phase: 0,
+            wait: 0,
+            drag_frame: 0,
+            frame_ms: Vec::new(),
+            last: None,
+            iterations: (0, 0),
+            shots: ShotQueue::new(out),
+            done: false,
+        },
     );
-    if let Err(e) = result {
-        eprintln!("cannot open the window: {e}");
-        std::process::exit(1);
-    }
 }

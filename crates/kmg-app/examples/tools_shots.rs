@@ -12,7 +12,7 @@
 use std::path::PathBuf;
 
 use kmg_app::app::draw_tool::{DrawAction, Mode};
-use kmg_app::png_out::ShotQueue;
+use kmg_app::shots::{ShotQueue, ShotScript, out_dir, run_shots};
 use kmg_app::{Action, StudioApp, args::AppConfig};
 use kmg_core::DVec2;
 
@@ -64,52 +64,37 @@ impl Shots {
     }
 }
 
-impl eframe::App for Shots {
-    fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
-        self.app.logic(ctx, frame);
-        self.shots.save_arrived();
-        if !self.done {
-            self.script(ctx);
-        }
-        ctx.request_repaint();
+impl ShotScript for Shots {
+    fn app(&mut self) -> &mut StudioApp {
+        &mut self.app
     }
-
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.app.ui(ui, frame);
+    fn shots(&mut self) -> &mut ShotQueue {
+        &mut self.shots
+    }
+    fn done(&self) -> bool {
+        self.done
+    }
+    fn script(&mut self, ctx: &egui::Context) {
+        Shots::script(self, ctx);
     }
 }
 
 fn main() {
-    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
-    let _ = std::fs::create_dir_all(&out);
+    let out = out_dir();
     let scene =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/plate-drawn.ron");
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_title("KMG Studio — tools")
-            .with_inner_size([1500.0, 950.0]),
-        ..Default::default()
-    };
     let config = AppConfig {
         scene: Some(scene),
         restore: false,
         ..AppConfig::default()
     };
-    let result = eframe::run_native(
-        "KMG Studio tools shots",
-        options,
-        Box::new(move |cc| {
-            Ok(Box::new(Shots {
-                app: StudioApp::new(cc, config),
-                phase: 0,
-                wait: 0,
-                shots: ShotQueue::new(out),
-                done: false,
-            }))
-        }),
-    );
-    if let Err(e) = result {
-        eprintln!("cannot open the window: {e}");
-        std::process::exit(1);
-    }
+    run_shots("KMG Studio — tools", [1500.0, 950.0], config, move |app| {
+        Shots {
+            app,
+            phase: 0,
+            wait: 0,
+            shots: ShotQueue::new(out),
+            done: false,
+        }
+    });
 }

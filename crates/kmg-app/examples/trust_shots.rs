@@ -11,7 +11,7 @@
 //! with a round bore) and writes `gear-boundary.png` in Boundary mode. The second (`small`)
 //! opens a 1024 × 700 window in Draw mode and writes `draw-1024x700.png`.
 
-use kmg_app::png_out::ShotQueue;
+use kmg_app::shots::{ShotQueue, ShotScript, out_dir, run_shots};
 use std::path::PathBuf;
 
 use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
@@ -186,58 +186,41 @@ impl Shots {
     }
 }
 
-impl eframe::App for Shots {
-    fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
-        self.app.logic(ctx, frame);
-        self.shots.save_arrived();
-        if !self.done {
-            self.script(ctx);
-        }
-        ctx.request_repaint();
+impl ShotScript for Shots {
+    fn app(&mut self) -> &mut StudioApp {
+        &mut self.app
     }
-
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.app.ui(ui, frame);
+    fn shots(&mut self) -> &mut ShotQueue {
+        &mut self.shots
+    }
+    fn done(&self) -> bool {
+        self.done
+    }
+    fn script(&mut self, ctx: &egui::Context) {
+        Shots::script(self, ctx);
     }
 }
 
 fn main() {
-    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
+    let out = out_dir();
     let small = std::env::args().nth(2).is_some_and(|a| a == "small");
-    let _ = std::fs::create_dir_all(&out);
     let size = if small {
         [1024.0, 700.0]
     } else {
         [1400.0, 900.0]
-    };
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_title("KMG Studio — trust")
-            .with_inner_size(size),
-        ..Default::default()
     };
     let config = AppConfig {
         example: "disc".into(),
         restore: false,
         ..AppConfig::default()
     };
-    let result = eframe::run_native(
-        "KMG Studio trust shots",
-        options,
-        Box::new(move |cc| {
-            Ok(Box::new(Shots {
-                app: StudioApp::new(cc, config),
-                out: out.clone(),
-                small,
-                phase: 0,
-                wait: 0,
-                shots: ShotQueue::new(out),
-                done: false,
-            }))
-        }),
-    );
-    if let Err(e) = result {
-        eprintln!("cannot open the window: {e}");
-        std::process::exit(1);
-    }
+    run_shots("KMG Studio — trust", size, config, move |app| Shots {
+        app,
+        out: out.clone(),
+        small,
+        phase: 0,
+        wait: 0,
+        shots: ShotQueue::new(out),
+        done: false,
+    });
 }

@@ -16,7 +16,8 @@
 //! - [`gpu_mesh`] — a leaf: the shown mesh ([`gpu_mesh::Shown`]), its CPU-side vertex and
 //!   instance buffers, per-frame draw counts, picking.
 //! - [`render`] — wgpu pipelines and the egui paint callback; WGSL in `shaders/`.
-//! - `legend` — the colour-bar legend over the viewport; [`png_out`] — the PNG writer.
+//! - `legend` — the colour-bar legend over the viewport; [`png_out`] — the PNG writer;
+//!   [`shots`] — what the screenshot examples share.
 //! - [`colormap`] — the viridis-like colour map.
 //! - [`args`] — the command line of `kmg-studio`.
 
@@ -32,6 +33,7 @@ mod panels;
 pub mod png_out;
 pub mod render;
 pub mod session;
+pub mod shots;
 pub mod view;
 
 pub use app::{Action, DialogPurpose, FixedDrag, Hover, RunMode, SHORTCUTS, StudioApp};

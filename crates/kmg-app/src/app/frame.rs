@@ -59,6 +59,10 @@ impl eframe::App for StudioApp {
             .map(|p| p.display().to_string())
             .collect();
         storage.set_string(KEY_RECENT, recent.join("\n"));
+        if self.session.is_empty() {
+            // An empty drawing is no scene: the last one stored stays.
+            return;
+        }
         storage.set_string(KEY_SCENE, self.session.scene_file().to_ron());
         storage.set_string(KEY_NAME, self.session.settings().example.clone());
         storage.set_string(

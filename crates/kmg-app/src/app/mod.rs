@@ -260,7 +260,7 @@ pub enum DialogPurpose {
     Open,
     /// Save the scene, then perform the action (the one that asked about unsaved changes).
     SaveAs(Option<Box<Action>>),
-    /// Export the mesh with [`StudioApp::export`].
+    /// Export the mesh with the options of [`FilesState::export`].
     ExportMesh,
     /// A PNG of the viewport.
     ExportPng,
