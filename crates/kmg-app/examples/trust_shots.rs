@@ -11,14 +11,12 @@
 //! with a round bore) and writes `gear-boundary.png` in Boundary mode. The second (`small`)
 //! opens a 1024 × 700 window in Draw mode and writes `draw-1024x700.png`.
 
+use kmg_app::shots::{ShotQueue, ShotScript, out_dir, run_shots};
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
 
-use kmg_app::app::draw_mode::{DrawAction, Mode, Tool};
+use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
 use kmg_app::{Action, StudioApp, args::AppConfig};
 use kmg_core::DVec2;
-
-type Slot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
 
 struct Shots {
     app: StudioApp,
@@ -26,7 +24,7 @@ struct Shots {
     small: bool,
     phase: usize,
     wait: usize,
-    pending: Vec<(String, Slot)>,
+    shots: ShotQueue,
     done: bool,
 }
 
@@ -78,16 +76,7 @@ impl Shots {
     }
 
     fn shot(&mut self, ctx: &egui::Context, name: &str) {
-        let slot: Slot = Arc::new(Mutex::new(None));
-        let s2 = slot.clone();
-        let repaint = ctx.clone();
-        ctx.request_screenshot(move |image| {
-            if let Ok(mut s) = s2.lock() {
-                *s = Some(image);
-            }
-            repaint.request_repaint();
-        });
-        self.pending.push((name.to_owned(), slot));
+        self.shots.request(ctx, name);
     }
 
     fn state(&self, what: &str) {
@@ -187,7 +176,7 @@ impl Shots {
                 println!("viewport: {:?}", self.app.view().rect);
                 self.phase = 11;
             }
-            11 if self.pending.is_empty() => {
+            11 if self.shots.is_empty() => {
                 self.done = true;
                 self.app.session_mut().mark_saved();
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -195,75 +184,43 @@ impl Shots {
             _ => {}
         }
     }
-
-    fn save_shots(&mut self) {
-        let out = self.out.clone();
-        self.pending.retain(|(name, slot)| {
-            let Some(image) = slot.lock().ok().and_then(|mut s| s.take()) else {
-                return true;
-            };
-            let path = out.join(name);
-            match kmg_app::png_out::save_png(&path, &image) {
-                Ok(()) => println!("screenshot: {}", path.display()),
-                Err(e) => eprintln!("cannot save {}: {e}", path.display()),
-            }
-            false
-        });
-    }
 }
 
-impl eframe::App for Shots {
-    fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
-        self.app.logic(ctx, frame);
-        self.save_shots();
-        if !self.done {
-            self.script(ctx);
-        }
-        ctx.request_repaint();
+impl ShotScript for Shots {
+    fn app(&mut self) -> &mut StudioApp {
+        &mut self.app
     }
-
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.app.ui(ui, frame);
+    fn shots(&mut self) -> &mut ShotQueue {
+        &mut self.shots
+    }
+    fn done(&self) -> bool {
+        self.done
+    }
+    fn script(&mut self, ctx: &egui::Context) {
+        Shots::script(self, ctx);
     }
 }
 
 fn main() {
-    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
+    let out = out_dir();
     let small = std::env::args().nth(2).is_some_and(|a| a == "small");
-    let _ = std::fs::create_dir_all(&out);
     let size = if small {
         [1024.0, 700.0]
     } else {
         [1400.0, 900.0]
-    };
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_title("KMG Studio — trust")
-            .with_inner_size(size),
-        ..Default::default()
     };
     let config = AppConfig {
         example: "disc".into(),
         restore: false,
         ..AppConfig::default()
     };
-    let result = eframe::run_native(
-        "KMG Studio trust shots",
-        options,
-        Box::new(move |cc| {
-            Ok(Box::new(Shots {
-                app: StudioApp::new(cc, config),
-                out,
-                small,
-                phase: 0,
-                wait: 0,
-                pending: Vec::new(),
-                done: false,
-            }))
-        }),
-    );
-    if let Err(e) = result {
-        eprintln!("cannot open the window: {e}");
-        std::process::exit(1);
-    }
+    run_shots("KMG Studio — trust", size, config, move |app| Shots {
+        app,
+        out: out.clone(),
+        small,
+        phase: 0,
+        wait: 0,
+        shots: ShotQueue::new(out),
+        done: false,
+    });
 }
