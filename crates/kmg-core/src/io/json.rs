@@ -7,8 +7,12 @@
 //!   "triangle_edges": [[e0, e1, e2], …], "neighbours": [[t0, t1, t2], …] (-1: none),
 //!   "boundary_edges": [[a, b], …] (or [a, b, m]), "boundary_edge_ids": [e, …],
 //!   "boundary_tags": [k, …], "tag_names": ["…", …], "boundary_nodes": [v, …],
+//!   "regions": [r, …], "region_names": ["…", …],
+//!   "inner_edges": [{"nodes": [a, b], "tag": k, "left": r, "right": s}, …],
 //!   "quality": [q, …] }
 //! ```
+//! The three region lists are written only for a mesh with regions ([`Mesh::regions`], inner
+//! edges or region names of its own); a file without them reads as one region, `"domain"`.
 //! Only `points` and `triangles` are required to read a file back; missing lists are rebuilt.
 
 use std::io::{self, Write};
@@ -18,7 +22,7 @@ use glam::DVec2;
 use serde::Deserialize;
 
 use super::{IoError, RawMesh};
-use crate::mesh::{Mesh, NO_NEIGHBOUR};
+use crate::mesh::{InnerEdge, Mesh, NO_NEIGHBOUR};
 
 /// The name in the `format` field.
 const FORMAT: &str = "kmg-mesh";
@@ -114,6 +118,26 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     write!(w, "  \"boundary_nodes\": ")?;
     ints(w, &mesh.boundary_nodes)?;
     writeln!(w, ",")?;
+    if super::has_regions(mesh) {
+        write!(w, "  \"regions\": ")?;
+        ints(w, &mesh.regions)?;
+        writeln!(w, ",")?;
+        write!(w, "  \"region_names\": [")?;
+        for (i, n) in super::region_names(mesh).iter().enumerate() {
+            let sep = if i == 0 { "" } else { ", " };
+            let name = serde_json::to_string(n).unwrap_or_else(|_| "\"?\"".into());
+            write!(w, "{sep}{name}")?;
+        }
+        writeln!(w, "],")?;
+        list(w, "inner_edges", mesh.inner_edges.len(), false, |w, i| {
+            let e = &mesh.inner_edges[i];
+            write!(
+                w,
+                "{{\"nodes\": [{}, {}], \"tag\": {}, \"left\": {}, \"right\": {}}}",
+                e.nodes[0], e.nodes[1], e.tag, e.left, e.right
+            )
+        })?;
+    }
     write!(w, "  \"quality\": [")?;
     let p = &mesh.points;
     for (i, t) in mesh.triangles.iter().enumerate() {
@@ -150,6 +174,12 @@ struct JsonMesh {
     boundary_tags: Option<Vec<u32>>,
     tag_names: Option<Vec<String>>,
     boundary_nodes: Option<Vec<u32>>,
+    #[serde(default)]
+    regions: Vec<u32>,
+    #[serde(default)]
+    region_names: Vec<String>,
+    #[serde(default)]
+    inner_edges: Vec<InnerEdge>,
     #[serde(default)]
     #[allow(dead_code)]
     quality: Option<Vec<f64>>,
@@ -250,10 +280,20 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
         && j.boundary_nodes.is_some()
         && (width == 3 || j.edge_midpoints.is_some());
     if !complete {
-        let lines = match (&boundary_edges, &j.boundary_tags) {
+        let mut lines: Vec<([u32; 2], u32)> = match (&boundary_edges, &j.boundary_tags) {
             (Some(be), Some(tags)) => be.iter().copied().zip(tags.iter().copied()).collect(),
             _ => Vec::new(),
         };
+        // Inner edges as lines: their sides come back from the regions.
+        if let Some(i) = j.inner_edges.iter().position(|e| {
+            !e.nodes.iter().all(|&v| node_ok(v)) || e.tag as usize >= tag_names.len()
+        }) {
+            return bad(format!(
+                "inner edge {i} refers to a node past the {np} points or a tag past the {} names",
+                tag_names.len()
+            ));
+        }
+        lines.extend(j.inner_edges.iter().map(|e| (e.nodes, e.tag)));
         let has_lines = !lines.is_empty();
         let raw = RawMesh {
             points,
@@ -262,6 +302,8 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
             lines,
             tag_names: if has_lines { tag_names } else { Vec::new() },
             n_fixed: j.n_fixed,
+            regions: j.regions,
+            region_names: j.region_names,
         };
         return raw.build(path);
     }
@@ -334,10 +376,14 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
         tag_names,
         boundary_nodes,
         n_fixed: j.n_fixed,
-        // The JSON writer does not carry regions yet: one region.
-        regions: Vec::new(),
-        region_names: vec![crate::mesh::DEFAULT_REGION.to_owned()],
-        inner_edges: Vec::new(),
+        regions: j.regions,
+        region_names: if j.region_names.is_empty() {
+            vec![crate::mesh::DEFAULT_REGION.to_owned()]
+        } else {
+            j.region_names
+        },
+        inner_edges: j.inner_edges,
     };
+    super::check_regions(&mesh).map_err(|e| IoError::invalid(path, e))?;
     Ok(mesh)
 }

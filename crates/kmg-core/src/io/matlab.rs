@@ -278,6 +278,8 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
         lines,
         tag_names: names,
         n_fixed,
+        regions: Vec::new(),
+        region_names: Vec::new(),
     }
     .build(path)
 }

@@ -36,7 +36,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec2;
 use thiserror::Error;
 
-use crate::mesh::Mesh;
+use crate::mesh::{InnerEdge, Mesh};
 use crate::quality;
 
 pub use svg::svg_string;
@@ -397,10 +397,103 @@ pub(crate) fn read_text(path: &Path) -> Result<String, IoError> {
     })
 }
 
-/// Refuses meshes whose indices would make a writer index out of bounds.
+/// Refuses meshes whose indices would make a writer index out of bounds: those of
+/// [`Mesh::check_indices`], then the regions and the inner edges.
 fn check_indices(path: &Path, mesh: &Mesh) -> Result<(), IoError> {
     mesh.check_indices()
-        .map_err(|e| IoError::invalid(path, format!("cannot write the mesh: {}", e.0)))
+        .map_err(|e| IoError::invalid(path, format!("cannot write the mesh: {}", e.0)))?;
+    check_regions(mesh).map_err(|e| IoError::invalid(path, format!("cannot write the mesh: {e}")))
+}
+
+/// The region lists of `mesh` refer to what exists: one region per triangle (or none), each
+/// named, and every inner edge an edge of the mesh with a named tag and named regions.
+pub(crate) fn check_regions(mesh: &Mesh) -> Result<(), String> {
+    let nt = mesh.triangles.len();
+    let nr = mesh.region_names.len().max(1);
+    if !mesh.regions.is_empty() && mesh.regions.len() != nt {
+        return Err(format!(
+            "{} region entries for {nt} triangles",
+            mesh.regions.len()
+        ));
+    }
+    if let Some(t) = mesh.regions.iter().position(|&r| r as usize >= nr) {
+        return Err(format!(
+            "triangle {t} is in region {}, past the {nr} region names",
+            mesh.regions[t]
+        ));
+    }
+    for (j, e) in mesh.inner_edges.iter().enumerate() {
+        let [a, b] = e.nodes;
+        if edge_index(mesh, a, b).is_none() {
+            return Err(format!("inner edge {j} ({a}–{b}) is not an edge of the mesh"));
+        }
+        if e.tag as usize >= mesh.tag_names.len() {
+            return Err(format!(
+                "inner edge {j} has tag {}, past the {} tag names",
+                e.tag,
+                mesh.tag_names.len()
+            ));
+        }
+        if e.left.max(e.right) as usize >= nr {
+            return Err(format!(
+                "inner edge {j} lies between regions {} and {}, past the {nr} region names",
+                e.left, e.right
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Whether `mesh` carries regions a writer must write: a region list, inner edges, or region
+/// names other than the one default (a mesh without them is written exactly as before
+/// regions existed).
+pub(crate) fn has_regions(mesh: &Mesh) -> bool {
+    !mesh.regions.is_empty()
+        || !mesh.inner_edges.is_empty()
+        || mesh.region_names.len() != 1
+        || mesh.region_names[0] != crate::mesh::DEFAULT_REGION
+}
+
+/// The region names of `mesh`, never empty (`["domain"]` stands for an empty list).
+pub(crate) fn region_names(mesh: &Mesh) -> Vec<String> {
+    if mesh.region_names.is_empty() {
+        vec![crate::mesh::DEFAULT_REGION.to_owned()]
+    } else {
+        mesh.region_names.clone()
+    }
+}
+
+/// The index in `mesh.edges` of the edge between nodes `a` and `b`.
+pub(crate) fn edge_index(mesh: &Mesh, a: u32, b: u32) -> Option<usize> {
+    let key = [a.min(b), a.max(b)];
+    mesh.edges.binary_search(&key).ok()
+}
+
+/// The nodes of inner edge `j` as a line element: its two ends (oriented with its left region
+/// on the left), then for 6-node meshes its midpoint; the array and how many are used. The
+/// edge must exist ([`check_regions`]).
+pub(crate) fn inner_line(mesh: &Mesh, j: usize) -> ([u32; 3], usize) {
+    let [a, b] = mesh.inner_edges[j].nodes;
+    match (&mesh.edge_midpoints, edge_index(mesh, a, b)) {
+        (Some(em), Some(e)) => ([a, b, em[e]], 3),
+        _ => ([a, b, 0], 2),
+    }
+}
+
+/// The 1-based left and right subdomains of each edge of `mesh` as PDE Toolbox's `e(6:7,:)`
+/// and Triangle's attributes count regions: region `r` is `r + 1`, 0 is outside.
+pub(crate) fn edge_sides(mesh: &Mesh) -> Vec<[u32; 2]> {
+    let mut sides = vec![[0u32; 2]; mesh.edges.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let r = mesh.region_of(t) + 1;
+        for k in 0..3 {
+            let e = mesh.triangle_edges[t][k] as usize;
+            // The triangle is on the left of its counter-clockwise edge tri[k] → tri[k + 1].
+            let side = usize::from(mesh.edges[e][0] != tri[k]);
+            sides[e][side] = r;
+        }
+    }
+    sides
 }
 
 /// The midpoint node of boundary edge `i` of a 6-node mesh (`None` for 3 nodes).
@@ -477,6 +570,12 @@ pub(crate) struct RawMesh {
     pub lines: Vec<([u32; 2], u32)>,
     pub tag_names: Vec<String>,
     pub n_fixed: usize,
+    /// The region of each triangle (an index into `region_names`), or empty: all region 0.
+    /// Lines of `lines` on interior edges become the mesh's inner edges, their left and
+    /// right regions those of the triangles on either side.
+    pub regions: Vec<u32>,
+    /// The region names; empty stands for `["domain"]`.
+    pub region_names: Vec<String>,
 }
 
 impl RawMesh {
@@ -524,6 +623,26 @@ impl RawMesh {
                     format!("boundary tag {tag} has no name"),
                 ));
             }
+        }
+        let nr = self.region_names.len().max(1);
+        if !self.regions.is_empty() && self.regions.len() != self.triangles.len() {
+            return Err(IoError::invalid(
+                path,
+                format!(
+                    "{} region numbers for {} triangles",
+                    self.regions.len(),
+                    self.triangles.len()
+                ),
+            ));
+        }
+        if let Some(t) = self.regions.iter().position(|&r| r as usize >= nr) {
+            return Err(IoError::invalid(
+                path,
+                format!(
+                    "triangle {t} is in region {}, but there are {nr} regions",
+                    self.regions[t]
+                ),
+            ));
         }
         // Counter-clockwise triangles.
         for (t, tri) in self.triangles.iter_mut().enumerate() {
@@ -624,11 +743,35 @@ impl RawMesh {
                 .collect();
             by_key.sort_unstable();
             let mut tags = vec![u32::MAX; mesh.boundary_edges.len()];
+            let mut inner = Vec::new();
             for (l, tag) in &self.lines {
                 let key = edge_key(l[0], l[1]);
                 if let Ok(j) = by_key.binary_search_by(|probe| probe.0.cmp(&key)) {
                     tags[by_key[j].1] = *tag;
+                } else if let Some(e) = edge_index(&mesh, l[0], l[1]) {
+                    inner.push((*l, *tag, e));
                 }
+            }
+            if !inner.is_empty() {
+                mesh.regions = std::mem::take(&mut self.regions);
+                let sides = edge_sides(&mesh);
+                mesh.inner_edges = inner
+                    .iter()
+                    .map(|&([a, b], tag, e)| {
+                        // sides[e] is (left, right) of the edge low → high, 1-based.
+                        let [l, r] = sides[e].map(|s| s.saturating_sub(1));
+                        let (left, right) = if a < b { (l, r) } else { (r, l) };
+                        InnerEdge {
+                            nodes: [a, b],
+                            tag,
+                            left,
+                            right,
+                        }
+                    })
+                    .collect();
+                mesh.inner_edges.sort_by_key(|e| (e.nodes, e.tag));
+                mesh.inner_edges.dedup_by_key(|e| (e.nodes, e.tag));
+                self.regions = std::mem::take(&mut mesh.regions);
             }
             let mut names = self.tag_names;
             if tags.contains(&u32::MAX) {
@@ -643,6 +786,12 @@ impl RawMesh {
             mesh.boundary_tags = tags;
             mesh.tag_names = names;
         }
+        if self.regions.iter().any(|&r| r != 0) {
+            mesh.regions = self.regions;
+        }
+        if !self.region_names.is_empty() {
+            mesh.region_names = self.region_names;
+        }
         Ok(mesh)
     }
 }
@@ -654,11 +803,38 @@ pub(crate) fn tags_from_groups(
     names: &[(i64, String)],
     lines: Vec<([u32; 2], i64)>,
 ) -> (Vec<String>, Vec<([u32; 2], u32)>) {
-    let mut groups: Vec<i64> = names
-        .iter()
-        .map(|n| n.0)
-        .chain(lines.iter().map(|l| l.1))
+    let of: Vec<i64> = lines.iter().map(|l| l.1).collect();
+    let (tag_names, index) = numbered_groups(names, &of, "tag");
+    let lines = lines
+        .into_iter()
+        .zip(index)
+        .map(|((l, _), i)| (l, i))
         .collect();
+    (tag_names, lines)
+}
+
+/// Regions from the group numbers of the triangles (physical surfaces, VTK `region`s,
+/// Triangle attributes): as [`tags_from_groups`], a group without a name called
+/// `region<group>` — or `"domain"` when it is the only one. The region of each triangle,
+/// empty when all are in region 0.
+pub(crate) fn regions_from_groups(
+    names: &[(i64, String)],
+    of_triangle: &[i64],
+) -> (Vec<String>, Vec<u32>) {
+    let (mut region_names, mut regions) = numbered_groups(names, of_triangle, "region");
+    if region_names.len() == 1 && !names.iter().any(|n| Some(&n.0) == of_triangle.first()) {
+        region_names[0] = crate::mesh::DEFAULT_REGION.to_owned();
+    }
+    if regions.iter().all(|&r| r == 0) {
+        regions.clear();
+    }
+    (region_names, regions)
+}
+
+/// The distinct groups of `names` and `of` in increasing order, numbered 0, 1, …: their
+/// names (the first given, else `<prefix><group>`) and the number of each of `of`.
+fn numbered_groups(names: &[(i64, String)], of: &[i64], prefix: &str) -> (Vec<String>, Vec<u32>) {
+    let mut groups: Vec<i64> = names.iter().map(|n| n.0).chain(of.iter().copied()).collect();
     groups.sort_unstable();
     groups.dedup();
     // The first name given for each group, as a linear look-up.
@@ -666,19 +842,19 @@ pub(crate) fn tags_from_groups(
     for (g, name) in names {
         by_group.entry(*g).or_insert(name);
     }
-    let tag_names = groups
+    let group_names = groups
         .iter()
         .map(|&g| {
             by_group
                 .get(&g)
-                .map_or_else(|| format!("tag{g}"), |n| (*n).to_owned())
+                .map_or_else(|| format!("{prefix}{g}"), |n| (*n).to_owned())
         })
         .collect();
-    let lines = lines
-        .into_iter()
-        .map(|(l, g)| (l, groups.binary_search(&g).unwrap_or(0) as u32))
+    let index = of
+        .iter()
+        .map(|g| groups.binary_search(g).unwrap_or(0) as u32)
         .collect();
-    (tag_names, lines)
+    (group_names, index)
 }
 
 fn edge_key(a: u32, b: u32) -> u64 {

@@ -3,7 +3,12 @@
 //! Boundary tag `i` is curve entity `i + 1` (one per tag) in the physical curve group of its
 //! name: one group per distinct name, numbered from 1 in the order the names first appear
 //! (tags that share a name share a group); the triangles are the physical surface group after
-//! them, `"domain"`. Names are written between quotes: a `"` becomes `'`, a line break a space.
+//! them, one per region (named as the region; `"domain"` for a mesh without regions), each
+//! region surface entity `r + 1`. Inner edges (interfaces, embedded curves) are line elements
+//! of their tag's curve entity after its boundary edges, oriented with their left region on
+//! the left. In MSH 4.1 the triangles are grouped in one block per region but keep element
+//! tags `lines + t + 1` of their index `t`, so a reader that sorts them by tag (this one does)
+//! gets them in the mesh's order. Names are written between quotes: a `"` becomes `'`, a line break a space.
 //! Triangles are element type 2 (or 9 for 6 nodes), boundary edges type 1 (or 8 with their
 //! midpoint). Node `i` of the mesh is node tag `i + 1`. MSH 4.1 always has `$Entities`.
 
@@ -13,10 +18,11 @@ use std::path::Path;
 use glam::DVec2;
 
 use super::msh_common::{
-    Groups, LinesByTag, Parsed, bbox, build, nodes_of_type, write_physical_names,
+    Groups, LinesByTag, Parsed, TrianglesByRegion, bbox, build, nodes_of_type, region_bbox,
+    surface_curves, write_physical_names,
 };
 use super::text::Tokens;
-use super::{IoError, boundary_line, triangle_nodes};
+use super::{IoError, triangle_nodes};
 use crate::mesh::Mesh;
 
 pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
@@ -24,12 +30,14 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let np = mesh.points.len();
     let nt = mesh.triangles.len();
     let by_tag = LinesByTag::of(mesh)?;
+    let by_region = TrianglesByRegion::of(mesh)?;
+    let nr = by_region.regions();
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
     let groups = Groups::of(mesh);
     writeln!(w, "$MeshFormat\n4.1 0 8\n$EndMeshFormat")?;
     write_physical_names(w, &groups)?;
     writeln!(w, "$Entities")?;
-    writeln!(w, "0 {k} 1 0")?;
+    writeln!(w, "0 {k} {nr} 0")?;
     for i in 0..k {
         let [x0, y0, x1, y1] = bbox(mesh, by_tag.nodes(mesh, i));
         writeln!(
@@ -39,19 +47,23 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
             groups.of_tag[i]
         )?;
     }
-    let [x0, y0, x1, y1] = bbox(mesh, 0..np as u32);
     let used = || (0..k).filter(|&i| !by_tag.edges(i).is_empty());
-    write!(
-        w,
-        "1 {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} {}",
-        groups.domain,
-        used().count()
-    )?;
-    for i in used() {
-        write!(w, " {}", i + 1)?;
+    for (r, curves) in surface_curves(mesh, &by_tag, nr).iter().enumerate() {
+        let [x0, y0, x1, y1] = region_bbox(mesh, &by_region, r);
+        write!(
+            w,
+            "{} {x0:?} {y0:?} 0 {x1:?} {y1:?} 0 1 {} {}",
+            r + 1,
+            groups.region(r as u32),
+            curves.len()
+        )?;
+        for c in curves {
+            write!(w, " {c}")?;
+        }
+        writeln!(w)?;
     }
-    writeln!(w, "\n$EndEntities")?;
-    // All nodes on the surface entity.
+    writeln!(w, "$EndEntities")?;
+    // All nodes on the first surface entity.
     writeln!(w, "$Nodes")?;
     writeln!(w, "1 {np} 1 {np}")?;
     writeln!(w, "2 1 0 {np}")?;
@@ -62,31 +74,40 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         writeln!(w, "{:?} {:?} 0", p.x, p.y)?;
     }
     writeln!(w, "$EndNodes")?;
-    let nb = mesh.boundary_edges.len();
+    let nl = by_tag.len();
     writeln!(w, "$Elements")?;
-    writeln!(w, "{} {} 1 {}", used().count() + 1, nb + nt, nb + nt)?;
+    writeln!(
+        w,
+        "{} {} 1 {}",
+        used().count() + by_region.used().count(),
+        nl + nt,
+        nl + nt
+    )?;
     let mut id = 0usize;
     for i in used() {
         writeln!(w, "1 {} {line_type} {}", i + 1, by_tag.edges(i).len())?;
         for &b in by_tag.edges(i) {
             id += 1;
             write!(w, "{id}")?;
-            let (l, n) = boundary_line(mesh, b as usize);
+            let (l, n) = by_tag.line(mesh, b);
             for v in &l[..n] {
                 write!(w, " {}", v + 1)?;
             }
             writeln!(w)?;
         }
     }
-    writeln!(w, "2 1 {tri_type} {nt}")?;
-    for t in 0..nt {
-        id += 1;
-        write!(w, "{id}")?;
-        let (nodes, n) = triangle_nodes(mesh, t);
-        for v in &nodes[..n] {
-            write!(w, " {}", v + 1)?;
+    // Triangle t is element nl + t + 1 whatever its region's block.
+    for r in by_region.used() {
+        let tris = by_region.of_region(r);
+        writeln!(w, "2 {} {tri_type} {}", r + 1, tris.len())?;
+        for &t in tris {
+            write!(w, "{}", nl + t as usize + 1)?;
+            let (nodes, n) = triangle_nodes(mesh, t as usize);
+            for v in &nodes[..n] {
+                write!(w, " {}", v + 1)?;
+            }
+            writeln!(w)?;
         }
-        writeln!(w)?;
     }
     writeln!(w, "$EndElements")
 }
@@ -104,13 +125,13 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         writeln!(w, "{} {:?} {:?} 0", i + 1, p.x, p.y)?;
     }
     writeln!(w, "$EndNodes")?;
-    writeln!(w, "$Elements\n{}", mesh.boundary_edges.len() + nt)?;
+    writeln!(w, "$Elements\n{}", by_tag.len() + nt)?;
     let mut id = 0usize;
     for i in 0..mesh.tag_names.len() {
         for &b in by_tag.edges(i) {
             id += 1;
             write!(w, "{id} {line_type} 2 {} {}", groups.of_tag[i], i + 1)?;
-            let (l, n) = boundary_line(mesh, b as usize);
+            let (l, n) = by_tag.line(mesh, b);
             for v in &l[..n] {
                 write!(w, " {}", v + 1)?;
             }
@@ -119,7 +140,8 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     }
     for t in 0..nt {
         id += 1;
-        write!(w, "{id} {tri_type} 2 {} 1", groups.domain)?;
+        let r = mesh.region_of(t);
+        write!(w, "{id} {tri_type} 2 {} {}", groups.region(r), r + 1)?;
         let (nodes, n) = triangle_nodes(mesh, t);
         for v in &nodes[..n] {
             write!(w, " {}", v + 1)?;
@@ -293,7 +315,13 @@ fn read_nodes22(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
     tk.expect("$EndNodes")
 }
 
-fn element(tk: &mut Tokens<'_>, p: &mut Parsed, etype: u32, group: i64) -> Result<(), IoError> {
+fn element(
+    tk: &mut Tokens<'_>,
+    p: &mut Parsed,
+    etype: u32,
+    group: i64,
+    id: i64,
+) -> Result<(), IoError> {
     let Some(n) = nodes_of_type(etype) else {
         return Err(tk.error(format!("element type {etype} is not supported")));
     };
@@ -303,7 +331,10 @@ fn element(tk: &mut Tokens<'_>, p: &mut Parsed, etype: u32, group: i64) -> Resul
     }
     match etype {
         1 | 8 => p.lines.push(([nodes[0], nodes[1]], group)),
-        2 | 9 => p.triangles.push(nodes),
+        2 | 9 => {
+            p.triangles.push(nodes);
+            p.triangle_ids.push((id, group));
+        }
         _ => {}
     }
     Ok(())
@@ -321,8 +352,8 @@ fn read_elements41(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
         let n: usize = tk.parse("the number of elements in the block")?;
         let group = p.entity_physical.get(&(dim, tag)).copied().unwrap_or(tag);
         for _ in 0..n {
-            let _id: i64 = tk.parse("an element tag")?;
-            element(tk, p, etype, group)?;
+            let id: i64 = tk.parse("an element tag")?;
+            element(tk, p, etype, group, id)?;
         }
     }
     tk.expect("$EndElements")
@@ -331,7 +362,7 @@ fn read_elements41(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
 fn read_elements22(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
     let n: usize = tk.parse("the number of elements")?;
     for _ in 0..n {
-        let _id: i64 = tk.parse("an element number")?;
+        let id: i64 = tk.parse("an element number")?;
         let etype: u32 = tk.parse("an element type")?;
         let ntags: usize = tk.parse("the number of tags")?;
         let mut group = 0;
@@ -341,7 +372,7 @@ fn read_elements22(tk: &mut Tokens<'_>, p: &mut Parsed) -> Result<(), IoError> {
                 group = t;
             }
         }
-        element(tk, p, etype, group)?;
+        element(tk, p, etype, group, id)?;
     }
     tk.expect("$EndElements")
 }

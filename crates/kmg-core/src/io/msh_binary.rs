@@ -7,10 +7,11 @@ use std::path::Path;
 use glam::DVec2;
 
 use super::msh_common::{
-    Groups, LinesByTag, Parsed, bbox, build, nodes_of_type, write_physical_names,
+    Groups, LinesByTag, Parsed, TrianglesByRegion, bbox, build, nodes_of_type, region_bbox,
+    surface_curves, write_physical_names,
 };
 use super::text::Tokens;
-use super::{IoError, boundary_line, triangle_nodes};
+use super::{IoError, triangle_nodes};
 use crate::mesh::Mesh;
 
 fn int<W: Write>(w: &mut W, v: i32) -> io::Result<()> {
@@ -41,12 +42,14 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     let np = mesh.points.len();
     let nt = mesh.triangles.len();
     let by_tag = LinesByTag::of(mesh)?;
+    let by_region = TrianglesByRegion::of(mesh)?;
+    let nr = by_region.regions();
     let (tri_type, line_type) = if mesh.order() == 2 { (9, 8) } else { (2, 1) };
     let groups = Groups::of(mesh);
     header(w, "4.1")?;
     write_physical_names(w, &groups)?;
     writeln!(w, "$Entities")?;
-    for n in [0, k, 1, 0] {
+    for n in [0, k, nr, 0] {
         size(w, n)?;
     }
     for t in 0..k {
@@ -59,17 +62,19 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         int(w, i(groups.of_tag[t])?)?;
         size(w, 0)?;
     }
-    let [x0, y0, x1, y1] = bbox(mesh, 0..np as u32);
     let used = || (0..k).filter(|&t| !by_tag.edges(t).is_empty());
-    int(w, 1)?;
-    for v in [x0, y0, 0.0, x1, y1, 0.0] {
-        float(w, v)?;
-    }
-    size(w, 1)?;
-    int(w, i(groups.domain)?)?;
-    size(w, used().count())?;
-    for t in used() {
-        int(w, i(t + 1)?)?;
+    for (r, curves) in surface_curves(mesh, &by_tag, nr).iter().enumerate() {
+        let [x0, y0, x1, y1] = region_bbox(mesh, &by_region, r);
+        int(w, i(r + 1)?)?;
+        for v in [x0, y0, 0.0, x1, y1, 0.0] {
+            float(w, v)?;
+        }
+        size(w, 1)?;
+        int(w, i(groups.region(r as u32))?)?;
+        size(w, curves.len())?;
+        for &c in curves {
+            int(w, i(c)?)?;
+        }
     }
     writeln!(w, "\n$EndEntities")?;
     writeln!(w, "$Nodes")?;
@@ -89,9 +94,14 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         float(w, 0.0)?;
     }
     writeln!(w, "\n$EndNodes")?;
-    let nb = mesh.boundary_edges.len();
+    let nl = by_tag.len();
     writeln!(w, "$Elements")?;
-    for n in [used().count() + 1, nb + nt, 1, nb + nt] {
+    for n in [
+        used().count() + by_region.used().count(),
+        nl + nt,
+        1,
+        nl + nt,
+    ] {
         size(w, n)?;
     }
     let mut id = 0usize;
@@ -103,22 +113,25 @@ pub(crate) fn write41<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         for &b in by_tag.edges(t) {
             id += 1;
             size(w, id)?;
-            let (l, n) = boundary_line(mesh, b as usize);
+            let (l, n) = by_tag.line(mesh, b);
             for &v in &l[..n] {
                 size(w, v as usize + 1)?;
             }
         }
     }
-    int(w, 2)?;
-    int(w, 1)?;
-    int(w, tri_type)?;
-    size(w, nt)?;
-    for t in 0..nt {
-        id += 1;
-        size(w, id)?;
-        let (nodes, n) = triangle_nodes(mesh, t);
-        for &v in &nodes[..n] {
-            size(w, v as usize + 1)?;
+    // Triangle t is element nl + t + 1 whatever its region's block.
+    for r in by_region.used() {
+        let tris = by_region.of_region(r);
+        int(w, 2)?;
+        int(w, i(r + 1)?)?;
+        int(w, tri_type)?;
+        size(w, tris.len())?;
+        for &t in tris {
+            size(w, nl + t as usize + 1)?;
+            let (nodes, n) = triangle_nodes(mesh, t as usize);
+            for &v in &nodes[..n] {
+                size(w, v as usize + 1)?;
+            }
         }
     }
     writeln!(w, "\n$EndElements")
@@ -140,7 +153,7 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         float(w, 0.0)?;
     }
     writeln!(w, "\n$EndNodes")?;
-    writeln!(w, "$Elements\n{}", mesh.boundary_edges.len() + nt)?;
+    writeln!(w, "$Elements\n{}", by_tag.len() + nt)?;
     let mut id = 0usize;
     for t in 0..mesh.tag_names.len() {
         let lines = by_tag.edges(t);
@@ -155,7 +168,7 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
             int(w, i(id)?)?;
             int(w, i(groups.of_tag[t])?)?;
             int(w, i(t + 1)?)?;
-            let (l, n) = boundary_line(mesh, b as usize);
+            let (l, n) = by_tag.line(mesh, b);
             for &v in &l[..n] {
                 int(w, i(v as usize + 1)?)?;
             }
@@ -166,9 +179,10 @@ pub(crate) fn write22<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     int(w, 2)?;
     for t in 0..nt {
         id += 1;
+        let r = mesh.region_of(t);
         int(w, i(id)?)?;
-        int(w, i(groups.domain)?)?;
-        int(w, 1)?;
+        int(w, i(groups.region(r))?)?;
+        int(w, i(r as usize + 1)?)?;
         let (nodes, n) = triangle_nodes(mesh, t);
         for &v in &nodes[..n] {
             int(w, i(v as usize + 1)?)?;
@@ -275,6 +289,7 @@ impl<'a> Bin<'a> {
         p: &mut Parsed,
         etype: i32,
         group: i64,
+        id: i64,
         wide: bool,
     ) -> Result<(), IoError> {
         let Some(n) = u32::try_from(etype).ok().and_then(nodes_of_type) else {
@@ -290,7 +305,10 @@ impl<'a> Bin<'a> {
         }
         match etype {
             1 | 8 => p.lines.push(([nodes[0], nodes[1]], group)),
-            2 | 9 => p.triangles.push(nodes),
+            2 | 9 => {
+                p.triangles.push(nodes);
+                p.triangle_ids.push((id, group));
+            }
             _ => {}
         }
         Ok(())
@@ -419,8 +437,8 @@ pub(crate) fn read(path: &Path, data: &[u8], v41: bool) -> Result<Mesh, IoError>
                         .copied()
                         .unwrap_or(tag);
                     for _ in 0..n {
-                        b.size()?;
-                        b.element(&mut p, etype, group, true)?;
+                        let id = b.size()? as i64;
+                        b.element(&mut p, etype, group, id, true)?;
                     }
                 }
                 b.skip_to("$EndElements")?;
@@ -443,7 +461,7 @@ pub(crate) fn read(path: &Path, data: &[u8], v41: bool) -> Result<Mesh, IoError>
                         return Err(b.err("an element block of no element"));
                     }
                     for _ in 0..n {
-                        b.int()?;
+                        let id = i64::from(b.int()?);
                         let mut group = 0;
                         for j in 0..ntags {
                             let t = i64::from(b.int()?);
@@ -451,7 +469,7 @@ pub(crate) fn read(path: &Path, data: &[u8], v41: bool) -> Result<Mesh, IoError>
                                 group = t;
                             }
                         }
-                        b.element(&mut p, etype, group, false)?;
+                        b.element(&mut p, etype, group, id, false)?;
                     }
                     seen += n;
                 }

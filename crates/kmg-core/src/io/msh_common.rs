@@ -11,9 +11,6 @@ use glam::DVec2;
 use super::{IoError, RawMesh};
 use crate::mesh::Mesh;
 
-/// Name of the physical surface group of the triangles.
-pub(crate) const DOMAIN: &str = "domain";
-
 /// A tag name as Gmsh reads it between quotes on one line: a `"` becomes `'`, a line break
 /// or other control character a space (Gmsh has no escape inside a quoted name).
 pub(crate) fn quoted(name: &str) -> String {
@@ -27,14 +24,17 @@ pub(crate) fn quoted(name: &str) -> String {
 }
 
 /// The physical groups of a mesh: one per distinct (quoted) tag name, so tags that share a
-/// name (a `Named` node over several pieces) share a group; the domain comes last.
+/// name (a `Named` node over several pieces) share a group; then one surface group per
+/// region (a mesh without regions: the one region `"domain"`).
 pub(crate) struct Groups {
-    /// The 1-based physical group of each boundary tag.
+    /// The 1-based physical group of each boundary (or inner edge) tag.
     pub of_tag: Vec<usize>,
     /// The name of each group, in order (group `i + 1`).
     pub names: Vec<String>,
-    /// The physical group of the triangles.
+    /// The physical surface group of the triangles of region 0.
     pub domain: usize,
+    /// The (quoted) name of each region; region `r` is group `domain + r`.
+    pub regions: Vec<String>,
 }
 
 impl Groups {
@@ -53,37 +53,55 @@ impl Groups {
             })
             .collect();
         let domain = names.len() + 1;
+        let regions = super::region_names(mesh).iter().map(|n| quoted(n)).collect();
         Groups {
             of_tag,
             names,
             domain,
+            regions,
         }
+    }
+
+    /// The physical surface group of region `r`.
+    pub fn region(&self, r: u32) -> usize {
+        self.domain + r as usize
     }
 }
 
 pub(crate) fn write_physical_names<W: Write>(w: &mut W, groups: &Groups) -> io::Result<()> {
     writeln!(w, "$PhysicalNames")?;
-    writeln!(w, "{}", groups.names.len() + 1)?;
+    writeln!(w, "{}", groups.names.len() + groups.regions.len())?;
     for (i, name) in groups.names.iter().enumerate() {
         writeln!(w, "1 {} \"{name}\"", i + 1)?;
     }
-    writeln!(w, "2 {} \"{DOMAIN}\"", groups.domain)?;
+    for (r, name) in groups.regions.iter().enumerate() {
+        writeln!(w, "2 {} \"{name}\"", groups.domain + r)?;
+    }
     writeln!(w, "$EndPhysicalNames")
 }
 
-/// The boundary edges of each tag, in order (a counting sort into buffers reserved
-/// fallibly; each edge's nodes come from [`super::boundary_line`]).
+/// The boundary edges of each tag, in order, then the inner edges of the tag (a counting
+/// sort into buffers reserved fallibly; each line's nodes come from [`LinesByTag::line`]).
 pub(crate) struct LinesByTag {
-    /// Edges of tag `k` are `order[start[k]..start[k + 1]]`.
+    /// Lines of tag `k` are `order[start[k]..start[k + 1]]`: boundary edge `i` as `i`,
+    /// inner edge `j` as `nb + j`.
     start: Vec<usize>,
     order: Vec<u32>,
+    nb: usize,
 }
 
 impl LinesByTag {
     pub fn of(mesh: &Mesh) -> io::Result<Self> {
         let k = mesh.tag_names.len();
+        let nb = mesh.boundary_edges.len();
+        let tags = || {
+            mesh.boundary_tags
+                .iter()
+                .copied()
+                .chain(mesh.inner_edges.iter().map(|e| e.tag))
+        };
         let mut start = super::try_filled("the boundary edges by tag", k + 1, 0usize)?;
-        for &tag in &mesh.boundary_tags {
+        for tag in tags() {
             start[tag as usize + 1] += 1;
         }
         for i in 0..k {
@@ -91,25 +109,127 @@ impl LinesByTag {
         }
         let mut next = super::try_collect("the boundary edges by tag", start[..k].iter().copied())?;
         let mut order = super::try_filled("the boundary edges by tag", start[k], 0u32)?;
-        for (i, &tag) in mesh.boundary_tags.iter().enumerate() {
+        for (i, tag) in tags().enumerate() {
             order[next[tag as usize]] = i as u32;
             next[tag as usize] += 1;
         }
-        Ok(LinesByTag { start, order })
+        Ok(LinesByTag { start, order, nb })
     }
 
-    /// The boundary edges (indices into `mesh.boundary_edges`) of tag `k`.
+    /// The lines of tag `k`: boundary edges, then inner edges (see [`LinesByTag::line`]).
     pub fn edges(&self, k: usize) -> &[u32] {
         &self.order[self.start[k]..self.start[k + 1]]
     }
 
-    /// The nodes of the boundary edges of tag `k`, ends and midpoints.
+    /// The nodes of line `id` of [`LinesByTag::edges`] as a line element.
+    pub fn line(&self, mesh: &Mesh, id: u32) -> ([u32; 3], usize) {
+        let id = id as usize;
+        if id < self.nb {
+            super::boundary_line(mesh, id)
+        } else {
+            super::inner_line(mesh, id - self.nb)
+        }
+    }
+
+    /// How many lines there are (boundary and inner edges).
+    pub fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    /// The nodes of the lines of tag `k`, ends and midpoints.
     pub fn nodes<'a>(&'a self, mesh: &'a Mesh, k: usize) -> impl Iterator<Item = u32> + 'a {
         self.edges(k).iter().flat_map(move |&i| {
-            let (l, n) = super::boundary_line(mesh, i as usize);
+            let (l, n) = self.line(mesh, i);
             l.into_iter().take(n)
         })
     }
+}
+
+/// The triangles of each region, each in increasing order (a counting sort).
+pub(crate) struct TrianglesByRegion {
+    start: Vec<usize>,
+    order: Vec<u32>,
+}
+
+impl TrianglesByRegion {
+    pub fn of(mesh: &Mesh) -> io::Result<Self> {
+        let k = super::region_names(mesh).len();
+        let nt = mesh.triangles.len();
+        let mut start = super::try_filled("the triangles by region", k + 1, 0usize)?;
+        for t in 0..nt {
+            start[mesh.region_of(t) as usize + 1] += 1;
+        }
+        for i in 0..k {
+            start[i + 1] += start[i];
+        }
+        let mut next = super::try_collect("the triangles by region", start[..k].iter().copied())?;
+        let mut order = super::try_filled("the triangles by region", nt, 0u32)?;
+        for t in 0..nt {
+            let r = mesh.region_of(t) as usize;
+            order[next[r]] = t as u32;
+            next[r] += 1;
+        }
+        Ok(TrianglesByRegion { start, order })
+    }
+
+    /// The triangles of region `r`.
+    pub fn of_region(&self, r: usize) -> &[u32] {
+        &self.order[self.start[r]..self.start[r + 1]]
+    }
+
+    /// The regions with triangles.
+    pub fn used(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.start.len() - 1).filter(|&r| self.start[r] < self.start[r + 1])
+    }
+
+    /// The region count.
+    pub fn regions(&self) -> usize {
+        self.start.len() - 1
+    }
+}
+
+/// The curve entities (1-based tags) bounding each region's surface entity: the tags of
+/// the boundary edges along its triangles and of the inner edges beside it, increasing.
+pub(crate) fn surface_curves(mesh: &Mesh, by_tag: &LinesByTag, regions: usize) -> Vec<Vec<usize>> {
+    let k = mesh.tag_names.len();
+    let mut seen = vec![vec![false; k]; regions];
+    if regions == 1 {
+        for (t, s) in seen[0].iter_mut().enumerate() {
+            *s = !by_tag.edges(t).is_empty();
+        }
+    } else {
+        let mut tri_of_edge = vec![0u32; mesh.edges.len()];
+        for (t, te) in mesh.triangle_edges.iter().enumerate() {
+            for &e in te {
+                tri_of_edge[e as usize] = t as u32;
+            }
+        }
+        for (i, &e) in mesh.boundary_edge_ids.iter().enumerate() {
+            let r = mesh.region_of(tri_of_edge[e as usize] as usize) as usize;
+            seen[r][mesh.boundary_tags[i] as usize] = true;
+        }
+        for e in &mesh.inner_edges {
+            seen[e.left as usize][e.tag as usize] = true;
+            seen[e.right as usize][e.tag as usize] = true;
+        }
+    }
+    seen.iter()
+        .map(|s| (0..k).filter(|&t| s[t]).map(|t| t + 1).collect())
+        .collect()
+}
+
+/// The bounding box of region `r`'s nodes (every node where there is one region).
+pub(crate) fn region_bbox(mesh: &Mesh, by_region: &TrianglesByRegion, r: usize) -> [f64; 4] {
+    if by_region.regions() == 1 {
+        return bbox(mesh, 0..mesh.points.len() as u32);
+    }
+    bbox(
+        mesh,
+        by_region.of_region(r).iter().flat_map(|&t| {
+            let (nodes, n) = super::triangle_nodes(mesh, t as usize);
+            nodes.into_iter().take(n)
+        }),
+    )
 }
 
 pub(crate) fn bbox(mesh: &Mesh, nodes: impl Iterator<Item = u32>) -> [f64; 4] {
@@ -157,6 +277,8 @@ pub(crate) struct Parsed {
     pub nodes: Vec<(i64, DVec2)>,
     /// Triangles as node tags: 3 corners, then for 6 nodes the midpoints.
     pub triangles: Vec<Vec<i64>>,
+    /// The element tag and the physical group of each triangle.
+    pub triangle_ids: Vec<(i64, i64)>,
     /// Lines as node tags, with their physical group.
     pub lines: Vec<([i64; 2], i64)>,
 }
@@ -183,6 +305,16 @@ pub(crate) fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
             )
         })
     };
+    // Triangles in the order of their element tags (a file that groups them by region
+    // numbers them in the mesh's order).
+    if p.triangle_ids.len() == p.triangles.len()
+        && p.triangle_ids.windows(2).any(|w| w[0].0 > w[1].0)
+    {
+        let mut order: Vec<usize> = (0..p.triangles.len()).collect();
+        order.sort_by_key(|&i| p.triangle_ids[i].0);
+        p.triangles = order.iter().map(|&i| std::mem::take(&mut p.triangles[i])).collect();
+        p.triangle_ids = order.iter().map(|&i| p.triangle_ids[i]).collect();
+    }
     let width = p.triangles.first().map_or(3, Vec::len);
     if p.triangles.iter().any(|t| t.len() != width) {
         return Err(IoError::invalid(
@@ -209,6 +341,18 @@ pub(crate) fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
         .map(|n| (n.1, n.2.clone()))
         .collect();
     let (tag_names, lines) = super::tags_from_groups(&names, lines);
+    let surface_names: Vec<(i64, String)> = p
+        .names
+        .iter()
+        .filter(|n| n.0 == 2)
+        .map(|n| (n.1, n.2.clone()))
+        .collect();
+    let groups: Vec<i64> = p.triangle_ids.iter().map(|t| t.1).collect();
+    let (region_names, regions) = if groups.len() == triangles.len() {
+        super::regions_from_groups(&surface_names, &groups)
+    } else {
+        (Vec::new(), Vec::new())
+    };
     RawMesh {
         points: p.nodes.iter().map(|n| n.1).collect(),
         triangles,
@@ -216,6 +360,8 @@ pub(crate) fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
         lines,
         tag_names,
         n_fixed: 0,
+        regions,
+        region_names,
     }
     .build(path)
 }

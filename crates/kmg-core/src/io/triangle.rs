@@ -411,6 +411,8 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
         lines,
         tag_names,
         n_fixed,
+        regions: Vec::new(),
+        region_names: Vec::new(),
     }
     .build(&ele_path)
 }

@@ -9,6 +9,13 @@
 //! `boundary_tag` value; in `.vtk` the same arrays as dataset field data after `CELL_TYPES`, their
 //! names encoded as VTK encodes them (`%20` for a space), and as many as fit on the title
 //! line (`… boundary tags: 1 outer.bottom, …`), which older files have alone.
+//!
+//! Regions (a mesh with [`Mesh::regions`], inner edges or region names of its own; one
+//! without is written exactly as before): the inner edges are line cells after the boundary
+//! lines (`boundary_tag` their tag + 1), an integer cell array `region` holds each cell's
+//! region (a triangle's, a boundary line's triangle's, an inner edge's left region, 0-based
+//! as in [`Mesh::regions`]), and field arrays `region:NAME` hold each region's number.
+//! meshio reads `region` as cell data (it makes no cell sets from VTK files).
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -18,6 +25,9 @@ use glam::DVec2;
 use super::text::Tokens;
 use super::{IoError, RawMesh, safe_name};
 use crate::mesh::Mesh;
+
+/// The prefix of the field arrays that name the regions (`region:inclusion` = 1).
+const REGION_PREFIX: &str = "region:";
 
 /// The cells of a mesh as both VTK writers list them, triangles first, then the boundary
 /// lines: computed as they are written (no per-cell lists), from two buffers reserved
@@ -48,16 +58,21 @@ impl<'m> Cells<'m> {
     }
 
     fn len(&self) -> usize {
-        self.mesh.triangles.len() + self.mesh.boundary_edges.len()
+        self.mesh.triangles.len() + self.mesh.boundary_edges.len() + self.mesh.inner_edges.len()
     }
 
     /// The nodes of cell `i` (the array and how many of it are used).
     fn nodes(&self, i: usize) -> ([u32; 6], usize) {
         let nt = self.mesh.triangles.len();
+        let nb = self.mesh.boundary_edges.len();
         if i < nt {
             super::triangle_nodes(self.mesh, i)
         } else {
-            let (l, n) = super::boundary_line(self.mesh, i - nt);
+            let (l, n) = if i < nt + nb {
+                super::boundary_line(self.mesh, i - nt)
+            } else {
+                super::inner_line(self.mesh, i - nt - nb)
+            };
             ([l[0], l[1], l[2], 0, 0, 0], n)
         }
     }
@@ -72,22 +87,48 @@ impl<'m> Cells<'m> {
         }
     }
 
-    fn quality(&self, i: usize) -> f64 {
+    /// The triangle of cell `i`: itself, the one a boundary line bounds, one beside an inner
+    /// edge.
+    fn triangle(&self, i: usize) -> usize {
         let nt = self.mesh.triangles.len();
+        let nb = self.mesh.boundary_edges.len();
         if i < nt {
-            self.q[i]
-        } else {
+            i
+        } else if i < nt + nb {
             let e = self.mesh.boundary_edge_ids[i - nt] as usize;
-            self.q[self.tri_of_edge[e] as usize]
+            self.tri_of_edge[e] as usize
+        } else {
+            let [a, b] = self.mesh.inner_edges[i - nt - nb].nodes;
+            let e = super::edge_index(self.mesh, a, b).unwrap_or(0);
+            self.tri_of_edge[e] as usize
         }
+    }
+
+    fn quality(&self, i: usize) -> f64 {
+        self.q[self.triangle(i)]
     }
 
     fn tag(&self, i: usize) -> u32 {
         let nt = self.mesh.triangles.len();
+        let nb = self.mesh.boundary_edges.len();
         if i < nt {
             0
-        } else {
+        } else if i < nt + nb {
             self.mesh.boundary_tags[i - nt] + 1
+        } else {
+            self.mesh.inner_edges[i - nt - nb].tag + 1
+        }
+    }
+
+    /// The `region` of cell `i`: a triangle's, a boundary line's triangle's, an inner edge's
+    /// left region.
+    fn region(&self, i: usize) -> u32 {
+        let nt = self.mesh.triangles.len();
+        let nb = self.mesh.boundary_edges.len();
+        if i < nt + nb {
+            self.mesh.region_of(self.triangle(i))
+        } else {
+            self.mesh.inner_edges[i - nt - nb].left
         }
     }
 }
@@ -140,6 +181,16 @@ pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
             xml_escape(name),
             i + 1
         )?;
+    }
+    let regions = super::has_regions(mesh);
+    if regions {
+        for (r, name) in super::region_names(mesh).iter().enumerate() {
+            writeln!(
+                w,
+                "      <DataArray type=\"Int32\" Name=\"{REGION_PREFIX}{}\" NumberOfTuples=\"1\" format=\"ascii\">{r}</DataArray>",
+                xml_escape(name),
+            )?;
+        }
     }
     writeln!(w, "    </FieldData>")?;
     writeln!(
@@ -207,6 +258,16 @@ pub(crate) fn write_vtu<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
         writeln!(w, "{}", c.tag(i))?;
     }
     writeln!(w, "        </DataArray>")?;
+    if regions {
+        writeln!(
+            w,
+            "        <DataArray type=\"Int32\" Name=\"region\" format=\"ascii\">"
+        )?;
+        for i in 0..c.len() {
+            writeln!(w, "{}", c.region(i))?;
+        }
+        writeln!(w, "        </DataArray>")?;
+    }
     writeln!(w, "      </CellData>")?;
     writeln!(w, "    </Piece>")?;
     writeln!(w, "  </UnstructuredGrid>")?;
@@ -241,10 +302,24 @@ pub(crate) fn write_legacy<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     // The tag names, whole, as dataset field data after the cells (where Gmsh has stopped
     // reading and VTK and meshio read it): one integer array per tag, named after it (encoded
     // as VTK encodes array names), holding its `boundary_tag` value, as in `.vtu`.
-    if !mesh.tag_names.is_empty() {
-        writeln!(w, "FIELD FieldData {}", mesh.tag_names.len())?;
+    // The region names likewise, prefixed `region:`, holding the region's number.
+    let regions = super::has_regions(mesh);
+    let region_names = if regions {
+        super::region_names(mesh)
+    } else {
+        Vec::new()
+    };
+    if !mesh.tag_names.is_empty() || regions {
+        writeln!(
+            w,
+            "FIELD FieldData {}",
+            mesh.tag_names.len() + region_names.len()
+        )?;
         for (i, name) in mesh.tag_names.iter().enumerate() {
             writeln!(w, "{} 1 1 int\n{}", encode_name(name), i + 1)?;
+        }
+        for (r, name) in region_names.iter().enumerate() {
+            writeln!(w, "{} 1 1 int\n{r}", encode_name(&format!("{REGION_PREFIX}{name}")))?;
         }
     }
     writeln!(w, "CELL_DATA {n}")?;
@@ -255,6 +330,12 @@ pub(crate) fn write_legacy<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     writeln!(w, "SCALARS boundary_tag int 1\nLOOKUP_TABLE default")?;
     for i in 0..c.len() {
         writeln!(w, "{}", c.tag(i))?;
+    }
+    if regions {
+        writeln!(w, "SCALARS region int 1\nLOOKUP_TABLE default")?;
+        for i in 0..c.len() {
+            writeln!(w, "{}", c.region(i))?;
+        }
     }
     Ok(())
 }
@@ -354,6 +435,8 @@ struct Grid {
     boundary_tag: Option<Vec<i64>>,
     /// Field data: name and value of single-integer arrays.
     names: Vec<(i64, String)>,
+    /// `region` per cell, if the file has it.
+    region: Option<Vec<i64>>,
 }
 
 impl Grid {
@@ -371,9 +454,22 @@ impl Grid {
                 ),
             ));
         }
+        if let Some(r) = &self.region
+            && r.len() != self.cells.len()
+        {
+            return Err(IoError::invalid(
+                path,
+                format!(
+                    "region has {} values for {} cells",
+                    r.len(),
+                    self.cells.len()
+                ),
+            ));
+        }
         let mut triangles = Vec::new();
         let mut mids = Vec::new();
         let mut lines = Vec::new();
+        let mut tri_regions = Vec::new();
         let mut kinds = (false, false);
         for (i, (ty, v)) in self.cells.iter().enumerate() {
             if let Some(&bad) = v.iter().find(|&&x| x as usize >= np) {
@@ -393,6 +489,9 @@ impl Grid {
                     path,
                     format!("cell {i} of type {ty} has {} points, not {want}", v.len()),
                 ));
+            }
+            if matches!(ty, 5 | 22) {
+                tri_regions.push(self.region.as_ref().map_or(0, |r| r[i]));
             }
             match ty {
                 5 => {
@@ -416,7 +515,27 @@ impl Grid {
                 "the file mixes 3-node and 6-node triangles",
             ));
         }
-        let (tag_names, lines) = super::tags_from_groups(&self.names, lines);
+        // Field arrays `region:NAME` name the regions; the others the boundary tags.
+        let (region_names, tag_names): (Vec<_>, Vec<_>) = self
+            .names
+            .into_iter()
+            .partition(|n| n.1.starts_with(REGION_PREFIX));
+        let region_names: Vec<(i64, String)> = region_names
+            .into_iter()
+            .map(|(v, n)| (v, n[REGION_PREFIX.len()..].to_owned()))
+            .collect();
+        let (tag_names, lines) = super::tags_from_groups(&tag_names, lines);
+        let (region_names, regions) = if self.region.is_some() {
+            if let Some(bad) = tri_regions.iter().find(|&&r| r < 0 || r > i64::from(u32::MAX) / 2) {
+                return Err(IoError::invalid(
+                    path,
+                    format!("region {bad} of a triangle is not a region number"),
+                ));
+            }
+            super::regions_from_groups(&region_names, &tri_regions)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         RawMesh {
             points: self.points,
             triangles,
@@ -424,6 +543,8 @@ impl Grid {
             lines,
             tag_names,
             n_fixed: 0,
+            regions,
+            region_names,
         }
         .build(path)
     }
@@ -500,6 +621,8 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
                     }
                     if in_cell_data && name == "boundary_tag" && values.len() == data_n {
                         g.boundary_tag = Some(values.iter().map(|&v| v as i64).collect());
+                    } else if in_cell_data && name == "region" && values.len() == data_n {
+                        g.region = Some(values.iter().map(|&v| v as i64).collect());
                     } else if !in_cell_data && count == 1 && ty.contains("int") {
                         g.names.push((values[0] as i64, decode_name(&name)));
                     }
@@ -584,6 +707,9 @@ pub(crate) fn read_legacy(path: &Path, text: &str) -> Result<Mesh, IoError> {
                 }
                 if in_cell_data && name == "boundary_tag" && comps == 1 {
                     g.boundary_tag = Some(values.iter().map(|&v| v as i64).collect());
+                }
+                if in_cell_data && name == "region" && comps == 1 {
+                    g.region = Some(values.iter().map(|&v| v as i64).collect());
                 }
             }
             "METADATA" => {
@@ -743,6 +869,15 @@ pub(crate) fn read_vtu(path: &Path, text: &str) -> Result<Mesh, IoError> {
                             "types" => types = Some(v),
                             _ => {}
                         }
+                    }
+                    "CellData" if array_name == "region" => {
+                        let mut v = Vec::new();
+                        while let Some(t) = tk.try_next() {
+                            v.push(t.parse::<i64>().map_err(|_| {
+                                tk.error(format!("expected an integer region, found {t:?}"))
+                            })?);
+                        }
+                        g.region = Some(v);
                     }
                     "CellData" if array_name == "boundary_tag" => {
                         let mut v = Vec::new();
