@@ -3,6 +3,11 @@
 //! `tag_names`), `bn` (boundary nodes), `tag_names` (cell array), `nfix` (the first `nfix`
 //! nodes are the fixed points), `q` (quality per triangle), and the PDE Toolbox's
 //! `pde_p` (2×N), `pde_e` (7×NB) and `pde_t` (4×NT), computed from them.
+//!
+//! A mesh with regions also gets `tr` (subdomain of each triangle, 1-based into
+//! `region_names`), the inner edges `ie`, `it`, `isd` and `bsd` (see `write_regions`), and
+//! the PDE Toolbox layout with its subdomains: `pde_t(4,:)` the subdomain, `pde_e` the
+//! boundary edges then the inner edges with their left and right subdomains in rows 6–7.
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -99,6 +104,9 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     writeln!(w, "nfix = {};", mesh.n_fixed)?;
     let q = super::try_qualities(mesh)?;
     matrix(w, "q", 1, nt, |w, t| write!(w, "{:?}", q[t]))?;
+    if super::has_regions(mesh) {
+        return write_regions(w, mesh);
+    }
     writeln!(
         w,
         "% PDE Toolbox layout: subdomain 1 on the left of every boundary edge."
@@ -111,6 +119,57 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
     writeln!(w, "pde_t = [t(:, 1:3)'; ones(1, {nt})];")
 }
 
+/// The regions and the PDE Toolbox layout of a mesh with regions: `tr` (subdomain of each
+/// triangle, 1-based index into `region_names`), `ie` (inner edges, left subdomain on the
+/// left; NI x 2 or NI x 3 with the midpoint), `it` (their tags), `isd` (their left and right
+/// subdomains), `bsd` (the subdomain of each boundary edge's triangle); `pde_t(4,:)` is `tr`,
+/// `pde_e` has the boundary edges and then the inner edges, rows 6–7 their left and right
+/// subdomains, 0 outside.
+fn write_regions<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    let nt = mesh.triangles.len();
+    let nb = mesh.boundary_edges.len();
+    let ni = mesh.inner_edges.len();
+    let order = mesh.order();
+    writeln!(
+        w,
+        "% tr: subdomain of each triangle (index into region_names); ie, it, isd: inner edges (interfaces, curves) with their left subdomain on the left, their tags, their left and right subdomains; bsd: subdomain of each boundary edge."
+    )?;
+    matrix(w, "tr", 1, nt, |w, t| one_based(w, &[mesh.region_of(t)]))?;
+    write!(w, "region_names = {{")?;
+    for (i, n) in super::region_names(mesh).iter().enumerate() {
+        let sep = if i == 0 { "" } else { ", " };
+        write!(w, "{sep}'{}'", super::one_line(n).replace('\'', "''"))?;
+    }
+    writeln!(w, "}};")?;
+    matrix(w, "ie", 2 + usize::from(order == 2), ni, |w, j| {
+        let (v, n) = super::inner_line(mesh, j);
+        one_based(w, &v[..n])
+    })?;
+    matrix(w, "it", 1, ni, |w, j| {
+        one_based(w, &[mesh.inner_edges[j].tag])
+    })?;
+    matrix(w, "isd", 2, ni, |w, j| {
+        let e = &mesh.inner_edges[j];
+        one_based(w, &[e.left, e.right])
+    })?;
+    let sides = super::edge_sides(mesh);
+    matrix(w, "bsd", 1, nb, |w, i| {
+        let [l, r] = sides[mesh.boundary_edge_ids[i] as usize];
+        write!(w, "{}", l.max(r))
+    })?;
+    writeln!(
+        w,
+        "% PDE Toolbox layout: boundary edges, then inner edges; rows 6-7 the left and right subdomains (0 outside)."
+    )?;
+    writeln!(w, "pde_p = p';")?;
+    writeln!(
+        w,
+        "pde_e = [be(:, 1:2)' ie(:, 1:2)'; zeros(1, {n}); ones(1, {n}); bt' it'; bsd' isd(:, 1)'; zeros(1, {nb}) isd(:, 2)'];",
+        n = nb + ni
+    )?;
+    writeln!(w, "pde_t = [t(:, 1:3)'; tr'];")
+}
+
 /// The numbers of a `name = [ … ];` block, with the line of the block.
 struct Block {
     line: usize,
@@ -121,11 +180,14 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
     use std::collections::HashMap;
     let mut blocks: HashMap<String, Block> = HashMap::new();
     let mut tag_names: Option<Vec<String>> = None;
+    let mut region_names: Option<Vec<String>> = None;
     let mut n_fixed = 0usize;
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
     while let Some((ln, raw)) = lines.next() {
         // Tag names may hold a '%'; other lines lose their comments.
-        let line = if raw.trim_start().starts_with("tag_names") {
+        let line = if raw.trim_start().starts_with("tag_names")
+            || raw.trim_start().starts_with("region_names")
+        {
             raw.trim()
         } else {
             raw.split('%').next().unwrap_or("").trim()
@@ -191,6 +253,14 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
                     rows: Vec::new(),
                 },
             );
+        } else if name == "region_names" {
+            let inner = value
+                .strip_prefix('{')
+                .and_then(|s| s.trim_end_matches(';').strip_suffix('}'))
+                .ok_or_else(|| IoError::parse(path, ln, "region_names must be {'…', …};"))?;
+            region_names = Some(parse_names(inner).ok_or_else(|| {
+                IoError::parse(path, ln, "region_names must be a list of quoted names")
+            })?);
         } else if name == "tag_names" {
             let inner = value
                 .strip_prefix('{')
@@ -271,6 +341,45 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
             lines.push(([a, b], tag));
         }
     }
+    // Inner edges: `ie` with their tags `it` (their sides come from the regions).
+    if let (Some(ie), Some(it)) = (blocks.get("ie"), blocks.get("it")) {
+        if ie.rows.len() != it.rows.len() {
+            return Err(IoError::invalid(
+                path,
+                format!("ie has {} rows but it has {}", ie.rows.len(), it.rows.len()),
+            ));
+        }
+        for (e, t) in ie.rows.iter().zip(&it.rows) {
+            if e.len() < 2 || t.len() != 1 {
+                return Err(IoError::parse(path, ie.line, "ie needs 2 or 3 columns, it 1"));
+            }
+            let a = index(ie, e[0], np, "node")?;
+            let b = index(ie, e[1], np, "node")?;
+            let tag = index(it, t[0], names.len(), "tag")?;
+            lines.push(([a, b], tag));
+        }
+    }
+    let region_names = region_names.unwrap_or_default();
+    let mut regions = Vec::new();
+    if let Some(tr) = blocks.get("tr") {
+        if tr.rows.len() != triangles.len() {
+            return Err(IoError::invalid(
+                path,
+                format!(
+                    "tr has {} rows for {} triangles",
+                    tr.rows.len(),
+                    triangles.len()
+                ),
+            ));
+        }
+        let nr = region_names.len().max(1);
+        for r in &tr.rows {
+            if r.len() != 1 {
+                return Err(IoError::parse(path, tr.line, "tr needs 1 column"));
+            }
+            regions.push(index(tr, r[0], nr, "subdomain")?);
+        }
+    }
     RawMesh {
         points,
         triangles,
@@ -278,8 +387,8 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
         lines,
         tag_names: names,
         n_fixed,
-        regions: Vec::new(),
-        region_names: Vec::new(),
+        regions,
+        region_names,
     }
     .build(path)
 }

@@ -1,6 +1,9 @@
 //! An SVG picture of the mesh: triangles filled by their quality q through the viridis colour
 //! map (dark purple for the lowest q, yellow for q = 1), thin dark edges, the boundary in
-//! black, and a legend with the colour bar and the mesh's counts.
+//! black, and a legend with the colour bar and the mesh's counts. A mesh with regions
+//! ([`Mesh::regions`], inner edges or region names of its own) is coloured by region instead
+//! (a ten-colour categorical palette, repeated), its inner edges (interfaces, curves) drawn
+//! as thick dark lines, and the legend lists each region's colour, name and triangle count.
 
 use std::io::{self, Write};
 
@@ -35,6 +38,33 @@ pub(crate) fn viridis(s: f64) -> String {
     let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
     let c = |k: usize| (f64::from(a[k]) + (f64::from(b[k]) - f64::from(a[k])) * f).round() as u8;
     format!("#{:02x}{:02x}{:02x}", c(0), c(1), c(2))
+}
+
+/// Matplotlib's `tab10` categorical palette: region `r` gets colour `r % 10`.
+const TAB10: [&str; 10] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+    "#bcbd22", "#17becf",
+];
+
+/// The fill of region `r`.
+pub(crate) fn region_colour(r: u32) -> &'static str {
+    TAB10[r as usize % TAB10.len()]
+}
+
+/// Text for SVG: the markup characters as entities, control characters as spaces.
+fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            c if c.is_control() => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// The low end of the colour scale: q_min rounded down to a tenth, at most 0.9.
@@ -97,8 +127,13 @@ fn render(s: &mut impl std::fmt::Write, mesh: &Mesh, q: &[f64]) -> std::fmt::Res
         s,
         "<g id=\"triangles\" stroke=\"#303030\" stroke-width=\"{stroke:.3}\" stroke-linejoin=\"round\">"
     )?;
+    let by_region = super::has_regions(mesh);
     for (t, tri) in mesh.triangles.iter().enumerate() {
-        let colour = viridis((q[t] - lo) / (1.0 - lo));
+        let colour = if by_region {
+            region_colour(mesh.region_of(t)).to_owned()
+        } else {
+            viridis((q[t] - lo) / (1.0 - lo))
+        };
         write!(s, "<polygon points=\"")?;
         for (k, &v) in tri.iter().enumerate() {
             let p = screen_from_world(mesh.points[v as usize]);
@@ -130,6 +165,9 @@ fn render(s: &mut impl std::fmt::Write, mesh: &Mesh, q: &[f64]) -> std::fmt::Res
         }
     }
     writeln!(s, "\"/>")?;
+    if by_region {
+        return region_legend(s, mesh, &stats, w + 2.0 * margin + 10.0, margin, stroke, &screen_from_world);
+    }
     // Legend: colour bar from lo (bottom) to 1 (top), ticks every 0.1, the counts below.
     let lx = w + 2.0 * margin + 10.0;
     let (bar_top, bar_h, bar_w) = (margin + 24.0, 240.0, 22.0);
@@ -184,6 +222,90 @@ fn render(s: &mut impl std::fmt::Write, mesh: &Mesh, q: &[f64]) -> std::fmt::Res
             s,
             "<text x=\"{lx:.1}\" y=\"{:.1}\">{line}</text>",
             bar_top + bar_h + 28.0 + 18.0 * i as f64
+        )?;
+    }
+    writeln!(s, "</g>")?;
+    writeln!(s, "</svg>")
+}
+
+/// The inner edges as thick lines (through their midpoints for 6-node meshes), then the
+/// legend of a picture coloured by region: a swatch, the name and the triangle count of each
+/// region, then the counts.
+fn region_legend(
+    s: &mut impl std::fmt::Write,
+    mesh: &Mesh,
+    stats: &crate::quality::QualityStats,
+    lx: f64,
+    margin: f64,
+    stroke: f64,
+    screen_from_world: &dyn Fn(DVec2) -> DVec2,
+) -> std::fmt::Result {
+    write!(
+        s,
+        "<path id=\"inner-edges\" fill=\"none\" stroke=\"#202020\" stroke-width=\"{:.2}\" stroke-linecap=\"round\" d=\"",
+        (3.0 * stroke).clamp(0.8, 2.0)
+    )?;
+    for j in 0..mesh.inner_edges.len() {
+        let (l, n) = super::inner_line(mesh, j);
+        let a = screen_from_world(mesh.points[l[0] as usize]);
+        let b = screen_from_world(mesh.points[l[1] as usize]);
+        write!(s, "M{:.2} {:.2}", a.x, a.y)?;
+        if n == 3 {
+            let mid = screen_from_world(mesh.points[l[2] as usize]);
+            let c = mid * 2.0 - (a + b) * 0.5;
+            write!(s, "Q{:.2} {:.2} {:.2} {:.2}", c.x, c.y, b.x, b.y)?;
+        } else {
+            write!(s, "L{:.2} {:.2}", b.x, b.y)?;
+        }
+    }
+    writeln!(s, "\"/>")?;
+    let names = super::region_names(mesh);
+    let mut count = vec![0usize; names.len()];
+    for t in 0..mesh.triangles.len() {
+        if let Some(c) = count.get_mut(mesh.region_of(t) as usize) {
+            *c += 1;
+        }
+    }
+    writeln!(
+        s,
+        "<g id=\"legend\" font-family=\"sans-serif\" font-size=\"13\" fill=\"black\">"
+    )?;
+    writeln!(
+        s,
+        "<text x=\"{lx:.1}\" y=\"{:.1}\" font-weight=\"bold\">regions</text>",
+        margin + 12.0
+    )?;
+    let top = margin + 24.0;
+    for (r, name) in names.iter().enumerate() {
+        let y = top + 20.0 * r as f64;
+        writeln!(
+            s,
+            "<rect class=\"region\" x=\"{lx:.1}\" y=\"{y:.1}\" width=\"14\" height=\"14\" fill=\"{}\" stroke=\"black\" stroke-width=\"0.5\"/><text x=\"{:.1}\" y=\"{:.1}\">{} ({})</text>",
+            region_colour(r as u32),
+            lx + 20.0,
+            y + 12.0,
+            escape(name),
+            count[r]
+        )?;
+    }
+    let info = [
+        format!("{} nodes", mesh.points.len()),
+        format!(
+            "{} triangles ({}-node)",
+            mesh.triangles.len(),
+            3 * u32::from(mesh.order())
+        ),
+        format!("{} boundary edges", mesh.boundary_edges.len()),
+        format!("{} inner edges", mesh.inner_edges.len()),
+        format!("q min {:.3}", stats.q_min),
+        format!("q mean {:.3}", stats.q_mean),
+    ];
+    let below = top + 20.0 * names.len() as f64 + 20.0;
+    for (i, line) in info.iter().enumerate() {
+        writeln!(
+            s,
+            "<text x=\"{lx:.1}\" y=\"{:.1}\">{line}</text>",
+            below + 18.0 * i as f64
         )?;
     }
     writeln!(s, "</g>")?;

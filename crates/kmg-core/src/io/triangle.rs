@@ -7,6 +7,13 @@
 //! Marker of a boundary edge: its tag + 1; of a boundary node: the marker of the boundary edge
 //! that leaves it (for a midpoint, its edge's); interior edges and nodes: 0. The tag names and
 //! the number of fixed points are kept in comments (`# tag 1 outer.bottom`, `# n_fixed 4`).
+//!
+//! Regions (a mesh with [`Mesh::regions`], inner edges or region names of its own; one
+//! without is written exactly as before): `.ele` has one attribute per triangle, region + 1
+//! (as `triangle -A` writes the regional attribute), the names in comments
+//! (`# region 2 inclusion`); inner edges carry their tag's marker in `.edge` (nodes in their
+//! orientation, left region on the left) and are segments of `.poly`, whose regional
+//! attribute list has a point in every connected piece of every region.
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -105,12 +112,24 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
                     ""
                 }
             )?;
-            writeln!(w, "{nt} {} 0", 3 * usize::from(mesh.order()))?;
+            let regions = super::has_regions(mesh);
+            if regions {
+                region_comments(w, mesh)?;
+            }
+            writeln!(
+                w,
+                "{nt} {} {}",
+                3 * usize::from(mesh.order()),
+                usize::from(regions)
+            )?;
             for (t, c) in mesh.triangles.iter().enumerate() {
                 write!(w, "{} {} {} {}", t + 1, c[0] + 1, c[1] + 1, c[2] + 1)?;
                 if let Some(m) = &mesh.mid_nodes {
                     let [m12, m23, m31] = m[t];
                     write!(w, " {} {} {}", m23 + 1, m31 + 1, m12 + 1)?;
+                }
+                if regions {
+                    write!(w, " {}", mesh.region_of(t) + 1)?;
                 }
                 writeln!(w)?;
             }
@@ -120,10 +139,18 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
             for (&e, &tag) in mesh.boundary_edge_ids.iter().zip(&mesh.boundary_tags) {
                 marker[e as usize] = tag + 1;
             }
+            // Inner edges: their tag's marker, their nodes in their own orientation.
+            let mut nodes = mesh.edges.clone();
+            for ie in &mesh.inner_edges {
+                if let Some(e) = super::edge_index(mesh, ie.nodes[0], ie.nodes[1]) {
+                    marker[e] = ie.tag + 1;
+                    nodes[e] = ie.nodes;
+                }
+            }
             writeln!(w, "# KMG mesh: every edge, boundary marker = tag + 1")?;
             tag_comments(w, mesh)?;
             writeln!(w, "{} 1", mesh.edges.len())?;
-            for (i, e) in mesh.edges.iter().enumerate() {
+            for (i, e) in nodes.iter().enumerate() {
                 writeln!(w, "{} {} {} {}", i + 1, e[0] + 1, e[1] + 1, marker[i])?;
             }
         }
@@ -152,7 +179,8 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
             )?;
             tag_comments(w, mesh)?;
             writeln!(w, "0 2 0 1")?;
-            writeln!(w, "{} 1", mesh.boundary_edges.len())?;
+            let nb = mesh.boundary_edges.len();
+            writeln!(w, "{} 1", nb + mesh.inner_edges.len())?;
             for (i, (e, &tag)) in mesh
                 .boundary_edges
                 .iter()
@@ -161,14 +189,76 @@ pub(crate) fn write<W: Write>(w: &mut W, mesh: &Mesh, part: Part) -> io::Result<
             {
                 writeln!(w, "{} {} {} {}", i + 1, e[0] + 1, e[1] + 1, tag + 1)?;
             }
+            for (j, e) in mesh.inner_edges.iter().enumerate() {
+                let [a, b] = e.nodes;
+                writeln!(w, "{} {} {} {}", nb + j + 1, a + 1, b + 1, e.tag + 1)?;
+            }
             let holes = hole_points(mesh)?;
             writeln!(w, "{}", holes.len())?;
             for (i, h) in holes.iter().enumerate() {
                 writeln!(w, "{} {:?} {:?}", i + 1, h.x, h.y)?;
             }
+            if super::has_regions(mesh) {
+                // Regional attributes (as `triangle -A` reads them): a point in every
+                // connected piece of every region, its attribute the region + 1, no area
+                // constraint (-1).
+                let seeds = region_seeds(mesh);
+                writeln!(w, "{}", seeds.len())?;
+                for (i, (p, r)) in seeds.iter().enumerate() {
+                    writeln!(w, "{} {:?} {:?} {} -1", i + 1, p.x, p.y, r + 1)?;
+                }
+            }
         }
     }
     Ok(())
+}
+
+fn region_comments<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
+    writeln!(w, "# attribute: region + 1")?;
+    for (r, name) in super::region_names(mesh).iter().enumerate() {
+        writeln!(w, "# region {} {}", r + 1, super::one_line(name))?;
+    }
+    Ok(())
+}
+
+/// A point inside each connected piece of each region (pieces joined across edges that are
+/// neither boundary nor inner edges), with its region: the centroid of the piece's first
+/// triangle.
+fn region_seeds(mesh: &Mesh) -> Vec<(DVec2, u32)> {
+    let nt = mesh.triangles.len();
+    let mut wall = vec![false; mesh.edges.len()];
+    for ie in &mesh.inner_edges {
+        if let Some(e) = super::edge_index(mesh, ie.nodes[0], ie.nodes[1]) {
+            wall[e] = true;
+        }
+    }
+    let mut seen = vec![false; nt];
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    for t0 in 0..nt {
+        if seen[t0] {
+            continue;
+        }
+        seen[t0] = true;
+        let r = mesh.region_of(t0);
+        let [a, b, c] = mesh.triangles[t0].map(|v| mesh.points[v as usize]);
+        out.push(((a + b + c) / 3.0, r));
+        stack.push(t0);
+        while let Some(t) = stack.pop() {
+            for k in 0..3 {
+                let n = mesh.neighbours[t][k];
+                if n == NO_NEIGHBOUR || wall[mesh.triangle_edges[t][k] as usize] {
+                    continue;
+                }
+                let n = n as usize;
+                if !seen[n] && mesh.region_of(n) == r {
+                    seen[n] = true;
+                    stack.push(n);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The boundary loops, each as its node sequence.
@@ -243,6 +333,24 @@ pub(crate) fn hole_points(mesh: &Mesh) -> io::Result<Vec<DVec2>> {
         }
     }
     Ok(out)
+}
+
+/// Region names (`# region 1 inclusion`) from the comments of a Triangle file.
+fn region_names(text: &str) -> Vec<(i64, String)> {
+    let mut out: Vec<(i64, String)> = Vec::new();
+    for line in text.lines() {
+        let Some(rest) = line.trim_start().strip_prefix('#') else {
+            continue;
+        };
+        let mut it = rest.trim_start().splitn(3, ' ');
+        if let (Some("region"), Some(k), Some(name)) = (it.next(), it.next(), it.next())
+            && let Ok(k) = k.parse::<i64>()
+            && !out.iter().any(|n| n.0 == k)
+        {
+            out.push((k, name.trim().to_owned()));
+        }
+    }
+    out
 }
 
 /// Tag names and `n_fixed` from the comments of a Triangle file.
@@ -337,6 +445,9 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
     let attrs: usize = tk.parse("the number of attributes")?;
     let mut triangles = Vec::with_capacity(tk.capacity(nt, 4));
     let mut mids = Vec::new();
+    // The first attribute of each triangle is its region (as `triangle -A` writes it).
+    let mut groups: Vec<i64> = Vec::new();
+    let ele_region_names = region_names(&text);
     for _ in 0..nt {
         tk.parse::<i64>("a triangle number")?;
         let mut v = [0u32; 6];
@@ -344,8 +455,16 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
             let id: i64 = tk.parse("a node number")?;
             *x = index(&tk, id, node_base, n, "node")?;
         }
-        for _ in 0..attrs {
-            tk.parse::<f64>("a triangle attribute")?;
+        for k in 0..attrs {
+            let a = tk.parse::<f64>("a triangle attribute")?;
+            if k == 0 {
+                if a.fract() != 0.0 || a.abs() > 1e9 {
+                    return Err(tk.error(format!(
+                        "triangle attribute {a} is not a region number (an integer)"
+                    )));
+                }
+                groups.push(a as i64);
+            }
         }
         triangles.push([v[0], v[1], v[2]]);
         if per == 6 {
@@ -404,6 +523,11 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
         }
     }
     let (tag_names, lines) = super::tags_from_groups(&names, lines);
+    let (region_names, regions) = if groups.is_empty() {
+        (Vec::new(), Vec::new())
+    } else {
+        super::regions_from_groups(&ele_region_names, &groups)
+    };
     RawMesh {
         points,
         triangles,
@@ -411,8 +535,8 @@ pub(crate) fn read(path: &Path) -> Result<Mesh, IoError> {
         lines,
         tag_names,
         n_fixed,
-        regions: Vec::new(),
-        region_names: Vec::new(),
+        regions,
+        region_names,
     }
     .build(&ele_path)
 }
