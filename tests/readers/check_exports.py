@@ -19,6 +19,22 @@ DIR holds what `cargo run -p kmg-core --example export_samples -- DIR` writes: t
   binary, and meshio as MSH 2.2, .vtu and .vtk (5.1 layout); `kmg check FILE --example holes`
   reads each, finds every invariant holding and the same node and triangle counts.
 
+The region sample (regions-p1, regions-p2: the unit square as a grid, the sub-square
+[1/4, 3/4]^2 the region "inclusion", the rest "matrix", the interface "interface" and an
+embedded curve "crack" as inner edges) is checked against the exact areas 1/4 and 3/4:
+
+- meshio reads each .msh with physical surfaces named after the regions (MSH 4.1: as cell sets
+  by name too) and physical curves "interface" and "crack" with their line counts; each
+  region's triangles have the exact area;
+- the gmsh package finds the physical surfaces by name, their elements' area exact, and the
+  interface's and crack's lines;
+- meshio reads the `region` cell data of .vtu and .vtk, the areas per region exact (meshio
+  makes no cell sets from VTK files: it has cell data only);
+- the triangle package reads the .ele attribute column (areas per attribute exact), and
+  Triangle itself meshes the .poly with -A: its regional attributes give the sub-square
+  exactly the inclusion's attribute;
+- Octave, when installed, finds pde_t(4,:) and pde_e(6:7,:) with the inclusion's area.
+
 Exits with status 1 and a list of failures if anything differs.
 """
 
@@ -264,6 +280,176 @@ printf('\\n%s\\n', strjoin(tag_names, ','));
     check(lines[1].split(",") == m["tag_names"], f"{name}: octave tag_names {lines[1]}")
 
 
+EXACT_AREA = {"matrix": 0.75, "inclusion": 0.25}
+
+
+def areas(points, tris):
+    a, b, c = points[tris[:, 0], :2], points[tris[:, 1], :2], points[tris[:, 2], :2]
+    return 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+
+def check_areas(name, got, what):
+    ok = set(got) == set(EXACT_AREA) and all(abs(got[k] - EXACT_AREA[k]) < 1e-12 for k in EXACT_AREA)
+    check(ok, f"{name}: {what} areas {got}, expected {EXACT_AREA}")
+
+
+def check_regions_meshio_msh(path, m, r):
+    import meshio
+
+    name = os.path.basename(path)
+    mesh = meshio.read(path, file_format="gmsh")
+    tri, line = cell_kinds(m)
+    groups = {n: (int(v[0]), int(v[1])) for n, v in mesh.field_data.items()}
+    for rn in r["region_names"]:
+        check(rn in groups and groups[rn][1] == 2, f"{name}: meshio finds no physical surface {rn!r} in {groups}")
+    for cn in ("interface", "crack"):
+        check(cn in groups and groups[cn][1] == 1, f"{name}: meshio finds no physical curve {cn!r} in {groups}")
+    got = {}
+    lines = {}
+    for block, phys in zip(mesh.cells, mesh.cell_data["gmsh:physical"]):
+        for rn in r["region_names"]:
+            if block.type == tri:
+                sel = block.data[phys == groups[rn][0]]
+                got[rn] = got.get(rn, 0.0) + float(areas(mesh.points, sel).sum())
+        if block.type == line:
+            for cn in ("interface", "crack"):
+                lines[cn] = lines.get(cn, 0) + int((phys == groups[cn][0]).sum())
+    check_areas(name, got, "gmsh:physical")
+    k = m["tag_names"]
+    want = {cn: r["inner_edges_per_tag"][k.index(cn)] for cn in ("interface", "crack")}
+    check(lines == want, f"{name}: meshio lines per physical curve {lines}, expected {want}")
+    if "v22" not in name:
+        # MSH 4.1: meshio turns the physical groups into cell sets by name.
+        got = {}
+        for rn in r["region_names"]:
+            sets = mesh.cell_sets.get(rn)
+            if not check(sets is not None, f"{name}: no cell set {rn!r} in {list(mesh.cell_sets)}"):
+                continue
+            total = 0.0
+            for block, idx in zip(mesh.cells, sets):
+                if idx is not None and len(idx) and block.type == tri:
+                    total += float(areas(mesh.points, block.data[idx]).sum())
+            got[rn] = total
+        check_areas(name, got, "cell set")
+
+
+def check_regions_gmsh_msh(path, m, r):
+    import gmsh
+
+    name = os.path.basename(path)
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(path)
+        by_name = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
+        tags, coords, _ = gmsh.model.mesh.getNodes()
+        xyz = np.zeros((int(tags.max()) + 1, 3))
+        xyz[tags.astype(int)] = coords.reshape(-1, 3)
+        got = {}
+        for rn in r["region_names"]:
+            if not check(by_name.get(rn, (0,))[0] == 2, f"{name}: gmsh has no physical surface {rn!r}: {by_name}"):
+                continue
+            total = 0.0
+            for ent in gmsh.model.getEntitiesForPhysicalGroup(2, by_name[rn][1]):
+                types, _, nodes = gmsh.model.mesh.getElements(2, ent)
+                for ty, nd in zip(types, nodes):
+                    per = 6 if ty == 9 else 3
+                    total += float(areas(xyz, nd.astype(int).reshape(-1, per)).sum())
+            got[rn] = total
+        check_areas(name, got, "gmsh physical surface")
+        k = m["tag_names"]
+        for cn in ("interface", "crack"):
+            if not check(by_name.get(cn, (0,))[0] == 1, f"{name}: gmsh has no physical curve {cn!r}"):
+                continue
+            n = 0
+            for ent in gmsh.model.getEntitiesForPhysicalGroup(1, by_name[cn][1]):
+                _, et, _ = gmsh.model.mesh.getElements(1, ent)
+                n += sum(len(x) for x in et)
+            want = r["inner_edges_per_tag"][k.index(cn)]
+            check(n == want, f"{name}: gmsh curve {cn} has {n} lines, expected {want}")
+    finally:
+        gmsh.finalize()
+
+
+def check_regions_meshio_vtk(path, m, r, fmt):
+    import meshio
+
+    name = os.path.basename(path)
+    mesh = meshio.read(path, file_format=fmt)
+    tri, _ = cell_kinds(m)
+    if not check("region" in mesh.cell_data, f"{name}: no region cell data in {list(mesh.cell_data)}"):
+        return
+    got = {}
+    for block, reg in zip(mesh.cells, mesh.cell_data["region"]):
+        if block.type != tri:
+            continue
+        for i, rn in enumerate(r["region_names"]):
+            got[rn] = got.get(rn, 0.0) + float(areas(mesh.points, block.data[np.asarray(reg).ravel() == i]).sum())
+    check_areas(name, got, "region cell data")
+
+
+def check_regions_triangle(base, m, r):
+    import triangle
+
+    name = os.path.basename(base)
+    parts = {}
+    for ext in ("node", "ele", "poly"):
+        with open(f"{base}.{ext}") as f:
+            parts[ext] = f.read()
+    data = triangle.loads(**parts)
+    v, t = data["vertices"], data["triangles"]
+    attr = data["triangle_attributes"].ravel()
+    got = {rn: float(areas(v, t[attr == i + 1]).sum()) for i, rn in enumerate(r["region_names"])}
+    check_areas(name, got, ".ele attribute")
+    # Triangle meshes the .poly (boundary, interface and crack segments) with -A: the regional
+    # points spread each region's attribute up to the segments around it.
+    pslg = {"vertices": v, "segments": data["segments"], "regions": data["regions"]}
+    check(len(data["regions"]) == 2, f"{name}: {len(data['regions'])} regional points, expected 2")
+    out = triangle.triangulate(pslg, "pAQ")
+    attr = out["triangle_attributes"].ravel()
+    got = {rn: float(areas(out["vertices"], out["triangles"][attr == i + 1]).sum()) for i, rn in enumerate(r["region_names"])}
+    check_areas(name, got, "Triangle -A of the .poly")
+
+
+def check_regions_octave(path, m, r):
+    octave = shutil.which("octave-cli") or shutil.which("octave")
+    if not octave:
+        print("octave not installed: the .m subdomains checked by the Rust tests only")
+        return
+    name = os.path.basename(path)
+    script = f"""
+run('{os.path.abspath(path)}');
+a = abs((p(t(:,2),1)-p(t(:,1),1)).*(p(t(:,3),2)-p(t(:,1),2)) - (p(t(:,2),2)-p(t(:,1),2)).*(p(t(:,3),1)-p(t(:,1),1))) / 2;
+printf('%.15g %.15g %d %d\n', sum(a(pde_t(4,:) == 1)), sum(a(pde_t(4,:) == 2)), sum(pde_e(6,:) == 2 & pde_e(7,:) == 1), size(pde_e, 2));
+"""
+    with tempfile.NamedTemporaryFile("w", suffix=".m", delete=False) as f:
+        f.write(script)
+        runner = f.name
+    try:
+        res = subprocess.run([octave, "--no-gui", "--quiet", "--norc", runner], capture_output=True, text=True, timeout=300)
+    finally:
+        os.unlink(runner)
+    if not check(res.returncode == 0, f"{name}: octave failed: {res.stderr.strip()}"):
+        return
+    got = res.stdout.split()
+    check_areas(name, {"matrix": float(got[0]), "inclusion": float(got[1])}, "pde_t(4,:)")
+    k = m["tag_names"]
+    want = r["inner_edges_per_tag"][k.index("interface")]
+    check(int(got[2]) == want, f"{name}: {got[2]} pde_e columns with subdomains 2 | 1, expected {want}")
+    check(int(got[3]) == m["boundary_edges"] + r["inner_edges"], f"{name}: pde_e has {got[3]} columns")
+
+
+def check_region_sample(files, m):
+    r = m["regions"]
+    for fmt in ("msh41", "msh22", "msh41-binary", "msh22-binary"):
+        check_regions_meshio_msh(files[fmt][0], m, r)
+        check_regions_gmsh_msh(files[fmt][0], m, r)
+    check_regions_meshio_vtk(files["vtu"][0], m, r, "vtu")
+    check_regions_meshio_vtk(files["vtk"][0], m, r, "vtk")
+    check_regions_triangle(os.path.splitext(files["triangle"][0])[0], m, r)
+    check_regions_octave(files["matlab"][0], m, r)
+
+
 def check_kmg_reads_others(kmg, d, m, files):
     """Files written by Gmsh and meshio from ours: `kmg check` reads them and finds them valid."""
     import gmsh
@@ -323,6 +509,9 @@ def main():
         files = {k: [os.path.join(d, x) for x in v] for k, v in m["files"].items()}
         label = m["label"]
         print(f"== {label}: {m['nodes']} nodes, {m['triangles']} triangles, {m['boundary_edges']} boundary edges")
+        if m.get("regions"):
+            check_region_sample(files, m)
+            continue
         for fmt in ("msh41", "msh22", "msh41-binary", "msh22-binary"):
             check_meshio_msh(files[fmt][0], m)
             check_gmsh_msh(files[fmt][0], m)

@@ -59,7 +59,7 @@ pub use par::Parallelism;
 /// projection's queries with it).
 pub use projection::newton_many;
 pub use quality::{Histogram, QualityStats};
-pub use refine::{refine, refine_with, to_quadratic};
+pub use refine::{InnerCurves, refine, refine_on, refine_with, to_quadratic, to_quadratic_on};
 pub use scene_file::{SceneError, SceneFile, SizeSpec};
 pub use size::{SizeEval, SizeField, SizeFunction};
 

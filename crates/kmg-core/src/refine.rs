@@ -20,15 +20,63 @@ use glam::DVec2;
 
 use crate::distance::Distance;
 use crate::limits::{MemoryError, memory_limit, mib, try_collect, try_copy};
-use crate::mesh::{Mesh, NO_NEIGHBOUR};
+use crate::mesh::{InnerEdge, Mesh, NO_NEIGHBOUR};
 use crate::par::Parallelism;
 use crate::projection;
+
+/// Where [`refine_on`] and [`to_quadratic_on`] put the midpoint of an inner edge
+/// ([`Mesh::inner_edges`]: an interface or an embedded curve): onto the curve of its tag.
+/// Any `Fn(u32, DVec2) -> Option<DVec2> + Sync` closure is one.
+pub trait InnerCurves: Sync {
+    /// The point of the curve of inner-edge tag `tag` (an index into [`Mesh::tag_names`])
+    /// nearest to `p`, the chord midpoint of one of its edges; `None` leaves `p` where it is.
+    fn project(&self, tag: u32, p: DVec2) -> Option<DVec2>;
+}
+
+impl<F: Fn(u32, DVec2) -> Option<DVec2> + Sync> InnerCurves for F {
+    fn project(&self, tag: u32, p: DVec2) -> Option<DVec2> {
+        self(tag, p)
+    }
+}
+
+/// The inner edges of `m` split at the midpoint node `n + e` of their edge `e`, each half
+/// oriented as its parent with its tag and sides, sorted; the midpoints put on their curve
+/// by `curves` when given. `None` if an inner edge is not an edge of `m`.
+fn split_inner_edges(
+    m: &Mesh,
+    points: &mut [DVec2],
+    n: usize,
+    curves: Option<&dyn InnerCurves>,
+) -> Option<Vec<InnerEdge>> {
+    let mut out = Vec::with_capacity(2 * m.inner_edges.len());
+    for ie in &m.inner_edges {
+        let [a, b] = ie.nodes;
+        let e = m.edges.binary_search(&[a.min(b), a.max(b)]).ok()?;
+        let mid = (n + e) as u32;
+        if let Some(c) = curves
+            && let Some(q) = c.project(ie.tag, points[mid as usize])
+            && q.is_finite()
+        {
+            points[mid as usize] = q;
+        }
+        out.push(InnerEdge {
+            nodes: [a, mid],
+            ..*ie
+        });
+        out.push(InnerEdge {
+            nodes: [mid, b],
+            ..*ie
+        });
+    }
+    out.sort_unstable_by_key(|e| (e.nodes, e.tag));
+    Some(out)
+}
 
 /// Projection tolerance relative to the mesh extent (the mesh invariant is 1e-10).
 const PROJECT_REL_TOL: f64 = 1e-12;
 
 /// Whether the lists of `m` (restricted to its first `nc` nodes) have the right lengths and
-/// indices in range: what [`refine_once`] needs to run; it checks the rest (every triangle edge
+/// indices in range: what [`refine_once_with`] needs to run; it checks the rest (every triangle edge
 /// the edge of its corners, every neighbour across it sharing it) as it goes.
 fn in_range(m: &Mesh, nc: usize, par: Parallelism) -> bool {
     let (nt, ne, nb) = (m.triangles.len(), m.edges.len(), m.boundary_edges.len());
@@ -107,13 +155,49 @@ fn linear<'a>(mesh: &'a Mesh, geometry: &dyn Distance, par: Parallelism) -> Cow<
 
 /// One level, rebuilding the topology first if the given one turns out inconsistent.
 fn refine_checked(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) -> Mesh {
-    if let Some(child) = refine_once(m, geometry, tol, par) {
+    refine_checked_on(m, geometry, None, tol, par)
+}
+
+/// [`refine_checked`] with the inner edges' midpoints put on their curves.
+fn refine_checked_on(
+    m: &Mesh,
+    geometry: &dyn Distance,
+    curves: Option<&dyn InnerCurves>,
+    tol: f64,
+    par: Parallelism,
+) -> Mesh {
+    if let Ok(child) = refine_once_with(m, geometry, curves, tol, par, &|_| true) {
         return child;
     }
     let fresh = rebuilt(m, geometry);
     // A rebuilt topology is consistent by construction; should it not be, return it unrefined
     // rather than fail.
-    refine_once(&fresh, geometry, tol, par).unwrap_or(fresh)
+    refine_once_with(&fresh, geometry, curves, tol, par, &|_| true).unwrap_or(fresh)
+}
+
+/// [`refine`] that also puts the midpoints of the inner edges (interfaces and embedded
+/// curves) on their curves: `curves` projects the midpoint of each inner edge onto the curve
+/// of its tag at every level. [`refine`] splits the inner edges alike but leaves their
+/// midpoints at the chord's midpoint (right for straight interfaces; a curved one stays
+/// the polygon of the coarse mesh).
+pub fn refine_on(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    curves: &dyn InnerCurves,
+    levels: usize,
+    par: Parallelism,
+) -> Mesh {
+    if levels == 0 {
+        return mesh.clone();
+    }
+    let base = linear(mesh, geometry, par);
+    let tol = PROJECT_REL_TOL * base.extent().max(f64::MIN_POSITIVE);
+    let mut current = refine_checked_on(&base, geometry, Some(curves), tol, par);
+    drop(base);
+    for _ in 1..levels {
+        current = refine_checked_on(&current, geometry, Some(curves), tol, par);
+    }
+    current
 }
 
 /// Refines `mesh` `levels` times by regular 1 → 4 splitting (0 levels: a copy).
@@ -121,7 +205,10 @@ fn refine_checked(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism)
 /// Every level adds one node per edge (`N' = N + E`), projects the midpoints of boundary edges
 /// onto the boundary of `geometry` (`projection::onto_boundary`, to `1e-12` of the mesh
 /// extent), and rebuilds edges, triangle edges, neighbours, boundary edges, boundary nodes and
-/// tags (a boundary edge's two halves inherit its tag). The fixed points stay the first `n_fixed` nodes. A 6-node mesh is refined
+/// tags (a boundary edge's two halves inherit its tag). Regions: the four children of a
+/// triangle keep its region; each inner edge splits into two halves oriented as it, with its
+/// tag and sides, their shared node at the chord's midpoint (see [`refine_on`] to put it on
+/// the curve). The fixed points stay the first `n_fixed` nodes. A 6-node mesh is refined
 /// through its corner triangles and comes back as a 3-node mesh (apply [`to_quadratic`] after).
 /// The input's edges, triangle edges and neighbours are used as they are when they agree with
 /// its triangles (a check of one pass); otherwise they are rebuilt first. The result is the
@@ -168,12 +255,12 @@ pub fn refine_with(
         let w = weight(k);
         let hook = |f: f64| progress((done + w * f.clamp(0.0, 1.0)) / total);
         let parent = current.as_ref().unwrap_or(&*base);
-        let child = match refine_once_with(parent, geometry, tol, par, &hook) {
+        let child = match refine_once_with(parent, geometry, None, tol, par, &hook) {
             Ok(child) => child,
             Err(Stopped::Cancelled) => return None,
             Err(Stopped::Inconsistent) => {
                 let fresh = rebuilt(parent, geometry);
-                match refine_once_with(&fresh, geometry, tol, par, &hook) {
+                match refine_once_with(&fresh, geometry, None, tol, par, &hook) {
                     Ok(child) => child,
                     Err(Stopped::Cancelled) => return None,
                     Err(Stopped::Inconsistent) => fresh,
@@ -449,12 +536,6 @@ fn project_midpoints(
     }
 }
 
-/// One level of refinement of a 3-node mesh whose lists are [`in_range`]; `None` if its
-/// triangle edges or neighbours do not match its triangles.
-fn refine_once(m: &Mesh, geometry: &dyn Distance, tol: f64, par: Parallelism) -> Option<Mesh> {
-    refine_once_with(m, geometry, tol, par, &|_| true).ok()
-}
-
 /// Why [`refine_once_with`] gave no mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Stopped {
@@ -467,12 +548,15 @@ enum Stopped {
 /// How many parent triangles between two calls of the hook inside a level.
 const HOOK_EVERY: usize = 1 << 15;
 
-/// [`refine_once`] that calls `hook` with the fraction of the level done (between its phases
-/// and every [`HOOK_EVERY`] parent triangles; calls from several threads may come out of
-/// order) and stops when it returns `false`. The mesh is [`refine_once`]'s, bit for bit.
+/// One level of refinement of a 3-node mesh whose lists are [`in_range`], the inner edges'
+/// midpoints put on their curves by `curves` when given; calls `hook` with the fraction of
+/// the level done (between its phases and every [`HOOK_EVERY`] parent triangles; calls from
+/// several threads may come out of order) and stops when it returns `false`;
+/// `Inconsistent` if its triangle edges or neighbours do not match its triangles.
 fn refine_once_with(
     m: &Mesh,
     geometry: &dyn Distance,
+    curves: Option<&dyn InnerCurves>,
     tol: f64,
     par: Parallelism,
     hook: &(dyn Fn(f64) -> bool + Sync),
@@ -507,6 +591,11 @@ fn refine_once_with(
         geometry,
         tol,
     );
+    let inner_edges = if m.inner_edges.is_empty() {
+        Vec::new()
+    } else {
+        split_inner_edges(m, &mut points, n, curves).ok_or(Stopped::Inconsistent)?
+    };
     go_on(0.2)?;
 
     // Edges, sorted by (min, max) as `Mesh::rebuild_topology` orders them. First the halves
@@ -693,11 +782,10 @@ fn refine_once_with(
         tag_names: m.tag_names.clone(),
         boundary_nodes,
         n_fixed: m.n_fixed,
-        // Each triangle's four children are `4t..4t + 4`; inner edges are split by
-        // `refine`'s callers once regions exist.
+        // Each triangle's four children are `4t..4t + 4`.
         regions: m.regions.iter().flat_map(|&r| [r; 4]).collect(),
         region_names: m.region_names.clone(),
-        inner_edges: Vec::new(),
+        inner_edges,
     })
 }
 
@@ -709,7 +797,20 @@ fn refine_once_with(
 ///
 /// Panics when its memory cannot be had; [`try_to_quadratic`] answers an error instead.
 pub fn to_quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Mesh {
-    match quadratic(mesh, geometry, curved) {
+    to_quadratic_on(mesh, geometry, curved, None)
+}
+
+/// [`to_quadratic`] that, when `curved`, also puts the midpoint nodes of the inner edges
+/// (interfaces and embedded curves) on their curves through `curves`: curved 6-node
+/// triangles on both sides of an interface. Without `curves` (or not `curved`) those
+/// midpoints stay at the chord's midpoint, as in [`to_quadratic`].
+pub fn to_quadratic_on(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    curved: bool,
+    curves: Option<&dyn InnerCurves>,
+) -> Mesh {
+    match quadratic(mesh, geometry, curved, curves) {
         Ok(m) => m,
         Err(bytes) => panic!(
             "out of memory: the 6-node mesh could not reserve {}",
@@ -764,7 +865,7 @@ pub fn try_to_quadratic(
             advice,
         });
     }
-    quadratic(mesh, geometry, curved).map_err(|bytes| MemoryError {
+    quadratic(mesh, geometry, curved, None).map_err(|bytes| MemoryError {
         what,
         needed,
         limit: limit.as_ref().map_or(bytes, |l| l.0),
@@ -778,7 +879,12 @@ pub fn try_to_quadratic(
 
 /// [`to_quadratic`]'s work, every buffer of the result reserved fallibly; `Err` holds the
 /// bytes of the reservation that failed.
-fn quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Result<Mesh, u64> {
+fn quadratic(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    curved: bool,
+    curves: Option<&dyn InnerCurves>,
+) -> Result<Mesh, u64> {
     let mut base = linear(mesh, geometry, Parallelism::Rayon);
     if !matches_triangles(&base) {
         base = Cow::Owned(rebuilt(&base, geometry));
@@ -801,6 +907,17 @@ fn quadratic(mesh: &Mesh, geometry: &dyn Distance, curved: bool) -> Result<Mesh,
             geometry,
             tol,
         );
+        if let Some(c) = curves {
+            for ie in &b.inner_edges {
+                let [x, y] = ie.nodes;
+                if let Ok(e) = b.edges.binary_search(&[x.min(y), x.max(y)])
+                    && let Some(q) = c.project(ie.tag, points[n + e])
+                    && q.is_finite()
+                {
+                    points[n + e] = q;
+                }
+            }
+        }
     }
     let nu = n as u32;
     let mid_nodes = try_collect(b.triangle_edges.iter().map(|te| te.map(|e| nu + e)))?;
