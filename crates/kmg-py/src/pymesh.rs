@@ -249,7 +249,7 @@ pub struct PyMesh {
     pub callables: Callables,
     /// Calls into Python and points they carried, for `fd` and `fh`, during the run.
     counts: [Option<(u64, u64)>; 2],
-    arrays: [PyOnceLock<Py<PyAny>>; 8],
+    arrays: [PyOnceLock<Py<PyAny>>; 11],
 }
 
 fn read_only<'py>(a: Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
@@ -522,10 +522,59 @@ impl PyMesh {
                 .into_any()
         })
     }
-    /// The names of the boundary tags.
+    /// The names of the boundary tags (and of the interfaces' and curves' tags).
     #[getter]
     fn tag_names(&self) -> Vec<String> {
         self.mesh.tag_names.clone()
+    }
+    /// The region of each triangle, an index into `region_names` (all 0 for a mesh without
+    /// regions); (m,) int64.
+    #[getter]
+    fn regions(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        self.array(py, 8, |py| {
+            let r: Vec<u32> = (0..self.mesh.triangles.len())
+                .map(|t| self.mesh.region_of(t))
+                .collect();
+            index_vec(py, &r)
+        })
+    }
+    /// The names of the regions (`["domain"]` for a mesh without regions).
+    #[getter]
+    fn region_names(&self) -> Vec<String> {
+        if self.mesh.region_names.is_empty() {
+            vec![kmg_core::DEFAULT_REGION.to_owned()]
+        } else {
+            self.mesh.region_names.clone()
+        }
+    }
+    /// The inner edges (on interfaces between regions and on embedded curves), oriented with
+    /// their left region on the left; (k, 2) int64.
+    #[getter]
+    fn inner_edges(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        self.array(py, 9, |py| {
+            let e: Vec<[u32; 2]> = self.mesh.inner_edges.iter().map(|e| e.nodes).collect();
+            index_array(py, &e)
+        })
+    }
+    /// The tag of each inner edge, an index into `tag_names`; (k,) int64.
+    #[getter]
+    fn inner_tags(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let t: Vec<u32> = self.mesh.inner_edges.iter().map(|e| e.tag).collect();
+        read_only(index_vec(py, &t))
+    }
+    /// The regions on the left and on the right of each inner edge (equal for a curve inside
+    /// one region), indices into `region_names`; (k, 2) int64.
+    #[getter]
+    fn inner_sides(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        self.array(py, 10, |py| {
+            let s: Vec<[u32; 2]> = self
+                .mesh
+                .inner_edges
+                .iter()
+                .map(|e| [e.left, e.right])
+                .collect();
+            index_array(py, &s)
+        })
     }
     /// The first `n_fixed` nodes are the fixed points.
     #[getter]
@@ -674,7 +723,10 @@ impl PyMesh {
     /// `gmsh:geometrical` cell data and the tag names in `field_data`. Two caveats of meshio:
     /// a `.msh` file needs `file_format="gmsh"` (by its extension meshio takes `.msh` for
     /// ANSYS), and meshio's `.vtu` writer keeps the groups' numbers (`gmsh:physical`) but
-    /// drops their names. `Mesh.write` keeps numbers and names in every format.
+    /// drops their names. `Mesh.write` keeps numbers and names in every format. A mesh with
+    /// regions: a physical surface and a cell set per region (named after it, instead of
+    /// "domain"), a `region` cell data array (-1 on lines), and the inner edges as line
+    /// blocks after the boundary lines, in their tag's group and cell set.
     fn to_meshio<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.py()
             .import("kmg._meshio")?
