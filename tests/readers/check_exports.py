@@ -388,6 +388,22 @@ def check_regions_meshio_vtk(path, m, r, fmt):
     check_areas(name, got, "region cell data")
 
 
+def poly_regions(text):
+    """The regional attribute list of a .poly file without its own nodes, as the triangle
+    package's `regions` (x, y, attribute, area)."""
+    tok = [w for line in text.splitlines() for w in line.split("#")[0].split()]
+    i = 4  # the node header: 0 2 0 1
+    ns, marks = int(tok[i]), int(tok[i + 1])
+    i += 2 + ns * (3 + marks)
+    nh = int(tok[i])
+    i += 1 + 3 * nh
+    if i >= len(tok):
+        return np.zeros((0, 4))
+    nr = int(tok[i])
+    rows = np.array(tok[i + 1 : i + 1 + 5 * nr], dtype=float).reshape(nr, 5)
+    return rows[:, 1:5]
+
+
 def check_regions_triangle(base, m, r):
     import triangle
 
@@ -403,8 +419,11 @@ def check_regions_triangle(base, m, r):
     check_areas(name, got, ".ele attribute")
     # Triangle meshes the .poly (boundary, interface and crack segments) with -A: the regional
     # points spread each region's attribute up to the segments around it.
-    pslg = {"vertices": v, "segments": data["segments"], "regions": data["regions"]}
-    check(len(data["regions"]) == 2, f"{name}: {len(data['regions'])} regional points, expected 2")
+    # (The triangle package's .poly reader takes four numbers per regional point, Triangle's
+    # format has five: number, x, y, attribute, area; the list is read here.)
+    regions = poly_regions(parts["poly"])
+    pslg = {"vertices": v, "segments": data["segments"], "regions": regions}
+    check(len(regions) == 2, f"{name}: {len(regions)} regional points, expected 2")
     out = triangle.triangulate(pslg, "pAQ")
     attr = out["triangle_attributes"].ravel()
     got = {rn: float(areas(out["vertices"], out["triangles"][attr == i + 1]).sum()) for i, rn in enumerate(r["region_names"])}
@@ -420,7 +439,7 @@ def check_regions_octave(path, m, r):
     script = f"""
 run('{os.path.abspath(path)}');
 a = abs((p(t(:,2),1)-p(t(:,1),1)).*(p(t(:,3),2)-p(t(:,1),2)) - (p(t(:,2),2)-p(t(:,1),2)).*(p(t(:,3),1)-p(t(:,1),1))) / 2;
-printf('%.15g %.15g %d %d\n', sum(a(pde_t(4,:) == 1)), sum(a(pde_t(4,:) == 2)), sum(pde_e(6,:) == 2 & pde_e(7,:) == 1), size(pde_e, 2));
+printf('%.15g %.15g %d %d\\n', sum(a(pde_t(4,:) == 1)), sum(a(pde_t(4,:) == 2)), sum(pde_e(6,:) == 2 & pde_e(7,:) == 1), size(pde_e, 2));
 """
     with tempfile.NamedTemporaryFile("w", suffix=".m", delete=False) as f:
         f.write(script)

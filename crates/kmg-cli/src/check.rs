@@ -94,11 +94,13 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
         out!("{line}");
     }
     let verdict = match &scene {
-        Some(s) => mesh.validate_on(&*s.geometry, &s.fixed, args.curved).and_then(|()| {
-            s.regions
-                .as_deref()
-                .map_or(Ok(()), |r| mesh.validate_regions_on(r))
-        }),
+        Some(s) => mesh
+            .validate_on(&*s.geometry, &s.fixed, args.curved)
+            .and_then(|()| {
+                s.regions
+                    .as_deref()
+                    .map_or(Ok(()), |r| mesh.validate_regions_on(r))
+            }),
         None => mesh.validate(),
     };
     match verdict {
@@ -111,7 +113,8 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
                 if mesh.components() == 1 { "" } else { "s" },
                 match (&args.example, &args.scene) {
                     (Some(name), _) => format!("; on the geometry of {name}"),
-                    (_, Some(path)) => format!("; on the geometry and regions of {}", path.display()),
+                    (_, Some(path)) =>
+                        format!("; on the geometry and regions of {}", path.display()),
                     _ => String::new(),
                 }
             );

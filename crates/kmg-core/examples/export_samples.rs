@@ -30,7 +30,12 @@ fn regions_sample() -> Mesh {
     let mut triangles = Vec::new();
     for j in 0..N {
         for i in 0..N {
-            let (a, b, c, d) = (node(i, j), node(i + 1, j), node(i + 1, j + 1), node(i, j + 1));
+            let (a, b, c, d) = (
+                node(i, j),
+                node(i + 1, j),
+                node(i + 1, j + 1),
+                node(i, j + 1),
+            );
             triangles.push([a, b, c]);
             triangles.push([a, c, d]);
         }
@@ -56,13 +61,18 @@ fn regions_sample() -> Mesh {
         right: 0,
     };
     for k in 2..6 {
-        m.inner_edges.push(edge(node(k, 2), node(k + 1, 2), interface, 1));
-        m.inner_edges.push(edge(node(6, k), node(6, k + 1), interface, 1));
-        m.inner_edges.push(edge(node(k + 1, 6), node(k, 6), interface, 1));
-        m.inner_edges.push(edge(node(2, k + 1), node(2, k), interface, 1));
+        m.inner_edges
+            .push(edge(node(k, 2), node(k + 1, 2), interface, 1));
+        m.inner_edges
+            .push(edge(node(6, k), node(6, k + 1), interface, 1));
+        m.inner_edges
+            .push(edge(node(k + 1, 6), node(k, 6), interface, 1));
+        m.inner_edges
+            .push(edge(node(2, k + 1), node(2, k), interface, 1));
     }
     for i in 1..4 {
-        m.inner_edges.push(edge(node(i, 1), node(i + 1, 1), interface + 1, 0));
+        m.inner_edges
+            .push(edge(node(i, 1), node(i + 1, 1), interface + 1, 0));
     }
     m.inner_edges.sort_by_key(|e| e.nodes);
     m

@@ -61,7 +61,10 @@ pub(crate) fn constrained_with_neighbours(
         .iter()
         .map(|p| spade::mitigate_underflow(Point2::new(p.x, p.y)))
         .collect();
-    let list: Vec<[usize; 2]> = edges.iter().map(|e| [e[0] as usize, e[1] as usize]).collect();
+    let list: Vec<[usize; 2]> = edges
+        .iter()
+        .map(|e| [e[0] as usize, e[1] as usize])
+        .collect();
     let mut conflicts = 0usize;
     let tri: ConstrainedDelaunayTriangulation<Point2<f64>> =
         ConstrainedDelaunayTriangulation::try_bulk_load_cdt(verts, list, |_| conflicts += 1)

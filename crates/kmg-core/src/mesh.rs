@@ -820,7 +820,10 @@ impl Mesh {
             }
             prev = Some(e.nodes);
             if e.tag as usize >= self.tag_names.len() {
-                return err(format!("inner edge {i} {:?} has tag {} without a name", e.nodes, e.tag));
+                return err(format!(
+                    "inner edge {i} {:?} has tag {} without a name",
+                    e.nodes, e.tag
+                ));
             }
             let n = self.region_names.len() as u32;
             if e.left >= n || e.right >= n {
@@ -830,7 +833,10 @@ impl Mesh {
                 ));
             }
             let Some(id) = edge_id(a, b) else {
-                return err(format!("inner edge {i} {:?} is not an edge of the mesh", e.nodes));
+                return err(format!(
+                    "inner edge {i} {:?} is not an edge of the mesh",
+                    e.nodes
+                ));
             };
             if is_inner[id] {
                 return err(format!("inner edge {i} {:?} is listed twice", e.nodes));
@@ -894,7 +900,6 @@ impl Mesh {
         }
         Ok(())
     }
-
 
     fn signed_area_of(&self, tri: &[u32; 3]) -> f64 {
         quality::signed_area(

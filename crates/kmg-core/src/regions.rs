@@ -360,7 +360,8 @@ fn pieces_of(
     match shape {
         Shape::Circle { center, radius } => out.push((
             Geo::Ell {
-                m: m * DAffine2::from_translation(v(*center)) * DAffine2::from_scale(DVec2::splat(*radius)),
+                m: m * DAffine2::from_translation(v(*center))
+                    * DAffine2::from_scale(DVec2::splat(*radius)),
                 t0: 0.0,
                 t1: std::f64::consts::TAU,
             },
@@ -412,7 +413,11 @@ fn pieces_of(
             .map(|c| inv.transform_point2(c));
             let p = v(*point);
             let dir = v(*normal).normalize().perp();
-            let reach = corners.iter().map(|c| (*c - p).length()).fold(0.0, f64::max) * 1.01;
+            let reach = corners
+                .iter()
+                .map(|c| (*c - p).length())
+                .fold(0.0, f64::max)
+                * 1.01;
             out.push((
                 Geo::Seg(
                     m.transform_point2(p - dir * reach),
@@ -431,7 +436,13 @@ fn pieces_of(
             pieces_of(b, m, name, bbox, out)?;
         }
         Shape::Translate { offset, shape } => {
-            pieces_of(shape, m * DAffine2::from_translation(v(*offset)), name, bbox, out)?;
+            pieces_of(
+                shape,
+                m * DAffine2::from_translation(v(*offset)),
+                name,
+                bbox,
+                out,
+            )?;
         }
         Shape::Rotate {
             angle,
@@ -445,7 +456,13 @@ fn pieces_of(
             pieces_of(shape, m * r, name, bbox, out)?;
         }
         Shape::Scale { factor, shape } => {
-            pieces_of(shape, m * DAffine2::from_scale(DVec2::splat(*factor)), name, bbox, out)?;
+            pieces_of(
+                shape,
+                m * DAffine2::from_scale(DVec2::splat(*factor)),
+                name,
+                bbox,
+                out,
+            )?;
         }
         Shape::Named { name, shape } => pieces_of(shape, m, Some(name), bbox, out)?,
         Shape::Expr(_) => {
@@ -553,7 +570,9 @@ impl Regions {
             if name.is_empty() || names.contains(name) {
                 return Err(refuse(
                     &format!("regions/{k}"),
-                    format!("region name {name:?} is empty or used twice (the background is {background:?})"),
+                    format!(
+                        "region name {name:?} is empty or used twice (the background is {background:?})"
+                    ),
                 ));
             }
             names.push(name.clone());
@@ -585,7 +604,10 @@ impl Regions {
         }
         for (c, curve) in curves.iter().enumerate() {
             if curve.name.is_empty() {
-                return Err(refuse(&format!("curves/{c}"), "a curve needs a name".into()));
+                return Err(refuse(
+                    &format!("curves/{c}"),
+                    "a curve needs a name".into(),
+                ));
             }
             if let Some(h) = curve.h
                 && !(h.is_finite() && h > 0.0)
@@ -623,7 +645,10 @@ impl Regions {
             m
         };
         if !(h_min.is_finite() && h_min > 0.0) {
-            return Err(refuse("regions", format!("the edge length {h_min} along the interfaces is not positive")));
+            return Err(refuse(
+                "regions",
+                format!("the edge length {h_min} along the interfaces is not positive"),
+            ));
         }
         // Each region has some area inside the domain (the areas are checked on a grid
         // after the chains; here: the region's label occurs somewhere along its pieces or
@@ -662,7 +687,10 @@ impl Regions {
                     if !(d <= tol) {
                         return Err(refuse(
                             &format!("curves/{}", curves[c].name),
-                            format!("the curve leaves the domain at ({:.6}, {:.6}) (d = {d:.3e})", x.x, x.y),
+                            format!(
+                                "the curve leaves the domain at ({:.6}, {:.6}) (d = {d:.3e})",
+                                x.x, x.y
+                            ),
                         ));
                     }
                 }
@@ -798,7 +826,11 @@ impl Regions {
                     continue;
                 }
                 let (a, b) = (boxes[i], boxes[j]);
-                if a.1.x < b.0.x - tol || b.1.x < a.0.x - tol || a.1.y < b.0.y - tol || b.1.y < a.0.y - tol {
+                if a.1.x < b.0.x - tol
+                    || b.1.x < a.0.x - tol
+                    || a.1.y < b.0.y - tol
+                    || b.1.y < a.0.y - tol
+                {
                     continue;
                 }
                 let (gi, gj) = (&pieces[i].geo, &pieces[j].geo);
@@ -894,7 +926,11 @@ impl Regions {
                     }
                 };
                 let mut nodes: Vec<u32> = Vec::new();
-                let node_of = |points: &mut Vec<DVec2>, hn: &mut Vec<u32>, h: Option<usize>, x: DVec2| -> u32 {
+                let node_of = |points: &mut Vec<DVec2>,
+                               hn: &mut Vec<u32>,
+                               h: Option<usize>,
+                               x: DVec2|
+                 -> u32 {
                     match h {
                         Some(h) => {
                             if hn[h] == u32::MAX {
@@ -921,7 +957,10 @@ impl Regions {
                     let q = (((v - u) * samples[i] as f64).ceil() as usize).max(8);
                     let mut table = vec![0.0f64; q + 1];
                     for k in 0..q {
-                        let (s0, s1) = (u + (v - u) * k as f64 / q as f64, u + (v - u) * (k + 1) as f64 / q as f64);
+                        let (s0, s1) = (
+                            u + (v - u) * k as f64 / q as f64,
+                            u + (v - u) * (k + 1) as f64 / q as f64,
+                        );
                         let (x0, x1) = (geo.at(s0), geo.at(s1));
                         let mut hx = spacing(0.5 * (x0 + x1));
                         if let Some(h) = piece.h {
@@ -1291,7 +1330,9 @@ impl Regions {
                 return Err(InvalidMesh(format!(
                     "triangle {t} with its centroid at {c:?} is in region {} ({}), the scene says {} ({})",
                     mesh.regions[t],
-                    self.names.get(mesh.regions[t] as usize).map_or("?", |s| s.as_str()),
+                    self.names
+                        .get(mesh.regions[t] as usize)
+                        .map_or("?", |s| s.as_str()),
                     want,
                     self.names[want as usize]
                 )));
@@ -1299,7 +1340,11 @@ impl Regions {
         }
         let mut chain_edges = 0;
         for c in &self.chains {
-            chain_edges += if c.closed { c.nodes.len() } else { c.nodes.len() - 1 };
+            chain_edges += if c.closed {
+                c.nodes.len()
+            } else {
+                c.nodes.len() - 1
+            };
         }
         if mesh.inner_edges.len() < chain_edges {
             return Err(InvalidMesh(format!(
@@ -1311,12 +1356,18 @@ impl Regions {
         for e in &mesh.inner_edges {
             for v in e.nodes {
                 let q = mesh.points[v as usize];
-                let d = self.pieces.iter().map(|g| g.dist(q)).fold(f64::INFINITY, f64::min);
+                let d = self
+                    .pieces
+                    .iter()
+                    .map(|g| g.dist(q))
+                    .fold(f64::INFINITY, f64::min);
                 if !(d <= tol) {
                     return Err(InvalidMesh(format!(
                         "node {v} at {q:?} of the inner edge {:?} ({}) is {d:e} off its curve",
                         e.nodes,
-                        mesh.tag_names.get(e.tag as usize).map_or("?", |s| s.as_str())
+                        mesh.tag_names
+                            .get(e.tag as usize)
+                            .map_or("?", |s| s.as_str())
                     )));
                 }
             }

@@ -36,7 +36,12 @@ fn plain() -> Mesh {
     let mut triangles = Vec::new();
     for j in 0..N {
         for i in 0..N {
-            let (a, b, c, d) = (node(i, j), node(i + 1, j), node(i + 1, j + 1), node(i, j + 1));
+            let (a, b, c, d) = (
+                node(i, j),
+                node(i + 1, j),
+                node(i + 1, j + 1),
+                node(i, j + 1),
+            );
             triangles.push([a, b, c]);
             triangles.push([a, c, d]);
         }
@@ -134,7 +139,11 @@ fn round_trip(m: &Mesh, dir: &str) {
         assert_eq!(r.mid_nodes, m.mid_nodes, "{format}: midpoints");
         assert_eq!(r.region_names, m.region_names, "{format}: region names");
         assert_eq!(r.regions, m.regions, "{format}: regions");
-        assert_eq!(r.inner_edges.len(), m.inner_edges.len(), "{format}: inner edges");
+        assert_eq!(
+            r.inner_edges.len(),
+            m.inner_edges.len(),
+            "{format}: inner edges"
+        );
         for (x, y) in r.inner_edges.iter().zip(&m.inner_edges) {
             assert_eq!(x.nodes, y.nodes, "{format}: inner edge nodes");
             assert_eq!(x.left, y.left, "{format}: inner edge left");
@@ -147,14 +156,16 @@ fn round_trip(m: &Mesh, dir: &str) {
         for (i, e) in r.boundary_edges.iter().enumerate() {
             let j = m.boundary_edges.iter().position(|f| f == e).unwrap();
             assert_eq!(
-                r.tag_names[r.boundary_tags[i] as usize],
-                m.tag_names[m.boundary_tags[j] as usize],
+                r.tag_names[r.boundary_tags[i] as usize], m.tag_names[m.boundary_tags[j] as usize],
                 "{format}: boundary tag of {e:?}"
             );
         }
         // Independent of the writer: the exact areas and the sides from the geometry.
         let a = region_areas(&r);
-        assert!((a[0] - 0.75).abs() < 1e-12 && (a[1] - 0.25).abs() < 1e-12, "{format}: {a:?}");
+        assert!(
+            (a[0] - 0.75).abs() < 1e-12 && (a[1] - 0.25).abs() < 1e-12,
+            "{format}: {a:?}"
+        );
         for e in &r.inner_edges {
             assert_eq!(e.left, left_by_geometry(&r, e), "{format}: {e:?}");
         }
@@ -219,11 +230,17 @@ fn gmsh_files_name_one_physical_surface_per_region_and_curves_for_interfaces() {
         .filter(|t| inside_sub_square(t.iter().map(|&v| m.points[v as usize]).sum::<DVec2>() / 3.0))
         .count();
     assert_eq!(inside, 32);
-    assert!(text.contains(&format!("\n2 2 2 {inside}\n")), "no block of {inside} triangles");
+    assert!(
+        text.contains(&format!("\n2 2 2 {inside}\n")),
+        "no block of {inside} triangles"
+    );
     // MSH 2.2: physical group 8 on exactly those triangles.
     write_mesh(&path, &m, Format::Msh22).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    let tagged = text.lines().filter(|l| l.split(' ').nth(1) == Some("2") && l.split(' ').nth(3) == Some("8")).count();
+    let tagged = text
+        .lines()
+        .filter(|l| l.split(' ').nth(1) == Some("2") && l.split(' ').nth(3) == Some("8"))
+        .count();
     assert_eq!(tagged, inside);
 }
 
@@ -285,7 +302,11 @@ fn triangle_files_carry_the_region_attribute_and_regional_points() {
         .collect();
     assert_eq!(rows[0], vec![128.0, 3.0, 1.0]);
     for r in &rows[1..] {
-        let c = r[1..4].iter().map(|&v| m.points[v as usize - 1]).sum::<DVec2>() / 3.0;
+        let c = r[1..4]
+            .iter()
+            .map(|&v| m.points[v as usize - 1])
+            .sum::<DVec2>()
+            / 3.0;
         assert_eq!(r[4], 1.0 + f64::from(u8::from(inside_sub_square(c))));
     }
     let poly = std::fs::read_to_string(dir.join("m.poly")).unwrap();
@@ -313,7 +334,9 @@ fn svg_colours_by_region_with_a_legend() {
     let fills = |c: &str| svg.matches(&format!("\" fill=\"{c}\"/>")).count();
     assert_eq!(fills("#ff7f0e"), 32);
     assert_eq!(fills("#1f77b4"), 96);
-    assert!(svg.contains("class=\"region\" x=\"850.0\" y=\"64.0\" width=\"14\" height=\"14\" fill=\"#ff7f0e\""));
+    assert!(svg.contains(
+        "class=\"region\" x=\"850.0\" y=\"64.0\" width=\"14\" height=\"14\" fill=\"#ff7f0e\""
+    ));
     assert!(svg.contains("id=\"inner-edges\""));
     // Without regions: coloured by quality as before (no region legend).
     assert!(!kmg_core::io::svg_string(&plain()).contains("regions</text>"));
@@ -337,7 +360,9 @@ fn a_bad_inner_edge_is_refused_before_anything_is_written() {
     }
     let mut m = with_regions();
     m.regions[5] = 2;
-    let e = write_mesh(&dir.join("m.msh"), &m, Format::Msh41).unwrap_err().to_string();
+    let e = write_mesh(&dir.join("m.msh"), &m, Format::Msh41)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("triangle 5 is in region 2"), "{e}");
 }
 
@@ -348,7 +373,11 @@ fn a_json_file_with_a_region_past_its_names_is_refused() {
     let path = dir.join("m.json");
     write_mesh(&path, &m, Format::Json).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    let bad = text.replacen("\"region_names\": [\"matrix\", \"inclusion\"]", "\"region_names\": [\"matrix\"]", 1);
+    let bad = text.replacen(
+        "\"region_names\": [\"matrix\", \"inclusion\"]",
+        "\"region_names\": [\"matrix\"]",
+        1,
+    );
     assert_ne!(bad, text);
     std::fs::write(&path, bad).unwrap();
     let e = read_mesh(&path, Format::Json).unwrap_err().to_string();

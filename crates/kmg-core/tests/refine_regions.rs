@@ -31,7 +31,11 @@ fn on_circle(tag: u32, p: DVec2, interface: u32) -> Option<DVec2> {
 }
 
 fn inclusion_area(m: &Mesh) -> f64 {
-    let inc = m.region_names.iter().position(|n| n == "inclusion").unwrap() as u32;
+    let inc = m
+        .region_names
+        .iter()
+        .position(|n| n == "inclusion")
+        .unwrap() as u32;
     m.areas()
         .iter()
         .enumerate()
@@ -63,7 +67,8 @@ fn refinement_splits_the_interface_and_with_a_projector_keeps_it_on_the_circle()
     let mut prev_err = f64::INFINITY;
     for levels in 1..=2 {
         let r = refine_on(&m, &*scene.geometry, &proj, levels, Parallelism::Sequential);
-        r.validate().unwrap_or_else(|e| panic!("level {levels}: {e}"));
+        r.validate()
+            .unwrap_or_else(|e| panic!("level {levels}: {e}"));
         assert_eq!(r.inner_edges.len(), n_inner << levels);
         // Every interface node on the circle.
         for e in &r.inner_edges {
@@ -75,12 +80,22 @@ fn refinement_splits_the_interface_and_with_a_projector_keeps_it_on_the_circle()
         // The inclusion: the disc less the chord segments, exactly.
         let a = inclusion_area(&r);
         let loss = chord_loss(&r, interface);
-        assert!((a + loss - PI / 4.0).abs() < 1e-12, "level {levels}: {a} + {loss}");
+        assert!(
+            (a + loss - PI / 4.0).abs() < 1e-12,
+            "level {levels}: {a} + {loss}"
+        );
         let err = PI / 4.0 - a;
-        assert!(err < prev_err / 3.5, "level {levels}: area error {err} after {prev_err}");
+        assert!(
+            err < prev_err / 3.5,
+            "level {levels}: area error {err} after {prev_err}"
+        );
         prev_err = err;
         // Each region's triangles on their side of the circle.
-        let inc = r.region_names.iter().position(|n| n == "inclusion").unwrap() as u32;
+        let inc = r
+            .region_names
+            .iter()
+            .position(|n| n == "inclusion")
+            .unwrap() as u32;
         for (t, tri) in r.triangles.iter().enumerate() {
             let c = tri.iter().map(|&v| r.points[v as usize]).sum::<DVec2>() / 3.0;
             assert_eq!(r.region_of(t) == inc, c.length() < 0.5, "triangle {t}");
@@ -103,7 +118,10 @@ fn children_of_an_inner_edge_keep_its_orientation_tag_and_sides() {
             .unwrap()
             .nodes[1];
         let second = r.inner_edges.iter().find(|c| c.nodes == [mid, b]).unwrap();
-        assert_eq!((second.tag, second.left, second.right), (e.tag, e.left, e.right));
+        assert_eq!(
+            (second.tag, second.left, second.right),
+            (e.tag, e.left, e.right)
+        );
         // Without a projector the shared node is the chord's midpoint.
         let (pa, pb) = (m.points[a as usize], m.points[b as usize]);
         assert_eq!(r.points[mid as usize], (pa + pb) * 0.5);
@@ -126,7 +144,10 @@ fn six_node_triangles_are_curved_on_the_interface_with_a_projector() {
     }
     let straight = to_quadratic_on(&m, &*scene.geometry, true, None);
     let e = q.inner_edges[0];
-    let k = q.edges.binary_search(&[e.nodes[0].min(e.nodes[1]), e.nodes[0].max(e.nodes[1])]).unwrap();
+    let k = q
+        .edges
+        .binary_search(&[e.nodes[0].min(e.nodes[1]), e.nodes[0].max(e.nodes[1])])
+        .unwrap();
     let em2 = straight.edge_midpoints.as_ref().unwrap();
     assert!((straight.points[em2[k] as usize].length() - 0.5).abs() > 1e-4);
 }

@@ -80,7 +80,11 @@ fn check(mesh: &Mesh, scene: &kmg_core::Scene, known: &[Known], background: &str
         // the region's border (each corner nudged towards the centroid lies in it).
         for &x in &p {
             let y = x + (c - x) * 1e-6;
-            assert_eq!(region_at(y), r, "triangle {t} at {c:?} reaches out of its region at {x:?}");
+            assert_eq!(
+                region_at(y),
+                r,
+                "triangle {t} at {c:?} reaches out of its region at {x:?}"
+            );
         }
         let name = &names[r as usize];
         *areas.entry(name.clone()).or_default() += kmg_core::quality::signed_area(p[0], p[1], p[2]);
@@ -114,7 +118,10 @@ fn check(mesh: &Mesh, scene: &kmg_core::Scene, known: &[Known], background: &str
             inner_between.insert((a.min(b), a.max(b)));
         }
     }
-    assert_eq!(between, inner_between, "edges between regions against the interface edges");
+    assert_eq!(
+        between, inner_between,
+        "edges between regions against the interface edges"
+    );
     Checked {
         mesh: mesh.clone(),
         areas,
@@ -132,7 +139,12 @@ fn tagged(mesh: &Mesh, tag: &str) -> Vec<(DVec2, DVec2)> {
     mesh.inner_edges
         .iter()
         .filter(|e| e.tag == t)
-        .map(|e| (mesh.points[e.nodes[0] as usize], mesh.points[e.nodes[1] as usize]))
+        .map(|e| {
+            (
+                mesh.points[e.nodes[0] as usize],
+                mesh.points[e.nodes[1] as usize],
+            )
+        })
         .collect()
 }
 
@@ -182,12 +194,23 @@ fn issue_file_inclusion_and_crack() {
             *deg.entry([a.x.to_bits(), a.y.to_bits()]).or_default() += 1;
             *deg.entry([b.x.to_bits(), b.y.to_bits()]).or_default() += 1;
         }
-        assert!(deg.values().all(|&d| d == 2), "the interface is one closed chain");
+        assert!(
+            deg.values().all(|&d| d == 2),
+            "the interface is one closed chain"
+        );
         let inc = c.areas["inclusion"];
         let loss = chord_loss(0.5, &iface);
-        assert!(inc <= known[0].area + 1e-12 && inc >= known[0].area - loss - 1e-12, "inclusion {inc} against {} - {loss}", known[0].area);
+        assert!(
+            inc <= known[0].area + 1e-12 && inc >= known[0].area - loss - 1e-12,
+            "inclusion {inc} against {} - {loss}",
+            known[0].area
+        );
         let matrix = c.areas["matrix"];
-        assert!((matrix + inc - 4.0).abs() < 1e-12, "areas add up to the square: {}", matrix + inc);
+        assert!(
+            (matrix + inc - 4.0).abs() < 1e-12,
+            "areas add up to the square: {}",
+            matrix + inc
+        );
         // The crack: edges on y = 0.8 from x = -0.9 to -0.1, total length 0.8, with a
         // triangle of the matrix on each side.
         let crack = tagged(&mesh, "crack");
@@ -195,13 +218,26 @@ fn issue_file_inclusion_and_crack() {
         assert!((len - 0.8).abs() < 1e-12, "crack length {len}");
         for (a, b) in &crack {
             for x in [a, b] {
-                assert!((x.y - 0.8).abs() < 1e-12 && x.x >= -0.9 - 1e-12 && x.x <= -0.1 + 1e-12, "{x:?}");
+                assert!(
+                    (x.y - 0.8).abs() < 1e-12 && x.x >= -0.9 - 1e-12 && x.x <= -0.1 + 1e-12,
+                    "{x:?}"
+                );
             }
         }
-        let ends = mesh.points.iter().filter(|p| (**p - DVec2::new(-0.9, 0.8)).length() < 1e-14 || (**p - DVec2::new(-0.1, 0.8)).length() < 1e-14).count();
+        let ends = mesh
+            .points
+            .iter()
+            .filter(|p| {
+                (**p - DVec2::new(-0.9, 0.8)).length() < 1e-14
+                    || (**p - DVec2::new(-0.1, 0.8)).length() < 1e-14
+            })
+            .count();
         assert_eq!(ends, 2, "both crack ends are nodes");
         for (name, q) in &c.q {
-            assert!(*q >= scene.params.q_min, "{name}: q_min {q} under {schedule:?}");
+            assert!(
+                *q >= scene.params.q_min,
+                "{name}: q_min {q} under {schedule:?}"
+            );
         }
         eprintln!("{schedule:?}: {} nodes, q {:?}", c.mesh.points.len(), c.q);
     }

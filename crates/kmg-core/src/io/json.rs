@@ -285,9 +285,11 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
             _ => Vec::new(),
         };
         // Inner edges as lines: their sides come back from the regions.
-        if let Some(i) = j.inner_edges.iter().position(|e| {
-            !e.nodes.iter().all(|&v| node_ok(v)) || e.tag as usize >= tag_names.len()
-        }) {
+        if let Some(i) = j
+            .inner_edges
+            .iter()
+            .position(|e| !e.nodes.iter().all(|&v| node_ok(v)) || e.tag as usize >= tag_names.len())
+        {
             return bad(format!(
                 "inner edge {i} refers to a node past the {np} points or a tag past the {} names",
                 tag_names.len()

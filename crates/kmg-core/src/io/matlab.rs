@@ -351,7 +351,11 @@ pub(crate) fn read(path: &Path, text: &str) -> Result<Mesh, IoError> {
         }
         for (e, t) in ie.rows.iter().zip(&it.rows) {
             if e.len() < 2 || t.len() != 1 {
-                return Err(IoError::parse(path, ie.line, "ie needs 2 or 3 columns, it 1"));
+                return Err(IoError::parse(
+                    path,
+                    ie.line,
+                    "ie needs 2 or 3 columns, it 1",
+                ));
             }
             let a = index(ie, e[0], np, "node")?;
             let b = index(ie, e[1], np, "node")?;

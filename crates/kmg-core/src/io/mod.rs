@@ -425,7 +425,9 @@ pub(crate) fn check_regions(mesh: &Mesh) -> Result<(), String> {
     for (j, e) in mesh.inner_edges.iter().enumerate() {
         let [a, b] = e.nodes;
         if edge_index(mesh, a, b).is_none() {
-            return Err(format!("inner edge {j} ({a}–{b}) is not an edge of the mesh"));
+            return Err(format!(
+                "inner edge {j} ({a}–{b}) is not an edge of the mesh"
+            ));
         }
         if e.tag as usize >= mesh.tag_names.len() {
             return Err(format!(
@@ -834,7 +836,11 @@ pub(crate) fn regions_from_groups(
 /// The distinct groups of `names` and `of` in increasing order, numbered 0, 1, …: their
 /// names (the first given, else `<prefix><group>`) and the number of each of `of`.
 fn numbered_groups(names: &[(i64, String)], of: &[i64], prefix: &str) -> (Vec<String>, Vec<u32>) {
-    let mut groups: Vec<i64> = names.iter().map(|n| n.0).chain(of.iter().copied()).collect();
+    let mut groups: Vec<i64> = names
+        .iter()
+        .map(|n| n.0)
+        .chain(of.iter().copied())
+        .collect();
     groups.sort_unstable();
     groups.dedup();
     // The first name given for each group, as a linear look-up.

@@ -53,7 +53,10 @@ impl Groups {
             })
             .collect();
         let domain = names.len() + 1;
-        let regions = super::region_names(mesh).iter().map(|n| quoted(n)).collect();
+        let regions = super::region_names(mesh)
+            .iter()
+            .map(|n| quoted(n))
+            .collect();
         Groups {
             of_tag,
             names,
@@ -312,7 +315,10 @@ pub(crate) fn build(path: &Path, mut p: Parsed) -> Result<Mesh, IoError> {
     {
         let mut order: Vec<usize> = (0..p.triangles.len()).collect();
         order.sort_by_key(|&i| p.triangle_ids[i].0);
-        p.triangles = order.iter().map(|&i| std::mem::take(&mut p.triangles[i])).collect();
+        p.triangles = order
+            .iter()
+            .map(|&i| std::mem::take(&mut p.triangles[i]))
+            .collect();
         p.triangle_ids = order.iter().map(|&i| p.triangle_ids[i]).collect();
     }
     let width = p.triangles.first().map_or(3, Vec::len);

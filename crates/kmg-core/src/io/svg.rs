@@ -166,7 +166,15 @@ fn render(s: &mut impl std::fmt::Write, mesh: &Mesh, q: &[f64]) -> std::fmt::Res
     }
     writeln!(s, "\"/>")?;
     if by_region {
-        return region_legend(s, mesh, &stats, w + 2.0 * margin + 10.0, margin, stroke, &screen_from_world);
+        return region_legend(
+            s,
+            mesh,
+            &stats,
+            w + 2.0 * margin + 10.0,
+            margin,
+            stroke,
+            &screen_from_world,
+        );
     }
     // Legend: colour bar from lo (bottom) to 1 (top), ticks every 0.1, the counts below.
     let lx = w + 2.0 * margin + 10.0;

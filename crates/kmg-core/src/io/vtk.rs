@@ -319,7 +319,11 @@ pub(crate) fn write_legacy<W: Write>(w: &mut W, mesh: &Mesh) -> io::Result<()> {
             writeln!(w, "{} 1 1 int\n{}", encode_name(name), i + 1)?;
         }
         for (r, name) in region_names.iter().enumerate() {
-            writeln!(w, "{} 1 1 int\n{r}", encode_name(&format!("{REGION_PREFIX}{name}")))?;
+            writeln!(
+                w,
+                "{} 1 1 int\n{r}",
+                encode_name(&format!("{REGION_PREFIX}{name}"))
+            )?;
         }
     }
     writeln!(w, "CELL_DATA {n}")?;
@@ -526,7 +530,10 @@ impl Grid {
             .collect();
         let (tag_names, lines) = super::tags_from_groups(&tag_names, lines);
         let (region_names, regions) = if self.region.is_some() {
-            if let Some(bad) = tri_regions.iter().find(|&&r| r < 0 || r > i64::from(u32::MAX) / 2) {
+            if let Some(bad) = tri_regions
+                .iter()
+                .find(|&&r| r < 0 || r > i64::from(u32::MAX) / 2)
+            {
                 return Err(IoError::invalid(
                     path,
                     format!("region {bad} of a triangle is not a region number"),

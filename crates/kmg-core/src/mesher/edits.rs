@@ -112,7 +112,12 @@ impl Mesher {
         }
         self.check_inside(index, p)?;
         // During a coarse level: moved there too (this level's nodes are the fixed points).
-        if self.scene.regions.as_deref().is_some_and(|r| index < r.node_count()) {
+        if self
+            .scene
+            .regions
+            .as_deref()
+            .is_some_and(|r| index < r.node_count())
+        {
             // An interface or curve node: it moves with its region (set_geometry), not alone.
             return Err(MeshError::BadParameter {
                 name: "fixed point",
@@ -172,7 +177,12 @@ impl Mesher {
                 count: self.nodes.n_fixed,
             });
         }
-        if self.scene.regions.as_deref().is_some_and(|r| index < r.node_count()) {
+        if self
+            .scene
+            .regions
+            .as_deref()
+            .is_some_and(|r| index < r.node_count())
+        {
             // An interface or curve node: it moves with its region (set_geometry), not alone.
             return Err(MeshError::BadParameter {
                 name: "fixed point",

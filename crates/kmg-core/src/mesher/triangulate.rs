@@ -71,15 +71,16 @@ impl Mesher {
         if !dead.is_empty() {
             self.remove_nodes(&dead);
         }
-        let (mut t, mut nbr) = match delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p, locked) {
-            Err(MeshError::Triangulation(_)) => {
-                // spade dropped exact duplicates: remove them and try again.
-                let dead = dead_nodes(&self.nodes.p, self.nodes.n_fixed, self.geps, true);
-                self.remove_nodes(&dead);
-                delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p, locked)?
-            }
-            other => other?,
-        };
+        let (mut t, mut nbr) =
+            match delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p, locked) {
+                Err(MeshError::Triangulation(_)) => {
+                    // spade dropped exact duplicates: remove them and try again.
+                    let dead = dead_nodes(&self.nodes.p, self.nodes.n_fixed, self.geps, true);
+                    self.remove_nodes(&dead);
+                    delaunay_inside(g, self.geps, self.scene.h0, &self.nodes.p, locked)?
+                }
+                other => other?,
+            };
         if local {
             // spade's faces in the order of their smallest node, as a level's start has them
             // (the bars then walk the nodes nearly in order; the paper's bits are pinned).

@@ -35,7 +35,11 @@ struct RegionSize {
 impl RegionSize {
     /// The edge length at `p`.
     fn length(&self, p: DVec2) -> f64 {
-        let base = self.h0 * self.base.as_ref().map_or(1.0, |b| b.size(p) / self.base_min);
+        let base = self.h0
+            * self
+                .base
+                .as_ref()
+                .map_or(1.0, |b| b.size(p) / self.base_min);
         for (s, h) in &self.shapes {
             if s.distance(p) < 0.0 {
                 return h.map_or(base, |h| base.min(h));
@@ -56,7 +60,10 @@ impl SizeField for RegionSize {
 pub(crate) fn finish_regions(file: &SceneFile, scene: &mut Scene) -> Result<(), SceneError> {
     let drawing = file.drawing.as_ref();
     let drawn = drawing.map_or(&[][..], |d| d.regions.as_slice());
-    if file.regions.is_empty() && drawn.is_empty() && file.curves.is_empty() && file.points.is_empty()
+    if file.regions.is_empty()
+        && drawn.is_empty()
+        && file.curves.is_empty()
+        && file.points.is_empty()
     {
         return Ok(());
     }
@@ -73,7 +80,14 @@ pub(crate) fn finish_regions(file: &SceneFile, scene: &mut Scene) -> Result<(), 
         .unwrap_or_else(|| DEFAULT_REGION.to_owned());
     let mut list: Vec<(String, Shape, Option<f64>, Option<f64>)> = Vec::new();
     for (k, r) in file.regions.iter().chain(drawn).enumerate() {
-        let path = format!("regions/{}", if r.name.is_empty() { k.to_string() } else { r.name.clone() });
+        let path = format!(
+            "regions/{}",
+            if r.name.is_empty() {
+                k.to_string()
+            } else {
+                r.name.clone()
+            }
+        );
         let shape = match (&r.shape, r.formula.trim().is_empty(), drawing) {
             (Some(s), true, _) => s.clone(),
             (None, false, Some(d)) => d
@@ -89,7 +103,10 @@ pub(crate) fn finish_regions(file: &SceneFile, scene: &mut Scene) -> Result<(), 
                 return Err(invalid(&path, "give a shape or a formula, not both".into()));
             }
             (None, true, _) => {
-                return Err(invalid(&path, "the region has neither a shape nor a formula".into()));
+                return Err(invalid(
+                    &path,
+                    "the region has neither a shape nor a formula".into(),
+                ));
             }
         };
         shape.check().map_err(|e| invalid(&path, e.to_string()))?;
