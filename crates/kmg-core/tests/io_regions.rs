@@ -383,3 +383,29 @@ fn a_json_file_with_a_region_past_its_names_is_refused() {
     let e = read_mesh(&path, Format::Json).unwrap_err().to_string();
     assert!(e.contains("region 1"), "{e}");
 }
+
+#[test]
+fn regions_without_interface_lines_read_back_with_their_interface() {
+    // A file with the regions but no line between them (a Gmsh mesh of two physical surfaces
+    // without a physical curve): the edges between the regions come back as inner edges.
+    let mut m = with_regions();
+    let crack = m.tag_names.iter().position(|n| n == "crack").unwrap() as u32;
+    m.inner_edges.retain(|e| e.tag == crack);
+    let dir = temp_dir("no-interface");
+    for format in [Format::Msh22, Format::Msh41, Format::Vtu] {
+        let path = dir.join(format!("m.{}", format.extension()));
+        write_mesh(&path, &m, format).unwrap();
+        let r = read_mesh(&path, format).unwrap();
+        r.validate().unwrap_or_else(|e| panic!("{format}: {e}"));
+        let iface: Vec<&InnerEdge> = r
+            .inner_edges
+            .iter()
+            .filter(|e| r.tag_names[e.tag as usize] == "inclusion|matrix")
+            .collect();
+        assert_eq!(iface.len(), 16, "{format}");
+        for e in iface {
+            assert_eq!(e.left, left_by_geometry(&r, e), "{format}: {e:?}");
+            assert_ne!(e.left, e.right, "{format}");
+        }
+    }
+}

@@ -794,7 +794,57 @@ impl RawMesh {
         if !self.region_names.is_empty() {
             mesh.region_names = self.region_names;
         }
+        if !mesh.regions.is_empty() {
+            add_missing_interfaces(&mut mesh);
+        }
         Ok(mesh)
+    }
+}
+
+/// Makes every edge between triangles of two regions an inner edge: a file that gives the
+/// regions but no line on some interface (a Gmsh mesh of two physical surfaces without a
+/// physical curve between them) gets those edges tagged `"a|b"` (the higher-numbered
+/// region's name first, as the mesher names an unnamed interface), oriented from the lower
+/// node to the higher.
+fn add_missing_interfaces(mesh: &mut Mesh) {
+    let sides = edge_sides(mesh);
+    let mut have = vec![false; mesh.edges.len()];
+    for e in &mesh.inner_edges {
+        if let Some(k) = edge_index(mesh, e.nodes[0], e.nodes[1]) {
+            have[k] = true;
+        }
+    }
+    let mut added = Vec::new();
+    for (k, &[l, r]) in sides.iter().enumerate() {
+        if l != 0 && r != 0 && l != r && !have[k] {
+            let (left, right) = (l - 1, r - 1);
+            let name = {
+                let n = |x: u32| {
+                    mesh.region_names
+                        .get(x as usize)
+                        .cloned()
+                        .unwrap_or_default()
+                };
+                format!("{}|{}", n(left.max(right)), n(left.min(right)))
+            };
+            let tag = match mesh.tag_names.iter().position(|t| *t == name) {
+                Some(t) => t as u32,
+                None => {
+                    mesh.tag_names.push(name);
+                    (mesh.tag_names.len() - 1) as u32
+                }
+            };
+            added.push(InnerEdge {
+                nodes: mesh.edges[k],
+                tag,
+                left,
+                right,
+            });
+        }
+    }
+    if !added.is_empty() {
+        mesh.inner_edges.extend(added);
+        mesh.inner_edges.sort_by_key(|e| (e.nodes, e.tag));
     }
 }
 
