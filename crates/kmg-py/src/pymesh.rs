@@ -725,8 +725,8 @@ impl PyMesh {
     /// ANSYS), and meshio's `.vtu` writer keeps the groups' numbers (`gmsh:physical`) but
     /// drops their names. `Mesh.write` keeps numbers and names in every format. A mesh with
     /// regions: a physical surface and a cell set per region (named after it, instead of
-    /// "domain"), a `region` cell data array (-1 on lines), and the inner edges as line
-    /// blocks after the boundary lines, in their tag's group and cell set.
+    /// "domain"; the triangles' `gmsh:physical` is `len(tag_names) + 1 + region`), and the
+    /// inner edges as line blocks after the boundary lines, in their tag's group and cell set.
     fn to_meshio<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.py()
             .import("kmg._meshio")?

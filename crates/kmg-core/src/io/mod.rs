@@ -488,11 +488,10 @@ pub(crate) fn edge_sides(mesh: &Mesh) -> Vec<[u32; 2]> {
     let mut sides = vec![[0u32; 2]; mesh.edges.len()];
     for (t, tri) in mesh.triangles.iter().enumerate() {
         let r = mesh.region_of(t) + 1;
-        for k in 0..3 {
-            let e = mesh.triangle_edges[t][k] as usize;
-            // The triangle is on the left of its counter-clockwise edge tri[k] → tri[k + 1].
-            let side = usize::from(mesh.edges[e][0] != tri[k]);
-            sides[e][side] = r;
+        for (&v, &e) in tri.iter().zip(&mesh.triangle_edges[t]) {
+            // The triangle is on the left of its counter-clockwise edge v → next corner.
+            let side = usize::from(mesh.edges[e as usize][0] != v);
+            sides[e as usize][side] = r;
         }
     }
     sides

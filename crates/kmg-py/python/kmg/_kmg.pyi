@@ -149,20 +149,6 @@ class Scene:
     def iter_max(self) -> int: ...
     @property
     def tag_names(self) -> list[str]: ...
-    @property
-    def regions(self) -> _IntArray:
-        """The region of each triangle, an index into region_names; (m,)."""
-    @property
-    def region_names(self) -> list[str]: ...
-    @property
-    def inner_edges(self) -> _IntArray:
-        """Edges on interfaces and embedded curves, left region on the left; (k, 2)."""
-    @property
-    def inner_tags(self) -> _IntArray:
-        """The tag of each inner edge, an index into tag_names; (k,)."""
-    @property
-    def inner_sides(self) -> _IntArray:
-        """The regions left and right of each inner edge; (k, 2)."""
 
 @final
 class Mesh:
@@ -208,6 +194,20 @@ class Mesh:
         """q = 2 r_in / r_out of each triangle; (m,)."""
     @property
     def tag_names(self) -> list[str]: ...
+    @property
+    def regions(self) -> _IntArray:
+        """The region of each triangle, an index into region_names; (m,)."""
+    @property
+    def region_names(self) -> list[str]: ...
+    @property
+    def inner_edges(self) -> _IntArray:
+        """Edges on interfaces and embedded curves, left region on the left; (k, 2)."""
+    @property
+    def inner_tags(self) -> _IntArray:
+        """The tag of each inner edge, an index into tag_names; (k,)."""
+    @property
+    def inner_sides(self) -> _IntArray:
+        """The regions left and right of each inner edge; (k, 2)."""
     @property
     def n_fixed(self) -> int: ...
     @property

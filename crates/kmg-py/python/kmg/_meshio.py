@@ -99,8 +99,9 @@ def _inner_midpoints(mesh):
 
 def _add_regions(mesh, cells, cell_data, field_data, cell_sets, line_type, domain_id):
     """Regions: the triangles' physical group is `domain_id + region` (a physical surface per
-    region, named after it in field_data, "domain" no longer), a cell set per region, a
-    `region` cell data array (-1 on lines); the inner edges as line blocks per tag after the
+    region, named after it in field_data, "domain" no longer) and a cell set per region (no
+    extra cell data: meshio's Gmsh writer would write it as $ElementData that its reader cannot
+    read back); the inner edges as line blocks per tag after the
     boundary lines (physical group tag + 1, in their tag's cell set)."""
     regions = np.asarray(mesh.regions, dtype=np.int64)
     names = list(mesh.tag_names)
@@ -125,4 +126,3 @@ def _add_regions(mesh, cells, cell_data, field_data, cell_sets, line_type, domai
     for r, rname in enumerate(mesh.region_names):
         field_data[rname] = np.array([domain_id + r, 2])
         cell_sets[rname] = [np.flatnonzero(regions == r)] + [empty] * (len(cells) - 1)
-    cell_data["region"] = [regions] + [np.full(len(c[1]), -1, dtype=np.int64) for c in cells[1:]]
