@@ -101,7 +101,14 @@ fn render(s: &mut impl std::fmt::Write, mesh: &Mesh, q: &[f64]) -> std::fmt::Res
     let margin = 20.0;
     let legend_w = 170.0;
     let total_w = w + 2.0 * margin + legend_w;
-    let total_h = h.max(360.0) + 2.0 * margin;
+    // A legend of regions: a line per region, then the counts.
+    let by_region = super::has_regions(mesh);
+    let legend_h = if by_region {
+        24.0 + 20.0 * mesh.region_names.len() as f64 + 20.0 + 18.0 * 6.0
+    } else {
+        0.0
+    };
+    let total_h = h.max(360.0).max(legend_h) + 2.0 * margin;
     let screen_from_world = |p: DVec2| {
         DVec2::new(
             margin + (p.x - min.x) * scale,
@@ -127,7 +134,6 @@ fn render(s: &mut impl std::fmt::Write, mesh: &Mesh, q: &[f64]) -> std::fmt::Res
         s,
         "<g id=\"triangles\" stroke=\"#303030\" stroke-width=\"{stroke:.3}\" stroke-linejoin=\"round\">"
     )?;
-    let by_region = super::has_regions(mesh);
     for (t, tri) in mesh.triangles.iter().enumerate() {
         let colour = if by_region {
             region_colour(mesh.region_of(t)).to_owned()
