@@ -16,14 +16,16 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use kmg_core::{
-    DVec2, ForceLaw, Format, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene, StepEvent,
-    refine_with, write_mesh,
+    DVec2, ForceLaw, Histogram, Mesh, Mesher, Parallelism, QualityStats, Scene, StepEvent,
+    refine_with,
 };
 
 use super::error::SessionError;
-use super::{HISTOGRAM_BINS, HistoryPoint, Refined, Shown};
-use crate::draw::{MeshLayer, next_version};
-use crate::files::{ExportOptions, export_mesh};
+use super::history::{HISTOGRAM_BINS, HistoryPoint};
+use super::refined::{MAX_REFINED_TRIANGLES, Refined};
+use crate::export::{ExportError, ExportOptions, export_mesh, export_svg};
+use crate::gpu_mesh::Shown;
+use crate::gpu_mesh::{MeshLayer, next_version};
 
 /// How the worker steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,7 +53,7 @@ pub struct ExportReport {
     /// The path asked for.
     pub path: PathBuf,
     /// The files written, or the error.
-    pub result: Result<Vec<PathBuf>, String>,
+    pub result: Result<Vec<PathBuf>, ExportError>,
 }
 
 /// A closure run on the worker's mesher ([`Msg::Query`]).
@@ -724,15 +726,10 @@ impl State {
             }
             Msg::Export(path, kind) => {
                 let result = match &self.mesher {
-                    None => Err("no mesh to export".to_owned()),
+                    None => Err(ExportError::NoMesher),
                     Some(m) => match kind {
                         ExportKind::Mesh(opts) => export_mesh(m, &path, &opts),
-                        ExportKind::Svg => m
-                            .result()
-                            .map_err(|e| format!("no mesh to export: {e}"))
-                            .and_then(|r| {
-                                write_mesh(&path, &r.mesh, Format::Svg).map_err(|e| e.to_string())
-                            }),
+                        ExportKind::Svg => export_svg(m, &path),
                     },
                 };
                 if let Ok(mut v) = self.shared.exports.lock() {
@@ -783,11 +780,11 @@ impl State {
             .triangles
             .len()
             .saturating_mul(4usize.saturating_pow(levels.min(30) as u32));
-        if estimate > super::MAX_REFINED_TRIANGLES {
+        if estimate > MAX_REFINED_TRIANGLES {
             self.error = Some(SessionError::TooManyTriangles {
                 levels,
                 estimate,
-                limit: super::MAX_REFINED_TRIANGLES,
+                limit: MAX_REFINED_TRIANGLES,
             });
             return;
         }
