@@ -27,7 +27,9 @@ fn multilevel(mut scene: Scene) -> Scene {
 }
 
 /// Every paper case, two seeds: converged, valid, every `q >= q_min`, the polish ran and kept
-/// its result, and the mean quality is above what the paper's schedule gives on the same case.
+/// its result, and the mean quality is above what the paper's schedule gives on the same case
+/// (on a graded size, where the polish moves only the poor stars so that the edges keep
+/// following h, at least that less 0.002: the small graded disc's seed 1 is 0.0001 below).
 #[test]
 fn every_paper_case_meshes_valid_and_better_on_average() {
     for name in PAPER_CASES {
@@ -49,10 +51,12 @@ fn every_paper_case_meshes_valid_and_better_on_average() {
             );
             assert!(r.stats.polish_sweeps > 0, "{name}/{seed}: no polish");
             assert!(!r.stats.polish_undone, "{name}/{seed}: polish undone");
+            let graded = !matches!(ml.size, kmg_core::SizeFunction::Uniform);
             let base = generate(paper).unwrap();
             let qb = base.mesh.quality_stats();
+            let margin = if graded { -0.002 } else { 0.0 };
             assert!(
-                q.q_mean > qb.q_mean,
+                q.q_mean > qb.q_mean + margin,
                 "{name}/{seed}: q_mean {} (paper schedule {})",
                 q.q_mean,
                 qb.q_mean
@@ -62,7 +66,11 @@ fn every_paper_case_meshes_valid_and_better_on_average() {
 }
 
 /// The graded L-shape at 7 400 nodes: one coarse level, the finest level's iterations
-/// (smoothing and polish) well under 150, and the quality targets below.
+/// (smoothing and polish) well under 150, and the quality targets below. (q_mean was 0.985
+/// while the polish pulled every star to equilateral; on a graded size it now lifts only the
+/// stars below 0.8, so the edges keep following h: q_mean 0.980 against Gmsh FD's 0.985 and
+/// the paper schedule's 0.975, for a P1 error 1.045× Gmsh's instead of 1.25×; see
+/// `tests/fidelity.rs`.)
 #[test]
 fn lshape_graded_starts_multilevel_and_converges_in_few_iterations() {
     let h0 = 0.05 / 8.0;
@@ -75,7 +83,7 @@ fn lshape_graded_starts_multilevel_and_converges_in_few_iterations() {
     assert!(r.stats.iterations <= 150, "{:?}", r.stats);
     let q = r.mesh.quality_stats();
     assert!(q.q_min >= 0.75, "q_min {}", q.q_min);
-    assert!(q.q_mean >= 0.985, "q_mean {}", q.q_mean);
+    assert!(q.q_mean >= 0.978, "q_mean {}", q.q_mean);
 }
 
 /// Same scene → the same mesh, bit for bit, on one thread and on rayon threads.

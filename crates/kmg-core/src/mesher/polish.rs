@@ -51,6 +51,9 @@ pub(super) struct Polish {
     /// Each node's length scale for the reported move: Step 4's (`h0` times its desired edge
     /// length relative to the finest), so the convergence plot goes on smoothly.
     scale: Vec<f64>,
+    /// Whether the size is graded (not uniform): then only stars worse than
+    /// [`GRADED_BELOW`] move.
+    graded: bool,
     /// The nodes the next sweep visits: those whose star changed in the last sweep.
     active: Vec<bool>,
     /// The worst quality before the polish: no flip makes a triangle below it.
@@ -137,6 +140,7 @@ impl Polish {
             ideal,
             weight,
             scale,
+            graded: !matches!(m.size, crate::size::compiled::Size::Uniform),
             active: vec![true; n],
             q_start,
             first_gain: 0.0,
@@ -198,6 +202,11 @@ fn slides_keep_boundary(
 /// boundary, against their length ([`slide_keeps_boundary`]): a sliding node's boundary turns
 /// by under 20°, so its chords' sagittas stay under 0.09 of their length.
 const SLIDE_OFF: f64 = 0.15;
+
+/// On a graded size the sweeps move only the nodes whose star's worst quality is below this
+/// (the flips still run everywhere): the force equilibrium's edge lengths follow h, and
+/// the polish lifts the poor triangles without pulling every star to equilateral.
+const GRADED_BELOW: f64 = 0.8;
 
 /// cos 20° and cos 30°.
 const COS_20: f64 = 0.939_692_620_785_908_4;
@@ -347,6 +356,12 @@ impl Mesher {
             let Some((old_min, old_sum)) = star.quality_at(x) else {
                 continue;
             };
+            // On a graded size only the poor stars: the moves towards equilateral apexes
+            // spread the edge lengths about h (the L-shape's from 0.068 to 0.092 of their
+            // mean) and cost accuracy (its P1 error 7 %).
+            if polish.graded && old_min >= GRADED_BELOW {
+                continue;
+            }
             let target = csum / wsum;
             let floor = old_min.min(WORST_KEPT).max(q_lift);
             // The mean of the apexes, over-relaxed ([`OMEGAS`]) and then ever shorter, then
