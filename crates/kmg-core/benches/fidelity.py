@@ -10,7 +10,8 @@ For every mesh it prints:
   edge (1 for a mesh that follows h; the intercept is the size's scale);
 - spread: the coefficient of variation (std / mean) of length / h^slope over the edges;
 - q_min, q_mean (q = 2 r_in / r_out) and the meshing seconds (KMG: `mesh_seconds` of
-  `--stats-json`; Gmsh: `generate(2)`, median of the repeats);
+  `--stats-json`, and the CPU seconds of the process; Gmsh: `generate(2)`; medians of the
+  repeats);
 - the P1 errors (L2 and H1 seminorm) of the Poisson problem -Δu = f on the mesh with
   u = sin(πx) sin(πy) (1 - x² - y²), Dirichlet data from u (scikit-fem, quadrature of
   order 4), and KMG's over Gmsh's.
@@ -26,6 +27,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -168,17 +170,22 @@ def naca_scene(schedule, params):
 
 
 def run_kmg(kmg, scene_text, repeats=1):
-    """Meshes a scene with the CLI; returns (points, triangles, seconds, stats)."""
+    """Meshes a scene with the CLI; returns (points, triangles, seconds, stats); the stats
+    get `cpu_seconds`, the median CPU time (user + system) of the whole `kmg mesh` process,
+    steadier than the wall clock on a loaded machine."""
     with tempfile.TemporaryDirectory() as d:
         scene = os.path.join(d, "scene.ron")
         out = os.path.join(d, "mesh.json")
         stats = os.path.join(d, "stats.json")
         with open(scene, "w") as f:
             f.write(scene_text)
-        secs = []
+        secs, cpus = [], []
         for _ in range(repeats):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             r = subprocess.run([kmg, "mesh", scene, "-o", out, "--stats-json", stats, "-q"],
                                capture_output=True, text=True)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
             if r.returncode not in (0, 2):
                 raise SystemExit(f"kmg failed ({r.returncode}): {r.stderr.strip()}")
             with open(stats) as f:
@@ -186,6 +193,7 @@ def run_kmg(kmg, scene_text, repeats=1):
             secs.append(st.get("mesh_seconds") or st.get("seconds") or float("nan"))
         with open(out) as f:
             m = json.load(f)
+    st["cpu_seconds"] = statistics.median(cpus)
     return (np.array(m["points"], float), np.array(m["triangles"], int),
             statistics.median(secs), st)
 
@@ -276,10 +284,14 @@ def main():
             p, t, secs, st = run_kmg(args.kmg, lshape_scene(h0, names[sched], params),
                                      args.repeats)
             fid, err = fidelity(p, t), p1_error(p, t)
-            print(row(f"kmg {sched} h0={h0:g}", len(p), fid, secs, err), flush=True)
+            print(row(f"kmg {sched} h0={h0:g}", len(p), fid, secs, err)
+                  + f"   (CPU {st['cpu_seconds']:.3f} s, {st.get('iterations')} + "
+                  f"{st.get('coarse_iterations')} coarse iterations)", flush=True)
             rec = {"mesh": "kmg", "schedule": sched, "h0": h0, "n": len(p), "slope": fid[0],
                    "spread": fid[1], "q_min": fid[2], "q_mean": fid[3], "seconds": secs,
-                   "l2": err[0], "h1": err[1], "iterations": st.get("iterations"),
+                   "l2": err[0], "h1": err[1], "cpu_seconds": st["cpu_seconds"],
+                   "iterations": st.get("iterations"),
+                   "coarse_iterations": st.get("coarse_iterations"),
                    "converged": st.get("converged")}
             records.append(rec)
             if gm is not None:

@@ -32,7 +32,11 @@ fn slope_and_spread(p: &[DVec2], t: &[[u32; 3]], h: impl Fn(DVec2) -> f64) -> (f
     let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
     let slope = sxy / sxx;
     // length / h^slope = exp(y - slope x).
-    let r: Vec<f64> = x.iter().zip(&y).map(|(a, b)| (b - slope * a).exp()).collect();
+    let r: Vec<f64> = x
+        .iter()
+        .zip(&y)
+        .map(|(a, b)| (b - slope * a).exp())
+        .collect();
     let mean = r.iter().sum::<f64>() / n;
     let var = r.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
     (slope, var.sqrt() / mean)

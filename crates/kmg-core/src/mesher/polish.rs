@@ -51,8 +51,8 @@ pub(super) struct Polish {
     /// Each node's length scale for the reported move: Step 4's (`h0` times its desired edge
     /// length relative to the finest), so the convergence plot goes on smoothly.
     scale: Vec<f64>,
-    /// Whether the size is graded (not uniform): then only stars worse than
-    /// [`GRADED_BELOW`] move.
+    /// Whether the size is a custom (graded) one: then, unless as first aid, only stars
+    /// worse than [`GRADED_BELOW`] (or q_min) move.
     graded: bool,
     /// The nodes the next sweep visits: those whose star changed in the last sweep.
     active: Vec<bool>,
@@ -140,7 +140,7 @@ impl Polish {
             ideal,
             weight,
             scale,
-            graded: !matches!(m.size, crate::size::compiled::Size::Uniform),
+            graded: matches!(m.size, crate::size::compiled::Size::Custom(..)),
             active: vec![true; n],
             q_start,
             first_gain: 0.0,
@@ -203,8 +203,8 @@ fn slides_keep_boundary(
 /// by under 20°, so its chords' sagittas stay under 0.09 of their length.
 const SLIDE_OFF: f64 = 0.15;
 
-/// On a graded size the sweeps move only the nodes whose star's worst quality is below this
-/// (the flips still run everywhere): the force equilibrium's edge lengths follow h, and
+/// On a custom (graded) size the sweeps move only the nodes whose star's worst quality is
+/// below this or q_min, unless as first aid (the flips still run everywhere): the force equilibrium's edge lengths follow h, and
 /// the polish lifts the poor triangles without pulling every star to equilateral.
 const GRADED_BELOW: f64 = 0.8;
 
@@ -359,7 +359,7 @@ impl Mesher {
             // On a graded size only the poor stars: the moves towards equilateral apexes
             // spread the edge lengths about h (the L-shape's from 0.068 to 0.092 of their
             // mean) and cost accuracy (its P1 error 7 %).
-            if polish.graded && old_min >= GRADED_BELOW {
+            if polish.graded && !polish.first_aid && old_min >= GRADED_BELOW.max(q_floor) {
                 continue;
             }
             let target = csum / wsum;

@@ -48,12 +48,12 @@ pub enum Schedule {
     /// finest level, then a quality polish: sweeps of local (over-relaxed) moves of the free
     /// nodes towards the mean of the ideal (equilateral) apexes their triangles offer, each kept only where the star's mean quality rises and
     /// its worst stays above `min(worst before, 0.82)` and `q_min`, with valence and quality
-    /// flips after the first sweep and every fifth (on a graded size the moves only where a
-    /// star's worst quality is below 0.8). Every level stops at
-    /// [`Params::multilevel_epsp`] instead of `epsp` (the coarsest of a graded size at 0.002). Triangles below `q_min` at convergence
-    /// are polished first and repaired only if still below. Between rebuilds, a node pressed
-    /// onto a boundary edge joins the boundary and a few inverted triangles are undone
-    /// locally. The default.
+    /// flips after the first sweep and every fifth (on a custom, graded, size the moves only
+    /// where a star's worst quality is below 0.8). Every level stops at
+    /// [`Params::multilevel_epsp`] instead of `epsp` (the coarsest of a custom size at
+    /// 0.002). Triangles below `q_min` at convergence are polished first and repaired only if
+    /// still below. Between rebuilds, a node pressed onto a boundary edge joins the boundary
+    /// and a few inverted triangles are undone locally. The default.
     #[default]
     Multilevel,
 }

@@ -251,11 +251,11 @@ impl Mesher {
             // Multilevel (and a Paper level below it): the finest level's size shared; the
             // paper's own coarse levels compile theirs (its pinned bits).
             let share = scene.params.schedule == Schedule::Multilevel || shared.is_some();
-            // A graded size: the coarsest level settles in full. Its density, refined 1 → 4,
+            // A custom (graded) size: the coarsest level settles in full. Its density, refined 1 → 4,
             // is every finer level's, and those settle too few iterations to move nodes
             // between the fine and the coarse parts (at `multilevel_epsp` the L-shape's edges
             // grew as h^1.03, not h).
-            if share && levels == 1 && !matches!(compiled, Size::Uniform) {
+            if share && levels == 1 && matches!(compiled, Size::Custom(..)) {
                 coarse.params.epsp = coarse.params.epsp.min(COARSEST_EPSP);
             }
             Some(Box::new(if share {
@@ -591,8 +591,9 @@ impl Mesher {
     }
 }
 
-/// The stopping tolerance of the coarsest level of [`Schedule::Multilevel`] on a graded size
-/// (the finer levels and uniform sizes stop at `multilevel_epsp`).
+/// The stopping tolerance of the coarsest level of [`Schedule::Multilevel`] on a custom
+/// (graded) size (the finer levels, uniform and geometry-based sizes stop at
+/// `multilevel_epsp`).
 const COARSEST_EPSP: f64 = 0.002;
 
 /// The highest q_min a coarse level of [`Schedule::Multilevel`] repairs to: a higher one costs
