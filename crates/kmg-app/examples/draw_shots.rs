@@ -9,26 +9,22 @@
 //! corner and the grid), drags a circle for 90 frames while the mesher runs, names the
 //! boundary, and writes `draw-polygon.png`, `draw-drag.png`, `draw-boundary.png` to OUT_DIR.
 
-use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use kmg_app::shots::{ShotQueue, ShotScript, out_dir, run_shots};
 use std::time::Instant;
 
-use kmg_app::app::draw_mode::{DrawAction, Mode, Tool};
+use kmg_app::app::draw_tool::{DrawAction, Mode, Tool};
 use kmg_app::{Action, StudioApp, args::AppConfig};
 use kmg_core::DVec2;
 
-type Slot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
-
 struct Shots {
     app: StudioApp,
-    out: PathBuf,
     phase: usize,
     wait: usize,
     drag_frame: usize,
     frame_ms: Vec<f64>,
     last: Option<Instant>,
     iterations: (usize, usize),
-    pending: Vec<(String, Slot)>,
+    shots: ShotQueue,
     done: bool,
 }
 
@@ -45,16 +41,7 @@ impl Shots {
     }
 
     fn shot(&mut self, ctx: &egui::Context, name: &str) {
-        let slot: Slot = Arc::new(Mutex::new(None));
-        let s2 = slot.clone();
-        let repaint = ctx.clone();
-        ctx.request_screenshot(move |image| {
-            if let Ok(mut s) = s2.lock() {
-                *s = Some(image);
-            }
-            repaint.request_repaint();
-        });
-        self.pending.push((name.to_owned(), slot));
+        self.shots.request(ctx, name);
     }
 
     fn script(&mut self, ctx: &egui::Context) {
@@ -171,7 +158,7 @@ impl Shots {
                 self.shot(ctx, "draw-boundary.png");
                 self.phase = 11;
             }
-            11 if self.pending.is_empty() => {
+            11 if self.shots.is_empty() => {
                 self.report();
                 self.done = true;
                 // Nothing to save: no unsaved-changes question holds the window open.
@@ -200,72 +187,44 @@ impl Shots {
             self.iterations.1 - self.iterations.0
         );
     }
-
-    fn save_shots(&mut self) {
-        let out = self.out.clone();
-        self.pending.retain(|(name, slot)| {
-            let Some(image) = slot.lock().ok().and_then(|mut s| s.take()) else {
-                return true;
-            };
-            let path = out.join(name);
-            match kmg_app::png_out::save_png(&path, &image) {
-                Ok(()) => println!("screenshot: {}", path.display()),
-                Err(e) => eprintln!("cannot save {}: {e}", path.display()),
-            }
-            false
-        });
-    }
 }
 
-impl eframe::App for Shots {
-    fn logic(&mut self, ctx: &egui::Context, frame: &mut eframe::Frame) {
-        self.app.logic(ctx, frame);
-        self.save_shots();
-        if !self.done {
-            self.script(ctx);
-        }
-        ctx.request_repaint();
+impl ShotScript for Shots {
+    fn app(&mut self) -> &mut StudioApp {
+        &mut self.app
     }
-
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.app.ui(ui, frame);
+    fn shots(&mut self) -> &mut ShotQueue {
+        &mut self.shots
+    }
+    fn done(&self) -> bool {
+        self.done
+    }
+    fn script(&mut self, ctx: &egui::Context) {
+        Shots::script(self, ctx);
     }
 }
 
 fn main() {
-    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
-    let _ = std::fs::create_dir_all(&out);
-    let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_title("KMG Studio — drawing")
-            .with_inner_size([1400.0, 900.0]),
-        ..Default::default()
-    };
+    let out = out_dir();
     let config = AppConfig {
         example: "disc".into(),
         restore: false,
         ..AppConfig::default()
     };
-    let result = eframe::run_native(
-        "KMG Studio draw shots",
-        options,
-        Box::new(move |cc| {
-            Ok(Box::new(Shots {
-                app: StudioApp::new(cc, config),
-                out,
-                phase: 0,
-                wait: 0,
-                drag_frame: 0,
-                frame_ms: Vec::new(),
-                last: None,
-                iterations: (0, 0),
-                pending: Vec::new(),
-                done: false,
-            }))
-        }),
+    run_shots(
+        "KMG Studio — drawing",
+        [1400.0, 900.0],
+        config,
+        move |app| Shots {
+            app,
+            phase: 0,
+            wait: 0,
+            drag_frame: 0,
+            frame_ms: Vec::new(),
+            last: None,
+            iterations: (0, 0),
+            shots: ShotQueue::new(out),
+            done: false,
+        },
     );
-    if let Err(e) = result {
-        eprintln!("cannot open the window: {e}");
-        std::process::exit(1);
-    }
 }

@@ -762,6 +762,142 @@ impl Mesh {
                 }
             }
         }
+        self.check_conformity()
+    }
+
+    /// [`Mesh::validate`], and the mesh against a scene's compiled regions: the region names,
+    /// each triangle's region at its centroid, every interface and curve node on its curve
+    /// (see [`crate::regions::Regions::validate_mesh`]).
+    pub fn validate_regions_on(
+        &self,
+        regions: &crate::regions::Regions,
+    ) -> Result<(), InvalidMesh> {
+        regions.validate_mesh(self)
+    }
+
+    /// Regions and inner edges: each inner edge an interior edge of the mesh with the regions
+    /// of the triangles beside it as `left` / `right` and a named tag, listed once, sorted;
+    /// and, where the mesh lists inner edges, every edge between triangles of different
+    /// regions among them (a mesh read from a format without interface edges may carry
+    /// regions alone).
+    fn check_conformity(&self) -> Result<(), InvalidMesh> {
+        let err = |s: String| Err(InvalidMesh(s));
+        if self.inner_edges.is_empty() {
+            return Ok(());
+        }
+        if self.region_names.is_empty() {
+            return err("inner edges in a mesh without region names".into());
+        }
+        let nc = self.corner_count() as u32;
+        let edge_id = |a: u32, b: u32| {
+            let key = [a.min(b), a.max(b)];
+            self.edges.binary_search(&key).ok()
+        };
+        let mut prev: Option<[u32; 2]> = None;
+        let mut is_inner = vec![false; self.edges.len()];
+        // The (at most two) triangles using each edge.
+        let mut users = vec![[NO_NEIGHBOUR; 2]; self.edges.len()];
+        for (t, te) in self.triangle_edges.iter().enumerate() {
+            for &e in te {
+                let u = &mut users[e as usize];
+                if u[0] == NO_NEIGHBOUR {
+                    u[0] = t as u32;
+                } else {
+                    u[1] = t as u32;
+                }
+            }
+        }
+        for (i, e) in self.inner_edges.iter().enumerate() {
+            let [a, b] = e.nodes;
+            if a >= nc || b >= nc || a == b {
+                return err(format!("inner edge {i} has invalid nodes {:?}", e.nodes));
+            }
+            if prev.is_some_and(|p| p >= e.nodes) {
+                return err(format!(
+                    "inner edges are not sorted by nodes, or repeat one, at {i}: {:?}",
+                    e.nodes
+                ));
+            }
+            prev = Some(e.nodes);
+            if e.tag as usize >= self.tag_names.len() {
+                return err(format!(
+                    "inner edge {i} {:?} has tag {} without a name",
+                    e.nodes, e.tag
+                ));
+            }
+            let n = self.region_names.len() as u32;
+            if e.left >= n || e.right >= n {
+                return err(format!(
+                    "inner edge {i} {:?} names region {} or {}, past the {n} region names",
+                    e.nodes, e.left, e.right
+                ));
+            }
+            let Some(id) = edge_id(a, b) else {
+                return err(format!(
+                    "inner edge {i} {:?} is not an edge of the mesh",
+                    e.nodes
+                ));
+            };
+            if is_inner[id] {
+                return err(format!("inner edge {i} {:?} is listed twice", e.nodes));
+            }
+            is_inner[id] = true;
+            // The triangles beside it: the one with a → b (left) and the one with b → a.
+            let mut left = None;
+            let mut right = None;
+            for &t in &users[id] {
+                if t == NO_NEIGHBOUR {
+                    continue;
+                }
+                let tri = self.triangles[t as usize];
+                for k in 0..3 {
+                    if tri[k] == a && tri[(k + 1) % 3] == b {
+                        left = Some(t);
+                    }
+                    if tri[k] == b && tri[(k + 1) % 3] == a {
+                        right = Some(t);
+                    }
+                }
+            }
+            let (Some(l), Some(r)) = (left, right) else {
+                return err(format!(
+                    "inner edge {i} {:?} from {:?} to {:?} is not an interior edge (a triangle on each side)",
+                    e.nodes, self.points[a as usize], self.points[b as usize]
+                ));
+            };
+            if self.region_of(l as usize) != e.left || self.region_of(r as usize) != e.right {
+                return err(format!(
+                    "inner edge {i} {:?} says regions {} | {}, the triangles beside it are in {} | {}",
+                    e.nodes,
+                    e.left,
+                    e.right,
+                    self.region_of(l as usize),
+                    self.region_of(r as usize)
+                ));
+            }
+        }
+        // Every edge between two regions is an inner edge: the mesh conforms.
+        for (t, nb) in self.neighbours.iter().enumerate() {
+            for k in 0..3 {
+                let u = nb[k];
+                if u == NO_NEIGHBOUR || (u as usize) < t {
+                    continue;
+                }
+                if self.region_of(t) != self.region_of(u as usize)
+                    && !is_inner[self.triangle_edges[t][k] as usize]
+                {
+                    let tri = self.triangles[t];
+                    let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                    return err(format!(
+                        "edge {a}-{b} from {:?} to {:?} lies between regions {} and {} but is no interface edge: the mesh does not conform",
+                        self.points[a as usize],
+                        self.points[b as usize],
+                        self.region_of(t),
+                        self.region_of(u as usize)
+                    ));
+                }
+            }
+        }
         Ok(())
     }
 
@@ -1088,41 +1224,67 @@ pub fn edge_off_domain(
     boundary_edges: &[[u32; 2]],
     geometry: &dyn Distance,
 ) -> Option<(u32, u32, &'static str, f64)> {
-    let pts: Vec<DVec2> = edges
-        .iter()
-        .flat_map(|e| {
-            let (a, b) = (points[e[0] as usize], points[e[1] as usize]);
-            SAMPLES.map(|s| a + (b - a) * s)
-        })
-        .chain(
-            boundary_edges
-                .iter()
-                .map(|e| (points[e[0] as usize] + points[e[1] as usize]) * 0.5),
-        )
-        .collect();
-    let mut d = vec![0.0; pts.len()];
-    d.par_chunks_mut(PAR_MIN)
-        .zip(pts.par_chunks(PAR_MIN))
-        .for_each(|(out, ps)| {
-            let mut v = Vec::with_capacity(ps.len());
-            geometry.distance_many(ps, &mut v);
-            out.copy_from_slice(&v);
-        });
     const S: usize = SAMPLES.len();
+    // Edges per block of the first pass: its points and distances take O(BLOCK) memory, not
+    // O(edges) (5 points an edge: 0.5 GiB for the edges of a million nodes).
+    const BLOCK: usize = 1 << 16;
     let length = |e: &[u32; 2]| (points[e[1] as usize] - points[e[0] as usize]).length();
+    let samples = |e: &[u32; 2]| {
+        let (a, b) = (points[e[0] as usize], points[e[1] as usize]);
+        SAMPLES.map(|s| a + (b - a) * s)
+    };
+    let distances = |pts: &[DVec2], d: &mut Vec<f64>| {
+        d.clear();
+        d.resize(pts.len(), 0.0);
+        d.par_chunks_mut(PAR_MIN)
+            .zip(pts.par_chunks(PAR_MIN))
+            .for_each(|(out, ps)| {
+                let mut v = Vec::with_capacity(ps.len());
+                geometry.distance_many(ps, &mut v);
+                out.copy_from_slice(&v);
+            });
+    };
+    // First pass, block by block: the edges with a sample point outside (`!(d <= 0)`: only
+    // those can fail) and their distances.
+    let (mut pts, mut d) = (Vec::with_capacity(S * BLOCK.min(edges.len())), Vec::new());
+    let mut outside: Vec<usize> = Vec::new();
+    let mut d_out: Vec<f64> = Vec::new();
+    for (c, block) in edges.chunks(BLOCK).enumerate() {
+        pts.clear();
+        pts.extend(block.iter().flat_map(samples));
+        distances(&pts, &mut d);
+        for (j, ds) in d.chunks_exact(S).enumerate() {
+            if ds.iter().any(|&x| !(x <= 0.0)) {
+                outside.push(c * BLOCK + j);
+                d_out.extend_from_slice(ds);
+            }
+        }
+    }
+    // The asked points: those of the edges outside, then the boundary edges' midpoints.
+    pts.clear();
+    pts.extend(outside.iter().flat_map(|&k| samples(&edges[k])));
+    let n_out = pts.len();
+    pts.extend(
+        boundary_edges
+            .iter()
+            .map(|e| (points[e[0] as usize] + points[e[1] as usize]) * 0.5),
+    );
+    distances(&pts[n_out..], &mut d);
+    d_out.extend_from_slice(&d);
+    let d = d_out;
+    let edge_of = |i: usize| {
+        if i < n_out {
+            &edges[outside[i / S]]
+        } else {
+            &boundary_edges[i - n_out]
+        }
+    };
     // The gradients where a point could fail (the points of edges outside, the boundary
     // edges' midpoints), in one batch: forward differences of a millionth of the shortest
     // edge among them.
-    let edge_of = |i: usize| {
-        if i < S * edges.len() {
-            &edges[i / S]
-        } else {
-            &boundary_edges[i - S * edges.len()]
-        }
-    };
-    let asked: Vec<usize> = (0..S * edges.len())
+    let asked: Vec<usize> = (0..n_out)
         .filter(|&i| !(d[i] <= 0.0))
-        .chain(S * edges.len()..pts.len())
+        .chain(n_out..pts.len())
         .collect();
     let h = 1e-6
         * asked
@@ -1151,14 +1313,16 @@ pub fn edge_off_domain(
             f64::INFINITY
         }
     };
-    for (k, e) in edges.iter().enumerate() {
+    // The edges with every point inside pass: only those outside are checked, in order.
+    for (m, &k) in outside.iter().enumerate() {
+        let e = &edges[k];
         let l = length(e);
         // Only a point outside can fail: deep outside, or outside near two sides that face
         // each other (the normals of its points outside opposed: a chord of a hole's
         // boundary keeps them within the arc's angle).
         let mut normals = [DVec2::ZERO; SAMPLES.len()];
         let mut deepest: f64 = 0.0;
-        for (s, i) in (S * k..S * k + S).enumerate() {
+        for (s, i) in (S * m..S * m + S).enumerate() {
             if !(d[i] <= 0.0) {
                 let dn = normalised(i);
                 if !(dn <= EDGE_OUTSIDE * l) {
@@ -1175,9 +1339,8 @@ pub fn edge_off_domain(
             return Some((e[0], e[1], "edge", deepest));
         }
     }
-    let base = S * edges.len();
     for (k, e) in boundary_edges.iter().enumerate() {
-        let i = base + k;
+        let i = n_out + k;
         let l = length(e);
         let dn = normalised(i).abs();
         if !(dn <= EDGE_OFF_BOUNDARY * l) {

@@ -56,16 +56,33 @@ pub fn settle(h: &mut Harness<'static, StudioApp>) {
     step(h);
 }
 
+/// Frames until the studio is no longer busy, at most `limit` × 100 of them and two minutes;
+/// it must then be idle.
+pub fn settle_within(h: &mut Harness<'static, StudioApp>, limit: usize) {
+    step(h);
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    for _ in 0..limit.max(1) * 100 {
+        if !h.state().busy() && !h.state().dialog_pending() {
+            break;
+        }
+        assert!(std::time::Instant::now() < end, "still busy after 120 s");
+        step(h);
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    step(h);
+    assert!(!h.state().busy(), "still stepping after {limit} frames");
+}
+
 /// Draws with the chosen tool from `a` to `b` through the Draw mode's actions (what the
 /// mouse sends).
 pub fn draw_shape(
     h: &mut Harness<'static, StudioApp>,
-    tool: kmg_app::app::draw_mode::Tool,
+    tool: kmg_app::app::draw_tool::Tool,
     a: kmg_core::DVec2,
     b: kmg_core::DVec2,
 ) {
     use kmg_app::Action;
-    use kmg_app::app::draw_mode::{DrawAction, Mode};
+    use kmg_app::app::draw_tool::{DrawAction, Mode};
     let app = h.state_mut();
     app.act(Action::Draw(DrawAction::SetMode(Mode::Draw)));
     app.act(Action::Draw(DrawAction::SetTool(tool)));
@@ -78,7 +95,7 @@ pub fn draw_shape(
 /// The 2 × 1 plate with two holes of radius 0.2 at (±0.5, 0): `R1 - C1 - C2`, drawn.
 pub fn plate(h: &mut Harness<'static, StudioApp>) {
     use kmg_app::Action;
-    use kmg_app::app::draw_mode::{DrawAction, Tool};
+    use kmg_app::app::draw_tool::{DrawAction, Tool};
     use kmg_core::DVec2;
     draw_shape(
         h,
