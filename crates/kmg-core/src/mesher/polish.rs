@@ -55,6 +55,9 @@ pub(super) struct Polish {
     /// Each node's length scale for the reported move: Step 4's (`h0` times its desired edge
     /// length relative to the finest), so the convergence plot goes on smoothly.
     scale: Vec<f64>,
+    /// Whether the size is a custom (graded) one: then, unless as first aid, only stars
+    /// worse than [`GRADED_BELOW`] (or q_min) move.
+    graded: bool,
     /// The nodes the next sweep visits: those whose star changed in the last sweep.
     active: Vec<bool>,
     /// The worst quality before the polish: no flip makes a triangle below it.
@@ -145,6 +148,7 @@ impl Polish {
             ideal,
             weight,
             scale,
+            graded: matches!(m.size, crate::size::compiled::Size::Custom(..)),
             active: vec![true; n],
             q_start,
             first_gain: 0.0,
@@ -208,6 +212,12 @@ fn slides_keep_boundary(
 /// boundary, against their length ([`slide_keeps_boundary`]): a sliding node's boundary turns
 /// by under 20°, so its chords' sagittas stay under 0.09 of their length.
 const SLIDE_OFF: f64 = 0.15;
+
+/// On a custom (graded) size the sweeps move only the nodes whose star's worst quality is
+/// below this or q_min, unless as first aid (the flips still run everywhere): the force
+/// equilibrium's edge lengths follow h, and the polish lifts the poor triangles without
+/// pulling every star to equilateral.
+const GRADED_BELOW: f64 = 0.8;
 
 /// cos 20° and cos 30°.
 const COS_20: f64 = 0.939_692_620_785_908_4;
@@ -519,6 +529,11 @@ impl Mesher {
             }
         }
         // Under first aid a poor star's worst may rise without reaching q_min.
+        // On a custom size only the poor stars: the moves towards equilateral apexes spread
+        // the edge lengths about h (the L-shape's from 0.068 to 0.092 of their mean) and
+        // cost accuracy (its P1 error 7 %).
+        let hold = polish.graded && !polish.first_aid;
+        let held = |q: f64| hold && q >= GRADED_BELOW.max(q_floor);
         let q_lift = if polish.first_aid {
             q_floor.min(polish.q_start)
         } else {
@@ -554,6 +569,9 @@ impl Mesher {
                 else {
                     continue;
                 };
+                if held(old_min) {
+                    continue;
+                }
                 let old = (old_min, old_sum);
                 let scale = polish.scale[i];
                 move_node(
@@ -606,6 +624,9 @@ impl Mesher {
                     else {
                         return false;
                     };
+                    if held(old_min) {
+                        return false;
+                    }
                     let (a, b) = (polish.prev[i] as usize, polish.next[i] as usize);
                     xs.push((p[i], p[a], p[b]));
                     ys_all.extend_from_slice(&ys[..tries]);
