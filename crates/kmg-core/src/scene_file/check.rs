@@ -192,6 +192,7 @@ impl SceneFile {
                 ),
             ));
         }
+        self.check_sizes()?;
         self.check_expressions()?;
         self.check_placement()?;
         self.bbox_problem()

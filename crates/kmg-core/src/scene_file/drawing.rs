@@ -7,13 +7,11 @@ use std::sync::Arc;
 
 use glam::DVec2;
 
-use super::{SceneError, SceneFile, SizeSpec};
+use super::{SceneError, SceneFile};
 use crate::bbox::BBox;
 use crate::drawing::{Drawing, DrawingError, corners};
 use crate::geometry::Shape;
 use crate::mesher::Scene;
-use crate::size::LocalSizes;
-use crate::size::{GeometricSize, SizeField, SizeFunction};
 
 /// The `geometry` of a scene file that leaves it out (a drawing gives it).
 pub(crate) fn missing_geometry() -> Shape {
@@ -168,45 +166,24 @@ pub fn added_corners(file: &SceneFile) -> Vec<DVec2> {
 /// are blended into the size function.
 pub(crate) fn finish_scene(file: &SceneFile, scene: &mut Scene) -> Result<(), SceneError> {
     scene.fixed.extend(added_corners(file));
-    let Some(d) = &file.drawing else {
-        return Ok(());
-    };
     let invalid = |path: &str, e: String| SceneError::Invalid {
         path: path.to_owned(),
         message: e,
         position: None,
     };
-    let geometry = d
-        .geometry()
-        .map_err(|e| invalid("drawing", e.to_string()))?;
-    scene.geometry = Arc::new(geometry);
-    let locals = d
-        .local_sizes()
-        .map_err(|e| invalid("drawing", e.to_string()))?;
-    if locals.is_empty() {
-        return Ok(());
+    // A drawing's local sizes are size objects (`Near(at: Label(..))`) with its grade.
+    let (mut locals, mut grade) = (Vec::new(), 0.0);
+    if let Some(d) = &file.drawing {
+        let geometry = d
+            .geometry()
+            .map_err(|e| invalid("drawing", e.to_string()))?;
+        scene.geometry = Arc::new(geometry);
+        locals = d
+            .local_sizes()
+            .map_err(|e| invalid("drawing", e.to_string()))?;
+        grade = d.grade;
     }
-    let base: Option<Arc<dyn SizeField>> = match (&scene.size, &file.size) {
-        (SizeFunction::Uniform, _) => None,
-        (SizeFunction::Custom(f), _) => Some(f.clone()),
-        (SizeFunction::Geometric { alpha }, SizeSpec::Geometric { .. }) => Some(Arc::new(
-            GeometricSize::new(
-                scene.geometry.clone(),
-                scene.bbox,
-                scene.h0,
-                *alpha,
-                scene.params.ma_threshold,
-                &scene.fixed,
-                scene.params.size_eval,
-            )
-            .map_err(|e| invalid("size", e.to_string()))?,
-        )),
-        (SizeFunction::Geometric { .. }, _) => None,
-    };
-    let field = LocalSizes::new(base, locals, d.grade, scene.h0);
-    scene.h0 = field.mesher_h0();
-    scene.size = SizeFunction::Custom(Arc::new(field));
-    Ok(())
+    super::sizes::blend(file, scene, locals, grade)
 }
 
 impl SceneFile {

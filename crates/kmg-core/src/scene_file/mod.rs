@@ -25,10 +25,12 @@
 
 mod check;
 mod drawing;
+mod sizes;
 mod text;
 
 pub use check::{BBOX_SAMPLES, GRID_OVERFLOW_GUARD, fixed_point_tolerance, grid_estimate};
 pub use drawing::{added_corners, corners_enabled};
+pub use sizes::DEFAULT_GRADE;
 pub use text::{load, parse, save};
 
 use std::path::PathBuf;
@@ -90,6 +92,19 @@ pub struct SceneFile {
     pub size: SizeSpec,
     /// The reference edge length.
     pub h0: f64,
+    /// Size objects (absolute edge lengths): `Near`, `Box`, `Expr`
+    /// ([`crate::size::SizeObject`]), combined with `size` by the smallest, each growing by at
+    /// most `grade` per unit of distance.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sizes: Vec<crate::size::SizeObject>,
+    /// How fast the size objects' edges grow away from them (edge length per distance, >= 0;
+    /// left out: [`DEFAULT_GRADE`]).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::drawing::bare_option"
+    )]
+    pub grade: Option<f64>,
     /// A box containing the domain. May be left out when [`SceneFile::drawing`] is given
     /// (derived from it, [`crate::drawing::Drawing::bbox`]).
     #[serde(
@@ -184,6 +199,8 @@ impl SceneFile {
             geometry,
             size: SizeSpec::Uniform,
             h0,
+            sizes: Vec::new(),
+            grade: None,
             bbox,
             fixed: Vec::new(),
             corners: None,

@@ -16,11 +16,13 @@ use crate::expr::Expression;
 pub(crate) mod compiled;
 pub(crate) mod corner;
 pub(crate) mod feature;
+pub mod estimate;
 mod geometric;
-mod local;
+pub mod objects;
 
 pub use geometric::{GeometricSize, squared_edt};
-pub use local::LocalSizes;
+pub use estimate::{Estimate, SizeFidelity, SizeWarning, achieved, estimate};
+pub use objects::{LocalSizes, SizeObject, SizeObjects, Target};
 
 /// A size function: relative desired edge length at a point (positive, finite).
 pub trait SizeField: Send + Sync {
