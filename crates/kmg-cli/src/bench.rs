@@ -97,7 +97,7 @@ fn row(first: &str, run: &Run, p: &Paper) {
 }
 
 fn mesh(scene: Scene, label: &str, progress: &mut Progress) -> anyhow::Result<Run> {
-    generate(scene, &Output::default(), progress, label)
+    generate(scene, &Output::default(), progress, label, false)
 }
 
 /// An example scene on the paper's schedule (the default is the multilevel one): the tables
@@ -265,7 +265,7 @@ const PEER_CASES: [(&str, &str, &str, f64, bool, bool); 7] = [
 fn ours_median(scene: &Scene, label: &str, progress: &mut Progress) -> anyhow::Result<(Run, f64)> {
     let mut runs = Vec::new();
     for _ in 0..5 {
-        let r = generate(scene.clone(), &Output::default(), progress, label)?;
+        let r = generate(scene.clone(), &Output::default(), progress, label, false)?;
         runs.push(r);
     }
     progress.finish();

@@ -87,6 +87,9 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
     };
     match verdict {
         Ok(()) => {
+            if let Some(path) = &args.size {
+                size_report(&mesh, path)?;
+            }
             out!(
                 "invariants      ok (V - E + F = {}, {} boundary loops, {} component{}{})",
                 nc as i64 - mesh.edges.len() as i64 + mesh.triangles.len() as i64,
@@ -102,4 +105,28 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
         }
         Err(e) => bail!("{}: {e}", args.file.display()),
     }
+}
+
+/// `kmg check --size SCENE_FILE`: the scene's estimate beside the mesh's node count, and the
+/// achieved over asked edge lengths (the asked size is the scene's as meshed, before any
+/// refinement).
+fn size_report(mesh: &kmg_core::Mesh, path: &std::path::Path) -> anyhow::Result<()> {
+    let file = kmg_core::scene_file::load(path)
+        .with_context(|| format!("cannot read the scene file {}", path.display()))?;
+    let scene = file
+        .to_scene()
+        .with_context(|| format!("invalid scene file {}", path.display()))?;
+    let e = kmg_core::size::estimate(&scene).context("--size: cannot estimate the size")?;
+    out!(
+        "estimate        {:.0} nodes asked by {}, {} in the mesh ({:.2}x)",
+        e.nodes,
+        path.display(),
+        mesh.corner_count(),
+        mesh.corner_count() as f64 / e.nodes
+    );
+    match kmg_core::size::achieved(mesh, &scene).context("--size")? {
+        Some(f) => out!("size            {}", crate::mesh_cmd::fidelity_text(&f)),
+        None => out!("size            no interior edge to measure"),
+    }
+    Ok(())
 }

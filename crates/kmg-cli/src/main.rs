@@ -134,6 +134,10 @@ struct MeshArgs {
     /// Write statistics of the run as one JSON object to FILE.
     #[arg(long, value_name = "FILE")]
     stats_json: Option<PathBuf>,
+    /// Print the node count and memory the size asks for (and the size objects' warnings)
+    /// without meshing.
+    #[arg(long)]
+    estimate: bool,
     /// Run refinement on one thread (the result is the same bit for bit).
     #[arg(long)]
     sequential: bool,
@@ -158,6 +162,10 @@ struct CheckArgs {
     /// With --example, boundary midpoints of 6-node meshes are expected on the curved boundary.
     #[arg(long)]
     curved: bool,
+    /// Also report how closely the mesh follows this scene file's size: achieved over asked
+    /// edge length on the interior edges (median, 5 % and 95 %).
+    #[arg(long, value_name = "SCENE_FILE")]
+    size: Option<PathBuf>,
 }
 
 /// Arguments of `kmg bench`.

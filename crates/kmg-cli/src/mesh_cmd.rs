@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use kmg_core::io::Format;
+use kmg_core::size::SizeWarning;
 use kmg_core::output::{self, Output, OutputError, RunReport, Stage};
 use kmg_core::{
     ForceLaw, Mesh, Mesher, Parallelism, RunStats, Scene, Schedule, SizeFunction, StepEvent,
@@ -31,6 +32,8 @@ pub struct Run {
     pub quadratic_seconds: f64,
     /// The files written.
     pub files: Vec<PathBuf>,
+    /// Achieved over asked edge length of the mesh before refinement.
+    pub size_fidelity: Option<kmg_core::size::SizeFidelity>,
 }
 
 impl Run {
@@ -41,12 +44,14 @@ impl Run {
 }
 
 /// Meshes `scene`, then refines, converts to order 2 and writes as `output` says (the core's
-/// one pipeline, [`kmg_core::output::produce`]).
+/// one pipeline, [`kmg_core::output::produce`]); with `measure_size`, the achieved over asked
+/// edge lengths of the mesh before refinement ([`Run::size_fidelity`]).
 pub fn generate(
     scene: Scene,
     output: &Output,
     progress: &mut Progress,
     label: &str,
+    measure_size: bool,
 ) -> anyhow::Result<Run> {
     // A count no mesh can be refined by (4^levels alone is past the limit, from one triangle)
     // is refused before meshing, in constant time.
@@ -59,6 +64,7 @@ pub fn generate(
         );
     }
     let geometry = scene.geometry.clone();
+    let asked = measure_size.then(|| scene.clone());
     let t0 = Instant::now();
     let mut mesher = Mesher::new(scene).context("cannot start the mesher")?;
     loop {
@@ -80,6 +86,10 @@ pub fn generate(
     let result = mesher.into_result().context("meshing failed")?;
     let mesh_seconds = t0.elapsed().as_secs_f64();
     let base_nodes = result.mesh.points.len();
+    let size_fidelity = match &asked {
+        Some(s) => kmg_core::size::achieved(&result.mesh, s).context("the achieved sizes")?,
+        None => None,
+    };
     let levels = output.refine;
     let produced = output::produce(result.mesh, &*geometry, output, &mut |stage| {
         match stage {
@@ -114,12 +124,22 @@ pub fn generate(
         refine_seconds: produced.refine_seconds,
         quadratic_seconds: produced.quadratic_seconds,
         files: produced.files,
+        size_fidelity,
     })
+}
+
+/// Achieved over asked edge length, in words.
+pub fn fidelity_text(f: &kmg_core::size::SizeFidelity) -> String {
+    format!(
+        "achieved/asked edge length: median {:.3}, 5 % {:.3}, 95 % {:.3} ({} interior edges)",
+        f.median, f.q05, f.q95, f.edges
+    )
 }
 
 /// The scene named by the arguments with the overrides applied, its label, and the
 /// refinement levels and element order to use.
-fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8)> {
+fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8, Vec<SizeWarning>)> {
+    let mut warnings = Vec::new();
     let (mut scene, label, refine, order) = match (&args.scene, &args.example) {
         (Some(_), Some(_)) => bail!("give either SCENE_FILE or --example NAME, not both"),
         (None, None) => bail!("give a SCENE_FILE or --example NAME (see `kmg examples`)"),
@@ -129,6 +149,9 @@ fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8)> {
                 .with_context(|| format!("cannot read the scene file {}", path.display()))?;
             let scene = file
                 .to_scene()
+                .with_context(|| format!("invalid scene file {}", path.display()))?;
+            warnings = file
+                .size_warnings()
                 .with_context(|| format!("invalid scene file {}", path.display()))?;
             let label = path
                 .file_stem()
@@ -195,7 +218,24 @@ fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8)> {
     if args.curved {
         scene.params.curved_midpoints = true;
     }
-    Ok((scene, label, refine, order))
+    Ok((scene, label, refine, order, warnings))
+}
+
+/// `kmg mesh --estimate`'s report.
+fn estimate_text(label: &str, e: &kmg_core::size::Estimate) -> String {
+    format!(
+        "{label}: about {:.0} nodes and {:.0} triangles expected (area {:.6}, edges from {:.4e} to {:.4e}); \
+         the mesher's start grid: {} points, {} (limit: {})",
+        e.nodes,
+        e.triangles,
+        e.area,
+        e.h_min,
+        e.h_max,
+        e.grid_points,
+        kmg_core::limits::mib(e.memory_bytes.min(u64::MAX as f64) as u64),
+        e.memory_limit
+            .map_or_else(|| "none known".to_owned(), kmg_core::limits::mib)
+    )
 }
 
 /// Checks that the folder of `path` exists, so a long run does not fail at the end.
@@ -219,7 +259,15 @@ fn check_folder(path: &Path, what: &str) -> anyhow::Result<()> {
 
 /// `kmg mesh`.
 pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
-    let (scene, label, levels, order) = scene_of(args)?;
+    let (scene, label, levels, order, warnings) = scene_of(args)?;
+    for w in &warnings {
+        err!("warning: {w}");
+    }
+    let estimate = kmg_core::size::estimate(&scene).context("cannot estimate the size")?;
+    if args.estimate {
+        out!("{}", estimate_text(&label, &estimate));
+        return Ok(Outcome::Done);
+    }
     if args.curved && order != 2 {
         bail!("--curved applies to 6-node meshes only: add --order 2");
     }
@@ -271,7 +319,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
         file: args.output.clone().zip(format),
         ..Output::default()
     };
-    let run = generate(scene, &output, &mut progress, &label)?;
+    let run = generate(scene, &output, &mut progress, &label, true)?;
     let mesh = &run.mesh;
     let q = mesh.quality_stats();
     let files = &run.files;
@@ -289,6 +337,8 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             curved: curved && mesh.order() == 2,
             format: format.map(|f| f.name().to_owned()),
             files: files.iter().map(|p| p.display().to_string()).collect(),
+            estimate: Some(estimate.clone()),
+            size_fidelity: run.size_fidelity.clone(),
             ..RunReport::new(mesh, &run.stats, run.converged)
         };
         kmg_core::io::write_bytes(path, format!("{}\n", report.to_json()).as_bytes())
@@ -329,6 +379,13 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             },
             run.seconds(),
         );
+        if let Some(f) = &run.size_fidelity {
+            out!(
+                "{label}: {}; {:.0} nodes estimated",
+                fidelity_text(f),
+                estimate.nodes
+            );
+        }
     }
     if !run.stats.sharp_corners.is_empty() {
         err!(

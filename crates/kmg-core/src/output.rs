@@ -339,6 +339,15 @@ pub struct RunReport {
     /// Points those calls carried.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fh_points: Option<u64>,
+    // Sizes (issue 22).
+    /// The node count and memory the scene's size asked for, estimated before meshing
+    /// ([`crate::size::estimate`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate: Option<crate::size::Estimate>,
+    /// How closely the mesh (before refinement) follows the size asked
+    /// ([`crate::size::achieved`]): achieved over asked edge length on the interior edges.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_fidelity: Option<crate::size::SizeFidelity>,
 }
 
 impl RunReport {
