@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use kmg_core::io::Format;
-use kmg_core::size::SizeWarning;
 use kmg_core::output::{self, Output, OutputError, RunReport, Stage};
+use kmg_core::size::SizeWarning;
 use kmg_core::{
     ForceLaw, Mesh, Mesher, Parallelism, RunStats, Scene, Schedule, SizeFunction, StepEvent,
 };

@@ -43,7 +43,9 @@ impl SceneFile {
         {
             return Err(field(
                 "grade",
-                format!("grade must be a finite number >= 0 (edge length per unit distance), got {g}"),
+                format!(
+                    "grade must be a finite number >= 0 (edge length per unit distance), got {g}"
+                ),
             ));
         }
         for (i, o) in self.sizes.iter().enumerate() {
@@ -67,7 +69,9 @@ impl SceneFile {
                     {
                         return Err(field(
                             &path,
-                            format!("size object {i}: a Box needs finite min < max, got min {min:?} max {max:?}"),
+                            format!(
+                                "size object {i}: a Box needs finite min < max, got min {min:?} max {max:?}"
+                            ),
                         ));
                     }
                 }
@@ -75,7 +79,9 @@ impl SceneFile {
                     if e.kind() != ExprKind::Size {
                         return Err(field(
                             &path,
-                            format!("size object {i}: the expression was compiled as a distance function"),
+                            format!(
+                                "size object {i}: the expression was compiled as a distance function"
+                            ),
                         ));
                     }
                     if let (_, Some((p, v))) = self.expr_minimum(e) {
@@ -323,19 +329,28 @@ pub(super) fn blend(
     for (i, o) in file.sizes.iter().enumerate() {
         let path = format!("sizes/{i}");
         let (item, lowest) = match o {
-            SizeObject::Near { at, h } => match file.target_shape(at).map_err(|m| invalid(&path, m))? {
-                None => {
-                    let Target::Point(p) = at else { unreachable!() };
-                    let at = DVec2::new(p[0], p[1]);
-                    let out = g.distance(at).max(0.0);
-                    (Item::Point { at, h: *h, grade }, h + grade * out)
+            SizeObject::Near { at, h } => {
+                match file.target_shape(at).map_err(|m| invalid(&path, m))? {
+                    None => {
+                        let Target::Point(p) = at else { unreachable!() };
+                        let at = DVec2::new(p[0], p[1]);
+                        let out = g.distance(at).max(0.0);
+                        (Item::Point { at, h: *h, grade }, h + grade * out)
+                    }
+                    Some(shape) => {
+                        let shape: Arc<dyn Distance> = Arc::new(shape);
+                        let shape = shape.accelerated().unwrap_or(shape);
+                        (
+                            Item::Outline {
+                                shape,
+                                h: *h,
+                                grade,
+                            },
+                            *h,
+                        )
+                    }
                 }
-                Some(shape) => {
-                    let shape: Arc<dyn Distance> = Arc::new(shape);
-                    let shape = shape.accelerated().unwrap_or(shape);
-                    (Item::Outline { shape, h: *h, grade }, *h)
-                }
-            },
+            }
             SizeObject::Box { min, max, h } => (
                 Item::Box {
                     min: DVec2::new(min[0], min[1]),

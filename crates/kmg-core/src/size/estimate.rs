@@ -81,7 +81,8 @@ pub fn estimate(scene: &Scene) -> Result<Estimate, MeshError> {
     let mut cells: Vec<(DVec2, f64)> = Vec::with_capacity(nx * ny);
     for j in 0..ny {
         for i in 0..nx {
-            let c = DVec2::new(bb.min[0], bb.min[1]) + DVec2::new(i as f64 + 0.5, j as f64 + 0.5) * s0;
+            let c =
+                DVec2::new(bb.min[0], bb.min[1]) + DVec2::new(i as f64 + 0.5, j as f64 + 0.5) * s0;
             cells.push((c, s0));
         }
     }
@@ -112,7 +113,6 @@ pub fn estimate(scene: &Scene) -> Result<Estimate, MeshError> {
         for (k, &(c, s)) in cells.iter().enumerate() {
             let d = &ds[5 * k..5 * k + 5];
             let h = &hs[5 * k..5 * k + 5];
-            let inside = d.iter().filter(|&&x| x < 0.0).count();
             let far = d[0].abs() > 0.708 * s;
             if far && d[0] > 0.0 {
                 continue;
@@ -134,7 +134,12 @@ pub fn estimate(scene: &Scene) -> Result<Estimate, MeshError> {
                 }
                 total += 3;
             } else {
-                let frac = if far { 1.0 } else { inside as f64 / 5.0 };
+                // The part of the cell inside a straight boundary at the centre's distance.
+                let frac = if far {
+                    1.0
+                } else {
+                    (0.5 - d[0] / s).clamp(0.0, 1.0)
+                };
                 if frac > 0.0 {
                     leaves.push((frac * s * s, h[0]));
                 }
@@ -151,6 +156,9 @@ pub fn estimate(scene: &Scene) -> Result<Estimate, MeshError> {
     }
     if !h_lo.is_finite() {
         h_lo = leaves.iter().fold(f64::INFINITY, |m, &(_, h)| m.min(h));
+    }
+    if let Some(r) = reference(&size) {
+        h_lo = r;
     }
     let h0 = scene.h0;
     let mut nodes = 0.0;
@@ -175,6 +183,15 @@ pub fn estimate(scene: &Scene) -> Result<Estimate, MeshError> {
     })
 }
 
+/// The relative size that stands for h0 when the field knows it ([`super::SizeField::reference`]:
+/// size objects, absolute lengths); `None`: the smallest over the domain.
+fn reference(size: &Size) -> Option<f64> {
+    match size {
+        Size::Custom(f, scale) => f.reference().map(|r| r * scale),
+        _ => None,
+    }
+}
+
 /// How closely a mesh follows the size it was asked for: achieved over asked edge length on
 /// the interior edges (no node on the boundary), the asked length `L` taken at each edge's
 /// midpoint.
@@ -192,7 +209,8 @@ pub struct SizeFidelity {
 
 /// Achieved over asked edge length of `mesh` for `scene` ([`SizeFidelity`]); the asked length
 /// is `h0 · h(x) / h_min` with `h_min` the smallest relative size at the mesh's nodes (the
-/// mesher's own normalisation, [`estimate`]'s). `None` when the mesh has no interior edge.
+/// mesher's own normalisation, [`estimate`]'s), or the field's own reference where it has one
+/// (size objects: the absolute lengths asked). `None` when the mesh has no interior edge.
 pub fn achieved(mesh: &Mesh, scene: &Scene) -> Result<Option<SizeFidelity>, MeshError> {
     let size = Size::compile(
         &scene.size,
@@ -217,12 +235,17 @@ pub fn achieved(mesh: &Mesh, scene: &Scene) -> Result<Option<SizeFidelity>, Mesh
         return Ok(None);
     }
     let corners: Vec<DVec2> = {
-        let n = mesh.triangles.iter().flatten().fold(0, |m, &v| m.max(v + 1));
+        let n = mesh
+            .triangles
+            .iter()
+            .flatten()
+            .fold(0, |m, &v| m.max(v + 1));
         mesh.points[..n as usize].to_vec()
     };
     let mut hn = Vec::new();
     size.at_many(&corners, &mut hn);
-    let h_min = hn.iter().copied().fold(f64::INFINITY, f64::min);
+    let h_min =
+        reference(&size).unwrap_or_else(|| hn.iter().copied().fold(f64::INFINITY, f64::min));
     let mids: Vec<DVec2> = edges
         .iter()
         .map(|e| 0.5 * (mesh.points[e[0] as usize] + mesh.points[e[1] as usize]))
@@ -305,9 +328,13 @@ impl std::fmt::Display for SizeWarning {
                 f,
                 "sizes/{index}: the target lies outside the domain ({distance:.3e} away); {}",
                 if *effect {
-                    format!("it reaches the domain only through its grading, with edges of {reach:.3e}")
+                    format!(
+                        "it reaches the domain only through its grading, with edges of {reach:.3e}"
+                    )
                 } else {
-                    format!("with its grading it asks for edges of {reach:.3e} at the domain, not below h0: it has no effect")
+                    format!(
+                        "with its grading it asks for edges of {reach:.3e} at the domain, not below h0: it has no effect"
+                    )
                 }
             ),
             SizeWarning::BelowMemory {

@@ -15,13 +15,13 @@ use crate::expr::Expression;
 
 pub(crate) mod compiled;
 pub(crate) mod corner;
-pub(crate) mod feature;
 pub mod estimate;
+pub(crate) mod feature;
 mod geometric;
 pub mod objects;
 
-pub use geometric::{GeometricSize, squared_edt};
 pub use estimate::{Estimate, SizeFidelity, SizeWarning, achieved, estimate};
+pub use geometric::{GeometricSize, squared_edt};
 pub use objects::{LocalSizes, SizeObject, SizeObjects, Target};
 
 /// A size function: relative desired edge length at a point (positive, finite).
@@ -35,6 +35,13 @@ pub trait SizeField: Send + Sync {
     fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
         out.clear();
         out.extend(ps.iter().map(|&p| self.size(p)));
+    }
+
+    /// The relative size that stands for the scene's h0, when the field knows it (size
+    /// objects: 1, their lengths are absolute); `None` (the default): the smallest value over
+    /// the domain, as the mesher normalises it. Used by [`estimate`] and [`achieved`].
+    fn reference(&self) -> Option<f64> {
+        None
     }
 
     /// For the mesher's own size graded towards sharp corners: the size it grades, the h0 it

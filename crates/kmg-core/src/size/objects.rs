@@ -242,6 +242,10 @@ impl SizeField for SizeObjects {
         self.length(p) / self.h0_mesher
     }
 
+    fn reference(&self) -> Option<f64> {
+        Some(1.0)
+    }
+
     fn size_many(&self, ps: &[DVec2], out: &mut Vec<f64>) {
         match &self.base {
             Some(b) => {
@@ -362,7 +366,10 @@ mod tests {
         let ps: Vec<DVec2> = (0..500)
             .map(|i| {
                 let t = i as f64;
-                DVec2::new((t * 0.618).fract() * 2.0 - 1.0, (t * 0.414).fract() * 2.0 - 1.0)
+                DVec2::new(
+                    (t * 0.618).fract() * 2.0 - 1.0,
+                    (t * 0.414).fract() * 2.0 - 1.0,
+                )
             })
             .collect();
         let mut out = Vec::new();
