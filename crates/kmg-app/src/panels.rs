@@ -22,76 +22,43 @@ pub fn group_digits(n: u64) -> String {
     out
 }
 
-/// Cells a side of the quadrature of the node estimate.
-const ESTIMATE_CELLS: usize = 160;
-
-/// `∫ 1/s(x)² dA` over the domain `d < 0` in `bbox` by the midpoint rule on a grid, with `s`
-/// the relative size normalised to 1 where it is smallest (Step 0 spaces the nodes h0 apart
-/// there): the node estimate is this times `2/(√3 h0²)`. `None` when the domain holds no cell
-/// centre or the size is not positive.
-pub fn inverse_size_integral(
-    geometry: &dyn kmg_core::Distance,
-    size: Option<&dyn kmg_core::SizeField>,
-    bbox: kmg_core::BBox,
-) -> Option<f64> {
-    let n = ESTIMATE_CELLS;
-    let s = bbox.size();
-    let (dx, dy) = (s.x / n as f64, s.y / n as f64);
-    let mut values = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let p = kmg_core::DVec2::new(
-                bbox.min[0] + (i as f64 + 0.5) * dx,
-                bbox.min[1] + (j as f64 + 0.5) * dy,
-            );
-            if geometry.distance(p) < 0.0 {
-                values.push(size.map_or(1.0, |f| f.size(p)));
-            }
-        }
-    }
-    let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-    if values.is_empty() || !(min.is_finite() && min > 0.0) {
-        return None;
-    }
-    Some(values.iter().map(|v| (min / v) * (min / v)).sum::<f64>() * dx * dy)
-}
-
 impl StudioApp {
-    /// "≈ N nodes expected" for the h0 in the field: `2/(√3 h0²) ∫ 1/s² dA` (for a uniform
-    /// size `2·area/(√3 h0²)`); a geometry-based size scales the running mesh's count.
+    /// "≈ N nodes expected" for the h0 in the field: the core's estimate
+    /// ([`kmg_core::size::estimate`]: `∫ 2/(√3 L²) dA` with the edge lengths `L` the scene asks
+    /// for, its size objects and a drawing's local sizes included) of the scene as it would be
+    /// meshed at that h0. Computed again only when the running geometry (a new one each
+    /// restart: every edit of the domain or the size) or an h0 changes.
     pub fn node_estimate_text(&mut self) -> String {
         let h0 = self.draft_h0;
         let settings = self.session().settings();
         let key = (
-            self.session()
-                .geometry()
-                .map(|g| std::sync::Arc::as_ptr(&g) as *const u8 as usize),
-            settings.scene_file().to_ron(),
+            self.session().geometry(),
+            h0.to_bits(),
+            settings.h0.to_bits(),
         );
-        if self.estimate.as_ref().is_none_or(|e| e.0 != key) {
-            let integral = match (self.session().geometry(), settings.scene()) {
-                (Some(g), Ok(scene)) => match &scene.size {
-                    kmg_core::SizeFunction::Uniform => inverse_size_integral(&*g, None, scene.bbox),
-                    kmg_core::SizeFunction::Custom(f) => {
-                        inverse_size_integral(&*g, Some(&**f), scene.bbox)
-                    }
-                    kmg_core::SizeFunction::Geometric { .. } => None,
-                },
-                _ => None,
-            };
-            self.estimate = Some((key, integral));
+        let same = self.estimate.as_ref().is_some_and(|((g, a, b), _)| {
+            (*a, *b) == (key.1, key.2)
+                && match (g, &key.0) {
+                    (Some(x), Some(y)) => std::sync::Arc::ptr_eq(x, y),
+                    (None, None) => true,
+                    _ => false,
+                }
+        });
+        if !same {
+            let mut file = settings.scene_file();
+            file.h0 = h0;
+            let nodes = file
+                .to_scene()
+                .ok()
+                .and_then(|scene| kmg_core::size::estimate(&scene).ok())
+                .map(|e| e.nodes);
+            self.estimate = Some((key, nodes));
         }
-        let nodes = match self.estimate.as_ref().and_then(|e| e.1) {
-            Some(integral) => 2.0 * integral / (3f64.sqrt() * h0 * h0),
-            None => {
-                let run_h0 = self.session().settings().h0;
-                self.session().node_count() as f64 * (run_h0 / h0).powi(2)
+        match self.estimate.as_ref().and_then(|e| e.1) {
+            Some(nodes) if nodes.is_finite() => {
+                format!("≈ {} nodes expected", group_digits(nodes.round() as u64))
             }
-        };
-        if nodes.is_finite() {
-            format!("≈ {} nodes expected", group_digits(nodes.round() as u64))
-        } else {
-            "– nodes expected".to_owned()
+            _ => "– nodes expected".to_owned(),
         }
     }
 

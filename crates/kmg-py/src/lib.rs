@@ -19,6 +19,7 @@ mod errors;
 mod params;
 mod pymesh;
 mod scene;
+mod sizes;
 
 use callbacks::{hex_grid, take_errors};
 use pymesh::PyMesh;
@@ -328,6 +329,7 @@ fn finish(
     last_tolp: Option<f64>,
 ) -> PyResult<PyMesh> {
     check_coverage(py, &m, scene)?;
+    let size_fidelity = sizes::fidelity(&m.mesh, scene);
     if scene.refine > 0 {
         m = m.refine_levels(py, scene.refine as usize)?;
     }
@@ -358,6 +360,7 @@ fn finish(
         let msg = std::ffi::CString::new(msg).unwrap_or_default();
         PyErr::warn(py, &py.get_type::<errors::ConvergenceWarning>(), &msg, 1)?;
     }
+    m.size_fidelity = size_fidelity;
     Ok(m)
 }
 
@@ -507,6 +510,9 @@ fn mesh(
 ) -> PyResult<PyMesh> {
     let scene = PyScene::from_any_with(scene, kwargs)?;
     let scene = params::apply(&scene, kwargs, "mesh", &[])?;
+    if scene.file.as_ref().is_some_and(|f| !f.sizes.is_empty()) {
+        sizes::warn(py, &scene)?;
+    }
     mesh_scene(py, &scene)
 }
 
@@ -735,6 +741,8 @@ fn _kmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(examples, m)?)?;
     m.add_function(wrap_pyfunction!(distmesh, m)?)?;
     m.add_function(wrap_pyfunction!(pymesh::read, m)?)?;
+    m.add_function(wrap_pyfunction!(sizes::estimate, m)?)?;
+    m.add("SizeWarning", py.get_type::<sizes::SizeWarning>())?;
     m.add_class::<PyScene>()?;
     m.add_class::<PyMesh>()?;
     m.add_class::<PyMesher>()?;

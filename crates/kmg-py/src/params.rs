@@ -13,8 +13,9 @@ use crate::errors;
 use crate::scene::PyScene;
 
 /// The keywords of the scene itself (not in `Params`).
-pub const SCENE_KEYWORDS: [&str; 9] = [
-    "h0", "seed", "q_min", "alpha", "refine", "order", "curved", "iter_max", "tags",
+pub const SCENE_KEYWORDS: [&str; 11] = [
+    "h0", "seed", "q_min", "alpha", "refine", "order", "curved", "iter_max", "tags", "sizes",
+    "grade",
 ];
 
 /// The fields of kmg-core's `Params` that are keywords too (`seed`, `q_min`, `iter_max` and
@@ -322,6 +323,10 @@ pub fn apply(
         return Err(errors::bad_argument(
             "curved=True applies to 6-node meshes only: give order=2 as well".to_owned(),
         ));
+    }
+    let h0 = get("h0")?.map(|v| positive("h0", &v)).transpose()?;
+    if let Some(t) = crate::sizes::apply(&s, get("sizes")?, get("grade")?, h0)? {
+        s = t;
     }
     s.sync_file();
     Ok(s)

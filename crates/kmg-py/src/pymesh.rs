@@ -250,6 +250,9 @@ pub struct PyMesh {
     /// Calls into Python and points they carried, for `fd` and `fh`, during the run.
     counts: [Option<(u64, u64)>; 2],
     arrays: [PyOnceLock<Py<PyAny>>; 8],
+    /// Achieved over asked edge length of the run's mesh before refinement (`stats`'s
+    /// `size_fidelity`; not pickled).
+    pub size_fidelity: Option<kmg_core::size::SizeFidelity>,
 }
 
 fn read_only<'py>(a: Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
@@ -317,6 +320,7 @@ impl PyMesh {
             ],
             callables,
             arrays: std::array::from_fn(|_| PyOnceLock::new()),
+            size_fidelity: None,
         }
     }
 
@@ -568,6 +572,7 @@ impl PyMesh {
         if let Some((calls, points)) = self.counts[1] {
             (report.fh_calls, report.fh_points) = (Some(calls), Some(points));
         }
+        report.size_fidelity = self.size_fidelity.clone();
         let value = serde_json::to_value(&report)
             .map_err(|e| PyValueError::new_err(format!("the run report: {e}")))?;
         let d = PyDict::new(py);

@@ -140,7 +140,10 @@ impl PyScene {
     /// Copies the scene's values into its scene file (for `to_ron`).
     pub fn sync_file(&mut self) {
         if let Some(file) = &mut self.file {
-            file.h0 = self.scene.h0;
+            // With size objects the mesher's h0 is the finest length asked, not the file's.
+            if file.sizes.is_empty() {
+                file.h0 = self.scene.h0;
+            }
             file.params = self.scene.params.clone();
             file.refine = self.refine;
             file.order = self.order;

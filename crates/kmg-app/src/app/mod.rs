@@ -70,9 +70,13 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("right or middle drag (Draw, Boundary)", "pan"),
 ];
 
-/// The node estimate's cache: the running geometry's address and the scene (as RON) it is
-/// of, and `∫ 1/s² dA` (`None`: not known for this size function).
-pub(crate) type EstimateCache = ((Option<usize>, String), Option<f64>);
+/// The node estimate's cache: the running geometry (held, so that its address is not reused),
+/// the h0 in the field and the settings' h0 (as bits) it is of, and the estimated node count
+/// (`None`: the scene does not build).
+pub(crate) type EstimateCache = (
+    (Option<Arc<dyn kmg_core::Distance>>, u64, u64),
+    Option<f64>,
+);
 
 /// The outline's cache: the geometry and box it is of, and its segments.
 type OutlineCache = (
@@ -352,7 +356,7 @@ pub struct StudioApp {
     bundled: Vec<PathBuf>,
     pub(crate) file_menu_rect: egui::Rect,
     pub(crate) drawing: DrawState,
-    /// The node estimate's cache: (geometry, scene) → `∫ 1/s² dA`.
+    /// The node estimate's cache ([`EstimateCache`]).
     pub(crate) estimate: Option<EstimateCache>,
     /// A question before a write (an unconverged mesh, a file to replace).
     pub(crate) question: Option<Question>,

@@ -38,6 +38,9 @@ class MeshError(KmgError):
 class ConvergenceWarning(UserWarning):
     """A run ended unconverged (the iteration limit) or short of q_min."""
 
+class SizeWarning(UserWarning):
+    """A size object that has no effect (or less than asked): above h0, outside the domain, below what the memory allows."""
+
 @final
 class Scene:
     """A scene: domain, size function, h0, bbox, fixed points, parameters, refine, order."""
@@ -69,6 +72,8 @@ class Scene:
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
         tags: Optional[_TagFunction] = None,
+        sizes: Optional[Sequence[Any]] = None,
+        grade: Optional[float] = None,
         fscale: Optional[float] = None,
         dt: Optional[float] = None,
         epsp: Optional[float] = None,
@@ -102,6 +107,8 @@ class Scene:
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
         tags: Optional[_TagFunction] = None,
+        sizes: Optional[Sequence[Any]] = None,
+        grade: Optional[float] = None,
         fscale: Optional[float] = None,
         dt: Optional[float] = None,
         epsp: Optional[float] = None,
@@ -161,6 +168,8 @@ class Mesh:
         *,
         n_fixed: int = 0,
         tags: Optional[_TagFunction] = None,
+        sizes: Optional[Sequence[Any]] = None,
+        grade: Optional[float] = None,
     ) -> "Mesh":
         """A checked mesh from (n, 2) points and (m, 3) or (m, 6) triangles."""
     @staticmethod
@@ -258,6 +267,8 @@ class Mesher:
         curved: Optional[bool] = None,
         iter_max: Optional[int] = None,
         tags: Optional[_TagFunction] = None,
+        sizes: Optional[Sequence[Any]] = None,
+        grade: Optional[float] = None,
         fscale: Optional[float] = None,
         dt: Optional[float] = None,
         epsp: Optional[float] = None,
@@ -327,6 +338,8 @@ def mesh(
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
     tags: Optional[_TagFunction] = None,
+    sizes: Optional[Sequence[Any]] = None,
+    grade: Optional[float] = None,
     fscale: Optional[float] = None,
     dt: Optional[float] = None,
     epsp: Optional[float] = None,
@@ -349,6 +362,42 @@ def mesh(
 ) -> Mesh:
     """Meshes a kmg.Scene, a path to a scene file, RON text or a builder shape."""
 
+def estimate(
+    scene: _SceneSource,
+    *,
+    h0: Optional[float] = None,
+    seed: Optional[int] = None,
+    q_min: Optional[float] = None,
+    alpha: Optional[float] = None,
+    refine: Optional[int] = None,
+    order: Optional[int] = None,
+    curved: Optional[bool] = None,
+    iter_max: Optional[int] = None,
+    tags: Optional[_TagFunction] = None,
+    sizes: Optional[Sequence[Any]] = None,
+    grade: Optional[float] = None,
+    fscale: Optional[float] = None,
+    dt: Optional[float] = None,
+    epsp: Optional[float] = None,
+    epsr: Optional[float] = None,
+    freeze_after: Optional[float] = None,
+    split_threshold: Optional[float] = None,
+    force: Optional[_ForceLaw] = None,
+    quality_fix: Optional[_QualityFix] = None,
+    ma_threshold: Optional[float] = None,
+    size_eval: Optional[_SizeEval] = None,
+    rebuild_every: Optional[int] = None,
+    flip_fraction: Optional[float] = None,
+    coarse_levels: Optional[int] = None,
+    parallel: Optional[bool] = None,
+    relative_stop: Optional[bool] = None,
+    schedule: Optional[_Schedule] = None,
+    polish_sweeps: Optional[int] = None,
+    multilevel_epsp: Optional[float] = None,
+    multilevel_max_iterations: Optional[int] = None,
+) -> dict[str, Any]:
+    """The node count and memory the scene's size asks for, without meshing."""
+
 def example(
     name: str,
     h0: Optional[float] = None,
@@ -361,6 +410,8 @@ def example(
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
     tags: Optional[_TagFunction] = None,
+    sizes: Optional[Sequence[Any]] = None,
+    grade: Optional[float] = None,
     fscale: Optional[float] = None,
     dt: Optional[float] = None,
     epsp: Optional[float] = None,
@@ -404,6 +455,8 @@ def distmesh(
     curved: Optional[bool] = None,
     iter_max: Optional[int] = None,
     tags: Optional[_TagFunction] = None,
+    sizes: Optional[Sequence[Any]] = None,
+    grade: Optional[float] = None,
     fscale: Optional[float] = None,
     dt: Optional[float] = None,
     epsp: Optional[float] = None,
