@@ -140,13 +140,24 @@ pub fn fidelity_text(f: &kmg_core::size::SizeFidelity) -> String {
 /// refinement levels and element order to use.
 fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8, Vec<SizeWarning>)> {
     let mut warnings = Vec::new();
+    let mut h0_in_file = false;
     let (mut scene, label, refine, order) = match (&args.scene, &args.example) {
         (Some(_), Some(_)) => bail!("give either SCENE_FILE or --example NAME, not both"),
         (None, None) => bail!("give a SCENE_FILE or --example NAME (see `kmg examples`)"),
         (None, Some(name)) => (example_scene(name)?, name.clone(), 0, 1),
         (Some(path), None) => {
-            let file = kmg_core::scene_file::load(path)
+            let mut file = kmg_core::scene_file::load(path)
                 .with_context(|| format!("cannot read the scene file {}", path.display()))?;
+            // With size objects the mesher's h0 is the finest length asked: --h0 is the file's
+            // h0 (the largest edge), and the scene is built from it.
+            if let Some(h0) = args.h0
+                && !file.sizes.is_empty()
+                && h0.is_finite()
+                && h0 > 0.0
+            {
+                file.h0 = h0;
+                h0_in_file = true;
+            }
             let scene = file
                 .to_scene()
                 .with_context(|| format!("invalid scene file {}", path.display()))?;
@@ -177,7 +188,9 @@ fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8, Vec<Size
                 scene.bbox.max
             );
         }
-        scene = scene.with_h0(h0);
+        if !h0_in_file {
+            scene = scene.with_h0(h0);
+        }
     }
     if let Some(seed) = args.seed {
         scene.params.seed = seed;
