@@ -32,7 +32,13 @@ fn temp(name: &str) -> PathBuf {
 #[test]
 fn estimate_prints_the_count_without_meshing() {
     let out = temp("none.msh");
-    let o = kmg(&["mesh", &asset("sizes-plate.ron"), "--estimate", "-o", out.to_str().unwrap()]);
+    let o = kmg(&[
+        "mesh",
+        &asset("sizes-plate.ron"),
+        "--estimate",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let s = text(&o.stdout);
     assert!(s.contains("nodes and") && s.contains("start grid"), "{s}");
@@ -61,13 +67,19 @@ fn mesh_reports_the_achieved_sizes_and_check_agrees() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(text(&o.stdout).contains("achieved/asked edge length: median"));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let median = v["size_fidelity"]["median"].as_f64().unwrap();
     assert!((0.85..=1.15).contains(&median), "{median}");
     let nodes = v["nodes"].as_f64().unwrap();
     let est = v["estimate"]["nodes"].as_f64().unwrap();
     assert!((0.75..=1.25).contains(&(nodes / est)), "{nodes} {est}");
-    let o = kmg(&["check", "--size", &asset("sizes-plate.ron"), out.to_str().unwrap()]);
+    let o = kmg(&[
+        "check",
+        "--size",
+        &asset("sizes-plate.ron"),
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let s = text(&o.stdout);
     assert!(s.contains(&format!("median {median:.3}")), "{s}");
@@ -85,6 +97,12 @@ fn a_size_with_no_effect_warns_on_stderr() {
     let o = kmg(&["mesh", scene.to_str().unwrap(), "--estimate"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let e = text(&o.stderr);
-    assert!(e.contains("warning: sizes/0") && e.contains("not below h0"), "{e}");
-    assert!(e.contains("warning: sizes/1") && e.contains("outside the domain"), "{e}");
+    assert!(
+        e.contains("warning: sizes/0") && e.contains("not below h0"),
+        "{e}"
+    );
+    assert!(
+        e.contains("warning: sizes/1") && e.contains("outside the domain"),
+        "{e}"
+    );
 }

@@ -57,7 +57,11 @@ fn bench(c: &mut Criterion) {
     let mut out = Vec::with_capacity(ps.len());
     for n in [0usize, 1, 10, 100] {
         let s = scene(n, 0.019).to_scene().expect("a valid scene");
-        let label = if n == 0 { "plain".to_owned() } else { format!("{n} objects") };
+        let label = if n == 0 {
+            "plain".to_owned()
+        } else {
+            format!("{n} objects")
+        };
         match &s.size {
             SizeFunction::Custom(f) => {
                 let f = f.clone();
@@ -85,10 +89,17 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for n in [0usize, 1, 10, 100] {
         let s = scene(n, 0.019).to_scene().expect("a valid scene");
-        let label = if n == 0 { "plain".to_owned() } else { format!("{n} objects") };
+        let label = if n == 0 {
+            "plain".to_owned()
+        } else {
+            format!("{n} objects")
+        };
         g.bench_function(&label, |b| {
             b.iter(|| {
-                let r = Mesher::new(s.clone()).expect("starts").run().expect("meshes");
+                let r = Mesher::new(s.clone())
+                    .expect("starts")
+                    .run()
+                    .expect("meshes");
                 black_box(r.mesh.points.len())
             })
         });

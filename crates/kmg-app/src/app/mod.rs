@@ -73,10 +73,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
 /// The node estimate's cache: the running geometry (held, so that its address is not reused),
 /// the h0 in the field and the settings' h0 (as bits) it is of, and the estimated node count
 /// (`None`: the scene does not build).
-pub(crate) type EstimateCache = (
-    (Option<Arc<dyn kmg_core::Distance>>, u64, u64),
-    Option<f64>,
-);
+pub(crate) type EstimateCache = ((Option<Arc<dyn kmg_core::Distance>>, u64, u64), Option<f64>);
 
 /// The outline's cache: the geometry and box it is of, and its segments.
 type OutlineCache = (

@@ -329,14 +329,18 @@ pub(super) fn blend(
     for (i, o) in file.sizes.iter().enumerate() {
         let path = format!("sizes/{i}");
         let (item, lowest) = match o {
+            SizeObject::Near {
+                at: Target::Point(p),
+                h,
+            } => {
+                let at = DVec2::new(p[0], p[1]);
+                let out = g.distance(at).max(0.0);
+                (Item::Point { at, h: *h, grade }, h + grade * out)
+            }
             SizeObject::Near { at, h } => {
                 match file.target_shape(at).map_err(|m| invalid(&path, m))? {
-                    None => {
-                        let Target::Point(p) = at else { unreachable!() };
-                        let at = DVec2::new(p[0], p[1]);
-                        let out = g.distance(at).max(0.0);
-                        (Item::Point { at, h: *h, grade }, h + grade * out)
-                    }
+                    // A point (handled above).
+                    None => continue,
                     Some(shape) => {
                         let shape: Arc<dyn Distance> = Arc::new(shape);
                         let shape = shape.accelerated().unwrap_or(shape);
