@@ -168,8 +168,6 @@ class Mesh:
         *,
         n_fixed: int = 0,
         tags: Optional[_TagFunction] = None,
-        sizes: Optional[Sequence[Any]] = None,
-        grade: Optional[float] = None,
     ) -> "Mesh":
         """A checked mesh from (n, 2) points and (m, 3) or (m, 6) triangles."""
     @staticmethod
