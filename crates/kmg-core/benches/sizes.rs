@@ -8,7 +8,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use kmg_core::scene_file::SceneFile;
-use kmg_core::size::{SizeField, SizeFunction, SizeObject, Target};
+use kmg_core::size::{SizeFunction, SizeObject, Target};
 use kmg_core::{BBox, DVec2, Mesher, Shape};
 
 fn points(n: usize) -> Vec<DVec2> {

@@ -66,7 +66,7 @@ fn check_fidelity(name: &str, m: &Mesh, f: &SceneFile, asked: impl Fn(DVec2) -> 
 
 #[test]
 fn the_issue_point_file_meshes_at_the_sizes_asked() {
-    let f = scene_file::load(&asset("sizes-point.ron")).unwrap();
+    let f = scene_file::load(asset("sizes-point.ron")).unwrap();
     assert_eq!(
         f.sizes,
         vec![SizeObject::Near {
@@ -89,7 +89,7 @@ fn the_issue_point_file_meshes_at_the_sizes_asked() {
 
 #[test]
 fn the_issue_plate_file_meshes_at_the_sizes_asked() {
-    let f = scene_file::load(&asset("sizes-plate.ron")).unwrap();
+    let f = scene_file::load(asset("sizes-plate.ron")).unwrap();
     let m = mesh(&f);
     let hole = DVec2::new(0.5, 0.5);
     check_fidelity("sizes-plate", &m, &f, |p| {
@@ -377,7 +377,7 @@ fn a_typed_size_object_is_an_absolute_length() {
 /// the formula they always had, `min(h0, h + grade·|d_C1|) / min(h0, h)`, point by point.
 #[test]
 fn drawn_local_sizes_mesh_bit_for_bit_as_before() {
-    let f = scene_file::load(&asset("plate-drawn.ron")).unwrap();
+    let f = scene_file::load(asset("plate-drawn.ron")).unwrap();
     let scene = f.to_scene().unwrap();
     let c1 = Shape::circle([0.6, 0.5], 0.2);
     let mut old = scene.clone();
@@ -401,11 +401,11 @@ fn drawn_local_sizes_mesh_bit_for_bit_as_before() {
 
 #[test]
 fn scenes_without_size_objects_write_none() {
-    let f = scene_file::load(&asset("disc.ron")).unwrap();
+    let f = scene_file::load(asset("disc.ron")).unwrap();
     assert!(f.sizes.is_empty() && f.grade.is_none());
     let text = f.to_ron();
     assert!(!text.contains("sizes") && !text.contains("grade"), "{text}");
-    let g = scene_file::load(&asset("sizes-plate.ron")).unwrap();
+    let g = scene_file::load(asset("sizes-plate.ron")).unwrap();
     assert_eq!(scene_file::parse(&g.to_ron()).unwrap(), g);
 }
 
