@@ -21,7 +21,12 @@ create_exception!(
 );
 
 fn pair(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
-    let bad = || errors::bad_argument(format!("{}: must be a pair (x, y) of numbers", named(name, v)));
+    let bad = || {
+        errors::bad_argument(format!(
+            "{}: must be a pair (x, y) of numbers",
+            named(name, v)
+        ))
+    };
     let items: Vec<Bound<'_, PyAny>> = v.try_iter().map_err(|_| bad())?.collect::<PyResult<_>>()?;
     if items.len() != 2 {
         return Err(bad());
@@ -32,15 +37,12 @@ fn pair(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
 /// One of `kmg.Near`, `kmg.Box`, `kmg.Expr` as the core's size object.
 fn object(i: usize, v: &Bound<'_, PyAny>) -> PyResult<SizeObject> {
     let what = format!("sizes[{i}]");
-    let kind: String = v
-        .getattr("_kind")
-        .and_then(|k| k.extract())
-        .map_err(|_| {
-            errors::bad_argument(format!(
-                "{}: must be kmg.Near, kmg.Box or kmg.Expr",
-                named(&what, v)
-            ))
-        })?;
+    let kind: String = v.getattr("_kind").and_then(|k| k.extract()).map_err(|_| {
+        errors::bad_argument(format!(
+            "{}: must be kmg.Near, kmg.Box or kmg.Expr",
+            named(&what, v)
+        ))
+    })?;
     match kind.as_str() {
         "near" => {
             let at = v.getattr("at")?;
@@ -62,7 +64,10 @@ fn object(i: usize, v: &Bound<'_, PyAny>) -> PyResult<SizeObject> {
         "expr" => {
             let text = v.getattr("text")?;
             let text = text.cast::<PyString>().map_err(|_| {
-                errors::bad_argument(format!("{}: must be a string", named(&format!("{what}.text"), &text)))
+                errors::bad_argument(format!(
+                    "{}: must be a string",
+                    named(&format!("{what}.text"), &text)
+                ))
             })?;
             let e = Expression::size(&text.to_string_lossy())
                 .map_err(|e| errors::bad_argument(format!("{what}: {e}")))?;
@@ -97,7 +102,12 @@ pub fn apply(
     if let Some(v) = &sizes {
         let list: Vec<Bound<'_, PyAny>> = v
             .try_iter()
-            .map_err(|_| errors::bad_argument(format!("{}: must be a list of size objects", named("sizes", v))))?
+            .map_err(|_| {
+                errors::bad_argument(format!(
+                    "{}: must be a list of size objects",
+                    named("sizes", v)
+                ))
+            })?
             .collect::<PyResult<_>>()?;
         file.sizes = list
             .iter()
