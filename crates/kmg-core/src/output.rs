@@ -341,7 +341,7 @@ pub struct RunReport {
     pub fh_points: Option<u64>,
     // Sizes (issue 22).
     /// The node count and memory the scene's size asked for, estimated before meshing
-    /// ([`crate::size::estimate`]).
+    /// ([`crate::size::estimate()`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub estimate: Option<crate::size::Estimate>,
     /// How closely the mesh (before refinement) follows the size asked

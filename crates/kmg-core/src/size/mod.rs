@@ -39,7 +39,7 @@ pub trait SizeField: Send + Sync {
 
     /// The relative size that stands for the scene's h0, when the field knows it (size
     /// objects: 1, their lengths are absolute); `None` (the default): the smallest value over
-    /// the domain, as the mesher normalises it. Used by [`estimate`] and [`achieved`].
+    /// the domain, as the mesher normalises it. Used by [`estimate()`] and [`achieved()`].
     fn reference(&self) -> Option<f64> {
         None
     }
