@@ -392,6 +392,9 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<Outcome> {
             },
             run.seconds(),
         );
+        for line in kmg_core::regions::region_lines(mesh) {
+            out!("{line}");
+        }
         if let Some(f) = &run.size_fidelity {
             out!(
                 "{label}: {}; {:.0} nodes estimated",

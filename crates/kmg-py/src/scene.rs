@@ -268,6 +268,7 @@ impl PyScene {
             bbox,
             fixed,
             params: Default::default(),
+            regions: None,
         };
         Ok(Self {
             scene,
