@@ -17,8 +17,14 @@ pub fn run(args: &CheckArgs) -> anyhow::Result<Outcome> {
     }
     let mut scene = args.example.as_deref().map(example_scene).transpose()?;
     if let Some(path) = &args.scene {
-        let file = kmg_core::scene_file::load(path)
+        let mut file = kmg_core::scene_file::load(path)
             .with_context(|| format!("--scene {}", path.display()))?;
+        if let Some(h0) = args.h0 {
+            if !(h0.is_finite() && h0 > 0.0) {
+                bail!("--h0 must be a positive finite number, got {h0}");
+            }
+            file.h0 = h0;
+        }
         scene = Some(
             file.to_scene()
                 .with_context(|| format!("--scene {}", path.display()))?,

@@ -163,6 +163,10 @@ struct CheckArgs {
     /// triangle's region, every interface and curve node on its curve.
     #[arg(long, value_name = "SCENE", conflicts_with = "example")]
     scene: Option<PathBuf>,
+    /// With --scene: the h0 the mesh was made with (`kmg mesh --h0`), when it is not the
+    /// file's; regions, curves and size objects are built at it.
+    #[arg(long, value_name = "H", requires = "scene")]
+    h0: Option<f64>,
     /// With --example, boundary midpoints of 6-node meshes are expected on the curved boundary.
     #[arg(long)]
     curved: bool,

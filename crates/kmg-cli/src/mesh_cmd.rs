@@ -148,10 +148,11 @@ fn scene_of(args: &MeshArgs) -> anyhow::Result<(Scene, String, u32, u8, Vec<Size
         (Some(path), None) => {
             let mut file = kmg_core::scene_file::load(path)
                 .with_context(|| format!("cannot read the scene file {}", path.display()))?;
-            // With size objects the mesher's h0 is the finest length asked: --h0 is the file's
-            // h0 (the largest edge), and the scene is built from it.
+            // With size objects the mesher's h0 is the finest length asked, and regions and
+            // curves sample their chains at the edge length: --h0 is the file's h0 (the
+            // largest edge), and the scene is built from it.
             if let Some(h0) = args.h0
-                && !file.sizes.is_empty()
+                && file.depends_on_h0()
                 && h0.is_finite()
                 && h0 > 0.0
             {

@@ -141,7 +141,7 @@ impl PyScene {
     pub fn sync_file(&mut self) {
         if let Some(file) = &mut self.file {
             // With size objects the mesher's h0 is the finest length asked, not the file's.
-            if file.sizes.is_empty() {
+            if !file.depends_on_h0() {
                 file.h0 = self.scene.h0;
             }
             file.params = self.scene.params.clone();

@@ -88,7 +88,8 @@ pub fn apply(
     grade: Option<Bound<'_, PyAny>>,
     h0: Option<f64>,
 ) -> PyResult<Option<PyScene>> {
-    let has_sizes = s.file.as_ref().is_some_and(|f| !f.sizes.is_empty());
+    // Size objects and regions or curves depend on h0 beyond the scene's value: rebuild.
+    let has_sizes = s.file.as_ref().is_some_and(|f| f.depends_on_h0());
     if sizes.is_none() && grade.is_none() && !(has_sizes && h0.is_some()) {
         return Ok(None);
     }

@@ -211,6 +211,19 @@ impl SceneError {
 }
 
 impl SceneFile {
+    /// Whether the scene built from this file depends on `h0` beyond [`Scene::h0`] itself:
+    /// size objects (absolute lengths against h0) and regions, curves or embedded points
+    /// (their chains are sampled at the edge length). A front end that changes h0 must then
+    /// set [`SceneFile::h0`] and build the scene again ([`SceneFile::to_scene`]);
+    /// [`Scene::with_h0`] alone would keep chains sampled at the old length.
+    pub fn depends_on_h0(&self) -> bool {
+        !self.sizes.is_empty()
+            || !self.regions.is_empty()
+            || !self.curves.is_empty()
+            || !self.points.is_empty()
+            || self.drawing.as_ref().is_some_and(|d| !d.regions.is_empty())
+    }
+
     /// A scene file with uniform size and default everything else.
     pub fn new(geometry: Shape, h0: f64, bbox: BBox) -> Self {
         Self {
