@@ -107,7 +107,16 @@ pub fn export_mesh(
         file: Some((path.to_owned(), format_for(path, opts.format))),
         ..Default::default()
     };
-    kmg_core::output::produce(mesh, mesher.scene().geometry.as_ref(), &output, &mut |_| {
+    // Interfaces and curves: refined and 6-node midpoints go onto their curves.
+    let scene = mesher.scene();
+    let curves = scene
+        .regions
+        .as_deref()
+        .map(|r| r.curves_for(&mesh.tag_names));
+    let curves = curves
+        .as_ref()
+        .map(|c| c as &dyn kmg_core::refine::InnerCurves);
+    kmg_core::output::produce_on(mesh, scene.geometry.as_ref(), curves, &output, &mut |_| {
         true
     })
     .map(|out| out.files)

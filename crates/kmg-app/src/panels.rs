@@ -24,7 +24,7 @@ pub fn group_digits(n: u64) -> String {
 
 impl StudioApp {
     /// "≈ N nodes expected" for the h0 in the field: the core's estimate
-    /// ([`kmg_core::size::estimate`]: `∫ 2/(√3 L²) dA` with the edge lengths `L` the scene asks
+    /// ([`kmg_core::size::estimate()`]: `∫ 2/(√3 L²) dA` with the edge lengths `L` the scene asks
     /// for, its size objects and a drawing's local sizes included) of the scene as it would be
     /// meshed at that h0. Computed again only when the running geometry (a new one each
     /// restart: every edit of the domain or the size) or an h0 changes.

@@ -64,6 +64,7 @@ pub fn generate(
         );
     }
     let geometry = scene.geometry.clone();
+    let regions = scene.regions.clone();
     let asked = measure_size.then(|| scene.clone());
     let t0 = Instant::now();
     let mut mesher = Mesher::new(scene).context("cannot start the mesher")?;
@@ -91,7 +92,14 @@ pub fn generate(
         None => None,
     };
     let levels = output.refine;
-    let produced = output::produce(result.mesh, &*geometry, output, &mut |stage| {
+    // Interfaces and curves: their refined and 6-node midpoints go onto the curves.
+    let curves = regions
+        .as_deref()
+        .map(|r| r.curves_for(&result.mesh.tag_names));
+    let curves = curves
+        .as_ref()
+        .map(|c| c as &dyn kmg_core::refine::InnerCurves);
+    let produced = output::produce_on(result.mesh, &*geometry, curves, output, &mut |stage| {
         match stage {
             Stage::Refining {
                 level,

@@ -151,6 +151,20 @@ pub fn produce(
     opts: &Output,
     progress: &mut dyn FnMut(Stage<'_>) -> bool,
 ) -> Result<Produced, OutputError> {
+    produce_on(mesh, geometry, None, opts, progress)
+}
+
+/// [`produce`] for a mesh with interfaces or embedded curves: `curves` puts the midpoints
+/// of their edges on the curves at each refinement level and, for curved 6-node triangles,
+/// in the 6-node conversion ([`crate::regions::Regions::curves_for`] gives it for a scene's
+/// regions). `None` is [`produce`], bit for bit.
+pub fn produce_on(
+    mesh: Mesh,
+    geometry: &dyn Distance,
+    curves: Option<&dyn crate::refine::InnerCurves>,
+    opts: &Output,
+    progress: &mut dyn FnMut(Stage<'_>) -> bool,
+) -> Result<Produced, OutputError> {
     if !matches!(opts.order, 1 | 2) {
         return Err(OutputError::Order(opts.order));
     }
@@ -200,9 +214,10 @@ pub fn produce(
         // All levels in one call (one projection tolerance, as `refine::refine`), timed
         // level by level.
         let mut t = Instant::now();
-        let refined = crate::refine::try_refine_levels(
+        let refined = crate::refine::try_refine_levels_on(
             &mesh,
             geometry,
+            curves,
             levels as usize,
             opts.parallelism,
             limit.clone(),
@@ -229,7 +244,7 @@ pub fn produce(
             return Err(OutputError::Cancelled);
         }
         let t = Instant::now();
-        mesh = crate::refine::try_to_quadratic(&mesh, geometry, opts.curved, limit)
+        mesh = crate::refine::try_to_quadratic_on(&mesh, geometry, opts.curved, curves, limit)
             .map_err(OutputError::QuadraticMemory)?;
         quadratic_seconds = t.elapsed().as_secs_f64();
     }

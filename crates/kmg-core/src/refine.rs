@@ -457,6 +457,20 @@ pub fn try_refine_levels(
     limit: Option<(u64, String)>,
     before_level: &mut dyn FnMut(usize, &Mesh) -> bool,
 ) -> Result<Option<Mesh>, crate::error::MemoryError> {
+    try_refine_levels_on(mesh, geometry, None, levels, par, limit, before_level)
+}
+
+/// [`try_refine_levels`] that also puts the inner edges' midpoints on their curves
+/// (`curves`, as [`refine_on`] does); `None` is [`try_refine_levels`], bit for bit.
+pub fn try_refine_levels_on(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    curves: Option<&dyn InnerCurves>,
+    levels: usize,
+    par: Parallelism,
+    limit: Option<(u64, String)>,
+    before_level: &mut dyn FnMut(usize, &Mesh) -> bool,
+) -> Result<Option<Mesh>, crate::error::MemoryError> {
     let what = |levels: usize| {
         format!(
             "refining {} triangles {levels} time{} (to about {} triangles)",
@@ -506,14 +520,14 @@ pub fn try_refine_levels(
     probe(mesh)?;
     let base = linear(mesh, geometry, par);
     let tol = PROJECT_REL_TOL * base.extent().max(f64::MIN_POSITIVE);
-    let mut current = refine_checked(&base, geometry, tol, par);
+    let mut current = refine_checked_on(&base, geometry, curves, tol, par);
     drop(base);
     for level in 2..=levels {
         if !before_level(level, &current) {
             return Ok(None);
         }
         probe(&current)?;
-        current = refine_checked(&current, geometry, tol, par);
+        current = refine_checked_on(&current, geometry, curves, tol, par);
     }
     Ok(Some(current))
 }
@@ -846,6 +860,18 @@ pub fn try_to_quadratic(
     curved: bool,
     limit: Option<(u64, String)>,
 ) -> Result<Mesh, MemoryError> {
+    try_to_quadratic_on(mesh, geometry, curved, None, limit)
+}
+
+/// [`try_to_quadratic`] that also puts the inner edges' midpoints on their curves when
+/// `curved` (`curves`, as [`to_quadratic_on`] does); `None` is [`try_to_quadratic`].
+pub fn try_to_quadratic_on(
+    mesh: &Mesh,
+    geometry: &dyn Distance,
+    curved: bool,
+    curves: Option<&dyn InnerCurves>,
+    limit: Option<(u64, String)>,
+) -> Result<Mesh, MemoryError> {
     let what = format!(
         "the 6-node mesh of {} triangles ({} edges)",
         mesh.triangles.len(),
@@ -865,7 +891,7 @@ pub fn try_to_quadratic(
             advice,
         });
     }
-    quadratic(mesh, geometry, curved, None).map_err(|bytes| MemoryError {
+    quadratic(mesh, geometry, curved, curves).map_err(|bytes| MemoryError {
         what,
         needed,
         limit: limit.as_ref().map_or(bytes, |l| l.0),

@@ -273,6 +273,26 @@ impl Geo {
     }
 }
 
+/// The curves of a scene's interfaces and embedded curves by a mesh's tags: what the
+/// refinement and the 6-node conversion put inner-edge midpoints on
+/// ([`crate::refine::InnerCurves`]; [`Regions::curves_for`]).
+pub struct RegionCurves<'a> {
+    regions: &'a Regions,
+    /// For each of the mesh's tags, the pieces of the chains of that name.
+    by_tag: Vec<Vec<usize>>,
+}
+
+impl crate::refine::InnerCurves for RegionCurves<'_> {
+    fn project(&self, tag: u32, p: DVec2) -> Option<DVec2> {
+        let pieces = self.by_tag.get(tag as usize)?;
+        let geo = pieces
+            .iter()
+            .map(|&k| &self.regions.pieces[k])
+            .min_by(|a, b| a.dist(p).total_cmp(&b.dist(p)))?;
+        Some(geo.at(geo.param_of(p)))
+    }
+}
+
 /// What a compiled piece is.
 #[derive(Clone, Debug)]
 struct Piece {
@@ -1127,6 +1147,83 @@ impl Regions {
         worst
     }
 
+    /// The curves of the chains by the tags of `tag_names` (a mesh's [`Mesh::tag_names`]):
+    /// the projector [`crate::output::produce_on`], [`crate::refine::refine_on`] and
+    /// [`crate::refine::to_quadratic_on`] take. A tag that names no chain projects nowhere.
+    pub fn curves_for(&self, tag_names: &[String]) -> RegionCurves<'_> {
+        let by_tag = tag_names
+            .iter()
+            .map(|name| {
+                let mut pieces: Vec<usize> = self
+                    .chains
+                    .iter()
+                    .filter(|c| self.tag_names.get(c.tag as usize) == Some(name))
+                    .map(|c| c.piece)
+                    .collect();
+                pieces.sort_unstable();
+                pieces.dedup();
+                pieces
+            })
+            .collect();
+        RegionCurves {
+            regions: self,
+            by_tag,
+        }
+    }
+
+    /// Makes the centroid labels agree with the chains: the triangles connected across edges
+    /// that are no chain edge form one piece, and each piece takes the label of the most of
+    /// its area. A centroid decides alone only where the mesh is settled; a sliver between a
+    /// chain's chord and its curve (an unconverged mesh) has its centroid on the other side
+    /// of the curve than the chain puts it, and would cross the interface. Pieces whose
+    /// triangles all agree (every converged mesh) are left as they are.
+    fn settle_labels(&self, mesh: &mut Mesh) {
+        let nt = mesh.triangles.len();
+        let areas = mesh.areas();
+        let mut piece = vec![u32::MAX; nt];
+        let mut stack = Vec::new();
+        let mut members = Vec::new();
+        for seed in 0..nt {
+            if piece[seed] != u32::MAX {
+                continue;
+            }
+            piece[seed] = seed as u32;
+            stack.push(seed);
+            members.clear();
+            while let Some(t) = stack.pop() {
+                members.push(t);
+                let tri = mesh.triangles[t];
+                for k in 0..3 {
+                    let u = mesh.neighbours[t][k];
+                    if u == crate::mesh::NO_NEIGHBOUR || piece[u as usize] != u32::MAX {
+                        continue;
+                    }
+                    if self.is_locked(tri[k], tri[(k + 1) % 3]) {
+                        continue;
+                    }
+                    piece[u as usize] = seed as u32;
+                    stack.push(u as usize);
+                }
+            }
+            let first = mesh.regions[members[0]];
+            if members.iter().all(|&t| mesh.regions[t] == first) {
+                continue;
+            }
+            let mut weight = vec![0.0f64; self.names.len()];
+            for &t in &members {
+                if let Some(w) = weight.get_mut(mesh.regions[t] as usize) {
+                    *w += areas[t];
+                }
+            }
+            let best = (0..weight.len())
+                .max_by(|&a, &b| weight[a].total_cmp(&weight[b]).then(b.cmp(&a)))
+                .unwrap_or(0) as u32;
+            for &t in &members {
+                mesh.regions[t] = best;
+            }
+        }
+    }
+
     /// Fills the regions and inner edges of `mesh` (its first nodes are the chain nodes, in
     /// order): each triangle's region at its centroid, each chain edge with its tag (added to
     /// the mesh's tag names) and the regions beside it. An error names a chain edge that is
@@ -1144,6 +1241,7 @@ impl Regions {
                 self.label(c)
             })
             .collect();
+        self.settle_labels(mesh);
         let tag_of: Vec<u32> = self
             .tag_names
             .iter()
@@ -1337,7 +1435,24 @@ impl Regions {
                 + mesh.points[tri[2] as usize])
                 / 3.0;
             let want = self.label(c);
-            if mesh.regions[t] != want {
+            // A triangle on a chain edge whose centroid lies between the chord and the curve
+            // (an unsettled sliver) is in the region the chain puts it in, not the curve:
+            // conformity (`validate`) decides there.
+            let n_chain = self.points.len() as u32;
+            let on_chord = tri.iter().filter(|&&v| v < n_chain).count() >= 2 && {
+                let longest = (0..3)
+                    .map(|k| {
+                        (mesh.points[tri[k] as usize] - mesh.points[tri[(k + 1) % 3] as usize])
+                            .length()
+                    })
+                    .fold(0.0, f64::max);
+                self.pieces
+                    .iter()
+                    .map(|g| g.dist(c))
+                    .fold(f64::INFINITY, f64::min)
+                    <= longest
+            };
+            if mesh.regions[t] != want && !on_chord {
                 return Err(InvalidMesh(format!(
                     "triangle {t} with its centroid at {c:?} is in region {} ({}), the scene says {} ({})",
                     mesh.regions[t],

@@ -902,3 +902,35 @@ fn validate_refuses_a_mesh_that_does_not_conform() {
     assert!(crossing > 10, "{crossing} triangles across the circle");
     assert!(p.validate_regions_on(regions).is_err());
 }
+
+/// Found by `scene_fuzz`: the inclusion meshed at h0 0.115 and stopped after 60
+/// iterations, unconverged, gave a sliver between a chain's chord and the circle whose
+/// centroid lies inside the circle while the chain puts it outside: an edge between
+/// regions that was no interface edge, and `validate()` failed. The regions now follow the
+/// chains (each piece between chain edges takes the region of most of its area).
+#[test]
+fn an_unconverged_mesh_with_regions_still_conforms() {
+    let mut file = load("inclusion-crack.ron");
+    file.h0 = (4.0f64 / 300.0).sqrt();
+    for iter_max in [20, 40, 60] {
+        file.params.iter_max = iter_max;
+        let scene = file.to_scene().unwrap();
+        let regions = scene.regions.clone().unwrap();
+        let r = Mesher::new(scene).and_then(|mut m| m.run()).unwrap();
+        r.mesh
+            .validate()
+            .unwrap_or_else(|e| panic!("iter_max {iter_max}: {e}"));
+        r.mesh
+            .validate_regions_on(&regions)
+            .unwrap_or_else(|e| panic!("iter_max {iter_max}: {e}"));
+        // Every edge between two regions is an inner edge on the interface (the circle).
+        for e in &r.mesh.inner_edges {
+            if e.left != e.right {
+                for v in e.nodes {
+                    let p = r.mesh.points[v as usize];
+                    assert!((p.length() - 0.5).abs() < 1e-10, "{p:?} off the circle");
+                }
+            }
+        }
+    }
+}
