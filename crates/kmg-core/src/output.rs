@@ -361,7 +361,7 @@ pub struct RunReport {
     /// Interface and curve edges (a mesh with regions or curves).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inner_edges: Option<usize>,
-    // Sizes (issue 22).
+    // Sizes: the estimate and the achieved edge lengths.
     /// The node count and memory the scene's size asked for, estimated before meshing
     /// ([`crate::size::estimate()`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -1,4 +1,4 @@
-//! Size objects (issue 22): absolute edge lengths aimed at a point, a named part, a drawing's
+//! Size objects: absolute edge lengths aimed at a point, a named part, a drawing's
 //! primitive, a box, or a typed expression, combined with the scene's own size and limited in
 //! their grading.
 //!
