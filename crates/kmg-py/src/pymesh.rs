@@ -251,7 +251,7 @@ pub struct PyMesh {
     counts: [Option<(u64, u64)>; 2],
     arrays: [PyOnceLock<Py<PyAny>>; 11],
     /// Achieved over asked edge length of the run's mesh before refinement (`stats`'s
-    /// `size_fidelity`; not pickled).
+    /// `size_fidelity`; pickled).
     pub size_fidelity: Option<kmg_core::size::SizeFidelity>,
 }
 
@@ -789,8 +789,8 @@ impl PyMesh {
         Ok(Self::unattached(mesh, true, RunStats::default()))
     }
 
-    /// Pickling: the whole mesh (exact), `converged` and the run's counters; the geometry and
-    /// the callables are not kept (see `Mesh(points, triangles)`).
+    /// Pickling: the whole mesh (exact), `converged`, the run's counters and the achieved
+    /// sizes; the geometry and the callables are not kept (see `Mesh(points, triangles)`).
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
         let py = slf.py();
         let me = slf.get();
@@ -798,6 +798,7 @@ impl PyMesh {
             "mesh": &*me.mesh,
             "converged": me.converged,
             "stats": &me.stats,
+            "size_fidelity": &me.size_fidelity,
         });
         let text = serde_json::to_string(&state)
             .map_err(|e| errors::MeshError::new_err(format!("cannot pickle the mesh: {e}")))?;
@@ -816,13 +817,17 @@ impl PyMesh {
             mesh: Mesh,
             converged: bool,
             stats: RunStats,
+            #[serde(default)]
+            size_fidelity: Option<kmg_core::size::SizeFidelity>,
         }
         let s: State = serde_json::from_str(state)
             .map_err(|e| PyValueError::new_err(format!("not a pickled kmg.Mesh: {e}")))?;
         s.mesh
             .validate()
             .map_err(|e| errors::MeshError::new_err(format!("the pickled mesh: {e}")))?;
-        Ok(Self::unattached(s.mesh, s.converged, s.stats))
+        let mut m = Self::unattached(s.mesh, s.converged, s.stats);
+        m.size_fidelity = s.size_fidelity;
+        Ok(m)
     }
 
     /// Draws the mesh with matplotlib (which must be installed): the triangles coloured by
